@@ -1,0 +1,23 @@
+# Helpers that give every hair-rig target the same warnings and include root.
+function(hair_target_defaults target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra)
+  target_compile_features(${target} PUBLIC cxx_std_20)
+endfunction()
+
+# hair_library(NAME folder_alias SOURCES ... PUBLIC_LINK ... PRIVATE_LINK ...)
+function(hair_library name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_LINK;PRIVATE_LINK" ${ARGN})
+  add_library(hair_${name} ${ARG_SOURCES})
+  add_library(hair::${name} ALIAS hair_${name})
+  target_include_directories(hair_${name} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(hair_${name} PUBLIC ${ARG_PUBLIC_LINK} PRIVATE ${ARG_PRIVATE_LINK})
+  hair_target_defaults(hair_${name})
+endfunction()
+
+# hair_tool(NAME SOURCES ... LINK ...)
+function(hair_tool name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LINK" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LINK})
+  hair_target_defaults(${name})
+endfunction()

@@ -1,0 +1,145 @@
+#include "common/io/rig_calibration.h"
+
+#include <opencv2/core.hpp>
+#include <opencv2/core/eigen.hpp>
+
+#include "common/io/file_util.h"
+
+namespace hair {
+namespace {
+
+void WriteIntrinsics(cv::FileStorage& fs, const std::string& name, const Intrinsics& k) {
+  fs << name << "{";
+  fs << "width" << k.width << "height" << k.height;
+  cv::Mat K = (cv::Mat_<double>(3, 3) << k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
+  cv::Mat d = (cv::Mat_<double>(1, 5) << k.distortion[0], k.distortion[1], k.distortion[2], k.distortion[3], k.distortion[4]);
+  fs << "camera_matrix" << K << "distortion" << d;
+  fs << "}";
+}
+
+void WriteTransform(cv::FileStorage& fs, const std::string& name, const RigidTransform& t) {
+  cv::Mat m;
+  Eigen::Matrix4d e = t.Matrix();
+  cv::eigen2cv(e, m);
+  fs << name << m;
+}
+
+Status ReadIntrinsics(const cv::FileNode& n, const std::string& where, Intrinsics* k) {
+  if (n.empty()) return DataLoss(where + " is missing");
+  cv::Mat K, d;
+  n["camera_matrix"] >> K;
+  n["distortion"] >> d;
+  if (K.rows != 3 || K.cols != 3) return DataLoss(where + ".camera_matrix must be a 3x3 matrix");
+  if (d.total() != 5) return DataLoss(where + ".distortion must hold 5 values (k1 k2 p1 p2 k3), has " + std::to_string(d.total()));
+  K.convertTo(K, CV_64F);
+  d.convertTo(d, CV_64F);
+  k->width = int(n["width"]);
+  k->height = int(n["height"]);
+  k->fx = K.at<double>(0, 0);
+  k->fy = K.at<double>(1, 1);
+  k->cx = K.at<double>(0, 2);
+  k->cy = K.at<double>(1, 2);
+  for (int i = 0; i < 5; ++i) k->distortion[i] = d.at<double>(int(i));
+  if (k->width <= 0 || k->height <= 0 || k->fx <= 0 || k->fy <= 0) return DataLoss(where + " needs positive width, height, fx and fy");
+  return Status::Ok();
+}
+
+Status ReadTransform(const cv::FileNode& n, const std::string& where, RigidTransform* t) {
+  if (n.empty()) return DataLoss(where + " is missing");
+  cv::Mat m;
+  n >> m;
+  if (m.rows != 4 || m.cols != 4) return DataLoss(where + " must be a 4x4 matrix");
+  m.convertTo(m, CV_64F);
+  Eigen::Matrix4d e;
+  cv::cv2eigen(m, e);
+  Eigen::Matrix3d r = e.topLeftCorner<3, 3>();
+  if ((r * r.transpose() - Eigen::Matrix3d::Identity()).norm() > 1e-4 || r.determinant() < 0)
+    return DataLoss(where + " is not a rigid transform (its rotation part is not orthonormal)");
+  *t = RigidTransform::FromMatrix(e);
+  return Status::Ok();
+}
+
+}  // namespace
+
+const StationCalibration* RigCalibration::Station(int id) const {
+  for (const auto& s : stations) if (s.station_id == id) return &s;
+  return nullptr;
+}
+
+Status WriteRigCalibration(const std::filesystem::path& path, const RigCalibration& rig) {
+  std::string text;
+  try {
+    cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
+    fs << "format" << "hair-rig calibration" << "format_version" << 1;
+    fs << "source" << rig.source << "created_utc" << rig.created_utc;
+    fs << "stations" << "[";
+    for (const auto& s : rig.stations) {
+      fs << "{" << "station_id" << s.station_id;
+      WriteIntrinsics(fs, "depth", s.depth);
+      WriteIntrinsics(fs, "ir", s.ir);
+      WriteIntrinsics(fs, "rgb", s.rgb);
+      WriteIntrinsics(fs, "dslr", s.dslr);
+      fs << "ir_to_depth_offset_px" << std::vector<double>{s.ir_to_depth_offset_px.x(), s.ir_to_depth_offset_px.y()};
+      WriteTransform(fs, "rgb_from_depth", s.rgb_from_depth);
+      WriteTransform(fs, "dslr_from_rgb", s.dslr_from_rgb);
+      WriteTransform(fs, "rig_from_station", s.rig_from_station);
+      fs << "}";
+    }
+    fs << "]";
+    fs << "residuals" << "{";
+    for (const auto& [k, v] : rig.residuals) fs << k << v;
+    fs << "}";
+    fs << "loop_closure_rotation_deg" << rig.loop_closure_rotation_deg;
+    fs << "loop_closure_translation_mm" << rig.loop_closure_translation_mm;
+    fs << "sessions" << rig.sessions;
+    text = fs.releaseAndGetString();
+  } catch (const cv::Exception& e) {
+    return Internal("cannot format rig calibration: " + std::string(e.what()));
+  }
+  return WriteFileAtomic(path, text);
+}
+
+Result<RigCalibration> ReadRigCalibration(const std::filesystem::path& path) {
+  HAIR_ASSIGN_OR_RETURN(std::string text, ReadFileText(path));
+  const std::string where = path.string();
+  RigCalibration rig;
+  try {
+    cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);
+    if (!fs.isOpened()) return DataLoss(where + ": not an OpenCV YAML file");
+    if (std::string(fs["format"]) != "hair-rig calibration")
+      return DataLoss(where + ": 'format' is not 'hair-rig calibration'; is this a rig calibration file?");
+    if (int(fs["format_version"]) != 1) return DataLoss(where + ": format_version " + std::to_string(int(fs["format_version"])) + ", this build reads 1");
+    rig.source = std::string(fs["source"]);
+    rig.created_utc = std::string(fs["created_utc"]);
+    cv::FileNode stations = fs["stations"];
+    if (stations.type() != cv::FileNode::SEQ || stations.size() == 0) return DataLoss(where + ": 'stations' must be a non-empty list");
+    for (const auto& n : stations) {
+      StationCalibration s;
+      s.station_id = int(n["station_id"]);
+      std::string sw = where + ": station " + std::to_string(s.station_id);
+      if (s.station_id <= 0) return DataLoss(where + ": a station has no positive station_id");
+      HAIR_RETURN_IF_ERROR(ReadIntrinsics(n["depth"], sw + " depth", &s.depth));
+      HAIR_RETURN_IF_ERROR(ReadIntrinsics(n["ir"], sw + " ir", &s.ir));
+      HAIR_RETURN_IF_ERROR(ReadIntrinsics(n["rgb"], sw + " rgb", &s.rgb));
+      HAIR_RETURN_IF_ERROR(ReadIntrinsics(n["dslr"], sw + " dslr", &s.dslr));
+      std::vector<double> off;
+      n["ir_to_depth_offset_px"] >> off;
+      if (off.size() != 2) return DataLoss(sw + " ir_to_depth_offset_px must hold 2 values");
+      s.ir_to_depth_offset_px = {off[0], off[1]};
+      HAIR_RETURN_IF_ERROR(ReadTransform(n["rgb_from_depth"], sw + " rgb_from_depth", &s.rgb_from_depth));
+      HAIR_RETURN_IF_ERROR(ReadTransform(n["dslr_from_rgb"], sw + " dslr_from_rgb", &s.dslr_from_rgb));
+      HAIR_RETURN_IF_ERROR(ReadTransform(n["rig_from_station"], sw + " rig_from_station", &s.rig_from_station));
+      if (rig.Station(s.station_id)) return DataLoss(where + ": station " + std::to_string(s.station_id) + " appears twice");
+      rig.stations.push_back(s);
+    }
+    for (const auto& r : fs["residuals"]) rig.residuals[r.name()] = double(r);
+    rig.loop_closure_rotation_deg = double(fs["loop_closure_rotation_deg"]);
+    rig.loop_closure_translation_mm = double(fs["loop_closure_translation_mm"]);
+    fs["sessions"] >> rig.sessions;
+  } catch (const cv::Exception& e) {
+    return DataLoss(where + ": malformed rig calibration: " + e.what());
+  }
+  return rig;
+}
+
+}  // namespace hair

@@ -1,0 +1,119 @@
+#include "common/sim/simulator.h"
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <random>
+
+#include "common/codec/image_codec.h"
+#include "common/core/clock.h"
+#include "common/geometry/depth.h"
+#include "common/sim/raster.h"
+#include "common/sim/rig.h"
+
+namespace hair::sim {
+
+Scene MakeStudio() {
+  Scene s;
+  s.backdrop = MakeBackdrop(2.5, 3.0, 256);
+  return s;
+}
+
+Status StationRenderOptions::Validate() const {
+  if (depth_frames < 1 || depth_frames > 255) return InvalidArgument("depth_frames must be 1..255, got " + std::to_string(depth_frames));
+  if (depth_unit_m < 1e-5 || depth_unit_m > 1e-2) return InvalidArgument("depth_unit_m must be 1e-5..1e-2 m");
+  if (jpeg_quality < 50 || jpeg_quality > 100) return InvalidArgument("jpeg_quality must be 50..100");
+  return kinect.Validate();
+}
+
+namespace {
+
+std::vector<Eigen::Vector3f> FlatNormals(const TriangleMesh& m) {
+  std::vector<Eigen::Vector3f> n(m.vertices.size(), Eigen::Vector3f::Zero());
+  for (const auto& t : m.triangles) {
+    Eigen::Vector3f f = (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]);
+    for (int k = 0; k < 3; ++k) n[t[k]] += f;
+  }
+  for (auto& v : n) v = v.norm() > 0 ? v.normalized() : Eigen::Vector3f::UnitY();
+  return n;
+}
+
+Frame RenderView(const Scene& scene, const RenderCamera& cam, const RenderOptions& ro, const std::vector<Eigen::Vector3f>& backdrop_normals,
+                 bool photo_strands) {
+  Frame f = MakeFrame(cam, ro);
+  DrawMesh(cam, scene.backdrop, backdrop_normals, Material::kBackdrop, {scene.backdrop_albedo}, ro, &f);
+  if (scene.head) DrawMesh(cam, scene.head->mesh, scene.head->vertex_normals, Material::kSkin, {scene.skin_albedo}, ro, &f);
+  if (scene.board) DrawBoard(cam, *scene.board, ro, &f);
+  if (scene.hair) {
+    if (photo_strands) DrawStrandsShaded(cam, scene.hair->strands, scene.hair->wisp_radius_m, scene.hair->color, ro, &f);
+    else DrawStrandsSolid(cam, scene.hair->strands, scene.hair->wisp_radius_m, &f);
+  }
+  return f;
+}
+
+}  // namespace
+
+Result<StationCapture> RenderStation(const Scene& scene, const StationCalibration& st, const StationRenderOptions& o) {
+  HAIR_RETURN_IF_ERROR(o.Validate());
+  int64_t t0 = MonotonicNs();
+  StationCapture cap;
+  cap.station_id = st.station_id;
+  std::mt19937_64 rng(o.seed * 7919 + uint64_t(st.station_id));
+  const std::vector<Eigen::Vector3f> backdrop_normals = FlatNormals(scene.backdrop);
+
+  // Depth and IR: one noise-free render in the IR camera's geometry, then N noisy Kinect frames.
+  RenderCamera ir_cam(st.ir, DepthFromRig(st));
+  RenderOptions geo;
+  geo.shade = false;
+  geo.normals = true;
+  geo.board_supersample = 2;
+  Frame ir = RenderView(scene, ir_cam, geo, backdrop_normals, false);
+  Eigen::Vector2i off(int(std::lround(st.ir_to_depth_offset_px.x())), int(std::lround(st.ir_to_depth_offset_px.y())));
+  std::vector<DepthImage> frames;
+  for (int k = 0; k < o.depth_frames; ++k) frames.push_back(SimulateKinectDepth(ir, st.ir.fx, off, o.kinect, o.depth_unit_m, rng));
+  TemporalFilterResult filtered = TemporalFilter(frames);
+  cap.depth = QuantizeDepth(filtered, o.depth_unit_m);
+  cap.depth_count = filtered.count;
+  if (o.ir) cap.ir = SimulateIrImage(ir, rng);
+
+  // Truth in the depth camera: hair mask in depth-image geometry and per-point strand visibility.
+  cap.truth.hair_mask_depth.assign(size_t(ir.width) * ir.height, 0);
+  for (int v = 0; v < ir.height; ++v)
+    for (int u = 0; u < ir.width; ++u) {
+      int su = u + off.x(), sv = v + off.y();
+      if (su < 0 || sv < 0 || su >= ir.width || sv >= ir.height) continue;
+      if (ir.material[ir.Index(su, sv)] == Material::kHair) cap.truth.hair_mask_depth[size_t(v) * ir.width + u] = 255;
+    }
+  if (scene.hair) {
+    for (const Strand& s : scene.hair->strands) {
+      std::vector<uint8_t> vis(s.points.size(), 0);
+      for (size_t i = 0; i < s.points.size(); ++i) {
+        Eigen::Vector3d pc = ir_cam.cam_from_rig() * Eigen::Vector3d(s.points[i][0], s.points[i][1], s.points[i][2]);
+        Eigen::Vector2d px;
+        if (!ir_cam.ToPixel(pc, &px)) continue;
+        int u = int(std::lround(px.x())), v = int(std::lround(px.y()));
+        if (u < 0 || v < 0 || u >= ir.width || v >= ir.height) continue;
+        // Visible when nothing is more than 3 mm in front of it along its pixel.
+        vis[i] = pc.z() <= ir.z_m[ir.Index(u, v)] + 0.003 ? 1 : 0;
+      }
+      cap.truth.strand_point_visible.push_back(std::move(vis));
+    }
+  }
+
+  RenderOptions photo;
+  RenderCamera rgb_cam(st.rgb, RgbFromRig(st));
+  Frame rgb = RenderView(scene, rgb_cam, photo, backdrop_normals, true);
+  cap.kinect_rgb = DevelopColor(rgb, o.rgb, rng);
+
+  if (o.dslr) {
+    RenderCamera dslr_cam(st.dslr, DslrFromRig(st));
+    Frame dslr = RenderView(scene, dslr_cam, photo, backdrop_normals, true);
+    ColorImage img = DevelopColor(dslr, o.dslr_sensor, rng);
+    HAIR_ASSIGN_OR_RETURN(cap.dslr_jpeg, EncodeColorJpeg(img, o.jpeg_quality));
+    cap.truth.hair_mask_dslr.assign(dslr.hair_alpha.size(), 0);
+    for (size_t i = 0; i < dslr.hair_alpha.size(); ++i) cap.truth.hair_mask_dslr[i] = dslr.hair_alpha[i] > 0.5f ? 255 : 0;
+  }
+  cap.render_time_s = (MonotonicNs() - t0) * 1e-9;
+  return cap;
+}
+
+}  // namespace hair::sim

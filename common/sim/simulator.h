@@ -1,0 +1,66 @@
+// The rig simulator: renders a scene into the depth, IR, Kinect RGB and DSLR data a station produces,
+// together with the ground truth that only evaluation may read.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/core/types.h"
+#include "common/io/rig_calibration.h"
+#include "common/sim/board.h"
+#include "common/sim/hair_growth.h"
+#include "common/sim/head.h"
+#include "common/sim/sensors.h"
+
+namespace hair::sim {
+
+struct Scene {
+  std::optional<Head> head;
+  std::optional<HairModel> hair;
+  std::optional<Board> board;
+  TriangleMesh backdrop;
+  Eigen::Vector3d skin_albedo{0.62, 0.45, 0.36};
+  Eigen::Vector3d backdrop_albedo{0.30, 0.33, 0.37};
+};
+// A studio: the backdrop cylinder around the rig and nothing else yet.
+Scene MakeStudio();
+
+struct StationRenderOptions {
+  // Depth frames averaged by the temporal filter (§3.2.2), 1..255.
+  int depth_frames = 8;
+  // Metres per count in depth.png (1 mm by default, DESIGN §5).
+  double depth_unit_m = 1e-3;
+  bool dslr = true;
+  // Write the IR image (calibration captures).
+  bool ir = false;
+  // JPEG quality of the DSLR still, 50..100.
+  int jpeg_quality = 92;
+  KinectDepthOptions kinect;
+  ColorSensorOptions rgb{2.0, 1.6};
+  ColorSensorOptions dslr_sensor{1.0, 1.6};
+  uint64_t seed = 1;
+  Status Validate() const;
+};
+
+struct StationTruth {
+  std::vector<uint8_t> hair_mask_depth;   // depth image geometry, 255 = hair
+  std::vector<uint8_t> hair_mask_dslr;    // DSLR geometry, 255 = hair
+  // Per strand, per point: 1 when the point is visible from this station's depth camera.
+  std::vector<std::vector<uint8_t>> strand_point_visible;
+};
+
+struct StationCapture {
+  int station_id = 0;
+  DepthImage depth;                 // temporally filtered
+  std::vector<uint8_t> depth_count; // readings per pixel
+  ColorImage kinect_rgb;
+  std::vector<uint8_t> dslr_jpeg;
+  std::vector<uint8_t> ir;          // 640x480, when requested
+  StationTruth truth;
+  double render_time_s = 0;
+};
+
+Result<StationCapture> RenderStation(const Scene& scene, const StationCalibration& station, const StationRenderOptions& options);
+
+}  // namespace hair::sim

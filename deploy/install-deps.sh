@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Installs, with apt, every Debian package hair-rig needs to build, test and run
+# (DESIGN §3). Idempotent: running it again installs nothing new. Run as root.
+set -euo pipefail
+
+packages=(
+  # toolchain
+  build-essential cmake ninja-build ccache pkg-config git
+  # sensors and devices
+  libopenni2-dev libopenni2-0 openni2-utils libusb-1.0-0-dev libv4l-dev libgphoto2-dev
+  # messaging
+  libzmq3-dev cppzmq-dev libsodium-dev libprotobuf-dev protobuf-compiler
+  # vision, point clouds, optimisation
+  libopencv-dev opencv-data libpcl-dev libceres-dev libeigen3-dev libzstd-dev libssl-dev
+  # command line, logging, config, JSON
+  libcli11-dev libspdlog-dev libfmt-dev libyaml-cpp-dev nlohmann-json3-dev
+  # tests and benchmarks
+  libgtest-dev libgmock-dev libbenchmark-dev
+  # rendering and the LAN test hosts
+  blender iproute2
+)
+
+if [[ $(id -u) -ne 0 ]]; then
+  echo "install-deps.sh: run as root (it calls apt-get install)" >&2
+  exit 1
+fi
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if [[ ${#missing[@]} -eq 0 ]]; then
+  echo "install-deps.sh: all ${#packages[@]} packages already installed"
+  exit 0
+fi
+
+echo "install-deps.sh: installing ${#missing[@]} packages: ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -q
+apt-get install -y -q --no-install-recommends "${missing[@]}"

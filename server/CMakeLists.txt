@@ -1,0 +1,3 @@
+add_subdirectory(eval)
+add_subdirectory(export)
+add_subdirectory(tools)

@@ -1,0 +1,118 @@
+#include "server/eval/surface_distance.h"
+
+#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/point_types.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace hair::eval {
+
+Status SurfaceDistanceOptions::Validate() const {
+  if (triangle_candidates < 1 || triangle_candidates > 256) return InvalidArgument("triangle_candidates must be 1..256");
+  if (strand_step_m <= 0 || strand_step_m > 0.01) return InvalidArgument("strand_step_m must be in (0, 10 mm]");
+  if (outlier_m <= 0) return InvalidArgument("outlier_m must be positive");
+  return Status::Ok();
+}
+
+std::string SurfaceDistanceSummary::BriefReport() const {
+  char buf[200];
+  std::snprintf(buf, sizeof(buf), "%zu points: mean %.2f mm, RMS %.2f mm, median %.2f mm, p95 %.2f mm, max %.1f mm, %zu beyond the outlier distance",
+                points, mean_mm, rms_mm, p50_mm, p95_mm, max_mm, outliers);
+  return buf;
+}
+
+double PointTriangleDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  // Closest point on a triangle by Voronoi regions (Ericson, Real-Time Collision Detection §5.1.5).
+  Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+  double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return (p - a).norm();
+  Eigen::Vector3d bp = p - b;
+  double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return (p - b).norm();
+  double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return (p - (a + d1 / (d1 - d3) * ab)).norm();
+  Eigen::Vector3d cp = p - c;
+  double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return (p - c).norm();
+  double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return (p - (a + d2 / (d2 - d6) * ac)).norm();
+  double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return (p - (b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b))).norm();
+  double denom = 1 / (va + vb + vc);
+  return (p - (a + ab * (vb * denom) + ac * (vc * denom))).norm();
+}
+
+Result<SurfaceDistanceResult> DistanceToSurface(const PointCloud& cloud, const TrueSurface& s, const SurfaceDistanceOptions& o) {
+  HAIR_RETURN_IF_ERROR(o.Validate());
+  if (cloud.points.empty()) return InvalidArgument("surface distance: the cloud is empty");
+  if (s.mesh.triangles.empty() && s.strands.empty()) return InvalidArgument("surface distance: the true surface is empty");
+  SurfaceDistanceResult r;
+  r.distance_m.assign(cloud.size(), std::numeric_limits<float>::infinity());
+
+  if (!s.mesh.triangles.empty()) {
+    pcl::PointCloud<pcl::PointXYZ>::Ptr centroids(new pcl::PointCloud<pcl::PointXYZ>);
+    for (const auto& t : s.mesh.triangles) {
+      Eigen::Vector3f c = (s.mesh.vertices[t[0]] + s.mesh.vertices[t[1]] + s.mesh.vertices[t[2]]) / 3.f;
+      centroids->push_back({c.x(), c.y(), c.z()});
+    }
+    pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+    tree.setInputCloud(centroids);
+    std::vector<int> idx;
+    std::vector<float> d2;
+    const int k = std::min<int>(o.triangle_candidates, int(centroids->size()));
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      const Eigen::Vector3f& p = cloud.points[i];
+      tree.nearestKSearch(pcl::PointXYZ(p.x(), p.y(), p.z()), k, idx, d2);
+      double best = std::numeric_limits<double>::infinity();
+      for (int j : idx) {
+        const auto& t = s.mesh.triangles[size_t(j)];
+        best = std::min(best, PointTriangleDistance(p.cast<double>(), s.mesh.vertices[t[0]].cast<double>(), s.mesh.vertices[t[1]].cast<double>(),
+                                                    s.mesh.vertices[t[2]].cast<double>()));
+      }
+      r.distance_m[i] = float(best);
+    }
+  }
+  if (!s.strands.empty()) {
+    pcl::PointCloud<pcl::PointXYZ>::Ptr dense(new pcl::PointCloud<pcl::PointXYZ>);
+    for (const Strand& st : s.strands) {
+      for (size_t k = 0; k + 1 < st.points.size(); ++k) {
+        Eigen::Vector3f a(st.points[k].data()), b(st.points[k + 1].data());
+        int n = std::max(1, int(std::ceil((b - a).norm() / o.strand_step_m)));
+        for (int j = 0; j < n; ++j) {
+          Eigen::Vector3f q = a + (b - a) * (float(j) / n);
+          dense->push_back({q.x(), q.y(), q.z()});
+        }
+      }
+      if (!st.points.empty()) dense->push_back({st.points.back()[0], st.points.back()[1], st.points.back()[2]});
+    }
+    pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+    tree.setInputCloud(dense);
+    std::vector<int> idx(1);
+    std::vector<float> d2(1);
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      const Eigen::Vector3f& p = cloud.points[i];
+      if (tree.nearestKSearch(pcl::PointXYZ(p.x(), p.y(), p.z()), 1, idx, d2) == 1)
+        r.distance_m[i] = std::min(r.distance_m[i], float(std::max(0.0, std::sqrt(double(d2[0])) - s.fibre_radius_m)));
+    }
+  }
+  std::vector<float> sorted = r.distance_m;
+  std::sort(sorted.begin(), sorted.end());
+  double sum = 0, sum2 = 0;
+  for (float d : sorted) {
+    sum += d;
+    sum2 += double(d) * d;
+    if (d > o.outlier_m) ++r.summary.outliers;
+  }
+  const size_t n = sorted.size();
+  r.summary.points = n;
+  r.summary.mean_mm = 1e3 * sum / n;
+  r.summary.rms_mm = 1e3 * std::sqrt(sum2 / n);
+  r.summary.p50_mm = 1e3 * sorted[n / 2];
+  r.summary.p95_mm = 1e3 * sorted[std::min(n - 1, size_t(0.95 * n))];
+  r.summary.max_mm = 1e3 * sorted.back();
+  return r;
+}
+
+}  // namespace hair::eval

@@ -1,0 +1,160 @@
+// hair-eval: every accuracy figure of DESIGN §7, measured against the simulator's truth/.
+#include <CLI/CLI.hpp>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include "common/core/logging.h"
+#include "common/io/hair_format.h"
+#include "common/io/ply.h"
+#include "common/io/rig_calibration.h"
+#include "common/io/strands_json.h"
+#include "server/eval/calibration_error.h"
+#include "server/eval/strand_metrics.h"
+#include "server/eval/surface_distance.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+bool g_json = false;
+
+int Fail(const hair::Status& s) {
+  if (g_json) std::cout << json{{"ok", false}, {"error", s.ToString()}}.dump() << "\n";
+  else spdlog::error("{}", s.ToString());
+  return 2;
+}
+
+void Print(const json& j, const std::string& brief) {
+  if (g_json) std::cout << j.dump(2) << "\n";
+  else std::cout << brief << "\n";
+}
+
+hair::Result<std::vector<hair::Strand>> LoadStrands(const fs::path& p, const std::string& stage, double scale) {
+  if (p.extension() == ".json") {
+    HAIR_ASSIGN_OR_RETURN(hair::StrandSet set, hair::ReadStrandsJson(p));
+    if (set.stages.empty()) return hair::DataLoss(p.string() + ": holds no stage");
+    const std::vector<hair::StrandRecord>* recs = stage.empty() ? &set.stages.back().second : set.Stage(stage);
+    if (!recs) return hair::NotFound(p.string() + ": no stage named '" + stage + "'");
+    std::vector<hair::Strand> out;
+    for (const auto& r : *recs) out.push_back(r.strand);
+    return out;
+  }
+  return hair::ReadStrandFile(p, float(scale));
+}
+
+int Calibration(const std::string& est_path, const std::string& truth_path, int reference) {
+  auto est = hair::ReadRigCalibration(est_path);
+  if (!est.ok()) return Fail(est.status());
+  auto truth = hair::ReadRigCalibration(truth_path);
+  if (!truth.ok()) return Fail(truth.status());
+  hair::eval::CalibrationErrorOptions o;
+  o.reference_station = reference;
+  auto r = hair::eval::CompareCalibration(*est, *truth, o);
+  if (!r.ok()) return Fail(r.status());
+  json st = json::array();
+  for (const auto& s : r->stations)
+    st.push_back({{"station", s.station_id}, {"rotation_error_deg", s.rotation_deg}, {"translation_error_mm", s.translation_mm},
+                  {"rgb_from_depth_rotation_error_deg", s.rgb_from_depth_rotation_deg},
+                  {"rgb_from_depth_translation_error_mm", s.rgb_from_depth_translation_mm},
+                  {"dslr_from_rgb_rotation_error_deg", s.dslr_from_rgb_rotation_deg},
+                  {"dslr_from_rgb_translation_error_mm", s.dslr_from_rgb_translation_mm},
+                  {"depth_focal_error_px", s.depth_focal_error_px}, {"rgb_focal_error_px", s.rgb_focal_error_px},
+                  {"dslr_focal_error_px", s.dslr_focal_error_px}, {"depth_principal_point_error_px", s.depth_principal_error_px},
+                  {"rgb_principal_point_error_px", s.rgb_principal_error_px}, {"dslr_principal_point_error_px", s.dslr_principal_error_px},
+                  {"ir_offset_error_px", s.ir_offset_error_px}});
+  json j{{"ok", true}, {"metric", "calibration"}, {"estimate", est_path}, {"truth", truth_path}, {"reference_station", reference},
+         {"stations", st}, {"max_rotation_error_deg", r->max_rotation_deg}, {"max_translation_error_mm", r->max_translation_mm},
+         {"missing_stations", r->missing_stations}, {"residuals", r->residuals},
+         {"loop_closure_rotation_deg", r->loop_closure_rotation_deg}, {"loop_closure_translation_mm", r->loop_closure_translation_mm}};
+  Print(j, r->BriefReport());
+  return 0;
+}
+
+int Cloud(const std::string& cloud_path, const std::string& truth_dir, const std::string& calib_path) {
+  auto ply = hair::ReadPly(cloud_path);
+  if (!ply.ok()) return Fail(ply.status());
+  hair::eval::TrueSurface surface;
+  fs::path head = fs::path(truth_dir) / "head.ply";
+  if (fs::exists(head)) {
+    auto mesh = hair::ReadPly(head);
+    if (!mesh.ok()) return Fail(mesh.status());
+    surface.mesh.vertices = mesh->cloud.points;
+    surface.mesh.triangles = mesh->triangles;
+  }
+  fs::path strands = fs::path(truth_dir) / "strands.hair";
+  if (fs::exists(strands)) {
+    auto s = hair::ReadStrandFile(strands);
+    if (!s.ok()) return Fail(s.status());
+    surface.strands = std::move(s).value();
+  }
+  hair::PointCloud cloud = ply->cloud;
+  if (!calib_path.empty()) {
+    // The cloud is in the calibration's rig frame; move it into the truth's through station 1.
+    auto est = hair::ReadRigCalibration(calib_path);
+    if (!est.ok()) return Fail(est.status());
+    auto truth = hair::ReadRigCalibration(fs::path(truth_dir).parent_path() / "rig.yaml");
+    if (!truth.ok()) return Fail(truth.status());
+    const auto* e1 = est->Station(1);
+    const auto* t1 = truth->Station(1);
+    if (!e1 || !t1) return Fail(hair::InvalidArgument("both calibrations need station 1 to align their frames"));
+    hair::RigidTransform truth_from_est = t1->rig_from_station * e1->rig_from_station.Inverse();
+    for (auto& p : cloud.points) p = (truth_from_est * p.cast<double>()).cast<float>();
+  }
+  auto r = hair::eval::DistanceToSurface(cloud, surface, {});
+  if (!r.ok()) return Fail(r.status());
+  const auto& s = r->summary;
+  json j{{"ok", true}, {"metric", "cloud_to_surface"}, {"cloud", cloud_path}, {"truth", truth_dir}, {"points", s.points},
+         {"mean_mm", s.mean_mm}, {"rms_mm", s.rms_mm}, {"median_mm", s.p50_mm}, {"p95_mm", s.p95_mm}, {"max_mm", s.max_mm},
+         {"outliers", s.outliers}};
+  Print(j, s.BriefReport());
+  return 0;
+}
+
+int Strands(const std::string& est_path, const std::string& truth_path, const std::string& stage, double est_scale, double truth_scale) {
+  auto est = LoadStrands(est_path, stage, est_scale);
+  if (!est.ok()) return Fail(est.status());
+  auto truth = LoadStrands(truth_path, "", truth_scale);
+  if (!truth.ok()) return Fail(truth.status());
+  auto r = hair::eval::CompareStrands(*est, *truth, {});
+  if (!r.ok()) return Fail(r.status());
+  json scores = json::array();
+  for (const auto& s : r->scores)
+    scores.push_back({{"distance_mm", s.threshold.distance_m * 1e3}, {"angle_deg", s.threshold.angle_deg}, {"precision", s.precision},
+                      {"recall", s.recall}, {"f1", s.f1}});
+  json j{{"ok", true}, {"metric", "strands"}, {"estimate", est_path}, {"truth", truth_path}, {"estimate_strands", r->estimate_strands},
+         {"truth_strands", r->truth_strands}, {"estimate_points", r->estimate_points}, {"truth_points", r->truth_points}, {"scores", scores}};
+  Print(j, r->BriefReport());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"hair-eval: accuracy against the simulator's ground truth"};
+  app.require_subcommand(1);
+  app.add_flag("--json", g_json, "print one JSON object");
+  std::string est, truth, cloud, calib, stage;
+  int reference = 1;
+  double est_scale = 1.0, truth_scale = 1.0;
+  auto* c = app.add_subcommand("calibration", "per-station rotation and translation error of a rig calibration");
+  c->add_option("--estimate", est, "rig calibration to score (YAML)")->required()->check(CLI::ExistingFile);
+  c->add_option("--truth", truth, "the simulator's truth/rig.yaml")->required()->check(CLI::ExistingFile);
+  c->add_option("--reference", reference, "station that fixes the common frame");
+  auto* p = app.add_subcommand("cloud", "distance from a cloud (PLY) to the true head and hair surface");
+  p->add_option("--cloud", cloud, "reconstructed cloud, PLY")->required()->check(CLI::ExistingFile);
+  p->add_option("--truth", truth, "truth folder of the session (truth/<session>)")->required()->check(CLI::ExistingDirectory);
+  p->add_option("--calibration", calib, "rig calibration whose frame the cloud is in (default: the truth's frame)")->check(CLI::ExistingFile);
+  auto* s = app.add_subcommand("strands", "oriented-point precision, recall and F1 at (2 mm, 20°), (3 mm, 30°), (4 mm, 40°)");
+  s->add_option("--estimate", est, "strands to score: .hair, .data or strands.json")->required()->check(CLI::ExistingFile);
+  s->add_option("--truth", truth, "true strands: truth/<session>/strands.hair")->required()->check(CLI::ExistingFile);
+  s->add_option("--stage", stage, "strands.json stage to score (default: the last)");
+  s->add_option("--estimate-scale", est_scale, "units of a .hair/.data estimate in metres (0.001 for mm)");
+  s->add_option("--truth-scale", truth_scale, "units of a .hair/.data truth in metres");
+  CLI11_PARSE(app, argc, argv);
+  hair::SetUpLogging("hair-eval", g_json ? "warn" : "info");
+  if (*c) return Calibration(est, truth, reference);
+  if (*p) return Cloud(cloud, truth, calib);
+  return Strands(est, truth, stage, est_scale, truth_scale);
+}

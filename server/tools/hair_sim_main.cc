@@ -1,0 +1,149 @@
+// hair-sim: renders simulated hair or calibration sessions, in the session-store format, plus truth/.
+#include <CLI/CLI.hpp>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include "common/core/clock.h"
+#include "common/core/logging.h"
+#include "common/io/hair_format.h"
+#include "common/sim/sim_session.h"
+#include "server/export/contact_sheet.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+int Fail(const hair::Status& s, bool as_json) {
+  if (as_json) std::cout << json{{"ok", false}, {"error", s.ToString()}}.dump() << "\n";
+  else spdlog::error("{}", s.ToString());
+  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"hair-sim: simulate a four-station Kinect+DSLR hair rig and write sessions with ground truth"};
+  std::string out, style = "straight", hair_file, head_file, label, contact_sheet, log_level = "info";
+  int strands = 3000, stations = 4, frames = 8, pair_poses = 20, intrinsic_poses = 10, threads = 0;
+  uint64_t seed = 1, rig_seed = 20261213;
+  double hair_scale = 0.001, length_m = 0.22, curl_m = 0.008;
+  bool calibration = false, no_dslr = false, as_json = false, no_sheet = false;
+  app.add_option("--out", out, "output folder: sessions go to OUT/sessions, ground truth to OUT/truth")->required();
+  app.add_option("--style", style, "procedural hair style: straight, wavy or curly")->check(CLI::IsMember({"straight", "wavy", "curly"}));
+  app.add_option("--strands", strands, "number of procedural strands")->check(CLI::Range(1, 200000));
+  app.add_option("--length", length_m, "mean strand length, metres")->check(CLI::Range(0.01, 1.0));
+  app.add_option("--curl-radius", curl_m, "curl radius (curly) or wave amplitude (wavy), metres")->check(CLI::Range(0.0, 0.05));
+  app.add_option("--seed", seed, "seed of the hair, the noise and the board poses");
+  app.add_option("--rig-seed", rig_seed, "seed of the rig's true poses and intrinsics; keep it to pair calibration and hair sessions");
+  app.add_option("--hair", hair_file, "load strands from a .hair or .data file instead of growing them")->check(CLI::ExistingFile);
+  app.add_option("--hair-scale", hair_scale, "units of --hair in metres (0.001 for millimetres)");
+  app.add_option("--head", head_file, "head mesh (.obj, centimetres, ICT-FaceKit layout); default: an ellipsoid")->check(CLI::ExistingFile);
+  app.add_flag("--calibration", calibration, "write calibration sessions (boards, no head) instead of a hair session");
+  app.add_option("--pair-poses", pair_poses, "calibration: board poses per adjacent station pair")->check(CLI::Range(0, 500));
+  app.add_option("--intrinsic-poses", intrinsic_poses, "calibration: board poses per single station")->check(CLI::Range(0, 500));
+  app.add_option("--stations", stations, "number of stations")->check(CLI::Range(1, 8));
+  app.add_option("--frames", frames, "depth frames averaged by the temporal filter")->check(CLI::Range(1, 255));
+  app.add_option("--label", label, "session label (default: the style, or 'calib-…')");
+  app.add_flag("--no-dslr", no_dslr, "skip the 4752x3168 DSLR stills");
+  app.add_option("--contact-sheet", contact_sheet, "where to write the contact sheet PNG (default OUT/contact_sheet.png)");
+  app.add_flag("--no-contact-sheet", no_sheet, "do not write a contact sheet");
+  app.add_option("--threads", threads, "render threads (0 = one per core)")->check(CLI::Range(0, 64));
+  app.add_flag("--json", as_json, "print one JSON object instead of log lines");
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
+  CLI11_PARSE(app, argc, argv);
+  hair::SetUpLogging("hair-sim", as_json ? "warn" : log_level);
+  int64_t t0 = hair::MonotonicNs();
+
+  hair::sim::RigOptions ro;
+  ro.num_stations = stations;
+  ro.seed = rig_seed;
+  auto rig = hair::sim::MakeRig(ro);
+  if (!rig.ok()) return Fail(rig.status(), as_json);
+
+  hair::sim::SimCaptureOptions co;
+  co.out = out;
+  co.threads = threads;
+  co.render.depth_frames = frames;
+  co.render.dslr = !no_dslr;
+  co.render.seed = seed;
+  json report{{"ok", true}, {"out", out}, {"rig_truth", (fs::path(out) / "truth" / "rig.yaml").string()}, {"sessions", json::array()}};
+  auto record = [&](const hair::sim::SimCaptureResult& r) {
+    report["sessions"].push_back({{"session", r.session_dir.string()}, {"truth", r.truth_dir.string()}, {"seconds", r.seconds}, {"bytes", r.bytes}});
+    if (!as_json) spdlog::info("wrote {} ({:.1f} MB, {:.1f} s)", r.session_dir.string(), r.bytes / 1e6, r.seconds);
+  };
+
+  if (calibration) {
+    hair::sim::CalibrationPlanOptions po;
+    po.poses_per_pair = pair_poses;
+    po.poses_per_station = intrinsic_poses;
+    po.seed = seed;
+    auto plan = hair::sim::PlanCalibrationBoards(*rig, po);
+    if (!plan.ok()) return Fail(plan.status(), as_json);
+    int64_t wall = hair::WallClockNs();
+    co.calibration = true;
+    for (size_t i = 0; i < plan->size(); ++i) {
+      const auto& p = (*plan)[i];
+      hair::sim::Scene scene = hair::sim::MakeStudio();
+      scene.board = p.board;
+      co.label = label.empty() ? p.label : label + "-" + p.label;
+      co.wall_ns = wall;
+      json sj{{"placed_for_stations", p.stations}, {"rig_seed", rig_seed}, {"seed", seed}};
+      co.scene_json = sj.dump();
+      auto r = hair::sim::WriteSimCapture(*rig, scene, co);
+      if (!r.ok()) return Fail(r.status(), as_json);
+      record(*r);
+    }
+    report["board_poses"] = plan->size();
+  } else {
+    hair::sim::HeadOptions ho;
+    if (!head_file.empty()) ho.mesh_path = head_file;
+    auto head = hair::sim::MakeHead(ho);
+    if (!head.ok()) return Fail(head.status(), as_json);
+    hair::sim::Scene scene = hair::sim::MakeStudio();
+    scene.head = *head;
+    json sj{{"rig_seed", rig_seed}, {"seed", seed}, {"head", head_file.empty() ? "ellipsoid" : head_file}};
+    if (hair_file.empty()) {
+      hair::sim::HairOptions hopt;
+      auto st = hair::sim::ParseHairStyle(style);
+      if (!st.ok()) return Fail(st.status(), as_json);
+      hopt.style = *st;
+      hopt.num_strands = strands;
+      hopt.length_m = length_m;
+      hopt.curl_radius_m = curl_m;
+      hopt.seed = seed;
+      auto h = hair::sim::GrowHair(*head, hopt);
+      if (!h.ok()) return Fail(h.status(), as_json);
+      scene.hair = std::move(h).value();
+      sj["style"] = style;
+    } else {
+      auto loaded = hair::ReadStrandFile(hair_file);
+      if (!loaded.ok()) return Fail(loaded.status(), as_json);
+      hair::sim::PlaceHairOptions po;
+      po.scale_to_m = hair_scale;
+      auto h = hair::sim::PlaceHair(*head, std::move(loaded).value(), po);
+      if (!h.ok()) return Fail(h.status(), as_json);
+      scene.hair = std::move(h).value();
+      sj["hair_file"] = hair_file;
+    }
+    co.label = label.empty() ? (hair_file.empty() ? style : "loaded") : label;
+    co.scene_json = sj.dump();
+    auto r = hair::sim::WriteSimCapture(*rig, scene, co);
+    if (!r.ok()) return Fail(r.status(), as_json);
+    record(*r);
+    report["strands"] = scene.hair->strands.size();
+    report["points"] = scene.hair->NumPoints();
+    if (!no_sheet) {
+      fs::path sheet = contact_sheet.empty() ? fs::path(out) / "contact_sheet.png" : fs::path(contact_sheet);
+      auto cs = hair::WriteContactSheet(r->session_dir, sheet, {});
+      if (!cs.ok()) return Fail(cs.status(), as_json);
+      report["contact_sheet"] = sheet.string();
+      if (!as_json) spdlog::info("contact sheet {} ({}x{})", sheet.string(), cs->width_px, cs->height_px);
+    }
+  }
+  report["seconds"] = (hair::MonotonicNs() - t0) * 1e-9;
+  if (as_json) std::cout << report.dump(2) << "\n";
+  else spdlog::info("done in {:.1f} s; ground truth in {}", report["seconds"].get<double>(), (fs::path(out) / "truth").string());
+  return 0;
+}

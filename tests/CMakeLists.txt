@@ -1,0 +1,26 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Where the third-party data of ../shared/data lives; tests read HAIR_TEST_DATA first.
+set(HAIR_DEFAULT_TEST_DATA "${PROJECT_SOURCE_DIR}/../shared/data")
+
+# hair_test(NAME SOURCES ... LINK ... LABELS ...)
+function(hair_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LINK;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LINK} hair_test_support GTest::gtest GTest::gtest_main GTest::gmock)
+  hair_target_defaults(${name})
+  gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_library(hair_test_support STATIC support/test_data.cc)
+target_include_directories(hair_test_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(hair_test_support PRIVATE HAIR_DEFAULT_TEST_DATA="${HAIR_DEFAULT_TEST_DATA}"
+  HAIR_BINARY_DIR="${PROJECT_BINARY_DIR}")
+target_link_libraries(hair_test_support PUBLIC hair::core)
+
+add_subdirectory(unit)
+add_subdirectory(integration)
+if(HAIR_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

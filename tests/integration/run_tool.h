@@ -1,0 +1,31 @@
+// Runs a built tool as a real process and captures its exit code and standard output.
+#pragma once
+
+#include <array>
+#include <cstdio>
+#include <string>
+#include <sys/wait.h>
+
+#include "tests/support/test_data.h"
+
+namespace hair::testing {
+
+struct ToolRun {
+  int exit_code = -1;
+  std::string out;
+};
+
+inline ToolRun RunTool(const std::string& tool, const std::string& args) {
+  std::string cmd = BuiltTool(tool).string() + " " + args + " 2>/dev/null";
+  ToolRun r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.out.append(buf.data(), n);
+  int status = pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+}  // namespace hair::testing

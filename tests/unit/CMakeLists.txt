@@ -1,0 +1,19 @@
+hair_test(proto_test SOURCES proto/envelope_test.cc LINK hair::proto hair::io LABELS unit)
+hair_test(core_test SOURCES core/status_test.cc core/rigid_transform_test.cc LINK hair::core LABELS unit)
+hair_test(geometry_test SOURCES geometry/camera_test.cc geometry/depth_test.cc LINK hair::geometry LABELS unit)
+hair_test(geometry_realdata_test SOURCES geometry/kinect_frames_test.cc
+  LINK hair::geometry opencv_core opencv_imgcodecs ${PCL_LIBRARIES} LABELS realdata)
+target_include_directories(geometry_realdata_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
+hair_test(io_test SOURCES io/session_store_test.cc io/rig_calibration_test.cc io/ply_test.cc io/hair_format_test.cc
+  io/strands_json_test.cc io/image_codec_test.cc LINK hair::io LABELS unit)
+hair_test(io_realdata_test SOURCES io/hair_realdata_test.cc LINK hair::io LABELS realdata)
+hair_test(sim_test SOURCES sim/rig_test.cc sim/hair_growth_test.cc sim/sensors_test.cc sim/board_test.cc
+  LINK hair::sim LABELS unit)
+hair_test(sim_render_test SOURCES sim/render_test.cc sim/sim_session_test.cc
+  LINK hair::sim hair::eval opencv_core opencv_imgproc opencv_calib3d LABELS unit)
+target_include_directories(sim_render_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+hair_test(sim_realdata_test SOURCES sim/head_mesh_test.cc LINK hair::sim LABELS realdata)
+hair_test(eval_test SOURCES eval/strand_metrics_test.cc eval/surface_distance_test.cc eval/calibration_error_test.cc
+  LINK hair::eval LABELS unit)
+hair_test(export_test SOURCES export/contact_sheet_test.cc LINK hair::export hair::sim opencv_core opencv_imgcodecs LABELS unit)
+target_include_directories(export_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
