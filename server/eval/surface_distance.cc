@@ -51,23 +51,37 @@ Result<SurfaceDistanceResult> DistanceToSurface(const PointCloud& cloud, const T
   SurfaceDistanceResult r;
   r.distance_m.assign(cloud.size(), std::numeric_limits<float>::infinity());
 
+  // Candidates come from a kd-tree over samples spread on every triangle and segment (at most
+  // sample_spacing apart), each tagged with its primitive; distances are then exact.
+  const double spacing = 0.01;
   if (!s.mesh.triangles.empty()) {
-    pcl::PointCloud<pcl::PointXYZ>::Ptr centroids(new pcl::PointCloud<pcl::PointXYZ>);
-    for (const auto& t : s.mesh.triangles) {
-      Eigen::Vector3f c = (s.mesh.vertices[t[0]] + s.mesh.vertices[t[1]] + s.mesh.vertices[t[2]]) / 3.f;
-      centroids->push_back({c.x(), c.y(), c.z()});
+    pcl::PointCloud<pcl::PointXYZ>::Ptr samples(new pcl::PointCloud<pcl::PointXYZ>);
+    std::vector<int> owner;
+    for (size_t t = 0; t < s.mesh.triangles.size(); ++t) {
+      const auto& tr = s.mesh.triangles[t];
+      Eigen::Vector3f a = s.mesh.vertices[tr[0]], b = s.mesh.vertices[tr[1]], c = s.mesh.vertices[tr[2]];
+      double edge = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+      int n = std::max(1, int(std::ceil(edge / spacing)));
+      for (int i = 0; i <= n; ++i)
+        for (int j = 0; i + j <= n; ++j) {
+          // Barycentric grid; for n == 1 only the centroid.
+          Eigen::Vector3f q = n == 1 ? Eigen::Vector3f((a + b + c) / 3.f) : Eigen::Vector3f(a + (b - a) * (float(i) / n) + (c - a) * (float(j) / n));
+          samples->push_back({q.x(), q.y(), q.z()});
+          owner.push_back(int(t));
+          if (n == 1) break;
+        }
     }
     pcl::KdTreeFLANN<pcl::PointXYZ> tree;
-    tree.setInputCloud(centroids);
+    tree.setInputCloud(samples);
     std::vector<int> idx;
     std::vector<float> d2;
-    const int k = std::min<int>(o.triangle_candidates, int(centroids->size()));
+    const int k = std::min<int>(o.triangle_candidates, int(samples->size()));
     for (size_t i = 0; i < cloud.size(); ++i) {
       const Eigen::Vector3f& p = cloud.points[i];
       tree.nearestKSearch(pcl::PointXYZ(p.x(), p.y(), p.z()), k, idx, d2);
       double best = std::numeric_limits<double>::infinity();
       for (int j : idx) {
-        const auto& t = s.mesh.triangles[size_t(j)];
+        const auto& t = s.mesh.triangles[size_t(owner[size_t(j)])];
         best = std::min(best, PointTriangleDistance(p.cast<double>(), s.mesh.vertices[t[0]].cast<double>(), s.mesh.vertices[t[1]].cast<double>(),
                                                     s.mesh.vertices[t[2]].cast<double>()));
       }
@@ -76,25 +90,38 @@ Result<SurfaceDistanceResult> DistanceToSurface(const PointCloud& cloud, const T
   }
   if (!s.strands.empty()) {
     pcl::PointCloud<pcl::PointXYZ>::Ptr dense(new pcl::PointCloud<pcl::PointXYZ>);
+    std::vector<std::pair<Eigen::Vector3f, Eigen::Vector3f>> segments;
+    std::vector<int> owner;
     for (const Strand& st : s.strands) {
       for (size_t k = 0; k + 1 < st.points.size(); ++k) {
         Eigen::Vector3f a(st.points[k].data()), b(st.points[k + 1].data());
+        segments.emplace_back(a, b);
         int n = std::max(1, int(std::ceil((b - a).norm() / o.strand_step_m)));
-        for (int j = 0; j < n; ++j) {
+        for (int j = 0; j <= n; ++j) {
           Eigen::Vector3f q = a + (b - a) * (float(j) / n);
           dense->push_back({q.x(), q.y(), q.z()});
+          owner.push_back(int(segments.size() - 1));
         }
       }
-      if (!st.points.empty()) dense->push_back({st.points.back()[0], st.points.back()[1], st.points.back()[2]});
     }
-    pcl::KdTreeFLANN<pcl::PointXYZ> tree;
-    tree.setInputCloud(dense);
-    std::vector<int> idx(1);
-    std::vector<float> d2(1);
-    for (size_t i = 0; i < cloud.size(); ++i) {
-      const Eigen::Vector3f& p = cloud.points[i];
-      if (tree.nearestKSearch(pcl::PointXYZ(p.x(), p.y(), p.z()), 1, idx, d2) == 1)
-        r.distance_m[i] = std::min(r.distance_m[i], float(std::max(0.0, std::sqrt(double(d2[0])) - s.fibre_radius_m)));
+    if (!dense->empty()) {
+      pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+      tree.setInputCloud(dense);
+      std::vector<int> idx;
+      std::vector<float> d2;
+      const int k = std::min<int>(4, int(dense->size()));
+      for (size_t i = 0; i < cloud.size(); ++i) {
+        const Eigen::Vector3d p = cloud.points[i].cast<double>();
+        tree.nearestKSearch(pcl::PointXYZ(float(p.x()), float(p.y()), float(p.z())), k, idx, d2);
+        double best = std::numeric_limits<double>::infinity();
+        for (int j : idx) {
+          const auto& [a, b] = segments[size_t(owner[size_t(j)])];
+          Eigen::Vector3d ad = a.cast<double>(), ab = (b - a).cast<double>();
+          double t = ab.squaredNorm() > 0 ? std::clamp((p - ad).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
+          best = std::min(best, (p - (ad + t * ab)).norm());
+        }
+        r.distance_m[i] = std::min(r.distance_m[i], float(std::max(0.0, best - s.fibre_radius_m)));
+      }
     }
   }
   std::vector<float> sorted = r.distance_m;

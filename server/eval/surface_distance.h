@@ -17,9 +17,10 @@ struct TrueSurface {
 };
 
 struct SurfaceDistanceOptions {
-  // Candidate triangles examined per point (nearest by centroid); exact point-triangle distance among them.
-  int triangle_candidates = 12;
-  // Strand centre lines are densified to this spacing before the nearest-point search, metres.
+  // Candidate samples examined per point (samples lie on every triangle, at most 1 cm apart);
+  // the distance is exact to the triangles they belong to.
+  int triangle_candidates = 16;
+  // Strand centre lines are sampled at this spacing to find candidate segments, metres.
   double strand_step_m = 0.0005;
   // Points farther than this from any surface count as outliers (reported, and kept in the statistics), metres.
   double outlier_m = 0.02;

@@ -44,7 +44,7 @@ TEST(SurfaceDistance, CloudAboveAPlaneAndBesideAStrand) {
   q.points.emplace_back(0.003f, 0.05f, 1.0f);
   auto rs = DistanceToSurface(q, strand, {});
   ASSERT_TRUE(rs.ok());
-  EXPECT_NEAR(rs->summary.max_mm, 3.0, 0.01);
+  EXPECT_NEAR(rs->summary.max_mm, 3.0, 1e-4);
   EXPECT_FALSE(DistanceToSurface({}, s, {}).ok());
 }
 

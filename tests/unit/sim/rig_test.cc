@@ -45,7 +45,8 @@ TEST(Rig, DslrLooksAtTheHeadFromAboveTheKinect) {
   auto rig = MakeRig({});
   const auto& s = rig->factory[0];
   RigidTransform rig_from_dslr = DslrFromRig(s).Inverse();
-  EXPECT_NEAR(rig_from_dslr.translation.y() - s.rig_from_station.translation.y(), 0.12, 1e-9);
+  // 12 cm above the RGB camera, which is pitched down 2.4 degrees to the head centre: 0.12 cos(2.4 deg).
+  EXPECT_NEAR(rig_from_dslr.translation.y() - s.rig_from_station.translation.y(), 0.12 * std::cos(std::atan2(0.05, 1.2)), 1e-6);
   Eigen::Vector3d head_in_dslr = DslrFromRig(s) * Eigen::Vector3d::Zero();
   EXPECT_NEAR(head_in_dslr.y() / head_in_dslr.z(), 0, 0.01);
 }

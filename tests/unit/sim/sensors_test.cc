@@ -59,9 +59,12 @@ TEST(KinectDepth, GrazingSurfacesAndOutOfRangeGiveHoles) {
   std::mt19937_64 rng(1);
   Eigen::Vector3f grazing(std::sin(85 * M_PI / 180), 0, -std::cos(85 * M_PI / 180));
   DepthImage g = SimulateKinectDepth(Wall(1.2, grazing), 580, {0, 0}, o, 1e-3, rng);
-  size_t valid = 0;
-  for (uint16_t c : g.data) valid += c != 0;
-  EXPECT_LT(valid, g.data.size() / 50);
+  // The wall's normal is fixed, so only the central columns see it at 85 degrees; farther out the
+  // viewing ray turns towards the normal.
+  size_t valid = 0, central = 0;
+  for (int v = 0; v < 480; ++v)
+    for (int u = 300; u < 340; ++u, ++central) valid += g.at(u, v) != 0;
+  EXPECT_LT(valid, central / 50);
   DepthImage far = SimulateKinectDepth(Wall(5.0, {0, 0, -1}), 580, {0, 0}, o, 1e-3, rng);
   for (uint16_t c : far.data) ASSERT_EQ(c, 0);
 }

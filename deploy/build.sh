@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# Installs the dependencies (deploy/install-deps.sh) and builds hair-rig into ./build.
+# Set HAIR_SKIP_DEPS=1 to skip the apt step on a machine that already has them.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+if [[ "${HAIR_SKIP_DEPS:-0}" != 1 ]]; then
+  bash deploy/install-deps.sh
+fi
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo
+cmake --build build -j "$(nproc)"
