@@ -99,7 +99,7 @@ Result<HairModel> GrowHair(const Head& head, const HairOptions& o) {
     int steps = std::max(2, int(std::round(len / o.step_m)));
     // Combed: leave the scalp along the normal, leaning back and down, then droop under gravity.
     // Combed down and back, in the scalp's tangent plane; the strand leaves the scalp at a low angle.
-    Eigen::Vector3d comb = Eigen::Vector3d(0.25 * g(rng), -0.7, -0.5);
+    Eigen::Vector3d comb = Eigen::Vector3d(0.25 * g(rng), -0.45, -0.9);
     comb -= comb.dot(r.n) * r.n;
     if (comb.norm() < 1e-3) comb = Eigen::Vector3d(0, -1, 0) - r.n.y() * r.n;
     Eigen::Vector3d d = (0.3 * r.n + comb.normalized()).normalized();
@@ -116,7 +116,9 @@ Result<HairModel> GrowHair(const Head& head, const HairOptions& o) {
       backbone.push_back(p);
     }
     Strand s;
-    double phase = 2 * M_PI * u(rng);
+    // Neighbouring strands wave and curl together, as real locks do: the phase is a smooth field
+    // over the scalp plus a little jitter.
+    double phase = 2 * M_PI * (r.p.y() / 0.05 + r.p.x() / 0.07) + 0.6 * g(rng);
     double amp = o.curl_radius_m * (0.8 + 0.4 * u(rng));
     for (size_t i = 0; i < backbone.size(); ++i) {
       Eigen::Vector3d q = backbone[i];

@@ -25,11 +25,11 @@ struct HairOptions {
   // Mean strand length, metres; each strand varies by +-20 %.
   double length_m = 0.22;
   // Distance between consecutive strand points, metres.
-  double step_m = 0.004;
+  double step_m = 0.0025;
   // Curl radius for curly hair and wave amplitude for wavy hair, metres.
-  double curl_radius_m = 0.008;
+  double curl_radius_m = 0.006;
   // Curl or wave period along the strand, metres.
-  double curl_period_m = 0.03;
+  double curl_period_m = 0.035;
   // How fast gravity bends a strand down, 1/m (0 = stiff, 40 = limp).
   double droop_per_m = 22.0;
   // Hair fibre radius, metres (human hair is 20..60 um).

@@ -102,8 +102,10 @@ void DrawMesh(const RenderCamera& cam, const TriangleMesh& mesh, const std::vect
   }
   std::vector<Eigen::Vector3d> lights = LightsInCamera(cam, o.lighting);
   const int W = f->width, H = f->height;
-  for (const auto& t : mesh.triangles) {
+  for (size_t ti = 0; ti < mesh.triangles.size(); ++ti) {
+    const auto& t = mesh.triangles[ti];
     if (!ok[t[0]] || !ok[t[1]] || !ok[t[2]]) continue;
+    const Eigen::Vector3d& albedo = surface.alt_triangles && (*surface.alt_triangles)[ti] ? surface.alt_albedo : surface.albedo;
     const Eigen::Vector2d &a = px[t[0]], &b = px[t[1]], &c = px[t[2]];
     double area = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
     if (std::abs(area) < 1e-12) continue;
@@ -128,7 +130,7 @@ void DrawMesh(const RenderCamera& cam, const TriangleMesh& mesh, const std::vect
         Eigen::Vector3d view = -(z * (p0 * pc[t[0]] + p1 * pc[t[1]] + p2 * pc[t[2]])).normalized();
         if (n.dot(view) < 0) n = -n;
         if (o.normals) f->normal[i] = n.cast<float>();
-        if (o.shade) f->color[i] = ShadeSurface(surface.albedo, n, view, lights, o.lighting);
+        if (o.shade) f->color[i] = ShadeSurface(albedo, n, view, lights, o.lighting);
       }
     }
   }
@@ -284,18 +286,19 @@ void DrawStrandsShaded(const RenderCamera& cam, const std::vector<Strand>& stran
       // Kajiya-Kay: diffuse from the sine between tangent and light, highlight from the tangent and half vector.
       Eigen::Vector3d t = (pb - pa) / len;
       Eigen::Vector3d view = -(0.5 * (pa + pb)).normalized();
-      double occlusion = 0.35 + 0.65 * std::min(1.0, arc / 0.06);  // strands are darker near the scalp
+      // Self-shadowing: fibres near the root lie under the rest of the hair.
+      double occlusion = 0.3 + 0.7 * std::min(1.0, arc / 0.05);
       double diffuse = o.lighting.ambient, spec = 0;
-      auto add = [&](const Eigen::Vector3d& l, double intensity) {
-        double tl = t.dot(l);
-        diffuse += intensity * std::sqrt(std::max(0.0, 1 - tl * tl));
-        Eigen::Vector3d h = (l + view).normalized();
-        double th = t.dot(h);
-        spec += intensity * std::pow(std::sqrt(std::max(0.0, 1 - th * th)), 80.0);
+      auto add = [&](const Eigen::Vector3d& l, double intensity, bool highlight) {
+        double tl = t.dot(l), tv = t.dot(view);
+        double sin_l = std::sqrt(std::max(0.0, 1 - tl * tl)), sin_v = std::sqrt(std::max(0.0, 1 - tv * tv));
+        diffuse += intensity * sin_l;
+        // The highlight lies on the cone of mirror directions around the fibre: cos(theta_l - theta_r).
+        if (highlight) spec += intensity * std::pow(std::max(0.0, sin_l * sin_v - tl * tv), 60.0);
       };
-      for (size_t i = 0; i < lights.size(); ++i) add(lights[i], o.lighting.lights[i].intensity);
-      add(view, o.lighting.camera_fill);
-      Eigen::Vector3d c = occlusion * (albedo * diffuse + 0.28 * spec * Eigen::Vector3d(1.0, 0.95, 0.9));
+      for (size_t i = 0; i < lights.size(); ++i) add(lights[i], o.lighting.lights[i].intensity, true);
+      add(view, o.lighting.camera_fill, false);
+      Eigen::Vector3d c = occlusion * (albedo * diffuse + 0.12 * spec * Eigen::Vector3d(1.0, 0.95, 0.88));
       g.color = c.cast<float>();
       segs.push_back(g);
     }

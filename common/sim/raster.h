@@ -48,6 +48,9 @@ struct Lighting {
 
 struct SurfaceMaterial {
   Eigen::Vector3d albedo;
+  // Triangles flagged here take alt_albedo instead (the scalp, darkened by the hair roots on it).
+  const std::vector<uint8_t>* alt_triangles = nullptr;
+  Eigen::Vector3d alt_albedo = Eigen::Vector3d::Zero();
 };
 
 // What one render produced, per pixel.

@@ -41,7 +41,14 @@ Frame RenderView(const Scene& scene, const RenderCamera& cam, const RenderOption
                  bool photo_strands) {
   Frame f = MakeFrame(cam, ro);
   DrawMesh(cam, scene.backdrop, backdrop_normals, Material::kBackdrop, {scene.backdrop_albedo}, ro, &f);
-  if (scene.head) DrawMesh(cam, scene.head->mesh, scene.head->vertex_normals, Material::kSkin, {scene.skin_albedo}, ro, &f);
+  if (scene.head) {
+    SurfaceMaterial skin{scene.skin_albedo};
+    if (scene.hair) {
+      skin.alt_triangles = &scene.head->scalp_triangle;
+      skin.alt_albedo = 0.5 * scene.hair->color;
+    }
+    DrawMesh(cam, scene.head->mesh, scene.head->vertex_normals, Material::kSkin, skin, ro, &f);
+  }
   if (scene.board) DrawBoard(cam, *scene.board, ro, &f);
   if (scene.hair) {
     if (photo_strands) DrawStrandsShaded(cam, scene.hair->strands, scene.hair->wisp_radius_m, scene.hair->color, ro, &f);
