@@ -1,4 +1,4 @@
 hair_test(tools_integration_test SOURCES tools_test.cc LINK hair::io nlohmann_json::nlohmann_json LABELS integration)
 add_dependencies(tools_integration_test hair-sim hair-eval hair-session)
-hair_test(tools_realdata_test SOURCES tools_realdata_test.cc LINK hair::io nlohmann_json::nlohmann_json LABELS "integration;realdata")
+hair_test(tools_realdata_test SOURCES tools_realdata_test.cc LINK hair::io nlohmann_json::nlohmann_json LABELS realdata)  # real processes too; one label, as ctest labels from gtest discovery take one
 add_dependencies(tools_realdata_test hair-sim hair-eval hair-session)

@@ -5,6 +5,7 @@
 
 #include "common/io/file_util.h"
 #include "common/io/hair_format.h"
+#include "common/io/ply.h"
 #include "tests/support/test_data.h"
 
 namespace hair {
@@ -77,6 +78,15 @@ TEST(BangsHair, UscDataCopyHoldsTheSameStrands) {
     for (size_t k = 0; k < (*a)[i].points.size(); ++k)
       for (int c = 0; c < 3; ++c) EXPECT_FLOAT_EQ((*a)[i].points[k][c], (*b)[i].points[k][c]);
   }
+}
+
+TEST(Ply, ReadsTheRealMannequinHead) {
+  auto p = testing::TestDataFile("hair/Bangs_head.ply");
+  if (p.empty()) GTEST_SKIP() << "shared data not found: set HAIR_TEST_DATA to the folder holding hair/Bangs_head.ply";
+  auto r = ReadPly(p);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_GT(r->cloud.size(), 1000u);
+  EXPECT_GT(r->triangles.size(), 1000u);
 }
 
 }  // namespace

@@ -55,14 +55,5 @@ TEST(Ply, TruncatedAndForeignFilesAreRefused) {
   EXPECT_FALSE(ReadPly(tmp.path() / "x.ply").ok());
 }
 
-TEST(Ply, ReadsTheRealMannequinHead) {
-  auto p = testing::TestDataFile("hair/Bangs_head.ply");
-  if (p.empty()) GTEST_SKIP() << "shared data not found: set HAIR_TEST_DATA to the folder holding hair/Bangs_head.ply";
-  auto r = ReadPly(p);
-  ASSERT_TRUE(r.ok()) << r.status().ToString();
-  EXPECT_GT(r->cloud.size(), 1000u);
-  EXPECT_GT(r->triangles.size(), 1000u);
-}
-
 }  // namespace
 }  // namespace hair
