@@ -1,5 +1,6 @@
 add_subdirectory(core)
 add_subdirectory(geometry)
 add_subdirectory(codec)
+add_subdirectory(net)
 add_subdirectory(io)
 add_subdirectory(sim)

@@ -134,6 +134,7 @@ int Strands(const std::string& est_path, const std::string& truth_path, const st
 int main(int argc, char** argv) {
   CLI::App app{"hair-eval: accuracy against the simulator's ground truth"};
   app.require_subcommand(1);
+  app.fallthrough();  // --json may come before or after the subcommand
   app.add_flag("--json", g_json, "print one JSON object");
   std::string est, truth, cloud, calib, stage;
   int reference = 1;

@@ -12,6 +12,7 @@ using nlohmann::json;
 int main(int argc, char** argv) {
   CLI::App app{"hair-session: inspect and verify capture sessions"};
   app.require_subcommand(1);
+  app.fallthrough();  // --json may come before or after the subcommand
   bool as_json = false;
   app.add_flag("--json", as_json, "print one JSON object");
   std::string dir, root;

@@ -30,6 +30,9 @@ int main(int argc, char** argv) {
   uint64_t seed = 1, rig_seed = 20261213;
   double hair_scale = 0.001, length_m = 0.22, curl_m = 0.008;
   bool calibration = false, no_dslr = false, as_json = false, no_sheet = false;
+  std::string board = "9x6";
+  double square_m = 0.04;
+  std::vector<double> hair_transform;
   app.add_option("--out", out, "output folder: sessions go to OUT/sessions, ground truth to OUT/truth")->required();
   app.add_option("--style", style, "procedural hair style: straight, wavy or curly")->check(CLI::IsMember({"straight", "wavy", "curly"}));
   app.add_option("--strands", strands, "number of procedural strands")->check(CLI::Range(1, 200000));
@@ -39,8 +42,15 @@ int main(int argc, char** argv) {
   app.add_option("--rig-seed", rig_seed, "seed of the rig's true poses and intrinsics; keep it to pair calibration and hair sessions");
   app.add_option("--hair", hair_file, "load strands from a .hair or .data file instead of growing them")->check(CLI::ExistingFile);
   app.add_option("--hair-scale", hair_scale, "units of --hair in metres (0.001 for millimetres)");
+  app.add_option("--hair-transform", hair_transform,
+                 "rig_from_file for --hair after scaling: 12 numbers, a row-major 3x4 [R|t] in metres; default: fit the roots to the scalp")
+      ->expected(12);
   app.add_option("--head", head_file, "head mesh (.obj, centimetres, ICT-FaceKit layout); default: an ellipsoid")->check(CLI::ExistingFile);
   app.add_flag("--calibration", calibration, "write calibration sessions (boards, no head) instead of a hair session");
+  app.add_option("--board", board, "calibration: chessboard inner corners, COLSxROWS")->check(CLI::Validator(
+      [](std::string& v) { int c, r; return std::sscanf(v.c_str(), "%dx%d", &c, &r) == 2 ? std::string() : std::string("expected COLSxROWS, e.g. 9x6"); },
+      "COLSxROWS"));
+  app.add_option("--square", square_m, "calibration: chessboard square side, metres")->check(CLI::Range(0.005, 0.2));
   app.add_option("--pair-poses", pair_poses, "calibration: board poses per adjacent station pair")->check(CLI::Range(0, 500));
   app.add_option("--intrinsic-poses", intrinsic_poses, "calibration: board poses per single station")->check(CLI::Range(0, 500));
   app.add_option("--stations", stations, "number of stations")->check(CLI::Range(1, 8));
@@ -79,6 +89,8 @@ int main(int argc, char** argv) {
     po.poses_per_pair = pair_poses;
     po.poses_per_station = intrinsic_poses;
     po.seed = seed;
+    std::sscanf(board.c_str(), "%dx%d", &po.board.cols, &po.board.rows);
+    po.board.square_m = square_m;
     auto plan = hair::sim::PlanCalibrationBoards(*rig, po);
     if (!plan.ok()) return Fail(plan.status(), as_json);
     int64_t wall = hair::WallClockNs();
@@ -122,6 +134,14 @@ int main(int argc, char** argv) {
       if (!loaded.ok()) return Fail(loaded.status(), as_json);
       hair::sim::PlaceHairOptions po;
       po.scale_to_m = hair_scale;
+      if (!hair_transform.empty()) {
+        Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+        for (int i = 0; i < 12; ++i) m(i / 4, i % 4) = hair_transform[size_t(i)];
+        Eigen::Matrix3d r = m.topLeftCorner<3, 3>();
+        if ((r * r.transpose() - Eigen::Matrix3d::Identity()).norm() > 1e-3 || r.determinant() < 0)
+          return Fail(hair::InvalidArgument("--hair-transform: the 3x3 part is not a rotation (orthonormal, determinant +1)"), as_json);
+        po.rig_from_file = hair::RigidTransform::FromMatrix(m);
+      }
       auto h = hair::sim::PlaceHair(*head, std::move(loaded).value(), po);
       if (!h.ok()) return Fail(h.status(), as_json);
       scene.hair = std::move(h).value();

@@ -48,6 +48,8 @@ CornerError Compare(const cv::Mat& gray, const Intrinsics& k, const RigidTransfo
   return e;
 }
 
+TEST(StationRender, DefaultsAreValid) { EXPECT_TRUE(StationRenderOptions{}.Validate().ok()); }
+
 class RenderedBoard : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
