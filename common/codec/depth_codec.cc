@@ -1,340 +1,244 @@
 #include "common/codec/depth_codec.h"
 
+#include <zstd.h>
+
 #include <algorithm>
 #include <cstring>
 
 namespace hair {
 namespace {
 
-constexpr uint8_t kVersion = 1;
-// A Rice quotient at or past this is an escape: the value follows in raw bits.
-constexpr uint32_t kEscapeQuotient = 24;
-constexpr int kActivityContexts = 8;
+constexpr uint8_t kVersion = 2;
+constexpr uint8_t kEscape = 255;
+// Level 1: faster levels lose ratio here and gain no speed (measured in depth_codec_bench).
+constexpr int kZstdLevel = 1;
 
-uint64_t PixelChecksum(const uint16_t* p, size_t n) {
-  // 64-bit multiply-rotate hash over the pixels; for integrity, not security.
-  uint64_t h = 0x9E3779B97F4A7C15ull ^ n;
+// Four independent multiply-xorshift lanes over 64-bit words, folded at the end; for integrity,
+// not security.
+uint64_t Hash64(const uint8_t* p, size_t bytes, uint64_t seed) {
+  uint64_t h[4] = {0x9E3779B97F4A7C15ull ^ seed ^ bytes, 0xC2B2AE3D27D4EB4Full, 0x165667B19E3779F9ull, 0x27D4EB2F165667C5ull};
   size_t i = 0;
-  for (; i + 4 <= n; i += 4) {
-    uint64_t w;
-    std::memcpy(&w, p + i, 8);
-    h = (h ^ w) * 0xff51afd7ed558ccdull;
-    h ^= h >> 29;
+  for (; i + 32 <= bytes; i += 32) {
+    for (int l = 0; l < 4; ++l) {
+      uint64_t w;
+      std::memcpy(&w, p + i + 8 * l, 8);
+      h[l] = (h[l] ^ w) * 0xff51afd7ed558ccdull;
+      h[l] ^= h[l] >> 29;
+    }
   }
-  for (; i < n; ++i) h = (h ^ p[i]) * 0xc4ceb9fe1a85ec53ull;
-  return h ^ (h >> 32);
+  uint64_t x = h[0] ^ (h[1] * 3) ^ (h[2] * 5) ^ (h[3] * 7);
+  for (; i < bytes; ++i) x = (x ^ p[i]) * 0xc4ceb9fe1a85ec53ull;
+  return x ^ (x >> 32);
 }
 
-class BitWriter {
- public:
-  // Writes into a buffer the caller sized for the worst case (see kWorstBitsPerPixel).
-  explicit BitWriter(uint8_t* out) : out_(out), p_(out) {}
-  void Put(uint32_t value, int nbits) {  // nbits <= 32
-    acc_ = (acc_ << nbits) | (uint64_t(value) & ((uint64_t(1) << nbits) - 1));
-    bits_ += nbits;
-    if (bits_ >= 32) {
-      bits_ -= 32;
-      uint32_t w = __builtin_bswap32(uint32_t(acc_ >> bits_));
-      std::memcpy(p_, &w, 4);
-      p_ += 4;
-    }
-  }
-  // q zeros, then a one.
-  void Unary(uint32_t q) {
-    while (q >= 31) {
-      Put(0, 31);
-      q -= 31;
-    }
-    Put(1, int(q) + 1);
-  }
-  size_t Flush() {
-    while (bits_ > 0) {
-      int n = std::min(bits_, 8);
-      *p_++ = uint8_t((acc_ >> (bits_ - n)) << (8 - n));
-      bits_ -= n;
-    }
-    return size_t(p_ - out_);
-  }
+uint64_t PixelChecksum(const uint16_t* p, size_t n) { return Hash64(reinterpret_cast<const uint8_t*>(p), 2 * n, 1); }
 
- private:
-  uint8_t* out_;
-  uint8_t* p_;
-  uint64_t acc_ = 0;
-  int bits_ = 0;
-};
-
-class BitReader {
- public:
-  BitReader(const uint8_t* p, size_t n) : p_(p), n_(n) { Refill(); }
-  uint32_t Get(int nbits) {
-    if (nbits == 0) return 0;
-    if (avail_ < nbits) Refill();
-    if (avail_ < nbits) { overrun_ = true; return 0; }
-    uint32_t v = uint32_t(buf_ >> (64 - nbits));
-    buf_ <<= nbits;
-    avail_ -= nbits;
-    return v;
-  }
-  // Counts zeros up to the next one and consumes both; gives up past `limit` zeros.
-  uint32_t Unary(uint32_t limit) {
-    uint32_t q = 0;
-    while (true) {
-      if (avail_ < 32) Refill();
-      if (avail_ == 0) { overrun_ = true; return limit; }
-      int lz = buf_ == 0 ? 64 : __builtin_clzll(buf_);
-      if (lz < avail_) {
-        q += uint32_t(lz);
-        buf_ = lz == 63 ? 0 : buf_ << (lz + 1);
-        avail_ -= lz + 1;
-        return q;
-      }
-      q += uint32_t(avail_);
-      buf_ = 0;
-      avail_ = 0;
-      if (q > limit) { overrun_ = true; return limit; }
-    }
-  }
-  bool overrun() const { return overrun_; }
-  // True when every byte was read and the bits left over are the writer's zero padding.
-  bool AtZeroPaddedEnd() const { return pos_ == n_ && avail_ < 8 && buf_ == 0; }
-  // Bytes not yet consumed, counting partial bytes as consumed.
-  size_t consumed_bytes() const { return pos_ - size_t(avail_ / 8); }
-
- private:
-  void Refill() {
-    if (avail_ <= 32 && pos_ + 4 <= n_) {
-      uint32_t w;
-      std::memcpy(&w, p_ + pos_, 4);
-      buf_ |= uint64_t(__builtin_bswap32(w)) << (32 - avail_);
-      avail_ += 32;
-      pos_ += 4;
-    }
-    while (avail_ <= 56 && pos_ < n_) {
-      buf_ |= uint64_t(p_[pos_++]) << (56 - avail_);
-      avail_ += 8;
-    }
-  }
-  const uint8_t* p_;
-  size_t n_, pos_ = 0;
-  uint64_t buf_ = 0;
-  int avail_ = 0;
-  bool overrun_ = false;
-};
-
-// Adaptive Golomb-Rice parameter from a running mean (JPEG-LS's A/N counters).
-struct RiceContext {
-  uint32_t a = 4, n = 1;
-  int k = 2;
-  int K() const { return k; }
-  void Update(uint32_t value) {
-    a += value;
-    if (++n >= 64) {
-      a >>= 1;
-      n >>= 1;
-    }
-    // The smallest k with n * 2^k >= a.
-    int kk = 0;
-    while ((n << kk) < a && kk < 16) ++kk;
-    k = kk;
-  }
-};
-
-inline void PutRice(BitWriter& w, RiceContext& ctx, uint32_t value) {
-  int k = ctx.K();
-  uint32_t q = value >> k;
-  if (q >= kEscapeQuotient) {
-    w.Unary(kEscapeQuotient);
-    w.Put(value, 17);
-  } else {
-    w.Unary(q);
-    w.Put(value & ((1u << k) - 1), k);
-  }
-  ctx.Update(value);
-}
-
-inline uint32_t GetRice(BitReader& r, RiceContext& ctx) {
-  int k = ctx.K();
-  uint32_t q = r.Unary(kEscapeQuotient);
-  uint32_t value = q >= kEscapeQuotient ? r.Get(17) : (q << k) | r.Get(k);
-  ctx.Update(value);
-  return value;
+// Every byte of the stream except the field that holds this hash.
+uint64_t StreamChecksum(std::span<const uint8_t> s) {
+  return Hash64(s.data(), 40, 2) ^ (Hash64(s.data() + 48, s.size() - 48, 3) * 0x9E3779B97F4A7C15ull);
 }
 
 inline uint32_t ZigZag(int32_t r) { return (uint32_t(r) << 1) ^ uint32_t(r >> 31); }
 inline int32_t UnZigZag(uint32_t z) { return int32_t(z >> 1) ^ -int32_t(z & 1); }
 
-inline int ActivityContext(int g) {
-  if (g == 0) return 0;
-  if (g <= 1) return 1;
-  if (g <= 2) return 2;
-  if (g <= 4) return 3;
-  if (g <= 8) return 4;
-  if (g <= 16) return 5;
-  if (g <= 48) return 6;
-  return 7;
-}
-
-inline int Med(int a, int b, int c) {
-  int mx = std::max(a, b), mn = std::min(a, b);
-  if (c >= mx) return mn;
-  if (c <= mn) return mx;
-  return a + b - c;
-}
-
-// The state both sides keep: contexts and the hole-aware neighbourhood.
-struct CoderState {
-  RiceContext valid_run, hole_run, run_length, run_break;
-  RiceContext residual[kActivityContexts];
+struct Header {
+  uint16_t width = 0, height = 0;
+  uint32_t mask_bytes = 0, residual_bytes = 0, escape_bytes = 0;  // compressed sizes
+  uint32_t valid = 0, escapes = 0;                                // counts
+  uint64_t checksum = 0;
 };
 
-// Neighbours of (u, v) with holes filled from the nearest valid pixel to the left, then above.
-struct Neighbours {
-  int a, b, c;
+// "HRDC", u8 version, u8 0, u16 width, u16 height, u16 0, the five u32 fields, the pixel checksum
+// and the stream checksum.
+constexpr size_t kHeaderBytes = 12 + 5 * 4 + 8 + 8;
+static_assert(kHeaderBytes == kDepthCodecHeaderBytes);
+
+void WriteHeader(const Header& h, uint8_t* p) {
+  std::memset(p, 0, kHeaderBytes);
+  std::memcpy(p, "HRDC", 4);
+  p[4] = kVersion;
+  std::memcpy(p + 6, &h.width, 2);
+  std::memcpy(p + 8, &h.height, 2);
+  uint32_t f[5] = {h.mask_bytes, h.residual_bytes, h.escape_bytes, h.valid, h.escapes};
+  std::memcpy(p + 12, f, 20);
+  std::memcpy(p + 32, &h.checksum, 8);
+}
+
+// Column predictor state: the last valid value seen in each column, filled from the left on row 0.
+// Both sides update it identically, so prediction needs no side information.
+struct Predictor {
+  std::vector<uint16_t> column;
+  explicit Predictor(int w) : column(size_t(w), 0) {}
 };
-inline Neighbours Around(const uint16_t* row, const uint16_t* above, int u, int last_valid_left) {
-  int a = u > 0 && row[u - 1] ? row[u - 1] : last_valid_left;
-  int b = above && above[u] ? above[u] : a;
-  int c = above && u > 0 && above[u - 1] ? above[u - 1] : b;
-  if (a == 0) a = b;
-  if (c == 0) c = b;
-  return {a, b, c};
+
+// Worker buffers reused across calls on the same thread.
+struct Scratch {
+  std::vector<uint8_t> mask, residual, escape, packed;
+  ZSTD_CCtx* cctx = nullptr;
+  ZSTD_DCtx* dctx = nullptr;
+  ~Scratch() {
+    ZSTD_freeCCtx(cctx);
+    ZSTD_freeDCtx(dctx);
+  }
+};
+Scratch& ThreadScratch() {
+  thread_local Scratch s;
+  if (!s.cctx) {
+    s.cctx = ZSTD_createCCtx();
+    ZSTD_CCtx_setParameter(s.cctx, ZSTD_c_compressionLevel, kZstdLevel);
+    ZSTD_CCtx_setParameter(s.cctx, ZSTD_c_checksumFlag, 0);
+    ZSTD_CCtx_setParameter(s.cctx, ZSTD_c_contentSizeFlag, 1);
+  }
+  if (!s.dctx) s.dctx = ZSTD_createDCtx();
+  return s;
+}
+
+size_t Compress(Scratch& s, const std::vector<uint8_t>& in, std::vector<uint8_t>* out) {
+  size_t at = out->size();
+  out->resize(at + ZSTD_compressBound(in.size()));
+  size_t n = ZSTD_compress2(s.cctx, out->data() + at, out->size() - at, in.data(), in.size());
+  HAIR_CHECK(!ZSTD_isError(n));
+  out->resize(at + n);
+  return n;
+}
+
+Status Decompress(Scratch& s, const uint8_t* in, size_t n, size_t expect, std::vector<uint8_t>* out, const char* what) {
+  out->resize(expect);
+  size_t got = ZSTD_decompressDCtx(s.dctx, out->data(), expect, in, n);
+  if (ZSTD_isError(got)) return DataLoss(std::string("depth stream: ") + what + " section is corrupt (" + ZSTD_getErrorName(got) + ")");
+  if (got != expect)
+    return DataLoss(std::string("depth stream: ") + what + " section holds " + std::to_string(got) + " bytes, expected " + std::to_string(expect));
+  return Status::Ok();
 }
 
 }  // namespace
 
 std::vector<uint8_t> EncodeDepthLossless(const DepthImage& d) {
   HAIR_CHECK(d.width > 0 && d.height > 0 && d.width <= 65535 && d.height <= 65535);
-  // Worst case: every pixel an escape (25 + 17 bits) and every row two run codes per pixel.
-  std::vector<uint8_t> out(kDepthCodecHeaderBytes + d.data.size() * 16 + 64, 0);
-  BitWriter w(out.data() + kDepthCodecHeaderBytes);
-  CoderState st;
-  int last = 0;  // the last valid value coded, for rows that start with no neighbour
-  for (int v = 0; v < d.height; ++v) {
-    const uint16_t* row = &d.data[size_t(v) * d.width];
-    const uint16_t* above = v > 0 ? row - d.width : nullptr;
-    // Holes: alternating run lengths, valid first.
-    for (int u = 0; u < d.width;) {
-      int s = u;
-      while (u < d.width && row[u]) ++u;
-      PutRice(w, st.valid_run, uint32_t(u - s));
-      if (u == d.width) break;
-      s = u;
-      while (u < d.width && !row[u]) ++u;
-      PutRice(w, st.hole_run, uint32_t(u - s - 1));
-    }
-    int left = last;
-    for (int u = 0; u < d.width; ++u) {
-      if (!row[u]) continue;
-      Neighbours n = Around(row, above, u, left);
-      int g = std::abs(n.a - n.c) + std::abs(n.b - n.c);
-      if (g == 0) {
-        // Run mode: how many of the next valid pixels of this row equal a; the valid pixel that
-        // breaks the run is coded against a.
-        uint32_t run = 0;
-        int x = u;
-        while (x < d.width && (!row[x] || row[x] == n.a)) {
-          if (row[x]) ++run;
-          ++x;
-        }
-        PutRice(w, st.run_length, run);
-        if (run > 0) left = n.a;
-        if (x >= d.width) break;
-        PutRice(w, st.run_break, ZigZag(int(row[x]) - n.a));
-        left = row[x];
-        u = x;
-        continue;
+  Scratch& s = ThreadScratch();
+  const int W = d.width, H = d.height;
+  const size_t n = size_t(W) * H;
+  s.mask.assign((n + 7) / 8, 0);
+  s.residual.resize(n);
+  s.escape.clear();
+  Header h;
+  h.width = uint16_t(W);
+  h.height = uint16_t(H);
+  Predictor pred(W);
+  uint8_t* res = s.residual.data();
+  size_t valid = 0;
+  for (int v = 0; v < H; ++v) {
+    const uint16_t* row = &d.data[size_t(v) * W];
+    uint16_t* col = pred.column.data();
+    if (v == 0) {
+      // Row 0 has no column history: predict from the left.
+      uint16_t left = 0;
+      for (int u = 0; u < W; ++u) {
+        col[u] = left;
+        if (row[u]) left = row[u];
       }
-      int pred = Med(n.a, n.b, n.c);
-      PutRice(w, st.residual[ActivityContext(g)], ZigZag(int(row[u]) - pred));
-      left = row[u];
     }
-    for (int u = d.width - 1; u >= 0; --u)
-      if (row[u]) { last = row[u]; break; }
+    const size_t base = size_t(v) * W;
+    for (int u = 0; u < W; ++u) {
+      uint16_t x = row[u];
+      if (!x) continue;
+      s.mask[(base + u) >> 3] |= uint8_t(1u << ((base + u) & 7));
+      uint32_t z = ZigZag(int32_t(x) - int32_t(col[u]));
+      if (z < kEscape) {
+        res[valid++] = uint8_t(z);
+      } else {
+        res[valid++] = kEscape;
+        s.escape.push_back(uint8_t(x));
+        s.escape.push_back(uint8_t(x >> 8));
+      }
+      col[u] = x;
+    }
   }
-  out.resize(kDepthCodecHeaderBytes + w.Flush());
-  uint32_t payload = uint32_t(out.size() - kDepthCodecHeaderBytes);
-  uint64_t sum = PixelChecksum(d.data.data(), d.data.size());
-  uint8_t* h = out.data();
-  std::memcpy(h, "HRDC", 4);
-  h[4] = kVersion;
-  uint16_t wd = uint16_t(d.width), ht = uint16_t(d.height);
-  std::memcpy(h + 6, &wd, 2);
-  std::memcpy(h + 8, &ht, 2);
-  std::memcpy(h + 12, &payload, 4);
-  std::memcpy(h + 16, &sum, 8);
+  s.residual.resize(valid);
+  h.valid = uint32_t(valid);
+  h.escapes = uint32_t(s.escape.size() / 2);
+  h.checksum = PixelChecksum(d.data.data(), n);
+  std::vector<uint8_t> out(kHeaderBytes);
+  h.mask_bytes = uint32_t(Compress(s, s.mask, &out));
+  h.residual_bytes = uint32_t(Compress(s, s.residual, &out));
+  h.escape_bytes = uint32_t(Compress(s, s.escape, &out));
+  s.residual.resize(n);
+  WriteHeader(h, out.data());
+  uint64_t stream = StreamChecksum(out);
+  std::memcpy(out.data() + 40, &stream, 8);
   return out;
 }
 
-Result<DepthImage> DecodeDepthLossless(std::span<const uint8_t> s, double unit_m) {
-  if (s.size() < kDepthCodecHeaderBytes)
-    return DataLoss("depth stream: " + std::to_string(s.size()) + " bytes is shorter than its 24-byte header");
-  if (std::memcmp(s.data(), "HRDC", 4) != 0) return DataLoss("depth stream: bad magic; not a hair-rig depth stream");
-  if (s[4] != kVersion) return DataLoss("depth stream: version " + std::to_string(s[4]) + ", this build reads 1");
-  if (s[5] != 0 || s[10] != 0 || s[11] != 0) return DataLoss("depth stream: reserved header bytes are not zero");
-  uint16_t wd, ht;
-  uint32_t payload;
-  uint64_t sum;
-  std::memcpy(&wd, s.data() + 6, 2);
-  std::memcpy(&ht, s.data() + 8, 2);
-  std::memcpy(&payload, s.data() + 12, 4);
-  std::memcpy(&sum, s.data() + 16, 8);
-  if (wd == 0 || ht == 0) return DataLoss("depth stream: zero width or height");
-  if (size_t(payload) != s.size() - kDepthCodecHeaderBytes)
-    return DataLoss("depth stream: header says " + std::to_string(payload) + " payload bytes, " +
-                    std::to_string(s.size() - kDepthCodecHeaderBytes) + " arrived" + (payload > s.size() - kDepthCodecHeaderBytes ? " (truncated)" : ""));
-  DepthImage d(wd, ht, unit_m);
-  BitReader r(s.data() + kDepthCodecHeaderBytes, payload);
-  CoderState st;
-  int last = 0;
-  for (int v = 0; v < d.height; ++v) {
-    uint16_t* row = &d.data[size_t(v) * d.width];
-    const uint16_t* above = v > 0 ? row - d.width : nullptr;
-    // Mark valid pixels with a placeholder, holes stay 0.
-    for (int u = 0; u < d.width;) {
-      uint32_t n = GetRice(r, st.valid_run);
-      if (n > uint32_t(d.width - u)) return DataLoss("depth stream: corrupt hole runs in row " + std::to_string(v));
-      for (uint32_t i = 0; i < n; ++i) row[u++] = 1;
-      if (u == d.width) break;
-      uint32_t h = GetRice(r, st.hole_run) + 1;
-      if (h > uint32_t(d.width - u)) return DataLoss("depth stream: corrupt hole runs in row " + std::to_string(v));
-      u += int(h);
-      if (r.overrun()) break;
-    }
-    if (r.overrun()) return DataLoss("depth stream: ends early, in row " + std::to_string(v) + " of " + std::to_string(d.height));
-    int left = last;
-    for (int u = 0; u < d.width; ++u) {
-      if (!row[u]) continue;
-      Neighbours n = Around(row, above, u, left);
-      int g = std::abs(n.a - n.c) + std::abs(n.b - n.c);
-      int value;
-      if (g == 0) {
-        uint32_t run = GetRice(r, st.run_length);
-        int x = u;
-        for (uint32_t seen = 0; seen < run; ++x) {
-          if (x >= d.width) return DataLoss("depth stream: corrupt run in row " + std::to_string(v));
-          if (row[x]) {
-            row[x] = uint16_t(n.a);
-            ++seen;
-          }
-        }
-        while (x < d.width && !row[x]) ++x;
-        if (run > 0) left = n.a;
-        if (x >= d.width) break;
-        u = x;
-        value = n.a + UnZigZag(GetRice(r, st.run_break));
-      } else {
-        value = Med(n.a, n.b, n.c) + UnZigZag(GetRice(r, st.residual[ActivityContext(g)]));
+Result<DepthImage> DecodeDepthLossless(std::span<const uint8_t> in, double unit_m) {
+  if (in.size() < kHeaderBytes)
+    return DataLoss("depth stream: " + std::to_string(in.size()) + " bytes is shorter than its " + std::to_string(kHeaderBytes) + "-byte header");
+  if (std::memcmp(in.data(), "HRDC", 4) != 0) return DataLoss("depth stream: bad magic; not a hair-rig depth stream");
+  if (in[4] != kVersion) return DataLoss("depth stream: version " + std::to_string(in[4]) + ", this build reads " + std::to_string(kVersion));
+  if (in[5] != 0 || in[10] != 0 || in[11] != 0) return DataLoss("depth stream: reserved header bytes are not zero");
+  uint64_t stream;
+  std::memcpy(&stream, in.data() + 40, 8);
+  if (StreamChecksum(in) != stream) return DataLoss("depth stream: stream checksum mismatch; the bytes were corrupted or cut");
+  Header h;
+  std::memcpy(&h.width, in.data() + 6, 2);
+  std::memcpy(&h.height, in.data() + 8, 2);
+  uint32_t f[5];
+  std::memcpy(f, in.data() + 12, 20);
+  h.mask_bytes = f[0];
+  h.residual_bytes = f[1];
+  h.escape_bytes = f[2];
+  h.valid = f[3];
+  h.escapes = f[4];
+  std::memcpy(&h.checksum, in.data() + 32, 8);
+  const size_t n = size_t(h.width) * h.height;
+  if (n == 0) return DataLoss("depth stream: zero width or height");
+  const uint64_t body = uint64_t(h.mask_bytes) + h.residual_bytes + h.escape_bytes;
+  if (body != in.size() - kHeaderBytes)
+    return DataLoss("depth stream: header promises " + std::to_string(body) + " bytes after it, " + std::to_string(in.size() - kHeaderBytes) +
+                    " arrived" + (body > in.size() - kHeaderBytes ? " (truncated)" : ""));
+  if (h.valid > n || h.escapes > h.valid) return DataLoss("depth stream: pixel counts in the header are impossible");
+  Scratch& s = ThreadScratch();
+  const uint8_t* p = in.data() + kHeaderBytes;
+  HAIR_RETURN_IF_ERROR(Decompress(s, p, h.mask_bytes, (n + 7) / 8, &s.mask, "hole mask"));
+  p += h.mask_bytes;
+  HAIR_RETURN_IF_ERROR(Decompress(s, p, h.residual_bytes, h.valid, &s.residual, "residual"));
+  p += h.residual_bytes;
+  HAIR_RETURN_IF_ERROR(Decompress(s, p, h.escape_bytes, size_t(h.escapes) * 2, &s.escape, "escape"));
+
+  DepthImage d(h.width, h.height, unit_m);
+  const int W = h.width, H = h.height;
+  Predictor pred(W);
+  const uint8_t* res = s.residual.data();
+  const uint8_t* esc = s.escape.data();
+  size_t ri = 0, ei = 0;
+  for (int v = 0; v < H; ++v) {
+    uint16_t* row = &d.data[size_t(v) * W];
+    uint16_t* col = pred.column.data();
+    const size_t base = size_t(v) * W;
+    uint16_t left = 0;
+    for (int u = 0; u < W; ++u) {
+      if (!((s.mask[(base + u) >> 3] >> ((base + u) & 7)) & 1)) {
+        if (v == 0) col[u] = left;
+        continue;
       }
-      if (value <= 0 || value > 65535) return DataLoss("depth stream: corrupt residual in row " + std::to_string(v));
-      row[u] = uint16_t(value);
-      left = value;
+      if (ri == h.valid) return DataLoss("depth stream: the hole mask has more valid pixels than the residuals");
+      if (v == 0) col[u] = left;
+      uint8_t z = res[ri++];
+      int32_t x;
+      if (z == kEscape) {
+        if (ei == h.escapes) return DataLoss("depth stream: more escapes than escape values");
+        x = int32_t(esc[2 * ei]) | (int32_t(esc[2 * ei + 1]) << 8);
+        ++ei;
+      } else {
+        x = int32_t(col[u]) + UnZigZag(z);
+      }
+      if (x <= 0 || x > 65535) return DataLoss("depth stream: corrupt residual in row " + std::to_string(v));
+      row[u] = uint16_t(x);
+      col[u] = uint16_t(x);
+      left = uint16_t(x);
     }
-    if (r.overrun()) return DataLoss("depth stream: ends early, in row " + std::to_string(v) + " of " + std::to_string(d.height));
-    for (int u = d.width - 1; u >= 0; --u)
-      if (row[u]) { last = row[u]; break; }
   }
-  if (!r.AtZeroPaddedEnd()) return DataLoss("depth stream: bytes left over after the last row");
-  if (PixelChecksum(d.data.data(), d.data.size()) != sum) return DataLoss("depth stream: checksum mismatch; the stream is corrupted");
+  if (ri != h.valid || ei != h.escapes) return DataLoss("depth stream: the hole mask and the residuals disagree");
+  if (PixelChecksum(d.data.data(), n) != h.checksum) return DataLoss("depth stream: checksum mismatch; the stream is corrupted");
   return d;
 }
 

@@ -3,7 +3,6 @@ add_executable(sim_bench sim_bench.cc)
 target_link_libraries(sim_bench PRIVATE hair::sim benchmark::benchmark)
 hair_target_defaults(sim_bench)
 
-pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 add_executable(depth_codec_bench depth_codec_bench.cc)
 target_link_libraries(depth_codec_bench PRIVATE hair::codec hair::sim hair_test_support benchmark::benchmark PkgConfig::ZSTD
   opencv_core opencv_imgcodecs)

@@ -1,5 +1,6 @@
 // Benchmark: the lossless depth codec beside PNG (OpenCV, default level) and zstd level 1 on the
 // raw pixels, on the three real Kinect frames and on simulated station frames. One core.
+// Time per frame is the reported time divided by the frame count (3), or 1 / frames_per_s.
 #include <benchmark/benchmark.h>
 #include <zstd.h>
 
@@ -45,8 +46,12 @@ std::vector<DepthImage> SimFrames() {
 }
 
 const std::vector<DepthImage>& Frames(int set) {
-  static const std::vector<DepthImage> real = RealFrames(), sim = SimFrames();
-  return set == 0 ? real : sim;
+  if (set == 0) {
+    static const std::vector<DepthImage> real = RealFrames();
+    return real;
+  }
+  static const std::vector<DepthImage> sim = SimFrames();
+  return sim;
 }
 
 size_t RawBytes(const std::vector<DepthImage>& f) {
@@ -73,9 +78,10 @@ size_t Total(const std::vector<DepthImage>& f, std::vector<uint8_t> (*enc)(const
   return n;
 }
 
+// Ratio, and the frame count as a rate so that the report shows frames per second.
 void Report(benchmark::State& state, const std::vector<DepthImage>& f, size_t coded) {
   state.counters["ratio"] = double(RawBytes(f)) / double(coded);
-  state.counters["ms_per_frame"] = benchmark::Counter(double(f.size()) * 1e-3, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.counters["frames_per_s"] = benchmark::Counter(double(f.size()), benchmark::Counter::kIsIterationInvariantRate);
 }
 
 void BM_PngEncode(benchmark::State& state) {
