@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs the dependencies (deploy/install-deps.sh) and builds hair-rig into ./build.
+# Installs the dependencies (deploy/install-deps.sh), builds hair-rig into ./build and installs
+# the OpenNI2 driver plugin for simulated stations.
 # Set HAIR_SKIP_DEPS=1 to skip the apt step on a machine that already has them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -8,3 +9,5 @@ if [[ "${HAIR_SKIP_DEPS:-0}" != 1 ]]; then
 fi
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo
 cmake --build build -j "$(nproc)"
+# The simulated-station OpenNI2 driver goes into OpenNI2's driver repository (needs root).
+cmake --install build --component openni2-driver

@@ -1,1 +1,19 @@
-# hair-node (devices, OpenNI2 driver plugin, station loop) arrives with the capture network.
+# hair-node: devices (OpenNI2, and later gphoto2 and V4L2), the OpenNI2 driver plugin for
+# simulated stations, and (with the capture network) the station loop and main.
+hair_library(node_sim_uri SOURCES openni2_driver/sim_uri.cc PUBLIC_LINK hair::core)
+
+# The plugin OpenNI2 loads from its driver repository. `cmake --install build --component
+# openni2-driver` puts it there (deploy/build.sh does this).
+add_library(HairSimDriver MODULE openni2_driver/hair_sim_driver.cc)
+target_link_libraries(HairSimDriver PRIVATE hair::sim hair::node_sim_uri PkgConfig::OPENNI2)
+target_compile_options(HairSimDriver PRIVATE -Wall -Wextra -Wno-unused-parameter)
+# Debian's OpenNI2 loads the drivers named lib*.so.0 in its repository.
+set_target_properties(HairSimDriver PROPERTIES SUFFIX ".so.0")
+find_library(HAIR_OPENNI2_LIBRARY NAMES OpenNI2 HINTS ${OPENNI2_LIBRARY_DIRS} REQUIRED)
+get_filename_component(HAIR_OPENNI2_REAL "${HAIR_OPENNI2_LIBRARY}" REALPATH)
+get_filename_component(HAIR_OPENNI2_LIBDIR "${HAIR_OPENNI2_REAL}" DIRECTORY)
+set(HAIR_OPENNI2_DRIVER_DIR "${HAIR_OPENNI2_LIBDIR}/OpenNI2/Drivers" CACHE PATH "OpenNI2 driver repository for the simulated-station plugin")
+install(TARGETS HairSimDriver LIBRARY DESTINATION "${HAIR_OPENNI2_DRIVER_DIR}" COMPONENT openni2-driver)
+
+hair_library(node_devices SOURCES devices/openni2_camera.cc
+  PUBLIC_LINK hair::core PRIVATE_LINK PkgConfig::OPENNI2)

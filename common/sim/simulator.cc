@@ -59,6 +59,24 @@ Frame RenderView(const Scene& scene, const RenderCamera& cam, const RenderOption
 
 }  // namespace
 
+StationViews RenderStationViews(const Scene& scene, const StationCalibration& st) {
+  const std::vector<Eigen::Vector3f> backdrop_normals = FlatNormals(scene.backdrop);
+  StationViews v;
+  RenderOptions geo;
+  geo.shade = false;
+  geo.normals = true;
+  geo.board_supersample = 2;
+  v.ir = RenderView(scene, RenderCamera(st.ir, DepthFromRig(st)), geo, backdrop_normals, false);
+  v.rgb = RenderView(scene, RenderCamera(st.rgb, RgbFromRig(st)), RenderOptions{}, backdrop_normals, true);
+  v.ir_fx = st.ir.fx;
+  v.ir_to_depth_offset_px = {int(std::lround(st.ir_to_depth_offset_px.x())), int(std::lround(st.ir_to_depth_offset_px.y()))};
+  return v;
+}
+
+DepthImage NextDepthFrame(const StationViews& v, const StationRenderOptions& o, std::mt19937_64& rng) {
+  return SimulateKinectDepth(v.ir, v.ir_fx, v.ir_to_depth_offset_px, o.kinect, o.depth_unit_m, rng);
+}
+
 Result<StationCapture> RenderStation(const Scene& scene, const StationCalibration& st, const StationRenderOptions& o) {
   HAIR_RETURN_IF_ERROR(o.Validate());
   int64_t t0 = MonotonicNs();

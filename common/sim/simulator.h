@@ -11,6 +11,7 @@
 #include "common/sim/board.h"
 #include "common/sim/hair_growth.h"
 #include "common/sim/head.h"
+#include "common/sim/raster.h"
 #include "common/sim/sensors.h"
 
 namespace hair::sim {
@@ -62,5 +63,17 @@ struct StationCapture {
 };
 
 Result<StationCapture> RenderStation(const Scene& scene, const StationCalibration& station, const StationRenderOptions& options);
+
+// A station's noise-free views of a still scene, rendered once. A live stream (the OpenNI2
+// driver plugin) adds fresh sensor noise to them for every frame.
+struct StationViews {
+  Frame ir;   // IR camera geometry, with normals, for the depth model
+  Frame rgb;  // Kinect RGB, shaded
+  double ir_fx = 0;
+  Eigen::Vector2i ir_to_depth_offset_px{0, 0};
+};
+StationViews RenderStationViews(const Scene& scene, const StationCalibration& station);
+// One live Kinect depth frame from the views.
+DepthImage NextDepthFrame(const StationViews& views, const StationRenderOptions& options, std::mt19937_64& rng);
 
 }  // namespace hair::sim

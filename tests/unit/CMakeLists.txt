@@ -19,3 +19,4 @@ hair_test(export_test SOURCES export/contact_sheet_test.cc LINK hair::export hai
 target_include_directories(export_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 hair_test(net_test SOURCES net/clock_sync_test.cc LINK hair::net LABELS unit)
 hair_test(codec_test SOURCES codec/depth_codec_test.cc LINK hair::codec LABELS unit)
+hair_test(node_test SOURCES node_sim_uri_test.cc LINK hair::node_sim_uri LABELS unit)

@@ -1,0 +1,156 @@
+#include "node/devices/openni2_camera.h"
+
+#include <OpenNI.h>
+
+#include <cstring>
+#include <mutex>
+
+#include "common/core/clock.h"
+
+namespace hair::node {
+namespace {
+
+Status OniError(const std::string& what) {
+  return FailedPrecondition(what + ": " + openni::OpenNI::getExtendedError());
+}
+
+Status InitializeOnce() {
+  static std::mutex mu;
+  static bool done = false;
+  std::lock_guard<std::mutex> lock(mu);
+  if (done) return Status::Ok();
+  if (openni::OpenNI::initialize() != openni::STATUS_OK) return OniError("OpenNI2 did not initialize");
+  done = true;
+  return Status::Ok();
+}
+
+}  // namespace
+
+struct OpenNiCamera::Impl {
+  openni::Device device;
+  openni::VideoStream depth, color;
+  openni::Recorder recorder;
+  bool has_color = false;
+  ~Impl() {
+    if (recorder.isValid()) {
+      recorder.stop();
+      recorder.destroy();
+    }
+    depth.stop();
+    depth.destroy();
+    if (has_color) {
+      color.stop();
+      color.destroy();
+    }
+    device.close();
+  }
+};
+
+Result<std::vector<OpenNiDeviceInfo>> ListOpenNiDevices() {
+  HAIR_RETURN_IF_ERROR(InitializeOnce());
+  openni::Array<openni::DeviceInfo> list;
+  openni::OpenNI::enumerateDevices(&list);
+  std::vector<OpenNiDeviceInfo> out;
+  for (int i = 0; i < list.getSize(); ++i)
+    out.push_back({list[i].getUri(), list[i].getVendor(), list[i].getName(), list[i].getUsbVendorId(), list[i].getUsbProductId()});
+  return out;
+}
+
+OpenNiCamera::~OpenNiCamera() = default;
+
+Result<std::unique_ptr<OpenNiCamera>> OpenNiCamera::Open(const OpenNiCameraOptions& o) {
+  HAIR_RETURN_IF_ERROR(o.Validate());
+  HAIR_RETURN_IF_ERROR(InitializeOnce());
+  std::unique_ptr<OpenNiCamera> cam(new OpenNiCamera());
+  cam->impl_ = std::make_unique<Impl>();
+  Impl& im = *cam->impl_;
+  const char* uri = o.uri.empty() ? openni::ANY_DEVICE : o.uri.c_str();
+  if (im.device.open(uri) != openni::STATUS_OK)
+    return OniError("cannot open OpenNI2 device '" + (o.uri.empty() ? std::string("<first device>") : o.uri) + "'");
+  const openni::DeviceInfo& di = im.device.getDeviceInfo();
+  cam->info_ = {di.getUri(), di.getVendor(), di.getName(), di.getUsbVendorId(), di.getUsbProductId()};
+  char serial[128] = {0};
+  int size = sizeof(serial);
+  if (im.device.getProperty(ONI_DEVICE_PROPERTY_SERIAL_NUMBER, serial, &size) == openni::STATUS_OK) cam->serial_ = serial;
+
+  if (im.depth.create(im.device, openni::SENSOR_DEPTH) != openni::STATUS_OK) return OniError("device '" + cam->info_.uri + "' has no depth stream");
+  // Prefer 640x480 at 30 fps in millimetres, the Kinect v1 mode the pipeline expects.
+  if (const openni::SensorInfo* si = im.device.getSensorInfo(openni::SENSOR_DEPTH)) {
+    const auto& modes = si->getSupportedVideoModes();
+    for (int i = 0; i < modes.getSize(); ++i) {
+      if (modes[i].getResolutionX() == 640 && modes[i].getResolutionY() == 480 && modes[i].getFps() == 30 &&
+          modes[i].getPixelFormat() == openni::PIXEL_FORMAT_DEPTH_1_MM) {
+        im.depth.setVideoMode(modes[i]);
+        break;
+      }
+    }
+  }
+  if (o.color && im.device.hasSensor(openni::SENSOR_COLOR)) {
+    if (im.color.create(im.device, openni::SENSOR_COLOR) != openni::STATUS_OK) return OniError("cannot create the colour stream");
+    im.has_color = true;
+  }
+  if (o.register_depth_to_color && im.has_color && im.device.isImageRegistrationModeSupported(openni::IMAGE_REGISTRATION_DEPTH_TO_COLOR)) {
+    cam->depth_registered_ = im.device.setImageRegistrationMode(openni::IMAGE_REGISTRATION_DEPTH_TO_COLOR) == openni::STATUS_OK;
+  }
+  if (im.has_color) im.device.setDepthColorSyncEnabled(true);
+  if (im.depth.start() != openni::STATUS_OK) return OniError("cannot start the depth stream");
+  if (im.has_color && im.color.start() != openni::STATUS_OK) return OniError("cannot start the colour stream");
+  cam->fps_ = im.depth.getVideoMode().getFps();
+  return cam;
+}
+
+Result<DepthFrame> OpenNiCamera::ReadDepth(int timeout_ms) {
+  openni::VideoStream* streams[] = {&impl_->depth};
+  int ready = -1;
+  if (openni::OpenNI::waitForAnyStream(streams, 1, &ready, timeout_ms) != openni::STATUS_OK)
+    return OniError("no depth frame from '" + info_.uri + "' within " + std::to_string(timeout_ms) + " ms");
+  openni::VideoFrameRef f;
+  if (impl_->depth.readFrame(&f) != openni::STATUS_OK) return OniError("depth read failed");
+  DepthFrame out;
+  out.host_monotonic_ns = MonotonicNs();
+  out.device_timestamp_us = f.getTimestamp();
+  out.frame_index = f.getFrameIndex();
+  if (f.getVideoMode().getPixelFormat() != openni::PIXEL_FORMAT_DEPTH_1_MM)
+    return FailedPrecondition("depth stream of '" + info_.uri + "' is not in millimetres (PIXEL_FORMAT_DEPTH_1_MM)");
+  out.depth = DepthImage(f.getWidth(), f.getHeight(), 1e-3);
+  const uint8_t* src = static_cast<const uint8_t*>(f.getData());
+  for (int v = 0; v < f.getHeight(); ++v) std::memcpy(&out.depth.data[size_t(v) * f.getWidth()], src + size_t(v) * f.getStrideInBytes(), size_t(f.getWidth()) * 2);
+  return out;
+}
+
+Result<ColorFrame> OpenNiCamera::ReadColor(int timeout_ms) {
+  if (!impl_->has_color) return FailedPrecondition("device '" + info_.uri + "' has no colour stream");
+  openni::VideoStream* streams[] = {&impl_->color};
+  int ready = -1;
+  if (openni::OpenNI::waitForAnyStream(streams, 1, &ready, timeout_ms) != openni::STATUS_OK)
+    return OniError("no colour frame from '" + info_.uri + "' within " + std::to_string(timeout_ms) + " ms");
+  openni::VideoFrameRef f;
+  if (impl_->color.readFrame(&f) != openni::STATUS_OK) return OniError("colour read failed");
+  if (f.getVideoMode().getPixelFormat() != openni::PIXEL_FORMAT_RGB888)
+    return FailedPrecondition("colour stream of '" + info_.uri + "' is not RGB888");
+  ColorFrame out;
+  out.host_monotonic_ns = MonotonicNs();
+  out.device_timestamp_us = f.getTimestamp();
+  out.frame_index = f.getFrameIndex();
+  out.color = ColorImage(f.getWidth(), f.getHeight());
+  const uint8_t* src = static_cast<const uint8_t*>(f.getData());
+  for (int v = 0; v < f.getHeight(); ++v) std::memcpy(&out.color.rgb[size_t(v) * f.getWidth() * 3], src + size_t(v) * f.getStrideInBytes(), size_t(f.getWidth()) * 3);
+  return out;
+}
+
+Status OpenNiCamera::StartRecording(const std::string& path) {
+  if (impl_->recorder.isValid()) return FailedPrecondition("already recording");
+  if (impl_->recorder.create(path.c_str()) != openni::STATUS_OK) return OniError("cannot create recording '" + path + "'");
+  if (impl_->recorder.attach(impl_->depth) != openni::STATUS_OK) return OniError("cannot record the depth stream");
+  if (impl_->has_color && impl_->recorder.attach(impl_->color) != openni::STATUS_OK) return OniError("cannot record the colour stream");
+  if (impl_->recorder.start() != openni::STATUS_OK) return OniError("cannot start recording '" + path + "'");
+  return Status::Ok();
+}
+
+void OpenNiCamera::StopRecording() {
+  if (!impl_->recorder.isValid()) return;
+  impl_->recorder.stop();
+  impl_->recorder.destroy();
+}
+
+}  // namespace hair::node

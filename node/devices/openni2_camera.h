@@ -1,0 +1,74 @@
+// An RGB-D camera read through OpenNI2: real Kinects (PS1080), .oni recordings (OniFile) and
+// simulated stations (our plugin) all come through this one path.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/core/status.h"
+#include "common/core/types.h"
+
+namespace hair::node {
+
+struct OpenNiDeviceInfo {
+  std::string uri, vendor, name;
+  int usb_vendor_id = 0, usb_product_id = 0;
+};
+
+// Starts OpenNI2 (once per process) and lists the devices its drivers found.
+Result<std::vector<OpenNiDeviceInfo>> ListOpenNiDevices();
+
+struct DepthFrame {
+  DepthImage depth;
+  uint64_t device_timestamp_us = 0;
+  int frame_index = 0;
+  int64_t host_monotonic_ns = 0;  // node clock when the frame was read
+};
+
+struct ColorFrame {
+  ColorImage color;
+  uint64_t device_timestamp_us = 0;
+  int frame_index = 0;
+  int64_t host_monotonic_ns = 0;
+};
+
+struct OpenNiCameraOptions {
+  // "" for the first device, a device URI, an .oni path, or "hairsim://station/N".
+  std::string uri;
+  bool color = true;
+  // Ask the device to register depth to colour where it supports it.
+  bool register_depth_to_color = true;
+  Status Validate() const { return Status::Ok(); }
+};
+
+class OpenNiCamera {
+ public:
+  static Result<std::unique_ptr<OpenNiCamera>> Open(const OpenNiCameraOptions& options);
+  ~OpenNiCamera();
+  OpenNiCamera(const OpenNiCamera&) = delete;
+  OpenNiCamera& operator=(const OpenNiCamera&) = delete;
+
+  const OpenNiDeviceInfo& info() const { return info_; }
+  const std::string& serial() const { return serial_; }
+  bool depth_registered() const { return depth_registered_; }
+  double fps() const { return fps_; }
+  // Waits up to timeout_ms for the next frame.
+  Result<DepthFrame> ReadDepth(int timeout_ms = 2000);
+  Result<ColorFrame> ReadColor(int timeout_ms = 2000);
+  // Records the open streams to an .oni file with openni::Recorder until StopRecording.
+  Status StartRecording(const std::string& path);
+  void StopRecording();
+
+ private:
+  OpenNiCamera() = default;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  OpenNiDeviceInfo info_;
+  std::string serial_;
+  bool depth_registered_ = false;
+  double fps_ = 0;
+};
+
+}  // namespace hair::node
