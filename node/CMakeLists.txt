@@ -1,6 +1,7 @@
 # hair-node: devices (OpenNI2, and later gphoto2 and V4L2), the OpenNI2 driver plugin for
 # simulated stations, and (with the capture network) the station loop and main.
 hair_library(node_sim_uri SOURCES openni2_driver/sim_uri.cc PUBLIC_LINK hair::core)
+hair_library(node_core SOURCES frame_ring.cc PUBLIC_LINK hair::core)
 
 # The plugin OpenNI2 loads from its driver repository. `cmake --install build --component
 # openni2-driver` puts it there (deploy/build.sh does this).

@@ -1,0 +1,66 @@
+#include "node/frame_ring.h"
+
+#include <algorithm>
+#include <cstdlib>
+
+namespace hair::node {
+
+FrameRing::FrameRing(size_t capacity) : capacity_(std::max<size_t>(1, capacity)) {}
+
+void FrameRing::Push(RingFrame frame) {
+  std::lock_guard<std::mutex> lock(mu_);
+  frames_.push_back(std::move(frame));
+  while (frames_.size() > capacity_) frames_.pop_front();
+  ++pushed_;
+}
+
+size_t FrameRing::size() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return frames_.size();
+}
+
+uint64_t FrameRing::pushed() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return pushed_;
+}
+
+std::vector<RingFrame> FrameRing::Between(int64_t from_ns, int64_t to_ns) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<RingFrame> out;
+  for (const auto& f : frames_)
+    if (f.node_time_ns >= from_ns && f.node_time_ns <= to_ns) out.push_back(f);
+  return out;
+}
+
+std::optional<int64_t> FrameRing::NewestTimeNs() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (frames_.empty()) return std::nullopt;
+  return frames_.back().node_time_ns;
+}
+
+Result<FrameChoice> ChooseFrames(const std::vector<int64_t>& t, int64_t trigger_ns, int n) {
+  if (n < 1) return InvalidArgument("frames to average must be at least 1");
+  if (t.empty()) return FailedPrecondition("no frames in the ring buffer around the trigger time");
+  size_t best = 0;
+  for (size_t i = 1; i < t.size(); ++i)
+    if (std::llabs(t[i] - trigger_ns) < std::llabs(t[best] - trigger_ns)) best = i;
+  if (best + size_t(n) > t.size())
+    return FailedPrecondition("only " + std::to_string(t.size() - best) + " frames from the one nearest the trigger; " + std::to_string(n) +
+                              " are needed (is the ring buffer too short, or the trigger too late?)");
+  FrameChoice c;
+  for (size_t i = best; i < best + size_t(n); ++i) {
+    c.indices.push_back(i);
+    c.skew_ns.push_back(std::llabs(t[i] - trigger_ns));
+  }
+  return c;
+}
+
+int64_t DeviceClockMapper::Map(uint64_t device_us, int64_t host_ns) {
+  int64_t gap = host_ns - int64_t(device_us) * 1000;
+  gaps_.push_back(gap);
+  while (gaps_.size() > window_) gaps_.pop_front();
+  int64_t best = *std::min_element(gaps_.begin(), gaps_.end());
+  return int64_t(device_us) * 1000 + best;
+}
+
+}  // namespace hair::node

@@ -1,0 +1,64 @@
+// The node's ring buffer of recent frames (DESIGN §1) and the choice of the frames for a capture:
+// the one nearest the trigger time T on the server clock, and the N-1 after it (§3.2.2).
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <mutex>
+#include <optional>
+#include <vector>
+
+#include "common/core/status.h"
+#include "common/core/types.h"
+
+namespace hair::node {
+
+struct RingFrame {
+  DepthImage depth;
+  ColorImage color;          // may be empty
+  uint64_t device_timestamp_us = 0;
+  int64_t node_time_ns = 0;  // the device timestamp mapped onto the node's monotonic clock
+};
+
+// Thread-safe: the camera thread pushes, the capture handler selects.
+class FrameRing {
+ public:
+  explicit FrameRing(size_t capacity);
+  void Push(RingFrame frame);
+  size_t size() const;
+  size_t capacity() const { return capacity_; }
+  // Frames with node_time_ns in [from_ns, to_ns], oldest first.
+  std::vector<RingFrame> Between(int64_t from_ns, int64_t to_ns) const;
+  std::optional<int64_t> NewestTimeNs() const;
+  uint64_t pushed() const;
+
+ private:
+  size_t capacity_;
+  mutable std::mutex mu_;
+  std::deque<RingFrame> frames_;
+  uint64_t pushed_ = 0;
+};
+
+struct FrameChoice {
+  std::vector<size_t> indices;   // into the candidates, oldest first
+  std::vector<int64_t> skew_ns;  // |t - T| of each chosen frame
+};
+// From time-ordered candidate times (already on the server clock), the frame nearest T and the
+// n-1 frames after it. Fails when fewer than n frames follow the nearest one.
+Result<FrameChoice> ChooseFrames(const std::vector<int64_t>& server_times_ns, int64_t trigger_ns, int n);
+
+// Maps device timestamps (microseconds, arbitrary origin) onto the node's monotonic clock. A frame
+// is read some time after it was taken, never before, so the smallest host-minus-device gap seen
+// in a sliding window is the best estimate of the offset.
+class DeviceClockMapper {
+ public:
+  explicit DeviceClockMapper(size_t window = 90) : window_(window) {}
+  // Feeds one frame's device stamp and the host time it was read; returns its host time.
+  int64_t Map(uint64_t device_us, int64_t host_ns);
+
+ private:
+  size_t window_;
+  std::deque<int64_t> gaps_;
+};
+
+}  // namespace hair::node

@@ -1,0 +1,54 @@
+#include "node/frame_ring.h"
+
+#include <gtest/gtest.h>
+
+namespace hair::node {
+namespace {
+
+TEST(FrameRing, KeepsTheNewestFramesUpToItsCapacity) {
+  FrameRing ring(3);
+  for (int i = 0; i < 5; ++i) {
+    RingFrame f;
+    f.node_time_ns = i * 33'333'333LL;
+    ring.Push(f);
+  }
+  EXPECT_EQ(ring.size(), 3u);
+  EXPECT_EQ(ring.pushed(), 5u);
+  auto all = ring.Between(0, 1'000'000'000);
+  ASSERT_EQ(all.size(), 3u);
+  EXPECT_EQ(all.front().node_time_ns, 2 * 33'333'333LL);
+  EXPECT_EQ(*ring.NewestTimeNs(), 4 * 33'333'333LL);
+}
+
+TEST(ChooseFrames, NearestToTheTriggerThenTheFollowingOnes) {
+  std::vector<int64_t> t;
+  for (int i = 0; i < 10; ++i) t.push_back(1'000'000'000LL + i * 33'333'333LL);
+  // T falls 10 ms after frame 3: frame 3 is nearest, skew 10 ms.
+  int64_t trigger = t[3] + 10'000'000;
+  auto c = ChooseFrames(t, trigger, 4);
+  ASSERT_TRUE(c.ok());
+  EXPECT_EQ(c->indices, (std::vector<size_t>{3, 4, 5, 6}));
+  EXPECT_EQ(c->skew_ns[0], 10'000'000);
+  // The nearest frame is never more than half a period away when frames surround T.
+  for (int64_t d = 0; d < 33'333'333; d += 1'000'000) EXPECT_LE(ChooseFrames(t, t[2] + d, 1)->skew_ns[0], 33'333'333 / 2 + 1);
+  auto late = ChooseFrames(t, t[8], 4);
+  ASSERT_FALSE(late.ok());
+  EXPECT_NE(late.status().message().find("only 2 frames"), std::string::npos);
+  EXPECT_FALSE(ChooseFrames({}, 0, 1).ok());
+}
+
+TEST(DeviceClockMapper, TracksTheSmallestReadDelay) {
+  DeviceClockMapper m(30);
+  // The device clock starts at 0 when the node clock reads 5 s; reads lag 2..12 ms.
+  int64_t last = 0;
+  for (int i = 0; i < 60; ++i) {
+    uint64_t dev_us = uint64_t(i) * 33'333;
+    int64_t host = 5'000'000'000LL + int64_t(dev_us) * 1000 + 2'000'000 + (i % 5) * 2'500'000;
+    last = m.Map(dev_us, host);
+  }
+  // Mapped time = capture time + the 2 ms minimum lag.
+  EXPECT_EQ(last, 5'000'000'000LL + 59LL * 33'333'000 + 2'000'000);
+}
+
+}  // namespace
+}  // namespace hair::node
