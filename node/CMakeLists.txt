@@ -1,12 +1,13 @@
 # hair-node: devices (OpenNI2, and later gphoto2 and V4L2), the OpenNI2 driver plugin for
 # simulated stations, and (with the capture network) the station loop and main.
 hair_library(node_sim_uri SOURCES openni2_driver/sim_uri.cc PUBLIC_LINK hair::core)
+hair_library(node_sim SOURCES openni2_driver/sim_station.cc PUBLIC_LINK hair::node_sim_uri hair::sim)
 hair_library(node_core SOURCES frame_ring.cc PUBLIC_LINK hair::core)
 
 # The plugin OpenNI2 loads from its driver repository. `cmake --install build --component
 # openni2-driver` puts it there (deploy/build.sh does this).
 add_library(HairSimDriver MODULE openni2_driver/hair_sim_driver.cc)
-target_link_libraries(HairSimDriver PRIVATE hair::sim hair::node_sim_uri PkgConfig::OPENNI2)
+target_link_libraries(HairSimDriver PRIVATE hair::node_sim PkgConfig::OPENNI2)
 target_compile_options(HairSimDriver PRIVATE -Wall -Wextra -Wno-unused-parameter)
 # Debian's OpenNI2 loads the drivers named lib*.so.0 in its repository.
 set_target_properties(HairSimDriver PROPERTIES SUFFIX ".so.0")

@@ -1,4 +1,4 @@
-# ZeroMQ sockets, the proto envelope and CURVE keys join this library with the capture network.
+find_package(cppzmq REQUIRED)
 hair_library(net
-  SOURCES clock_sync.cc
-  PUBLIC_LINK hair::core)
+  SOURCES clock_sync.cc wire.cc
+  PUBLIC_LINK hair::core hair::proto cppzmq)

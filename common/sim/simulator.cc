@@ -73,6 +73,20 @@ StationViews RenderStationViews(const Scene& scene, const StationCalibration& st
   return v;
 }
 
+Result<std::vector<uint8_t>> RenderDslrJpeg(const Scene& scene, const StationCalibration& st, const StationRenderOptions& o,
+                                            std::vector<uint8_t>* hair_mask) {
+  HAIR_RETURN_IF_ERROR(o.Validate());
+  std::mt19937_64 rng(o.seed * 7919 + uint64_t(st.station_id) + 101);
+  RenderCamera dslr_cam(st.dslr, DslrFromRig(st));
+  Frame dslr = RenderView(scene, dslr_cam, RenderOptions{}, FlatNormals(scene.backdrop), true);
+  ColorImage img = DevelopColor(dslr, o.dslr_sensor, rng);
+  if (hair_mask) {
+    hair_mask->assign(dslr.hair_alpha.size(), 0);
+    for (size_t i = 0; i < dslr.hair_alpha.size(); ++i) (*hair_mask)[i] = dslr.hair_alpha[i] > 0.5f ? 255 : 0;
+  }
+  return EncodeColorJpeg(img, o.jpeg_quality);
+}
+
 DepthImage NextDepthFrame(const StationViews& v, const StationRenderOptions& o, std::mt19937_64& rng) {
   return SimulateKinectDepth(v.ir, v.ir_fx, v.ir_to_depth_offset_px, o.kinect, o.depth_unit_m, rng);
 }
@@ -130,12 +144,7 @@ Result<StationCapture> RenderStation(const Scene& scene, const StationCalibratio
   cap.kinect_rgb = DevelopColor(rgb, o.rgb, rng);
 
   if (o.dslr) {
-    RenderCamera dslr_cam(st.dslr, DslrFromRig(st));
-    Frame dslr = RenderView(scene, dslr_cam, photo, backdrop_normals, true);
-    ColorImage img = DevelopColor(dslr, o.dslr_sensor, rng);
-    HAIR_ASSIGN_OR_RETURN(cap.dslr_jpeg, EncodeColorJpeg(img, o.jpeg_quality));
-    cap.truth.hair_mask_dslr.assign(dslr.hair_alpha.size(), 0);
-    for (size_t i = 0; i < dslr.hair_alpha.size(); ++i) cap.truth.hair_mask_dslr[i] = dslr.hair_alpha[i] > 0.5f ? 255 : 0;
+    HAIR_ASSIGN_OR_RETURN(cap.dslr_jpeg, RenderDslrJpeg(scene, st, o, &cap.truth.hair_mask_dslr));
   }
   cap.render_time_s = (MonotonicNs() - t0) * 1e-9;
   return cap;

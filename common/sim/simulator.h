@@ -73,6 +73,9 @@ struct StationViews {
   Eigen::Vector2i ir_to_depth_offset_px{0, 0};
 };
 StationViews RenderStationViews(const Scene& scene, const StationCalibration& station);
+// The DSLR still of one station as the camera's JPEG, and its hair mask.
+Result<std::vector<uint8_t>> RenderDslrJpeg(const Scene& scene, const StationCalibration& station, const StationRenderOptions& options,
+                                            std::vector<uint8_t>* hair_mask = nullptr);
 // One live Kinect depth frame from the views.
 DepthImage NextDepthFrame(const StationViews& views, const StationRenderOptions& options, std::mt19937_64& rng);
 

@@ -24,7 +24,7 @@
 
 #include "common/sim/rig.h"
 #include "common/sim/simulator.h"
-#include "node/openni2_driver/sim_uri.h"
+#include "node/openni2_driver/sim_station.h"
 
 namespace hair::node {
 namespace {
@@ -218,26 +218,11 @@ class SimDevice : public oni::driver::DeviceBase {
 };
 
 Result<std::shared_ptr<SimStation>> BuildStation(const SimStationUri& u) {
-  sim::RigOptions ro;
-  ro.num_stations = u.num_stations;
-  ro.seed = u.rig_seed;
-  HAIR_ASSIGN_OR_RETURN(sim::SimRig rig, sim::MakeRig(ro));
-  sim::HeadOptions ho;
-  if (!u.head.empty()) ho.mesh_path = u.head;
-  HAIR_ASSIGN_OR_RETURN(sim::Head head, sim::MakeHead(ho));
-  sim::Scene scene = sim::MakeStudio();
-  scene.head = head;
-  if (u.strands > 0) {
-    sim::HairOptions hopt;
-    HAIR_ASSIGN_OR_RETURN(hopt.style, sim::ParseHairStyle(u.style));
-    hopt.num_strands = u.strands;
-    hopt.seed = u.seed;
-    HAIR_ASSIGN_OR_RETURN(scene.hair, sim::GrowHair(head, hopt));
-  }
+  HAIR_ASSIGN_OR_RETURN(SimStationScene scene, MakeSimStationScene(u));
   auto st = std::make_shared<SimStation>();
   st->uri = u;
-  const StationCalibration& cal = rig.truth.stations[size_t(u.station_id - 1)];
-  st->views = sim::RenderStationViews(scene, cal);
+  const StationCalibration& cal = scene.station();
+  st->views = sim::RenderStationViews(scene.scene, cal);
   st->serial = "SIM" + std::to_string(u.rig_seed) + "-" + std::to_string(u.station_id);
   st->hfov_rad = float(2 * std::atan(kWidth / (2 * cal.ir.fx)));
   st->vfov_rad = float(2 * std::atan(kHeight / (2 * cal.ir.fy)));

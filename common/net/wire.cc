@@ -1,0 +1,80 @@
+#include "common/net/wire.h"
+
+namespace hair::net {
+
+Status Send(zmq::socket_t& socket, const std::string& peer, v1::Envelope envelope, const std::vector<std::string_view>& blobs) {
+  envelope.set_version(v1::PROTOCOL_VERSION_1);
+  std::string bytes;
+  if (!envelope.SerializeToString(&bytes)) return Internal("cannot serialise an envelope");
+  try {
+    if (!peer.empty()) socket.send(zmq::buffer(peer), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
+    socket.send(zmq::buffer(bytes), (blobs.empty() ? zmq::send_flags::none : zmq::send_flags::sndmore) | zmq::send_flags::dontwait);
+    for (size_t i = 0; i < blobs.size(); ++i)
+      socket.send(zmq::buffer(blobs[i].data(), blobs[i].size()),
+                  (i + 1 < blobs.size() ? zmq::send_flags::sndmore : zmq::send_flags::none) | zmq::send_flags::dontwait);
+  } catch (const zmq::error_t& e) {
+    return Status(StatusCode::kUnavailable, std::string("send failed: ") + e.what());
+  }
+  return Status::Ok();
+}
+
+std::variant<WireMessage, WireError> Receive(zmq::socket_t& socket, bool router, const WireLimits& limits) {
+  std::vector<zmq::message_t> frames;
+  size_t total = 0;
+  try {
+    do {
+      zmq::message_t m;
+      if (!socket.recv(m, zmq::recv_flags::dontwait)) break;
+      total += m.size();
+      // Past the limits the rest of the message is read and dropped, never kept.
+      if (total <= limits.max_message_bytes && frames.size() <= limits.max_blobs + 2) frames.push_back(std::move(m));
+      else frames.emplace_back();
+    } while (socket.get(zmq::sockopt::rcvmore));
+  } catch (const zmq::error_t& e) {
+    return WireError{"", Status(StatusCode::kUnavailable, std::string("receive failed: ") + e.what())};
+  }
+  WireError err;
+  size_t first = 0;
+  if (router) {
+    if (frames.empty()) return WireError{"", DataLoss("empty message")};
+    err.peer = frames[0].to_string();
+    first = 1;
+  }
+  if (frames.size() <= first) {
+    err.status = DataLoss("message without an envelope");
+    return err;
+  }
+  if (total > limits.max_message_bytes || frames.size() - first - 1 > limits.max_blobs) {
+    err.status = InvalidArgument("message of " + std::to_string(total) + " bytes in " + std::to_string(frames.size() - first) +
+                                 " frames is over the limit (" + std::to_string(limits.max_message_bytes) + " bytes, " +
+                                 std::to_string(limits.max_blobs) + " blobs); dropped");
+    err.reason = v1::Reject::REASON_TOO_LARGE;
+    return err;
+  }
+  const zmq::message_t& env = frames[first];
+  if (env.size() > limits.max_envelope_bytes) {
+    err.status = InvalidArgument("envelope of " + std::to_string(env.size()) + " bytes is over the " + std::to_string(limits.max_envelope_bytes) +
+                                 "-byte limit; dropped");
+    err.reason = v1::Reject::REASON_TOO_LARGE;
+    return err;
+  }
+  WireMessage msg;
+  msg.peer = err.peer;
+  if (!msg.envelope.ParseFromArray(env.data(), int(env.size()))) {
+    err.status = DataLoss("envelope does not parse as hair.v1.Envelope (" + std::to_string(env.size()) + " bytes)");
+    return err;
+  }
+  if (msg.envelope.version() != v1::PROTOCOL_VERSION_1) {
+    err.status = InvalidArgument("protocol version " + std::to_string(int(msg.envelope.version())) + ", this build speaks 1");
+    err.reason = v1::Reject::REASON_VERSION_MISMATCH;
+    return err;
+  }
+  if (msg.envelope.payload_case() == v1::Envelope::PAYLOAD_NOT_SET) {
+    err.status = DataLoss("envelope carries no payload");
+    return err;
+  }
+  for (size_t i = first + 1; i < frames.size(); ++i) msg.blobs.push_back(std::move(frames[i]));
+  return msg;
+}
+
+}  // namespace hair::net
