@@ -19,3 +19,9 @@ install(TARGETS HairSimDriver LIBRARY DESTINATION "${HAIR_OPENNI2_DRIVER_DIR}" C
 
 hair_library(node_devices SOURCES devices/openni2_camera.cc
   PUBLIC_LINK hair::core PRIVATE_LINK PkgConfig::OPENNI2)
+
+hair_library(node_station SOURCES station.cc
+  PUBLIC_LINK hair::net
+  PRIVATE_LINK hair::node_core hair::node_devices hair::node_sim hair::codec hair::geometry spdlog::spdlog)
+hair_tool(hair-node SOURCES hair_node_main.cc LINK hair::node_station CLI11::CLI11 spdlog::spdlog)
+install(TARGETS hair-node RUNTIME DESTINATION bin)

@@ -75,15 +75,13 @@ void ClockEstimator::Refit() {
   estimate_ = e;
 }
 
-int64_t ClockEstimator::NodeToServer(int64_t node_ns) const {
-  const ClockEstimate& e = estimate_;
-  return node_ns + int64_t(std::llround(e.offset_ns + e.drift * (double(node_ns) - e.reference_node_ns)));
+int64_t ClockEstimate::NodeToServer(int64_t node_ns) const {
+  return node_ns + int64_t(std::llround(offset_ns + drift * (double(node_ns) - reference_node_ns)));
 }
 
-int64_t ClockEstimator::ServerToNode(int64_t server_ns) const {
-  const ClockEstimate& e = estimate_;
+int64_t ClockEstimate::ServerToNode(int64_t server_ns) const {
   // server = node (1 + d) + offset - d ref  =>  node = (server - offset + d ref) / (1 + d)
-  return int64_t(std::llround((double(server_ns) - e.offset_ns + e.drift * e.reference_node_ns) / (1 + e.drift)));
+  return int64_t(std::llround((double(server_ns) - offset_ns + drift * reference_node_ns) / (1 + drift)));
 }
 
 }  // namespace hair

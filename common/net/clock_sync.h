@@ -46,6 +46,9 @@ struct ClockEstimate {
   double error_bound_ns = 0;
   int samples = 0, trusted = 0;
   std::string BriefReport() const;
+  // Maps a node-clock time to the server clock, and back.
+  int64_t NodeToServer(int64_t node_ns) const;
+  int64_t ServerToNode(int64_t server_ns) const;
 };
 
 class ClockEstimator {
@@ -54,9 +57,8 @@ class ClockEstimator {
   // Refuses samples whose timestamps run backwards.
   Status AddSample(const ClockSample& s);
   const ClockEstimate& estimate() const { return estimate_; }
-  // Maps a node-clock time to the server clock with the current estimate.
-  int64_t NodeToServer(int64_t node_ns) const;
-  int64_t ServerToNode(int64_t server_ns) const;
+  int64_t NodeToServer(int64_t node_ns) const { return estimate_.NodeToServer(node_ns); }
+  int64_t ServerToNode(int64_t server_ns) const { return estimate_.ServerToNode(server_ns); }
 
  private:
   void Refit();

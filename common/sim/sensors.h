@@ -32,6 +32,18 @@ struct KinectDepthOptions {
   Status Validate() const;
 };
 
+// What does not change from frame to frame of a still scene: per depth pixel the true depth, or 0
+// where range, incidence or a depth edge rule it out, and whether it sees hair.
+struct KinectStatic {
+  int width = 0, height = 0;
+  double bf = 0;  // baseline times focal length, metre-pixels
+  std::vector<float> z_m;
+  std::vector<uint8_t> hair;
+};
+KinectStatic PrepareKinectDepth(const Frame& ir_render, double ir_fx, const Eigen::Vector2i& ir_to_depth_offset_px, const KinectDepthOptions& options);
+// One noisy frame from the static part: dropout, disparity noise and quantisation.
+DepthImage SimulateKinectDepth(const KinectStatic& prepared, const KinectDepthOptions& options, double unit_m, std::mt19937_64& rng);
+
 // One noisy Kinect depth frame (counts of unit_m) from a noise-free render in the IR camera's geometry.
 // The render must carry normals. The frame is moved by the IR-to-depth offset: depth pixel (u, v)
 // holds what IR pixel (u + offset.x, v + offset.y) saw.

@@ -70,25 +70,32 @@ StationViews RenderStationViews(const Scene& scene, const StationCalibration& st
   v.rgb = RenderView(scene, RenderCamera(st.rgb, RgbFromRig(st)), RenderOptions{}, backdrop_normals, true);
   v.ir_fx = st.ir.fx;
   v.ir_to_depth_offset_px = {int(std::lround(st.ir_to_depth_offset_px.x())), int(std::lround(st.ir_to_depth_offset_px.y()))};
+  v.depth = PrepareKinectDepth(v.ir, v.ir_fx, v.ir_to_depth_offset_px, KinectDepthOptions{});
   return v;
+}
+
+Frame RenderDslrView(const Scene& scene, const StationCalibration& st) {
+  return RenderView(scene, RenderCamera(st.dslr, DslrFromRig(st)), RenderOptions{}, FlatNormals(scene.backdrop), true);
+}
+
+Result<std::vector<uint8_t>> ExposeDslrJpeg(const Frame& view, const StationRenderOptions& o, std::mt19937_64& rng) {
+  HAIR_RETURN_IF_ERROR(o.Validate());
+  return EncodeColorJpeg(DevelopColor(view, o.dslr_sensor, rng), o.jpeg_quality);
 }
 
 Result<std::vector<uint8_t>> RenderDslrJpeg(const Scene& scene, const StationCalibration& st, const StationRenderOptions& o,
                                             std::vector<uint8_t>* hair_mask) {
-  HAIR_RETURN_IF_ERROR(o.Validate());
   std::mt19937_64 rng(o.seed * 7919 + uint64_t(st.station_id) + 101);
-  RenderCamera dslr_cam(st.dslr, DslrFromRig(st));
-  Frame dslr = RenderView(scene, dslr_cam, RenderOptions{}, FlatNormals(scene.backdrop), true);
-  ColorImage img = DevelopColor(dslr, o.dslr_sensor, rng);
+  Frame dslr = RenderDslrView(scene, st);
   if (hair_mask) {
     hair_mask->assign(dslr.hair_alpha.size(), 0);
     for (size_t i = 0; i < dslr.hair_alpha.size(); ++i) (*hair_mask)[i] = dslr.hair_alpha[i] > 0.5f ? 255 : 0;
   }
-  return EncodeColorJpeg(img, o.jpeg_quality);
+  return ExposeDslrJpeg(dslr, o, rng);
 }
 
 DepthImage NextDepthFrame(const StationViews& v, const StationRenderOptions& o, std::mt19937_64& rng) {
-  return SimulateKinectDepth(v.ir, v.ir_fx, v.ir_to_depth_offset_px, o.kinect, o.depth_unit_m, rng);
+  return SimulateKinectDepth(v.depth, o.kinect, o.depth_unit_m, rng);
 }
 
 Result<StationCapture> RenderStation(const Scene& scene, const StationCalibration& st, const StationRenderOptions& o) {
@@ -108,7 +115,8 @@ Result<StationCapture> RenderStation(const Scene& scene, const StationCalibratio
   Frame ir = RenderView(scene, ir_cam, geo, backdrop_normals, false);
   Eigen::Vector2i off(int(std::lround(st.ir_to_depth_offset_px.x())), int(std::lround(st.ir_to_depth_offset_px.y())));
   std::vector<DepthImage> frames;
-  for (int k = 0; k < o.depth_frames; ++k) frames.push_back(SimulateKinectDepth(ir, st.ir.fx, off, o.kinect, o.depth_unit_m, rng));
+  const KinectStatic prepared = PrepareKinectDepth(ir, st.ir.fx, off, o.kinect);
+  for (int k = 0; k < o.depth_frames; ++k) frames.push_back(SimulateKinectDepth(prepared, o.kinect, o.depth_unit_m, rng));
   TemporalFilterResult filtered = TemporalFilter(frames);
   cap.depth = QuantizeDepth(filtered, o.depth_unit_m);
   cap.depth_count = filtered.count;

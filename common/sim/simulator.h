@@ -71,8 +71,13 @@ struct StationViews {
   Frame rgb;  // Kinect RGB, shaded
   double ir_fx = 0;
   Eigen::Vector2i ir_to_depth_offset_px{0, 0};
+  KinectStatic depth;  // the frame-independent part of the depth model, at default options
 };
 StationViews RenderStationViews(const Scene& scene, const StationCalibration& station);
+// The DSLR still in two steps: the noise-free view of a still scene (rendered once), then a
+// fresh exposure of it as the camera's JPEG.
+Frame RenderDslrView(const Scene& scene, const StationCalibration& station);
+Result<std::vector<uint8_t>> ExposeDslrJpeg(const Frame& view, const StationRenderOptions& options, std::mt19937_64& rng);
 // The DSLR still of one station as the camera's JPEG, and its hair mask.
 Result<std::vector<uint8_t>> RenderDslrJpeg(const Scene& scene, const StationCalibration& station, const StationRenderOptions& options,
                                             std::vector<uint8_t>* hair_mask = nullptr);

@@ -138,6 +138,21 @@ Result<ColorFrame> OpenNiCamera::ReadColor(int timeout_ms) {
   return out;
 }
 
+Result<DepthFrame> OpenNiCamera::ReadDepthKeepingColor(ColorFrame* latest, int timeout_ms) {
+  if (!impl_->has_color) return ReadDepth(timeout_ms);
+  const int64_t deadline = MonotonicNs() + int64_t(timeout_ms) * 1'000'000;
+  openni::VideoStream* streams[] = {&impl_->depth, &impl_->color};
+  while (true) {
+    int left_ms = int((deadline - MonotonicNs()) / 1'000'000);
+    int ready = -1;
+    if (left_ms < 0 || openni::OpenNI::waitForAnyStream(streams, 2, &ready, left_ms) != openni::STATUS_OK)
+      return OniError("no depth frame from '" + info_.uri + "' within " + std::to_string(timeout_ms) + " ms");
+    if (ready == 0) return ReadDepth(0);
+    auto c = ReadColor(0);
+    if (c.ok()) *latest = std::move(c).value();
+  }
+}
+
 Status OpenNiCamera::StartRecording(const std::string& path) {
   if (impl_->recorder.isValid()) return FailedPrecondition("already recording");
   if (impl_->recorder.create(path.c_str()) != openni::STATUS_OK) return OniError("cannot create recording '" + path + "'");

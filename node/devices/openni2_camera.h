@@ -57,6 +57,9 @@ class OpenNiCamera {
   // Waits up to timeout_ms for the next frame.
   Result<DepthFrame> ReadDepth(int timeout_ms = 2000);
   Result<ColorFrame> ReadColor(int timeout_ms = 2000);
+  // Waits on both streams and returns the next depth frame with the newest colour frame read so
+  // far (empty until one arrives). Never lets one stream queue up while waiting on the other.
+  Result<DepthFrame> ReadDepthKeepingColor(ColorFrame* latest_color, int timeout_ms = 2000);
   // Records the open streams to an .oni file with openni::Recorder until StopRecording.
   Status StartRecording(const std::string& path);
   void StopRecording();

@@ -137,6 +137,13 @@ class SimStream : public oni::driver::StreamBase {
     int index = 0;
     while (running_) {
       auto due = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(period * index);
+      auto now = std::chrono::steady_clock::now();
+      if (now - due > period) {
+        // Behind schedule (a busy PC): like a real sensor, skip the frames that were never taken
+        // rather than stamp late frames with old times.
+        index = int(std::chrono::duration<double>(now - t0) / period);
+        due = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(period * index);
+      }
       std::this_thread::sleep_until(due);
       if (!running_) break;
       OniFrame* f = getServices().acquireFrame();
@@ -156,7 +163,11 @@ class SimStream : public oni::driver::StreamBase {
         DepthImage d = sim::NextDepthFrame(station_->views, station_->render, rng);
         std::memcpy(f->data, d.data.data(), size_t(f->dataSize));
       } else {
-        ColorImage c = sim::DevelopColor(station_->views.rgb, station_->render.rgb, rng);
+        // Colour noise matters less than depth noise and costs as much: eight exposures made at
+        // start are cycled, which leaves the station PC time for its depth frames.
+        if (exposures_.empty())
+          for (int k = 0; k < 8; ++k) exposures_.push_back(sim::DevelopColor(station_->views.rgb, station_->render.rgb, rng));
+        const ColorImage& c = exposures_[size_t(index) % exposures_.size()];
         std::memcpy(f->data, c.rgb.data(), size_t(f->dataSize));
       }
       raiseNewFrame(f);
@@ -169,6 +180,7 @@ class SimStream : public oni::driver::StreamBase {
   OniVideoMode mode_{};
   std::atomic<bool> running_{false};
   std::thread thread_;
+  std::vector<ColorImage> exposures_;
 };
 
 class SimDevice : public oni::driver::DeviceBase {

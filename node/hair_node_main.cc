@@ -1,0 +1,36 @@
+// hair-node: the capture daemon of one Kinect+DSLR station.
+#include <CLI/CLI.hpp>
+#include <csignal>
+#include <spdlog/spdlog.h>
+
+#include "common/core/logging.h"
+#include "node/station.h"
+
+namespace {
+std::atomic<bool> g_stop{false};
+void OnSignal(int) { g_stop = true; }
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"hair-node: the capture daemon of one Kinect+DSLR station"};
+  hair::node::StationOptions o;
+  std::string log_level = "info";
+  app.add_option("--station", o.station_id, "station number, 1 = front")->required();
+  app.add_option("--server", o.server_endpoint, "the server's station endpoint");
+  app.add_option("--camera", o.camera_uri, "OpenNI2 device URI, .oni file, or hairsim://station/N?... (default: the first device)");
+  app.add_option("--dslr", o.dslr, "sim or none")->check(CLI::IsMember({"sim", "none"}));
+  app.add_option("--ring-frames", o.ring_frames, "frames kept in the ring buffer");
+  app.add_option("--heartbeat-ms", o.heartbeat_ms, "heartbeat interval");
+  app.add_option("--hostname", o.hostname, "name reported to the server (default: this host's)");
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
+  CLI11_PARSE(app, argc, argv);
+  hair::SetUpLogging("hair-node", log_level);
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  hair::Status s = hair::node::RunStation(o, g_stop);
+  if (!s.ok()) {
+    spdlog::error("{}", s.ToString());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,351 @@
+#include "node/station.h"
+
+#include <spdlog/spdlog.h>
+
+#include <climits>
+#include <cmath>
+#include <deque>
+#include <future>
+#include <optional>
+#include <thread>
+#include <unistd.h>
+
+#include "common/codec/depth_codec.h"
+#include "common/codec/image_codec.h"
+#include "common/core/clock.h"
+#include "common/geometry/depth.h"
+#include "common/net/clock_sync.h"
+#include "common/sim/rig.h"
+#include "node/devices/openni2_camera.h"
+#include "node/frame_ring.h"
+#include "node/openni2_driver/sim_station.h"
+
+namespace hair::node {
+namespace {
+
+constexpr int64_t kFramePeriodNs = 33'333'333;
+
+v1::Intrinsics ToProto(const Intrinsics& k) {
+  v1::Intrinsics p;
+  p.set_width(uint32_t(k.width));
+  p.set_height(uint32_t(k.height));
+  p.set_fx(k.fx);
+  p.set_fy(k.fy);
+  p.set_cx(k.cx);
+  p.set_cy(k.cy);
+  for (double d : k.distortion) p.add_distortion(d);
+  return p;
+}
+
+struct CaptureOutput {
+  v1::Envelope envelope;
+  std::vector<std::string> blobs;
+};
+
+// Everything a capture job needs, copied so that it can run off the socket thread.
+struct CaptureJob {
+  v1::CaptureCommand command;
+  uint64_t reply_to = 0;
+  int station_id = 0;
+  const FrameRing* ring = nullptr;
+  ClockEstimate clock;
+  const SimStationScene* sim = nullptr;
+  // The simulated DSLR's view of the still scene, rendered once at start-up.
+  std::shared_future<std::shared_ptr<const sim::Frame>> dslr_view;
+  uint64_t exposure = 0;
+};
+
+CaptureOutput RunCapture(const CaptureJob& job) {
+  CaptureOutput out;
+  out.envelope.set_reply_to(job.reply_to);
+  v1::CaptureResult* r = out.envelope.mutable_capture_result();
+  r->set_capture_id(job.command.capture_id());
+  r->set_station_id(uint32_t(job.station_id));
+  r->set_depth_unit_m(1e-3);
+  auto fail = [&](const std::string& why) {
+    r->set_ok(false);
+    r->set_error(why);
+    return out;
+  };
+  const int n = std::max(1, int(job.command.depth_frames()));
+  const int64_t trigger = job.command.trigger_server_ns();
+  const int64_t t_node = job.clock.ServerToNode(trigger);
+  // Wait until the ring holds the frame nearest T and the n-1 after it (frames reach the ring a
+  // little after they are taken), or give up two seconds after they should have arrived.
+  // A busy PC drops frames, so wait for n frames rather than for n periods.
+  const int64_t from = t_node - kFramePeriodNs / 2;
+  const int64_t give_up = t_node + int64_t(n) * kFramePeriodNs + 2'000'000'000;
+  while (MonotonicNs() < give_up && job.ring->Between(from, INT64_MAX).size() < size_t(n))
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  std::vector<RingFrame> frames = job.ring->Between(t_node - 3 * kFramePeriodNs, INT64_MAX);
+  std::vector<int64_t> server_times;
+  for (const auto& f : frames) server_times.push_back(job.clock.NodeToServer(f.node_time_ns));
+  auto choice = ChooseFrames(server_times, trigger, n);
+  if (!choice.ok()) {
+    auto newest = job.ring->NewestTimeNs();
+    return fail(choice.status().message() + " (ring holds " + std::to_string(job.ring->size()) + " frames, newest at node " +
+                std::to_string(newest ? *newest * 1e-9 : 0.0) + " s; trigger at node " + std::to_string(t_node * 1e-9) + " s)");
+  }
+  std::vector<DepthImage> depth;
+  for (size_t k = 0; k < choice->indices.size(); ++k) {
+    const RingFrame& f = frames[choice->indices[k]];
+    depth.push_back(f.depth);
+    v1::FrameStamp* s = r->add_frames();
+    s->set_kind(v1::DEVICE_KIND_DEPTH);
+    s->set_device_timestamp_us(f.device_timestamp_us);
+    s->set_server_time_ns(server_times[choice->indices[k]]);
+    s->set_skew_ns(choice->skew_ns[k]);
+  }
+  // The trigger skew: how far the frame nearest T is from T. The frames after it are later by design.
+  r->set_max_skew_ns(choice->skew_ns[0]);
+  TemporalFilterResult filtered = TemporalFilter(depth);
+  DepthImage mean = QuantizeDepth(filtered, 1e-3);
+  auto add_blob = [&](const std::string& name, const std::string& type, std::vector<uint8_t> bytes, int w, int h) {
+    v1::BlobInfo* b = r->add_blobs();
+    b->set_name(name);
+    b->set_media_type(type);
+    b->set_width(uint32_t(w));
+    b->set_height(uint32_t(h));
+    b->set_size_bytes(bytes.size());
+    if (name == "depth") b->set_depth_codec(v1::DEPTH_CODEC_HAIR_LOSSLESS);
+    out.blobs.emplace_back(bytes.begin(), bytes.end());
+  };
+  add_blob("depth", "application/x-hair-depth", EncodeDepthLossless(mean), mean.width, mean.height);
+  auto count_png = EncodeGrayPng(mean.width, mean.height, filtered.count);
+  if (!count_png.ok()) return fail(count_png.status().message());
+  add_blob("depth_count", "image/png", *count_png, mean.width, mean.height);
+  const RingFrame& first = frames[choice->indices[0]];
+  if (!first.color.rgb.empty()) {
+    auto png = EncodeColorPng(first.color);
+    if (!png.ok()) return fail(png.status().message());
+    add_blob("kinect_rgb", "image/png", *png, first.color.width, first.color.height);
+  }
+  if (job.command.dslr() && job.sim && job.dslr_view.valid()) {
+    sim::StationRenderOptions ro;
+    std::mt19937_64 rng(job.sim->uri.seed * 1000 + job.exposure);
+    auto jpeg = sim::ExposeDslrJpeg(*job.dslr_view.get(), ro, rng);
+    if (!jpeg.ok()) return fail(jpeg.status().message());
+    add_blob("dslr", "image/jpeg", *jpeg, job.sim->station().dslr.width, job.sim->station().dslr.height);
+    (*r->mutable_dslr_settings())["iso"] = "100";
+    (*r->mutable_dslr_settings())["shutter"] = "1/125";
+    (*r->mutable_dslr_settings())["aperture"] = "f/8";
+  }
+  r->set_ok(true);
+  return out;
+}
+
+}  // namespace
+
+Status StationOptions::Validate() const {
+  if (station_id < 1 || station_id > 64) return InvalidArgument("station id must be 1..64, got " + std::to_string(station_id));
+  if (dslr != "sim" && dslr != "none") return InvalidArgument("dslr must be 'sim' or 'none' (gphoto2 comes with the DSLR support), got '" + dslr + "'");
+  if (ring_frames < 8) return InvalidArgument("ring_frames must be at least 8");
+  if (heartbeat_ms < 50 || clock_ping_ms < 20) return InvalidArgument("heartbeat_ms must be >= 50 and clock_ping_ms >= 20");
+  return Status::Ok();
+}
+
+Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
+  HAIR_RETURN_IF_ERROR(o.Validate());
+  std::optional<SimStationScene> sim;
+  if (o.camera_uri.rfind(kSimUriScheme, 0) == 0) {
+    HAIR_ASSIGN_OR_RETURN(SimStationUri u, ParseSimStationUri(o.camera_uri));
+    HAIR_ASSIGN_OR_RETURN(sim, MakeSimStationScene(u));
+  }
+  if (o.dslr == "sim" && !sim) return InvalidArgument("--dslr sim needs a simulated camera (hairsim://...)");
+  std::shared_future<std::shared_ptr<const sim::Frame>> dslr_view;
+  if (sim && o.dslr == "sim") {
+    const SimStationScene* scene = &*sim;
+    dslr_view = std::async(std::launch::async, [scene] {
+                  sim::Frame f = sim::RenderDslrView(scene->scene, scene->station());
+                  f.z_m = {};  // only the colour is needed for exposures
+                  f.material = {};
+                  f.hair_alpha = {};
+                  return std::shared_ptr<const sim::Frame>(std::make_shared<sim::Frame>(std::move(f)));
+                }).share();
+  }
+  HAIR_ASSIGN_OR_RETURN(std::unique_ptr<OpenNiCamera> camera, OpenNiCamera::Open({o.camera_uri, true, true}));
+  spdlog::info("station {}: camera {} ({}), serial '{}', {} fps", o.station_id, camera->info().uri, camera->info().name, camera->serial(), camera->fps());
+
+  FrameRing ring(size_t(o.ring_frames));
+  std::atomic<uint64_t> dropped{0};
+  std::atomic<bool> camera_stop{false};
+  std::string camera_error;
+  std::thread camera_thread([&] {
+    DeviceClockMapper mapper;
+    int last_index = -1;
+    ColorFrame color;
+    while (!camera_stop) {
+      auto d = camera->ReadDepthKeepingColor(&color, 1000);
+      if (!d.ok()) {
+        camera_error = d.status().message();
+        continue;
+      }
+      if (last_index >= 0 && d->frame_index > last_index + 1) dropped += uint64_t(d->frame_index - last_index - 1);
+      last_index = d->frame_index;
+      RingFrame f;
+      f.node_time_ns = mapper.Map(d->device_timestamp_us, d->host_monotonic_ns);
+      f.device_timestamp_us = d->device_timestamp_us;
+      f.depth = std::move(d->depth);
+      f.color = color.color;
+      ring.Push(std::move(f));
+    }
+  });
+
+  zmq::context_t ctx(1);
+  zmq::socket_t sock(ctx, zmq::socket_type::dealer);
+  sock.set(zmq::sockopt::linger, 0);
+  sock.connect(o.server_endpoint);
+  ClockEstimator clock;
+  uint64_t next_id = 1, ping_seq = 0;
+  bool welcomed = false;
+  int64_t last_hello = 0, last_beat = 0, last_ping = 0;
+  int pings_sent = 0;
+  std::deque<std::future<CaptureOutput>> jobs;
+  uint64_t exposures = 0;
+  Status exit_status = Status::Ok();
+  const std::string host = o.hostname.empty() ? [] { char b[256] = {0}; gethostname(b, sizeof(b) - 1); return std::string(b); }() : o.hostname;
+
+  auto send = [&](v1::Envelope e, const std::vector<std::string_view>& blobs = {}) {
+    e.set_message_id(next_id++);
+    Status s = net::Send(sock, "", std::move(e), blobs);
+    if (!s.ok()) spdlog::warn("station {}: {}", o.station_id, s.ToString());
+  };
+
+  while (!stop) {
+    const int64_t now = MonotonicNs();
+    if (!welcomed && now - last_hello > 1'000'000'000) {
+      v1::Envelope e;
+      v1::Hello* h = e.mutable_hello();
+      h->set_station_id(uint32_t(o.station_id));
+      h->set_hostname(host);
+      h->set_software_version(HAIR_VERSION);
+      auto add = [&](v1::DeviceKind kind, const std::string& driver, const Intrinsics& k, const std::string& model) {
+        v1::DeviceDescription* d = h->add_devices();
+        d->set_kind(kind);
+        d->set_driver(driver);
+        d->set_uri(camera->info().uri);
+        d->set_serial(camera->serial());
+        d->set_model(model);
+        *d->mutable_factory_intrinsics() = ToProto(k);
+      };
+      if (sim) {
+        const StationCalibration& f = sim->rig.factory[size_t(sim->uri.station_id - 1)];
+        add(v1::DEVICE_KIND_DEPTH, "openni2", f.depth, "simulated Kinect v1 depth");
+        add(v1::DEVICE_KIND_KINECT_RGB, "openni2", f.rgb, "simulated Kinect v1 RGB (not registered)");
+        if (o.dslr == "sim") add(v1::DEVICE_KIND_DSLR, "sim", f.dslr, "simulated Canon 500D class, 20 mm");
+      } else {
+        add(v1::DEVICE_KIND_DEPTH, "openni2", sim::NominalIrIntrinsics(), camera->info().name);
+        add(v1::DEVICE_KIND_KINECT_RGB, "openni2", sim::NominalRgbIntrinsics(), camera->info().name);
+      }
+      send(e);
+      last_hello = now;
+    }
+    const int ping_interval = pings_sent < 10 ? 100 : o.clock_ping_ms;
+    if (welcomed && now - last_ping > int64_t(ping_interval) * 1'000'000) {
+      v1::Envelope e;
+      v1::ClockPing* p = e.mutable_clock_ping();
+      p->set_station_id(uint32_t(o.station_id));
+      p->set_sequence(++ping_seq);
+      p->set_t1_node_ns(MonotonicNs());
+      send(e);
+      last_ping = now;
+      ++pings_sent;
+    }
+    if (welcomed && now - last_beat > int64_t(o.heartbeat_ms) * 1'000'000) {
+      v1::Envelope e;
+      v1::Heartbeat* b = e.mutable_heartbeat();
+      b->set_station_id(uint32_t(o.station_id));
+      b->set_state(jobs.empty() ? v1::STATION_STATE_STREAMING : v1::STATION_STATE_CAPTURING);
+      b->set_fps(camera->fps());
+      b->set_buffer_fill(uint32_t(ring.size()));
+      b->set_buffer_capacity(uint32_t(ring.capacity()));
+      b->set_frames_dropped(dropped);
+      b->set_last_error(camera_error);
+      const ClockEstimate& ce = clock.estimate();
+      b->set_clock_offset_ms(ce.offset_ns * 1e-6);
+      b->set_clock_drift_ppm(ce.drift * 1e6);
+      b->set_clock_round_trip_ms(ce.min_round_trip_ns * 1e-6);
+      send(e);
+      last_beat = now;
+    }
+    while (!jobs.empty() && jobs.front().wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
+      CaptureOutput out = jobs.front().get();
+      jobs.pop_front();
+      std::vector<std::string_view> views(out.blobs.begin(), out.blobs.end());
+      const auto& r = out.envelope.capture_result();
+      spdlog::info("station {}: capture {} {} ({} blobs, max skew {:.1f} ms)", o.station_id, r.capture_id(), r.ok() ? "done" : "failed: " + r.error(),
+                   out.blobs.size(), r.max_skew_ns() * 1e-6);
+      send(std::move(out.envelope), views);
+    }
+
+    zmq::pollitem_t items[] = {{sock.handle(), 0, ZMQ_POLLIN, 0}};
+    zmq::poll(items, 1, std::chrono::milliseconds(10));
+    if (!(items[0].revents & ZMQ_POLLIN)) continue;
+    auto received = net::Receive(sock, false, o.limits);
+    if (auto* err = std::get_if<net::WireError>(&received)) {
+      spdlog::warn("station {}: dropped a message from the server: {}", o.station_id, err->status.ToString());
+      continue;
+    }
+    const v1::Envelope& e = std::get<net::WireMessage>(received).envelope;
+    switch (e.payload_case()) {
+      case v1::Envelope::kWelcome:
+        if (!welcomed) spdlog::info("station {}: welcomed by server {}", o.station_id, e.welcome().server_version());
+        welcomed = true;
+        break;
+      case v1::Envelope::kReject:
+        if (e.reject().reason() == v1::Reject::REASON_DUPLICATE_STATION) {
+          // Another node holds this number, or this node's previous run has not timed out yet.
+          spdlog::error("station {}: {}; trying again", o.station_id, e.reject().message());
+          last_hello = MonotonicNs() + 1'000'000'000;
+          break;
+        }
+        if (e.reject().reason() == v1::Reject::REASON_VERSION_MISMATCH) {
+          exit_status = FailedPrecondition("the server refused station " + std::to_string(o.station_id) + ": " + e.reject().message());
+          spdlog::error("station {}: {}", o.station_id, exit_status.message());
+          camera_stop = true;
+          camera_thread.join();
+          return exit_status;
+        }
+        spdlog::warn("station {}: server says: {}; saying hello again", o.station_id, e.reject().message());
+        welcomed = false;
+        last_hello = 0;
+        break;
+      case v1::Envelope::kClockPong: {
+        ClockSample s{e.clock_pong().t1_node_ns(), e.clock_pong().t2_server_ns(), e.clock_pong().t3_server_ns(), MonotonicNs()};
+        if (Status st = clock.AddSample(s); !st.ok()) spdlog::warn("station {}: clock sample refused: {}", o.station_id, st.message());
+        break;
+      }
+      case v1::Envelope::kCaptureCommand: {
+        CaptureJob job;
+        job.command = e.capture_command();
+        job.reply_to = e.message_id();
+        job.station_id = o.station_id;
+        job.ring = &ring;
+        job.clock = clock.estimate();
+        job.sim = sim ? &*sim : nullptr;
+        job.dslr_view = dslr_view;
+        job.exposure = ++exposures;
+        if (!job.clock.valid) {
+          v1::Envelope r;
+          r.mutable_capture_result()->set_capture_id(job.command.capture_id());
+          r.mutable_capture_result()->set_station_id(uint32_t(o.station_id));
+          r.mutable_capture_result()->set_error("no clock estimate yet");
+          send(r);
+          break;
+        }
+        spdlog::info("station {}: capture {} at T = {:.3f} s (server clock), {} frames", o.station_id, job.command.capture_id(),
+                     job.command.trigger_server_ns() * 1e-9, job.command.depth_frames());
+        jobs.push_back(std::async(std::launch::async, RunCapture, job));
+        break;
+      }
+      default:
+        spdlog::warn("station {}: ignoring an unexpected {} message", o.station_id, e.GetDescriptor()->FindFieldByNumber(e.payload_case())->name());
+    }
+  }
+  for (auto& j : jobs) j.wait();
+  camera_stop = true;
+  camera_thread.join();
+  return exit_status;
+}
+
+}  // namespace hair::node

@@ -1,0 +1,36 @@
+// The station loop of hair-node: owns the camera and the DSLR, keeps the frame ring, syncs its
+// clock with the server and answers capture commands (DESIGN §1, §4). One thread owns the socket.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+
+#include "common/core/status.h"
+#include "common/net/wire.h"
+
+namespace hair::node {
+
+struct StationOptions {
+  // 1-based station number; the server refuses two live stations with one number.
+  int station_id = 1;
+  // The server's station endpoint.
+  std::string server_endpoint = "tcp://127.0.0.1:5770";
+  // OpenNI2 device: "" for the first, a URI or serial, an .oni file, or "hairsim://station/N?...".
+  std::string camera_uri;
+  // "sim" renders the DSLR still from the simulated station's scene; "none" captures no still.
+  std::string dslr = "sim";
+  // Frames kept in the ring buffer (90 = 3 s at 30 fps).
+  int ring_frames = 90;
+  int heartbeat_ms = 1000;
+  int clock_ping_ms = 500;
+  std::string hostname;
+  net::WireLimits limits;
+  Status Validate() const;
+};
+
+// Runs until stop is set. Returns an error for what it cannot carry on from: no camera, the
+// server refusing this station for good (duplicate id, protocol version).
+Status RunStation(const StationOptions& options, const std::atomic<bool>& stop);
+
+}  // namespace hair::node

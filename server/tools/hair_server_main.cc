@@ -1,0 +1,40 @@
+// hair-server: registers the stations, syncs their clocks, runs synchronised captures and writes
+// every capture to the session store.
+#include <CLI/CLI.hpp>
+#include <csignal>
+#include <spdlog/spdlog.h>
+
+#include "common/core/logging.h"
+#include "server/service/capture_server.h"
+
+namespace {
+std::atomic<bool> g_stop{false};
+void OnSignal(int) { g_stop = true; }
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"hair-server: the capture server of a hair-rig"};
+  hair::service::CaptureServerOptions o;
+  std::string root = "sessions", log_level = "info";
+  app.add_option("--stations", o.station_endpoint, "endpoint the stations connect to");
+  app.add_option("--operators", o.operator_endpoint, "endpoint hairctl connects to");
+  app.add_option("--sessions", root, "session store folder");
+  app.add_option("--expect", o.expected_stations, "stations a full capture must have (default: those connected)");
+  app.add_option("--heartbeat-timeout-ms", o.heartbeat_timeout_ms, "silence after which a station is lost");
+  app.add_option("--capture-timeout-ms", o.capture_timeout_ms, "how long a capture waits for each station");
+  app.add_option("--trigger-margin-ms", o.trigger_margin_ms, "trigger time T = now + this");
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
+  CLI11_PARSE(app, argc, argv);
+  hair::SetUpLogging("hair-server", log_level);
+  o.session_root = root;
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  hair::service::CaptureServer server(o);
+  if (hair::Status s = server.Bind(); !s.ok()) {
+    spdlog::error("{}", s.ToString());
+    return 1;
+  }
+  spdlog::info("stations on {}, operators on {}, sessions in {}", server.bound_station_endpoint(), server.bound_operator_endpoint(), root);
+  server.Run(g_stop);
+  return 0;
+}

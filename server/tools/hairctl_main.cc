@@ -1,0 +1,135 @@
+// hairctl: the remote operator's command line for a hair-server.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <zmq.hpp>
+
+#include "common/net/wire.h"
+
+using nlohmann::json;
+
+namespace {
+
+bool g_json = false;
+
+int Fail(const std::string& why, int code = 2) {
+  if (g_json) std::cout << json{{"ok", false}, {"error", why}}.dump() << "\n";
+  else std::cerr << "hairctl: " << why << "\n";
+  return code;
+}
+
+// One request, one reply within timeout_ms, or an error that says what to check.
+std::variant<hair::v1::Envelope, std::string> Ask(const std::string& endpoint, hair::v1::Envelope request, int timeout_ms) {
+  zmq::context_t ctx(1);
+  zmq::socket_t sock(ctx, zmq::socket_type::dealer);
+  sock.set(zmq::sockopt::linger, 0);
+  try {
+    sock.connect(endpoint);
+  } catch (const zmq::error_t& e) {
+    return std::string("cannot connect to ") + endpoint + ": " + e.what();
+  }
+  request.set_message_id(1);
+  if (hair::Status s = hair::net::Send(sock, "", request); !s.ok()) return s.ToString();
+  zmq::pollitem_t items[] = {{sock.handle(), 0, ZMQ_POLLIN, 0}};
+  zmq::poll(items, 1, std::chrono::milliseconds(timeout_ms));
+  if (!(items[0].revents & ZMQ_POLLIN))
+    return "no reply from " + endpoint + " within " + std::to_string(timeout_ms / 1000.0).substr(0, 4) + " s; is hair-server running there?";
+  auto r = hair::net::Receive(sock, false, {});
+  if (auto* err = std::get_if<hair::net::WireError>(&r)) return "bad reply from the server: " + err->status.ToString();
+  hair::v1::Envelope e = std::get<hair::net::WireMessage>(r).envelope;
+  if (e.has_error()) return "the server says: " + e.error().message();
+  if (e.has_reject()) return "the server refused: " + e.reject().message();
+  return e;
+}
+
+const char* StateName(hair::v1::StationState s) {
+  switch (s) {
+    case hair::v1::STATION_STATE_STREAMING: return "streaming";
+    case hair::v1::STATION_STATE_CAPTURING: return "capturing";
+    case hair::v1::STATION_STATE_ERROR: return "error";
+    case hair::v1::STATION_STATE_LOST: return "LOST";
+    case hair::v1::STATION_STATE_STARTING: return "starting";
+    default: return "registered";
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"hairctl: operate a hair-rig capture server"};
+  app.require_subcommand(1);
+  app.fallthrough();
+  std::string server = "tcp://127.0.0.1:5771", label;
+  int timeout_ms = 3000, frames = 8;
+  bool calibration = false, no_dslr = false;
+  app.add_option("--server", server, "the server's operator endpoint");
+  app.add_option("--timeout-ms", timeout_ms, "how long to wait for the server (capture waits longer)");
+  app.add_flag("--json", g_json, "print one JSON object");
+  auto* status = app.add_subcommand("status", "table of stations: id, host, devices, fps, clock offset, last heartbeat");
+  auto* capture = app.add_subcommand("capture", "trigger a synchronised capture on every station");
+  capture->add_option("--label", label, "session label ([A-Za-z0-9._-])")->required();
+  capture->add_option("--frames", frames, "depth frames averaged per station")->check(CLI::Range(1, 64));
+  capture->add_flag("--calibration", calibration, "a calibration capture (board in view)");
+  capture->add_flag("--no-dslr", no_dslr, "skip the DSLR stills");
+  auto* sessions = app.add_subcommand("sessions", "list the sessions in the server's store");
+  CLI11_PARSE(app, argc, argv);
+
+  hair::v1::Envelope req;
+  int wait = timeout_ms;
+  if (*status) req.mutable_list_stations();
+  if (*sessions) req.mutable_list_sessions();
+  if (*capture) {
+    auto* c = req.mutable_capture();
+    c->set_label(label);
+    c->set_depth_frames(uint32_t(frames));
+    c->set_kind(calibration ? hair::v1::CAPTURE_KIND_CALIBRATION : hair::v1::CAPTURE_KIND_HAIR);
+    c->set_dslr(!no_dslr);
+    wait = timeout_ms + 60000;  // the server answers when every station has answered or timed out
+  }
+  auto reply = Ask(server, req, wait);
+  if (auto* why = std::get_if<std::string>(&reply)) return Fail(*why);
+  const hair::v1::Envelope& e = std::get<hair::v1::Envelope>(reply);
+
+  if (*status) {
+    json st = json::array();
+    for (const auto& s : e.stations().stations()) {
+      json devs = json::array();
+      for (const auto& d : s.devices()) devs.push_back(d.model());
+      st.push_back({{"station", s.station_id()}, {"host", s.host()}, {"state", StateName(s.state())}, {"devices", devs}, {"fps", s.fps()},
+                    {"clock_offset_ms", s.clock_offset_ms()}, {"clock_drift_ppm", s.clock_drift_ppm()},
+                    {"last_heartbeat_ago_ms", s.last_heartbeat_server_ns() * 1e-6}});
+    }
+    if (g_json) {
+      std::cout << json{{"ok", true}, {"stations", st}}.dump(2) << "\n";
+    } else {
+      std::printf("%-8s %-18s %-10s %6s %14s %12s  %s\n", "station", "host", "state", "fps", "clock off ms", "last beat", "devices");
+      for (const auto& s : st) {
+        std::string devs;
+        for (const auto& d : s["devices"]) devs += (devs.empty() ? "" : ", ") + d.get<std::string>();
+        std::printf("%-8d %-18s %-10s %6.1f %14.3f %9.0f ms  %s\n", s["station"].get<int>(), s["host"].get<std::string>().c_str(),
+                    s["state"].get<std::string>().c_str(), s["fps"].get<double>(), s["clock_offset_ms"].get<double>(),
+                    s["last_heartbeat_ago_ms"].get<double>(), devs.c_str());
+      }
+    }
+  } else if (*capture) {
+    const auto& c = e.capture_reply();
+    json sk = json::array();
+    for (const auto& s : c.skews()) sk.push_back({{"station", s.station_id()}, {"present", s.present()}, {"max_skew_ms", s.max_skew_ms()}, {"error", s.error()}});
+    if (g_json) {
+      std::cout << json{{"ok", true}, {"capture_id", c.capture_id()}, {"session", c.session_path()}, {"partial", c.partial()}, {"skews", sk}}.dump(2) << "\n";
+    } else {
+      std::printf("session %s%s\n", c.session_path().c_str(), c.partial() ? "  (PARTIAL)" : "");
+      std::printf("%-8s %-8s %12s  %s\n", "station", "present", "max skew ms", "note");
+      for (const auto& s : c.skews())
+        std::printf("%-8u %-8s %12.2f  %s\n", s.station_id(), s.present() ? "yes" : "NO", s.max_skew_ms(), s.error().c_str());
+    }
+  } else {
+    json ss = json::array();
+    for (const auto& s : e.sessions().sessions())
+      ss.push_back({{"name", s.name()}, {"path", s.path()}, {"calibration", s.kind() == hair::v1::CAPTURE_KIND_CALIBRATION}, {"partial", s.partial()}});
+    if (g_json) std::cout << json{{"ok", true}, {"sessions", ss}}.dump(2) << "\n";
+    else for (const auto& s : ss) std::printf("%s%s\n", s["path"].get<std::string>().c_str(), s["partial"].get<bool>() ? "  (partial)" : "");
+  }
+  return 0;
+}
