@@ -1,0 +1,133 @@
+// The capture network as it runs on a rig: hair-server and four hair-node processes over real
+// ZeroMQ TCP sockets on loopback, simulated stations through the real OpenNI2 runtime, hairctl
+// as the operator. Sessions land on disk and verify.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "common/io/session_store.h"
+#include "tests/integration/child_process.h"
+#include "tests/integration/run_tool.h"
+
+namespace hair {
+namespace {
+
+using nlohmann::json;
+using testing::ChildProcess;
+using testing::RunTool;
+
+class CaptureNetwork : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    int base = 30000 + int(getpid() % 10000) * 2;
+    stations_ = "tcp://127.0.0.1:" + std::to_string(base);
+    operators_ = "tcp://127.0.0.1:" + std::to_string(base + 1);
+    server_ = std::make_unique<ChildProcess>(testing::BuiltTool("server/tools/hair-server").string(),
+                                             std::vector<std::string>{"--stations", stations_, "--operators", operators_, "--sessions",
+                                                                      (tmp_.path() / "sessions").string(), "--heartbeat-timeout-ms", "1500",
+                                                                      "--capture-timeout-ms", "5000"},
+                                             (tmp_.path() / "server.log").string());
+    for (int s = 1; s <= 4; ++s) StartNode(s, s);
+  }
+  void StartNode(int slot, int station) {
+    nodes_[size_t(slot - 1)] = std::make_unique<ChildProcess>(
+        testing::BuiltTool("node/hair-node").string(),
+        std::vector<std::string>{"--station", std::to_string(station), "--server", stations_, "--camera",
+                                 "hairsim://station/" + std::to_string(station) + "?strands=300", "--dslr", "none"},
+        (tmp_.path() / ("node" + std::to_string(slot) + ".log")).string());
+  }
+  json Ctl(const std::string& args, int* code = nullptr) {
+    auto r = RunTool("server/tools/hairctl", "--server " + operators_ + " --json " + args);
+    if (code) *code = r.exit_code;
+    return json::parse(r.out, nullptr, false);
+  }
+  // Waits until n stations stream, up to 40 s (each node builds its scene before it says hello).
+  bool WaitForStations(size_t n) {
+    for (int i = 0; i < 80; ++i) {
+      json s = Ctl("status");
+      size_t streaming = 0;
+      if (s.is_object() && s.value("ok", false))
+        for (const auto& st : s["stations"]) streaming += st["state"] == "streaming";
+      if (streaming == n) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    }
+    return false;
+  }
+
+  testing::ScopedTempDir tmp_{"hair-net"};
+  std::string stations_, operators_;
+  std::unique_ptr<ChildProcess> server_;
+  std::array<std::unique_ptr<ChildProcess>, 5> nodes_;
+};
+
+TEST_F(CaptureNetwork, SynchronisedCapturePartialCaptureDuplicatesAndReconnects) {
+  ASSERT_TRUE(WaitForStations(4)) << server_->Log();
+  json status = Ctl("status");
+  ASSERT_EQ(status["stations"].size(), 4u);
+  EXPECT_EQ(status["stations"][0]["devices"].size(), 2u);  // depth and RGB; no DSLR with --dslr none
+  EXPECT_LT(std::abs(status["stations"][0]["clock_offset_ms"].get<double>()), 1.0);  // one machine, one clock
+
+  int code = 0;
+  json cap = Ctl("capture --label net-full --frames 8 --no-dslr", &code);
+  ASSERT_EQ(code, 0) << cap.dump() << server_->Log();
+  EXPECT_FALSE(cap["partial"].get<bool>()) << cap.dump();
+  ASSERT_EQ(cap["skews"].size(), 4u);
+  for (const auto& s : cap["skews"]) {
+    EXPECT_TRUE(s["present"].get<bool>()) << s.dump();
+    // Half a frame period at 30 fps, plus 2 ms for the clock error (device-to-node mapping and
+    // node-to-server sync on loopback).
+    EXPECT_LE(s["max_skew_ms"].get<double>(), 16.7 + 2.0) << "station " << s["station"];
+  }
+  std::string session = cap["session"];
+  auto v = VerifySession(session);
+  ASSERT_TRUE(v.ok());
+  EXPECT_TRUE(v->ok()) << v->BriefReport();
+  auto m = ReadManifest(session);
+  ASSERT_TRUE(m.ok());
+  EXPECT_EQ(m->stations.size(), 4u);
+  EXPECT_EQ(m->stations[0].depth_frames, 8);
+  EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(session) / "station-3" / "depth.png"));
+  EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(session) / "station-3" / "kinect_rgb.png"));
+
+  // A second node claiming station 2 is refused with a clear message.
+  StartNode(5, 2);
+  std::this_thread::sleep_for(std::chrono::seconds(3));
+  EXPECT_NE(nodes_[4]->Log().find("already connected"), std::string::npos) << nodes_[4]->Log();
+  nodes_[4]->Stop();
+
+  // Station 4 goes away: the next capture is saved as partial and names it.
+  nodes_[3]->Stop();
+  json partial = Ctl("capture --label net-partial --frames 4 --no-dslr", &code);
+  ASSERT_EQ(code, 0) << partial.dump();
+  EXPECT_TRUE(partial["partial"].get<bool>());
+  auto pm = ReadManifest(partial["session"].get<std::string>());
+  ASSERT_TRUE(pm.ok());
+  const ManifestStation* s4 = pm->Station(4);
+  ASSERT_NE(s4, nullptr);
+  EXPECT_FALSE(s4->present);
+  EXPECT_FALSE(s4->missing_reason.empty());
+  EXPECT_TRUE(pm->Station(1)->present);
+
+  // The heartbeat timeout marks it lost; a restarted node resumes.
+  std::this_thread::sleep_for(std::chrono::milliseconds(2000));
+  json lost = Ctl("status");
+  ASSERT_EQ(lost["stations"].size(), 4u);
+  EXPECT_EQ(lost["stations"][3]["state"], "LOST");
+  StartNode(4, 4);
+  EXPECT_TRUE(WaitForStations(4)) << server_->Log();
+
+  json sessions = Ctl("sessions");
+  EXPECT_EQ(sessions["sessions"].size(), 2u);
+}
+
+TEST(Hairctl, UnreachableServerFailsWithinSeconds) {
+  auto t0 = std::chrono::steady_clock::now();
+  auto r = RunTool("server/tools/hairctl", "--server tcp://127.0.0.1:9 --timeout-ms 2000 --json status");
+  double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_LT(secs, 5.0);
+  EXPECT_NE(r.out.find("no reply"), std::string::npos) << r.out;
+}
+
+}  // namespace
+}  // namespace hair
