@@ -1,16 +1,46 @@
 #!/usr/bin/env bash
-# Sets everything up and runs the demo: a simulated four-station rig captures a head of hair.
-# Writes demo-out/sessions/<UTC>-straight/ (the session, as a real rig writes it),
-# demo-out/truth/ (the ground truth) and demo-out/contact_sheet.png.
+# Sets everything up and runs the demo:
+#  1. hair-sim renders a four-station capture of 5,000 wavy strands, with its ground truth and a
+#     contact sheet;
+#  2. the capture network runs live on this machine: hair-server and four hair-node daemons over
+#     ZeroMQ on loopback, each node reading a simulated station through OpenNI2, and hairctl
+#     triggering a synchronised capture into the server's session store.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/build.sh
 out="${HAIR_DEMO_OUT:-demo-out}"
 rm -rf "$out"
-./build/server/tools/hair-sim --out "$out" --style wavy --strands 5000 --seed 7
+mkdir -p "$out"
+bin=./build/server/tools
+
+echo "== 1. simulated capture with ground truth"
+$bin/hair-sim --out "$out" --style wavy --strands 5000 --seed 7
 session=$(ls -d "$out"/sessions/*/ | head -n 1)
-./build/server/tools/hair-session verify "$session"
+$bin/hair-session verify "$session"
+
+echo "== 2. live capture network on loopback"
+pids=()
+cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; }
+trap cleanup EXIT
+$bin/hair-server --stations tcp://127.0.0.1:5770 --operators tcp://127.0.0.1:5771 --sessions "$out/rig-sessions" \
+  > "$out/hair-server.log" 2>&1 &
+pids+=($!)
+for i in 1 2 3 4; do
+  ./build/node/hair-node --station "$i" --server tcp://127.0.0.1:5770 \
+    --camera "hairsim://station/$i?strands=3000&style=wavy&seed=7" > "$out/hair-node-$i.log" 2>&1 &
+  pids+=($!)
+done
+ctl="$bin/hairctl --server tcp://127.0.0.1:5771"
+for _ in $(seq 1 120); do
+  n=$($ctl --json status 2>/dev/null | grep -c '"state": "streaming"' || true)
+  [[ "$n" == 4 ]] && break
+  sleep 0.5
+done
+$ctl status
+$ctl capture --label demo-live --frames 8
+$ctl sessions
 echo
-echo "session:       $session"
-echo "ground truth:  $out/truth/"
-echo "contact sheet: $out/contact_sheet.png"
+echo "simulated session: $session"
+echo "ground truth:      $out/truth/"
+echo "contact sheet:     $out/contact_sheet.png"
+echo "live sessions:     $out/rig-sessions/ (logs: $out/hair-server.log, $out/hair-node-*.log)"
