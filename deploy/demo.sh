@@ -18,19 +18,22 @@ $bin/hair-sim --out "$out" --style wavy --strands 5000 --seed 7
 session=$(ls -d "$out"/sessions/*/ | head -n 1)
 $bin/hair-session verify "$session"
 
-echo "== 2. live capture network on loopback"
+echo "== 2. live capture network on loopback, CURVE-encrypted"
+keys="$out/keys"
+$bin/hair-keys rig --out "$keys" --stations 4 --operators 1 > /dev/null
 pids=()
 cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; }
 trap cleanup EXIT
-$bin/hair-server --stations tcp://127.0.0.1:5770 --operators tcp://127.0.0.1:5771 --sessions "$out/rig-sessions" \
+$bin/hair-server --keys "$keys" --stations tcp://127.0.0.1:5770 --operators tcp://127.0.0.1:5771 --sessions "$out/rig-sessions" \
   > "$out/hair-server.log" 2>&1 &
 pids+=($!)
 for i in 1 2 3 4; do
   ./build/node/hair-node --station "$i" --server tcp://127.0.0.1:5770 \
+    --key "$keys/stations/station-$i.key" --server-key "$keys/server.pub" \
     --camera "hairsim://station/$i?strands=3000&style=wavy&seed=7" > "$out/hair-node-$i.log" 2>&1 &
   pids+=($!)
 done
-ctl="$bin/hairctl --server tcp://127.0.0.1:5771"
+ctl="$bin/hairctl --server tcp://127.0.0.1:5771 --key $keys/operators/operator-1.key --server-key $keys/server.pub"
 for _ in $(seq 1 120); do
   n=$($ctl --json status 2>/dev/null | grep -c '"state": "streaming"' || true)
   [[ "$n" == 4 ]] && break

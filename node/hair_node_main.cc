@@ -22,6 +22,9 @@ int main(int argc, char** argv) {
   app.add_option("--ring-frames", o.ring_frames, "frames kept in the ring buffer");
   app.add_option("--heartbeat-ms", o.heartbeat_ms, "heartbeat interval");
   app.add_option("--hostname", o.hostname, "name reported to the server (default: this host's)");
+  app.add_option("--key", o.key_file, "this station's CURVE key pair (.key)");
+  app.add_option("--server-key", o.server_key_file, "the server's public key (.pub)");
+  app.add_flag("--insecure", o.insecure, "plaintext, for a closed test bench");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
   CLI11_PARSE(app, argc, argv);
   hair::SetUpLogging("hair-node", log_level);

@@ -15,6 +15,7 @@
 #include "common/core/clock.h"
 #include "common/geometry/depth.h"
 #include "common/net/clock_sync.h"
+#include "common/net/curve.h"
 #include "common/sim/rig.h"
 #include "node/devices/openni2_camera.h"
 #include "node/frame_ring.h"
@@ -141,6 +142,8 @@ Status StationOptions::Validate() const {
   if (dslr != "sim" && dslr != "none") return InvalidArgument("dslr must be 'sim' or 'none' (gphoto2 comes with the DSLR support), got '" + dslr + "'");
   if (ring_frames < 8) return InvalidArgument("ring_frames must be at least 8");
   if (heartbeat_ms < 50 || clock_ping_ms < 20) return InvalidArgument("heartbeat_ms must be >= 50 and clock_ping_ms >= 20");
+  if (!insecure && (key_file.empty() || server_key_file.empty()))
+    return InvalidArgument("no keys: give --key STATION.key and --server-key SERVER.pub (hair-keys makes them), or --insecure on a test bench");
   return Status::Ok();
 }
 
@@ -194,6 +197,12 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
   zmq::context_t ctx(1);
   zmq::socket_t sock(ctx, zmq::socket_type::dealer);
   sock.set(zmq::sockopt::linger, 0);
+  if (!o.insecure) {
+    HAIR_ASSIGN_OR_RETURN(net::CurveKeyPair mine, net::ReadCurveKeyFile(o.key_file));
+    HAIR_ASSIGN_OR_RETURN(net::CurveKeyPair server, net::ReadCurveKeyFile(o.server_key_file));
+    if (mine.secret_z85.empty()) return InvalidArgument(o.key_file + " holds no secret key; give the station's .key file");
+    net::MakeCurveClient(sock, mine, server.public_z85);
+  }
   sock.connect(o.server_endpoint);
   ClockEstimator clock;
   uint64_t next_id = 1, ping_seq = 0;

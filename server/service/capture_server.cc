@@ -11,6 +11,7 @@
 #include "common/core/clock.h"
 #include "common/io/session_reader.h"
 #include "common/io/session_store.h"
+#include "common/net/curve.h"
 
 namespace hair::service {
 namespace {
@@ -70,6 +71,9 @@ Status CaptureServerOptions::Validate() const {
   if (heartbeat_timeout_ms < 100) return InvalidArgument("heartbeat_timeout_ms must be at least 100");
   if (capture_timeout_ms < 500) return InvalidArgument("capture_timeout_ms must be at least 500");
   if (trigger_margin_ms < 10 || trigger_margin_ms > 10000) return InvalidArgument("trigger_margin_ms must be 10..10000");
+  if (!insecure && keys_dir.empty())
+    return InvalidArgument("no keys: give a keys folder (server.key, authorized_keys/stations, authorized_keys/operators; hair-keys rig makes one) "
+                           "or run --insecure on a closed test bench");
   return Status::Ok();
 }
 
@@ -82,6 +86,7 @@ struct CaptureServer::Impl {
   std::map<std::string, PendingCapture> captures;
   uint64_t next_id = 1;
   uint64_t capture_counter = 0;
+  std::unique_ptr<net::ZapHandler> zap;
 
   void Reply(zmq::socket_t& s, const std::string& peer, uint64_t reply_to, v1::Envelope e, const std::vector<std::string_view>& blobs = {}) {
     e.set_message_id(next_id++);
@@ -389,6 +394,19 @@ Status CaptureServer::Bind() {
       s->set(zmq::sockopt::linger, 0);
       s->set(zmq::sockopt::router_mandatory, false);
     }
+    if (!impl_->o.insecure) {
+      const auto& dir = impl_->o.keys_dir;
+      HAIR_ASSIGN_OR_RETURN(net::CurveKeyPair server, net::ReadCurveKeyFile(dir / "server.key"));
+      HAIR_ASSIGN_OR_RETURN(std::set<std::string> station_keys, net::ReadAuthorizedKeys(dir / "authorized_keys" / "stations"));
+      HAIR_ASSIGN_OR_RETURN(std::set<std::string> operator_keys, net::ReadAuthorizedKeys(dir / "authorized_keys" / "operators"));
+      impl_->zap = std::make_unique<net::ZapHandler>(impl_->ctx, std::map<std::string, std::set<std::string>>{
+                                                                    {"stations", station_keys}, {"operators", operator_keys}});
+      net::MakeCurveServer(impl_->stations, server, "stations");
+      net::MakeCurveServer(impl_->operators, server, "operators");
+      spdlog::info("CURVE on: {} station keys, {} operator keys admitted", station_keys.size(), operator_keys.size());
+    } else {
+      spdlog::warn("--insecure: plaintext sockets, any peer is accepted");
+    }
     impl_->stations.bind(impl_->o.station_endpoint);
     impl_->operators.bind(impl_->o.operator_endpoint);
   } catch (const zmq::error_t& e) {
@@ -403,8 +421,14 @@ std::string CaptureServer::bound_operator_endpoint() const { return impl_->opera
 void CaptureServer::Run(const std::atomic<bool>& stop) {
   Impl& im = *impl_;
   while (!stop) {
-    zmq::pollitem_t items[] = {{im.stations.handle(), 0, ZMQ_POLLIN, 0}, {im.operators.handle(), 0, ZMQ_POLLIN, 0}};
-    zmq::poll(items, 2, std::chrono::milliseconds(20));
+    zmq::pollitem_t items[] = {{im.stations.handle(), 0, ZMQ_POLLIN, 0},
+                               {im.operators.handle(), 0, ZMQ_POLLIN, 0},
+                               {im.zap ? im.zap->socket().handle() : nullptr, 0, ZMQ_POLLIN, 0}};
+    zmq::poll(items, im.zap ? 3 : 2, std::chrono::milliseconds(20));
+    if (im.zap && (items[2].revents & ZMQ_POLLIN)) {
+      std::string refused = im.zap->HandleOne();
+      if (!refused.empty()) spdlog::warn("{}", refused);
+    }
     for (int k = 0; k < 2; ++k) {
       if (!(items[k].revents & ZMQ_POLLIN)) continue;
       zmq::socket_t& sock = k == 0 ? im.stations : im.operators;

@@ -26,6 +26,11 @@ struct CaptureServerOptions {
   int trigger_margin_ms = 300;
   // Stations a full capture must have; missing ones make a partial session. Empty: those registered.
   std::vector<int> expected_stations;
+  // CURVE: <keys_dir>/server.key, and the public keys admitted in
+  // <keys_dir>/authorized_keys/stations/*.pub and <keys_dir>/authorized_keys/operators/*.pub.
+  std::filesystem::path keys_dir;
+  // Plaintext, for a closed test bench only.
+  bool insecure = false;
   net::WireLimits limits;
   Status Validate() const;
 };

@@ -23,10 +23,14 @@ int main(int argc, char** argv) {
   app.add_option("--heartbeat-timeout-ms", o.heartbeat_timeout_ms, "silence after which a station is lost");
   app.add_option("--capture-timeout-ms", o.capture_timeout_ms, "how long a capture waits for each station");
   app.add_option("--trigger-margin-ms", o.trigger_margin_ms, "trigger time T = now + this");
+  std::string keys;
+  app.add_option("--keys", keys, "CURVE keys folder: server.key, authorized_keys/stations/*.pub, authorized_keys/operators/*.pub");
+  app.add_flag("--insecure", o.insecure, "plaintext sockets, any peer accepted (closed test bench only)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
   CLI11_PARSE(app, argc, argv);
   hair::SetUpLogging("hair-server", log_level);
   o.session_root = root;
+  o.keys_dir = keys;
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   hair::service::CaptureServer server(o);

@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 #include <zmq.hpp>
 
+#include "common/net/curve.h"
 #include "common/net/wire.h"
 
 using nlohmann::json;
@@ -20,10 +21,24 @@ int Fail(const std::string& why, int code = 2) {
 }
 
 // One request, one reply within timeout_ms, or an error that says what to check.
-std::variant<hair::v1::Envelope, std::string> Ask(const std::string& endpoint, hair::v1::Envelope request, int timeout_ms) {
+struct Security {
+  std::string key_file, server_key_file;
+  bool insecure = false;
+};
+
+std::variant<hair::v1::Envelope, std::string> Ask(const std::string& endpoint, const Security& sec, hair::v1::Envelope request, int timeout_ms) {
   zmq::context_t ctx(1);
   zmq::socket_t sock(ctx, zmq::socket_type::dealer);
   sock.set(zmq::sockopt::linger, 0);
+  if (!sec.insecure) {
+    if (sec.key_file.empty() || sec.server_key_file.empty())
+      return std::string("no keys: give --key OPERATOR.key and --server-key SERVER.pub (or set HAIR_KEY and HAIR_SERVER_KEY), or --insecure");
+    auto mine = hair::net::ReadCurveKeyFile(sec.key_file);
+    if (!mine.ok()) return mine.status().ToString();
+    auto server = hair::net::ReadCurveKeyFile(sec.server_key_file);
+    if (!server.ok()) return server.status().ToString();
+    hair::net::MakeCurveClient(sock, *mine, server->public_z85);
+  }
   try {
     sock.connect(endpoint);
   } catch (const zmq::error_t& e) {
@@ -34,7 +49,8 @@ std::variant<hair::v1::Envelope, std::string> Ask(const std::string& endpoint, h
   zmq::pollitem_t items[] = {{sock.handle(), 0, ZMQ_POLLIN, 0}};
   zmq::poll(items, 1, std::chrono::milliseconds(timeout_ms));
   if (!(items[0].revents & ZMQ_POLLIN))
-    return "no reply from " + endpoint + " within " + std::to_string(timeout_ms / 1000.0).substr(0, 4) + " s; is hair-server running there?";
+    return "no reply from " + endpoint + " within " + std::to_string(timeout_ms / 1000.0).substr(0, 4) +
+           " s; is hair-server running there, and is this operator's key in its authorized_keys/operators?";
   auto r = hair::net::Receive(sock, false, {});
   if (auto* err = std::get_if<hair::net::WireError>(&r)) return "bad reply from the server: " + err->status.ToString();
   hair::v1::Envelope e = std::get<hair::net::WireMessage>(r).envelope;
@@ -66,6 +82,12 @@ int main(int argc, char** argv) {
   app.add_option("--server", server, "the server's operator endpoint");
   app.add_option("--timeout-ms", timeout_ms, "how long to wait for the server (capture waits longer)");
   app.add_flag("--json", g_json, "print one JSON object");
+  Security sec;
+  if (const char* k = std::getenv("HAIR_KEY")) sec.key_file = k;
+  if (const char* k = std::getenv("HAIR_SERVER_KEY")) sec.server_key_file = k;
+  app.add_option("--key", sec.key_file, "this operator's CURVE key pair (.key); default $HAIR_KEY");
+  app.add_option("--server-key", sec.server_key_file, "the server's public key (.pub); default $HAIR_SERVER_KEY");
+  app.add_flag("--insecure", sec.insecure, "plaintext, for a closed test bench");
   auto* status = app.add_subcommand("status", "table of stations: id, host, devices, fps, clock offset, last heartbeat");
   auto* capture = app.add_subcommand("capture", "trigger a synchronised capture on every station");
   capture->add_option("--label", label, "session label ([A-Za-z0-9._-])")->required();
@@ -87,7 +109,7 @@ int main(int argc, char** argv) {
     c->set_dslr(!no_dslr);
     wait = timeout_ms + 60000;  // the server answers when every station has answered or timed out
   }
-  auto reply = Ask(server, req, wait);
+  auto reply = Ask(server, sec, req, wait);
   if (auto* why = std::get_if<std::string>(&reply)) return Fail(*why);
   const hair::v1::Envelope& e = std::get<hair::v1::Envelope>(reply);
 

@@ -19,11 +19,14 @@ using testing::RunTool;
 class CaptureNetwork : public ::testing::Test {
  protected:
   void SetUp() override {
+    keys_ = (tmp_.path() / "keys").string();
+    auto k = RunTool("server/tools/hair-keys", "rig --out " + keys_ + " --stations 4 --operators 1");
+    ASSERT_EQ(k.exit_code, 0) << k.out;
     int base = 30000 + int(getpid() % 10000) * 2;
     stations_ = "tcp://127.0.0.1:" + std::to_string(base);
     operators_ = "tcp://127.0.0.1:" + std::to_string(base + 1);
     server_ = std::make_unique<ChildProcess>(testing::BuiltTool("server/tools/hair-server").string(),
-                                             std::vector<std::string>{"--stations", stations_, "--operators", operators_, "--sessions",
+                                             std::vector<std::string>{"--keys", keys_, "--stations", stations_, "--operators", operators_, "--sessions",
                                                                       (tmp_.path() / "sessions").string(), "--heartbeat-timeout-ms", "1500",
                                                                       "--capture-timeout-ms", "5000"},
                                              (tmp_.path() / "server.log").string());
@@ -32,12 +35,14 @@ class CaptureNetwork : public ::testing::Test {
   void StartNode(int slot, int station) {
     nodes_[size_t(slot - 1)] = std::make_unique<ChildProcess>(
         testing::BuiltTool("node/hair-node").string(),
-        std::vector<std::string>{"--station", std::to_string(station), "--server", stations_, "--camera",
+        std::vector<std::string>{"--station", std::to_string(station), "--server", stations_, "--key",
+                                 keys_ + "/stations/station-" + std::to_string(station) + ".key", "--server-key", keys_ + "/server.pub", "--camera",
                                  "hairsim://station/" + std::to_string(station) + "?strands=300", "--dslr", "none"},
         (tmp_.path() / ("node" + std::to_string(slot) + ".log")).string());
   }
-  json Ctl(const std::string& args, int* code = nullptr) {
-    auto r = RunTool("server/tools/hairctl", "--server " + operators_ + " --json " + args);
+  json Ctl(const std::string& args, int* code = nullptr, const std::string& key = "") {
+    std::string k = key.empty() ? keys_ + "/operators/operator-1.key" : key;
+    auto r = RunTool("server/tools/hairctl", "--server " + operators_ + " --key " + k + " --server-key " + keys_ + "/server.pub --json " + args);
     if (code) *code = r.exit_code;
     return json::parse(r.out, nullptr, false);
   }
@@ -55,7 +60,7 @@ class CaptureNetwork : public ::testing::Test {
   }
 
   testing::ScopedTempDir tmp_{"hair-net"};
-  std::string stations_, operators_;
+  std::string keys_, stations_, operators_;
   std::unique_ptr<ChildProcess> server_;
   std::array<std::unique_ptr<ChildProcess>, 5> nodes_;
 };
@@ -118,11 +123,26 @@ TEST_F(CaptureNetwork, SynchronisedCapturePartialCaptureDuplicatesAndReconnects)
 
   json sessions = Ctl("sessions");
   EXPECT_EQ(sessions["sessions"].size(), 2u);
+
+  // CURVE: a key the server does not list, and a station's key on the operator endpoint, get no
+  // answer (ZAP refuses the handshake) and the server logs who was refused.
+  ASSERT_EQ(RunTool("server/tools/hair-keys", "generate --out " + keys_ + "/stranger --name stranger").exit_code, 0);
+  int stranger_code = 0, station_code = 0;
+  json stranger = Ctl("--timeout-ms 1500 status", &stranger_code, keys_ + "/stranger/stranger.key");
+  json as_station = Ctl("--timeout-ms 1500 sessions", &station_code, keys_ + "/stations/station-1.key");
+  EXPECT_EQ(stranger_code, 2) << stranger.dump();
+  EXPECT_EQ(station_code, 2) << as_station.dump();
+  EXPECT_NE(server_->Log().find("on the operators endpoint"), std::string::npos) << server_->Log();
+}
+
+TEST(HairServer, RefusesToStartWithoutKeysUnlessInsecure) {
+  auto r = RunTool("server/tools/hair-server", "--stations tcp://127.0.0.1:0 --operators tcp://127.0.0.1:0");
+  EXPECT_EQ(r.exit_code, 1);
 }
 
 TEST(Hairctl, UnreachableServerFailsWithinSeconds) {
   auto t0 = std::chrono::steady_clock::now();
-  auto r = RunTool("server/tools/hairctl", "--server tcp://127.0.0.1:9 --timeout-ms 2000 --json status");
+  auto r = RunTool("server/tools/hairctl", "--server tcp://127.0.0.1:9 --insecure --timeout-ms 2000 --json status");
   double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_LT(secs, 5.0);
