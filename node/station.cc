@@ -15,6 +15,7 @@
 #include "common/core/clock.h"
 #include "common/geometry/depth.h"
 #include "common/net/clock_sync.h"
+#include "common/net/convert.h"
 #include "common/net/curve.h"
 #include "common/sim/rig.h"
 #include "node/devices/openni2_camera.h"
@@ -25,18 +26,6 @@ namespace hair::node {
 namespace {
 
 constexpr int64_t kFramePeriodNs = 33'333'333;
-
-v1::Intrinsics ToProto(const Intrinsics& k) {
-  v1::Intrinsics p;
-  p.set_width(uint32_t(k.width));
-  p.set_height(uint32_t(k.height));
-  p.set_fx(k.fx);
-  p.set_fy(k.fy);
-  p.set_cx(k.cx);
-  p.set_cy(k.cy);
-  for (double d : k.distortion) p.add_distortion(d);
-  return p;
-}
 
 struct CaptureOutput {
   v1::Envelope envelope;
@@ -235,7 +224,7 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
         d->set_uri(camera->info().uri);
         d->set_serial(camera->serial());
         d->set_model(model);
-        *d->mutable_factory_intrinsics() = ToProto(k);
+        *d->mutable_factory_intrinsics() = net::ToProto(k);
       };
       if (sim) {
         const StationCalibration& f = sim->rig.factory[size_t(sim->uri.station_id - 1)];

@@ -1,5 +1,5 @@
 find_package(cppzmq REQUIRED)
 hair_library(net
-  SOURCES clock_sync.cc wire.cc curve.cc
+  SOURCES clock_sync.cc wire.cc curve.cc convert.cc
   PUBLIC_LINK hair::core hair::proto cppzmq
   PRIVATE_LINK nlohmann_json::nlohmann_json)

@@ -11,32 +11,11 @@
 #include "common/core/clock.h"
 #include "common/io/session_reader.h"
 #include "common/io/session_store.h"
+#include "common/net/convert.h"
 #include "common/net/curve.h"
 
 namespace hair::service {
 namespace {
-
-Intrinsics FromProto(const v1::Intrinsics& p) {
-  Intrinsics k;
-  k.width = int(p.width());
-  k.height = int(p.height());
-  k.fx = p.fx();
-  k.fy = p.fy();
-  k.cx = p.cx();
-  k.cy = p.cy();
-  for (int i = 0; i < std::min(5, p.distortion_size()); ++i) k.distortion[size_t(i)] = p.distortion(i);
-  return k;
-}
-
-const char* DeviceKindName(v1::DeviceKind k) {
-  switch (k) {
-    case v1::DEVICE_KIND_DEPTH: return "depth";
-    case v1::DEVICE_KIND_KINECT_RGB: return "kinect_rgb";
-    case v1::DEVICE_KIND_DSLR: return "dslr";
-    case v1::DEVICE_KIND_IR: return "ir";
-    default: return "unknown";
-  }
-}
 
 struct Station {
   int id = 0;
@@ -314,7 +293,7 @@ struct CaptureServer::Impl {
     if (registry.count(id)) {
       const v1::Hello& h = registry[id].hello;
       dev.hostname = h.hostname();
-      for (const auto& d : h.devices()) dev.devices.push_back({DeviceKindName(d.kind()), d.driver(), d.serial(), d.model(), FromProto(d.factory_intrinsics())});
+      for (const auto& d : h.devices()) dev.devices.push_back({net::DeviceKindName(d.kind()), d.driver(), d.serial(), d.model(), net::FromProto(d.factory_intrinsics())});
     }
     return w.AddFile(sd + "/device.json", StationDevicesToJson(dev));
   }
