@@ -4,6 +4,7 @@
 #include <pcl/point_types.h>
 
 #include <cmath>
+#include <cstdio>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -53,7 +54,9 @@ TEST(KinectFrames, BackProjectionMatchesThePclCloudOnEveryValidPixel) {
   EXPECT_GT(valid, 200000u);  // the frame is mostly valid
   EXPECT_LT(worst, 1e-6) << "worst coordinate difference " << worst << " m over " << valid << " pixels";
   RecordProperty("valid_pixels", std::to_string(valid));
-  RecordProperty("worst_difference_m", std::to_string(worst));
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.3g", worst);
+  RecordProperty("worst_difference_m", buf);
 }
 
 }  // namespace
