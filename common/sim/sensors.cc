@@ -73,6 +73,7 @@ KinectStatic PrepareKinectDepth(const Frame& r, double fx, const Eigen::Vector2i
       if (!std::isfinite(z) || z < o.min_depth_m || z > o.max_depth_m) continue;
       bool hair = r.material[i] == Material::kHair;
       if (!hair && !r.normal.empty()) {
+        // The viewing ray from the image centre: within half a degree of the true principal point's.
         Eigen::Vector3d ray = Eigen::Vector3d((su - r.width / 2.0) / fx, (sv - r.height / 2.0) / fx, 1.0).normalized();
         if (std::abs(double(r.normal[i].cast<double>().dot(ray))) < cos_max) continue;
       }

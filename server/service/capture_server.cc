@@ -313,7 +313,8 @@ struct CaptureServer::Impl {
           st->set_fps(s.last.fps());
           st->set_clock_offset_ms(s.last.clock_offset_ms());
           st->set_clock_drift_ppm(s.last.clock_drift_ppm());
-          st->set_last_heartbeat_server_ns(now - s.last_seen_ns);
+          st->set_last_heartbeat_server_ns(s.last_seen_ns);
+          st->set_last_heartbeat_age_ms((now - s.last_seen_ns) * 1e-6);
         }
         return Reply(operators, m.peer, e.message_id(), r);
       }

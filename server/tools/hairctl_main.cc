@@ -120,7 +120,7 @@ int main(int argc, char** argv) {
       for (const auto& d : s.devices()) devs.push_back(d.model());
       st.push_back({{"station", s.station_id()}, {"host", s.host()}, {"state", StateName(s.state())}, {"devices", devs}, {"fps", s.fps()},
                     {"clock_offset_ms", s.clock_offset_ms()}, {"clock_drift_ppm", s.clock_drift_ppm()},
-                    {"last_heartbeat_ago_ms", s.last_heartbeat_server_ns() * 1e-6}});
+                    {"last_heartbeat_ago_ms", s.last_heartbeat_age_ms()}});
     }
     if (g_json) {
       std::cout << json{{"ok", true}, {"stations", st}}.dump(2) << "\n";
