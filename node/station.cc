@@ -157,6 +157,10 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
   }
   HAIR_ASSIGN_OR_RETURN(std::unique_ptr<OpenNiCamera> camera, OpenNiCamera::Open({o.camera_uri, true, true}));
   spdlog::info("station {}: camera {} ({}), serial '{}', {} fps", o.station_id, camera->info().uri, camera->info().name, camera->serial(), camera->fps());
+  if (!o.record_path.empty()) {
+    HAIR_RETURN_IF_ERROR(camera->StartRecording(o.record_path));
+    spdlog::info("station {}: recording to {}", o.station_id, o.record_path);
+  }
 
   FrameRing ring(size_t(o.ring_frames));
   std::atomic<uint64_t> dropped{0};
@@ -277,7 +281,7 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
     }
 
     zmq::pollitem_t items[] = {{sock.handle(), 0, ZMQ_POLLIN, 0}};
-    zmq::poll(items, 1, std::chrono::milliseconds(10));
+    net::PollOrInterrupted(items, 1, std::chrono::milliseconds(10));
     if (!(items[0].revents & ZMQ_POLLIN)) continue;
     auto received = net::Receive(sock, false, o.limits);
     if (auto* err = std::get_if<net::WireError>(&received)) {
@@ -343,6 +347,7 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
   for (auto& j : jobs) j.wait();
   camera_stop = true;
   camera_thread.join();
+  camera->StopRecording();
   return exit_status;
 }
 

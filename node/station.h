@@ -25,6 +25,8 @@ struct StationOptions {
   int heartbeat_ms = 1000;
   int clock_ping_ms = 500;
   std::string hostname;
+  // Also record the camera's streams to this .oni file (openni::Recorder); empty for none.
+  std::string record_path;
   // CURVE: this station's key pair (.key) and the server's public key (.pub); or insecure.
   std::string key_file, server_key_file;
   bool insecure = false;

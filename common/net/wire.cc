@@ -2,6 +2,15 @@
 
 namespace hair::net {
 
+int PollOrInterrupted(zmq::pollitem_t* items, size_t count, std::chrono::milliseconds timeout) {
+  try {
+    return zmq::poll(items, count, timeout);
+  } catch (const zmq::error_t& e) {
+    if (e.num() == EINTR) return 0;
+    throw;
+  }
+}
+
 Status Send(zmq::socket_t& socket, const std::string& peer, v1::Envelope envelope, const std::vector<std::string_view>& blobs) {
   envelope.set_version(v1::PROTOCOL_VERSION_1);
   std::string bytes;

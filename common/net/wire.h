@@ -33,6 +33,9 @@ struct WireError {
   v1::Reject::Reason reason = v1::Reject::REASON_MALFORMED;
 };
 
+// zmq::poll that returns 0 when a signal interrupts it (a daemon's SIGTERM), instead of throwing.
+int PollOrInterrupted(zmq::pollitem_t* items, size_t count, std::chrono::milliseconds timeout);
+
 // Sends [peer] envelope [blobs...]. The envelope's version is set here.
 Status Send(zmq::socket_t& socket, const std::string& peer, v1::Envelope envelope, const std::vector<std::string_view>& blobs = {});
 // Receives one whole message (call after poll says readable). router: the first frame is a peer id.

@@ -404,7 +404,7 @@ void CaptureServer::Run(const std::atomic<bool>& stop) {
     zmq::pollitem_t items[] = {{im.stations.handle(), 0, ZMQ_POLLIN, 0},
                                {im.operators.handle(), 0, ZMQ_POLLIN, 0},
                                {im.zap ? im.zap->socket().handle() : nullptr, 0, ZMQ_POLLIN, 0}};
-    zmq::poll(items, im.zap ? 3 : 2, std::chrono::milliseconds(20));
+    net::PollOrInterrupted(items, im.zap ? 3 : 2, std::chrono::milliseconds(20));
     if (im.zap && (items[2].revents & ZMQ_POLLIN)) {
       std::string refused = im.zap->HandleOne();
       if (!refused.empty()) spdlog::warn("{}", refused);

@@ -47,7 +47,7 @@ std::variant<hair::v1::Envelope, std::string> Ask(const std::string& endpoint, c
   request.set_message_id(1);
   if (hair::Status s = hair::net::Send(sock, "", request); !s.ok()) return s.ToString();
   zmq::pollitem_t items[] = {{sock.handle(), 0, ZMQ_POLLIN, 0}};
-  zmq::poll(items, 1, std::chrono::milliseconds(timeout_ms));
+  hair::net::PollOrInterrupted(items, 1, std::chrono::milliseconds(timeout_ms));
   if (!(items[0].revents & ZMQ_POLLIN))
     return "no reply from " + endpoint + " within " + std::to_string(timeout_ms / 1000.0).substr(0, 4) +
            " s; is hair-server running there, and is this operator's key in its authorized_keys/operators?";
