@@ -17,8 +17,9 @@ get_filename_component(HAIR_OPENNI2_LIBDIR "${HAIR_OPENNI2_REAL}" DIRECTORY)
 set(HAIR_OPENNI2_DRIVER_DIR "${HAIR_OPENNI2_LIBDIR}/OpenNI2/Drivers" CACHE PATH "OpenNI2 driver repository for the simulated-station plugin")
 install(TARGETS HairSimDriver LIBRARY DESTINATION "${HAIR_OPENNI2_DRIVER_DIR}" COMPONENT openni2-driver)
 
-hair_library(node_devices SOURCES devices/openni2_camera.cc
-  PUBLIC_LINK hair::core PRIVATE_LINK PkgConfig::OPENNI2)
+pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
+hair_library(node_devices SOURCES devices/openni2_camera.cc devices/usb_devices.cc
+  PUBLIC_LINK hair::core PRIVATE_LINK PkgConfig::OPENNI2 PkgConfig::LIBUSB)
 
 hair_library(node_station SOURCES station.cc
   PUBLIC_LINK hair::net

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <deque>
 #include <future>
+#include <mutex>
 #include <optional>
 #include <thread>
 #include <unistd.h>
@@ -19,6 +20,7 @@
 #include "common/net/curve.h"
 #include "common/sim/rig.h"
 #include "node/devices/openni2_camera.h"
+#include "node/devices/usb_devices.h"
 #include "node/frame_ring.h"
 #include "node/openni2_driver/sim_station.h"
 
@@ -162,6 +164,28 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
     spdlog::info("station {}: recording to {}", o.station_id, o.record_path);
   }
 
+  // USB presence: what is attached now, and attach/detach events for the heartbeats.
+  std::mutex usb_mu;
+  std::vector<v1::UsbEvent> usb_events;
+  if (auto devices = ListUsbDevices(); devices.ok()) {
+    for (const auto& d : *devices)
+      if (d.role != UsbDeviceRole::kOther) spdlog::info("station {}: USB {}", o.station_id, d.Describe());
+  } else {
+    spdlog::warn("station {}: {}", o.station_id, devices.status().message());
+  }
+  auto usb_monitor = UsbHotplugMonitor::Start([&](bool attached, const UsbDevice& d) {
+    spdlog::info("station {}: USB {} {}", o.station_id, attached ? "attached" : "detached", d.Describe());
+    v1::UsbEvent e;
+    e.set_attached(attached);
+    e.set_vendor_id(d.vendor_id);
+    e.set_product_id(d.product_id);
+    e.set_description(d.Describe());
+    e.set_node_time_ns(MonotonicNs());
+    std::lock_guard<std::mutex> lock(usb_mu);
+    usb_events.push_back(e);
+  });
+  if (!usb_monitor.ok()) spdlog::warn("station {}: no USB hotplug events: {}", o.station_id, usb_monitor.status().message());
+
   FrameRing ring(size_t(o.ring_frames));
   std::atomic<uint64_t> dropped{0};
   std::atomic<bool> camera_stop{false};
@@ -267,6 +291,11 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
       b->set_clock_offset_ms(ce.offset_ns * 1e-6);
       b->set_clock_drift_ppm(ce.drift * 1e6);
       b->set_clock_round_trip_ms(ce.min_round_trip_ns * 1e-6);
+      {
+        std::lock_guard<std::mutex> lock(usb_mu);
+        for (auto& ue : usb_events) *b->add_usb_events() = std::move(ue);
+        usb_events.clear();
+      }
       send(e);
       last_beat = now;
     }

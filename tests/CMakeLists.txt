@@ -25,6 +25,7 @@ target_link_libraries(hair_test_support PUBLIC hair::core)
 
 add_subdirectory(unit)
 add_subdirectory(integration)
+add_subdirectory(hardware)
 if(HAIR_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()

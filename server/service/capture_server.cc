@@ -127,6 +127,8 @@ struct CaptureServer::Impl {
     switch (e.payload_case()) {
       case v1::Envelope::kHeartbeat:
         s->last = e.heartbeat();
+        for (const auto& u : e.heartbeat().usb_events())
+          spdlog::info("station {}: USB {} {}", s->id, u.attached() ? "attached" : "detached", u.description());
         break;
       case v1::Envelope::kClockPing: {
         v1::Envelope p;

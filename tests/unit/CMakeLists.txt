@@ -21,3 +21,4 @@ hair_test(net_test SOURCES net/clock_sync_test.cc net/wire_test.cc LINK hair::ne
 hair_test(codec_test SOURCES codec/depth_codec_test.cc LINK hair::codec LABELS unit)
 hair_test(node_test SOURCES node_sim_uri_test.cc LINK hair::node_sim_uri LABELS unit)
 hair_test(node_core_test SOURCES node_frame_ring_test.cc LINK hair::node_core LABELS unit)
+hair_test(node_usb_test SOURCES node_usb_test.cc LINK hair::node_devices LABELS unit)
