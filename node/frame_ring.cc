@@ -32,6 +32,11 @@ std::vector<RingFrame> FrameRing::Between(int64_t from_ns, int64_t to_ns) const 
   return out;
 }
 
+size_t FrameRing::CountSince(int64_t from_ns) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return size_t(std::count_if(frames_.begin(), frames_.end(), [&](const RingFrame& f) { return f.node_time_ns >= from_ns; }));
+}
+
 std::optional<int64_t> FrameRing::NewestTimeNs() const {
   std::lock_guard<std::mutex> lock(mu_);
   if (frames_.empty()) return std::nullopt;

@@ -29,6 +29,8 @@ class FrameRing {
   size_t capacity() const { return capacity_; }
   // Frames with node_time_ns in [from_ns, to_ns], oldest first.
   std::vector<RingFrame> Between(int64_t from_ns, int64_t to_ns) const;
+  // How many frames have node_time_ns >= from_ns (no copies).
+  size_t CountSince(int64_t from_ns) const;
   std::optional<int64_t> NewestTimeNs() const;
   uint64_t pushed() const;
 

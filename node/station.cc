@@ -67,7 +67,7 @@ CaptureOutput RunCapture(const CaptureJob& job) {
   // A busy PC drops frames, so wait for n frames rather than for n periods.
   const int64_t from = t_node - kFramePeriodNs / 2;
   const int64_t give_up = t_node + int64_t(n) * kFramePeriodNs + 2'000'000'000;
-  while (MonotonicNs() < give_up && job.ring->Between(from, INT64_MAX).size() < size_t(n))
+  while (MonotonicNs() < give_up && job.ring->CountSince(from) < size_t(n))
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   std::vector<RingFrame> frames = job.ring->Between(t_node - 3 * kFramePeriodNs, INT64_MAX);
   std::vector<int64_t> server_times;
@@ -130,7 +130,8 @@ CaptureOutput RunCapture(const CaptureJob& job) {
 
 Status StationOptions::Validate() const {
   if (station_id < 1 || station_id > 64) return InvalidArgument("station id must be 1..64, got " + std::to_string(station_id));
-  if (dslr != "sim" && dslr != "none") return InvalidArgument("dslr must be 'sim' or 'none' (gphoto2 comes with the DSLR support), got '" + dslr + "'");
+  if (dslr != "auto" && dslr != "sim" && dslr != "none")
+    return InvalidArgument("dslr must be 'auto', 'sim' or 'none' (gphoto2 comes with the DSLR support), got '" + dslr + "'");
   if (ring_frames < 8) return InvalidArgument("ring_frames must be at least 8");
   if (heartbeat_ms < 50 || clock_ping_ms < 20) return InvalidArgument("heartbeat_ms must be >= 50 and clock_ping_ms >= 20");
   if (!insecure && (key_file.empty() || server_key_file.empty()))
@@ -145,9 +146,10 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
     HAIR_ASSIGN_OR_RETURN(SimStationUri u, ParseSimStationUri(o.camera_uri));
     HAIR_ASSIGN_OR_RETURN(sim, MakeSimStationScene(u));
   }
-  if (o.dslr == "sim" && !sim) return InvalidArgument("--dslr sim needs a simulated camera (hairsim://...)");
+  const std::string dslr = o.dslr == "auto" ? (sim ? "sim" : "none") : o.dslr;
+  if (dslr == "sim" && !sim) return InvalidArgument("--dslr sim needs a simulated camera (hairsim://...)");
   std::shared_future<std::shared_ptr<const sim::Frame>> dslr_view;
-  if (sim && o.dslr == "sim") {
+  if (sim && dslr == "sim") {
     const SimStationScene* scene = &*sim;
     dslr_view = std::async(std::launch::async, [scene] {
                   sim::Frame f = sim::RenderDslrView(scene->scene, scene->station());
@@ -258,7 +260,7 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
         const StationCalibration& f = sim->rig.factory[size_t(sim->uri.station_id - 1)];
         add(v1::DEVICE_KIND_DEPTH, "openni2", f.depth, "simulated Kinect v1 depth");
         add(v1::DEVICE_KIND_KINECT_RGB, "openni2", f.rgb, "simulated Kinect v1 RGB (not registered)");
-        if (o.dslr == "sim") add(v1::DEVICE_KIND_DSLR, "sim", f.dslr, "simulated Canon 500D class, 20 mm");
+        if (dslr == "sim") add(v1::DEVICE_KIND_DSLR, "sim", f.dslr, "simulated Canon 500D class, 20 mm");
       } else {
         add(v1::DEVICE_KIND_DEPTH, "openni2", sim::NominalIrIntrinsics(), camera->info().name);
         add(v1::DEVICE_KIND_KINECT_RGB, "openni2", sim::NominalRgbIntrinsics(), camera->info().name);

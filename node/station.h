@@ -18,8 +18,9 @@ struct StationOptions {
   std::string server_endpoint = "tcp://127.0.0.1:5770";
   // OpenNI2 device: "" for the first, a URI or serial, an .oni file, or "hairsim://station/N?...".
   std::string camera_uri;
-  // "sim" renders the DSLR still from the simulated station's scene; "none" captures no still.
-  std::string dslr = "sim";
+  // "sim" renders the DSLR still from the simulated station's scene; "none" captures no still;
+  // "auto" is sim for a simulated station and none otherwise.
+  std::string dslr = "auto";
   // Frames kept in the ring buffer (90 = 3 s at 30 fps).
   int ring_frames = 90;
   int heartbeat_ms = 1000;

@@ -162,7 +162,6 @@ std::vector<uint8_t> EncodeDepthLossless(const DepthImage& d) {
   h.mask_bytes = uint32_t(Compress(s, s.mask, &out));
   h.residual_bytes = uint32_t(Compress(s, s.residual, &out));
   h.escape_bytes = uint32_t(Compress(s, s.escape, &out));
-  s.residual.resize(n);
   WriteHeader(h, out.data());
   uint64_t stream = StreamChecksum(out);
   std::memcpy(out.data() + 40, &stream, 8);

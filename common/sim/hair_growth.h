@@ -54,7 +54,7 @@ struct HairModel {
 Result<HairModel> GrowHair(const Head& head, const HairOptions& options);
 
 struct PlaceHairOptions {
-  // Strand file units to metres (CT2Hair and USC-HairSalon files are in millimetres... or cm).
+  // Strand file units to metres (0.001 for files in millimetres, such as CT2Hair's).
   double scale_to_m = 0.001;
   // rig_from_file after scaling; when empty, roots are fitted to the scalp and the hair scaled to the head.
   std::optional<RigidTransform> rig_from_file;

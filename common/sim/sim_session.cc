@@ -22,7 +22,7 @@ using nlohmann::json;
 
 namespace {
 
-StationDevices DevicesOf(const SimRig& rig, const StationCalibration& f) {
+StationDevices DevicesOf(const StationCalibration& f) {
   StationDevices d;
   d.station_id = f.station_id;
   d.hostname = "sim-station-" + std::to_string(f.station_id);
@@ -31,7 +31,6 @@ StationDevices DevicesOf(const SimRig& rig, const StationCalibration& f) {
                {"ir", "sim", serial + "-D", "simulated Kinect v1 IR", f.ir},
                {"kinect_rgb", "sim", serial + "-C", "simulated Kinect v1 RGB (not registered)", f.rgb},
                {"dslr", "sim", serial + "-S", "simulated Canon 500D class, 20 mm", f.dslr}};
-  (void)rig;
   return d;
 }
 
@@ -111,7 +110,7 @@ Result<SimCaptureResult> WriteSimCapture(const SimRig& rig, const Scene& scene, 
       HAIR_ASSIGN_OR_RETURN(Bytes ir_png, EncodeGrayPng(c.depth.width, c.depth.height, c.ir));
       HAIR_RETURN_IF_ERROR(writer.AddFile(sd + "/ir.png", ir_png));
     }
-    HAIR_RETURN_IF_ERROR(writer.AddFile(sd + "/device.json", StationDevicesToJson(DevicesOf(rig, rig.factory[i]))));
+    HAIR_RETURN_IF_ERROR(writer.AddFile(sd + "/device.json", StationDevicesToJson(DevicesOf(rig.factory[i]))));
     ManifestStation ms;
     ms.station_id = c.station_id;
     ms.present = true;
