@@ -53,7 +53,7 @@ CaptureOutput RunCapture(const CaptureJob& job) {
   v1::CaptureResult* r = out.envelope.mutable_capture_result();
   r->set_capture_id(job.command.capture_id());
   r->set_station_id(uint32_t(job.station_id));
-  r->set_depth_unit_m(1e-3);
+  r->set_depth_unit_m(kSessionDepthUnitM);
   auto fail = [&](const std::string& why) {
     r->set_ok(false);
     r->set_error(why);
@@ -91,7 +91,7 @@ CaptureOutput RunCapture(const CaptureJob& job) {
   // The trigger skew: how far the frame nearest T is from T. The frames after it are later by design.
   r->set_max_skew_ns(choice->skew_ns[0]);
   TemporalFilterResult filtered = TemporalFilter(depth);
-  DepthImage mean = QuantizeDepth(filtered, 1e-3);
+  DepthImage mean = QuantizeDepth(filtered, kSessionDepthUnitM);
   auto add_blob = [&](const std::string& name, const std::string& type, std::vector<uint8_t> bytes, int w, int h) {
     v1::BlobInfo* b = r->add_blobs();
     b->set_name(name);

@@ -25,6 +25,14 @@ OrganizedPoints DepthToPoints(const Intrinsics& depth_intrinsics, const DepthIma
 std::optional<Eigen::Vector2d> DepthPointToColorPixel(const Intrinsics& color_intrinsics, const RigidTransform& rgb_from_depth,
                                                       const Eigen::Vector3d& p_depth);
 
+// Metres per count of the depth a session stores (depth.png, and depth on the wire): a quarter of a
+// millimetre. The temporal filter's mean of N whole-millimetre Kinect frames carries fractions of a
+// millimetre; whole millimetres would add 0.29 mm RMS of rounding to a mean that is good to about
+// 0.8 mm at the rig's working distance (measured by DepthStorage in sim_render_test: +0.33 mm in
+// quadrature for 1 mm, +0.02 mm for 0.25 mm). 16 bits of quarter millimetres reach 16.4 m, past
+// the Kinect's range. The manifest records the unit as depth_unit_m.
+inline constexpr double kSessionDepthUnitM = 0.25e-3;
+
 // Temporal filter of §3.2.2: the per-pixel mean of the non-zero readings of N frames, and the count.
 struct TemporalFilterResult {
   // Mean depth in metres per pixel (0 where no frame had a reading).

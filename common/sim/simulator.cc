@@ -21,6 +21,7 @@ Scene MakeStudio() {
 Status StationRenderOptions::Validate() const {
   if (depth_frames < 1 || depth_frames > 255) return InvalidArgument("depth_frames must be 1..255, got " + std::to_string(depth_frames));
   if (depth_unit_m < 1e-5 || depth_unit_m > 1e-2) return InvalidArgument("depth_unit_m must be 1e-5..1e-2 m");
+  if (frame_unit_m < 1e-5 || frame_unit_m > 1e-2) return InvalidArgument("frame_unit_m must be 1e-5..1e-2 m");
   if (jpeg_quality < 50 || jpeg_quality > 100) return InvalidArgument("jpeg_quality must be 50..100");
   return kinect.Validate();
 }
@@ -95,7 +96,7 @@ Result<std::vector<uint8_t>> RenderDslrJpeg(const Scene& scene, const StationCal
 }
 
 DepthImage NextDepthFrame(const StationViews& v, const StationRenderOptions& o, std::mt19937_64& rng) {
-  return SimulateKinectDepth(v.depth, o.kinect, o.depth_unit_m, rng);
+  return SimulateKinectDepth(v.depth, o.kinect, o.frame_unit_m, rng);
 }
 
 Result<StationCapture> RenderStation(const Scene& scene, const StationCalibration& st, const StationRenderOptions& o) {
@@ -116,7 +117,7 @@ Result<StationCapture> RenderStation(const Scene& scene, const StationCalibratio
   Eigen::Vector2i off(int(std::lround(st.ir_to_depth_offset_px.x())), int(std::lround(st.ir_to_depth_offset_px.y())));
   std::vector<DepthImage> frames;
   const KinectStatic prepared = PrepareKinectDepth(ir, st.ir.fx, off, o.kinect);
-  for (int k = 0; k < o.depth_frames; ++k) frames.push_back(SimulateKinectDepth(prepared, o.kinect, o.depth_unit_m, rng));
+  for (int k = 0; k < o.depth_frames; ++k) frames.push_back(SimulateKinectDepth(prepared, o.kinect, o.frame_unit_m, rng));
   TemporalFilterResult filtered = TemporalFilter(frames);
   cap.depth = QuantizeDepth(filtered, o.depth_unit_m);
   cap.depth_count = filtered.count;

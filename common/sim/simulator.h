@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "common/core/types.h"
+#include "common/geometry/depth.h"
 #include "common/io/rig_calibration.h"
 #include "common/sim/board.h"
 #include "common/sim/hair_growth.h"
@@ -30,8 +31,10 @@ Scene MakeStudio();
 struct StationRenderOptions {
   // Depth frames averaged by the temporal filter (§3.2.2), 1..255.
   int depth_frames = 8;
-  // Metres per count in depth.png (1 mm by default, DESIGN §5).
-  double depth_unit_m = 1e-3;
+  // Metres per count of each Kinect frame (OpenNI's DEPTH_1_MM).
+  double frame_unit_m = 1e-3;
+  // Metres per count of the filtered depth the session stores (kSessionDepthUnitM, depth.h).
+  double depth_unit_m = kSessionDepthUnitM;
   bool dslr = true;
   // Write the IR image (calibration captures).
   bool ir = false;

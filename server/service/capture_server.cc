@@ -2,6 +2,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <cmath>
 #include <map>
 #include <optional>
 #include <set>
@@ -9,6 +11,7 @@
 #include "common/codec/depth_codec.h"
 #include "common/codec/image_codec.h"
 #include "common/core/clock.h"
+#include "common/geometry/depth.h"
 #include "common/io/session_reader.h"
 #include "common/io/session_store.h"
 #include "common/net/convert.h"
@@ -225,6 +228,7 @@ struct CaptureServer::Impl {
     m.created_utc = UtcIso8601(c.wall_ns);
     m.software_version = std::string("hair-server ") + HAIR_VERSION;
     m.source = "rig";
+    m.depth_unit_m = kSessionDepthUnitM;
     std::set<int> all = c.asked;
     for (auto& [id, why] : c.missing) all.insert(id);
     for (int id : all) {
@@ -278,8 +282,16 @@ struct CaptureServer::Impl {
       std::span<const uint8_t> span(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
       if (b.name() == "depth") {
         if (b.depth_codec() != v1::DEPTH_CODEC_HAIR_LOSSLESS) return InvalidArgument("station " + std::to_string(id) + " sent depth in an unknown codec");
-        auto depth = DecodeDepthLossless(span, 1e-3);
+        const double unit = r.result.depth_unit_m();
+        if (!(unit >= 1e-5 && unit <= 1e-2))
+          return InvalidArgument("station " + std::to_string(id) + " sent depth in units of " + std::to_string(unit) + " m; expected 1e-5..1e-2 m");
+        auto depth = DecodeDepthLossless(span, unit);
         if (!depth.ok()) return depth.status().WithContext("station " + std::to_string(id) + " depth");
+        // One unit per session: a station that counts in other units is converted.
+        if (std::abs(unit - kSessionDepthUnitM) > 1e-12) {
+          for (uint16_t& d : depth->data) d = uint16_t(std::min(65535.0, std::round(d * unit / kSessionDepthUnitM)));
+          depth->unit_m = kSessionDepthUnitM;
+        }
         HAIR_ASSIGN_OR_RETURN(Bytes png, EncodeDepthPng(*depth));
         HAIR_RETURN_IF_ERROR(w.AddFile(sd + "/depth.png", png));
       } else if (b.name() == "depth_count" || b.name() == "kinect_rgb" || b.name() == "ir") {
@@ -305,6 +317,7 @@ struct CaptureServer::Impl {
     switch (e.payload_case()) {
       case v1::Envelope::kListStations: {
         v1::Envelope r;
+        r.mutable_stations();  // an empty registry is still an answer
         const int64_t now = MonotonicNs();
         for (auto& [id, s] : registry) {
           v1::StationStatus* st = r.mutable_stations()->add_stations();
@@ -324,6 +337,7 @@ struct CaptureServer::Impl {
         return StartCapture(m.peer, e);
       case v1::Envelope::kListSessions: {
         v1::Envelope r;
+        r.mutable_sessions();  // an empty store is still an answer
         for (const auto& p : ListSessions(o.session_root)) {
           auto man = ReadManifest(p);
           v1::SessionInfo* si = r.mutable_sessions()->add_sessions();

@@ -1,6 +1,13 @@
 // hairctl: the remote operator's command line for a hair-server.
 #include <CLI/CLI.hpp>
+#include <atomic>
+#include <csignal>
 #include <cstdio>
+#include <ctime>
+#include <map>
+#include <set>
+#include <thread>
+#include <variant>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <zmq.hpp>
@@ -70,6 +77,90 @@ const char* StateName(hair::v1::StationState s) {
   }
 }
 
+std::atomic<bool> g_stop{false};
+
+std::string UtcNow() {
+  auto now = std::chrono::system_clock::now();
+  std::time_t t = std::chrono::system_clock::to_time_t(now);
+  int ms = int(std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000);
+  char buf[40];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%S", std::gmtime(&t));
+  char out[48];
+  std::snprintf(out, sizeof out, "%s.%03dZ", buf, ms);
+  return out;
+}
+
+// One line per change, flushed at once so that a log or a pipe sees it as it happens.
+void Event(const std::string& what, json fields) {
+  if (g_json) {
+    fields["time"] = UtcNow();
+    fields["event"] = what;
+    std::cout << fields.dump() << std::endl;
+  } else {
+    std::cout << UtcNow() << "  " << fields.value("text", what) << std::endl;
+  }
+}
+
+// hairctl watch: polls the server and prints what changed: stations joining, changing state,
+// going lost or silent, new sessions, and the server itself going away and coming back.
+int Watch(const std::string& server, const Security& sec, int interval_ms, double for_s, int timeout_ms) {
+  std::signal(SIGINT, [](int) { g_stop = true; });
+  std::signal(SIGTERM, [](int) { g_stop = true; });
+  std::map<uint32_t, std::string> state;
+  std::set<std::string> sessions;
+  bool first = true, reachable = true;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(for_s);
+  while (!g_stop && (for_s <= 0 || std::chrono::steady_clock::now() < until)) {
+    hair::v1::Envelope a, b;
+    a.mutable_list_stations();
+    b.mutable_list_sessions();
+    auto st = Ask(server, sec, a, timeout_ms);
+    auto ss = std::holds_alternative<hair::v1::Envelope>(st) ? Ask(server, sec, b, timeout_ms) : st;
+    if (g_stop) break;  // interrupted while asking: no answer is not news
+    if (auto* why = std::get_if<std::string>(&ss)) {
+      if (reachable) Event("server_unreachable", {{"text", "server unreachable: " + *why}, {"error", *why}});
+      reachable = false;
+    } else {
+      if (!reachable) Event("server_back", {{"text", "server answers again at " + server}});
+      reachable = true;
+      std::set<uint32_t> seen;
+      for (const auto& s : std::get<hair::v1::Envelope>(st).stations().stations()) {
+        seen.insert(s.station_id());
+        std::string now = StateName(s.state());
+        auto it = state.find(s.station_id());
+        char text[200];
+        if (it == state.end()) {
+          std::snprintf(text, sizeof text, "station %u %s on %s (clock offset %.3f ms)", s.station_id(), now.c_str(), s.host().c_str(),
+                        s.clock_offset_ms());
+          Event("station", {{"text", text}, {"station", s.station_id()}, {"state", now}, {"host", s.host()}});
+        } else if (it->second != now) {
+          std::snprintf(text, sizeof text, "station %u %s -> %s (last heartbeat %.0f ms ago)", s.station_id(), it->second.c_str(), now.c_str(),
+                        s.last_heartbeat_age_ms());
+          Event("station", {{"text", text}, {"station", s.station_id()}, {"state", now}, {"was", it->second}});
+        }
+        state[s.station_id()] = now;
+      }
+      for (auto it = state.begin(); it != state.end();) {
+        if (seen.count(it->first)) { ++it; continue; }
+        Event("station", {{"text", "station " + std::to_string(it->first) + " left the registry"}, {"station", it->first}, {"state", "gone"}});
+        it = state.erase(it);
+      }
+      for (const auto& s : std::get<hair::v1::Envelope>(ss).sessions().sessions()) {
+        if (!sessions.insert(s.path()).second || first) continue;
+        std::string kind = s.kind() == hair::v1::CAPTURE_KIND_CALIBRATION ? "calibration" : "hair";
+        Event("session", {{"text", "new " + kind + " session " + s.path() + (s.partial() ? " (PARTIAL)" : "")}, {"session", s.path()},
+                          {"kind", kind}, {"partial", s.partial()}});
+      }
+      if (first) Event("watching", {{"text", "watching " + server + ": " + std::to_string(state.size()) + " stations, " +
+                                             std::to_string(sessions.size()) + " sessions"},
+                                    {"stations", state.size()}, {"sessions", sessions.size()}});
+      first = false;
+    }
+    for (int waited = 0; waited < interval_ms && !g_stop; waited += 50) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -95,7 +186,13 @@ int main(int argc, char** argv) {
   capture->add_flag("--calibration", calibration, "a calibration capture (board in view)");
   capture->add_flag("--no-dslr", no_dslr, "skip the DSLR stills");
   auto* sessions = app.add_subcommand("sessions", "list the sessions in the server's store");
+  auto* watch = app.add_subcommand("watch", "print station and session changes as they happen, until Ctrl-C");
+  int interval_ms = 1000;
+  double for_s = 0;
+  watch->add_option("--interval-ms", interval_ms, "how often to ask the server")->check(CLI::Range(100, 60000));
+  watch->add_option("--for-s", for_s, "stop after this many seconds (0: until interrupted)")->check(CLI::Range(0.0, 1e7));
   CLI11_PARSE(app, argc, argv);
+  if (*watch) return Watch(server, sec, interval_ms, for_s, timeout_ms);
 
   hair::v1::Envelope req;
   int wait = timeout_ms;

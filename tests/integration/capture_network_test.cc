@@ -5,6 +5,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <sstream>
+
 #include "common/io/session_store.h"
 #include "tests/integration/child_process.h"
 #include "tests/integration/run_tool.h"
@@ -66,6 +69,11 @@ class CaptureNetwork : public ::testing::Test {
 };
 
 TEST_F(CaptureNetwork, SynchronisedCapturePartialCaptureDuplicatesAndReconnects) {
+  // hairctl watch runs through the whole test and must see what the test does.
+  ChildProcess watch(testing::BuiltTool("server/tools/hairctl").string(),
+                     {"--server", operators_, "--key", keys_ + "/operators/operator-1.key", "--server-key", keys_ + "/server.pub", "--json", "watch",
+                      "--interval-ms", "300"},
+                     (tmp_.path() / "watch.log").string());
   ASSERT_TRUE(WaitForStations(4)) << server_->Log();
   json status = Ctl("status");
   ASSERT_EQ(status["stations"].size(), 4u);
@@ -123,6 +131,23 @@ TEST_F(CaptureNetwork, SynchronisedCapturePartialCaptureDuplicatesAndReconnects)
 
   json sessions = Ctl("sessions");
   EXPECT_EQ(sessions["sessions"].size(), 2u);
+
+  // The watch saw station 4 go lost and come back, and both sessions appear, one as partial.
+  std::this_thread::sleep_for(std::chrono::milliseconds(800));
+  watch.Stop();
+  std::vector<json> events;
+  std::istringstream lines(watch.Log());
+  for (std::string line; std::getline(lines, line);) events.push_back(json::parse(line, nullptr, false));
+  auto saw = [&](auto pred) { return std::any_of(events.begin(), events.end(), pred); };
+  EXPECT_TRUE(saw([](const json& e) { return e.is_object() && e["event"] == "watching"; })) << watch.Log();
+  auto lost_at = std::find_if(events.begin(), events.end(),
+                               [](const json& e) { return e.is_object() && e["event"] == "station" && e["station"] == 4 && e["state"] == "LOST"; });
+  ASSERT_NE(lost_at, events.end()) << watch.Log();
+  EXPECT_TRUE(std::any_of(lost_at, events.end(), [](const json& e) {
+    return e.is_object() && e["event"] == "station" && e["station"] == 4 && e["state"] == "streaming";
+  })) << watch.Log();
+  EXPECT_TRUE(saw([](const json& e) { return e.is_object() && e["event"] == "session" && !e["partial"].get<bool>(); })) << watch.Log();
+  EXPECT_TRUE(saw([](const json& e) { return e.is_object() && e["event"] == "session" && e["partial"].get<bool>(); })) << watch.Log();
 
   // CURVE: a key the server does not list, and a station's key on the operator endpoint, get no
   // answer (ZAP refuses the handshake) and the server logs who was refused.

@@ -9,7 +9,7 @@ hair_test(io_test SOURCES io/session_store_test.cc io/rig_calibration_test.cc io
 hair_test(io_realdata_test SOURCES io/hair_realdata_test.cc LINK hair::io LABELS realdata)
 hair_test(sim_test SOURCES sim/rig_test.cc sim/hair_growth_test.cc sim/sensors_test.cc sim/board_test.cc
   LINK hair::sim LABELS unit)
-hair_test(sim_render_test SOURCES sim/render_test.cc sim/sim_session_test.cc
+hair_test(sim_render_test SOURCES sim/render_test.cc sim/sim_session_test.cc sim/depth_storage_test.cc
   LINK hair::sim hair::eval opencv_core opencv_imgproc opencv_calib3d LABELS unit)
 target_include_directories(sim_render_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 hair_test(sim_realdata_test SOURCES sim/head_mesh_test.cc LINK hair::sim LABELS realdata)

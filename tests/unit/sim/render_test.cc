@@ -125,7 +125,7 @@ TEST_F(RenderedBoard, DepthOfTheBoardPlaneIsRight) {
     for (int u = 0; u < 640; ++u) {
       uint16_t d = capture_->depth.at(u, v);
       if (!d) continue;
-      Eigen::Vector3d q = board_from_depth * Deproject(station_->depth, {double(u), double(v)}, d * 1e-3);
+      Eigen::Vector3d q = board_from_depth * Deproject(station_->depth, {double(u), double(v)}, d * capture_->depth.unit_m);
       Eigen::Vector4d e = b.Extent();
       if (q.x() < e[0] + 0.02 || q.x() > e[1] - 0.02 || q.y() < e[2] + 0.02 || q.y() > e[3] - 0.02) continue;
       if (std::abs(q.z()) > 0.05) continue;
