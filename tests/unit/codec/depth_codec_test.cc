@@ -44,7 +44,7 @@ TEST(DepthCodec, ExtremesRoundTrip) {
     EXPECT_EQ(back->data, d->data);
   }
   // Smooth surfaces compress; noise does not blow up by more than the escape overhead.
-  EXPECT_LT(EncodeDepthLossless(zeros).size(), 100u);
+  EXPECT_LT(EncodeDepthLossless(zeros).size(), kDepthCodecHeaderBytes + 80);
   EXPECT_LT(EncodeDepthLossless(noise).size(), noise.data.size() * 2 * 3 / 2);
 }
 
