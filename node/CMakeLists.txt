@@ -1,4 +1,4 @@
-# hair-node: devices (OpenNI2, and later gphoto2 and V4L2), the OpenNI2 driver plugin for
+# hair-node: devices (OpenNI2, gphoto2 and V4L2), the OpenNI2 driver plugin for
 # simulated stations, and (with the capture network) the station loop and main.
 hair_library(node_sim_uri SOURCES openni2_driver/sim_uri.cc PUBLIC_LINK hair::core)
 hair_library(node_sim SOURCES openni2_driver/sim_station.cc PUBLIC_LINK hair::node_sim_uri hair::sim)
@@ -18,8 +18,12 @@ set(HAIR_OPENNI2_DRIVER_DIR "${HAIR_OPENNI2_LIBDIR}/OpenNI2/Drivers" CACHE PATH 
 install(TARGETS HairSimDriver LIBRARY DESTINATION "${HAIR_OPENNI2_DRIVER_DIR}" COMPONENT openni2-driver)
 
 pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
+pkg_check_modules(GPHOTO2 REQUIRED IMPORTED_TARGET libgphoto2)
 hair_library(node_devices SOURCES devices/openni2_camera.cc devices/usb_devices.cc
-  PUBLIC_LINK hair::core PRIVATE_LINK PkgConfig::OPENNI2 PkgConfig::LIBUSB)
+  devices/jpeg_info.cc devices/gphoto2_camera.cc devices/v4l2_camera.cc
+  PUBLIC_LINK hair::core
+  PRIVATE_LINK PkgConfig::OPENNI2 PkgConfig::LIBUSB PkgConfig::GPHOTO2 opencv_core opencv_imgproc opencv_imgcodecs)
+target_include_directories(hair_node_devices SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 hair_library(node_station SOURCES station.cc
   PUBLIC_LINK hair::net

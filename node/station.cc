@@ -19,7 +19,9 @@
 #include "common/net/convert.h"
 #include "common/net/curve.h"
 #include "common/sim/rig.h"
+#include "node/devices/gphoto2_camera.h"
 #include "node/devices/openni2_camera.h"
+#include "node/devices/v4l2_camera.h"
 #include "node/devices/usb_devices.h"
 #include "node/frame_ring.h"
 #include "node/openni2_driver/sim_station.h"
@@ -28,6 +30,13 @@ namespace hair::node {
 namespace {
 
 constexpr int64_t kFramePeriodNs = 33'333'333;
+
+// A real still camera, shared by capture jobs that may overlap: one still at a time.
+struct RealDslr {
+  std::mutex mu;
+  std::unique_ptr<DslrSource> source;
+  std::string driver;
+};
 
 struct CaptureOutput {
   v1::Envelope envelope;
@@ -45,6 +54,7 @@ struct CaptureJob {
   // The simulated DSLR's view of the still scene, rendered once at start-up.
   std::shared_future<std::shared_ptr<const sim::Frame>> dslr_view;
   uint64_t exposure = 0;
+  std::shared_ptr<RealDslr> real_dslr;
 };
 
 CaptureOutput RunCapture(const CaptureJob& job) {
@@ -65,6 +75,15 @@ CaptureOutput RunCapture(const CaptureJob& job) {
   // Wait until the ring holds the frame nearest T and the n-1 after it (frames reach the ring a
   // little after they are taken), or give up two seconds after they should have arrived.
   // A busy PC drops frames, so wait for n frames rather than for n periods.
+  // A real DSLR fires at T; its still waits in memory while the depth frames after T arrive.
+  std::optional<DslrStill> still;
+  if (job.command.dslr() && job.real_dslr) {
+    std::this_thread::sleep_until(std::chrono::steady_clock::time_point(std::chrono::nanoseconds(t_node)));
+    std::lock_guard<std::mutex> lock(job.real_dslr->mu);
+    auto s = job.real_dslr->source->Capture();
+    if (!s.ok()) return fail("DSLR (" + job.real_dslr->source->Describe() + "): " + s.status().message());
+    still = std::move(*s);
+  }
   const int64_t from = t_node - kFramePeriodNs / 2;
   const int64_t give_up = t_node + int64_t(n) * kFramePeriodNs + 2'000'000'000;
   while (MonotonicNs() < give_up && job.ring->CountSince(from) < size_t(n))
@@ -112,7 +131,10 @@ CaptureOutput RunCapture(const CaptureJob& job) {
     if (!png.ok()) return fail(png.status().message());
     add_blob("kinect_rgb", "image/png", *png, first.color.width, first.color.height);
   }
-  if (job.command.dslr() && job.sim && job.dslr_view.valid()) {
+  if (still) {
+    add_blob("dslr", "image/jpeg", std::move(still->jpeg), still->width, still->height);
+    for (const auto& [k, v] : still->settings) (*r->mutable_dslr_settings())[k] = v;
+  } else if (job.command.dslr() && job.sim && job.dslr_view.valid()) {
     sim::StationRenderOptions ro;
     std::mt19937_64 rng(job.sim->uri.seed * 1000 + job.exposure);
     auto jpeg = sim::ExposeDslrJpeg(*job.dslr_view.get(), ro, rng);
@@ -130,8 +152,8 @@ CaptureOutput RunCapture(const CaptureJob& job) {
 
 Status StationOptions::Validate() const {
   if (station_id < 1 || station_id > 64) return InvalidArgument("station id must be 1..64, got " + std::to_string(station_id));
-  if (dslr != "auto" && dslr != "sim" && dslr != "none")
-    return InvalidArgument("dslr must be 'auto', 'sim' or 'none' (gphoto2 comes with the DSLR support), got '" + dslr + "'");
+  if (dslr != "auto" && dslr != "sim" && dslr != "none" && dslr.rfind("gphoto2", 0) != 0 && dslr.rfind("v4l2", 0) != 0)
+    return InvalidArgument("dslr must be auto, sim, none, gphoto2[:PORT] or v4l2[:/dev/videoN], got '" + dslr + "'");
   if (ring_frames < 8) return InvalidArgument("ring_frames must be at least 8");
   if (heartbeat_ms < 50 || clock_ping_ms < 20) return InvalidArgument("heartbeat_ms must be >= 50 and clock_ping_ms >= 20");
   if (!insecure && (key_file.empty() || server_key_file.empty()))
@@ -158,6 +180,21 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
                   f.hair_alpha = {};
                   return std::shared_ptr<const sim::Frame>(std::make_shared<sim::Frame>(std::move(f)));
                 }).share();
+  }
+  std::shared_ptr<RealDslr> real_dslr;
+  if (dslr.rfind("gphoto2", 0) == 0 || dslr.rfind("v4l2", 0) == 0) {
+    real_dslr = std::make_shared<RealDslr>();
+    const size_t colon = dslr.find(':');
+    const std::string where = colon == std::string::npos ? "" : dslr.substr(colon + 1);
+    real_dslr->driver = dslr.substr(0, colon);
+    if (real_dslr->driver == "gphoto2") {
+      HAIR_ASSIGN_OR_RETURN(real_dslr->source, OpenGphoto2Camera(where));
+    } else {
+      V4l2Options vo;
+      if (!where.empty()) vo.device = where;
+      HAIR_ASSIGN_OR_RETURN(real_dslr->source, OpenV4l2Camera(vo));
+    }
+    spdlog::info("station {}: still camera {}", o.station_id, real_dslr->source->Describe());
   }
   HAIR_ASSIGN_OR_RETURN(std::unique_ptr<OpenNiCamera> camera, OpenNiCamera::Open({o.camera_uri, true, true}));
   spdlog::info("station {}: camera {} ({}), serial '{}', {} fps", o.station_id, camera->info().uri, camera->info().name, camera->serial(), camera->fps());
@@ -265,6 +302,13 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
         add(v1::DEVICE_KIND_DEPTH, "openni2", sim::NominalIrIntrinsics(), camera->info().name);
         add(v1::DEVICE_KIND_KINECT_RGB, "openni2", sim::NominalRgbIntrinsics(), camera->info().name);
       }
+      if (real_dslr) {
+        v1::DeviceDescription* d = h->add_devices();
+        d->set_kind(v1::DEVICE_KIND_DSLR);
+        d->set_driver(real_dslr->driver);
+        d->set_model(real_dslr->source->Describe());
+        *d->mutable_factory_intrinsics() = net::ToProto(sim::NominalDslrIntrinsics());
+      }
       send(e);
       last_hello = now;
     }
@@ -358,6 +402,7 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
         job.sim = sim ? &*sim : nullptr;
         job.dslr_view = dslr_view;
         job.exposure = ++exposures;
+        job.real_dslr = real_dslr;
         if (!job.clock.valid) {
           v1::Envelope r;
           r.mutable_capture_result()->set_capture_id(job.command.capture_id());

@@ -18,8 +18,9 @@ struct StationOptions {
   std::string server_endpoint = "tcp://127.0.0.1:5770";
   // OpenNI2 device: "" for the first, a URI or serial, an .oni file, or "hairsim://station/N?...".
   std::string camera_uri;
-  // "sim" renders the DSLR still from the simulated station's scene; "none" captures no still;
-  // "auto" is sim for a simulated station and none otherwise.
+  // "sim" renders the DSLR still from the simulated station's scene; "gphoto2[:PORT]" takes it
+  // from a camera over libgphoto2 (auto-detected without a port); "v4l2[:/dev/videoN]" from a
+  // V4L2 device; "none" captures no still; "auto" is sim for a simulated station, else none.
   std::string dslr = "auto";
   // Frames kept in the ring buffer (90 = 3 s at 30 fps).
   int ring_frames = 90;

@@ -165,6 +165,18 @@ TEST(HairServer, RefusesToStartWithoutKeysUnlessInsecure) {
   EXPECT_EQ(r.exit_code, 1);
 }
 
+TEST(HairNode, AMissingStillCameraIsAClearErrorBeforeAnythingStarts) {
+  auto v4l2 = RunTool("node/hair-node", "--station 1 --insecure --camera 'hairsim://station/1?strands=10' --dslr v4l2:/dev/video-hair-none", true);
+  EXPECT_EQ(v4l2.exit_code, 1);
+  EXPECT_NE(v4l2.out.find("/dev/video-hair-none: open failed"), std::string::npos) << v4l2.out;
+  auto gp = RunTool("node/hair-node", "--station 1 --insecure --camera 'hairsim://station/1?strands=10' --dslr gphoto2:usb:999,999", true);
+  EXPECT_EQ(gp.exit_code, 1);
+  EXPECT_NE(gp.out.find("usb:999,999"), std::string::npos) << gp.out;
+  auto bad = RunTool("node/hair-node", "--station 1 --insecure --dslr canon", true);
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.out.find("gphoto2[:PORT]"), std::string::npos) << bad.out;
+}
+
 TEST(Hairctl, UnreachableServerFailsWithinSeconds) {
   auto t0 = std::chrono::steady_clock::now();
   auto r = RunTool("server/tools/hairctl", "--server tcp://127.0.0.1:9 --insecure --timeout-ms 2000 --json status");

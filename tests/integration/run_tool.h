@@ -15,8 +15,9 @@ struct ToolRun {
   std::string out;
 };
 
-inline ToolRun RunTool(const std::string& tool, const std::string& args) {
-  std::string cmd = BuiltTool(tool).string() + " " + args + " 2>/dev/null";
+// With stderr, the tool's log lines and errors are captured too.
+inline ToolRun RunTool(const std::string& tool, const std::string& args, bool with_stderr = false) {
+  std::string cmd = BuiltTool(tool).string() + " " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
   ToolRun r;
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;

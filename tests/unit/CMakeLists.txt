@@ -22,3 +22,5 @@ hair_test(codec_test SOURCES codec/depth_codec_test.cc LINK hair::codec LABELS u
 hair_test(node_test SOURCES node_sim_uri_test.cc LINK hair::node_sim_uri LABELS unit)
 hair_test(node_core_test SOURCES node_frame_ring_test.cc LINK hair::node_core LABELS unit)
 hair_test(node_usb_test SOURCES node_usb_test.cc LINK hair::node_devices LABELS unit)
+hair_test(node_dslr_test SOURCES node_dslr_test.cc LINK hair::node_devices opencv_core opencv_imgcodecs LABELS unit)
+target_include_directories(node_dslr_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
