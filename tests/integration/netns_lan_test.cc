@@ -1,0 +1,103 @@
+// The capture network on a five-host LAN: deploy/netns-lan.sh puts hair-server and four hair-node
+// daemons in their own network namespaces, joined by veth pairs to a bridge, and hairctl captures
+// over it. Where namespaces cannot be made (no root, no CAP_SYS_ADMIN, no iproute2) the test says
+// why and is skipped.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cstdlib>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "common/io/session_store.h"
+#include "tests/integration/run_tool.h"
+
+namespace hair {
+namespace {
+
+using nlohmann::json;
+
+struct Shell {
+  int exit_code = -1;
+  std::string out;
+};
+Shell Sh(const std::string& cmd) {
+  Shell r;
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  int status = pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+class NetnsLan : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string prefix = "hairt" + std::to_string(getpid() % 100000);
+    env_ = "HAIR_NETNS_PREFIX=" + prefix + " HAIR_BUILD=" + std::string(HAIR_BINARY_DIR) + " HAIR_NETNS_DIR=" + tmp_.path().string() +
+           " HAIR_NETNS_CAMERA_QUERY='strands=300'";
+    script_ = std::string(HAIR_SOURCE_DIR) + "/deploy/netns-lan.sh";
+    Shell check = Sh(env_ + " bash " + script_ + " check");
+    if (check.exit_code == 77) GTEST_SKIP() << "network namespaces are unavailable here, so the five-host LAN test cannot run: " << check.out;
+    ASSERT_EQ(check.exit_code, 0) << check.out;
+    Shell up = Sh(env_ + " bash " + script_ + " up");
+    ASSERT_EQ(up.exit_code, 0) << up.out;
+    made_ = true;
+    Shell start = Sh(env_ + " bash " + script_ + " start");
+    ASSERT_EQ(start.exit_code, 0) << start.out;
+  }
+  void TearDown() override {
+    if (made_) Sh(env_ + " bash " + script_ + " down");
+  }
+  Shell Ctl(const std::string& args) { return Sh(env_ + " bash " + script_ + " ctl --json " + args); }
+
+  testing::ScopedTempDir tmp_{"hair-netns"};
+  std::string env_, script_;
+  bool made_ = false;
+};
+
+TEST_F(NetnsLan, FourStationHostsCaptureThroughTheServerHost) {
+  json status;
+  bool streaming = false;
+  for (int i = 0; i < 90 && !streaming; ++i) {
+    status = json::parse(Ctl("status").out, nullptr, false);
+    int n = 0;
+    if (status.is_object() && status.value("ok", false))
+      for (const auto& s : status["stations"]) n += s["state"] == "streaming";
+    streaming = n == 4;
+    if (!streaming) std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  }
+  ASSERT_TRUE(streaming) << status.dump();
+  for (const auto& s : status["stations"]) EXPECT_EQ(s["host"].get<std::string>().rfind("hairt", 0), 0u) << s.dump();
+
+  Shell cap = Ctl("capture --label netns --frames 8");
+  ASSERT_EQ(cap.exit_code, 0) << cap.out;
+  json c = json::parse(cap.out, nullptr, false);
+  ASSERT_TRUE(c.is_object()) << cap.out;
+  EXPECT_FALSE(c["partial"].get<bool>()) << cap.out;
+  ASSERT_EQ(c["skews"].size(), 4u);
+  for (const auto& s : c["skews"]) EXPECT_LE(s["max_skew_ms"].get<double>(), 16.7 + 2.0) << s.dump();
+  auto v = VerifySession(c["session"].get<std::string>());
+  ASSERT_TRUE(v.ok());
+  EXPECT_TRUE(v->ok()) << v->BriefReport();
+  EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(c["session"].get<std::string>()) / "station-4" / "dslr.jpg"));
+
+  // The server host is reachable only over the LAN: from this (root) namespace there is no route.
+  auto outside = testing::RunTool("server/tools/hairctl", "--server tcp://10.77.0.1:5771 --insecure --timeout-ms 1500 --json status");
+  EXPECT_EQ(outside.exit_code, 2) << outside.out;
+}
+
+TEST(NetnsLanScript, SaysClearlyWhenNamespacesAreUnavailable) {
+  // An unprivileged user cannot make namespaces: the script must say so and exit 77 (skip).
+  if (getuid() != 0 || Sh("command -v setpriv").exit_code != 0) GTEST_SKIP() << "needs root and setpriv to drop to an unprivileged user";
+  Shell r = Sh("setpriv --reuid 65534 --regid 65534 --clear-groups bash " + std::string(HAIR_SOURCE_DIR) + "/deploy/netns-lan.sh check");
+  EXPECT_EQ(r.exit_code, 77) << r.out;
+  EXPECT_NE(r.out.find("network namespaces unavailable: needs root"), std::string::npos) << r.out;
+}
+
+}  // namespace
+}  // namespace hair
