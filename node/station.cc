@@ -5,6 +5,7 @@
 #include <climits>
 #include <cmath>
 #include <deque>
+#include <functional>
 #include <future>
 #include <mutex>
 #include <optional>
@@ -38,6 +39,36 @@ struct RealDslr {
   std::string driver;
 };
 
+// The simulated DSLR's noise-free view, rendered again when the simulated world changes.
+class SimDslrViews {
+ public:
+  explicit SimDslrViews(const SimStationScene& base) : base_(base), scenes_(base) {}
+  Result<std::shared_ptr<const sim::Frame>> ViewFor(const SimWorld& world) {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (view_ && generation_ == world.generation) return view_;
+    HAIR_ASSIGN_OR_RETURN(sim::Scene scene, scenes_.SceneFor(world));
+    sim::Frame f = sim::RenderDslrView(scene, base_.station());
+    f.z_m = {};  // only the colour is needed for exposures
+    f.material = {};
+    f.hair_alpha = {};
+    view_ = std::make_shared<sim::Frame>(std::move(f));
+    generation_ = world.generation;
+    return view_;
+  }
+
+ private:
+  std::mutex mu_;
+  const SimStationScene& base_;
+  SimWorldScenes scenes_;
+  std::shared_ptr<const sim::Frame> view_;
+  int64_t generation_ = -1;
+};
+
+struct IrShot {
+  std::vector<uint8_t> gray;
+  int width = 0, height = 0;
+};
+
 struct CaptureOutput {
   v1::Envelope envelope;
   std::vector<std::string> blobs;
@@ -55,6 +86,12 @@ struct CaptureJob {
   std::shared_future<std::shared_ptr<const sim::Frame>> dslr_view;
   uint64_t exposure = 0;
   std::shared_ptr<RealDslr> real_dslr;
+  // A simulated station in a changing world: its DSLR views, and the world generation the
+  // camera's frames show.
+  SimDslrViews* sim_dslr = nullptr;
+  std::function<Result<int>()> device_world_generation;
+  // Asks the camera thread for one IR frame (calibration captures).
+  std::function<Result<IrShot>()> capture_ir;
 };
 
 CaptureOutput RunCapture(const CaptureJob& job) {
@@ -75,6 +112,19 @@ CaptureOutput RunCapture(const CaptureJob& job) {
   // Wait until the ring holds the frame nearest T and the n-1 after it (frames reach the ring a
   // little after they are taken), or give up two seconds after they should have arrived.
   // A busy PC drops frames, so wait for n frames rather than for n periods.
+  // In a changing simulated world, the frames at T must show the world as it is at T.
+  std::optional<SimWorld> world;
+  if (job.sim && !job.sim->uri.world.empty()) {
+    std::this_thread::sleep_until(std::chrono::steady_clock::time_point(std::chrono::nanoseconds(t_node)));
+    auto w = ReadSimWorld(job.sim->uri.world);
+    if (!w.ok()) return fail(w.status().message());
+    world = *w;
+    auto shown = job.device_world_generation();
+    if (!shown.ok()) return fail(shown.status().message());
+    if (*shown != world->generation)
+      return fail("the simulated world is at generation " + std::to_string(world->generation) + " but the camera still shows generation " +
+                  std::to_string(*shown) + "; wait a second after moving the board");
+  }
   // A real DSLR fires at T; its still waits in memory while the depth frames after T arrive.
   std::optional<DslrStill> still;
   if (job.command.dslr() && job.real_dslr) {
@@ -134,15 +184,35 @@ CaptureOutput RunCapture(const CaptureJob& job) {
   if (still) {
     add_blob("dslr", "image/jpeg", std::move(still->jpeg), still->width, still->height);
     for (const auto& [k, v] : still->settings) (*r->mutable_dslr_settings())[k] = v;
-  } else if (job.command.dslr() && job.sim && job.dslr_view.valid()) {
+  } else if (job.command.dslr() && job.sim && (job.dslr_view.valid() || world)) {
     sim::StationRenderOptions ro;
     std::mt19937_64 rng(job.sim->uri.seed * 1000 + job.exposure);
-    auto jpeg = sim::ExposeDslrJpeg(*job.dslr_view.get(), ro, rng);
+    std::shared_ptr<const sim::Frame> view;
+    if (world) {
+      auto v = job.sim_dslr->ViewFor(*world);
+      if (!v.ok()) return fail(v.status().message());
+      view = *v;
+    } else {
+      view = job.dslr_view.get();
+    }
+    auto jpeg = sim::ExposeDslrJpeg(*view, ro, rng);
     if (!jpeg.ok()) return fail(jpeg.status().message());
     add_blob("dslr", "image/jpeg", *jpeg, job.sim->station().dslr.width, job.sim->station().dslr.height);
     (*r->mutable_dslr_settings())["iso"] = "100";
     (*r->mutable_dslr_settings())["shutter"] = "1/125";
     (*r->mutable_dslr_settings())["aperture"] = "f/8";
+  }
+  if (job.command.kind() == v1::CAPTURE_KIND_CALIBRATION) {
+    // The IR image shows the board for the depth camera's own calibration.
+    auto ir = job.capture_ir();
+    if (!ir.ok()) return fail("calibration capture needs an IR frame: " + ir.status().message());
+    auto png = EncodeGrayPng(ir->width, ir->height, ir->gray);
+    if (!png.ok()) return fail(png.status().message());
+    add_blob("ir", "image/png", *png, ir->width, ir->height);
+  }
+  if (world) {
+    auto shown = job.device_world_generation();
+    if (shown.ok() && *shown != world->generation) return fail("the simulated world changed during the capture; capture again");
   }
   r->set_ok(true);
   return out;
@@ -171,7 +241,9 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
   const std::string dslr = o.dslr == "auto" ? (sim ? "sim" : "none") : o.dslr;
   if (dslr == "sim" && !sim) return InvalidArgument("--dslr sim needs a simulated camera (hairsim://...)");
   std::shared_future<std::shared_ptr<const sim::Frame>> dslr_view;
-  if (sim && dslr == "sim") {
+  std::unique_ptr<SimDslrViews> sim_dslr;
+  if (sim && !sim->uri.world.empty()) sim_dslr = std::make_unique<SimDslrViews>(*sim);
+  if (sim && dslr == "sim" && sim->uri.world.empty()) {
     const SimStationScene* scene = &*sim;
     dslr_view = std::async(std::launch::async, [scene] {
                   sim::Frame f = sim::RenderDslrView(scene->scene, scene->station());
@@ -229,11 +301,33 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
   std::atomic<uint64_t> dropped{0};
   std::atomic<bool> camera_stop{false};
   std::string camera_error;
+  // IR frames are taken by the camera thread, between depth frames, for the capture jobs.
+  std::mutex ir_mu;
+  std::deque<std::shared_ptr<std::promise<Result<IrShot>>>> ir_requests;
   std::thread camera_thread([&] {
     DeviceClockMapper mapper;
     int last_index = -1;
     ColorFrame color;
     while (!camera_stop) {
+      std::shared_ptr<std::promise<Result<IrShot>>> ir_request;
+      {
+        std::lock_guard<std::mutex> lock(ir_mu);
+        if (!ir_requests.empty()) {
+          ir_request = ir_requests.front();
+          ir_requests.pop_front();
+        }
+      }
+      if (ir_request) {
+        IrShot shot;
+        auto gray = camera->CaptureIr(&shot.width, &shot.height);
+        if (gray.ok()) {
+          shot.gray = std::move(*gray);
+          ir_request->set_value(std::move(shot));
+        } else {
+          ir_request->set_value(gray.status());
+        }
+        last_index = -1;  // the colour stream restarted; do not count the gap as drops
+      }
       auto d = camera->ReadDepthKeepingColor(&color, 1000);
       if (!d.ok()) {
         camera_error = d.status().message();
@@ -276,8 +370,22 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
     if (!s.ok()) spdlog::warn("station {}: {}", o.station_id, s.ToString());
   };
 
+  // In a changing simulated world the DSLR view of each new world is rendered as soon as the world
+  // changes, so that the capture after a board move does not wait for it.
+  std::future<void> prerender;
+  int64_t prerendered = -1, last_world_check = 0;
   while (!stop) {
     const int64_t now = MonotonicNs();
+    if (sim_dslr && dslr == "sim" && now - last_world_check > 250'000'000 &&
+        (!prerender.valid() || prerender.wait_for(std::chrono::seconds(0)) == std::future_status::ready)) {
+      last_world_check = now;
+      if (auto w = ReadSimWorld(sim->uri.world); w.ok() && w->generation != prerendered) {
+        prerendered = w->generation;
+        prerender = std::async(std::launch::async, [&sim_dslr, world = *w, id = o.station_id] {
+          if (auto v = sim_dslr->ViewFor(world); !v.ok()) spdlog::warn("station {}: simulated DSLR: {}", id, v.status().message());
+        });
+      }
+    }
     if (!welcomed && now - last_hello > 1'000'000'000) {
       v1::Envelope e;
       v1::Hello* h = e.mutable_hello();
@@ -298,6 +406,7 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
         add(v1::DEVICE_KIND_DEPTH, "openni2", f.depth, "simulated Kinect v1 depth");
         add(v1::DEVICE_KIND_KINECT_RGB, "openni2", f.rgb, "simulated Kinect v1 RGB (not registered)");
         if (dslr == "sim") add(v1::DEVICE_KIND_DSLR, "sim", f.dslr, "simulated Canon 500D class, 20 mm");
+        add(v1::DEVICE_KIND_IR, "openni2", f.ir, "simulated Kinect v1 IR");
       } else {
         add(v1::DEVICE_KIND_DEPTH, "openni2", sim::NominalIrIntrinsics(), camera->info().name);
         add(v1::DEVICE_KIND_KINECT_RGB, "openni2", sim::NominalRgbIntrinsics(), camera->info().name);
@@ -403,6 +512,18 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
         job.dslr_view = dslr_view;
         job.exposure = ++exposures;
         job.real_dslr = real_dslr;
+        job.sim_dslr = sim_dslr.get();
+        job.device_world_generation = [&camera] { return camera->IntProperty(kSimWorldGenerationProperty); };
+        job.capture_ir = [&ir_mu, &ir_requests]() -> Result<IrShot> {
+          auto p = std::make_shared<std::promise<Result<IrShot>>>();
+          auto f = p->get_future();
+          {
+            std::lock_guard<std::mutex> lock(ir_mu);
+            ir_requests.push_back(p);
+          }
+          if (f.wait_for(std::chrono::seconds(8)) != std::future_status::ready) return Status(StatusCode::kUnavailable, "the camera thread took no IR frame within 8 s");
+          return f.get();
+        };
         if (!job.clock.valid) {
           v1::Envelope r;
           r.mutable_capture_result()->set_capture_id(job.command.capture_id());
@@ -421,6 +542,7 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
     }
   }
   for (auto& j : jobs) j.wait();
+  if (prerender.valid()) prerender.wait();
   camera_stop = true;
   camera_thread.join();
   camera->StopRecording();

@@ -2,6 +2,7 @@
 
 #include <OpenNI.h>
 
+#include <algorithm>
 #include <cstring>
 #include <mutex>
 
@@ -151,6 +152,61 @@ Result<DepthFrame> OpenNiCamera::ReadDepthKeepingColor(ColorFrame* latest, int t
     auto c = ReadColor(0);
     if (c.ok()) *latest = std::move(c).value();
   }
+}
+
+Result<std::vector<uint8_t>> OpenNiCamera::CaptureIr(int* width, int* height, int timeout_ms) {
+  if (!impl_->device.hasSensor(openni::SENSOR_IR)) return FailedPrecondition("device '" + info_.uri + "' has no IR stream");
+  if (impl_->has_color) impl_->color.stop();
+  struct Restart {
+    Impl* im;
+    ~Restart() {
+      if (im->has_color) im->color.start();
+    }
+  } restart{impl_.get()};
+  openni::VideoStream ir;
+  if (ir.create(impl_->device, openni::SENSOR_IR) != openni::STATUS_OK) return OniError("cannot create the IR stream of '" + info_.uri + "'");
+  struct Destroy {
+    openni::VideoStream* s;
+    ~Destroy() {
+      s->stop();
+      s->destroy();
+    }
+  } destroy{&ir};
+  if (ir.start() != openni::STATUS_OK) return OniError("cannot start the IR stream of '" + info_.uri + "'");
+  // The first frames after a switch can be dark while the sensor settles: take the third.
+  openni::VideoFrameRef f;
+  for (int k = 0; k < 3; ++k) {
+    openni::VideoStream* streams[] = {&ir};
+    int ready = -1;
+    if (openni::OpenNI::waitForAnyStream(streams, 1, &ready, timeout_ms) != openni::STATUS_OK)
+      return OniError("no IR frame from '" + info_.uri + "' within " + std::to_string(timeout_ms) + " ms");
+    if (ir.readFrame(&f) != openni::STATUS_OK) return OniError("IR read failed");
+  }
+  const openni::PixelFormat pf = f.getVideoMode().getPixelFormat();
+  if (pf != openni::PIXEL_FORMAT_GRAY16 && pf != openni::PIXEL_FORMAT_GRAY8)
+    return FailedPrecondition("IR stream of '" + info_.uri + "' is neither GRAY16 nor GRAY8");
+  *width = f.getWidth();
+  *height = f.getHeight();
+  std::vector<uint8_t> out(size_t(f.getWidth()) * f.getHeight());
+  const uint8_t* src = static_cast<const uint8_t*>(f.getData());
+  for (int v = 0; v < f.getHeight(); ++v) {
+    const uint8_t* row = src + size_t(v) * f.getStrideInBytes();
+    uint8_t* o = &out[size_t(v) * f.getWidth()];
+    if (pf == openni::PIXEL_FORMAT_GRAY8) {
+      std::memcpy(o, row, size_t(f.getWidth()));
+    } else {
+      // The Kinect's IR is 10-bit in 16-bit pixels.
+      const uint16_t* r16 = reinterpret_cast<const uint16_t*>(row);
+      for (int u = 0; u < f.getWidth(); ++u) o[u] = uint8_t(std::min<int>(255, r16[u] >> 2));
+    }
+  }
+  return out;
+}
+
+Result<int> OpenNiCamera::IntProperty(int id) {
+  int value = 0;
+  if (impl_->device.getProperty(id, &value) != openni::STATUS_OK) return OniError("device '" + info_.uri + "' has no property " + std::to_string(id));
+  return value;
 }
 
 Status OpenNiCamera::StartRecording(const std::string& path) {

@@ -60,6 +60,12 @@ class OpenNiCamera {
   // Waits on both streams and returns the next depth frame with the newest colour frame read so
   // far (empty until one arrives). Never lets one stream queue up while waiting on the other.
   Result<DepthFrame> ReadDepthKeepingColor(ColorFrame* latest_color, int timeout_ms = 2000);
+  // One IR frame (the Kinect's IR camera, 8-bit, projector as the device has it) for calibrating
+  // the depth camera. The Kinect cannot stream IR and colour together, so the colour stream
+  // stops for the IR frame and starts again; call it from the thread that reads the frames.
+  Result<std::vector<uint8_t>> CaptureIr(int* width, int* height, int timeout_ms = 3000);
+  // An integer device property (a driver's own, such as the simulated world generation).
+  Result<int> IntProperty(int id);
   // Records the open streams to an .oni file with openni::Recorder until StopRecording.
   Status StartRecording(const std::string& path);
   void StopRecording();

@@ -1,6 +1,8 @@
 // OpenNI2 driver plugin that exposes simulated stations (common/sim) as OpenNI2 devices: a depth
-// stream (640x480, 1 mm) and a colour stream (640x480 RGB888) at 30 fps, with the video-mode,
-// stride and cropping properties that OpenNI2's recorder and file driver need.
+// stream (640x480, 1 mm), a colour stream (640x480 RGB888) and an IR stream (640x480 GRAY16,
+// 10-bit, projector off) at 30 fps, with the video-mode, stride and cropping properties that
+// OpenNI2's recorder and file driver need. A station whose URI names a world file re-renders its
+// views when the file changes (sim_station.h) and reports the world generation it shows.
 //
 // OpenNI2 loads every library in its driver repository (<libdir>/OpenNI2/Drivers, extended by the
 // Repository key of /etc/openni2/OpenNI.ini). Devices appear when opened by a "hairsim://" URI,
@@ -34,16 +36,43 @@ constexpr int kWidth = 640, kHeight = 480;
 // What one simulated station renders, shared by its streams.
 struct SimStation {
   SimStationUri uri;
-  sim::StationViews views;
+  SimStationScene base;
   sim::StationRenderOptions render;
   std::string serial;
   float hfov_rad = 0, vfov_rad = 0;
+  // The scenes of its world, with the board plan cached; used by the world watcher only.
+  std::unique_ptr<SimWorldScenes> scenes;
+
+  // What the station sees now, swapped by the world watcher.
+  std::shared_ptr<const sim::StationViews> Views(int64_t* generation) const {
+    std::lock_guard<std::mutex> lock(mu);
+    *generation = generation_;
+    return views_;
+  }
+  void SetViews(std::shared_ptr<const sim::StationViews> v, int64_t generation) {
+    std::lock_guard<std::mutex> lock(mu);
+    views_ = std::move(v);
+    generation_ = generation;
+  }
+
+ private:
+  mutable std::mutex mu;
+  std::shared_ptr<const sim::StationViews> views_;
+  int64_t generation_ = 0;
 };
+
+OniPixelFormat PixelFormatOf(OniSensorType type) {
+  switch (type) {
+    case ONI_SENSOR_DEPTH: return ONI_PIXEL_FORMAT_DEPTH_1_MM;
+    case ONI_SENSOR_IR: return ONI_PIXEL_FORMAT_GRAY16;
+    default: return ONI_PIXEL_FORMAT_RGB888;
+  }
+}
 
 class SimStream : public oni::driver::StreamBase {
  public:
   SimStream(std::shared_ptr<const SimStation> station, OniSensorType type) : station_(std::move(station)), type_(type) {
-    mode_.pixelFormat = type == ONI_SENSOR_DEPTH ? ONI_PIXEL_FORMAT_DEPTH_1_MM : ONI_PIXEL_FORMAT_RGB888;
+    mode_.pixelFormat = PixelFormatOf(type);
     mode_.resolutionX = kWidth;
     mode_.resolutionY = kHeight;
     mode_.fps = int(std::lround(station_->uri.fps));
@@ -61,7 +90,7 @@ class SimStream : public oni::driver::StreamBase {
     if (thread_.joinable()) thread_.join();
   }
 
-  int BytesPerPixel() const { return type_ == ONI_SENSOR_DEPTH ? 2 : 3; }
+  int BytesPerPixel() const { return type_ == ONI_SENSOR_COLOR ? 3 : 2; }
   int getRequiredFrameSize() override { return kWidth * kHeight * BytesPerPixel(); }
 
   OniBool isPropertySupported(int id) override {
@@ -131,7 +160,8 @@ class SimStream : public oni::driver::StreamBase {
 
  private:
   void Run() {
-    std::mt19937_64 rng(station_->uri.seed * 1000003ull + uint64_t(station_->uri.station_id) * 17 + (type_ == ONI_SENSOR_DEPTH ? 0 : 1));
+    std::mt19937_64 rng(station_->uri.seed * 1000003ull + uint64_t(station_->uri.station_id) * 17 + uint64_t(type_));
+    int64_t exposures_generation = -1;
     const auto period = std::chrono::duration<double>(1.0 / station_->uri.fps);
     const auto t0 = std::chrono::steady_clock::now();
     int index = 0;
@@ -159,14 +189,25 @@ class SimStream : public oni::driver::StreamBase {
       f->cropOriginY = 0;
       f->sensorType = type_;
       f->dataSize = getRequiredFrameSize();
+      int64_t generation = 0;
+      const std::shared_ptr<const sim::StationViews> views = station_->Views(&generation);
       if (type_ == ONI_SENSOR_DEPTH) {
-        DepthImage d = sim::NextDepthFrame(station_->views, station_->render, rng);
+        DepthImage d = sim::NextDepthFrame(*views, station_->render, rng);
         std::memcpy(f->data, d.data.data(), size_t(f->dataSize));
+      } else if (type_ == ONI_SENSOR_IR) {
+        // The IR camera with the projector covered, 10-bit like the Kinect's.
+        std::vector<uint8_t> ir = sim::SimulateIrImage(views->ir, rng);
+        uint16_t* out = static_cast<uint16_t*>(f->data);
+        for (size_t i = 0; i < ir.size() && i < size_t(kWidth * kHeight); ++i) out[i] = uint16_t(ir[i] << 2);
       } else {
-        // Colour noise matters less than depth noise and costs as much: eight exposures made at
-        // start are cycled, which leaves the station PC time for its depth frames.
+        // Colour noise matters less than depth noise and costs as much: eight exposures made when
+        // the view changes are cycled, which leaves the station PC time for its depth frames.
+        if (exposures_generation != generation) {
+          exposures_.clear();
+          exposures_generation = generation;
+        }
         if (exposures_.empty())
-          for (int k = 0; k < 8; ++k) exposures_.push_back(sim::DevelopColor(station_->views.rgb, station_->render.rgb, rng));
+          for (int k = 0; k < 8; ++k) exposures_.push_back(sim::DevelopColor(views->rgb, station_->render.rgb, rng));
         const ColorImage& c = exposures_[size_t(index) % exposures_.size()];
         std::memcpy(f->data, c.rgb.data(), size_t(f->dataSize));
       }
@@ -185,31 +226,43 @@ class SimStream : public oni::driver::StreamBase {
 
 class SimDevice : public oni::driver::DeviceBase {
  public:
-  explicit SimDevice(std::shared_ptr<const SimStation> s) : station_(std::move(s)) {
-    for (int i = 0; i < 2; ++i) {
-      modes_[i].pixelFormat = i == 0 ? ONI_PIXEL_FORMAT_DEPTH_1_MM : ONI_PIXEL_FORMAT_RGB888;
+  explicit SimDevice(std::shared_ptr<SimStation> s) : station_(std::move(s)) {
+    const OniSensorType types[kSensors] = {ONI_SENSOR_DEPTH, ONI_SENSOR_COLOR, ONI_SENSOR_IR};
+    for (int i = 0; i < kSensors; ++i) {
+      modes_[i].pixelFormat = PixelFormatOf(types[i]);
       modes_[i].resolutionX = kWidth;
       modes_[i].resolutionY = kHeight;
       modes_[i].fps = int(std::lround(station_->uri.fps));
-      sensors_[i].sensorType = i == 0 ? ONI_SENSOR_DEPTH : ONI_SENSOR_COLOR;
+      sensors_[i].sensorType = types[i];
       sensors_[i].numSupportedVideoModes = 1;
       sensors_[i].pSupportedVideoModes = &modes_[i];
     }
+    if (!station_->uri.world.empty()) watcher_ = std::thread([this] { WatchWorld(); });
+  }
+  ~SimDevice() override {
+    watching_ = false;
+    if (watcher_.joinable()) watcher_.join();
   }
   OniStatus getSensorInfoList(OniSensorInfo** infos, int* n) override {
     *infos = sensors_;
-    *n = 2;
+    *n = kSensors;
     return ONI_STATUS_OK;
   }
   oni::driver::StreamBase* createStream(OniSensorType type) override {
-    if (type != ONI_SENSOR_DEPTH && type != ONI_SENSOR_COLOR) return nullptr;
+    if (type != ONI_SENSOR_DEPTH && type != ONI_SENSOR_COLOR && type != ONI_SENSOR_IR) return nullptr;
     return new SimStream(station_, type);
   }
   void destroyStream(oni::driver::StreamBase* s) override { delete s; }
   OniBool isPropertySupported(int id) override {
-    return id == ONI_DEVICE_PROPERTY_SERIAL_NUMBER || id == ONI_DEVICE_PROPERTY_IMAGE_REGISTRATION;
+    return id == ONI_DEVICE_PROPERTY_SERIAL_NUMBER || id == ONI_DEVICE_PROPERTY_IMAGE_REGISTRATION || id == kSimWorldGenerationProperty;
   }
   OniStatus getProperty(int id, void* data, int* size) override {
+    if (id == kSimWorldGenerationProperty && *size == int(sizeof(int))) {
+      int64_t generation = 0;
+      station_->Views(&generation);
+      *static_cast<int*>(data) = int(generation);
+      return ONI_STATUS_OK;
+    }
     if (id == ONI_DEVICE_PROPERTY_SERIAL_NUMBER) {
       if (*size < int(station_->serial.size()) + 1) return ONI_STATUS_BAD_PARAMETER;
       std::memcpy(data, station_->serial.c_str(), station_->serial.size() + 1);
@@ -224,17 +277,50 @@ class SimDevice : public oni::driver::DeviceBase {
   }
 
  private:
-  std::shared_ptr<const SimStation> station_;
-  OniVideoMode modes_[2]{};
-  OniSensorInfo sensors_[2]{};
+  // Polls the world file and re-renders the station's views when its generation changes.
+  void WatchWorld() {
+    SimWorldScenes& scenes = *station_->scenes;
+    std::string last_error;
+    while (watching_) {
+      int64_t shown = 0;
+      station_->Views(&shown);
+      auto world = ReadSimWorld(station_->uri.world);
+      Status st = world.status();
+      if (world.ok() && world->generation != shown) {
+        auto scene = scenes.SceneFor(*world);
+        st = scene.status();
+        if (scene.ok())
+          station_->SetViews(std::make_shared<const sim::StationViews>(sim::RenderStationViews(*scene, station_->base.station())), world->generation);
+      }
+      if (!st.ok() && st.message() != last_error) std::fprintf(stderr, "hair-sim driver: station %d: %s\n", station_->uri.station_id, st.message().c_str());
+      last_error = st.ok() ? "" : st.message();
+      for (int i = 0; i < 4 && watching_; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  }
+
+  static constexpr int kSensors = 3;
+  std::shared_ptr<SimStation> station_;
+  OniVideoMode modes_[kSensors]{};
+  OniSensorInfo sensors_[kSensors]{};
+  std::atomic<bool> watching_{true};
+  std::thread watcher_;
 };
 
 Result<std::shared_ptr<SimStation>> BuildStation(const SimStationUri& u) {
-  HAIR_ASSIGN_OR_RETURN(SimStationScene scene, MakeSimStationScene(u));
   auto st = std::make_shared<SimStation>();
+  HAIR_ASSIGN_OR_RETURN(st->base, MakeSimStationScene(u));
   st->uri = u;
-  const StationCalibration& cal = scene.station();
-  st->views = sim::RenderStationViews(scene.scene, cal);
+  const StationCalibration& cal = st->base.station();
+  // The world as it is when the device opens; the watcher follows its changes.
+  int64_t generation = 0;
+  sim::Scene scene = st->base.scene;
+  if (!u.world.empty()) {
+    HAIR_ASSIGN_OR_RETURN(SimWorld world, ReadSimWorld(u.world));
+    st->scenes = std::make_unique<SimWorldScenes>(st->base);
+    HAIR_ASSIGN_OR_RETURN(scene, st->scenes->SceneFor(world));
+    generation = world.generation;
+  }
+  st->SetViews(std::make_shared<const sim::StationViews>(sim::RenderStationViews(scene, cal)), generation);
   st->serial = "SIM" + std::to_string(u.rig_seed) + "-" + std::to_string(u.station_id);
   st->hfov_rad = float(2 * std::atan(kWidth / (2 * cal.ir.fx)));
   st->vfov_rad = float(2 * std::atan(kHeight / (2 * cal.ir.fy)));

@@ -16,13 +16,14 @@ struct SimStationUri {
   int strands = 2000;
   std::string style = "straight";
   std::string head;   // OBJ path; empty for the ellipsoid
+  std::string world;  // world file (sim_station.h); empty for a world that never changes
   double fps = 30;
   std::string ToString() const;
 };
 
 inline constexpr const char* kSimUriScheme = "hairsim://";
 
-// Parses "hairsim://station/N[?rig_seed=R&seed=S&strands=K&style=wavy&stations=4&fps=30&head=PATH]".
+// Parses "hairsim://station/N[?rig_seed=R&seed=S&strands=K&style=wavy&stations=4&fps=30&head=PATH&world=PATH]".
 Result<SimStationUri> ParseSimStationUri(const std::string& uri);
 
 }  // namespace hair::node

@@ -8,6 +8,7 @@
 #include "common/core/logging.h"
 #include "common/io/hair_format.h"
 #include "common/sim/sim_session.h"
+#include "common/sim/sim_world.h"
 #include "server/export/contact_sheet.h"
 
 namespace fs = std::filesystem;
@@ -33,7 +34,14 @@ int main(int argc, char** argv) {
   std::string board = "9x6";
   double square_m = 0.04;
   std::vector<double> hair_transform;
-  app.add_option("--out", out, "output folder: sessions go to OUT/sessions, ground truth to OUT/truth")->required();
+  app.add_option("--out", out, "output folder: sessions go to OUT/sessions, ground truth to OUT/truth");
+  std::string world_file;
+  int place_board = -2;
+  app.add_option("--world", world_file, "the simulated world file that hairsim://...&world=FILE stations watch");
+  app.add_option("--place-board", place_board,
+                 "with --world: put calibration board placement K of the plan (--seed, --pair-poses, --intrinsic-poses, --board, --square) "
+                 "in front of the rig, or -1 for the head of hair")
+      ->check(CLI::Range(-1, 100000));
   app.add_option("--style", style, "procedural hair style: straight, wavy or curly")->check(CLI::IsMember({"straight", "wavy", "curly"}));
   app.add_option("--strands", strands, "number of procedural strands")->check(CLI::Range(1, 200000));
   app.add_option("--length", length_m, "mean strand length, metres")->check(CLI::Range(0.01, 1.0));
@@ -71,6 +79,40 @@ int main(int argc, char** argv) {
   ro.seed = rig_seed;
   auto rig = hair::sim::MakeRig(ro);
   if (!rig.ok()) return Fail(rig.status(), as_json);
+
+  if (!world_file.empty() || place_board != -2) {
+    // Move the board in the live simulated world, as a person moves a real board.
+    if (world_file.empty() || place_board == -2) return Fail(hair::InvalidArgument("--world and --place-board go together"), as_json);
+    auto world = hair::sim::ReadSimWorld(world_file);
+    if (!world.ok()) return Fail(world.status(), as_json);
+    world->generation += 1;
+    world->board = place_board;
+    world->plan.seed = seed;
+    world->plan.poses_per_pair = pair_poses;
+    world->plan.poses_per_station = intrinsic_poses;
+    std::sscanf(board.c_str(), "%dx%d", &world->plan.board.cols, &world->plan.board.rows);
+    world->plan.board.square_m = square_m;
+    json r{{"ok", true}, {"world", world_file}, {"generation", world->generation}, {"board", place_board}};
+    if (place_board >= 0) {
+      auto plan = hair::sim::PlanCalibrationBoards(*rig, world->plan);
+      if (!plan.ok()) return Fail(plan.status(), as_json);
+      if (size_t(place_board) >= plan->size())
+        return Fail(hair::InvalidArgument("--place-board " + std::to_string(place_board) + ": the plan has placements 0.." + std::to_string(plan->size() - 1)),
+                    as_json);
+      const auto& p = (*plan)[size_t(place_board)];
+      r["label"] = p.label;
+      r["placed_for_stations"] = p.stations;
+      r["placements"] = plan->size();
+    }
+    if (hair::Status st = hair::sim::WriteSimWorld(world_file, *world); !st.ok()) return Fail(st, as_json);
+    if (as_json) std::cout << r.dump() << "\n";
+    else if (place_board >= 0)
+      spdlog::info("world {} generation {}: board placement {} of {} ({}) in front of the rig", world_file, world->generation, place_board,
+                   r["placements"].get<size_t>(), r["label"].get<std::string>());
+    else spdlog::info("world {} generation {}: the head of hair in front of the rig", world_file, world->generation);
+    return 0;
+  }
+  if (out.empty()) return Fail(hair::InvalidArgument("--out is required (or --world with --place-board)"), as_json);
 
   hair::sim::SimCaptureOptions co;
   co.out = out;

@@ -9,3 +9,7 @@ add_dependencies(capture_network_test hair-server hair-node hairctl hair-keys Ha
 hair_test(netns_lan_test SOURCES netns_lan_test.cc LINK hair::io nlohmann_json::nlohmann_json LABELS integration SERIAL)
 target_compile_definitions(netns_lan_test PRIVATE HAIR_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HAIR_BINARY_DIR="${PROJECT_BINARY_DIR}")
 add_dependencies(netns_lan_test hair-server hair-node hairctl hair-keys HairSimDriver)
+hair_test(calibration_capture_test SOURCES calibration_capture_test.cc
+  LINK hair::io nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs opencv_imgproc opencv_calib3d LABELS integration SERIAL)
+target_include_directories(calibration_capture_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+add_dependencies(calibration_capture_test hair-server hair-node hairctl hair-sim HairSimDriver)

@@ -77,7 +77,7 @@ TEST_F(CaptureNetwork, SynchronisedCapturePartialCaptureDuplicatesAndReconnects)
   ASSERT_TRUE(WaitForStations(4)) << server_->Log();
   json status = Ctl("status");
   ASSERT_EQ(status["stations"].size(), 4u);
-  EXPECT_EQ(status["stations"][0]["devices"].size(), 2u);  // depth and RGB; no DSLR with --dslr none
+  EXPECT_EQ(status["stations"][0]["devices"].size(), 3u);  // depth, RGB and IR; no DSLR with --dslr none
   EXPECT_LT(std::abs(status["stations"][0]["clock_offset_ms"].get<double>()), 1.0);  // one machine, one clock
 
   int code = 0;
