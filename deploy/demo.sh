@@ -3,8 +3,9 @@
 #  1. hair-sim renders a four-station capture of 5,000 wavy strands, with its ground truth and a
 #     contact sheet;
 #  2. the capture network runs live on this machine: hair-server and four hair-node daemons over
-#     ZeroMQ on loopback, each node reading a simulated station through OpenNI2, and hairctl
-#     triggering a synchronised capture into the server's session store.
+#     ZeroMQ on loopback, each node reading a simulated station through OpenNI2. hairctl triggers
+#     a calibration capture set (the simulated board moved in front of each adjacent station pair
+#     in turn, as a person would move it) and then a hair capture, into the server's session store.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/build.sh
@@ -24,13 +25,17 @@ $bin/hair-keys rig --out "$keys" --stations 4 --operators 1 > /dev/null
 pids=()
 cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; wait 2>/dev/null || true; }
 trap cleanup EXIT
+world="$out/world.json"   # what stands in front of the simulated rig; hair-sim --place-board moves the board
+plan="--pair-poses 1 --intrinsic-poses 0"
+$bin/hair-sim --world "$world" --place-board -1 $plan > /dev/null 2>&1
 $bin/hair-server --keys "$keys" --stations tcp://127.0.0.1:5770 --operators tcp://127.0.0.1:5771 --sessions "$out/rig-sessions" \
+  --capture-timeout-ms 40000 \
   > "$out/hair-server.log" 2>&1 &
 pids+=($!)
 for i in 1 2 3 4; do
   ./build/node/hair-node --station "$i" --server tcp://127.0.0.1:5770 \
     --key "$keys/stations/station-$i.key" --server-key "$keys/server.pub" \
-    --camera "hairsim://station/$i?strands=3000&style=wavy&seed=7" > "$out/hair-node-$i.log" 2>&1 &
+    --camera "hairsim://station/$i?strands=3000&style=wavy&seed=7&world=$world" > "$out/hair-node-$i.log" 2>&1 &
   pids+=($!)
 done
 ctl="$bin/hairctl --server tcp://127.0.0.1:5771 --key $keys/operators/operator-1.key --server-key $keys/server.pub"
@@ -40,7 +45,26 @@ for _ in $(seq 1 120); do
   sleep 0.5
 done
 $ctl status
-$ctl capture --label demo-live --frames 8
+# After the board moves, each station says "starting" until it shows the new world; then capture.
+wait_streaming() {
+  sleep 1.5
+  for _ in $(seq 1 120); do
+    n=$($ctl --json status 2>/dev/null | grep -c '"state": "streaming"' || true)
+    [[ "$n" == 4 ]] && return 0
+    sleep 0.5
+  done
+  echo "demo: the stations did not all stream again" >&2
+  return 1
+}
+capture() { local label=$1; shift; wait_streaming; $ctl capture --label "$label" "$@"; }
+echo "== 2a. calibration capture set: the board in front of each adjacent station pair"
+for k in 0 1 2 3; do
+  $bin/hair-sim --world "$world" --place-board "$k" $plan
+  capture "calib-$k" --calibration --frames 8
+done
+echo "== 2b. hair capture"
+$bin/hair-sim --world "$world" --place-board -1 $plan
+capture demo-live --frames 8
 $ctl sessions
 echo
 echo "simulated session: $session"

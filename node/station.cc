@@ -437,6 +437,15 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
       v1::Heartbeat* b = e.mutable_heartbeat();
       b->set_station_id(uint32_t(o.station_id));
       b->set_state(jobs.empty() ? v1::STATION_STATE_STREAMING : v1::STATION_STATE_CAPTURING);
+      if (sim && !sim->uri.world.empty() && jobs.empty()) {
+        // Settling: the simulated world changed and the camera or the DSLR view does not show it yet.
+        auto w = ReadSimWorld(sim->uri.world);
+        auto shown = camera->IntProperty(kSimWorldGenerationProperty);
+        const bool dslr_ready = !sim_dslr || dslr != "sim" ||
+                                (w.ok() && prerendered == w->generation && prerender.valid() &&
+                                 prerender.wait_for(std::chrono::seconds(0)) == std::future_status::ready);
+        if (!w.ok() || !shown.ok() || *shown != w->generation || !dslr_ready) b->set_state(v1::STATION_STATE_STARTING);
+      }
       b->set_fps(camera->fps());
       b->set_buffer_fill(uint32_t(ring.size()));
       b->set_buffer_capacity(uint32_t(ring.capacity()));
