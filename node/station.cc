@@ -10,7 +10,11 @@
 #include <mutex>
 #include <optional>
 #include <thread>
+#include <pthread.h>
+#include <sched.h>
 #include <unistd.h>
+
+#include <cstring>
 
 #include "common/codec/depth_codec.h"
 #include "common/codec/image_codec.h"
@@ -126,14 +130,42 @@ CaptureOutput RunCapture(const CaptureJob& job) {
                   std::to_string(*shown) + "; wait a second after moving the board");
   }
   // A real DSLR fires at T; its still waits in memory while the depth frames after T arrive.
-  std::optional<DslrStill> still;
+  // The DSLR fires at T and its still is taken (a real camera's download, or the simulated
+  // exposure) while the depth frames after T arrive.
+  std::future<Result<DslrStill>> still;
   if (job.command.dslr() && job.real_dslr) {
-    std::this_thread::sleep_until(std::chrono::steady_clock::time_point(std::chrono::nanoseconds(t_node)));
-    std::lock_guard<std::mutex> lock(job.real_dslr->mu);
-    auto s = job.real_dslr->source->Capture();
-    if (!s.ok()) return fail("DSLR (" + job.real_dslr->source->Describe() + "): " + s.status().message());
-    still = std::move(*s);
+    still = std::async(std::launch::async, [&job, t_node]() -> Result<DslrStill> {
+      std::this_thread::sleep_until(std::chrono::steady_clock::time_point(std::chrono::nanoseconds(t_node)));
+      std::lock_guard<std::mutex> lock(job.real_dslr->mu);
+      auto s = job.real_dslr->source->Capture();
+      if (!s.ok()) return s.status().WithContext("DSLR (" + job.real_dslr->source->Describe() + ")");
+      return s;
+    });
+  } else if (job.command.dslr() && job.sim && (job.dslr_view.valid() || world)) {
+    still = std::async(std::launch::async, [&job, &world]() -> Result<DslrStill> {
+      std::shared_ptr<const sim::Frame> view;
+      if (world) {
+        HAIR_ASSIGN_OR_RETURN(view, job.sim_dslr->ViewFor(*world));
+      } else {
+        view = job.dslr_view.get();
+      }
+      sim::StationRenderOptions ro;
+      std::mt19937_64 rng(job.sim->uri.seed * 1000 + job.exposure);
+      DslrStill s;
+      HAIR_ASSIGN_OR_RETURN(s.jpeg, sim::ExposeDslrJpeg(*view, ro, rng));
+      s.width = job.sim->station().dslr.width;
+      s.height = job.sim->station().dslr.height;
+      s.settings = {{"iso", "100"}, {"shutter", "1/125"}, {"aperture", "f/8"}, {"model", "simulated Canon 500D class, 20 mm"}};
+      return s;
+    });
   }
+  // Every way out of here waits for the still, which refers to this job.
+  struct JoinStill {
+    std::future<Result<DslrStill>>& f;
+    ~JoinStill() {
+      if (f.valid()) f.wait();
+    }
+  } join_still{still};
   const int64_t from = t_node - kFramePeriodNs / 2;
   const int64_t give_up = t_node + int64_t(n) * kFramePeriodNs + 2'000'000'000;
   while (MonotonicNs() < give_up && job.ring->CountSince(from) < size_t(n))
@@ -181,26 +213,11 @@ CaptureOutput RunCapture(const CaptureJob& job) {
     if (!png.ok()) return fail(png.status().message());
     add_blob("kinect_rgb", "image/png", *png, first.color.width, first.color.height);
   }
-  if (still) {
-    add_blob("dslr", "image/jpeg", std::move(still->jpeg), still->width, still->height);
-    for (const auto& [k, v] : still->settings) (*r->mutable_dslr_settings())[k] = v;
-  } else if (job.command.dslr() && job.sim && (job.dslr_view.valid() || world)) {
-    sim::StationRenderOptions ro;
-    std::mt19937_64 rng(job.sim->uri.seed * 1000 + job.exposure);
-    std::shared_ptr<const sim::Frame> view;
-    if (world) {
-      auto v = job.sim_dslr->ViewFor(*world);
-      if (!v.ok()) return fail(v.status().message());
-      view = *v;
-    } else {
-      view = job.dslr_view.get();
-    }
-    auto jpeg = sim::ExposeDslrJpeg(*view, ro, rng);
-    if (!jpeg.ok()) return fail(jpeg.status().message());
-    add_blob("dslr", "image/jpeg", *jpeg, job.sim->station().dslr.width, job.sim->station().dslr.height);
-    (*r->mutable_dslr_settings())["iso"] = "100";
-    (*r->mutable_dslr_settings())["shutter"] = "1/125";
-    (*r->mutable_dslr_settings())["aperture"] = "f/8";
+  if (still.valid()) {
+    auto s = still.get();
+    if (!s.ok()) return fail(s.status().message());
+    add_blob("dslr", "image/jpeg", std::move(s->jpeg), s->width, s->height);
+    for (const auto& [k, v] : s->settings) (*r->mutable_dslr_settings())[k] = v;
   }
   if (job.command.kind() == v1::CAPTURE_KIND_CALIBRATION) {
     // The IR image shows the board for the depth camera's own calibration.
@@ -305,6 +322,13 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
   std::mutex ir_mu;
   std::deque<std::shared_ptr<std::promise<Result<IrShot>>>> ir_requests;
   std::thread camera_thread([&] {
+    // Frames the camera thread does not read within a frame period are lost (OpenNI2 keeps the
+    // newest frame of a stream), so it runs at real-time priority where the node may.
+    sched_param sp{};
+    sp.sched_priority = 10;
+    if (int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp); rc != 0)
+      spdlog::warn("station {}: camera thread at normal priority ({}); frames may drop on a busy PC. Grant CAP_SYS_NICE (the systemd unit does)",
+                   o.station_id, std::strerror(rc));
     DeviceClockMapper mapper;
     int last_index = -1;
     ColorFrame color;
@@ -333,7 +357,11 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
         camera_error = d.status().message();
         continue;
       }
-      if (last_index >= 0 && d->frame_index > last_index + 1) dropped += uint64_t(d->frame_index - last_index - 1);
+      if (last_index >= 0 && d->frame_index > last_index + 1) {
+        dropped += uint64_t(d->frame_index - last_index - 1);
+        spdlog::warn("station {}: {} depth frame(s) dropped before frame {} ({} in all)", o.station_id, d->frame_index - last_index - 1, d->frame_index,
+                     dropped.load());
+      }
       last_index = d->frame_index;
       RingFrame f;
       f.node_time_ns = mapper.Map(d->device_timestamp_us, d->host_monotonic_ns);

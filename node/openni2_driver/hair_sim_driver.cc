@@ -11,6 +11,9 @@
 #define XN_DELETE(p) delete (p)
 #include <Driver/OniDriverAPI.h>
 
+#include <pthread.h>
+#include <sched.h>
+
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -82,7 +85,13 @@ class SimStream : public oni::driver::StreamBase {
   OniStatus start() override {
     if (running_) return ONI_STATUS_OK;
     running_ = true;
-    thread_ = std::thread([this] { Run(); });
+    thread_ = std::thread([this] {
+      // A sensor streams on its own clock whatever the PC does: real-time priority where allowed.
+      sched_param sp{};
+      sp.sched_priority = 20;
+      pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp);
+      Run();
+    });
     return ONI_STATUS_OK;
   }
   void stop() override {

@@ -32,6 +32,7 @@ struct Station {
 struct StationResult {
   v1::CaptureResult result;
   std::vector<std::string> blobs;
+  uint64_t wire_bytes = 0;
 };
 
 struct PendingCapture {
@@ -160,7 +161,11 @@ struct CaptureServer::Impl {
         }
         StationResult sr;
         sr.result = r;
-        for (auto& b : m.blobs) sr.blobs.emplace_back(static_cast<const char*>(b.data()), b.size());
+        sr.wire_bytes = e.ByteSizeLong();
+        for (auto& b : m.blobs) {
+          sr.blobs.emplace_back(static_cast<const char*>(b.data()), b.size());
+          sr.wire_bytes += b.size();
+        }
         c->second.results[s->id] = std::move(sr);
         break;
       }
@@ -208,6 +213,7 @@ struct CaptureServer::Impl {
 
   // Writes the session of a capture that is complete or timed out, and answers the operator.
   void FinishCapture(PendingCapture& c) {
+    const int64_t finish_start = MonotonicNs();
     for (int id : c.asked)
       if (!c.results.count(id) && !c.missing.count(id)) c.missing[id] = "no result within " + std::to_string(o.capture_timeout_ms) + " ms";
     v1::Envelope reply;
@@ -269,8 +275,13 @@ struct CaptureServer::Impl {
     auto dir = writer->Commit(m);
     if (!dir.ok()) return fail(dir.status());
     cr->set_session_path(std::filesystem::absolute(*dir).string());
+    cr->set_trigger_to_disk_s((MonotonicNs() - c.trigger_ns) * 1e-9);
+    uint64_t wire = 0;
+    for (const auto& [id, r] : c.results) wire += r.wire_bytes;
+    cr->set_wire_bytes(wire);
     cr->set_partial(m.partial);
-    spdlog::info("capture {} saved to {}{}", c.id, dir->string(), m.partial ? " (partial)" : "");
+    spdlog::info("capture {} saved to {}{}: last result {:.3f} s after T, written in {:.3f} s", c.id, dir->string(), m.partial ? " (partial)" : "",
+                 (finish_start - c.trigger_ns) * 1e-9, (MonotonicNs() - finish_start) * 1e-9);
     Reply(operators, c.operator_peer, c.operator_message, reply);
   }
 
@@ -330,6 +341,7 @@ struct CaptureServer::Impl {
           st->set_clock_drift_ppm(s.last.clock_drift_ppm());
           st->set_last_heartbeat_server_ns(s.last_seen_ns);
           st->set_last_heartbeat_age_ms((now - s.last_seen_ns) * 1e-6);
+          st->set_frames_dropped(s.last.frames_dropped());
         }
         return Reply(operators, m.peer, e.message_id(), r);
       }

@@ -217,7 +217,7 @@ int main(int argc, char** argv) {
       for (const auto& d : s.devices()) devs.push_back(d.model());
       st.push_back({{"station", s.station_id()}, {"host", s.host()}, {"state", StateName(s.state())}, {"devices", devs}, {"fps", s.fps()},
                     {"clock_offset_ms", s.clock_offset_ms()}, {"clock_drift_ppm", s.clock_drift_ppm()},
-                    {"last_heartbeat_ago_ms", s.last_heartbeat_age_ms()}});
+                    {"last_heartbeat_ago_ms", s.last_heartbeat_age_ms()}, {"frames_dropped", s.frames_dropped()}});
     }
     if (g_json) {
       std::cout << json{{"ok", true}, {"stations", st}}.dump(2) << "\n";
@@ -236,9 +236,14 @@ int main(int argc, char** argv) {
     json sk = json::array();
     for (const auto& s : c.skews()) sk.push_back({{"station", s.station_id()}, {"present", s.present()}, {"max_skew_ms", s.max_skew_ms()}, {"error", s.error()}});
     if (g_json) {
-      std::cout << json{{"ok", true}, {"capture_id", c.capture_id()}, {"session", c.session_path()}, {"partial", c.partial()}, {"skews", sk}}.dump(2) << "\n";
+      std::cout << json{{"ok", true},          {"capture_id", c.capture_id()}, {"session", c.session_path()},
+                        {"partial", c.partial()}, {"skews", sk},                {"wire_bytes", c.wire_bytes()},
+                        {"trigger_to_disk_s", c.trigger_to_disk_s()}}
+                       .dump(2)
+                << "\n";
     } else {
       std::printf("session %s%s\n", c.session_path().c_str(), c.partial() ? "  (PARTIAL)" : "");
+      std::printf("%.1f MB on the wire; on disk %.2f s after the trigger\n", c.wire_bytes() / 1e6, c.trigger_to_disk_s());
       std::printf("%-8s %-8s %12s  %s\n", "station", "present", "max skew ms", "note");
       for (const auto& s : c.skews())
         std::printf("%-8u %-8s %12.2f  %s\n", s.station_id(), s.present() ? "yes" : "NO", s.max_skew_ms(), s.error().c_str());

@@ -8,3 +8,9 @@ target_link_libraries(depth_codec_bench PRIVATE hair::codec hair::sim hair_test_
   opencv_core opencv_imgcodecs)
 target_include_directories(depth_codec_bench SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 hair_target_defaults(depth_codec_bench)
+
+# The capture network's throughput: real hair-server, hair-node and hairctl processes.
+add_executable(capture_bench capture_bench.cc)
+target_link_libraries(capture_bench PRIVATE hair::codec hair::geometry hair::io hair::net hair_test_support nlohmann_json::nlohmann_json)
+hair_target_defaults(capture_bench)
+add_dependencies(capture_bench hair-server hair-node hairctl hair-keys HairSimDriver)
