@@ -2,6 +2,10 @@
 
 #include <zstd.h>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <algorithm>
 #include <array>
 #include <cstring>
@@ -31,7 +35,30 @@ uint64_t Hash64(const uint8_t* p, size_t bytes, uint64_t seed) {
   return x ^ (x >> 32);
 }
 
-uint64_t PixelChecksum(const uint16_t* p, size_t n) { return Hash64(reinterpret_cast<const uint8_t*>(p), 2 * n, 1); }
+// The pixels' checksum, eight pixels (two 64-bit words) at a time in two multiply-xorshift
+// lanes, so that the encoder folds it into its first pass over the frame.
+struct PixelHasher {
+  uint64_t a = 0x9E3779B97F4A7C15ull, b = 0xC2B2AE3D27D4EB4Full;
+  inline void Add8(const uint16_t* q) {
+    uint64_t w[2];
+    std::memcpy(w, q, 16);
+    a = (a ^ w[0]) * 0xff51afd7ed558ccdull;
+    a ^= a >> 29;
+    b = (b ^ w[1]) * 0xc4ceb9fe1a85ec53ull;
+    b ^= b >> 31;
+  }
+  uint64_t Finish(const uint16_t* tail, size_t n_tail, size_t n) const {
+    uint64_t x = a ^ (b * 3) ^ (n * 0x165667B19E3779F9ull);
+    for (size_t i = 0; i < n_tail; ++i) x = (x ^ tail[i]) * 0xc4ceb9fe1a85ec53ull;
+    return x ^ (x >> 32);
+  }
+};
+
+uint64_t PixelChecksum(const uint16_t* p, size_t n) {
+  PixelHasher h;
+  for (size_t j = 0; j < n / 8; ++j) h.Add8(p + 8 * j);
+  return h.Finish(p + n / 8 * 8, n % 8, n);
+}
 
 inline uint32_t ZigZag(int32_t r) { return (uint32_t(r) << 1) ^ uint32_t(r >> 31); }
 inline int32_t UnZigZag(uint32_t z) { return int32_t(z >> 1) ^ -int32_t(z & 1); }
@@ -244,13 +271,20 @@ std::vector<uint8_t> EncodeDepthLossless(const DepthImage& d) {
   uint8_t* present = s.present.data();
   uint8_t* mask_out = mask.data();
   size_t valid = 0;
+  PixelHasher hasher;
   for (size_t j = 0; j < n / 8; ++j) {
     const uint16_t* q = px + 8 * j;
+    hasher.Add8(q);
+#if defined(__SSE2__)
+    // The eight "is a hole" lanes packed to bytes, their top bits gathered, and inverted.
+    const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(q));
+    const __m128i holes = _mm_cmpeq_epi16(v, _mm_setzero_si128());
+    const uint8_t b = uint8_t(~_mm_movemask_epi8(_mm_packs_epi16(holes, holes)));
+#else
     uint8_t b = 0;
-    for (int t = 0; t < 8; ++t) {
-      b |= uint8_t((q[t] != 0) << t);
-      present[q[t]] = 1;
-    }
+    for (int t = 0; t < 8; ++t) b |= uint8_t((q[t] != 0) << t);
+#endif
+    for (int t = 0; t < 8; ++t) present[q[t]] = 1;
     mask_out[j] = b;
     valid += kBitsSet[b];
   }
@@ -344,7 +378,7 @@ std::vector<uint8_t> EncodeDepthLossless(const DepthImage& d) {
   h.valid = uint32_t(valid);
   h.overflows = uint32_t(s.overflow.size());
   h.escapes = uint32_t(escape.size() / 2);
-  h.checksum = PixelChecksum(px, n);
+  h.checksum = hasher.Finish(px + n / 8 * 8, n % 8, n);
   std::vector<uint8_t> out;
   out.reserve(kHeaderBytes + ZSTD_compressBound(mask.size()) + ZSTD_compressBound(s.section[kCodes].size()) + 4096);
   out.resize(kHeaderBytes);
