@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <cmath>
 #include <random>
 
@@ -45,6 +47,8 @@ TEST(ClockSync, RecoversInjectedOffsetAndDriftWithinHalfAMillisecond) {
     // Error at "now", in server time, for a node timestamp taken now.
     int64_t node_now = link.Node(server);
     double err_ns = double(est.NodeToServer(node_now)) - server;
+    std::printf("injected offset 1234.567 ms, drift %+.0f ppm: offset error %.4f ms, drift estimate %+.2f ppm\n", drift_ppm, err_ns * 1e-6,
+                -est.estimate().drift * 1e6);
     EXPECT_LT(std::abs(err_ns), 0.5e6) << "drift " << drift_ppm << " ppm: " << est.estimate().BriefReport();
     // A node clock that runs fast makes server - node fall as node time goes on.
     EXPECT_NEAR(est.estimate().drift * 1e6, -drift_ppm, 5.0) << est.estimate().BriefReport();
