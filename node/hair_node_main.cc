@@ -17,7 +17,7 @@ int main(int argc, char** argv) {
   std::string log_level = "info";
   app.add_option("--station", o.station_id, "station number, 1 = front")->required();
   app.add_option("--server", o.server_endpoint, "the server's station endpoint");
-  app.add_option("--camera", o.camera_uri, "OpenNI2 device URI, .oni file, or hairsim://station/N?... (default: the first device)");
+  app.add_option("--camera", o.camera_uri, "OpenNI2 device URI, serial:SERIAL, .oni file, or hairsim://station/N?... (default: the first device)");
   app.add_option("--dslr", o.dslr, "auto (sim for a simulated station, else none), sim, none, gphoto2[:PORT] or v4l2[:/dev/videoN]");
   app.add_option("--ring-frames", o.ring_frames, "frames kept in the ring buffer");
   app.add_option("--heartbeat-ms", o.heartbeat_ms, "heartbeat interval");

@@ -65,7 +65,32 @@ Result<std::unique_ptr<OpenNiCamera>> OpenNiCamera::Open(const OpenNiCameraOptio
   std::unique_ptr<OpenNiCamera> cam(new OpenNiCamera());
   cam->impl_ = std::make_unique<Impl>();
   Impl& im = *cam->impl_;
-  const char* uri = o.uri.empty() ? openni::ANY_DEVICE : o.uri.c_str();
+  std::string wanted = o.uri;
+  if (o.uri.rfind("serial:", 0) == 0) {
+    // A serial number: the device among those listed whose serial it is.
+    const std::string serial = o.uri.substr(7);
+    HAIR_ASSIGN_OR_RETURN(std::vector<OpenNiDeviceInfo> listed, ListOpenNiDevices());
+    std::vector<std::string> seen;
+    wanted.clear();
+    for (const auto& d : listed) {
+      openni::Device probe;
+      if (probe.open(d.uri.c_str()) != openni::STATUS_OK) continue;
+      char sn[128] = {0};
+      int n = sizeof(sn);
+      if (probe.getProperty(ONI_DEVICE_PROPERTY_SERIAL_NUMBER, sn, &n) == openni::STATUS_OK) seen.push_back(std::string(sn) + " (" + d.uri + ")");
+      probe.close();
+      if (serial == sn) {
+        wanted = d.uri;
+        break;
+      }
+    }
+    if (wanted.empty()) {
+      std::string list;
+      for (const auto& s : seen) list += (list.empty() ? "" : ", ") + s;
+      return NotFound("no OpenNI2 device has serial '" + serial + "'; attached: " + (list.empty() ? "none" : list));
+    }
+  }
+  const char* uri = wanted.empty() ? openni::ANY_DEVICE : wanted.c_str();
   if (im.device.open(uri) != openni::STATUS_OK)
     return OniError("cannot open OpenNI2 device '" + (o.uri.empty() ? std::string("<first device>") : o.uri) + "'");
   const openni::DeviceInfo& di = im.device.getDeviceInfo();

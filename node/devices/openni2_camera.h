@@ -35,7 +35,7 @@ struct ColorFrame {
 };
 
 struct OpenNiCameraOptions {
-  // "" for the first device, a device URI, an .oni path, or "hairsim://station/N".
+  // "" for the first device, a device URI, "serial:SERIAL", an .oni path, or "hairsim://station/N".
   std::string uri;
   bool color = true;
   // Ask the device to register depth to colour where it supports it.

@@ -34,6 +34,16 @@ TEST_F(OpenNi2Sim, DriverAnnouncesTheConfiguredStations) {
   EXPECT_NE(std::find(uris.begin(), uris.end(), "hairsim://station/3"), uris.end());
 }
 
+TEST_F(OpenNi2Sim, OpensADeviceBySerialNumber) {
+  auto cam = OpenNiCamera::Open({"serial:SIM20261213-3", true, true});
+  ASSERT_TRUE(cam.ok()) << cam.status().ToString() << "; " << kInstallHint;
+  EXPECT_EQ((*cam)->info().uri, "hairsim://station/3");
+  EXPECT_EQ((*cam)->serial(), "SIM20261213-3");
+  auto none = OpenNiCamera::Open({"serial:NO-SUCH-SERIAL", true, true});
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.status().message().find("SIM20261213-1 (hairsim://station/1)"), std::string::npos) << none.status().ToString();
+}
+
 TEST_F(OpenNi2Sim, StreamsDepthAndColourAtThirtyFramesPerSecond) {
   auto cam = OpenNiCamera::Open({"hairsim://station/1?strands=400", true, true});
   ASSERT_TRUE(cam.ok()) << cam.status().ToString() << "; " << kInstallHint;
