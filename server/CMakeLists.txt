@@ -1,3 +1,4 @@
+add_subdirectory(calib)
 add_subdirectory(eval)
 add_subdirectory(export)
 add_subdirectory(service)

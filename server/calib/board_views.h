@@ -1,0 +1,45 @@
+// Chessboard views for calibration (thesis §3.1, §3.3): the board's geometry, its detection in
+// an image with sub-pixel corners, and the checks that decide whether a view can be used.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "common/core/status.h"
+
+namespace hair::calib {
+
+struct BoardSpec {
+  // Inner corners along the board's rows (x) and columns (y): OpenCV's pattern size.
+  int cols = 9, rows = 6;
+  double square_m = 0.04;
+  Status Validate() const;
+  // Corners in the board frame, row by row (x fastest), z = 0, metres.
+  std::vector<Eigen::Vector3d> ObjectPoints() const;
+  // Parses "COLSxROWS".
+  static Result<BoardSpec> Parse(const std::string& cols_x_rows, double square_m);
+};
+
+// One image and what was found in it.
+struct BoardView {
+  std::string name;  // file or session/station/camera, for reports
+  int width = 0, height = 0;
+  bool found = false;
+  // Sub-pixel corners in ObjectPoints() order, the first nearer the image's top-left than the
+  // last (OpenCV may report the grid from either end).
+  std::vector<Eigen::Vector2d> corners;
+  // Why the board was not found or the view is unusable; empty when it is fine.
+  std::string problem;
+};
+
+// Finds the board in an 8-bit grey image. Large images are searched at a reduced size and the
+// corners refined at full size. A board whose corners are too close to the image edge, or whose
+// grid is smaller than a few pixels per square, is reported with the reason.
+BoardView DetectBoard(const std::string& name, const uint8_t* gray, int width, int height, const BoardSpec& board);
+
+// Reads an image file (PNG, JPEG, ...) as grey and detects the board in it.
+BoardView DetectBoardInFile(const std::string& path, const BoardSpec& board);
+
+}  // namespace hair::calib

@@ -1,0 +1,64 @@
+// One camera's intrinsics from chessboard views (Zhang's method through OpenCV), and the
+// extrinsic between two cameras that saw the same boards. Every view that is not used is named
+// with the reason, and a calibration that cannot be trusted is an error, not a result.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "common/core/rigid_transform.h"
+#include "common/core/status.h"
+#include "common/core/types.h"
+#include "server/calib/board_views.h"
+
+namespace hair::calib {
+
+struct IntrinsicsOptions {
+  // Keep fx = fy.
+  bool fix_aspect = false;
+  // Fit the sixth-order radial term k3 too; off, it stays 0, which suits all but wide lenses and
+  // keeps a few views from trading k3 against k1 and k2.
+  bool fit_k3 = false;
+  // Fewer views than this after dropping is an error.
+  int min_views = 4;
+  // A view whose own RMS exceeds max(this, 3 x the median view RMS) is dropped and the camera
+  // calibrated again without it.
+  double max_view_rms_px = 1.0;
+  Status Validate() const;
+};
+
+struct ViewReport {
+  std::string name;
+  bool used = false;
+  int corners = 0;
+  double rms_px = 0;   // this view's reprojection RMS in the final calibration (used views)
+  std::string dropped_because;
+};
+
+struct IntrinsicsResult {
+  Intrinsics intrinsics;
+  double rms_px = 0;
+  std::vector<ViewReport> views;
+  // Per used view, in views order: the board's pose in the camera.
+  std::vector<std::string> used_names;
+  std::vector<RigidTransform> camera_from_board;
+  std::string BriefReport() const;
+};
+
+Result<IntrinsicsResult> CalibrateIntrinsics(const std::vector<BoardView>& views, const BoardSpec& board, const IntrinsicsOptions& options);
+
+struct StereoResult {
+  RigidTransform right_from_left;
+  double rms_px = 0;
+  double baseline_m = 0;
+  int pairs = 0;
+  std::vector<ViewReport> views;  // one per left view, by name
+  std::string BriefReport() const;
+};
+
+// right_from_left maps left-camera points into the right camera. Views pair by name; both
+// intrinsics are held fixed.
+Result<StereoResult> CalibrateStereo(const std::vector<BoardView>& left, const std::vector<BoardView>& right, const Intrinsics& left_k,
+                                     const Intrinsics& right_k, const BoardSpec& board);
+
+}  // namespace hair::calib

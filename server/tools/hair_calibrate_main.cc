@@ -1,0 +1,183 @@
+// hair-calibrate: camera calibration from chessboard images (thesis §3.1, §3.3).
+//   hair-calibrate intrinsics --images GLOB... --board 9x6 --square 0.04 [--fix-aspect] [--json]
+//   hair-calibrate stereo --left GLOB... --right GLOB... --board 9x6 --square 0.04 [--json]
+#include <CLI/CLI.hpp>
+#include <glob.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "common/core/logging.h"
+#include "server/calib/board_views.h"
+#include "server/calib/intrinsics.h"
+
+using nlohmann::json;
+namespace calib = hair::calib;
+
+namespace {
+
+bool g_json = false;
+
+int Fail(const hair::Status& s) {
+  if (g_json) std::cout << json{{"ok", false}, {"error", s.ToString()}}.dump() << "\n";
+  else std::cerr << "hair-calibrate: " << s.ToString() << "\n";
+  return 1;
+}
+
+// Each argument is a file or a glob pattern (quoted, so that the shell leaves it); sorted.
+hair::Result<std::vector<std::string>> Expand(const std::vector<std::string>& patterns, const std::string& what) {
+  std::vector<std::string> files;
+  for (const auto& p : patterns) {
+    glob_t g{};
+    int rc = glob(p.c_str(), 0, nullptr, &g);
+    if (rc == 0)
+      for (size_t i = 0; i < g.gl_pathc; ++i) files.emplace_back(g.gl_pathv[i]);
+    globfree(&g);
+    if (rc == GLOB_NOMATCH) return hair::NotFound(what + ": '" + p + "' matches no file");
+    if (rc != 0) return hair::IoError(what + ": cannot expand '" + p + "'");
+  }
+  std::sort(files.begin(), files.end());
+  files.erase(std::unique(files.begin(), files.end()), files.end());
+  return files;
+}
+
+json IntrinsicsJson(const hair::Intrinsics& k) {
+  return {{"width", k.width}, {"height", k.height}, {"fx", k.fx}, {"fy", k.fy}, {"cx", k.cx}, {"cy", k.cy}, {"distortion", k.distortion}};
+}
+
+json ViewsJson(const std::vector<calib::ViewReport>& views) {
+  json a = json::array();
+  for (const auto& v : views)
+    a.push_back({{"view", v.name}, {"used", v.used}, {"corners", v.corners}, {"rms_px", v.rms_px}, {"dropped_because", v.dropped_because}});
+  return a;
+}
+
+void PrintViews(const std::vector<calib::ViewReport>& views) {
+  std::printf("%-6s %8s %9s  %s\n", "used", "corners", "RMS px", "view");
+  for (const auto& v : views)
+    std::printf("%-6s %8d %9.3f  %s%s%s\n", v.used ? "yes" : "NO", v.corners, v.rms_px, v.name.c_str(), v.dropped_because.empty() ? "" : "  -- ",
+                v.dropped_because.c_str());
+}
+
+void PrintIntrinsics(const char* title, const calib::IntrinsicsResult& r) {
+  const auto& k = r.intrinsics;
+  std::printf("%s: %dx%d\n", title, k.width, k.height);
+  std::printf("  K = [%.3f 0 %.3f; 0 %.3f %.3f; 0 0 1]\n", k.fx, k.cx, k.fy, k.cy);
+  std::printf("  distortion (k1 k2 p1 p2 k3) = %.6f %.6f %.6f %.6f %.6f\n", k.distortion[0], k.distortion[1], k.distortion[2], k.distortion[3],
+              k.distortion[4]);
+  std::printf("  RMS %.4f px over %zu of %zu views\n", r.rms_px, r.used_names.size(), r.views.size());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"hair-calibrate: camera intrinsics and extrinsics from chessboard images"};
+  app.require_subcommand(1);
+  std::string board_s = "9x6";
+  double square_m = 0.04;
+  bool fix_aspect = false, fit_k3 = false;
+  std::vector<std::string> images, left, right, left_calib, right_calib;
+  app.add_flag("--json", g_json, "print one JSON object");
+  auto add_board = [&](CLI::App* c) {
+    c->add_option("--board", board_s, "chessboard inner corners, COLSxROWS");
+    c->add_option("--square", square_m, "chessboard square side, metres");
+  };
+  auto* intr = app.add_subcommand("intrinsics", "one camera's K, distortion and RMS from chessboard photos (Zhang's method)");
+  intr->add_option("--images", images, "image files or quoted glob patterns")->required()->expected(1, -1);
+  intr->add_flag("--fix-aspect", fix_aspect, "keep fx = fy");
+  intr->add_flag("--k3", fit_k3, "fit the sixth-order radial distortion term too (wide lenses)");
+  add_board(intr);
+  auto* stereo = app.add_subcommand("stereo", "the extrinsic between two cameras that saw the same boards (images pair in sorted order)");
+  stereo->add_option("--left", left, "left camera's images or quoted glob patterns")->required()->expected(1, -1);
+  stereo->add_option("--right", right, "right camera's images, one per left image")->required()->expected(1, -1);
+  stereo->add_option("--left-intrinsics-images", left_calib, "more left-camera board images for its intrinsics (default: the --left images)")
+      ->expected(1, -1);
+  stereo->add_option("--right-intrinsics-images", right_calib, "more right-camera board images for its intrinsics (default: the --right images)")
+      ->expected(1, -1);
+  stereo->add_flag("--fix-aspect", fix_aspect, "keep fx = fy in each camera's intrinsics");
+  stereo->add_flag("--k3", fit_k3, "fit the sixth-order radial distortion term too");
+  add_board(stereo);
+  CLI11_PARSE(app, argc, argv);
+  hair::SetUpLogging("hair-calibrate", "warn");
+
+  auto board = calib::BoardSpec::Parse(board_s, square_m);
+  if (!board.ok()) return Fail(board.status());
+  calib::IntrinsicsOptions io;
+  io.fix_aspect = fix_aspect;
+  io.fit_k3 = fit_k3;
+  auto detect = [&](const std::vector<std::string>& files) {
+    std::vector<calib::BoardView> v;
+    for (const auto& f : files) v.push_back(calib::DetectBoardInFile(f, *board));
+    return v;
+  };
+
+  if (*intr) {
+    auto files = Expand(images, "--images");
+    if (!files.ok()) return Fail(files.status());
+    auto r = calib::CalibrateIntrinsics(detect(*files), *board, io);
+    if (!r.ok()) return Fail(r.status());
+    if (g_json) {
+      std::cout << json{{"ok", true}, {"intrinsics", IntrinsicsJson(r->intrinsics)}, {"rms_px", r->rms_px}, {"views", ViewsJson(r->views)}}.dump(2) << "\n";
+    } else {
+      PrintIntrinsics("camera", *r);
+      PrintViews(r->views);
+    }
+    return 0;
+  }
+
+  auto lf = Expand(left, "--left");
+  if (!lf.ok()) return Fail(lf.status());
+  auto rf = Expand(right, "--right");
+  if (!rf.ok()) return Fail(rf.status());
+  if (lf->size() != rf->size())
+    return Fail(hair::InvalidArgument(std::to_string(lf->size()) + " left images and " + std::to_string(rf->size()) +
+                                      " right images; stereo pairs them in sorted order, one right image per left image"));
+  std::vector<calib::BoardView> lv = detect(*lf), rv = detect(*rf);
+  // Each camera's intrinsics from its pair views, or from the larger sets given for them.
+  auto intrinsics_of = [&](const std::vector<std::string>& extra, const std::vector<calib::BoardView>& pair_views,
+                           const char* what) -> hair::Result<calib::IntrinsicsResult> {
+    if (extra.empty()) return calib::CalibrateIntrinsics(pair_views, *board, io);
+    HAIR_ASSIGN_OR_RETURN(std::vector<std::string> files, Expand(extra, what));
+    return calib::CalibrateIntrinsics(detect(files), *board, io);
+  };
+  auto lk = intrinsics_of(left_calib, lv, "--left-intrinsics-images");
+  if (!lk.ok()) return Fail(lk.status().WithContext("left camera"));
+  auto rk = intrinsics_of(right_calib, rv, "--right-intrinsics-images");
+  if (!rk.ok()) return Fail(rk.status().WithContext("right camera"));
+  for (size_t i = 0; i < lv.size(); ++i) lv[i].name = rv[i].name = "pair " + std::to_string(i + 1) + ": " + (*lf)[i] + " | " + (*rf)[i];
+  auto s = calib::CalibrateStereo(lv, rv, lk->intrinsics, rk->intrinsics, *board);
+  if (!s.ok()) return Fail(s.status());
+  const Eigen::Matrix3d R = s->right_from_left.rotation.toRotationMatrix();
+  const Eigen::Vector3d& T = s->right_from_left.translation;
+  const double angle_deg = Eigen::AngleAxisd(s->right_from_left.rotation).angle() * 180 / M_PI;
+  if (g_json) {
+    json rj = json::array();
+    for (int i = 0; i < 3; ++i) rj.push_back({R(i, 0), R(i, 1), R(i, 2)});
+    std::cout << json{{"ok", true},
+                      {"R", rj},
+                      {"T_m", {T.x(), T.y(), T.z()}},
+                      {"rotation_deg", angle_deg},
+                      {"baseline_m", s->baseline_m},
+                      {"rms_px", s->rms_px},
+                      {"pairs", s->pairs},
+                      {"left_intrinsics", IntrinsicsJson(lk->intrinsics)},
+                      {"right_intrinsics", IntrinsicsJson(rk->intrinsics)},
+                      {"left_rms_px", lk->rms_px},
+                      {"right_rms_px", rk->rms_px},
+                      {"views", ViewsJson(s->views)}}
+                     .dump(2)
+              << "\n";
+  } else {
+    PrintIntrinsics("left camera", *lk);
+    PrintIntrinsics("right camera", *rk);
+    std::printf("right_from_left:\n  R = [%.6f %.6f %.6f; %.6f %.6f %.6f; %.6f %.6f %.6f]  (%.3f deg)\n", R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2),
+                R(2, 0), R(2, 1), R(2, 2), angle_deg);
+    std::printf("  T = [%.5f %.5f %.5f] m, baseline %.2f mm\n  stereo RMS %.4f px over %d pairs\n", T.x(), T.y(), T.z(), s->baseline_m * 1e3, s->rms_px,
+                s->pairs);
+    PrintViews(s->views);
+  }
+  return 0;
+}
