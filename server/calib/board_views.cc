@@ -45,8 +45,11 @@ BoardView DetectBoard(const std::string& name, const uint8_t* gray, int width, i
   cv::Mat search = img;
   if (scale < 1) cv::resize(img, search, cv::Size(), scale, scale, cv::INTER_AREA);
   std::vector<cv::Point2f> c;
-  // FAST_CHECK turns images without a board away in milliseconds instead of seconds.
-  if (!cv::findChessboardCorners(search, pattern, c, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK)) {
+  // The sector-based detector first: it finds small and turned boards the classic one misses;
+  // then the classic one, which does better on dark, noisy IR images. FAST_CHECK turns images
+  // without a board away in milliseconds instead of seconds.
+  if (!cv::findChessboardCornersSB(search, pattern, c, cv::CALIB_CB_NORMALIZE_IMAGE) &&
+      !cv::findChessboardCorners(search, pattern, c, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK)) {
     v.problem = "no " + std::to_string(board.cols) + "x" + std::to_string(board.rows) + " chessboard found";
     return v;
   }

@@ -3,6 +3,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+
 #include "common/core/rigid_transform.h"
 #include "common/io/rig_calibration.h"
 #include "tests/integration/run_tool.h"
@@ -104,6 +106,39 @@ void ImagesWithoutABoardAreAnErrorThatNamesThem() {
   EXPECT_NE(square.value("error", "").find("ambiguous"), std::string::npos) << square.dump();
 }
 
+void TheWholeRigChainsAroundTheRingAndReportsItsLoop() {
+  const std::string out = (Calibrate::dir_->path() / "rig.yaml").string();
+  int code = 0;
+  json r = Calibrate::Run("rig --sessions " + (Calibrate::dir_->path() / "sessions").string() + " --out " + out, &code);
+  ASSERT_EQ(code, 0) << r.dump();
+  auto est = ReadRigCalibration(out);
+  ASSERT_TRUE(est.ok()) << est.status().ToString();
+  ASSERT_EQ(est->stations.size(), 4u);
+  // Station 1 is the rig frame; each station's pose against the truth, with station 1 aligned.
+  const RigidTransform align = Calibrate::truth_->Station(1)->rig_from_station * est->Station(1)->rig_from_station.Inverse();
+  double worst_rot = 0, worst_mm = 0;
+  for (const auto& s : est->stations) {
+    PoseError e = ComparePoses(align * s.rig_from_station, Calibrate::truth_->Station(s.station_id)->rig_from_station);
+    worst_rot = std::max(worst_rot, e.rotation_deg);
+    worst_mm = std::max(worst_mm, e.translation_m * 1e3);
+    PoseError d = ComparePoses(s.rgb_from_depth, Calibrate::truth_->Station(s.station_id)->rgb_from_depth);
+    EXPECT_LT(d.rotation_deg, 0.6) << "station " << s.station_id;
+    EXPECT_LT(d.translation_m, 0.008) << "station " << s.station_id;
+  }
+  std::printf("rig from pairwise stereo: worst station rotation error %.3f deg, translation %.2f mm; loop closure %.3f deg, %.2f mm\n", worst_rot,
+              worst_mm, est->loop_closure_rotation_deg, est->loop_closure_translation_mm);
+  EXPECT_LT(worst_rot, 0.6);
+  EXPECT_LT(worst_mm, 10.0);
+  EXPECT_GT(est->loop_closure_translation_mm, 0.0);  // measured, not assumed
+  // No DSLR images in these sessions: the report and the file say the DSLR is not calibrated.
+  bool said = false;
+  for (const auto& c : r["cameras"]) said |= c["camera"] == "dslr" && c["note"].get<std::string>().find("NOT CALIBRATED") != std::string::npos;
+  EXPECT_TRUE(said) << r.dump();
+  EXPECT_EQ(est->residuals.at("station_1_dslr_calibrated"), 0.0);
+  ASSERT_EQ(r["pairs"].size(), 4u);
+  for (const auto& p : r["pairs"]) EXPECT_GE(p["boards_seen_by_both"].get<int>(), 3) << p.dump();
+}
+
 // One test, so that the sessions are rendered once (ctest runs each gtest case in its own process).
 TEST_F(Calibrate, OnSimulatedSessions) {
   {
@@ -113,6 +148,10 @@ TEST_F(Calibrate, OnSimulatedSessions) {
   {
     SCOPED_TRACE("stereo");
     StereoBetweenAdjacentStationsMatchesTheTruth();
+  }
+  {
+    SCOPED_TRACE("rig");
+    TheWholeRigChainsAroundTheRingAndReportsItsLoop();
   }
   {
     SCOPED_TRACE("errors");

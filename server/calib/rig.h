@@ -1,0 +1,60 @@
+// The whole rig from calibration sessions (thesis §3.1, §3.3): per station the intrinsics of the
+// IR/depth camera, the Kinect RGB camera and the DSLR, the depth-to-RGB and RGB-to-DSLR
+// extrinsics, and each station's pose in the rig frame (station 1's frame) from the boards
+// adjacent stations saw together, chained around the ring, with the loop-closure error reported.
+//
+// This is the first pipeline: pairwise extrinsics by stereo with fixed intrinsics (the board's
+// corners in both RGB images). The thesis's plane-normal method, 3D corner correspondences and
+// the joint refinement of all poses come next; the report says which steps ran.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "common/core/status.h"
+#include "common/io/rig_calibration.h"
+#include "server/calib/board_views.h"
+#include "server/calib/intrinsics.h"
+
+namespace hair::calib {
+
+struct RigCalibrationOptions {
+  BoardSpec board;
+  IntrinsicsOptions intrinsics;
+  // Depth pixel (u, v) sees IR pixel (u + x, v + y): the Kinect v1's offset (§3.1.2), used
+  // until it is estimated from depth edges.
+  double ir_to_depth_offset_x_px = 5, ir_to_depth_offset_y_px = 4;
+  Status Validate() const;
+};
+
+// What a person can act on: per camera and station pair, what was used, dropped and why.
+struct RigCalibrationReport {
+  struct Camera {
+    int station_id = 0;
+    std::string camera;  // "ir", "kinect_rgb", "dslr"
+    int views = 0, used = 0;
+    double rms_px = 0;
+    std::string note;  // why it was not calibrated, or what stands in
+  };
+  struct Pair {
+    int from = 0, to = 0;
+    int boards_seen_by_both = 0;
+    double rms_px = 0;
+    std::string note;
+  };
+  std::vector<Camera> cameras;
+  std::vector<Pair> pairs;
+  std::vector<ViewReport> dropped;  // every view that was not used, with the reason
+  std::vector<std::string> steps;   // what ran, in order
+  std::string BriefReport() const;
+};
+
+struct RigCalibrationResult {
+  RigCalibration rig;
+  RigCalibrationReport report;
+};
+
+Result<RigCalibrationResult> CalibrateRig(const std::vector<std::filesystem::path>& sessions, const RigCalibrationOptions& options);
+
+}  // namespace hair::calib
