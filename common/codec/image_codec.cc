@@ -60,6 +60,15 @@ Result<std::vector<uint8_t>> DecodeGrayPng(std::span<const uint8_t> png, int* w,
   return out;
 }
 
+Result<std::vector<uint8_t>> DecodeGray(std::span<const uint8_t> bytes, int* w, int* h) {
+  HAIR_ASSIGN_OR_RETURN(cv::Mat m, Decode(bytes, cv::IMREAD_GRAYSCALE, "image"));
+  *w = m.cols;
+  *h = m.rows;
+  std::vector<uint8_t> out(size_t(m.cols) * m.rows);
+  for (int r = 0; r < m.rows; ++r) std::memcpy(&out[size_t(r) * m.cols], m.ptr<uint8_t>(r), m.cols);
+  return out;
+}
+
 static cv::Mat ToBgr(const ColorImage& im) {
   cv::Mat rgb(im.height, im.width, CV_8UC3, const_cast<uint8_t*>(im.rgb.data()));
   cv::Mat bgr;

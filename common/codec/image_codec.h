@@ -18,6 +18,8 @@ Result<DepthImage> DecodeDepthPng(std::span<const uint8_t> png, double unit_m);
 // Single-channel 8-bit image (counts, masks, IR) as PNG.
 Result<Bytes> EncodeGrayPng(int width, int height, std::span<const uint8_t> gray);
 Result<std::vector<uint8_t>> DecodeGrayPng(std::span<const uint8_t> png, int* width, int* height);
+// Any PNG or JPEG as 8-bit grey (colour is converted).
+Result<std::vector<uint8_t>> DecodeGray(std::span<const uint8_t> bytes, int* width, int* height);
 Result<Bytes> EncodeColorPng(const ColorImage& image);
 Result<Bytes> EncodeColorJpeg(const ColorImage& image, int quality = 92);
 // Decodes PNG or JPEG colour into RGB.

@@ -3,5 +3,5 @@
 hair_library(calib
   SOURCES board_views.cc intrinsics.cc rig.cc
   PUBLIC_LINK hair::core hair::io
-  PRIVATE_LINK opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d)
+  PRIVATE_LINK opencv_core opencv_imgproc opencv_calib3d)
 target_include_directories(hair_calib SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstdio>
 #include <opencv2/calib3d.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace hair::calib {
@@ -76,17 +75,6 @@ BoardView DetectBoard(const std::string& name, const uint8_t* gray, int width, i
   for (const auto& p : c) v.corners.emplace_back(p.x, p.y);
   v.found = true;
   return v;
-}
-
-BoardView DetectBoardInFile(const std::string& path, const BoardSpec& board) {
-  cv::Mat g = cv::imread(path, cv::IMREAD_GRAYSCALE);
-  if (g.empty()) {
-    BoardView v;
-    v.name = path;
-    v.problem = "cannot read the image (missing, or not an image file)";
-    return v;
-  }
-  return DetectBoard(path, g.data, g.cols, g.rows, board);
 }
 
 }  // namespace hair::calib

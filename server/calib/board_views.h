@@ -39,7 +39,4 @@ struct BoardView {
 // grid is smaller than a few pixels per square, is reported with the reason.
 BoardView DetectBoard(const std::string& name, const uint8_t* gray, int width, int height, const BoardSpec& board);
 
-// Reads an image file (PNG, JPEG, ...) as grey and detects the board in it.
-BoardView DetectBoardInFile(const std::string& path, const BoardSpec& board);
-
 }  // namespace hair::calib

@@ -2,29 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
 
 #include "common/core/clock.h"
-#include "common/io/session_reader.h"
-#include "common/io/session_store.h"
 
 namespace hair::calib {
 namespace {
 
-namespace fs = std::filesystem;
-
 constexpr const char* kCameras[] = {"ir", "kinect_rgb", "dslr"};
-const char* FileOf(const std::string& camera) { return camera == "ir" ? "ir.png" : camera == "kinect_rgb" ? "kinect_rgb.png" : "dslr.jpg"; }
-
-// Per station and camera, one view per session, named by the session so that views of one
-// board placement pair up across cameras and stations.
-struct Observations {
-  std::map<int, std::map<std::string, std::vector<BoardView>>> views;
-  std::map<int, StationDevices> devices;
-};
 
 std::string PoseErrorText(const RigidTransform& t) {
   std::ostringstream s;
@@ -50,39 +37,17 @@ std::string RigCalibrationReport::BriefReport() const {
   return s.str();
 }
 
-Result<RigCalibrationResult> CalibrateRig(const std::vector<fs::path>& sessions, const RigCalibrationOptions& o) {
+Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, const RigCalibrationOptions& o) {
   HAIR_RETURN_IF_ERROR(o.Validate());
-  if (sessions.empty()) return InvalidArgument("no calibration sessions given");
+  if (observations.sessions.empty()) return InvalidArgument("no calibration sessions given");
   RigCalibrationResult out;
   RigCalibrationReport& rep = out.report;
-  Observations obs;
-  for (const auto& dir : sessions) {
-    HAIR_ASSIGN_OR_RETURN(SessionManifest m, ReadManifest(dir));
-    if (!m.IsCalibration()) return InvalidArgument(dir.string() + " is a hair session, not a calibration session (hairctl capture --calibration)");
-    const std::string name = dir.filename().string();
-    for (const auto& st : m.stations) {
-      if (!st.present) continue;
-      const fs::path sd = dir / StationFolder(st.station_id);
-      if (!obs.devices.count(st.station_id)) {
-        std::ifstream in(sd / "device.json");
-        std::stringstream ss;
-        ss << in.rdbuf();
-        if (auto d = StationDevicesFromJson(ss.str(), (sd / "device.json").string()); d.ok()) obs.devices[st.station_id] = *d;
-      }
-      for (const char* cam : kCameras) {
-        const fs::path f = sd / FileOf(cam);
-        if (!fs::exists(f)) continue;
-        BoardView v = DetectBoardInFile(f.string(), o.board);
-        v.name = name;
-        obs.views[st.station_id][cam].push_back(std::move(v));
-      }
-    }
-    out.rig.sessions.push_back(fs::absolute(dir).string());
-  }
+  RigObservations obs = observations;
+  out.rig.sessions = obs.sessions;
   std::vector<int> ids;
   for (const auto& [id, cams] : obs.views) ids.push_back(id);
   if (ids.size() < 2) return FailedPrecondition("the sessions hold " + std::to_string(ids.size()) + " station(s); a rig needs at least 2");
-  rep.steps.push_back("board detection in " + std::to_string(sessions.size()) + " sessions");
+  rep.steps.push_back("board views from " + std::to_string(obs.sessions.size()) + " sessions");
 
   // Per station: intrinsics, then depth->RGB and RGB->DSLR.
   std::map<int, IntrinsicsResult> rgb_k;
@@ -133,7 +98,7 @@ Result<RigCalibrationResult> CalibrateRig(const std::vector<fs::path>& sessions,
       }
     } else {
       // No usable DSLR views: the factory intrinsics stand in, and the report says so.
-      if (const DeviceInfo* d = obs.devices[id].Find("dslr")) sc.dslr = d->factory_intrinsics;
+      if (obs.factory_dslr.count(id)) sc.dslr = obs.factory_dslr.at(id);
       rep.cameras.back().note = (cams["dslr"].empty() ? std::string("no DSLR images in the sessions") : rep.cameras.back().note) +
                                 "; NOT CALIBRATED: the factory intrinsics stand in and dslr_from_rgb is the identity";
       out.rig.residuals["station_" + std::to_string(id) + "_dslr_calibrated"] = 0;

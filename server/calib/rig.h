@@ -8,7 +8,7 @@
 // the joint refinement of all poses come next; the report says which steps ran.
 #pragma once
 
-#include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -50,11 +50,21 @@ struct RigCalibrationReport {
   std::string BriefReport() const;
 };
 
+// What the calibration sessions showed, as plain data (server/pipeline loads it): per station
+// and camera ("ir", "kinect_rgb", "dslr") one board view per session, named by the session so
+// that views of one board placement pair up across cameras and stations.
+struct RigObservations {
+  std::map<int, std::map<std::string, std::vector<BoardView>>> views;
+  // Per station, the DSLR's factory intrinsics (device.json), to stand in when it has no views.
+  std::map<int, Intrinsics> factory_dslr;
+  std::vector<std::string> sessions;
+};
+
 struct RigCalibrationResult {
   RigCalibration rig;
   RigCalibrationReport report;
 };
 
-Result<RigCalibrationResult> CalibrateRig(const std::vector<std::filesystem::path>& sessions, const RigCalibrationOptions& options);
+Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, const RigCalibrationOptions& options);
 
 }  // namespace hair::calib

@@ -10,5 +10,5 @@ hair_tool(hairctl SOURCES hairctl_main.cc LINK hair::net CLI11::CLI11 nlohmann_j
 install(TARGETS hair-server hairctl RUNTIME DESTINATION bin)
 hair_tool(hair-keys SOURCES hair_keys_main.cc LINK hair::net CLI11::CLI11)
 install(TARGETS hair-keys RUNTIME DESTINATION bin)
-hair_tool(hair-calibrate SOURCES hair_calibrate_main.cc LINK hair::calib CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
+hair_tool(hair-calibrate SOURCES hair_calibrate_main.cc LINK hair::pipeline hair::calib hair::io CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 install(TARGETS hair-calibrate RUNTIME DESTINATION bin)

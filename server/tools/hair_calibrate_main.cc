@@ -1,6 +1,7 @@
 // hair-calibrate: camera calibration from chessboard images (thesis §3.1, §3.3).
 //   hair-calibrate intrinsics --images GLOB... --board 9x6 --square 0.04 [--fix-aspect] [--json]
 //   hair-calibrate stereo --left GLOB... --right GLOB... --board 9x6 --square 0.04 [--json]
+//   hair-calibrate rig --sessions DIR... --out rig.yaml [--board 9x6 --square 0.04] [--json]
 #include <CLI/CLI.hpp>
 #include <glob.h>
 
@@ -13,6 +14,8 @@
 #include "common/core/logging.h"
 #include "server/calib/board_views.h"
 #include "server/calib/intrinsics.h"
+#include "server/calib/rig.h"
+#include "server/pipeline/calibration_inputs.h"
 
 using nlohmann::json;
 namespace calib = hair::calib;
@@ -100,6 +103,13 @@ int main(int argc, char** argv) {
   stereo->add_flag("--fix-aspect", fix_aspect, "keep fx = fy in each camera's intrinsics");
   stereo->add_flag("--k3", fit_k3, "fit the sixth-order radial distortion term too");
   add_board(stereo);
+  auto* rig = app.add_subcommand("rig", "the whole rig from calibration sessions: intrinsics, depth->RGB, RGB->DSLR, station poses");
+  std::vector<std::string> session_dirs;
+  std::string out_path;
+  rig->add_option("--sessions", session_dirs, "calibration session folders, or folders of sessions")->required()->expected(1, -1);
+  rig->add_option("--out", out_path, "the rig calibration YAML to write")->required();
+  rig->add_flag("--fix-aspect", fix_aspect, "keep fx = fy");
+  add_board(rig);
   CLI11_PARSE(app, argc, argv);
   hair::SetUpLogging("hair-calibrate", "warn");
 
@@ -110,9 +120,46 @@ int main(int argc, char** argv) {
   io.fit_k3 = fit_k3;
   auto detect = [&](const std::vector<std::string>& files) {
     std::vector<calib::BoardView> v;
-    for (const auto& f : files) v.push_back(calib::DetectBoardInFile(f, *board));
+    for (const auto& f : files) v.push_back(hair::pipeline::DetectBoardInFile(f, *board));
     return v;
   };
+
+  if (*rig) {
+    auto dirs = hair::pipeline::CalibrationSessions(session_dirs);
+    if (!dirs.ok()) return Fail(dirs.status());
+    auto obs = hair::pipeline::LoadRigObservations(*dirs, *board);
+    if (!obs.ok()) return Fail(obs.status());
+    calib::RigCalibrationOptions ro;
+    ro.board = *board;
+    ro.intrinsics = io;
+    auto r = calib::CalibrateRig(*obs, ro);
+    if (!r.ok()) return Fail(r.status());
+    if (hair::Status st = hair::WriteRigCalibration(out_path, r->rig); !st.ok()) return Fail(st);
+    const auto& rep = r->report;
+    if (g_json) {
+      json cams = json::array(), pairs = json::array();
+      for (const auto& c : rep.cameras)
+        cams.push_back({{"station", c.station_id}, {"camera", c.camera}, {"views", c.views}, {"used", c.used}, {"rms_px", c.rms_px}, {"note", c.note}});
+      for (const auto& p : rep.pairs)
+        pairs.push_back({{"from", p.from}, {"to", p.to}, {"boards_seen_by_both", p.boards_seen_by_both}, {"rms_px", p.rms_px}, {"note", p.note}});
+      std::cout << json{{"ok", true},
+                        {"out", out_path},
+                        {"sessions", dirs->size()},
+                        {"cameras", cams},
+                        {"pairs", pairs},
+                        {"dropped_views", ViewsJson(rep.dropped)},
+                        {"steps", rep.steps},
+                        {"loop_closure_rotation_deg", r->rig.loop_closure_rotation_deg},
+                        {"loop_closure_translation_mm", r->rig.loop_closure_translation_mm}}
+                       .dump(2)
+                << "\n";
+    } else {
+      std::printf("%zu calibration sessions\n%s", dirs->size(), rep.BriefReport().c_str());
+      for (const auto& s : rep.steps) std::printf("- %s\n", s.c_str());
+      std::printf("%zu views dropped (--json lists them with the reasons)\nwrote %s\n", rep.dropped.size(), out_path.c_str());
+    }
+    return 0;
+  }
 
   if (*intr) {
     auto files = Expand(images, "--images");
