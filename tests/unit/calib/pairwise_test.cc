@@ -37,9 +37,9 @@ Scene MakeScene(double depth_noise_m, int outliers, uint64_t seed) {
   s.a_from_board = RigidTransform(board_rot, Eigen::Vector3d(-0.45, -0.1, 0.75));
   BoardSpec board;
   std::mt19937_64 rng(seed);
-  std::normal_distribution<double> noise(0, depth_noise_m);
+  std::normal_distribution<double> noise(0, depth_noise_m > 0 ? depth_noise_m : 1);
   // Depth noise along each camera's viewing ray, as a Kinect's.
-  auto along_ray = [&](const Eigen::Vector3d& p) { return p + noise(rng) * p.normalized(); };
+  auto along_ray = [&](const Eigen::Vector3d& p) -> Eigen::Vector3d { return depth_noise_m > 0 ? Eigen::Vector3d(p + noise(rng) * p.normalized()) : p; };
   for (const auto& o : board.ObjectPoints()) {
     Eigen::Vector3d pa = s.a_from_board * o;
     s.pairs.in_a.push_back(along_ray(pa));
