@@ -119,15 +119,19 @@ CaptureOutput RunCapture(const CaptureJob& job) {
   // In a changing simulated world, the frames at T must show the world as it is at T.
   std::optional<SimWorld> world;
   if (job.sim && !job.sim->uri.world.empty()) {
+    // The generation the camera shows now, a margin before T: if it changes before T, the frames
+    // around T may mix the two worlds (colour lags depth by up to a frame).
+    auto before = job.device_world_generation();
+    if (!before.ok()) return fail(before.status().message());
     std::this_thread::sleep_until(std::chrono::steady_clock::time_point(std::chrono::nanoseconds(t_node)));
     auto w = ReadSimWorld(job.sim->uri.world);
     if (!w.ok()) return fail(w.status().message());
     world = *w;
     auto shown = job.device_world_generation();
     if (!shown.ok()) return fail(shown.status().message());
-    if (*shown != world->generation)
+    if (*shown != world->generation || *before != *shown)
       return fail("the simulated world is at generation " + std::to_string(world->generation) + " but the camera still shows generation " +
-                  std::to_string(*shown) + "; wait a second after moving the board");
+                  std::to_string(*before) + (*before != *shown ? " (it changed just before T)" : "") + "; wait a second after moving the board");
   }
   // A real DSLR fires at T; its still waits in memory while the depth frames after T arrive.
   // The DSLR fires at T and its still is taken (a real camera's download, or the simulated
