@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
 #include "common/core/clock.h"
+#include "server/calib/pairwise.h"
 
 namespace hair::calib {
 namespace {
@@ -51,6 +53,7 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
 
   // Per station: intrinsics, then depth->RGB and RGB->DSLR.
   std::map<int, IntrinsicsResult> rgb_k;
+  std::map<int, std::map<std::string, std::set<std::string>>> used_views;  // per station and camera, the views its intrinsics kept
   for (int id : ids) {
     StationCalibration sc;
     sc.station_id = id;
@@ -64,6 +67,7 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
       auto r = CalibrateIntrinsics(cams[cam], o.board, o.intrinsics);
       if (r.ok()) {
         c.used = int(r->used_names.size());
+        used_views[id][cam] = std::set<std::string>(r->used_names.begin(), r->used_names.end());
         c.rms_px = r->rms_px;
         for (const auto& v : r->views)
           if (!v.used) rep.dropped.push_back({"station-" + std::to_string(id) + "/" + cam + " " + v.name, false, v.corners, v.rms_px, v.dropped_because});
@@ -108,12 +112,14 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
   }
   rep.steps.push_back("per-station intrinsics (Zhang), IR->RGB and RGB->DSLR stereo with fixed intrinsics");
 
-  // Adjacent pairs around the ring, each by stereo of the two Kinect RGB cameras.
+  // Adjacent pairs around the ring, each by three methods.
   auto station = [&](int id) -> StationCalibration& {
     return *std::find_if(out.rig.stations.begin(), out.rig.stations.end(), [&](const StationCalibration& s) { return s.station_id == id; });
   };
-  std::vector<RigidTransform> next_from_this;  // station ids[k+1] from station ids[k], and last -> first
+  // Per method, station ids[k+1] from station ids[k], and last -> first; a method missing for a pair is absent.
+  std::map<std::string, std::vector<std::optional<RigidTransform>>> next_from_this;
   const size_t n_pairs = ids.size() >= 3 ? ids.size() : 1;
+  std::set<std::string> closing_boards;  // seen by the last and the first station
   for (size_t p = 0; p < n_pairs; ++p) {
     const int a = ids[p], b = ids[(p + 1) % ids.size()];
     RigCalibrationReport::Pair pr;
@@ -125,6 +131,9 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
     for (const auto& v : obs.views[b]["kinect_rgb"])
       if (v.found && seen_a.count(v.name)) both.insert(v.name);
     pr.boards_seen_by_both = int(both.size());
+    if (p + 1 == ids.size() && ids.size() >= 3) closing_boards = both;
+    for (const char* m : {"plane", "correspondence", "pnp"}) next_from_this[m].emplace_back();
+    // (c) PnP of the RGB corners: stereo with fixed intrinsics, moved into the depth frames.
     auto s = CalibrateStereo(obs.views[a]["kinect_rgb"], obs.views[b]["kinect_rgb"], station(a).rgb, station(b).rgb, o.board);
     if (!s.ok()) {
       pr.note = s.status().message();
@@ -134,26 +143,143 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
       continue;  // the closing pair only measures the loop
     }
     pr.rms_px = s->rms_px;
-    rep.pairs.push_back(pr);
     out.rig.residuals["pair_" + std::to_string(a) + "_" + std::to_string(b) + "_stereo_rms_px"] = s->rms_px;
-    next_from_this.push_back(station(b).rgb_from_depth.Inverse() * s->right_from_left * station(a).rgb_from_depth);
+    next_from_this["pnp"].back() = station(b).rgb_from_depth.Inverse() * s->right_from_left * station(a).rgb_from_depth;
+    // (a) and (b) from the IR corners lifted through each station's depth image.
+    std::map<std::string, const BoardView*> ir_b;
+    for (const auto& v : obs.views[b]["ir"])
+      if (v.found) ir_b[v.name] = &v;
+    CornerPairs all;
+    all.cols = o.board.cols;
+    std::vector<RigidTransform> per_board;
+    for (const auto& va : obs.views[a]["ir"]) {
+      if (!va.found || !ir_b.count(va.name) || !obs.depth[a].count(va.name) || !obs.depth[b].count(va.name)) continue;
+      const auto la = LiftCorners(obs.depth[a].at(va.name), station(a).depth, va.corners, station(a).ir_to_depth_offset_px);
+      const auto lb = LiftCorners(obs.depth[b].at(va.name), station(b).depth, ir_b[va.name]->corners, station(b).ir_to_depth_offset_px);
+      CornerPairs one;
+      one.cols = o.board.cols;
+      bool complete = true;
+      for (size_t i = 0; i < la.size() && i < lb.size(); ++i) {
+        if (la[i] && lb[i]) {
+          one.in_a.push_back(*la[i]), one.in_b.push_back(*lb[i]);
+          all.in_a.push_back(*la[i]), all.in_b.push_back(*lb[i]);
+        } else {
+          complete = false;
+        }
+      }
+      ++pr.boards_lifted;
+      if (complete)  // the plane method needs whole rows to find the board's in-plane axis
+        if (auto t = BoardPlaneExtrinsic(one); t.ok()) per_board.push_back(*t);
+    }
+    if (!per_board.empty()) {
+      // The mean of the boards' estimates: quaternions in one hemisphere, averaged and normalised.
+      Eigen::Vector4d q = Eigen::Vector4d::Zero();
+      Eigen::Vector3d t = Eigen::Vector3d::Zero();
+      for (const auto& e : per_board) {
+        Eigen::Vector4d c = e.rotation.coeffs();
+        if (c.dot(per_board[0].rotation.coeffs()) < 0) c = -c;
+        q += c, t += e.translation;
+      }
+      next_from_this["plane"].back() = RigidTransform(Eigen::Quaterniond(q.normalized()), t / double(per_board.size()));
+    }
+    if (auto c = CornerCorrespondenceExtrinsic(all, {}); c.ok()) {
+      next_from_this["correspondence"].back() = c->b_from_a;
+      pr.correspondence_rms_mm = c->rms_m * 1e3;
+      pr.corners_dropped = c->dropped;
+    } else if (pr.boards_lifted > 0) {
+      pr.note = "3D correspondences: " + c.status().message();
+    }
+    if (pr.boards_lifted == 0) pr.note = "no board seen in both IR images with depth: methods (a) and (b) did not run";
+    rep.pairs.push_back(pr);
   }
-  rep.steps.push_back("pairwise station extrinsics by stereo of adjacent Kinect RGB cameras");
+  rep.steps.push_back("pairwise station extrinsics: (c) PnP/stereo of adjacent Kinect RGB cameras, (a) board plane and (b) 3D corner correspondences from depth-lifted IR corners");
 
-  // Station 1's frame is the rig frame; the others follow around the ring.
-  station(ids[0]).rig_from_station = RigidTransform();
-  for (size_t k = 0; k + 1 < ids.size(); ++k) station(ids[k + 1]).rig_from_station = station(ids[k]).rig_from_station * next_from_this[k].Inverse();
-  if (ids.size() >= 3 && next_from_this.size() == ids.size()) {
-    RigidTransform loop;
-    for (const auto& t : next_from_this) loop = t * loop;
-    out.rig.loop_closure_rotation_deg = loop.RotationAngleDeg();
-    out.rig.loop_closure_translation_mm = loop.translation.norm() * 1e3;
-    rep.steps.push_back("loop closure around the ring: " + PoseErrorText(loop) + " (pairwise only: no network refinement yet)");
-  } else {
-    rep.steps.push_back("no loop closure: the last pair saw no boards together");
+  // Station 1's frame is the rig frame; the others follow around the ring, per method.
+  auto chain = [&](const std::vector<std::optional<RigidTransform>>& steps, RigCalibration* rig) -> bool {
+    for (size_t k = 0; k + 1 < ids.size(); ++k)
+      if (!steps[k]) return false;
+    for (auto& s : rig->stations) s.rig_from_station = RigidTransform();
+    auto at = [&](int id) -> StationCalibration& { return *std::find_if(rig->stations.begin(), rig->stations.end(), [&](const StationCalibration& s) { return s.station_id == id; }); };
+    for (size_t k = 0; k + 1 < ids.size(); ++k) at(ids[k + 1]).rig_from_station = at(ids[k]).rig_from_station * steps[k]->Inverse();
+    if (ids.size() >= 3 && steps.size() == ids.size() && steps.back()) {
+      RigidTransform loop;
+      for (const auto& t : steps) loop = *t * loop;
+      rig->loop_closure_rotation_deg = loop.RotationAngleDeg();
+      rig->loop_closure_translation_mm = loop.translation.norm() * 1e3;
+    }
+    return true;
+  };
+  for (const auto& [m, steps] : next_from_this) {
+    RigCalibration r = out.rig;
+    if (!chain(steps, &r)) continue;
+    r.source = std::string("hair-calibrate ") + HAIR_VERSION + " (pairwise " + m + ", chained, not refined)";
+    out.methods[m] = r;
+    rep.steps.push_back("method " + m + ": loop closure " + std::to_string(r.loop_closure_rotation_deg) + " deg, " + std::to_string(r.loop_closure_translation_mm) + " mm");
   }
-  out.rig.source = std::string("hair-calibrate ") + HAIR_VERSION + " (pairwise stereo, no network refinement)";
+  chain(next_from_this["pnp"], &out.rig);
+  const bool closed = ids.size() >= 3 && next_from_this["pnp"].back().has_value();
+  out.rig.residuals["loop_closure_pairwise_rotation_deg"] = out.rig.loop_closure_rotation_deg;
+  out.rig.residuals["loop_closure_pairwise_translation_mm"] = out.rig.loop_closure_translation_mm;
+  if (!closed) rep.steps.push_back("no loop closure: the last pair saw no boards together");
+  out.rig.source = std::string("hair-calibrate ") + HAIR_VERSION + " (pairwise PnP, chained)";
+
+  if (o.refine) {
+    // Every used view and every lifted board surface, jointly.
+    auto problem_for = [&](const std::set<std::string>& without, const std::vector<int>& members) {
+      NetworkProblem np;
+      np.board = o.board;
+      for (int id : members) np.stations.push_back(station(id));
+      np.fixed_station = 0;
+      for (size_t s = 0; s < members.size(); ++s) {
+        const int id = members[s];
+        for (const char* cam : kCameras) {
+          const NetworkCamera nc = std::string(cam) == "ir" ? NetworkCamera::kIr : std::string(cam) == "kinect_rgb" ? NetworkCamera::kRgb : NetworkCamera::kDslr;
+          if (nc == NetworkCamera::kDslr && out.rig.residuals.count("station_" + std::to_string(id) + "_dslr_calibrated")) continue;
+          const std::set<std::string>& ok = used_views[id][cam];
+          for (const auto& v : obs.views[id][cam])
+            if (v.found && ok.count(v.name) && !without.count(v.name)) np.corners.push_back({s, nc, v.name, v.corners});
+        }
+        for (const auto& v : obs.views[id]["ir"]) {
+          if (!v.found || !used_views[id]["ir"].count(v.name) || without.count(v.name) || !obs.depth[id].count(v.name)) continue;
+          auto pts = BoardSurfaceReadings(obs.depth[id].at(v.name), v.corners, o.board.cols, station(id).ir_to_depth_offset_px);
+          if (!pts.empty()) np.surfaces.push_back({s, v.name, std::move(pts)});
+        }
+      }
+      return np;
+    };
+    auto refined = RefineNetwork(problem_for({}, ids), o.network);
+    if (!refined.ok()) return refined.status().WithContext("network refinement");
+    const NetworkResult& net = *refined;
+    rep.steps.push_back("network refinement (Ceres): " + std::to_string(net.iterations) + " iterations, cost " + std::to_string(net.initial_cost) + " -> " +
+                        std::to_string(net.final_cost) + " in " + std::to_string(net.seconds) + " s");
+    out.rig.stations = net.stations;
+    for (const auto& [k, v] : net.rms) out.rig.residuals["refined_" + k + (k.ends_with("depth_plane") ? "_rms_mm" : "_rms_px")] = v;
+    out.rig.residuals["refined_final_cost"] = net.final_cost;
+    out.rig.residuals["refined_initial_cost"] = net.initial_cost;
+    out.rig.source = std::string("hair-calibrate ") + HAIR_VERSION + " (pairwise PnP, refined over the network with Ceres)";
+    if (closed) {
+      // The loop after refinement: the chain first..last refined without the closing pair's
+      // boards, against the closing pair refined on its own (its two stations and their views).
+      // With every board in one network the refined poses compose to the identity by
+      // construction, which would measure nothing.
+      auto open = RefineNetwork(problem_for(closing_boards, ids), o.network);
+      auto pair = RefineNetwork(problem_for({}, {ids.back(), ids.front()}), o.network);
+      if (open.ok() && pair.ok()) {
+        const auto& st = open->stations;
+        const RigidTransform last_from_first = st.back().rig_from_station.Inverse() * st.front().rig_from_station;
+        const RigidTransform first_from_last = pair->stations.back().rig_from_station.Inverse() * pair->stations.front().rig_from_station;  // stations {last, first}
+        const RigidTransform loop = first_from_last * last_from_first;
+        out.rig.loop_closure_rotation_deg = loop.RotationAngleDeg();
+        out.rig.loop_closure_translation_mm = loop.translation.norm() * 1e3;
+        rep.steps.push_back("loop closure after refinement (the chain refined without the closing pair's " + std::to_string(closing_boards.size()) +
+                            " boards, against that pair refined on its own): " + PoseErrorText(loop));
+      } else {
+        rep.steps.push_back("loop closure after refinement not measured: " + (open.ok() ? pair.status() : open.status()).message());
+      }
+    }
+  }
   out.rig.created_utc = UtcIso8601(WallClockNs());
+  for (auto& [m, r] : out.methods) r.created_utc = out.rig.created_utc;
   return out;
 }
 

@@ -3,9 +3,11 @@
 // extrinsics, and each station's pose in the rig frame (station 1's frame) from the boards
 // adjacent stations saw together, chained around the ring, with the loop-closure error reported.
 //
-// This is the first pipeline: pairwise extrinsics by stereo with fixed intrinsics (the board's
-// corners in both RGB images). The thesis's plane-normal method, 3D corner correspondences and
-// the joint refinement of all poses come next; the report says which steps ran.
+// Pairwise extrinsics come by three methods, each chained around the ring on its own so that
+// they can be compared: (a) the thesis's board plane and centre, (b) 3D corner correspondences,
+// both from the corners lifted through the depth image, and (c) PnP of the RGB corners (stereo
+// with fixed intrinsics). The result is (c) refined jointly over every observation with Ceres
+// (network.h); the report says which steps ran.
 #pragma once
 
 #include <map>
@@ -14,8 +16,10 @@
 
 #include "common/core/status.h"
 #include "common/io/rig_calibration.h"
+#include "server/calib/board_depth.h"
 #include "server/calib/board_views.h"
 #include "server/calib/intrinsics.h"
+#include "server/calib/network.h"
 
 namespace hair::calib {
 
@@ -25,6 +29,9 @@ struct RigCalibrationOptions {
   // Depth pixel (u, v) sees IR pixel (u + x, v + y): the Kinect v1's offset (§3.1.2), used
   // until it is estimated from depth edges.
   double ir_to_depth_offset_x_px = 5, ir_to_depth_offset_y_px = 4;
+  // Refine the whole network with Ceres; off, the result is method (c) chained.
+  bool refine = true;
+  NetworkOptions network;
   Status Validate() const;
 };
 
@@ -40,7 +47,10 @@ struct RigCalibrationReport {
   struct Pair {
     int from = 0, to = 0;
     int boards_seen_by_both = 0;
-    double rms_px = 0;
+    double rms_px = 0;               // (c): the stereo's reprojection RMS
+    int boards_lifted = 0;           // boards whose corners both depth images lifted, for (a) and (b)
+    double correspondence_rms_mm = 0;  // (b): the rigid fit's residual
+    int corners_dropped = 0;         // (b): outlier corners
     std::string note;
   };
   std::vector<Camera> cameras;
@@ -57,12 +67,17 @@ struct RigObservations {
   std::map<int, std::map<std::string, std::vector<BoardView>>> views;
   // Per station, the DSLR's factory intrinsics (device.json), to stand in when it has no views.
   std::map<int, Intrinsics> factory_dslr;
+  // Per station, by session name: the depth image around each board its IR camera saw.
+  std::map<int, std::map<std::string, DepthPatch>> depth;
   std::vector<std::string> sessions;
 };
 
 struct RigCalibrationResult {
   RigCalibration rig;
   RigCalibrationReport report;
+  // Each pairwise method chained around the ring without refinement: "plane" (a),
+  // "correspondence" (b), "pnp" (c); a method that could not run for some pair is absent.
+  std::map<std::string, RigCalibration> methods;
 };
 
 Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, const RigCalibrationOptions& options);

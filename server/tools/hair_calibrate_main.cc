@@ -109,6 +109,10 @@ int main(int argc, char** argv) {
   rig->add_option("--sessions", session_dirs, "calibration session folders, or folders of sessions")->required()->expected(1, -1);
   rig->add_option("--out", out_path, "the rig calibration YAML to write")->required();
   rig->add_flag("--fix-aspect", fix_aspect, "keep fx = fy");
+  std::string methods_dir;
+  bool no_refine = false;
+  rig->add_option("--methods-out", methods_dir, "also write each pairwise method chained, unrefined: DIR/rig-plane.yaml, rig-correspondence.yaml, rig-pnp.yaml");
+  rig->add_flag("--no-refine", no_refine, "skip the network refinement: the result is the pairwise PnP chain");
   add_board(rig);
   CLI11_PARSE(app, argc, argv);
   hair::SetUpLogging("hair-calibrate", "warn");
@@ -132,16 +136,34 @@ int main(int argc, char** argv) {
     calib::RigCalibrationOptions ro;
     ro.board = *board;
     ro.intrinsics = io;
+    ro.refine = !no_refine;
     auto r = calib::CalibrateRig(*obs, ro);
     if (!r.ok()) return Fail(r.status());
     if (hair::Status st = hair::WriteRigCalibration(out_path, r->rig); !st.ok()) return Fail(st);
+    json methods = json::object();
+    if (!methods_dir.empty()) {
+      std::error_code ec;
+      std::filesystem::create_directories(methods_dir, ec);
+      for (const auto& [m, rig_m] : r->methods) {
+        const std::string path = (std::filesystem::path(methods_dir) / ("rig-" + m + ".yaml")).string();
+        if (hair::Status st = hair::WriteRigCalibration(path, rig_m); !st.ok()) return Fail(st);
+        methods[m] = path;
+      }
+    }
     const auto& rep = r->report;
     if (g_json) {
       json cams = json::array(), pairs = json::array();
       for (const auto& c : rep.cameras)
         cams.push_back({{"station", c.station_id}, {"camera", c.camera}, {"views", c.views}, {"used", c.used}, {"rms_px", c.rms_px}, {"note", c.note}});
       for (const auto& p : rep.pairs)
-        pairs.push_back({{"from", p.from}, {"to", p.to}, {"boards_seen_by_both", p.boards_seen_by_both}, {"rms_px", p.rms_px}, {"note", p.note}});
+        pairs.push_back({{"from", p.from},
+                         {"to", p.to},
+                         {"boards_seen_by_both", p.boards_seen_by_both},
+                         {"rms_px", p.rms_px},
+                         {"boards_lifted", p.boards_lifted},
+                         {"correspondence_rms_mm", p.correspondence_rms_mm},
+                         {"corners_dropped", p.corners_dropped},
+                         {"note", p.note}});
       std::cout << json{{"ok", true},
                         {"out", out_path},
                         {"sessions", dirs->size()},
@@ -149,6 +171,8 @@ int main(int argc, char** argv) {
                         {"pairs", pairs},
                         {"dropped_views", ViewsJson(rep.dropped)},
                         {"steps", rep.steps},
+                        {"residuals", r->rig.residuals},
+                        {"methods", methods},
                         {"loop_closure_rotation_deg", r->rig.loop_closure_rotation_deg},
                         {"loop_closure_translation_mm", r->rig.loop_closure_translation_mm}}
                        .dump(2)
