@@ -69,6 +69,17 @@ Result<std::vector<uint8_t>> DecodeGray(std::span<const uint8_t> bytes, int* w, 
   return out;
 }
 
+Result<std::vector<uint8_t>> DecodeGrayReduced(std::span<const uint8_t> bytes, int factor, int* w, int* h) {
+  const int flag = factor == 2 ? cv::IMREAD_REDUCED_GRAYSCALE_2 : factor == 4 ? cv::IMREAD_REDUCED_GRAYSCALE_4 : factor == 8 ? cv::IMREAD_REDUCED_GRAYSCALE_8 : -1;
+  if (flag < 0) return InvalidArgument("reduction factor must be 2, 4 or 8, got " + std::to_string(factor));
+  HAIR_ASSIGN_OR_RETURN(cv::Mat m, Decode(bytes, flag, "image"));
+  *w = m.cols;
+  *h = m.rows;
+  std::vector<uint8_t> out(size_t(m.cols) * m.rows);
+  for (int r = 0; r < m.rows; ++r) std::memcpy(&out[size_t(r) * m.cols], m.ptr<uint8_t>(r), m.cols);
+  return out;
+}
+
 static cv::Mat ToBgr(const ColorImage& im) {
   cv::Mat rgb(im.height, im.width, CV_8UC3, const_cast<uint8_t*>(im.rgb.data()));
   cv::Mat bgr;

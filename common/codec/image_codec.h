@@ -20,6 +20,9 @@ Result<Bytes> EncodeGrayPng(int width, int height, std::span<const uint8_t> gray
 Result<std::vector<uint8_t>> DecodeGrayPng(std::span<const uint8_t> png, int* width, int* height);
 // Any PNG or JPEG as 8-bit grey (colour is converted).
 Result<std::vector<uint8_t>> DecodeGray(std::span<const uint8_t> bytes, int* width, int* height);
+// The same, shrunk by `factor` (2, 4 or 8) as it decodes: a JPEG's DCT scaling, several times
+// faster than a full decode; other formats are decoded and resized.
+Result<std::vector<uint8_t>> DecodeGrayReduced(std::span<const uint8_t> bytes, int factor, int* width, int* height);
 Result<Bytes> EncodeColorPng(const ColorImage& image);
 Result<Bytes> EncodeColorJpeg(const ColorImage& image, int quality = 92);
 // Decodes PNG or JPEG colour into RGB.

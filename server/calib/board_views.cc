@@ -32,26 +32,26 @@ Result<BoardSpec> BoardSpec::Parse(const std::string& s, double square_m) {
   return b;
 }
 
-BoardView DetectBoard(const std::string& name, const uint8_t* gray, int width, int height, const BoardSpec& board) {
-  BoardView v;
-  v.name = name;
-  v.width = width;
-  v.height = height;
-  cv::Mat img(height, width, CV_8U, const_cast<uint8_t*>(gray));
+namespace {
+
+std::string NotFound(const BoardSpec& board) { return "no " + std::to_string(board.cols) + "x" + std::to_string(board.rows) + " chessboard found"; }
+
+// The board's corners in `search`, or false. A pattern test on an image of at most 640 px first:
+// it costs milliseconds, while the detectors spend up to seconds on an image without a board.
+bool FindCorners(const cv::Mat& search, const BoardSpec& board, std::vector<cv::Point2f>* c) {
   const cv::Size pattern(board.cols, board.rows);
-  // Search at about 1280 px across; refine at full size.
-  const double scale = std::min(1.0, 1280.0 / std::max(width, height));
-  cv::Mat search = img;
-  if (scale < 1) cv::resize(img, search, cv::Size(), scale, scale, cv::INTER_AREA);
-  std::vector<cv::Point2f> c;
+  const double gate_scale = std::min(1.0, 640.0 / std::max(search.cols, search.rows));
+  cv::Mat gate = search;
+  if (gate_scale < 1) cv::resize(search, gate, cv::Size(), gate_scale, gate_scale, cv::INTER_AREA);
+  if (!cv::checkChessboard(gate, pattern)) return false;
   // The sector-based detector first: it finds small and turned boards the classic one misses;
-  // then the classic one, which does better on dark, noisy IR images. FAST_CHECK turns images
-  // without a board away in milliseconds instead of seconds.
-  if (!cv::findChessboardCornersSB(search, pattern, c, cv::CALIB_CB_NORMALIZE_IMAGE) &&
-      !cv::findChessboardCorners(search, pattern, c, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK)) {
-    v.problem = "no " + std::to_string(board.cols) + "x" + std::to_string(board.rows) + " chessboard found";
-    return v;
-  }
+  // then the classic one, which does better on dark, noisy IR images.
+  return cv::findChessboardCornersSB(search, pattern, *c, cv::CALIB_CB_NORMALIZE_IMAGE) ||
+         cv::findChessboardCorners(search, pattern, *c, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK);
+}
+
+// Corners found at 1/scale of `img`'s size, refined in `img` and checked.
+BoardView Refine(BoardView v, const cv::Mat& img, std::vector<cv::Point2f> c, double scale, const BoardSpec& board) {
   for (auto& p : c) p = (p + cv::Point2f(0.5f, 0.5f)) * float(1 / scale) - cv::Point2f(0.5f, 0.5f);
   // The refinement window: under half a square, in full-size pixels.
   double square_px = 1e9;
@@ -65,7 +65,7 @@ BoardView DetectBoard(const std::string& name, const uint8_t* gray, int width, i
   cv::cornerSubPix(img, c, cv::Size(win, win), cv::Size(-1, -1), cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 60, 1e-3));
   const double margin = 2.0 + win;
   for (const auto& p : c)
-    if (p.x < margin || p.y < margin || p.x > width - 1 - margin || p.y > height - 1 - margin) {
+    if (p.x < margin || p.y < margin || p.x > img.cols - 1 - margin || p.y > img.rows - 1 - margin) {
       v.problem = "corners within " + std::to_string(int(margin)) + " px of the image edge";
       return v;
     }
@@ -75,6 +75,50 @@ BoardView DetectBoard(const std::string& name, const uint8_t* gray, int width, i
   for (const auto& p : c) v.corners.emplace_back(p.x, p.y);
   v.found = true;
   return v;
+}
+
+}  // namespace
+
+BoardView DetectBoard(const std::string& name, const uint8_t* gray, int width, int height, const BoardSpec& board) {
+  BoardView v;
+  v.name = name;
+  v.width = width;
+  v.height = height;
+  cv::Mat img(height, width, CV_8U, const_cast<uint8_t*>(gray));
+  // Search at about 1280 px across; refine at full size.
+  const double scale = std::min(1.0, 1280.0 / std::max(width, height));
+  cv::Mat search = img;
+  if (scale < 1) cv::resize(img, search, cv::Size(), scale, scale, cv::INTER_AREA);
+  std::vector<cv::Point2f> c;
+  if (!FindCorners(search, board, &c)) {
+    v.problem = NotFound(board);
+    return v;
+  }
+  return Refine(std::move(v), img, std::move(c), scale, board);
+}
+
+BoardView DetectBoardReduced(const std::string& name, const GrayImage& reduced, int factor, const std::function<Result<GrayImage>()>& full,
+                             const BoardSpec& board) {
+  BoardView v;
+  v.name = name;
+  v.width = reduced.width * factor;
+  v.height = reduced.height * factor;
+  cv::Mat search(reduced.height, reduced.width, CV_8U, const_cast<uint8_t*>(reduced.pixels.data()));
+  std::vector<cv::Point2f> c;
+  if (!FindCorners(search, board, &c)) {
+    v.problem = NotFound(board);
+    return v;
+  }
+  auto f = full();
+  if (!f.ok()) {
+    v.problem = f.status().message();
+    return v;
+  }
+  v.width = f->width;
+  v.height = f->height;
+  cv::Mat img(f->height, f->width, CV_8U, f->pixels.data());
+  // A JPEG shrunk by k keeps pixel centres at (x + 0.5) / k - 0.5: the same mapping as a resize.
+  return Refine(std::move(v), img, std::move(c), double(reduced.width) / f->width, board);
 }
 
 }  // namespace hair::calib

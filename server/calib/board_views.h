@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -35,8 +36,19 @@ struct BoardView {
 };
 
 // Finds the board in an 8-bit grey image. Large images are searched at a reduced size and the
-// corners refined at full size. A board whose corners are too close to the image edge, or whose
+// corners refined at full size. A quick test for a chessboard-like pattern (OpenCV's
+// checkChessboard) turns images without a board away before the full search. A board whose corners are too close to the image edge, or whose
 // grid is smaller than a few pixels per square, is reported with the reason.
 BoardView DetectBoard(const std::string& name, const uint8_t* gray, int width, int height, const BoardSpec& board);
+
+// An image that is expensive to decode at full size (a DSLR JPEG): the board is searched in
+// `reduced`, the image shrunk by `factor` (a JPEG decodes that way for a fraction of the cost),
+// and `full` is called only when the board is there, for the sub-pixel corners at full size.
+struct GrayImage {
+  int width = 0, height = 0;
+  std::vector<uint8_t> pixels;
+};
+BoardView DetectBoardReduced(const std::string& name, const GrayImage& reduced, int factor, const std::function<Result<GrayImage>()>& full,
+                             const BoardSpec& board);
 
 }  // namespace hair::calib

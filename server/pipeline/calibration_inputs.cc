@@ -1,6 +1,9 @@
 #include "server/pipeline/calibration_inputs.h"
 
 #include <algorithm>
+#include <atomic>
+#include <optional>
+#include <thread>
 
 #include "common/codec/image_codec.h"
 #include "common/io/file_util.h"
@@ -45,6 +48,28 @@ calib::BoardView DetectBoardInFile(const std::string& path, const calib::BoardSp
     return v;
   }
   int w = 0, h = 0;
+  // A large JPEG (a DSLR still) is searched as it decodes at a quarter of its size, and decoded
+  // in full only when the board is there.
+  const bool jpeg = bytes->size() > 3 && (*bytes)[0] == 0xFF && (*bytes)[1] == 0xD8;
+  if (jpeg) {
+    calib::GrayImage reduced;
+    auto small = DecodeGrayReduced(*bytes, 4, &reduced.width, &reduced.height);
+    if (!small.ok()) {
+      v.problem = "not a readable image: " + small.status().message();
+      return v;
+    }
+    if (reduced.width * 4 > 2560) {
+      reduced.pixels = std::move(small).value();
+      return calib::DetectBoardReduced(
+          path, reduced, 4,
+          [&]() -> Result<calib::GrayImage> {
+            calib::GrayImage full;
+            HAIR_ASSIGN_OR_RETURN(full.pixels, DecodeGray(*bytes, &full.width, &full.height));
+            return full;
+          },
+          board);
+    }
+  }
   auto gray = DecodeGray(*bytes, &w, &h);
   if (!gray.ok()) {
     v.problem = "not a readable image: " + gray.status().message();
@@ -72,8 +97,19 @@ Result<std::vector<fs::path>> CalibrationSessions(const std::vector<std::string>
   return dirs;
 }
 
-Result<calib::RigObservations> LoadRigObservations(const std::vector<fs::path>& sessions, const calib::BoardSpec& board) {
+Result<calib::RigObservations> LoadRigObservations(const std::vector<fs::path>& sessions, const calib::BoardSpec& board, int threads) {
   calib::RigObservations obs;
+  // One task per image; the IR image's task also cuts the depth around the board it finds.
+  struct Task {
+    int station_id = 0;
+    std::string camera, session, image;
+    fs::path depth_png;
+    double depth_unit_m = 0;
+    calib::BoardView view;
+    std::optional<calib::DepthPatch> depth;
+    Status status = Status::Ok();
+  };
+  std::vector<Task> tasks;
   for (const auto& dir : sessions) {
     HAIR_ASSIGN_OR_RETURN(SessionManifest m, ReadManifest(dir));
     if (!m.IsCalibration()) return InvalidArgument(dir.string() + " is a hair session, not a calibration session (hairctl capture --calibration)");
@@ -88,17 +124,35 @@ Result<calib::RigObservations> LoadRigObservations(const std::vector<fs::path>& 
       }
       for (const auto& [camera, file] : {std::pair{"ir", "ir.png"}, {"kinect_rgb", "kinect_rgb.png"}, {"dslr", "dslr.jpg"}}) {
         if (!fs::exists(sd / file)) continue;
-        calib::BoardView v = DetectBoardInFile((sd / file).string(), board);
-        v.name = name;
-        if (v.found && std::string(camera) == "ir") {
-          auto patch = DepthAroundCorners(sd / "depth.png", m.depth_unit_m, v.corners);
-          if (!patch.ok()) return patch.status().WithContext(name + " station " + std::to_string(st.station_id));
-          obs.depth[st.station_id][name] = std::move(patch).value();
-        }
-        obs.views[st.station_id][camera].push_back(std::move(v));
+        Task t;
+        t.station_id = st.station_id, t.camera = camera, t.session = name, t.image = (sd / file).string();
+        if (t.camera == "ir") t.depth_png = sd / "depth.png", t.depth_unit_m = m.depth_unit_m;
+        tasks.push_back(std::move(t));
       }
     }
     obs.sessions.push_back(fs::absolute(dir).string());
+  }
+  std::atomic<size_t> next{0};
+  auto work = [&] {
+    for (size_t i = next++; i < tasks.size(); i = next++) {
+      Task& t = tasks[i];
+      t.view = DetectBoardInFile(t.image, board);
+      t.view.name = t.session;
+      if (t.view.found && !t.depth_png.empty()) {
+        auto patch = DepthAroundCorners(t.depth_png, t.depth_unit_m, t.view.corners);
+        if (patch.ok()) t.depth = std::move(patch).value();
+        else t.status = patch.status().WithContext(t.session + " station " + std::to_string(t.station_id));
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int k = 1; k < std::max(1, threads); ++k) pool.emplace_back(work);
+  work();
+  for (auto& th : pool) th.join();
+  for (auto& t : tasks) {
+    if (!t.status.ok()) return t.status;
+    if (t.depth) obs.depth[t.station_id][t.session] = std::move(*t.depth);
+    obs.views[t.station_id][t.camera].push_back(std::move(t.view));
   }
   return obs;
 }

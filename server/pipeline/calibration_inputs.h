@@ -20,7 +20,8 @@ calib::BoardView DetectBoardInFile(const std::string& path, const calib::BoardSp
 Result<std::vector<std::filesystem::path>> CalibrationSessions(const std::vector<std::string>& folders);
 
 // Every station's IR, Kinect RGB and DSLR images of the sessions, with the board found in each,
-// and each station's factory DSLR intrinsics. A hair session among them is an error.
-Result<calib::RigObservations> LoadRigObservations(const std::vector<std::filesystem::path>& sessions, const calib::BoardSpec& board);
+// the depth around every board an IR camera saw, and each station's factory DSLR intrinsics. A
+// hair session among them is an error. Images are searched on `threads` threads.
+Result<calib::RigObservations> LoadRigObservations(const std::vector<std::filesystem::path>& sessions, const calib::BoardSpec& board, int threads = 2);
 
 }  // namespace hair::pipeline
