@@ -36,6 +36,6 @@ std::vector<std::optional<Eigen::Vector3d>> LiftCorners(const DepthPatch& depth,
 // corners (IR pixels, moved by the offset), shrunk by `inset` of its size so that no reading from
 // the board's edge or the background enters, as (u, v, z metres).
 std::vector<Eigen::Vector3d> BoardSurfaceReadings(const DepthPatch& depth, const std::vector<Eigen::Vector2d>& ir_corners, int cols,
-                                                  const Eigen::Vector2d& ir_to_depth_offset_px, int step_px = 6, double inset = 0.08);
+                                                  const Eigen::Vector2d& ir_to_depth_offset_px, int step_px = 10, double inset = 0.08);
 
 }  // namespace hair::calib

@@ -38,16 +38,19 @@ std::string NotFound(const BoardSpec& board) { return "no " + std::to_string(boa
 
 // The board's corners in `search`, or false. A pattern test on an image of at most 640 px first:
 // it costs milliseconds, while the detectors spend up to seconds on an image without a board.
-bool FindCorners(const cv::Mat& search, const BoardSpec& board, std::vector<cv::Point2f>* c) {
+bool FindCorners(const cv::Mat& search, const BoardSpec& board, DetectorOrder order, std::vector<cv::Point2f>* c) {
   const cv::Size pattern(board.cols, board.rows);
   const double gate_scale = std::min(1.0, 640.0 / std::max(search.cols, search.rows));
   cv::Mat gate = search;
   if (gate_scale < 1) cv::resize(search, gate, cv::Size(), gate_scale, gate_scale, cv::INTER_AREA);
   if (!cv::checkChessboard(gate, pattern)) return false;
-  // The sector-based detector first: it finds small and turned boards the classic one misses;
-  // then the classic one, which does better on dark, noisy IR images.
-  return cv::findChessboardCornersSB(search, pattern, *c, cv::CALIB_CB_NORMALIZE_IMAGE) ||
-         cv::findChessboardCorners(search, pattern, *c, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK);
+  // The sector-based detector finds small and turned boards the classic one misses; the classic
+  // one does better on dark, noisy IR images. Both run when the first finds nothing.
+  auto classic = [&] {
+    return cv::findChessboardCorners(search, pattern, *c, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK);
+  };
+  auto sector = [&] { return cv::findChessboardCornersSB(search, pattern, *c, cv::CALIB_CB_NORMALIZE_IMAGE); };
+  return order == DetectorOrder::kClassicFirst ? (classic() || sector()) : (sector() || classic());
 }
 
 // Corners found at 1/scale of `img`'s size, refined in `img` and checked.
@@ -79,7 +82,7 @@ BoardView Refine(BoardView v, const cv::Mat& img, std::vector<cv::Point2f> c, do
 
 }  // namespace
 
-BoardView DetectBoard(const std::string& name, const uint8_t* gray, int width, int height, const BoardSpec& board) {
+BoardView DetectBoard(const std::string& name, const uint8_t* gray, int width, int height, const BoardSpec& board, DetectorOrder order) {
   BoardView v;
   v.name = name;
   v.width = width;
@@ -90,7 +93,7 @@ BoardView DetectBoard(const std::string& name, const uint8_t* gray, int width, i
   cv::Mat search = img;
   if (scale < 1) cv::resize(img, search, cv::Size(), scale, scale, cv::INTER_AREA);
   std::vector<cv::Point2f> c;
-  if (!FindCorners(search, board, &c)) {
+  if (!FindCorners(search, board, order, &c)) {
     v.problem = NotFound(board);
     return v;
   }
@@ -98,14 +101,14 @@ BoardView DetectBoard(const std::string& name, const uint8_t* gray, int width, i
 }
 
 BoardView DetectBoardReduced(const std::string& name, const GrayImage& reduced, int factor, const std::function<Result<GrayImage>()>& full,
-                             const BoardSpec& board) {
+                             const BoardSpec& board, DetectorOrder order) {
   BoardView v;
   v.name = name;
   v.width = reduced.width * factor;
   v.height = reduced.height * factor;
   cv::Mat search(reduced.height, reduced.width, CV_8U, const_cast<uint8_t*>(reduced.pixels.data()));
   std::vector<cv::Point2f> c;
-  if (!FindCorners(search, board, &c)) {
+  if (!FindCorners(search, board, order, &c)) {
     v.problem = NotFound(board);
     return v;
   }

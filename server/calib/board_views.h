@@ -39,7 +39,14 @@ struct BoardView {
 // corners refined at full size. A quick test for a chessboard-like pattern (OpenCV's
 // checkChessboard) turns images without a board away before the full search. A board whose corners are too close to the image edge, or whose
 // grid is smaller than a few pixels per square, is reported with the reason.
-BoardView DetectBoard(const std::string& name, const uint8_t* gray, int width, int height, const BoardSpec& board);
+// Which of OpenCV's detectors runs first; the other runs when it finds nothing. They find the
+// same corners to a few hundredths of a pixel after refinement; what differs is the time: the
+// classic one is 2-3x faster on IR and DSLR images, the sector-based one on Kinect RGB images
+// with a busy background.
+enum class DetectorOrder { kClassicFirst, kSectorFirst };
+
+BoardView DetectBoard(const std::string& name, const uint8_t* gray, int width, int height, const BoardSpec& board,
+                      DetectorOrder order = DetectorOrder::kClassicFirst);
 
 // An image that is expensive to decode at full size (a DSLR JPEG): the board is searched in
 // `reduced`, the image shrunk by `factor` (a JPEG decodes that way for a fraction of the cost),
@@ -49,6 +56,6 @@ struct GrayImage {
   std::vector<uint8_t> pixels;
 };
 BoardView DetectBoardReduced(const std::string& name, const GrayImage& reduced, int factor, const std::function<Result<GrayImage>()>& full,
-                             const BoardSpec& board);
+                             const BoardSpec& board, DetectorOrder order = DetectorOrder::kClassicFirst);
 
 }  // namespace hair::calib

@@ -1,6 +1,8 @@
 #include "server/calib/rig.h"
 
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <map>
 #include <optional>
@@ -19,6 +21,13 @@ std::string PoseErrorText(const RigidTransform& t) {
   std::ostringstream s;
   s << t.RotationAngleDeg() << " deg, " << t.translation.norm() * 1e3 << " mm";
   return s.str();
+}
+
+// " (at 3.2 s)": when a step ended, from the start of the calibration.
+std::string Took(std::chrono::steady_clock::time_point start) {
+  char b[32];
+  std::snprintf(b, sizeof b, " (at %.1f s)", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  return b;
 }
 
 }  // namespace
@@ -41,6 +50,7 @@ std::string RigCalibrationReport::BriefReport() const {
 
 Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, const RigCalibrationOptions& o) {
   HAIR_RETURN_IF_ERROR(o.Validate());
+  const auto start = std::chrono::steady_clock::now();
   if (observations.sessions.empty()) return InvalidArgument("no calibration sessions given");
   RigCalibrationResult out;
   RigCalibrationReport& rep = out.report;
@@ -110,7 +120,7 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
     rgb_k[id] = *k.at("kinect_rgb");
     out.rig.stations.push_back(sc);
   }
-  rep.steps.push_back("per-station intrinsics (Zhang), IR->RGB and RGB->DSLR stereo with fixed intrinsics");
+  rep.steps.push_back("per-station intrinsics (Zhang), IR->RGB and RGB->DSLR stereo with fixed intrinsics" + Took(start));
 
   // Adjacent pairs around the ring, each by three methods.
   auto station = [&](int id) -> StationCalibration& {
@@ -192,7 +202,7 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
     if (pr.boards_lifted == 0) pr.note = "no board seen in both IR images with depth: methods (a) and (b) did not run";
     rep.pairs.push_back(pr);
   }
-  rep.steps.push_back("pairwise station extrinsics: (c) PnP/stereo of adjacent Kinect RGB cameras, (a) board plane and (b) 3D corner correspondences from depth-lifted IR corners");
+  rep.steps.push_back("pairwise station extrinsics: (c) PnP/stereo of adjacent Kinect RGB cameras, (a) board plane and (b) 3D corner correspondences from depth-lifted IR corners" + Took(start));
 
   // Station 1's frame is the rig frame; the others follow around the ring, per method.
   auto chain = [&](const std::vector<std::optional<RigidTransform>>& steps, RigCalibration* rig) -> bool {
@@ -251,7 +261,7 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
     if (!refined.ok()) return refined.status().WithContext("network refinement");
     const NetworkResult& net = *refined;
     rep.steps.push_back("network refinement (Ceres): " + std::to_string(net.iterations) + " iterations, cost " + std::to_string(net.initial_cost) + " -> " +
-                        std::to_string(net.final_cost) + " in " + std::to_string(net.seconds) + " s");
+                        std::to_string(net.final_cost) + Took(start));
     out.rig.stations = net.stations;
     for (const auto& [k, v] : net.rms) out.rig.residuals["refined_" + k + (k.ends_with("depth_plane") ? "_rms_mm" : "_rms_px")] = v;
     out.rig.residuals["refined_final_cost"] = net.final_cost;
@@ -272,7 +282,7 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
         out.rig.loop_closure_rotation_deg = loop.RotationAngleDeg();
         out.rig.loop_closure_translation_mm = loop.translation.norm() * 1e3;
         rep.steps.push_back("loop closure after refinement (the chain refined without the closing pair's " + std::to_string(closing_boards.size()) +
-                            " boards, against that pair refined on its own): " + PoseErrorText(loop));
+                            " boards, against that pair refined on its own): " + PoseErrorText(loop) + Took(start));
       } else {
         rep.steps.push_back("loop closure after refinement not measured: " + (open.ok() ? pair.status() : open.status()).message());
       }

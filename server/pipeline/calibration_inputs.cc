@@ -39,7 +39,7 @@ Result<calib::DepthPatch> DepthAroundCorners(const fs::path& depth_png, double u
 
 }  // namespace
 
-calib::BoardView DetectBoardInFile(const std::string& path, const calib::BoardSpec& board) {
+calib::BoardView DetectBoardInFile(const std::string& path, const calib::BoardSpec& board, calib::DetectorOrder order) {
   calib::BoardView v;
   v.name = path;
   auto bytes = ReadFileBytes(path);
@@ -67,7 +67,7 @@ calib::BoardView DetectBoardInFile(const std::string& path, const calib::BoardSp
             HAIR_ASSIGN_OR_RETURN(full.pixels, DecodeGray(*bytes, &full.width, &full.height));
             return full;
           },
-          board);
+          board, order);
     }
   }
   auto gray = DecodeGray(*bytes, &w, &h);
@@ -75,7 +75,7 @@ calib::BoardView DetectBoardInFile(const std::string& path, const calib::BoardSp
     v.problem = "not a readable image: " + gray.status().message();
     return v;
   }
-  return calib::DetectBoard(path, gray->data(), w, h, board);
+  return calib::DetectBoard(path, gray->data(), w, h, board, order);
 }
 
 Result<std::vector<fs::path>> CalibrationSessions(const std::vector<std::string>& folders) {
@@ -136,7 +136,7 @@ Result<calib::RigObservations> LoadRigObservations(const std::vector<fs::path>& 
   auto work = [&] {
     for (size_t i = next++; i < tasks.size(); i = next++) {
       Task& t = tasks[i];
-      t.view = DetectBoardInFile(t.image, board);
+      t.view = DetectBoardInFile(t.image, board, t.camera == "kinect_rgb" ? calib::DetectorOrder::kSectorFirst : calib::DetectorOrder::kClassicFirst);
       t.view.name = t.session;
       if (t.view.found && !t.depth_png.empty()) {
         auto patch = DepthAroundCorners(t.depth_png, t.depth_unit_m, t.view.corners);

@@ -14,7 +14,8 @@ namespace hair::pipeline {
 
 // Reads an image file (PNG, JPEG) as grey and finds the board in it; a file that cannot be read
 // is a view with that problem, so that reports name it beside the others.
-calib::BoardView DetectBoardInFile(const std::string& path, const calib::BoardSpec& board);
+calib::BoardView DetectBoardInFile(const std::string& path, const calib::BoardSpec& board,
+                                   calib::DetectorOrder order = calib::DetectorOrder::kClassicFirst);
 
 // Session folders, or folders of sessions (their calibration sessions), in order.
 Result<std::vector<std::filesystem::path>> CalibrationSessions(const std::vector<std::string>& folders);

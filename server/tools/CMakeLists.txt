@@ -1,7 +1,7 @@
 hair_tool(hair-sim SOURCES hair_sim_main.cc
   LINK hair::sim hair::export CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 hair_tool(hair-eval SOURCES hair_eval_main.cc
-  LINK hair::eval hair::io CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
+  LINK hair::eval hair::pipeline hair::calib hair::io CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 hair_tool(hair-session SOURCES hair_session_main.cc
   LINK hair::io CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 install(TARGETS hair-sim hair-eval hair-session RUNTIME DESTINATION bin)

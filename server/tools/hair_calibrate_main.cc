@@ -3,6 +3,7 @@
 //   hair-calibrate stereo --left GLOB... --right GLOB... --board 9x6 --square 0.04 [--json]
 //   hair-calibrate rig --sessions DIR... --out rig.yaml [--board 9x6 --square 0.04] [--json]
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <glob.h>
 
 #include <algorithm>
@@ -131,14 +132,18 @@ int main(int argc, char** argv) {
   if (*rig) {
     auto dirs = hair::pipeline::CalibrationSessions(session_dirs);
     if (!dirs.ok()) return Fail(dirs.status());
+    const auto t0 = std::chrono::steady_clock::now();
     auto obs = hair::pipeline::LoadRigObservations(*dirs, *board);
     if (!obs.ok()) return Fail(obs.status());
+    const auto t1 = std::chrono::steady_clock::now();
     calib::RigCalibrationOptions ro;
     ro.board = *board;
     ro.intrinsics = io;
     ro.refine = !no_refine;
     auto r = calib::CalibrateRig(*obs, ro);
     if (!r.ok()) return Fail(r.status());
+    const double detect_s = std::chrono::duration<double>(t1 - t0).count();
+    const double solve_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
     if (hair::Status st = hair::WriteRigCalibration(out_path, r->rig); !st.ok()) return Fail(st);
     json methods = json::object();
     if (!methods_dir.empty()) {
@@ -172,13 +177,15 @@ int main(int argc, char** argv) {
                         {"dropped_views", ViewsJson(rep.dropped)},
                         {"steps", rep.steps},
                         {"residuals", r->rig.residuals},
+                        {"detect_s", detect_s},
+                        {"calibrate_s", solve_s},
                         {"methods", methods},
                         {"loop_closure_rotation_deg", r->rig.loop_closure_rotation_deg},
                         {"loop_closure_translation_mm", r->rig.loop_closure_translation_mm}}
                        .dump(2)
                 << "\n";
     } else {
-      std::printf("%zu calibration sessions\n%s", dirs->size(), rep.BriefReport().c_str());
+      std::printf("%zu calibration sessions: boards found in %.1f s, calibrated in %.1f s\n%s", dirs->size(), detect_s, solve_s, rep.BriefReport().c_str());
       for (const auto& s : rep.steps) std::printf("- %s\n", s.c_str());
       std::printf("%zu views dropped (--json lists them with the reasons)\nwrote %s\n", rep.dropped.size(), out_path.c_str());
     }

@@ -9,7 +9,10 @@
 #include "common/io/ply.h"
 #include "common/io/rig_calibration.h"
 #include "common/io/strands_json.h"
+#include "server/calib/dslr_map.h"
 #include "server/eval/calibration_error.h"
+#include "server/eval/dslr_mapping.h"
+#include "server/pipeline/calibration_inputs.h"
 #include "server/eval/strand_metrics.h"
 #include "server/eval/surface_distance.h"
 
@@ -129,6 +132,72 @@ int Strands(const std::string& est_path, const std::string& truth_path, const st
   return 0;
 }
 
+// The thesis's piecewise-linear DSLR map, built per station from the calibration view whose
+// board covers most of the Kinect RGB image, against the projective model of the estimate, on
+// the true head and hair points of a hair session.
+int DslrMap(const std::vector<std::string>& session_dirs, const std::string& est_path, const std::string& truth_dir, const std::string& board_s,
+            double square_m, uint64_t seed) {
+  auto est = hair::ReadRigCalibration(est_path);
+  if (!est.ok()) return Fail(est.status());
+  auto truth = hair::ReadRigCalibration(fs::path(truth_dir).parent_path() / "rig.yaml");
+  if (!truth.ok()) return Fail(truth.status().WithContext("the truth's rig.yaml beside " + truth_dir));
+  auto board = hair::calib::BoardSpec::Parse(board_s, square_m);
+  if (!board.ok()) return Fail(board.status());
+  auto dirs = hair::pipeline::CalibrationSessions(session_dirs);
+  if (!dirs.ok()) return Fail(dirs.status());
+  auto obs = hair::pipeline::LoadRigObservations(*dirs, *board);
+  if (!obs.ok()) return Fail(obs.status());
+  std::map<int, hair::calib::PiecewiseLinearMap> maps;
+  std::map<int, std::string> map_view;
+  for (auto& [id, cams] : obs->views) {
+    std::map<std::string, const hair::calib::BoardView*> dslr;
+    for (const auto& v : cams["dslr"])
+      if (v.found) dslr[v.name] = &v;
+    double best_area = 0;
+    for (const auto& v : cams["kinect_rgb"]) {
+      if (!v.found || !dslr.count(v.name)) continue;
+      const auto& c = v.corners;
+      const Eigen::Vector2d d1 = c.back() - c.front(), d2 = c[size_t(board->cols) - 1] - c[c.size() - size_t(board->cols)];
+      const double area = 0.5 * std::abs(d1.x() * d2.y() - d1.y() * d2.x());
+      if (area <= best_area) continue;
+      auto m = hair::calib::PiecewiseLinearMap::Build(v.corners, dslr[v.name]->corners);
+      if (!m.ok()) continue;
+      best_area = area;
+      maps.insert_or_assign(id, std::move(m).value());
+      map_view[id] = v.name;
+    }
+    if (!maps.count(id)) return Fail(hair::FailedPrecondition("station " + std::to_string(id) + ": no board seen by both its Kinect RGB and its DSLR"));
+  }
+  std::map<int, std::function<Eigen::Vector2d(const Eigen::Vector2d&)>> pl;
+  for (const auto& [id, m] : maps) pl[id] = [&m = maps.at(id)](const Eigen::Vector2d& p) { return m.Map(p); };
+  std::map<std::string, std::vector<Eigen::Vector3d>> sets;
+  auto head = hair::ReadPly(fs::path(truth_dir) / "head.ply");
+  if (!head.ok()) return Fail(head.status());
+  for (const auto& v : head->cloud.points) sets["head"].push_back(v.cast<double>());
+  auto strands = hair::ReadStrandFile(fs::path(truth_dir) / "strands.hair");
+  if (!strands.ok()) return Fail(strands.status());
+  for (const auto& st : *strands)
+    for (size_t i = 0; i < st.points.size(); i += 4) sets["hair"].emplace_back(st.points[i][0], st.points[i][1], st.points[i][2]);
+  hair::eval::DslrMappingOptions o;
+  o.seed = seed;
+  auto r = hair::eval::EvaluateDslrMapping(*est, *truth, pl, sets, o);
+  if (!r.ok()) return Fail(r.status());
+  json rows = json::array();
+  std::string brief = "DSLR pixel error against the truth (median / RMS / p95 px); piecewise-linear from the true RGB pixel, projective from the depth reading\n";
+  auto js = [](const hair::eval::DslrErrorStats& s) { return json{{"points", s.points}, {"median_px", s.median_px}, {"rms_px", s.rms_px}, {"p95_px", s.p95_px}}; };
+  char line[256];
+  for (const auto& e : *r) {
+    rows.push_back({{"station", e.station_id}, {"points", e.points}, {"map_view", map_view[e.station_id]}, {"triangles", maps.at(e.station_id).triangles()},
+                    {"piecewise_linear", js(e.piecewise_linear)}, {"projective", js(e.projective)}});
+    std::snprintf(line, sizeof line, "station %d %-4s %6d points: piecewise-linear %.2f / %.2f / %.2f, projective %.2f / %.2f / %.2f\n", e.station_id, e.points.c_str(),
+                  e.projective.points, e.piecewise_linear.median_px, e.piecewise_linear.rms_px, e.piecewise_linear.p95_px, e.projective.median_px, e.projective.rms_px,
+                  e.projective.p95_px);
+    brief += line;
+  }
+  Print(json{{"ok", true}, {"metric", "dslr_mapping"}, {"estimate", est_path}, {"truth", truth_dir}, {"depth_noise_per_m2", o.depth_noise_per_m2}, {"stations", rows}}, brief);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -153,8 +222,20 @@ int main(int argc, char** argv) {
   s->add_option("--stage", stage, "strands.json stage to score (default: the last)");
   s->add_option("--estimate-scale", est_scale, "units of a .hair/.data estimate in metres (0.001 for mm)");
   s->add_option("--truth-scale", truth_scale, "units of a .hair/.data truth in metres");
+  auto* d = app.add_subcommand("dslr-map", "DSLR registration off the board plane: the thesis's piecewise-linear map against the projective model");
+  std::vector<std::string> sessions;
+  std::string board = "9x6";
+  double square = 0.04;
+  uint64_t seed = 1;
+  d->add_option("--sessions", sessions, "calibration sessions, or folders of them, to build the piecewise-linear maps from")->required()->expected(1, -1);
+  d->add_option("--estimate", est, "rig calibration whose projective DSLR model to score (YAML)")->required()->check(CLI::ExistingFile);
+  d->add_option("--truth", truth, "truth folder of a hair session of the same rig (truth/<session>)")->required()->check(CLI::ExistingDirectory);
+  d->add_option("--board", board, "chessboard inner corners, COLSxROWS");
+  d->add_option("--square", square, "chessboard square side, metres");
+  d->add_option("--seed", seed, "seed of the simulated depth noise");
   CLI11_PARSE(app, argc, argv);
   hair::SetUpLogging("hair-eval", g_json ? "warn" : "info");
+  if (*d) return DslrMap(sessions, est, truth, board, square, seed);
   if (*c) return Calibration(est, truth, reference);
   if (*p) return Cloud(cloud, truth, calib);
   return Strands(est, truth, stage, est_scale, truth_scale);
