@@ -37,6 +37,8 @@ std::vector<std::optional<Eigen::Vector3d>> LiftCorners(const DepthPatch& depth,
     for (int v = v0 - radius_px; v <= v0 + radius_px; ++v)
       for (int u = u0 - radius_px; u <= u0 + radius_px; ++u)
         if (double z = depth.At(u, v); z > 0) near.push_back(Deproject(k, Eigen::Vector2d(u, v), z));
+    // At least half the window: a corner in a hole or at the edge of the readings is left out.
+    if (near.size() < size_t((2 * radius_px + 1) * (2 * radius_px + 1) / 2)) continue;
     Eigen::Vector3d n;
     double d = 0;
     if (!FitPlane(near, &n, &d)) continue;

@@ -27,8 +27,8 @@ struct DepthPatch {
 
 // Corners found in the IR image, moved into the depth image by the IR-to-depth offset (depth
 // pixel = IR pixel - offset) and lifted: a least-squares plane through the depth readings within
-// `radius_px` of each corner, intersected with the corner's ray. A corner with too few readings
-// around it is empty.
+// `radius_px` of each corner, intersected with the corner's ray. A corner with readings in under
+// half its window around it is empty.
 std::vector<std::optional<Eigen::Vector3d>> LiftCorners(const DepthPatch& depth, const Intrinsics& depth_k, const std::vector<Eigen::Vector2d>& ir_corners,
                                                         const Eigen::Vector2d& ir_to_depth_offset_px, int radius_px = 4);
 

@@ -14,3 +14,8 @@ add_executable(capture_bench capture_bench.cc)
 target_link_libraries(capture_bench PRIVATE hair::codec hair::geometry hair::io hair::net hair_test_support nlohmann_json::nlohmann_json)
 hair_target_defaults(capture_bench)
 add_dependencies(capture_bench hair-server hair-node hairctl hair-keys HairSimDriver)
+
+# The rig calibration's time on 20 board poses per pair, with and without the network refinement.
+add_executable(calib_bench calib_bench.cc)
+target_link_libraries(calib_bench PRIVATE hair::pipeline hair::calib hair::io CLI11::CLI11)
+hair_target_defaults(calib_bench)

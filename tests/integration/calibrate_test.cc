@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <fstream>
 
 #include "common/core/rigid_transform.h"
 #include "common/io/rig_calibration.h"
@@ -106,37 +107,62 @@ void ImagesWithoutABoardAreAnErrorThatNamesThem() {
   EXPECT_NE(square.value("error", "").find("ambiguous"), std::string::npos) << square.dump();
 }
 
+// Worst station pose error of a rig file against the truth, with station 1 aligned.
+PoseError WorstStation(const RigCalibration& est, const RigCalibration& truth) {
+  const RigidTransform align = truth.Station(1)->rig_from_station * est.Station(1)->rig_from_station.Inverse();
+  PoseError worst;
+  for (const auto& s : est.stations) {
+    PoseError e = ComparePoses(align * s.rig_from_station, truth.Station(s.station_id)->rig_from_station);
+    worst.rotation_deg = std::max(worst.rotation_deg, e.rotation_deg);
+    worst.translation_m = std::max(worst.translation_m, e.translation_m);
+  }
+  return worst;
+}
+
 void TheWholeRigChainsAroundTheRingAndReportsItsLoop() {
   const std::string out = (Calibrate::dir_->path() / "rig.yaml").string();
+  const std::string methods = (Calibrate::dir_->path() / "methods").string();
   int code = 0;
-  json r = Calibrate::Run("rig --sessions " + (Calibrate::dir_->path() / "sessions").string() + " --out " + out, &code);
+  json r = Calibrate::Run("rig --sessions " + (Calibrate::dir_->path() / "sessions").string() + " --out " + out + " --methods-out " + methods, &code);
   ASSERT_EQ(code, 0) << r.dump();
   auto est = ReadRigCalibration(out);
   ASSERT_TRUE(est.ok()) << est.status().ToString();
   ASSERT_EQ(est->stations.size(), 4u);
-  // Station 1 is the rig frame; each station's pose against the truth, with station 1 aligned.
-  const RigidTransform align = Calibrate::truth_->Station(1)->rig_from_station * est->Station(1)->rig_from_station.Inverse();
-  double worst_rot = 0, worst_mm = 0;
   for (const auto& s : est->stations) {
-    PoseError e = ComparePoses(align * s.rig_from_station, Calibrate::truth_->Station(s.station_id)->rig_from_station);
-    worst_rot = std::max(worst_rot, e.rotation_deg);
-    worst_mm = std::max(worst_mm, e.translation_m * 1e3);
     PoseError d = ComparePoses(s.rgb_from_depth, Calibrate::truth_->Station(s.station_id)->rgb_from_depth);
-    EXPECT_LT(d.rotation_deg, 0.6) << "station " << s.station_id;
-    EXPECT_LT(d.translation_m, 0.008) << "station " << s.station_id;
+    EXPECT_LT(d.rotation_deg, 0.2) << "station " << s.station_id;
+    EXPECT_LT(d.translation_m, 0.002) << "station " << s.station_id;
   }
-  std::printf("rig from pairwise stereo: worst station rotation error %.3f deg, translation %.2f mm; loop closure %.3f deg, %.2f mm\n", worst_rot,
-              worst_mm, est->loop_closure_rotation_deg, est->loop_closure_translation_mm);
-  EXPECT_LT(worst_rot, 0.6);
-  EXPECT_LT(worst_mm, 10.0);
+  // The refined network against each pairwise method chained on its own.
+  const PoseError refined = WorstStation(*est, *Calibrate::truth_);
+  std::printf("rig refined: worst station %.3f deg, %.2f mm; loop closure after refinement %.3f deg, %.2f mm, before (pairwise PnP) %.3f deg, %.2f mm\n",
+              refined.rotation_deg, refined.translation_m * 1e3, est->loop_closure_rotation_deg, est->loop_closure_translation_mm,
+              est->residuals.at("loop_closure_pairwise_rotation_deg"), est->residuals.at("loop_closure_pairwise_translation_mm"));
+  EXPECT_LT(refined.rotation_deg, 0.2);
+  EXPECT_LT(refined.translation_m, 0.002);
+  EXPECT_LT(est->loop_closure_rotation_deg, 0.3);
+  EXPECT_LT(est->loop_closure_translation_mm, 3.0);
   EXPECT_GT(est->loop_closure_translation_mm, 0.0);  // measured, not assumed
+  for (const char* m : {"plane", "correspondence", "pnp"}) {
+    auto rig = ReadRigCalibration(methods + "/rig-" + m + ".yaml");
+    ASSERT_TRUE(rig.ok()) << m << ": " << rig.status().ToString();
+    const PoseError e = WorstStation(*rig, *Calibrate::truth_);
+    std::printf("method %-14s chained: worst station %.3f deg, %.2f mm; loop %.3f deg, %.2f mm\n", m, e.rotation_deg, e.translation_m * 1e3,
+                rig->loop_closure_rotation_deg, rig->loop_closure_translation_mm);
+    EXPECT_LT(e.rotation_deg, 1.0) << m;
+    EXPECT_LT(e.translation_m, 0.015) << m;
+    EXPECT_GT(e.rotation_deg, refined.rotation_deg) << m << ": the refinement should beat every pairwise chain";
+  }
   // No DSLR images in these sessions: the report and the file say the DSLR is not calibrated.
   bool said = false;
   for (const auto& c : r["cameras"]) said |= c["camera"] == "dslr" && c["note"].get<std::string>().find("NOT CALIBRATED") != std::string::npos;
   EXPECT_TRUE(said) << r.dump();
   EXPECT_EQ(est->residuals.at("station_1_dslr_calibrated"), 0.0);
   ASSERT_EQ(r["pairs"].size(), 4u);
-  for (const auto& p : r["pairs"]) EXPECT_GE(p["boards_seen_by_both"].get<int>(), 3) << p.dump();
+  for (const auto& p : r["pairs"]) {
+    EXPECT_GE(p["boards_seen_by_both"].get<int>(), 3) << p.dump();
+    EXPECT_GE(p["boards_lifted"].get<int>(), 3) << p.dump();
+  }
 }
 
 // One test, so that the sessions are rendered once (ctest runs each gtest case in its own process).
@@ -156,6 +182,49 @@ TEST_F(Calibrate, OnSimulatedSessions) {
   {
     SCOPED_TRACE("errors");
     ImagesWithoutABoardAreAnErrorThatNamesThem();
+  }
+}
+
+}  // namespace
+}  // namespace hair
+
+namespace hair {
+namespace {
+
+// With DSLR stills: the DSLR's reprojection after refinement, and the thesis's piecewise-linear
+// map against the projective model on the true head and hair of a hair session of the same rig.
+TEST(CalibrateWithDslr, ProjectiveDslrModelBeatsThePiecewiseLinearMapOffTheBoard) {
+  testing::ScopedTempDir dir("hair-calibrate-dslr");
+  auto sim = RunTool("server/tools/hair-sim", "--out " + dir.path().string() + " --calibration --pair-poses 3 --intrinsic-poses 1 --seed 3 --no-contact-sheet --json");
+  ASSERT_EQ(sim.exit_code, 0) << sim.out;
+  auto hair = RunTool("server/tools/hair-sim", "--out " + (dir.path() / "hair").string() + " --no-dslr --strands 400 --seed 3 --no-contact-sheet --json");
+  ASSERT_EQ(hair.exit_code, 0) << hair.out;
+  const std::string rig = (dir.path() / "rig.yaml").string();
+  auto r = RunTool("server/tools/hair-calibrate", "--json rig --sessions " + (dir.path() / "sessions").string() + " --out " + rig);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  auto est = ReadRigCalibration(rig);
+  ASSERT_TRUE(est.ok()) << est.status().ToString();
+  for (int id = 1; id <= 4; ++id) {
+    const double rms = est->residuals.at("refined_station_" + std::to_string(id) + "_dslr_rms_px");
+    std::printf("station %d DSLR reprojection RMS after refinement %.3f px\n", id, rms);
+    EXPECT_LT(rms, 0.5);
+    EXPECT_EQ(est->residuals.count("station_" + std::to_string(id) + "_dslr_calibrated"), 0u);
+  }
+  fs::path truth_dir;
+  for (const auto& e : fs::directory_iterator(dir.path() / "hair" / "truth"))
+    if (e.is_directory()) truth_dir = e.path();
+  ASSERT_FALSE(truth_dir.empty());
+  auto m = RunTool("server/tools/hair-eval", "--json dslr-map --sessions " + (dir.path() / "sessions").string() + " --estimate " + rig + " --truth " + truth_dir.string());
+  ASSERT_EQ(m.exit_code, 0) << m.out;
+  json j = json::parse(m.out);
+  ASSERT_EQ(j["stations"].size(), 8u) << m.out;  // 4 stations x {head, hair}
+  for (const auto& s : j["stations"]) {
+    const double pl = s["piecewise_linear"]["median_px"], pr = s["projective"]["median_px"];
+    std::printf("station %d %s: piecewise-linear median %.2f px, projective %.2f px over %d points\n", s["station"].get<int>(), s["points"].get<std::string>().c_str(),
+                pl, pr, s["projective"]["points"].get<int>());
+    EXPECT_GT(s["projective"]["points"].get<int>(), 100);
+    EXPECT_LT(pr, 2.0);
+    EXPECT_LT(pr, pl);
   }
 }
 
