@@ -9,7 +9,7 @@
 
 namespace hair {
 
-enum class StatusCode { kOk, kInvalidArgument, kNotFound, kDataLoss, kIoError, kFailedPrecondition, kUnavailable, kInternal };
+enum class StatusCode { kOk, kInvalidArgument, kNotFound, kDataLoss, kIoError, kFailedPrecondition, kUnavailable, kInternal, kCancelled };
 
 const char* StatusCodeName(StatusCode code);
 
@@ -38,6 +38,7 @@ inline Status DataLoss(std::string m) { return {StatusCode::kDataLoss, std::move
 inline Status IoError(std::string m) { return {StatusCode::kIoError, std::move(m)}; }
 inline Status FailedPrecondition(std::string m) { return {StatusCode::kFailedPrecondition, std::move(m)}; }
 inline Status Internal(std::string m) { return {StatusCode::kInternal, std::move(m)}; }
+inline Status Cancelled(std::string m) { return {StatusCode::kCancelled, std::move(m)}; }
 
 // A value or an error Status.
 template <typename T>

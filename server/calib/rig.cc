@@ -51,6 +51,8 @@ std::string RigCalibrationReport::BriefReport() const {
 Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, const RigCalibrationOptions& o) {
   HAIR_RETURN_IF_ERROR(o.Validate());
   const auto start = std::chrono::steady_clock::now();
+  auto step = [&](const std::string& name) { return !o.progress || o.progress(name); };
+  if (!step("per-camera intrinsics")) return Cancelled("calibration cancelled");
   if (observations.sessions.empty()) return InvalidArgument("no calibration sessions given");
   RigCalibrationResult out;
   RigCalibrationReport& rep = out.report;
@@ -122,6 +124,7 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
   }
   rep.steps.push_back("per-station intrinsics (Zhang), IR->RGB and RGB->DSLR stereo with fixed intrinsics" + Took(start));
 
+  if (!step("pairwise station extrinsics")) return Cancelled("calibration cancelled");
   // Adjacent pairs around the ring, each by three methods.
   auto station = [&](int id) -> StationCalibration& {
     return *std::find_if(out.rig.stations.begin(), out.rig.stations.end(), [&](const StationCalibration& s) { return s.station_id == id; });
@@ -257,6 +260,7 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
       }
       return np;
     };
+    if (!step("network refinement")) return Cancelled("calibration cancelled");
     auto refined = RefineNetwork(problem_for({}, ids), o.network);
     if (!refined.ok()) return refined.status().WithContext("network refinement");
     const NetworkResult& net = *refined;
@@ -272,6 +276,7 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
       // boards, against the closing pair refined on its own (its two stations and their views).
       // With every board in one network the refined poses compose to the identity by
       // construction, which would measure nothing.
+      if (!step("loop closure after refinement")) return Cancelled("calibration cancelled");
       auto open = RefineNetwork(problem_for(closing_boards, ids), o.network);
       auto pair = RefineNetwork(problem_for({}, {ids.back(), ids.front()}), o.network);
       if (open.ok() && pair.ok()) {

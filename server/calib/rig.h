@@ -10,6 +10,7 @@
 // (network.h); the report says which steps ran.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -32,6 +33,8 @@ struct RigCalibrationOptions {
   // Refine the whole network with Ceres; off, the result is method (c) chained.
   bool refine = true;
   NetworkOptions network;
+  // Hears each step's name as it starts; returning false cancels the calibration.
+  std::function<bool(const std::string& step)> progress;
   Status Validate() const;
 };
 

@@ -97,7 +97,8 @@ Result<std::vector<fs::path>> CalibrationSessions(const std::vector<std::string>
   return dirs;
 }
 
-Result<calib::RigObservations> LoadRigObservations(const std::vector<fs::path>& sessions, const calib::BoardSpec& board, int threads) {
+Result<calib::RigObservations> LoadRigObservations(const std::vector<fs::path>& sessions, const calib::BoardSpec& board, int threads,
+                                                   const std::function<bool(size_t done, size_t total)>& progress) {
   calib::RigObservations obs;
   // One task per image; the IR image's task also cuts the depth around the board it finds.
   struct Task {
@@ -132,9 +133,10 @@ Result<calib::RigObservations> LoadRigObservations(const std::vector<fs::path>& 
     }
     obs.sessions.push_back(fs::absolute(dir).string());
   }
-  std::atomic<size_t> next{0};
+  std::atomic<size_t> next{0}, done{0};
+  std::atomic<bool> cancelled{false};
   auto work = [&] {
-    for (size_t i = next++; i < tasks.size(); i = next++) {
+    for (size_t i = next++; i < tasks.size() && !cancelled; i = next++) {
       Task& t = tasks[i];
       t.view = DetectBoardInFile(t.image, board, t.camera == "kinect_rgb" ? calib::DetectorOrder::kSectorFirst : calib::DetectorOrder::kClassicFirst);
       t.view.name = t.session;
@@ -143,12 +145,14 @@ Result<calib::RigObservations> LoadRigObservations(const std::vector<fs::path>& 
         if (patch.ok()) t.depth = std::move(patch).value();
         else t.status = patch.status().WithContext(t.session + " station " + std::to_string(t.station_id));
       }
+      if (progress && !progress(++done, tasks.size())) cancelled = true;
     }
   };
   std::vector<std::thread> pool;
   for (int k = 1; k < std::max(1, threads); ++k) pool.emplace_back(work);
   work();
   for (auto& th : pool) th.join();
+  if (cancelled) return Cancelled("cancelled while finding the boards");
   for (auto& t : tasks) {
     if (!t.status.ok()) return t.status;
     if (t.depth) obs.depth[t.station_id][t.session] = std::move(*t.depth);

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -22,7 +23,10 @@ Result<std::vector<std::filesystem::path>> CalibrationSessions(const std::vector
 
 // Every station's IR, Kinect RGB and DSLR images of the sessions, with the board found in each,
 // the depth around every board an IR camera saw, and each station's factory DSLR intrinsics. A
-// hair session among them is an error. Images are searched on `threads` threads.
-Result<calib::RigObservations> LoadRigObservations(const std::vector<std::filesystem::path>& sessions, const calib::BoardSpec& board, int threads = 2);
+// hair session among them is an error. Images are searched on `threads` threads; `progress`, if
+// set, hears (images done, images in all) from those threads and cancels the search by
+// returning false.
+Result<calib::RigObservations> LoadRigObservations(const std::vector<std::filesystem::path>& sessions, const calib::BoardSpec& board, int threads = 2,
+                                                   const std::function<bool(size_t done, size_t total)>& progress = {});
 
 }  // namespace hair::pipeline

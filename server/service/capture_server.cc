@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <mutex>
+#include <thread>
 #include <optional>
 #include <set>
 
@@ -16,6 +18,8 @@
 #include "common/io/session_store.h"
 #include "common/net/convert.h"
 #include "common/net/curve.h"
+#include "server/calib/rig.h"
+#include "server/pipeline/calibration_inputs.h"
 
 namespace hair::service {
 namespace {
@@ -60,8 +64,36 @@ Status CaptureServerOptions::Validate() const {
   return Status::Ok();
 }
 
+// A calibrate job: runs on its own thread; the serving thread reads its progress under mu.
+struct Job {
+  std::string id;
+  std::mutex mu;
+  v1::JobState state = v1::JOB_STATE_QUEUED;
+  std::string stage, message, result_path;
+  double fraction = 0;
+  std::atomic<bool> cancel{false};
+  std::thread thread;
+  void Set(v1::JobState s, const std::string& st, double f, const std::string& msg = {}) {
+    std::lock_guard<std::mutex> l(mu);
+    state = s, stage = st, fraction = f;
+    if (!msg.empty()) message = msg;
+  }
+};
+
+bool PlainName(const std::string& s) {
+  if (s.empty() || s == "." || s == "..") return false;
+  return std::all_of(s.begin(), s.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.'; });
+}
+
 struct CaptureServer::Impl {
   CaptureServerOptions o;
+  std::map<std::string, std::unique_ptr<Job>> jobs;
+  ~Impl() {
+    for (auto& [id, j] : jobs) {
+      j->cancel = true;
+      if (j->thread.joinable()) j->thread.join();
+    }
+  }
   zmq::context_t ctx{1};
   zmq::socket_t stations{ctx, zmq::socket_type::router};
   zmq::socket_t operators{ctx, zmq::socket_type::router};
@@ -363,11 +395,98 @@ struct CaptureServer::Impl {
         }
         return Reply(operators, m.peer, e.message_id(), r);
       }
+      case v1::Envelope::kCalibrate:
+        return StartCalibration(m.peer, e);
+      case v1::Envelope::kJobStatus:
+      case v1::Envelope::kCancelJob: {
+        const std::string id = e.has_job_status() ? e.job_status().job_id() : e.cancel_job().job_id();
+        auto it = jobs.find(id);
+        if (it == jobs.end()) return Error(m.peer, e.message_id(), "no job '" + id + "' on this server (jobs do not outlive a server restart)");
+        if (e.has_cancel_job()) it->second->cancel = true;
+        v1::Envelope r;
+        Job& j = *it->second;
+        std::lock_guard<std::mutex> l(j.mu);
+        v1::JobProgress* p = r.mutable_job_progress();
+        p->set_job_id(j.id);
+        p->set_state(j.state);
+        p->set_stage(j.stage);
+        p->set_fraction(j.fraction);
+        p->set_message(j.message);
+        p->set_result_path(j.result_path);
+        return Reply(operators, m.peer, e.message_id(), r);
+      }
       default:
         return Error(m.peer, e.message_id(), std::string("this server build does not run '") +
                                                   e.GetDescriptor()->FindFieldByNumber(e.payload_case())->name() +
-                                                  "' requests yet; it serves list_stations, capture and list_sessions");
+                                                  "' requests yet; it serves list_stations, capture, list_sessions, calibrate, job_status and cancel_job");
     }
+  }
+
+  // calibrate: the named sessions of the store, checked here so that a mistake is answered at
+  // once; the calibration itself runs on the job's thread.
+  void StartCalibration(const std::string& peer, const v1::Envelope& e) {
+    const v1::CalibrateRequest& req = e.calibrate();
+    if (req.sessions().empty()) return Error(peer, e.message_id(), "calibrate needs at least one calibration session (hairctl sessions lists them)");
+    for (const auto& [id, j] : jobs) {
+      std::lock_guard<std::mutex> l(j->mu);
+      if (j->state == v1::JOB_STATE_QUEUED || j->state == v1::JOB_STATE_RUNNING)
+        return Error(peer, e.message_id(), "calibration job " + id + " is still running; wait for it or cancel it");
+    }
+    std::vector<std::filesystem::path> dirs;
+    for (const auto& name : req.sessions()) {
+      if (!PlainName(name)) return Error(peer, e.message_id(), "session '" + name + "': give the session's name as hairctl sessions lists it, not a path");
+      const auto dir = o.session_root / name;
+      auto man = ReadManifest(dir);
+      if (!man.ok()) return Error(peer, e.message_id(), "session '" + name + "' is not in the store: " + man.status().message());
+      if (!man->IsCalibration()) return Error(peer, e.message_id(), "session '" + name + "' is a hair session, not a calibration session");
+      dirs.push_back(dir);
+    }
+    std::string out = req.output_name().empty() ? "rig-" + UtcIso8601(WallClockNs()) : req.output_name();
+    std::replace(out.begin(), out.end(), ':', '-');
+    if (out.size() > 5 && out.ends_with(".yaml")) out.resize(out.size() - 5);
+    if (!PlainName(out)) return Error(peer, e.message_id(), "output name '" + req.output_name() + "': use letters, digits, '.', '-' and '_'");
+    const auto dest = o.calibration_root / (out + ".yaml");
+    if (std::filesystem::exists(dest)) return Error(peer, e.message_id(), dest.string() + " already exists; choose another --name");
+    auto job = std::make_unique<Job>();
+    job->id = "calibrate-" + std::to_string(next_id++);
+    Job* j = job.get();
+    j->result_path = std::filesystem::absolute(dest).string();
+    spdlog::info("job {}: calibrating from {} sessions into {}", j->id, dirs.size(), dest.string());
+    j->thread = std::thread([j, dirs, dest] {
+      j->Set(v1::JOB_STATE_RUNNING, "finding the boards", 0);
+      calib::RigCalibrationOptions ro;
+      auto obs = pipeline::LoadRigObservations(dirs, ro.board, 2, [j](size_t done, size_t total) {
+        j->Set(v1::JOB_STATE_RUNNING, "finding the boards (" + std::to_string(done) + " of " + std::to_string(total) + " images)", 0.8 * double(done) / double(total));
+        return !j->cancel;
+      });
+      auto fail = [&](const Status& st) {
+        const bool cancelled = st.code() == StatusCode::kCancelled;
+        j->Set(cancelled ? v1::JOB_STATE_CANCELLED : v1::JOB_STATE_FAILED, cancelled ? "cancelled" : "failed", 1, st.ToString());
+        spdlog::warn("job {}: {}", j->id, st.ToString());
+      };
+      if (!obs.ok()) return fail(obs.status());
+      ro.progress = [j, fraction = 0.8](const std::string& step) mutable {
+        j->Set(v1::JOB_STATE_RUNNING, step, fraction += 0.04);
+        return !j->cancel;
+      };
+      auto r = calib::CalibrateRig(*obs, ro);
+      if (!r.ok()) return fail(r.status());
+      // Written beside its final name, then renamed: the store never holds half a file.
+      std::error_code ec;
+      std::filesystem::create_directories(dest.parent_path(), ec);
+      const auto tmp = dest.parent_path() / ("." + dest.stem().string() + ".partial.yaml");
+      if (Status st = WriteRigCalibration(tmp, r->rig); !st.ok()) return fail(st);
+      std::filesystem::rename(tmp, dest, ec);
+      if (ec) return fail(IoError("cannot move " + tmp.string() + " to " + dest.string() + ": " + ec.message()));
+      std::string summary = r->report.BriefReport();
+      for (const auto& s : r->report.steps) summary += "- " + s + "\n";
+      j->Set(v1::JOB_STATE_SUCCEEDED, "done", 1, summary);
+      spdlog::info("job {}: wrote {}", j->id, dest.string());
+    });
+    v1::Envelope r;
+    r.mutable_job_started()->set_job_id(j->id);
+    jobs.emplace(j->id, std::move(job));
+    return Reply(operators, peer, e.message_id(), r);
   }
 
   void Tick() {

@@ -1,5 +1,6 @@
 // hair-server's capture service: the station registry, the clock-sync replies, synchronised
-// captures with a per-station timeout, the session store, and the operator API (DESIGN §1, §4).
+// captures with a per-station timeout, the session store, the operator API (DESIGN §1, §4), and
+// calibrate jobs that run the rig calibration on stored sessions in the background.
 #pragma once
 
 #include <atomic>
@@ -18,6 +19,8 @@ struct CaptureServerOptions {
   std::string operator_endpoint = "tcp://*:5771";
   // Where sessions are written.
   std::filesystem::path session_root = "sessions";
+  // The calibration store: calibrate jobs write <name>.yaml here, never over an existing file.
+  std::filesystem::path calibration_root = "calibrations";
   // A station silent for longer than this is marked lost, ms.
   int heartbeat_timeout_ms = 3000;
   // How long a capture waits for each station's result, ms.

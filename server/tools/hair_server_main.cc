@@ -19,6 +19,8 @@ int main(int argc, char** argv) {
   app.add_option("--stations", o.station_endpoint, "endpoint the stations connect to");
   app.add_option("--operators", o.operator_endpoint, "endpoint hairctl connects to");
   app.add_option("--sessions", root, "session store folder");
+  std::string calibrations;
+  app.add_option("--calibrations", calibrations, "calibration store folder (default: 'calibrations' beside the session store)");
   app.add_option("--expect", o.expected_stations, "stations a full capture must have (default: those connected)");
   app.add_option("--heartbeat-timeout-ms", o.heartbeat_timeout_ms, "silence after which a station is lost");
   app.add_option("--capture-timeout-ms", o.capture_timeout_ms, "how long a capture waits for each station");
@@ -30,6 +32,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   hair::SetUpLogging("hair-server", log_level);
   o.session_root = root;
+  o.calibration_root = calibrations.empty() ? std::filesystem::absolute(root).parent_path() / "calibrations" : std::filesystem::path(calibrations);
   o.keys_dir = keys;
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);

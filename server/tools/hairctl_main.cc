@@ -1,5 +1,6 @@
 // hairctl: the remote operator's command line for a hair-server.
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <atomic>
 #include <csignal>
 #include <cstdio>
@@ -163,6 +164,72 @@ int Watch(const std::string& server, const Security& sec, int interval_ms, doubl
 
 }  // namespace
 
+const char* JobStateName(hair::v1::JobState s) {
+  switch (s) {
+    case hair::v1::JOB_STATE_QUEUED: return "queued";
+    case hair::v1::JOB_STATE_RUNNING: return "running";
+    case hair::v1::JOB_STATE_SUCCEEDED: return "succeeded";
+    case hair::v1::JOB_STATE_FAILED: return "failed";
+    case hair::v1::JOB_STATE_CANCELLED: return "cancelled";
+    default: return "unknown";
+  }
+}
+
+// calibrate (start a job and follow it), job (one look) and cancel. Following prints a line per
+// stage change; the exit code is 0 only for a job that succeeded.
+int Job(const std::string& server, const Security& sec, int timeout_ms, const std::vector<std::string>& sessions, const std::string& name, std::string id,
+        bool cancel, bool no_wait) {
+  if (!sessions.empty()) {
+    hair::v1::Envelope req;
+    for (const auto& s : sessions) req.mutable_calibrate()->add_sessions(s);
+    req.mutable_calibrate()->set_output_name(name);
+    auto reply = Ask(server, sec, req, timeout_ms);
+    if (auto* why = std::get_if<std::string>(&reply)) return Fail(*why);
+    id = std::get<hair::v1::Envelope>(reply).job_started().job_id();
+    if (!g_json) std::printf("job %s started\n", id.c_str());
+    if (no_wait) {
+      if (g_json) std::cout << json{{"ok", true}, {"job_id", id}}.dump() << "\n";
+      return 0;
+    }
+  }
+  std::string last_stage;
+  double last_fraction = -1;
+  for (;;) {
+    hair::v1::Envelope req;
+    if (cancel) req.mutable_cancel_job()->set_job_id(id);
+    else req.mutable_job_status()->set_job_id(id);
+    auto reply = Ask(server, sec, req, timeout_ms);
+    if (auto* why = std::get_if<std::string>(&reply)) return Fail(*why);
+    const auto& p = std::get<hair::v1::Envelope>(reply).job_progress();
+    const bool done = p.state() == hair::v1::JOB_STATE_SUCCEEDED || p.state() == hair::v1::JOB_STATE_FAILED || p.state() == hair::v1::JOB_STATE_CANCELLED;
+    const bool follow = !sessions.empty();
+    if (p.stage() != last_stage || done || !follow) {
+      // Image counts change fast: a line per stage, not per image.
+      const std::string stage_kind = p.stage().substr(0, p.stage().find(" ("));
+      if (stage_kind != last_stage.substr(0, last_stage.find(" (")) || p.fraction() >= last_fraction + 0.1 || done || !follow) {
+        last_fraction = p.fraction();
+        if (g_json && (done || !follow))
+          std::cout << json{{"ok", p.state() != hair::v1::JOB_STATE_FAILED}, {"job_id", p.job_id()}, {"state", JobStateName(p.state())}, {"stage", p.stage()},
+                            {"fraction", p.fraction()}, {"message", p.message()}, {"result", p.result_path()}}
+                           .dump(2)
+                    << "\n";
+        else if (g_json)
+          std::cout << json{{"event", "progress"}, {"job_id", p.job_id()}, {"stage", p.stage()}, {"fraction", p.fraction()}}.dump() << "\n";
+        else
+          std::printf("%3.0f%%  %-10s %s\n", 100 * p.fraction(), JobStateName(p.state()), p.stage().c_str());
+        std::fflush(stdout);
+      }
+      last_stage = p.stage();
+    }
+    if (done || !follow) {
+      if (!g_json && !p.message().empty()) std::printf("%s", p.message().c_str());
+      if (!g_json && p.state() == hair::v1::JOB_STATE_SUCCEEDED) std::printf("wrote %s\n", p.result_path().c_str());
+      return p.state() == hair::v1::JOB_STATE_FAILED || p.state() == hair::v1::JOB_STATE_CANCELLED ? 1 : 0;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  }
+}
+
 int main(int argc, char** argv) {
   CLI::App app{"hairctl: operate a hair-rig capture server"};
   app.require_subcommand(1);
@@ -191,8 +258,20 @@ int main(int argc, char** argv) {
   double for_s = 0;
   watch->add_option("--interval-ms", interval_ms, "how often to ask the server")->check(CLI::Range(100, 60000));
   watch->add_option("--for-s", for_s, "stop after this many seconds (0: until interrupted)")->check(CLI::Range(0.0, 1e7));
+  auto* calibrate = app.add_subcommand("calibrate", "calibrate the rig from stored calibration sessions, as a server job; prints its progress");
+  std::vector<std::string> calib_sessions;
+  std::string calib_name, job_id;
+  bool no_wait = false;
+  calibrate->add_option("sessions", calib_sessions, "calibration sessions by name (hairctl sessions lists them)")->required()->expected(1, -1);
+  calibrate->add_option("--name", calib_name, "name of the rig file in the server's calibration store (default rig-<UTC>)");
+  calibrate->add_flag("--no-wait", no_wait, "print the job id and return");
+  auto* job = app.add_subcommand("job", "a job's state and progress");
+  job->add_option("id", job_id, "job id")->required();
+  auto* cancel = app.add_subcommand("cancel", "cancel a running job");
+  cancel->add_option("id", job_id, "job id")->required();
   CLI11_PARSE(app, argc, argv);
   if (*watch) return Watch(server, sec, interval_ms, for_s, timeout_ms);
+  if (*calibrate || *job || *cancel) return Job(server, sec, timeout_ms, *calibrate ? calib_sessions : std::vector<std::string>{}, calib_name, job_id, bool(*cancel), no_wait);
 
   hair::v1::Envelope req;
   int wait = timeout_ms;

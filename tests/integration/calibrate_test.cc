@@ -4,10 +4,15 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <chrono>
+#include <set>
+#include <sstream>
+#include <thread>
 #include <fstream>
 
 #include "common/core/rigid_transform.h"
 #include "common/io/rig_calibration.h"
+#include "tests/integration/child_process.h"
 #include "tests/integration/run_tool.h"
 
 namespace hair {
@@ -165,6 +170,61 @@ void TheWholeRigChainsAroundTheRingAndReportsItsLoop() {
   }
 }
 
+// hairctl calibrate: the same sessions calibrated by a real hair-server as a job, followed to
+// the end, the rig file in the server's calibration store; then the mistakes an operator makes.
+void CalibrateAsAServerJob() {
+  const fs::path store = Calibrate::dir_->path() / "sessions";
+  int base = 33000 + int(getpid() % 10000) * 2;
+  const std::string operators = "tcp://127.0.0.1:" + std::to_string(base + 1);
+  testing::ChildProcess server(testing::BuiltTool("server/tools/hair-server").string(),
+                               {"--insecure", "--stations", "tcp://127.0.0.1:" + std::to_string(base), "--operators", operators, "--sessions", store.string()},
+                               (Calibrate::dir_->path() / "server.log").string());
+  auto ctl = [&](const std::string& args) { return RunTool("server/tools/hairctl", "--insecure --timeout-ms 10000 --server " + operators + " --json " + args); };
+  std::string names;
+  for (const auto& e : fs::directory_iterator(store)) names += " " + e.path().filename().string();
+  auto r = ctl("calibrate --name job-rig" + names);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  std::set<std::string> stages;
+  std::string final_json;
+  std::istringstream lines(r.out);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("{\"event\"", 0) == 0) stages.insert(json::parse(line)["stage"].get<std::string>().substr(0, 18));
+    else final_json += line + "\n";
+  }
+  EXPECT_GE(stages.size(), 3u) << r.out;  // the board search and the calibration's steps
+  json done = json::parse(final_json, nullptr, false);
+  ASSERT_FALSE(done.is_discarded()) << r.out;
+  EXPECT_EQ(done["state"], "succeeded") << r.out;
+  EXPECT_EQ(done["result"], fs::absolute(Calibrate::dir_->path() / "calibrations" / "job-rig.yaml").string());
+  auto rig = ReadRigCalibration(done["result"].get<std::string>());
+  ASSERT_TRUE(rig.ok()) << rig.status().ToString();
+  const PoseError e = WorstStation(*rig, *Calibrate::truth_);
+  std::printf("hairctl calibrate (server job): worst station %.3f deg, %.2f mm; %zu progress stages\n", e.rotation_deg, e.translation_m * 1e3, stages.size());
+  EXPECT_LT(e.rotation_deg, 0.2);
+  EXPECT_LT(e.translation_m, 0.002);
+  // The mistakes: a session not in the store, a path, a name already taken.
+  auto missing = ctl("calibrate no-such-session");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.out.find("not in the store"), std::string::npos) << missing.out;
+  auto path = ctl("calibrate ../sessions");
+  EXPECT_NE(path.out.find("not a path"), std::string::npos) << path.out;
+  auto taken = ctl("calibrate --name job-rig" + names);
+  EXPECT_NE(taken.out.find("already exists"), std::string::npos) << taken.out;
+  // A job cancelled while it searches the images ends cancelled, and writes nothing.
+  auto started = ctl("calibrate --no-wait --name cancelled-rig" + names);
+  ASSERT_EQ(started.exit_code, 0) << started.out;
+  const std::string id = json::parse(started.out)["job_id"];
+  auto cancelled = ctl("cancel " + id);
+  json c;
+  for (int i = 0; i < 100; ++i) {
+    c = json::parse(ctl("job " + id).out, nullptr, false);
+    if (c.value("state", "") != "running" && c.value("state", "") != "queued") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_EQ(c.value("state", ""), "cancelled") << c.dump();
+  EXPECT_FALSE(fs::exists(Calibrate::dir_->path() / "calibrations" / "cancelled-rig.yaml"));
+}
+
 // One test, so that the sessions are rendered once (ctest runs each gtest case in its own process).
 TEST_F(Calibrate, OnSimulatedSessions) {
   {
@@ -182,6 +242,10 @@ TEST_F(Calibrate, OnSimulatedSessions) {
   {
     SCOPED_TRACE("errors");
     ImagesWithoutABoardAreAnErrorThatNamesThem();
+  }
+  {
+    SCOPED_TRACE("server job");
+    CalibrateAsAServerJob();
   }
 }
 
