@@ -9,6 +9,7 @@
 #include <opencv2/calib3d.hpp>
 #include <set>
 #include <algorithm>
+#include <array>
 
 namespace hair::calib {
 namespace {
@@ -84,8 +85,8 @@ bool ProjectPoint(const T* k, const T* p, T* uv) {
 // A depth pixel (u, v) at depth z through the IR camera's intrinsics: the pixel sees IR pixel
 // (u, v) + offset; undistorted by fixed-point iteration, as Undistort does.
 template <typename T>
-void DeprojectDepth(const T* k, double u, double v, double z, const Eigen::Vector2d& offset, T* p) {
-  const T xd = (T(u + offset.x()) - k[2]) / k[0], yd = (T(v + offset.y()) - k[3]) / k[1];
+void DeprojectDepth(const T* k, double u, double v, double z, const T* offset, T* p) {
+  const T xd = (T(u) + offset[0] - k[2]) / k[0], yd = (T(v) + offset[1] - k[3]) / k[1];
   T x = xd, y = yd;
   for (int i = 0; i < 8; ++i) {
     T dx, dy;
@@ -131,13 +132,14 @@ struct DslrCost : CornerCost {
 };
 
 // A depth reading's distance to its board's plane, in sigmas; the reading is deprojected through
-// the IR camera's intrinsics as they are refined.
+// the IR camera's intrinsics and the IR-to-depth offset as they are refined. On a tilted board a
+// sideways shift of the readings moves them off the plane, which is what makes the offset
+// observable.
 struct PlaneCost {
   Eigen::Vector3d pixel;  // depth pixel u, v and z in metres
-  Eigen::Vector2d offset;
   double inv_sigma = 1;
   template <typename T>
-  bool operator()(const T* board, const T* station, const T* k_ir, T* r) const {
+  bool operator()(const T* board, const T* station, const T* k_ir, const T* offset, T* r) const {
     T q[3], rig[3], b[3];
     DeprojectDepth(k_ir, pixel.x(), pixel.y(), pixel.z(), offset, q);
     ApplyInverse(station, q, rig);
@@ -198,7 +200,9 @@ Result<NetworkResult> RefineNetwork(const NetworkProblem& pr, const NetworkOptio
   // intrinsics per station; rig_from_board per placement.
   std::vector<Pose6> station(n), rgb(n), dslr(n);
   std::vector<K9> k_ir(n), k_rgb(n), k_dslr(n);
+  std::vector<std::array<double, 2>> offset(n);
   for (size_t s = 0; s < n; ++s) {
+    offset[s] = {pr.stations[s].ir_to_depth_offset_px.x(), pr.stations[s].ir_to_depth_offset_px.y()};
     station[s] = ToPose6(pr.stations[s].rig_from_station.Inverse());
     rgb[s] = ToPose6(pr.stations[s].rgb_from_depth);
     dslr[s] = ToPose6(pr.stations[s].dslr_from_rgb);
@@ -265,9 +269,9 @@ Result<NetworkResult> RefineNetwork(const NetworkProblem& pr, const NetworkOptio
       if (b == boards.end()) continue;
       for (const auto& p : s.readings) {
         auto* f = new PlaneCost;
-        f->pixel = p, f->offset = pr.stations[s.station].ir_to_depth_offset_px, f->inv_sigma = 1 / o.depth_sigma_m;
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PlaneCost, 1, 6, 6, 9>(f), new ceres::HuberLoss(2.0), b->second.p, station[s.station].p,
-                                 k_ir[s.station].p);
+        f->pixel = p, f->inv_sigma = 1 / o.depth_sigma_m;
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PlaneCost, 1, 6, 6, 9, 2>(f), new ceres::HuberLoss(2.0), b->second.p, station[s.station].p,
+                                 k_ir[s.station].p, offset[s.station].data());
       }
       count["station_" + std::to_string(pr.stations[s.station].station_id) + "_depth_points"] += int(s.readings.size());
     }
@@ -279,6 +283,7 @@ Result<NetworkResult> RefineNetwork(const NetworkProblem& pr, const NetworkOptio
     if (problem.HasParameterBlock(rgb[s].p) && (!o.refine_station_extrinsics || !used[s].count(NetworkCamera::kIr)))
       problem.SetParameterBlockConstant(rgb[s].p);  // without IR views nothing ties RGB to the depth frame
     if (problem.HasParameterBlock(dslr[s].p) && !o.refine_station_extrinsics) problem.SetParameterBlockConstant(dslr[s].p);
+    if (problem.HasParameterBlock(offset[s].data()) && !o.estimate_ir_offset) problem.SetParameterBlockConstant(offset[s].data());
     for (NetworkCamera c : {NetworkCamera::kIr, NetworkCamera::kRgb, NetworkCamera::kDslr}) {
       double* k = intrinsics_of(s, c);
       if (!problem.HasParameterBlock(k)) continue;
@@ -316,6 +321,7 @@ Result<NetworkResult> RefineNetwork(const NetworkProblem& pr, const NetworkOptio
     sc.ir = FromK9(k_ir[s], sc.ir);
     sc.rgb = FromK9(k_rgb[s], sc.rgb);
     sc.dslr = FromK9(k_dslr[s], sc.dslr);
+    sc.ir_to_depth_offset_px = Eigen::Vector2d(offset[s][0], offset[s][1]);
     sc.depth = sc.ir;  // the depth camera is the IR camera, its principal point moved by the offset
     sc.depth.cx -= sc.ir_to_depth_offset_px.x();
     sc.depth.cy -= sc.ir_to_depth_offset_px.y();
@@ -342,9 +348,9 @@ Result<NetworkResult> RefineNetwork(const NetworkProblem& pr, const NetworkOptio
     auto& acc = sums["station_" + std::to_string(pr.stations[s.station].station_id) + "_depth_plane"];
     for (const auto& p : s.readings) {
       PlaneCost f;
-      f.pixel = p, f.offset = pr.stations[s.station].ir_to_depth_offset_px;
+      f.pixel = p;
       double r = 0;
-      f(b->second.p, station[s.station].p, k_ir[s.station].p, &r);
+      f(b->second.p, station[s.station].p, k_ir[s.station].p, offset[s.station].data(), &r);
       acc.first += r * r * 1e6;  // mm^2
       acc.second += 1;
     }

@@ -46,6 +46,8 @@ struct NetworkOptions {
   bool refine_station_extrinsics = true;  // rgb_from_depth and dslr_from_rgb too, not only the poses
   bool refine_intrinsics = true;          // every camera's fx, fy, cx, cy, k1, k2, p1, p2
   bool refine_k3 = false;
+  // The IR-to-depth offset from the depth readings on tilted boards, starting at each station's.
+  bool estimate_ir_offset = true;
   int max_iterations = 200;
   int threads = 2;
   Status Validate() const;

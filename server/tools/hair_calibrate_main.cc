@@ -114,6 +114,8 @@ int main(int argc, char** argv) {
   bool no_refine = false;
   rig->add_option("--methods-out", methods_dir, "also write each pairwise method chained, unrefined: DIR/rig-plane.yaml, rig-correspondence.yaml, rig-pnp.yaml");
   rig->add_flag("--no-refine", no_refine, "skip the network refinement: the result is the pairwise PnP chain");
+  std::vector<double> offset_start{5, 4};
+  rig->add_option("--ir-offset-start", offset_start, "the IR-to-depth offset the refinement starts from, x y pixels (the Kinect's 5 4)")->expected(2);
   add_board(rig);
   CLI11_PARSE(app, argc, argv);
   hair::SetUpLogging("hair-calibrate", "warn");
@@ -140,6 +142,8 @@ int main(int argc, char** argv) {
     ro.board = *board;
     ro.intrinsics = io;
     ro.refine = !no_refine;
+    ro.ir_to_depth_offset_x_px = offset_start[0];
+    ro.ir_to_depth_offset_y_px = offset_start[1];
     auto r = calib::CalibrateRig(*obs, ro);
     if (!r.ok()) return Fail(r.status());
     const double detect_s = std::chrono::duration<double>(t1 - t0).count();

@@ -158,6 +158,19 @@ void TheWholeRigChainsAroundTheRingAndReportsItsLoop() {
     EXPECT_LT(e.translation_m, 0.015) << m;
     EXPECT_GT(e.rotation_deg, refined.rotation_deg) << m << ": the refinement should beat every pairwise chain";
   }
+  // The IR-to-depth offset from the depth readings on tilted boards, starting from none at all.
+  const std::string from_zero = (Calibrate::dir_->path() / "rig-offset-from-zero.yaml").string();
+  json z = Calibrate::Run("rig --sessions " + (Calibrate::dir_->path() / "sessions").string() + " --out " + from_zero + " --ir-offset-start 0 0", &code);
+  ASSERT_EQ(code, 0) << z.dump();
+  auto zero = ReadRigCalibration(from_zero);
+  ASSERT_TRUE(zero.ok());
+  for (const auto& s : zero->stations) {
+    const double e = (s.ir_to_depth_offset_px - Calibrate::truth_->Station(s.station_id)->ir_to_depth_offset_px).norm();
+    std::printf("station %d IR-to-depth offset %.3f, %.3f px from a start of 0, 0 (truth %.1f, %.1f)\n", s.station_id, s.ir_to_depth_offset_px.x(),
+                s.ir_to_depth_offset_px.y(), Calibrate::truth_->Station(s.station_id)->ir_to_depth_offset_px.x(),
+                Calibrate::truth_->Station(s.station_id)->ir_to_depth_offset_px.y());
+    EXPECT_LT(e, 0.5) << "station " << s.station_id;
+  }
   // No DSLR images in these sessions: the report and the file say the DSLR is not calibrated.
   bool said = false;
   for (const auto& c : r["cameras"]) said |= c["camera"] == "dslr" && c["note"].get<std::string>().find("NOT CALIBRATED") != std::string::npos;

@@ -56,7 +56,7 @@ Ring MakeRing() {
   // little differently each time, the board's centre on the line of sight.
   int n = 0;
   for (int k = 0; k < 8; ++k)
-    for (int tilt = -1; tilt <= 1; ++tilt) {
+    for (int tilt = -2; tilt <= 2; ++tilt) {
       const double a = k * M_PI / 4;
       const double r = k % 2 ? 0.15 : 0.45;  // the pair boards near the centre, where both stations see them at about 50 degrees
       const Eigen::Vector3d centre(r * std::sin(a), 0.04 * tilt, -r * std::cos(a));
@@ -100,8 +100,8 @@ NetworkProblem Observe(const Ring& g, double pixel_noise, double depth_noise_per
       // Depth readings on the board: a grid of depth pixels whose rays meet it.
       NetworkProblem::Surface surf{s, g.names[b], {}};
       const Eigen::Vector3d n = depth_from_board.R().col(2), q = depth_from_board.translation;
-      for (double bx = 0.02; bx < 0.30; bx += 0.03)
-        for (double by = 0.02; by < 0.18; by += 0.03) {
+      for (double bx = 0.02; bx < 0.30; bx += 0.015)
+        for (double by = 0.02; by < 0.18; by += 0.015) {
           auto px = Project(sc.depth, depth_from_board * Eigen::Vector3d(bx, by, 0));
           if (!px) continue;
           const Eigen::Vector2d pix(std::round(px->x()), std::round(px->y()));
@@ -131,6 +131,7 @@ void Perturb(NetworkProblem* p, uint64_t seed) {
     sc.rgb_from_depth = jitter(sc.rgb_from_depth, 0.3, 0.003);
     sc.dslr_from_rgb = jitter(sc.dslr_from_rgb, 0.3, 0.003);
     for (Intrinsics* k : {&sc.ir, &sc.rgb, &sc.dslr}) k->fx *= 1.005, k->fy *= 0.996, k->cx += 3 * u(rng), k->cy += 3 * u(rng);
+    sc.ir_to_depth_offset_px = Eigen::Vector2d(2, 1);  // not the Kinect's 5, 4
   }
 }
 
@@ -164,6 +165,7 @@ TEST(NetworkRefinement, RecoversTheRigFromAPerturbedStartOnExactObservations) {
     EXPECT_NEAR(r->stations[s].dslr.fx, g.truth[s].dslr.fx, 0.05);
     EXPECT_NEAR(r->stations[s].ir.cx, g.truth[s].ir.cx, 0.01);
     EXPECT_NEAR(r->stations[s].depth.cx, g.truth[s].depth.cx, 0.01);
+    EXPECT_NEAR((r->stations[s].ir_to_depth_offset_px - g.truth[s].ir_to_depth_offset_px).norm(), 0, 1e-3);
     EXPECT_LT(ComparePoses(r->stations[s].dslr_from_rgb, g.truth[s].dslr_from_rgb).rotation_deg, 1e-4);
   }
   EXPECT_LT(r->rms.at("station_2_dslr"), 1e-4);
@@ -178,8 +180,13 @@ TEST(NetworkRefinement, UnderCornerAndKinectDepthNoiseMeetsTheCalibrationTargets
     ASSERT_TRUE(r.ok()) << r.status().ToString();
     double mm = 0;
     const double deg = WorstStationError(r->stations, g.truth, &mm);
-    std::printf("seed %llu, 0.1 px corners, 1.4e-3 z^2 depth: worst station %.4f deg %.3f mm, station 2 DSLR RMS %.3f px, depth-to-plane RMS %.2f mm\n",
-                (unsigned long long)seed, deg, mm, r->rms.at("station_2_dslr"), r->rms.at("station_2_depth_plane"));
+    double worst_offset = 0;
+    for (size_t s = 0; s < g.truth.size(); ++s)
+      worst_offset = std::max(worst_offset, (r->stations[s].ir_to_depth_offset_px - g.truth[s].ir_to_depth_offset_px).norm());
+    std::printf("seed %llu, 0.1 px corners, 1.4e-3 z^2 depth: worst station %.4f deg %.3f mm, IR-to-depth offset %.3f px (from 2, 1), station 2 DSLR RMS %.3f px, "
+                "depth-to-plane RMS %.2f mm\n",
+                (unsigned long long)seed, deg, mm, worst_offset, r->rms.at("station_2_dslr"), r->rms.at("station_2_depth_plane"));
+    EXPECT_LT(worst_offset, 0.3);
     EXPECT_LT(deg, 0.2);
     EXPECT_LT(mm, 2.0);
     EXPECT_LT(r->rms.at("station_2_dslr"), 0.5);
