@@ -13,5 +13,5 @@ hair_test(calibration_capture_test SOURCES calibration_capture_test.cc
   LINK hair::io nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs opencv_imgproc opencv_calib3d LABELS integration SERIAL)
 target_include_directories(calibration_capture_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 add_dependencies(calibration_capture_test hair-server hair-node hairctl hair-sim HairSimDriver)
-hair_test(calibrate_test SOURCES calibrate_test.cc LINK hair::io nlohmann_json::nlohmann_json LABELS integration)
+hair_test(calibrate_test SOURCES calibrate_test.cc LINK hair::io hair::codec hair::geometry nlohmann_json::nlohmann_json LABELS integration)
 add_dependencies(calibrate_test hair-sim hair-calibrate hair-eval hair-server hairctl)

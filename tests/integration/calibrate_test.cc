@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <set>
 #include <sstream>
@@ -11,6 +12,10 @@
 #include <fstream>
 
 #include "common/core/rigid_transform.h"
+#include "common/codec/image_codec.h"
+#include "common/geometry/camera.h"
+#include "common/geometry/depth.h"
+#include "common/io/file_util.h"
 #include "common/io/rig_calibration.h"
 #include "tests/integration/child_process.h"
 #include "tests/integration/run_tool.h"
@@ -238,6 +243,87 @@ void CalibrateAsAServerJob() {
   EXPECT_FALSE(fs::exists(Calibrate::dir_->path() / "calibrations" / "cancelled-rig.yaml"));
 }
 
+// The registration function (3.1)-(3.6) with the calibrated rig: along every image row that
+// crosses a pair board's left or right edge, the depth edge (the outer boundary of the last
+// reading on the board: a foreground surface reads up to its edge, while the holes of a Kinect
+// fall on the background side, in the projector's shadow) is carried into the Kinect RGB image
+// and compared with the colour edge there (where the grey crosses halfway from the backdrop to
+// the board's white border, to a tenth of a pixel).
+std::vector<double> EdgeGaps(const RigCalibration* est, std::vector<double>* signed_gaps) {
+  std::vector<double> gaps;
+  for (const auto& e : fs::directory_iterator(Calibrate::dir_->path() / "sessions")) {
+    const std::string name = e.path().filename().string();
+    const size_t at = name.find("calib-pair-");  // pair boards: the board's edges stand against the backdrop
+    if (at == std::string::npos) continue;
+    for (int id : {name[at + 11] - '0', name[at + 13] - '0'}) {
+      const StationCalibration& sc = *est->Station(id);  // NOLINT
+      const fs::path sd = e.path() / ("station-" + std::to_string(id));
+      auto depth = DecodeDepthPng(*ReadFileBytes(sd / "depth.png"), kSessionDepthUnitM);
+      int w = 0, h = 0;
+      auto grey = DecodeGray(*ReadFileBytes(sd / "kinect_rgb.png"), &w, &h);
+      if (!depth.ok() || !grey.ok()) return {};
+      auto g = [&](double x, int y) {
+        const int x0 = int(std::floor(x));
+        const double f = x - x0;
+        return (1 - f) * (*grey)[size_t(y * w + x0)] + f * (*grey)[size_t(y * w + x0 + 1)];
+      };
+      for (int v = 0; v < depth->height; ++v) {
+        int last = -1;
+        for (int u = 0; u < depth->width; ++u) {
+          if (!depth->at(u, v)) continue;
+          if (last >= 0 && u - last <= 6) {
+            const double za = depth->at(last, v) * kSessionDepthUnitM, zb = depth->at(u, v) * kSessionDepthUnitM;
+            if (std::abs(za - zb) > 0.15) {
+              // The board is the nearer side; the edge is midway between the two readings.
+              const double z = std::min(za, zb);
+              const Eigen::Vector3d p = Deproject(sc.depth, Eigen::Vector2d(za < zb ? last + 0.5 : u - 0.5, v), z);
+              auto c = DepthPointToColorPixel(sc.rgb, sc.rgb_from_depth, p);
+              if (c && c->x() > 12 && c->x() < w - 13 && c->y() >= 0 && c->y() < h) {
+                const int y = int(std::lround(c->y()));
+                // The backdrop's and the white border's grey, a few pixels either side.
+                const bool board_left = za < zb;
+                const double board_g = g(c->x() + (board_left ? -5 : 5), y), back_g = g(c->x() + (board_left ? 5 : -5), y);
+                if (board_g > back_g + 40) {
+                  const double half = 0.5 * (board_g + back_g);
+                  double best = 1e9;
+                  for (double x = c->x() - 8; x <= c->x() + 8; x += 0.1)
+                    if ((g(x, y) - half) * (g(x + 0.1, y) - half) <= 0 && std::abs(x + 0.05 - c->x()) < std::abs(best)) best = x + 0.05 - c->x();
+                  if (best < 1e8) gaps.push_back(std::abs(best)), signed_gaps->push_back(board_left ? best : -best);  // + outwards
+                }
+              }
+            }
+          }
+          last = u;
+        }
+      }
+    }
+  }
+  return gaps;
+}
+
+void RegisteredColourEdgesMeetDepthEdges() {
+  auto est = ReadRigCalibration(Calibrate::dir_->path() / "rig.yaml");
+  ASSERT_TRUE(est.ok()) << est.status().ToString();
+  double means[2] = {0, 0};
+  for (const RigCalibration* rig : {&*est, Calibrate::truth_}) {
+    std::vector<double> sg;
+    std::vector<double> gaps = EdgeGaps(rig, &sg);
+    ASSERT_GT(gaps.size(), 200u);
+    std::sort(gaps.begin(), gaps.end());
+    double mean = 0, bias = 0;
+    for (double d : gaps) mean += d / double(gaps.size());
+    for (double d : sg) bias += d / double(sg.size());
+    std::printf("%s: registered colour edges against depth edges over %zu board-edge rows: mean %.2f px, median %.2f px, p90 %.2f px, signed mean %.2f px\n",
+                rig == Calibrate::truth_ ? "true rig" : "calibrated rig", gaps.size(), mean, gaps[gaps.size() / 2], gaps[gaps.size() * 9 / 10], bias);
+    means[rig == Calibrate::truth_] = mean;
+    if (rig != Calibrate::truth_) {
+      EXPECT_LT(mean, 1.0);
+      EXPECT_LT(gaps[gaps.size() * 9 / 10], 1.0);
+    }
+  }
+  EXPECT_LT(std::abs(means[0] - means[1]), 0.2) << "the calibrated registration should do as well as the true one";
+}
+
 // One test, so that the sessions are rendered once (ctest runs each gtest case in its own process).
 TEST_F(Calibrate, OnSimulatedSessions) {
   {
@@ -255,6 +341,10 @@ TEST_F(Calibrate, OnSimulatedSessions) {
   {
     SCOPED_TRACE("errors");
     ImagesWithoutABoardAreAnErrorThatNamesThem();
+  }
+  {
+    SCOPED_TRACE("registration");
+    RegisteredColourEdgesMeetDepthEdges();
   }
   {
     SCOPED_TRACE("server job");
