@@ -11,7 +11,7 @@ packages=(
   # messaging
   libzmq3-dev cppzmq-dev libsodium-dev libprotobuf-dev protobuf-compiler
   # vision, point clouds, optimisation
-  libopencv-dev opencv-data libpcl-dev libceres-dev libeigen3-dev libzstd-dev libssl-dev
+  libopencv-dev opencv-data libpcl-dev libceres-dev libjpeg62-turbo-dev libeigen3-dev libzstd-dev libssl-dev
   # command line, logging, config, JSON
   libcli11-dev libspdlog-dev libfmt-dev libyaml-cpp-dev nlohmann-json3-dev
   # tests and benchmarks

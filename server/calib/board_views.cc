@@ -53,9 +53,10 @@ bool FindCorners(const cv::Mat& search, const BoardSpec& board, DetectorOrder or
   return order == DetectorOrder::kClassicFirst ? (classic() || sector()) : (sector() || classic());
 }
 
-// Corners found at 1/scale of `img`'s size, refined in `img` and checked.
-BoardView Refine(BoardView v, const cv::Mat& img, std::vector<cv::Point2f> c, double scale, const BoardSpec& board) {
-  for (auto& p : c) p = (p + cv::Point2f(0.5f, 0.5f)) * float(1 / scale) - cv::Point2f(0.5f, 0.5f);
+// Corners found at `scale` of the full image's size, refined in `img`, which is the full image's
+// region at (x0, y0), and checked against the full image's edges.
+BoardView Refine(BoardView v, const cv::Mat& img, int x0, int y0, std::vector<cv::Point2f> c, double scale, const BoardSpec& board) {
+  for (auto& p : c) p = (p + cv::Point2f(0.5f, 0.5f)) * float(1 / scale) - cv::Point2f(0.5f + float(x0), 0.5f + float(y0));
   // The refinement window: under half a square, in full-size pixels.
   double square_px = 1e9;
   for (int r = 0; r < board.rows; ++r)
@@ -66,9 +67,10 @@ BoardView Refine(BoardView v, const cv::Mat& img, std::vector<cv::Point2f> c, do
   }
   const int win = std::clamp(int(square_px * 0.4), 3, 15);
   cv::cornerSubPix(img, c, cv::Size(win, win), cv::Size(-1, -1), cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 60, 1e-3));
+  for (auto& p : c) p += cv::Point2f(float(x0), float(y0));
   const double margin = 2.0 + win;
   for (const auto& p : c)
-    if (p.x < margin || p.y < margin || p.x > img.cols - 1 - margin || p.y > img.rows - 1 - margin) {
+    if (p.x < margin || p.y < margin || p.x > v.width - 1 - margin || p.y > v.height - 1 - margin) {
       v.problem = "corners within " + std::to_string(int(margin)) + " px of the image edge";
       return v;
     }
@@ -97,11 +99,12 @@ BoardView DetectBoard(const std::string& name, const uint8_t* gray, int width, i
     v.problem = NotFound(board);
     return v;
   }
-  return Refine(std::move(v), img, std::move(c), scale, board);
+  return Refine(std::move(v), img, 0, 0, std::move(c), scale, board);
 }
 
-BoardView DetectBoardReduced(const std::string& name, const GrayImage& reduced, int factor, const std::function<Result<GrayImage>()>& full,
-                             const BoardSpec& board, DetectorOrder order) {
+BoardView DetectBoardReduced(const std::string& name, const GrayImage& reduced, int factor,
+                             const std::function<Result<GrayImage>(int x0, int y0, int width, int height)>& region, const BoardSpec& board,
+                             DetectorOrder order) {
   BoardView v;
   v.name = name;
   v.width = reduced.width * factor;
@@ -112,16 +115,23 @@ BoardView DetectBoardReduced(const std::string& name, const GrayImage& reduced, 
     v.problem = NotFound(board);
     return v;
   }
-  auto f = full();
+  // The corners' box at full size, grown by two squares for the refinement window.
+  cv::Rect2f box = cv::boundingRect(c);
+  float square = 0;
+  for (size_t i = 0; i + 1 < c.size(); ++i) square = std::max(square, float(cv::norm(c[i + 1] - c[i])));
+  const float grow = 2 * std::min(square, 0.25f * float(std::max(reduced.width, reduced.height))) + 4;
+  const int x0 = int(std::floor((box.x - grow) * factor)), y0 = int(std::floor((box.y - grow) * factor));
+  const int x1 = int(std::ceil((box.x + box.width + grow) * factor)), y1 = int(std::ceil((box.y + box.height + grow) * factor));
+  auto f = region(std::max(0, x0), std::max(0, y0), x1 - std::max(0, x0), y1 - std::max(0, y0));
   if (!f.ok()) {
     v.problem = f.status().message();
     return v;
   }
-  v.width = f->width;
-  v.height = f->height;
+  v.width = f->full_width;
+  v.height = f->full_height;
   cv::Mat img(f->height, f->width, CV_8U, f->pixels.data());
   // A JPEG shrunk by k keeps pixel centres at (x + 0.5) / k - 0.5: the same mapping as a resize.
-  return Refine(std::move(v), img, std::move(c), double(reduced.width) / f->width, board);
+  return Refine(std::move(v), img, f->x0, f->y0, std::move(c), double(reduced.width) / f->full_width, board);
 }
 
 }  // namespace hair::calib

@@ -50,12 +50,16 @@ BoardView DetectBoard(const std::string& name, const uint8_t* gray, int width, i
 
 // An image that is expensive to decode at full size (a DSLR JPEG): the board is searched in
 // `reduced`, the image shrunk by `factor` (a JPEG decodes that way for a fraction of the cost),
-// and `full` is called only when the board is there, for the sub-pixel corners at full size.
+// and `region` is asked, only when the board is there, for the full-size pixels of a rectangle
+// around it (x0, y0, width, height), for the sub-pixel corners.
 struct GrayImage {
   int width = 0, height = 0;
   std::vector<uint8_t> pixels;
+  // A region of a larger image: where it sits, and the whole image's size.
+  int x0 = 0, y0 = 0, full_width = 0, full_height = 0;
 };
-BoardView DetectBoardReduced(const std::string& name, const GrayImage& reduced, int factor, const std::function<Result<GrayImage>()>& full,
-                             const BoardSpec& board, DetectorOrder order = DetectorOrder::kClassicFirst);
+BoardView DetectBoardReduced(const std::string& name, const GrayImage& reduced, int factor,
+                             const std::function<Result<GrayImage>(int x0, int y0, int width, int height)>& region, const BoardSpec& board,
+                             DetectorOrder order = DetectorOrder::kClassicFirst);
 
 }  // namespace hair::calib

@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "common/codec/image_codec.h"
+#include "common/codec/jpeg_region.h"
 #include "common/io/file_util.h"
 #include "common/io/session_reader.h"
 #include "common/io/session_store.h"
@@ -48,8 +49,8 @@ calib::BoardView DetectBoardInFile(const std::string& path, const calib::BoardSp
     return v;
   }
   int w = 0, h = 0;
-  // A large JPEG (a DSLR still) is searched as it decodes at a quarter of its size, and decoded
-  // in full only when the board is there.
+  // A large JPEG (a DSLR still) is searched as it decodes at a quarter of its size; only the
+  // rectangle around a board found there is decoded at full size.
   const bool jpeg = bytes->size() > 3 && (*bytes)[0] == 0xFF && (*bytes)[1] == 0xD8;
   if (jpeg) {
     calib::GrayImage reduced;
@@ -62,10 +63,12 @@ calib::BoardView DetectBoardInFile(const std::string& path, const calib::BoardSp
       reduced.pixels = std::move(small).value();
       return calib::DetectBoardReduced(
           path, reduced, 4,
-          [&]() -> Result<calib::GrayImage> {
-            calib::GrayImage full;
-            HAIR_ASSIGN_OR_RETURN(full.pixels, DecodeGray(*bytes, &full.width, &full.height));
-            return full;
+          [&](int x0, int y0, int width, int height) -> Result<calib::GrayImage> {
+            HAIR_ASSIGN_OR_RETURN(GrayRegion r, DecodeJpegGrayRegion(*bytes, x0, y0, width, height));
+            calib::GrayImage g;
+            g.width = r.width, g.height = r.height, g.x0 = r.x0, g.y0 = r.y0, g.full_width = r.full_width, g.full_height = r.full_height;
+            g.pixels = std::move(r.pixels);
+            return g;
           },
           board, order);
     }

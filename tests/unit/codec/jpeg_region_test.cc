@@ -1,0 +1,57 @@
+#include "common/codec/jpeg_region.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "common/codec/image_codec.h"
+
+namespace hair {
+namespace {
+
+// A textured 1000x700 colour image as JPEG, and its full grey decode to compare against.
+struct Fixture {
+  Bytes jpeg;
+  std::vector<uint8_t> grey;
+  int w = 0, h = 0;
+};
+
+Fixture Make() {
+  ColorImage im(1000, 700);
+  std::mt19937 rng(3);
+  for (size_t i = 0; i < im.rgb.size(); ++i) im.rgb[i] = uint8_t((i / 3 % 1000) / 4 + (i / 3000 % 256) / 3 + rng() % 16);
+  Fixture f;
+  f.jpeg = *EncodeColorJpeg(im, 90);
+  f.grey = *DecodeGray(f.jpeg, &f.w, &f.h);
+  return f;
+}
+
+TEST(JpegRegion, MatchesTheFullDecodeInsideTheRectangle) {
+  Fixture f = Make();
+  for (auto [x0, y0, w, h] : std::vector<std::array<int, 4>>{{0, 0, 100, 50}, {333, 217, 250, 181}, {901, 650, 500, 500}}) {
+    auto r = DecodeJpegGrayRegion(f.jpeg, x0, y0, w, h);
+    ASSERT_TRUE(r.ok()) << r.status().ToString();
+    EXPECT_EQ(r->full_width, 1000);
+    EXPECT_EQ(r->full_height, 700);
+    EXPECT_LE(r->x0, x0);
+    EXPECT_EQ(r->y0, y0);
+    EXPECT_GE(r->x0 + r->width, std::min(1000, x0 + w));
+    EXPECT_EQ(r->y0 + r->height, std::min(700, y0 + h));
+    int differ = 0;
+    for (int y = 0; y < r->height; ++y)
+      for (int x = 0; x < r->width; ++x)
+        differ += std::abs(int(r->pixels[size_t(y * r->width + x)]) - int(f.grey[size_t((y + r->y0) * f.w + x + r->x0)])) > 1;
+    EXPECT_EQ(differ, 0) << "region " << x0 << "," << y0;
+  }
+}
+
+TEST(JpegRegion, ACorruptOrTruncatedJpegIsAnError) {
+  Fixture f = Make();
+  Bytes cut(f.jpeg.begin(), f.jpeg.begin() + 200);
+  EXPECT_FALSE(DecodeJpegGrayRegion(cut, 0, 600, 100, 50).ok());
+  EXPECT_FALSE(DecodeJpegGrayRegion(Bytes{1, 2, 3, 4, 5, 6}, 0, 0, 10, 10).ok());
+  EXPECT_FALSE(DecodeJpegGrayRegion(Bytes{}, 0, 0, 10, 10).ok());
+}
+
+}  // namespace
+}  // namespace hair
