@@ -8,24 +8,19 @@
 #include "common/geometry/camera.h"
 
 namespace hair::calib {
-namespace {
-
-// Least-squares plane n.x = d through points; false when they are too few or degenerate.
-bool FitPlane(const std::vector<Eigen::Vector3d>& pts, Eigen::Vector3d* n, double* d) {
-  if (pts.size() < 6) return false;
+bool FitPlane(const std::vector<Eigen::Vector3d>& pts, Eigen::Vector3d* centre, Eigen::Vector3d* normal) {
+  if (pts.size() < 3) return false;
   Eigen::Vector3d c = Eigen::Vector3d::Zero();
   for (const auto& p : pts) c += p;
   c /= double(pts.size());
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
   for (const auto& p : pts) cov += (p - c) * (p - c).transpose();
   Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU);
-  if (svd.singularValues()(1) < 1e-12) return false;  // collinear
-  *n = svd.matrixU().col(2);
-  *d = n->dot(c);
+  if (svd.singularValues()(1) < 1e-12) return false;  // on a line
+  *centre = c;
+  *normal = svd.matrixU().col(2);
   return true;
 }
-
-}  // namespace
 
 std::vector<std::optional<Eigen::Vector3d>> LiftCorners(const DepthPatch& depth, const Intrinsics& k, const std::vector<Eigen::Vector2d>& ir_corners,
                                                         const Eigen::Vector2d& offset, int radius_px) {
@@ -39,9 +34,9 @@ std::vector<std::optional<Eigen::Vector3d>> LiftCorners(const DepthPatch& depth,
         if (double z = depth.At(u, v); z > 0) near.push_back(Deproject(k, Eigen::Vector2d(u, v), z));
     // At least half the window: a corner in a hole or at the edge of the readings is left out.
     if (near.size() < size_t((2 * radius_px + 1) * (2 * radius_px + 1) / 2)) continue;
-    Eigen::Vector3d n;
-    double d = 0;
-    if (!FitPlane(near, &n, &d)) continue;
+    Eigen::Vector3d c, n;
+    if (!FitPlane(near, &c, &n)) continue;
+    const double d = n.dot(c);
     const Eigen::Vector3d ray = PixelRay(k, px);
     const double along = n.dot(ray);
     if (std::abs(along) < 1e-3) continue;  // the plane is edge-on to the ray

@@ -25,6 +25,10 @@ struct DepthPatch {
   }
 };
 
+// The least-squares plane through points: their centroid and the unit normal (its sign is
+// arbitrary). False when they are fewer than 3 or on a line.
+bool FitPlane(const std::vector<Eigen::Vector3d>& points, Eigen::Vector3d* centre, Eigen::Vector3d* normal);
+
 // Corners found in the IR image, moved into the depth image by the IR-to-depth offset (depth
 // pixel = IR pixel - offset) and lifted: a least-squares plane through the depth readings within
 // `radius_px` of each corner, intersected with the corner's ray. A corner with readings in under

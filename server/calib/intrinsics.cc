@@ -63,6 +63,16 @@ std::string StereoResult::BriefReport() const {
   return s.str();
 }
 
+Result<RigidTransform> BoardPose(const std::vector<Eigen::Vector2d>& corners, const Intrinsics& k, const BoardSpec& board) {
+  const std::vector<cv::Point3f> obj = Object(board);
+  if (obj.size() != corners.size()) return InvalidArgument("a view holds " + std::to_string(corners.size()) + " corners, the board has " + std::to_string(obj.size()));
+  std::vector<cv::Point2f> img;
+  for (const auto& c : corners) img.emplace_back(float(c.x()), float(c.y()));
+  cv::Mat rvec, tvec;
+  if (!cv::solvePnP(obj, img, CameraMatrix(k), Distortion(k), rvec, tvec, false, cv::SOLVEPNP_ITERATIVE)) return Internal("PnP failed");
+  return FromRvecTvec(rvec, tvec);
+}
+
 Result<IntrinsicsResult> CalibrateIntrinsics(const std::vector<BoardView>& views, const BoardSpec& board, const IntrinsicsOptions& o) {
   HAIR_RETURN_IF_ERROR(board.Validate());
   HAIR_RETURN_IF_ERROR(o.Validate());

@@ -47,6 +47,9 @@ struct IntrinsicsResult {
 
 Result<IntrinsicsResult> CalibrateIntrinsics(const std::vector<BoardView>& views, const BoardSpec& board, const IntrinsicsOptions& options);
 
+// The board's pose in one camera from its corners (PnP, OpenCV's iterative solver).
+Result<RigidTransform> BoardPose(const std::vector<Eigen::Vector2d>& corners, const Intrinsics& k, const BoardSpec& board);
+
 struct StereoResult {
   RigidTransform right_from_left;
   double rms_px = 0;

@@ -1,12 +1,13 @@
 #include "server/calib/network.h"
 
+#include "server/calib/intrinsics.h"
+
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
 #include <Eigen/Geometry>
 #include <chrono>
 #include <cmath>
-#include <opencv2/calib3d.hpp>
 #include <set>
 #include <algorithm>
 #include <array>
@@ -149,25 +150,6 @@ struct PlaneCost {
   }
 };
 
-cv::Mat CameraMatrix(const Intrinsics& k) { return (cv::Mat_<double>(3, 3) << k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1); }
-
-Result<RigidTransform> SolveBoardPnp(const std::vector<Eigen::Vector2d>& corners, const Intrinsics& k, const BoardSpec& board) {
-  std::vector<cv::Point3d> obj;
-  std::vector<cv::Point2d> img;
-  for (const auto& p : board.ObjectPoints()) obj.emplace_back(p.x(), p.y(), p.z());
-  for (const auto& c : corners) img.emplace_back(c.x(), c.y());
-  if (obj.size() != img.size()) return InvalidArgument("a view holds " + std::to_string(img.size()) + " corners, the board has " + std::to_string(obj.size()));
-  cv::Mat D = (cv::Mat_<double>(1, 5) << k.distortion[0], k.distortion[1], k.distortion[2], k.distortion[3], k.distortion[4]);
-  cv::Mat rvec, tvec;
-  if (!cv::solvePnP(obj, img, CameraMatrix(k), D, rvec, tvec, false, cv::SOLVEPNP_ITERATIVE)) return Internal("PnP failed");
-  cv::Mat r;
-  cv::Rodrigues(rvec, r);
-  Eigen::Matrix3d R;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) R(i, j) = r.at<double>(i, j);
-  return RigidTransform(R, Eigen::Vector3d(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2)));
-}
-
 }  // namespace
 
 const char* NetworkCameraName(NetworkCamera c) {
@@ -217,7 +199,7 @@ Result<NetworkResult> RefineNetwork(const NetworkProblem& pr, const NetworkOptio
       if (c.station >= n) return InvalidArgument("an observation names station index " + std::to_string(c.station) + " of " + std::to_string(n));
       if (c.camera != want || boards.count(c.board)) continue;
       const StationCalibration& sc = pr.stations[c.station];
-      HAIR_ASSIGN_OR_RETURN(RigidTransform cam_from_board, SolveBoardPnp(c.corners, want == NetworkCamera::kRgb ? sc.rgb : sc.ir, pr.board));
+      HAIR_ASSIGN_OR_RETURN(RigidTransform cam_from_board, BoardPose(c.corners, want == NetworkCamera::kRgb ? sc.rgb : sc.ir, pr.board));
       const RigidTransform depth_from_board = want == NetworkCamera::kRgb ? sc.rgb_from_depth.Inverse() * cam_from_board : cam_from_board;
       boards[c.board] = ToPose6(sc.rig_from_station * depth_from_board);
     }

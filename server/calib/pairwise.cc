@@ -1,5 +1,7 @@
 #include "server/calib/pairwise.h"
 
+#include "server/calib/board_depth.h"
+
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 #include <algorithm>
@@ -14,18 +16,10 @@ Status CheckPairs(const CornerPairs& p) {
   return Status::Ok();
 }
 
-// Least-squares plane: the centroid and the unit normal, turned towards the camera (-z side).
-void FitPlane(const std::vector<Eigen::Vector3d>& pts, Eigen::Vector3d* centre, Eigen::Vector3d* normal) {
-  Eigen::Vector3d c = Eigen::Vector3d::Zero();
-  for (const auto& p : pts) c += p;
-  c /= double(pts.size());
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-  for (const auto& p : pts) cov += (p - c) * (p - c).transpose();
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU);
-  Eigen::Vector3d n = svd.matrixU().col(2);
-  if (n.dot(c) > 0) n = -n;  // the camera sits at the origin, in front of the printed side
-  *centre = c;
-  *normal = n;
+// The least-squares plane's centroid and unit normal, turned towards the camera (-z side).
+void FitBoardPlane(const std::vector<Eigen::Vector3d>& pts, Eigen::Vector3d* centre, Eigen::Vector3d* normal) {
+  if (!FitPlane(pts, centre, normal)) *normal = Eigen::Vector3d(0, 0, -1);  // CheckPairs has ruled this out
+  if (normal->dot(*centre) > 0) *normal = -*normal;  // the camera sits at the origin, in front of the printed side
 }
 
 // The board's row direction: the mean of the vectors from each row's first corner to its last.
@@ -40,8 +34,8 @@ Eigen::Vector3d RowDirection(const std::vector<Eigen::Vector3d>& pts, int cols) 
 Result<RigidTransform> BoardPlaneExtrinsic(const CornerPairs& p) {
   HAIR_RETURN_IF_ERROR(CheckPairs(p));
   Eigen::Vector3d ca, na, cb, nb;
-  FitPlane(p.in_a, &ca, &na);
-  FitPlane(p.in_b, &cb, &nb);
+  FitBoardPlane(p.in_a, &ca, &na);
+  FitBoardPlane(p.in_b, &cb, &nb);
   // (3.9), corrected: the axis is na x nb.
   const Eigen::Vector3d axis = na.cross(nb);
   const double angle = std::atan2(axis.norm(), na.dot(nb));
