@@ -23,15 +23,23 @@ void OnError(j_common_ptr cinfo) {
   std::longjmp(e->jump, 1);
 }
 
+// libjpeg only warns about a truncated or corrupt stream and fills in grey; here that is an
+// error, so that no board is refined in made-up pixels.
+void OnMessage(j_common_ptr cinfo, int level) {
+  if (level < 0) OnError(cinfo);
+}
+
 }  // namespace
 
-Result<GrayRegion> DecodeJpegGrayRegion(std::span<const uint8_t> jpeg, int x0, int y0, int width, int height) {
+Result<GrayRegion> DecodeJpegGrayRegion(std::span<const uint8_t> jpeg, const int x0, const int y0, const int width, const int height) {
   if (jpeg.size() < 4) return DataLoss("JPEG: " + std::to_string(jpeg.size()) + " bytes is not an image");
   jpeg_decompress_struct cinfo;
   ErrorManager err;
   cinfo.err = jpeg_std_error(&err.pub);
   err.pub.error_exit = OnError;
-  err.pub.output_message = [](j_common_ptr) {};  // warnings (a corrupt tail) are not printed; errors are returned
+  err.pub.emit_message = OnMessage;
+  // Everything that changes after setjmp lives in `out`, in memory, so that a longjmp cannot
+  // leave it stale.
   GrayRegion out;
   if (setjmp(err.jump)) {
     jpeg_destroy_decompress(&cinfo);
@@ -42,20 +50,19 @@ Result<GrayRegion> DecodeJpegGrayRegion(std::span<const uint8_t> jpeg, int x0, i
   jpeg_read_header(&cinfo, TRUE);
   cinfo.out_color_space = JCS_GRAYSCALE;
   jpeg_start_decompress(&cinfo);
-  const int W = int(cinfo.output_width), H = int(cinfo.output_height);
-  x0 = std::clamp(x0, 0, W - 1), y0 = std::clamp(y0, 0, H - 1);
-  width = std::clamp(width, 1, W - x0), height = std::clamp(height, 1, H - y0);
-  JDIMENSION xoff = JDIMENSION(x0), cw = JDIMENSION(width);
+  out.full_width = int(cinfo.output_width), out.full_height = int(cinfo.output_height);
+  out.x0 = std::clamp(x0, 0, out.full_width - 1), out.y0 = std::clamp(y0, 0, out.full_height - 1);
+  out.width = std::clamp(width, 1, out.full_width - out.x0), out.height = std::clamp(height, 1, out.full_height - out.y0);
+  JDIMENSION xoff = JDIMENSION(out.x0), cw = JDIMENSION(out.width);
   jpeg_crop_scanline(&cinfo, &xoff, &cw);  // moves xoff back to a block boundary and widens cw
-  if (y0 > 0) jpeg_skip_scanlines(&cinfo, JDIMENSION(y0));
-  out.x0 = int(xoff), out.y0 = y0, out.width = int(cw), out.height = height;
-  out.full_width = W, out.full_height = H;
+  out.x0 = int(xoff), out.width = int(cw);
+  if (out.y0 > 0) jpeg_skip_scanlines(&cinfo, JDIMENSION(out.y0));
   out.pixels.resize(size_t(out.width) * size_t(out.height));
-  for (int r = 0; r < height; ++r) {
-    JSAMPROW row = out.pixels.data() + size_t(r) * size_t(out.width);
+  while (int(cinfo.output_scanline) < out.y0 + out.height) {
+    JSAMPROW row = out.pixels.data() + size_t(int(cinfo.output_scanline) - out.y0) * size_t(out.width);
     if (jpeg_read_scanlines(&cinfo, &row, 1) != 1) {
       jpeg_destroy_decompress(&cinfo);
-      return DataLoss("JPEG: ended at row " + std::to_string(y0 + r) + " of " + std::to_string(H));
+      return DataLoss("JPEG: ended at row " + std::to_string(cinfo.output_scanline) + " of " + std::to_string(out.full_height));
     }
   }
   jpeg_abort_decompress(&cinfo);  // the rows below are not needed

@@ -18,7 +18,8 @@ struct GrayRegion {
 };
 
 // The rectangle is clipped to the image; it may come back a little wider, starting on the
-// JPEG's block boundary. A corrupt or truncated JPEG is a DataLoss error.
+// JPEG's block boundary. A corrupt or truncated JPEG, even one libjpeg would only warn about,
+// is a DataLoss error.
 Result<GrayRegion> DecodeJpegGrayRegion(std::span<const uint8_t> jpeg, int x0, int y0, int width, int height);
 
 }  // namespace hair

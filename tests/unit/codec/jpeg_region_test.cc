@@ -49,6 +49,12 @@ TEST(JpegRegion, ACorruptOrTruncatedJpegIsAnError) {
   Fixture f = Make();
   Bytes cut(f.jpeg.begin(), f.jpeg.begin() + 200);
   EXPECT_FALSE(DecodeJpegGrayRegion(cut, 0, 600, 100, 50).ok());
+  // Cut in the middle of the scan: libjpeg itself would only warn and fill in grey.
+  Bytes half(f.jpeg.begin(), f.jpeg.begin() + std::ptrdiff_t(f.jpeg.size() / 2));
+  auto r = DecodeJpegGrayRegion(half, 0, 600, 100, 50);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("JPEG"), std::string::npos) << r.status().ToString();
+  EXPECT_TRUE(DecodeJpegGrayRegion(half, 0, 0, 100, 50).ok()) << "rows before the cut decode";
   EXPECT_FALSE(DecodeJpegGrayRegion(Bytes{1, 2, 3, 4, 5, 6}, 0, 0, 10, 10).ok());
   EXPECT_FALSE(DecodeJpegGrayRegion(Bytes{}, 0, 0, 10, 10).ok());
 }
