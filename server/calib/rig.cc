@@ -23,6 +23,22 @@ std::string PoseErrorText(const RigidTransform& t) {
   return s.str();
 }
 
+// One station's views from one camera, none if it has none.
+const std::vector<BoardView>& Views(const RigObservations& obs, int id, const std::string& camera) {
+  static const std::vector<BoardView> kNone;
+  auto s = obs.views.find(id);
+  if (s == obs.views.end()) return kNone;
+  auto c = s->second.find(camera);
+  return c == s->second.end() ? kNone : c->second;
+}
+
+const DepthPatch* Depth(const RigObservations& obs, int id, const std::string& session) {
+  auto s = obs.depth.find(id);
+  if (s == obs.depth.end()) return nullptr;
+  auto d = s->second.find(session);
+  return d == s->second.end() ? nullptr : &d->second;
+}
+
 // " (at 3.2 s)": when a step ended, from the start of the calibration.
 std::string Took(std::chrono::steady_clock::time_point start) {
   char b[32];
@@ -56,7 +72,7 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
   if (observations.sessions.empty()) return InvalidArgument("no calibration sessions given");
   RigCalibrationResult out;
   RigCalibrationReport& rep = out.report;
-  RigObservations obs = observations;
+  const RigObservations& obs = observations;
   out.rig.sessions = obs.sessions;
   std::vector<int> ids;
   for (const auto& [id, cams] : obs.views) ids.push_back(id);
@@ -64,19 +80,17 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
   rep.steps.push_back("board views from " + std::to_string(obs.sessions.size()) + " sessions");
 
   // Per station: intrinsics, then depth->RGB and RGB->DSLR.
-  std::map<int, IntrinsicsResult> rgb_k;
   std::map<int, std::map<std::string, std::set<std::string>>> used_views;  // per station and camera, the views its intrinsics kept
   for (int id : ids) {
     StationCalibration sc;
     sc.station_id = id;
-    auto& cams = obs.views[id];
     std::map<std::string, Result<IntrinsicsResult>> k;
     for (const char* cam : kCameras) {
       RigCalibrationReport::Camera c;
       c.station_id = id;
       c.camera = cam;
-      c.views = int(cams[cam].size());
-      auto r = CalibrateIntrinsics(cams[cam], o.board, o.intrinsics);
+      c.views = int(Views(obs, id, cam).size());
+      auto r = CalibrateIntrinsics(Views(obs, id, cam), o.board, o.intrinsics);
       if (r.ok()) {
         c.used = int(r->used_names.size());
         used_views[id][cam] = std::set<std::string>(r->used_names.begin(), r->used_names.end());
@@ -99,13 +113,13 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
     sc.depth.cx = sc.ir.cx - o.ir_to_depth_offset_x_px;
     sc.depth.cy = sc.ir.cy - o.ir_to_depth_offset_y_px;
     // The depth camera is the IR camera: its frame, with the principal point moved by the offset.
-    auto ir_rgb = CalibrateStereo(cams["ir"], cams["kinect_rgb"], sc.ir, sc.rgb, o.board);
+    auto ir_rgb = CalibrateStereo(Views(obs, id, "ir"), Views(obs, id, "kinect_rgb"), sc.ir, sc.rgb, o.board);
     if (!ir_rgb.ok()) return ir_rgb.status().WithContext("station " + std::to_string(id) + " IR to RGB");
     sc.rgb_from_depth = ir_rgb->right_from_left;
     out.rig.residuals["station_" + std::to_string(id) + "_rgb_from_depth_rms_px"] = ir_rgb->rms_px;
     if (k.at("dslr").ok()) {
       sc.dslr = k.at("dslr")->intrinsics;
-      auto rgb_dslr = CalibrateStereo(cams["kinect_rgb"], cams["dslr"], sc.rgb, sc.dslr, o.board);
+      auto rgb_dslr = CalibrateStereo(Views(obs, id, "kinect_rgb"), Views(obs, id, "dslr"), sc.rgb, sc.dslr, o.board);
       if (rgb_dslr.ok()) {
         sc.dslr_from_rgb = rgb_dslr->right_from_left;
         out.rig.residuals["station_" + std::to_string(id) + "_dslr_from_rgb_rms_px"] = rgb_dslr->rms_px;
@@ -115,11 +129,10 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
     } else {
       // No usable DSLR views: the factory intrinsics stand in, and the report says so.
       if (obs.factory_dslr.count(id)) sc.dslr = obs.factory_dslr.at(id);
-      rep.cameras.back().note = (cams["dslr"].empty() ? std::string("no DSLR images in the sessions") : rep.cameras.back().note) +
+      rep.cameras.back().note = (Views(obs, id, "dslr").empty() ? std::string("no DSLR images in the sessions") : rep.cameras.back().note) +
                                 "; NOT CALIBRATED: the factory intrinsics stand in and dslr_from_rgb is the identity";
       out.rig.residuals["station_" + std::to_string(id) + "_dslr_calibrated"] = 0;
     }
-    rgb_k[id] = *k.at("kinect_rgb");
     out.rig.stations.push_back(sc);
   }
   rep.steps.push_back("per-station intrinsics (Zhang), IR->RGB and RGB->DSLR stereo with fixed intrinsics" + Took(start));
@@ -139,15 +152,15 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
     pr.from = a;
     pr.to = b;
     std::set<std::string> seen_a, both;
-    for (const auto& v : obs.views[a]["kinect_rgb"])
+    for (const auto& v : Views(obs, a, "kinect_rgb"))
       if (v.found) seen_a.insert(v.name);
-    for (const auto& v : obs.views[b]["kinect_rgb"])
+    for (const auto& v : Views(obs, b, "kinect_rgb"))
       if (v.found && seen_a.count(v.name)) both.insert(v.name);
     pr.boards_seen_by_both = int(both.size());
     if (p + 1 == ids.size() && ids.size() >= 3) closing_boards = both;
     for (const char* m : {"plane", "correspondence", "pnp"}) next_from_this[m].emplace_back();
     // (c) PnP of the RGB corners: stereo with fixed intrinsics, moved into the depth frames.
-    auto s = CalibrateStereo(obs.views[a]["kinect_rgb"], obs.views[b]["kinect_rgb"], station(a).rgb, station(b).rgb, o.board);
+    auto s = CalibrateStereo(Views(obs, a, "kinect_rgb"), Views(obs, b, "kinect_rgb"), station(a).rgb, station(b).rgb, o.board);
     if (!s.ok()) {
       pr.note = s.status().message();
       rep.pairs.push_back(pr);
@@ -160,15 +173,16 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
     next_from_this["pnp"].back() = station(b).rgb_from_depth.Inverse() * s->right_from_left * station(a).rgb_from_depth;
     // (a) and (b) from the IR corners lifted through each station's depth image.
     std::map<std::string, const BoardView*> ir_b;
-    for (const auto& v : obs.views[b]["ir"])
+    for (const auto& v : Views(obs, b, "ir"))
       if (v.found) ir_b[v.name] = &v;
     CornerPairs all;
     all.cols = o.board.cols;
     std::vector<RigidTransform> per_board;
-    for (const auto& va : obs.views[a]["ir"]) {
-      if (!va.found || !ir_b.count(va.name) || !obs.depth[a].count(va.name) || !obs.depth[b].count(va.name)) continue;
-      const auto la = LiftCorners(obs.depth[a].at(va.name), station(a).depth, va.corners, station(a).ir_to_depth_offset_px);
-      const auto lb = LiftCorners(obs.depth[b].at(va.name), station(b).depth, ir_b[va.name]->corners, station(b).ir_to_depth_offset_px);
+    for (const auto& va : Views(obs, a, "ir")) {
+      const DepthPatch *da = Depth(obs, a, va.name), *db = Depth(obs, b, va.name);
+      if (!va.found || !ir_b.count(va.name) || !da || !db) continue;
+      const auto la = LiftCorners(*da, station(a).depth, va.corners, station(a).ir_to_depth_offset_px);
+      const auto lb = LiftCorners(*db, station(b).depth, ir_b[va.name]->corners, station(b).ir_to_depth_offset_px);
       CornerPairs one;
       one.cols = o.board.cols;
       bool complete = true;
@@ -249,12 +263,13 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
           const NetworkCamera nc = std::string(cam) == "ir" ? NetworkCamera::kIr : std::string(cam) == "kinect_rgb" ? NetworkCamera::kRgb : NetworkCamera::kDslr;
           if (nc == NetworkCamera::kDslr && out.rig.residuals.count("station_" + std::to_string(id) + "_dslr_calibrated")) continue;
           const std::set<std::string>& ok = used_views[id][cam];
-          for (const auto& v : obs.views[id][cam])
+          for (const auto& v : Views(obs, id, cam))
             if (v.found && ok.count(v.name) && !without.count(v.name)) np.corners.push_back({s, nc, v.name, v.corners});
         }
-        for (const auto& v : obs.views[id]["ir"]) {
-          if (!v.found || !used_views[id]["ir"].count(v.name) || without.count(v.name) || !obs.depth[id].count(v.name)) continue;
-          auto pts = BoardSurfaceReadings(obs.depth[id].at(v.name), v.corners, o.board.cols, station(id).ir_to_depth_offset_px);
+        for (const auto& v : Views(obs, id, "ir")) {
+          const DepthPatch* d = Depth(obs, id, v.name);
+          if (!v.found || !used_views[id]["ir"].count(v.name) || without.count(v.name) || !d) continue;
+          auto pts = BoardSurfaceReadings(*d, v.corners, o.board.cols, station(id).ir_to_depth_offset_px);
           if (!pts.empty()) np.surfaces.push_back({s, v.name, std::move(pts)});
         }
       }

@@ -232,7 +232,7 @@ void CalibrateAsAServerJob() {
   auto started = ctl("calibrate --no-wait --name cancelled-rig" + names);
   ASSERT_EQ(started.exit_code, 0) << started.out;
   const std::string id = json::parse(started.out)["job_id"];
-  auto cancelled = ctl("cancel " + id);
+  ctl("cancel " + id);  // answers with the state at that moment; the loop below waits for the end
   json c;
   for (int i = 0; i < 100; ++i) {
     c = json::parse(ctl("job " + id).out, nullptr, false);
