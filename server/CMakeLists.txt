@@ -1,5 +1,6 @@
 add_subdirectory(calib)
 add_subdirectory(eval)
+add_subdirectory(fusion)
 add_subdirectory(export)
 add_subdirectory(pipeline)
 add_subdirectory(service)

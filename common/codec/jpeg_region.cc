@@ -29,9 +29,9 @@ void OnMessage(j_common_ptr cinfo, int level) {
   if (level < 0) OnError(cinfo);
 }
 
-}  // namespace
-
-Result<GrayRegion> DecodeJpegGrayRegion(std::span<const uint8_t> jpeg, const int x0, const int y0, const int width, const int height) {
+// Decodes the rectangle into `out` (pixels of `channels` bytes each), in the colour space asked.
+Status DecodeRegion(std::span<const uint8_t> jpeg, const int x0, const int y0, const int width, const int height,
+                    const J_COLOR_SPACE space, const int channels, GrayRegion& out) {
   if (jpeg.size() < 4) return DataLoss("JPEG: " + std::to_string(jpeg.size()) + " bytes is not an image");
   jpeg_decompress_struct cinfo;
   ErrorManager err;
@@ -40,7 +40,6 @@ Result<GrayRegion> DecodeJpegGrayRegion(std::span<const uint8_t> jpeg, const int
   err.pub.emit_message = OnMessage;
   // Everything that changes after setjmp lives in `out`, in memory, so that a longjmp cannot
   // leave it stale.
-  GrayRegion out;
   if (setjmp(err.jump)) {
     jpeg_destroy_decompress(&cinfo);
     return DataLoss(std::string("JPEG: ") + err.message);
@@ -48,7 +47,7 @@ Result<GrayRegion> DecodeJpegGrayRegion(std::span<const uint8_t> jpeg, const int
   jpeg_create_decompress(&cinfo);
   jpeg_mem_src(&cinfo, jpeg.data(), static_cast<unsigned long>(jpeg.size()));
   jpeg_read_header(&cinfo, TRUE);
-  cinfo.out_color_space = JCS_GRAYSCALE;
+  cinfo.out_color_space = space;
   jpeg_start_decompress(&cinfo);
   out.full_width = int(cinfo.output_width), out.full_height = int(cinfo.output_height);
   out.x0 = std::clamp(x0, 0, out.full_width - 1), out.y0 = std::clamp(y0, 0, out.full_height - 1);
@@ -57,9 +56,9 @@ Result<GrayRegion> DecodeJpegGrayRegion(std::span<const uint8_t> jpeg, const int
   jpeg_crop_scanline(&cinfo, &xoff, &cw);  // moves xoff back to a block boundary and widens cw
   out.x0 = int(xoff), out.width = int(cw);
   if (out.y0 > 0) jpeg_skip_scanlines(&cinfo, JDIMENSION(out.y0));
-  out.pixels.resize(size_t(out.width) * size_t(out.height));
+  out.pixels.resize(size_t(out.width) * size_t(out.height) * size_t(channels));
   while (int(cinfo.output_scanline) < out.y0 + out.height) {
-    JSAMPROW row = out.pixels.data() + size_t(int(cinfo.output_scanline) - out.y0) * size_t(out.width);
+    JSAMPROW row = out.pixels.data() + size_t(int(cinfo.output_scanline) - out.y0) * size_t(out.width) * size_t(channels);
     if (jpeg_read_scanlines(&cinfo, &row, 1) != 1) {
       jpeg_destroy_decompress(&cinfo);
       return DataLoss("JPEG: ended at row " + std::to_string(cinfo.output_scanline) + " of " + std::to_string(out.full_height));
@@ -67,6 +66,20 @@ Result<GrayRegion> DecodeJpegGrayRegion(std::span<const uint8_t> jpeg, const int
   }
   jpeg_abort_decompress(&cinfo);  // the rows below are not needed
   jpeg_destroy_decompress(&cinfo);
+  return Status::Ok();
+}
+
+}  // namespace
+
+Result<GrayRegion> DecodeJpegGrayRegion(std::span<const uint8_t> jpeg, const int x0, const int y0, const int width, const int height) {
+  GrayRegion out;
+  HAIR_RETURN_IF_ERROR(DecodeRegion(jpeg, x0, y0, width, height, JCS_GRAYSCALE, 1, out));
+  return out;
+}
+
+Result<GrayRegion> DecodeJpegRgbRegion(std::span<const uint8_t> jpeg, const int x0, const int y0, const int width, const int height) {
+  GrayRegion out;
+  HAIR_RETURN_IF_ERROR(DecodeRegion(jpeg, x0, y0, width, height, JCS_RGB, 3, out));
   return out;
 }
 

@@ -1,5 +1,6 @@
 // hair-eval: every accuracy figure of DESIGN §7, measured against the simulator's truth/.
 #include <CLI/CLI.hpp>
+#include <random>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -97,7 +98,9 @@ int Cloud(const std::string& cloud_path, const std::string& truth_dir, const std
     // The cloud is in the calibration's rig frame; move it into the truth's through station 1.
     auto est = hair::ReadRigCalibration(calib_path);
     if (!est.ok()) return Fail(est.status());
-    auto truth = hair::ReadRigCalibration(fs::path(truth_dir).parent_path() / "rig.yaml");
+    fs::path session_truth = fs::path(truth_dir);
+    if (session_truth.filename().empty()) session_truth = session_truth.parent_path();  // "truth/<session>/"
+    auto truth = hair::ReadRigCalibration(session_truth.parent_path() / "rig.yaml");
     if (!truth.ok()) return Fail(truth.status());
     const auto* e1 = est->Station(1);
     const auto* t1 = truth->Station(1);
@@ -198,6 +201,37 @@ int DslrMap(const std::vector<std::string>& session_dirs, const std::string& est
   return 0;
 }
 
+// Moves every station but the reference by exactly rotation_deg (about a random axis, about the
+// station's own origin) and translation_mm (in a random direction): a calibration gone stale by
+// a known amount, for testing how far a refinement brings it back.
+int PerturbRig(const std::string& in, const std::string& out, int reference, double rotation_deg, double translation_mm, uint64_t seed) {
+  auto rig = hair::ReadRigCalibration(in);
+  if (!rig.ok()) return Fail(rig.status());
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> g(0, 1);
+  auto random_unit = [&] {
+    Eigen::Vector3d v(g(rng), g(rng), g(rng));
+    return Eigen::Vector3d(v.normalized());
+  };
+  json rows = json::array();
+  for (auto& st : rig->stations) {
+    if (st.station_id == reference) continue;
+    const Eigen::Vector3d axis = random_unit(), dir = random_unit();
+    const Eigen::Quaterniond dq(Eigen::AngleAxisd(rotation_deg * M_PI / 180, axis));
+    // rig_from_station' = rig_from_station * station_from_moved: the station turns about its own origin.
+    const hair::RigidTransform moved(dq, Eigen::Vector3d::Zero());
+    st.rig_from_station = st.rig_from_station * moved;
+    st.rig_from_station.translation += dir * translation_mm * 1e-3;
+    rows.push_back({{"station", st.station_id}, {"axis", {axis.x(), axis.y(), axis.z()}}, {"direction", {dir.x(), dir.y(), dir.z()}}});
+  }
+  rig->source += ", perturbed by " + std::to_string(rotation_deg) + " deg and " + std::to_string(translation_mm) + " mm (seed " + std::to_string(seed) + ")";
+  auto w = hair::WriteRigCalibration(out, *rig);
+  if (!w.ok()) return Fail(w);
+  Print(json{{"ok", true}, {"out", out}, {"rotation_deg", rotation_deg}, {"translation_mm", translation_mm}, {"seed", seed}, {"stations", rows}},
+        "wrote " + out);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -233,8 +267,18 @@ int main(int argc, char** argv) {
   d->add_option("--board", board, "chessboard inner corners, COLSxROWS");
   d->add_option("--square", square, "chessboard square side, metres");
   d->add_option("--seed", seed, "seed of the simulated depth noise");
+  auto* pr = app.add_subcommand("perturb-rig", "a copy of a rig calibration with every station but the reference moved by a known amount");
+  std::string perturb_out;
+  double perturb_deg = 1.0, perturb_mm = 10.0;
+  pr->add_option("--rig", est, "rig calibration to perturb (YAML)")->required()->check(CLI::ExistingFile);
+  pr->add_option("--out", perturb_out, "where to write the perturbed copy")->required();
+  pr->add_option("--rotation-deg", perturb_deg, "rotation of each station about a random axis, degrees")->check(CLI::Range(0.0, 45.0));
+  pr->add_option("--translation-mm", perturb_mm, "shift of each station in a random direction, millimetres")->check(CLI::Range(0.0, 500.0));
+  pr->add_option("--reference", reference, "station left where it is");
+  pr->add_option("--seed", seed, "seed of the axes and directions");
   CLI11_PARSE(app, argc, argv);
   hair::SetUpLogging("hair-eval", g_json ? "warn" : "info");
+  if (*pr) return PerturbRig(est, perturb_out, reference, perturb_deg, perturb_mm, seed);
   if (*d) return DslrMap(sessions, est, truth, board, square, seed);
   if (*c) return Calibration(est, truth, reference);
   if (*p) return Cloud(cloud, truth, calib);

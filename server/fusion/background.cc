@@ -1,0 +1,129 @@
+#include "server/fusion/background.h"
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/objdetect.hpp>
+
+#include <Eigen/Dense>
+#include <cmath>
+
+namespace hair::fusion {
+
+Status FaceBoxOptions::Validate() const {
+  if (!(near_m >= 0) || !(far_m > 0)) return InvalidArgument("face box: near_m must be >= 0 and far_m > 0");
+  if (!(scale_factor > 1)) return InvalidArgument("face box: scale_factor must be > 1");
+  if (min_neighbours < 1) return InvalidArgument("face box: min_neighbours must be >= 1");
+  if (min_face_px < 8) return InvalidArgument("face box: min_face_px must be >= 8");
+  if (!(core_fraction > 0 && core_fraction <= 1)) return InvalidArgument("face box: core_fraction must be in (0, 1]");
+  return Status::Ok();
+}
+
+Status CaptureVolumeOptions::Validate() const {
+  if (!(radius_m > 0) || !(below_m > 0) || !(above_m > 0))
+    return InvalidArgument("capture volume: radius_m, below_m and above_m must be > 0");
+  if (!(single_station_distance_m > 0)) return InvalidArgument("capture volume: single_station_distance_m must be > 0");
+  return Status::Ok();
+}
+
+Result<FaceBox> FindFaceBox(const FaceBoxOptions& o, const std::string& cascade_xml, const ColorImage& rgb, const OrganizedPoints& pts,
+                            const StationCalibration& cal) {
+  HAIR_RETURN_IF_ERROR(o.Validate());
+  FaceBox box;
+  if (rgb.width <= 0 || rgb.height <= 0 || rgb.rgb.size() != size_t(rgb.width) * rgb.height * 3) {
+    box.message = "the front view has no Kinect RGB image";
+    return box;
+  }
+  std::vector<cv::Rect> faces;
+  try {
+    cv::FileStorage fs(cascade_xml, cv::FileStorage::READ | cv::FileStorage::MEMORY);
+    cv::CascadeClassifier cascade;
+    if (!fs.isOpened() || !cascade.read(fs.getFirstTopLevelNode()) || cascade.empty())
+      return InvalidArgument("face box: the cascade is not an OpenCV cascade classifier (expected e.g. haarcascade_frontalface_default.xml)");
+    cv::Mat colour(rgb.height, rgb.width, CV_8UC3, const_cast<uint8_t*>(rgb.rgb.data())), grey;
+    cv::cvtColor(colour, grey, cv::COLOR_RGB2GRAY);
+    cv::equalizeHist(grey, grey);
+    cascade.detectMultiScale(grey, faces, o.scale_factor, o.min_neighbours, 0, cv::Size(o.min_face_px, o.min_face_px));
+  } catch (const cv::Exception& e) {
+    return InvalidArgument(std::string("face box: the cascade does not parse as an OpenCV cascade classifier: ") + e.what());
+  }
+  if (faces.empty()) {
+    box.message = "no face found in the front view's Kinect RGB";
+    return box;
+  }
+  const cv::Rect face = *std::max_element(faces.begin(), faces.end(), [](const cv::Rect& a, const cv::Rect& b) { return a.area() < b.area(); });
+  box.x = face.x, box.y = face.y, box.width = face.width, box.height = face.height;
+  const double cx = face.x + face.width / 2.0, cy = face.y + face.height / 2.0;
+  const double hw = face.width * o.core_fraction / 2, hh = face.height * o.core_fraction / 2;
+  double sum = 0;
+  for (size_t i = 0; i < pts.points.size(); ++i) {
+    if (!pts.valid[i]) continue;
+    auto px = DepthPointToColorPixel(cal.rgb, cal.rgb_from_depth, pts.points[i].cast<double>());
+    if (!px || std::abs(px->x() - cx) > hw || std::abs(px->y() - cy) > hh) continue;
+    sum += pts.points[i].z();
+    ++box.face_points;
+  }
+  if (box.face_points < 20) {
+    box.message = "a face at (" + std::to_string(face.x) + ", " + std::to_string(face.y) + ") " + std::to_string(face.width) + "x" +
+                  std::to_string(face.height) + " px has only " + std::to_string(box.face_points) + " depth readings, at least 20 needed";
+    return box;
+  }
+  box.found = true;
+  box.mean_depth_m = sum / double(box.face_points);
+  box.near_z_m = box.mean_depth_m - o.near_m;
+  box.far_z_m = box.mean_depth_m + o.far_m;
+  return box;
+}
+
+size_t CropToDepthRange(OrganizedPoints& pts, double near_z_m, double far_z_m) {
+  size_t dropped = 0;
+  for (size_t i = 0; i < pts.points.size(); ++i) {
+    if (!pts.valid[i]) continue;
+    const float z = pts.points[i].z();
+    if (z < near_z_m || z > far_z_m) pts.valid[i] = 0, ++dropped;
+  }
+  return dropped;
+}
+
+Result<CaptureVolume> CalibratedCaptureVolume(const CaptureVolumeOptions& o, const RigCalibration& rig) {
+  HAIR_RETURN_IF_ERROR(o.Validate());
+  if (rig.stations.empty()) return InvalidArgument("capture volume: the rig file has no stations");
+  CaptureVolume v;
+  v.radius_m = o.radius_m, v.below_m = o.below_m, v.above_m = o.above_m;
+  Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero(), up = Eigen::Vector3d::Zero();
+  for (const auto& s : rig.stations) {
+    const Eigen::Matrix3d r = s.rig_from_station.R();
+    const Eigen::Vector3d d = r.col(2), origin = s.rig_from_station.translation;
+    const Eigen::Matrix3d p = Eigen::Matrix3d::Identity() - d * d.transpose();
+    a += p;
+    b += p * origin;
+    up -= r.col(1);  // image y points down
+  }
+  v.up_rig = up.normalized();
+  if (rig.stations.size() == 1) {
+    const auto& t = rig.stations[0].rig_from_station;
+    v.centre_rig = t.translation + o.single_station_distance_m * t.R().col(2);
+    return v;
+  }
+  // a is symmetric and positive semi-definite; it is singular only when every axis is parallel.
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(a);
+  const Eigen::Vector3d ev = es.eigenvalues();  // ascending
+  if (ev(0) < 1e-3 * ev(2))
+    return FailedPrecondition("capture volume: the stations' optical axes are parallel, so they do not meet at a rig centre");
+  v.centre_rig = a.ldlt().solve(b);
+  return v;
+}
+
+size_t CropToVolume(OrganizedPoints& pts, const CaptureVolume& vol, const RigidTransform& rig_from_station) {
+  size_t dropped = 0;
+  for (size_t i = 0; i < pts.points.size(); ++i) {
+    if (!pts.valid[i]) continue;
+    const Eigen::Vector3d d = rig_from_station * pts.points[i].cast<double>() - vol.centre_rig;
+    const double h = d.dot(vol.up_rig);
+    const double radial = (d - h * vol.up_rig).norm();
+    if (h < -vol.below_m || h > vol.above_m || radial > vol.radius_m) pts.valid[i] = 0, ++dropped;
+  }
+  return dropped;
+}
+
+}  // namespace hair::fusion

@@ -1,0 +1,378 @@
+#include "server/fusion/fuse.h"
+
+#include <pcl/filters/uniform_sampling.h>
+#include <pcl/filters/voxel_grid.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <algorithm>
+#include <chrono>
+#include <mutex>
+#include <set>
+#include <sstream>
+
+#include "common/core/parallel.h"
+
+namespace hair::fusion {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+size_t CountValid(const OrganizedPoints& p) { return size_t(std::count(p.valid.begin(), p.valid.end(), uint8_t(1))); }
+
+pcl::PointCloud<pcl::PointXYZRGBNormal>::Ptr ToPcl(const PointCloud& c) {
+  auto out = pcl::make_shared<pcl::PointCloud<pcl::PointXYZRGBNormal>>();
+  out->resize(c.size());
+  const bool colour = c.colors.size() == c.size(), normals = c.normals.size() == c.size();
+  for (size_t i = 0; i < c.size(); ++i) {
+    auto& p = (*out)[i];
+    p.getVector3fMap() = c.points[i];
+    if (colour) p.r = c.colors[i][0], p.g = c.colors[i][1], p.b = c.colors[i][2];
+    p.getNormalVector3fMap() = normals ? c.normals[i] : Eigen::Vector3f::Zero();
+  }
+  return out;
+}
+
+PointCloud FromPcl(const pcl::PointCloud<pcl::PointXYZRGBNormal>& c, bool colour, bool normals) {
+  PointCloud out;
+  out.points.reserve(c.size());
+  for (const auto& p : c) {
+    out.points.push_back(p.getVector3fMap());
+    if (colour) out.colors.push_back({p.r, p.g, p.b});
+    if (normals) {
+      Eigen::Vector3f n = p.getNormalVector3fMap();
+      out.normals.push_back(n.norm() > 0 ? Eigen::Vector3f(n.normalized()) : n);
+    }
+  }
+  return out;
+}
+
+struct Pair {
+  size_t target, source;  // indices into the inputs
+};
+
+// Adjacent stations around the ring, in id order, closing back to the first (§3.2.3 plus the loop).
+std::vector<Pair> RingPairs(size_t n) {
+  std::vector<Pair> pairs;
+  if (n < 2) return pairs;
+  for (size_t i = 0; i + 1 < n; ++i) pairs.push_back({i, i + 1});
+  if (n >= 3) pairs.push_back({n - 1, 0});
+  return pairs;
+}
+
+}  // namespace
+
+const char* BackgroundMethodName(BackgroundMethod m) {
+  switch (m) {
+    case BackgroundMethod::kAuto: return "auto";
+    case BackgroundMethod::kFace: return "face";
+    case BackgroundMethod::kVolume: return "volume";
+    case BackgroundMethod::kNone: return "none";
+  }
+  return "?";
+}
+
+Result<BackgroundMethod> ParseBackgroundMethod(const std::string& name) {
+  for (auto m : {BackgroundMethod::kAuto, BackgroundMethod::kFace, BackgroundMethod::kVolume, BackgroundMethod::kNone})
+    if (name == BackgroundMethodName(m)) return m;
+  return InvalidArgument("background method '" + name + "': expected auto, face, volume or none");
+}
+
+Status FusionOptions::Validate() const {
+  HAIR_RETURN_IF_ERROR(face.Validate());
+  HAIR_RETURN_IF_ERROR(volume.Validate());
+  HAIR_RETURN_IF_ERROR(flying.Validate());
+  HAIR_RETURN_IF_ERROR(outliers.Validate());
+  HAIR_RETURN_IF_ERROR(dslr.Validate());
+  HAIR_RETURN_IF_ERROR(icp.Validate());
+  HAIR_RETURN_IF_ERROR(graph.Validate());
+  if (normal_radius_px < 1 || normal_radius_px > 10) return InvalidArgument("fusion: normal_radius_px must be 1..10");
+  if (!(fitness_voxel_m >= 0) || !(fitness_distance_m > 0)) return InvalidArgument("fusion: fitness_voxel_m must be >= 0 and fitness_distance_m > 0");
+  if (!(voxel_m >= 0)) return InvalidArgument("fusion: voxel_m must be >= 0");
+  if (threads < 1 || threads > 64) return InvalidArgument("fusion: threads must be 1..64");
+  if (background == BackgroundMethod::kFace && face_cascade_xml.empty()) return InvalidArgument("fusion: the face box needs a face cascade");
+  return Status::Ok();
+}
+
+std::string FusionSummary::BriefReport() const {
+  std::ostringstream o;
+  o << "fusion: background " << background << ", " << stations.size() << " stations, " << merged_points << " points merged, " << fused_points
+    << " after downsampling; ";
+  o << (refined ? "refined" : "calibration kept") << " (" << decision << "); " << total_s << " s";
+  return o.str();
+}
+
+PointCloud StationCloudInRig(const StationCloud& c, const RigidTransform& rig_from_station) {
+  PointCloud out;
+  const Eigen::Matrix3f r = rig_from_station.R().cast<float>();
+  const Eigen::Vector3f t = rig_from_station.translation.cast<float>();
+  out.points.reserve(c.cloud.size());
+  for (const auto& p : c.cloud.points) out.points.push_back(r * p + t);
+  for (const auto& n : c.cloud.normals) out.normals.push_back(r * n);
+  const bool dslr = c.dslr_seen.size() == c.cloud.size();
+  for (size_t i = 0; i < c.cloud.colors.size(); ++i) out.colors.push_back(dslr && c.dslr_seen[i] ? c.dslr_colors[i] : c.cloud.colors[i]);
+  return out;
+}
+
+PointCloud VoxelDownsample(const PointCloud& c, double voxel_m) {
+  if (voxel_m <= 0 || c.size() == 0) return c;
+  pcl::VoxelGrid<pcl::PointXYZRGBNormal> grid;
+  grid.setInputCloud(ToPcl(c));
+  grid.setLeafSize(float(voxel_m), float(voxel_m), float(voxel_m));
+  pcl::PointCloud<pcl::PointXYZRGBNormal> out;
+  grid.filter(out);
+  return FromPcl(out, c.colors.size() == c.size(), c.normals.size() == c.size());
+}
+
+PointCloud ThinCloud(const PointCloud& c, double voxel_m) {
+  if (voxel_m <= 0 || c.size() == 0) return c;
+  pcl::UniformSampling<pcl::PointXYZRGBNormal> sampler;
+  sampler.setInputCloud(ToPcl(c));
+  sampler.setRadiusSearch(voxel_m);
+  pcl::PointCloud<pcl::PointXYZRGBNormal> out;
+  sampler.filter(out);
+  return FromPcl(out, c.colors.size() == c.size(), c.normals.size() == c.size());
+}
+
+Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& rig, const std::vector<StationInput>& inputs) {
+  HAIR_RETURN_IF_ERROR(o.Validate());
+  const auto t_all = Clock::now();
+  if (inputs.empty()) return InvalidArgument("fusion: no stations to fuse");
+  std::set<int> ids;
+  std::vector<const StationCalibration*> cal;
+  for (const auto& in : inputs) {
+    if (!ids.insert(in.station_id).second) return InvalidArgument("fusion: station " + std::to_string(in.station_id) + " is given twice");
+    const StationCalibration* s = rig.Station(in.station_id);
+    if (!s) return InvalidArgument("fusion: station " + std::to_string(in.station_id) + " is not in the rig file");
+    if (in.depth.width <= 0 || in.depth.data.size() != size_t(in.depth.width) * in.depth.height)
+      return InvalidArgument("fusion: station " + std::to_string(in.station_id) + " has no depth image");
+    if (in.depth.width != s->depth.width || in.depth.height != s->depth.height)
+      return InvalidArgument("fusion: station " + std::to_string(in.station_id) + " depth is " + std::to_string(in.depth.width) + "x" +
+                             std::to_string(in.depth.height) + ", the rig file's depth camera is " + std::to_string(s->depth.width) + "x" +
+                             std::to_string(s->depth.height));
+    cal.push_back(s);
+  }
+  const size_t n = inputs.size();
+  FusionResult result;
+  FusionSummary& sum = result.summary;
+  sum.stations.resize(n);
+  result.rig = rig;
+
+  // Deprojection and flying pixels, per station.
+  auto t = Clock::now();
+  std::vector<OrganizedPoints> organized(n);
+  ParallelFor(n, o.threads, [&](size_t i) {
+    organized[i] = DepthToPoints(cal[i]->depth, inputs[i].depth);
+    sum.stations[i].station_id = inputs[i].station_id;
+    sum.stations[i].steps.push_back({"valid depth readings", CountValid(organized[i]), 0});
+  });
+  sum.times_s["deproject"] = Since(t);
+
+  // Background: the face box of the front view, shared by every view, or the capture volume.
+  t = Clock::now();
+  BackgroundMethod method = o.background;
+  if (method == BackgroundMethod::kAuto || method == BackgroundMethod::kFace) {
+    const auto front = std::find_if(inputs.begin(), inputs.end(), [&](const StationInput& in) { return in.station_id == o.front_station; });
+    if (o.face_cascade_xml.empty()) {
+      sum.face.message = "no face cascade given";
+    } else if (front == inputs.end()) {
+      sum.face.message = "the front station " + std::to_string(o.front_station) + " is not in this capture";
+    } else {
+      const size_t fi = size_t(front - inputs.begin());
+      HAIR_ASSIGN_OR_RETURN(sum.face, FindFaceBox(o.face, o.face_cascade_xml, front->kinect_rgb, organized[fi], *cal[fi]));
+    }
+    if (sum.face.found) {
+      method = BackgroundMethod::kFace;
+    } else if (method == BackgroundMethod::kFace) {
+      return FailedPrecondition("fusion: background by face box: " + sum.face.message);
+    } else {
+      method = BackgroundMethod::kVolume;
+    }
+  }
+  if (method == BackgroundMethod::kVolume) {
+    HAIR_ASSIGN_OR_RETURN(sum.volume, CalibratedCaptureVolume(o.volume, rig));
+    sum.volume_used = true;
+  }
+  sum.background = BackgroundMethodName(method);
+  ParallelFor(n, o.threads, [&](size_t i) {
+    auto& steps = sum.stations[i].steps;
+    if (method == BackgroundMethod::kFace) {
+      size_t d = CropToDepthRange(organized[i], sum.face.near_z_m, sum.face.far_z_m);
+      steps.push_back({"face box", CountValid(organized[i]), d});
+    } else if (method == BackgroundMethod::kVolume) {
+      size_t d = CropToVolume(organized[i], sum.volume, cal[i]->rig_from_station);
+      steps.push_back({"capture volume", CountValid(organized[i]), d});
+    }
+    size_t d = RemoveFlyingPixels(o.flying, organized[i]);
+    steps.push_back({"flying pixels", CountValid(organized[i]), d});
+  });
+  sum.times_s["background"] = Since(t);
+
+  // Normals, colour, outliers, DSLR texture.
+  t = Clock::now();
+  result.stations.resize(n);
+  std::vector<Status> errors(n);
+  std::vector<double> step_s(4 * n, 0);
+  ParallelFor(n, o.threads, [&](size_t i) {
+    auto& steps = sum.stations[i].steps;
+    auto ts = Clock::now();
+    std::vector<float> roughness;
+    const auto normals = OrganizedNormals(organized[i], o.normal_radius_px, o.flying, &roughness);
+    StationCloud c = CollectStationCloud(inputs[i].station_id, organized[i], normals, roughness, *cal[i], inputs[i].kinect_rgb);
+    steps.push_back({"too few neighbours for a normal", c.cloud.size(), steps.back().kept - c.cloud.size()});
+    step_s[4 * i] = Since(ts);
+    ts = Clock::now();
+    const std::vector<int> keep = StatisticalInliers(c.cloud.points, o.outliers);
+    const size_t before = c.cloud.size();
+    KeepPoints(c, keep);
+    steps.push_back({"statistical outliers", c.cloud.size(), before - c.cloud.size()});
+    step_s[4 * i + 1] = Since(ts);
+    ts = Clock::now();
+    if (o.dslr_texture && inputs[i].dslr) {
+      auto tex = ProjectDslrTexture(o.dslr, *cal[i], inputs[i].dslr, c);
+      if (!tex.ok()) {
+        errors[i] = tex.status().WithContext("station " + std::to_string(inputs[i].station_id) + " DSLR texture");
+      } else {
+        sum.stations[i].dslr = *tex;
+        sum.stations[i].dslr_used = true;
+      }
+    }
+    step_s[4 * i + 2] = Since(ts);
+    result.stations[i] = std::move(c);
+  });
+  for (const auto& e : errors) HAIR_RETURN_IF_ERROR(e);
+  for (size_t i = 0; i < n; ++i) {
+    sum.times_s["normals"] += step_s[4 * i];
+    sum.times_s["outliers"] += step_s[4 * i + 1];
+    sum.times_s["dslr_texture"] += step_s[4 * i + 2];
+  }
+  sum.times_s["station_clouds_wall"] = Since(t);
+  organized.clear();
+
+  // Alignment: pairwise ICP from the calibration, the pose graph, and the overlap test.
+  std::vector<RigidTransform> initial(n), poses(n);
+  for (size_t i = 0; i < n; ++i) initial[i] = poses[i] = cal[i]->rig_from_station;
+  const std::vector<Pair> pairs = RingPairs(n);
+  if (o.refine && !pairs.empty()) {
+    t = Clock::now();
+    // ICP and the overlap score see the smooth surfaces only: a Kinect's depth of hair depends on
+    // where it looks from, so hair seen from two stations is not one surface to align.
+    std::vector<PointCloud> smooth(n), thinned(n);
+    ParallelFor(n, o.threads, [&](size_t i) {
+      const StationCloud& sc = result.stations[i];
+      for (size_t k = 0; k < sc.cloud.size(); ++k) {
+        if (o.icp_max_roughness_m > 0 && sc.roughness[k] > o.icp_max_roughness_m) continue;
+        smooth[i].points.push_back(sc.cloud.points[k]);
+        smooth[i].normals.push_back(sc.cloud.normals[k]);
+        smooth[i].colors.push_back(sc.cloud.colors[k]);
+      }
+      thinned[i] = ThinCloud(smooth[i], o.fitness_voxel_m);
+    });
+    std::vector<IcpResult> icp(pairs.size());
+    std::vector<Status> icp_errors(pairs.size());
+    sum.pairs.resize(pairs.size());
+    ParallelFor(pairs.size(), o.threads, [&](size_t k) {
+      const auto [a, b] = pairs[k];
+      const RigidTransform init = initial[a].Inverse() * initial[b];
+      if (smooth[a].size() == 0 || smooth[b].size() == 0) {
+        PairReport& pr = sum.pairs[k];
+        pr.target_station = inputs[a].station_id, pr.source_station = inputs[b].station_id;
+        pr.icp.termination = Termination::kFailed;
+        pr.icp.message = "no smooth surface to align";
+        icp[k].summary = pr.icp;
+        return;
+      }
+      auto r = AlignPointToPlane(o.icp, smooth[b], smooth[a], init);
+      PairReport& pr = sum.pairs[k];
+      pr.target_station = inputs[a].station_id, pr.source_station = inputs[b].station_id;
+      if (!r.ok()) {
+        icp_errors[k] = r.status().WithContext("ICP of station " + std::to_string(pr.source_station) + " onto " + std::to_string(pr.target_station));
+        return;
+      }
+      icp[k] = *r;
+      pr.icp = r->summary;
+      pr.before = EvaluateOverlap(thinned[b], smooth[a], init, o.fitness_distance_m);
+    });
+    for (const auto& e : icp_errors) HAIR_RETURN_IF_ERROR(e);
+    sum.times_s["icp"] = Since(t);
+
+    t = Clock::now();
+    std::vector<PoseGraphEdge> edges;
+    for (size_t k = 0; k < pairs.size(); ++k) {
+      if (icp[k].summary.termination == Termination::kFailed) continue;
+      edges.push_back({int(pairs[k].target), int(pairs[k].source), icp[k].target_from_source, icp[k].information});
+      sum.pairs[k].used = true;
+    }
+    PoseGraphOptions go = o.graph;
+    go.fixed_node = 0;
+    for (size_t i = 0; i < n; ++i)
+      if (inputs[i].station_id == o.front_station) go.fixed_node = int(i);
+    auto graph = OptimizePoseGraph(go, initial, edges);
+    if (!graph.ok()) {
+      sum.decision = "calibration kept: " + graph.status().message();
+    } else {
+      sum.graph = graph->summary;
+      // The fixed station's pose is the calibration's; the others follow from the graph.
+      std::vector<RigidTransform> refined = graph->rig_from_node;
+      sum.times_s["pose_graph"] = Since(t);
+      t = Clock::now();
+      size_t in_before = 0, in_after = 0;
+      double sq_before = 0, sq_after = 0, fit_before = 0, fit_after = 0;
+      ParallelFor(pairs.size(), o.threads, [&](size_t k) {
+        const auto [a, b] = pairs[k];
+        sum.pairs[k].after = EvaluateOverlap(thinned[b], smooth[a], refined[a].Inverse() * refined[b], o.fitness_distance_m);
+      });
+      for (const auto& pr : sum.pairs) {
+        fit_before += pr.before.fitness / double(pairs.size()), fit_after += pr.after.fitness / double(pairs.size());
+        in_before += pr.before.inliers, in_after += pr.after.inliers;
+        sq_before += pr.before.rmse_m * pr.before.rmse_m * double(pr.before.inliers);
+        sq_after += pr.after.rmse_m * pr.after.rmse_m * double(pr.after.inliers);
+      }
+      sum.fitness_before = fit_before, sum.fitness_after = fit_after;
+      sum.rmse_before_m = in_before ? std::sqrt(sq_before / double(in_before)) : 0;
+      sum.rmse_after_m = in_after ? std::sqrt(sq_after / double(in_after)) : 0;
+      sum.times_s["overlap_score"] = Since(t);
+      constexpr double kFitnessTie = 1e-3;
+      std::ostringstream why;
+      why.precision(4);
+      why << "overlap fitness " << fit_before << " -> " << fit_after << ", RMSE " << sum.rmse_before_m * 1e3 << " -> " << sum.rmse_after_m * 1e3
+          << " mm";
+      if (edges.empty()) {
+        sum.decision = "calibration kept: every pairwise ICP failed";
+      } else if (!sum.graph.converged) {
+        sum.decision = "calibration kept: the pose graph did not converge (" + sum.graph.message + ")";
+      } else if (fit_after > fit_before + kFitnessTie || (fit_after >= fit_before - kFitnessTie && sum.rmse_after_m < sum.rmse_before_m)) {
+        sum.refined = true;
+        sum.decision = "refined: " + why.str();
+        poses = refined;
+      } else {
+        sum.decision = "calibration kept: " + why.str();
+      }
+    }
+  } else {
+    sum.decision = o.refine ? "calibration kept: one station has no pair" : "calibration kept: refinement off";
+  }
+  for (size_t i = 0; i < n; ++i)
+    for (auto& s : result.rig.stations)
+      if (s.station_id == inputs[i].station_id) s.rig_from_station = poses[i];
+  if (sum.refined) result.rig.source = rig.source + ", poses refined by fusion ICP";
+
+  // Merge.
+  t = Clock::now();
+  PointCloud merged;
+  for (size_t i = 0; i < n; ++i) {
+    PointCloud c = StationCloudInRig(result.stations[i], poses[i]);
+    merged.points.insert(merged.points.end(), c.points.begin(), c.points.end());
+    merged.colors.insert(merged.colors.end(), c.colors.begin(), c.colors.end());
+    merged.normals.insert(merged.normals.end(), c.normals.begin(), c.normals.end());
+  }
+  sum.merged_points = merged.size();
+  result.fused = VoxelDownsample(merged, o.voxel_m);
+  sum.fused_points = result.fused.size();
+  sum.times_s["merge"] = Since(t);
+  sum.total_s = Since(t_all);
+  return result;
+}
+
+}  // namespace hair::fusion

@@ -1,0 +1,113 @@
+// The fusion stage (thesis §3.2, §3.3.2): station clouds with their background removed, pairwise
+// point-to-plane ICP around the ring, a pose graph that closes the loop, a refinement kept only
+// when it makes the clouds overlap better, and the 360° merge.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "common/core/point_cloud.h"
+#include "common/core/status.h"
+#include "common/io/rig_calibration.h"
+#include "server/fusion/background.h"
+#include "server/fusion/icp.h"
+#include "server/fusion/pose_graph.h"
+#include "server/fusion/station_cloud.h"
+
+namespace hair::fusion {
+
+enum class BackgroundMethod {
+  kAuto,    // the face box when a face is found in the front view, else the capture volume
+  kFace,    // the face box only; no face is an error
+  kVolume,  // the calibrated capture volume
+  kNone,    // keep everything the depth camera saw
+};
+const char* BackgroundMethodName(BackgroundMethod m);
+Result<BackgroundMethod> ParseBackgroundMethod(const std::string& name);
+
+struct FusionOptions {
+  BackgroundMethod background = BackgroundMethod::kAuto;
+  // The station whose Kinect RGB the face cascade runs on (the thesis's front view).
+  int front_station = 1;
+  // The cascade's XML text (empty: no face box; kAuto then uses the capture volume).
+  std::string face_cascade_xml;
+  FaceBoxOptions face;
+  CaptureVolumeOptions volume;
+  FlyingPixelOptions flying;
+  OutlierOptions outliers;
+  // Normals come from the (2r+1)^2 depth window around each pixel, 1..10.
+  int normal_radius_px = 3;
+  // Colour the points from the DSLR stills where the DSLR sees them.
+  bool dslr_texture = true;
+  DslrTextureOptions dslr;
+  // Refine the calibrated poses with ICP and the pose graph.
+  bool refine = true;
+  IcpOptions icp;
+  // ICP aligns only the points whose depth window is smoother than this (RMS from its plane,
+  // metres; 0 = every point): skin and smooth surfaces, not the view-dependent depth of hair.
+  double icp_max_roughness_m = 0.0012;
+  PoseGraphOptions graph;
+  // Overlap is scored on the sources thinned to this voxel, within fitness_distance_m, metres.
+  double fitness_voxel_m = 0.004;
+  double fitness_distance_m = 0.005;
+  // The merged cloud keeps one point per voxel of this side, metres (0 = no downsampling).
+  double voxel_m = 0.002;
+  // Stations and pairs run on this many threads, 1..64.
+  int threads = 2;
+  Status Validate() const;
+};
+
+struct FilterStep {
+  std::string name;
+  size_t kept = 0, removed = 0;
+};
+struct StationReport {
+  int station_id = 0;
+  std::vector<FilterStep> steps;  // in order; the first is the valid depth readings
+  DslrTextureSummary dslr;
+  bool dslr_used = false;
+};
+struct PairReport {
+  int target_station = 0, source_station = 0;
+  IcpSummary icp;
+  bool used = false;        // the edge entered the pose graph
+  OverlapScore before, after;
+};
+
+struct FusionSummary {
+  std::string background;   // the method that ran
+  FaceBox face;
+  bool volume_used = false;
+  CaptureVolume volume;
+  std::vector<StationReport> stations;
+  std::vector<PairReport> pairs;
+  PoseGraphSummary graph;
+  bool refined = false;     // the refined poses replaced the calibrated ones
+  std::string decision;     // why they did or did not
+  double fitness_before = 0, fitness_after = 0, rmse_before_m = 0, rmse_after_m = 0;
+  size_t merged_points = 0, fused_points = 0;
+  std::map<std::string, double> times_s;  // per step
+  double total_s = 0;
+  std::string BriefReport() const;
+};
+
+struct FusionResult {
+  std::vector<StationCloud> stations;  // in each station's own frame
+  RigCalibration rig;                  // the calibration with the poses fusion used
+  PointCloud fused;                    // rig frame, DSLR colour where a DSLR saw the point
+  FusionSummary summary;
+};
+
+// Fuses the stations of one capture. A station missing from the rig file, or two inputs of
+// one station, is an InvalidArgument naming it.
+Result<FusionResult> FuseStations(const FusionOptions& options, const RigCalibration& rig, const std::vector<StationInput>& inputs);
+
+// A station cloud in the rig frame, DSLR colour where seen and Kinect colour elsewhere.
+PointCloud StationCloudInRig(const StationCloud& cloud, const RigidTransform& rig_from_station);
+// One point per voxel: the mean position and colour, the mean normal renormalised (PCL VoxelGrid).
+PointCloud VoxelDownsample(const PointCloud& cloud, double voxel_m);
+// One real point per voxel, the one nearest the voxel's centre (PCL UniformSampling).
+PointCloud ThinCloud(const PointCloud& cloud, double voxel_m);
+
+}  // namespace hair::fusion

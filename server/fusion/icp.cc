@@ -1,0 +1,271 @@
+#include "server/fusion/icp.h"
+
+#include <pcl/features/normal_3d.h>
+#include <pcl/filters/uniform_sampling.h>
+#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <Eigen/Eigenvalues>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+namespace hair::fusion {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+pcl::PointCloud<pcl::PointXYZ>::Ptr ToPclXyz(const PointCloud& c) {
+  auto out = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  out->resize(c.size());
+  for (size_t i = 0; i < c.size(); ++i) (*out)[i].getVector3fMap() = c.points[i];
+  return out;
+}
+
+// The source points ICP matches: one per voxel (the point nearest the voxel's centre), with normals.
+pcl::PointCloud<pcl::PointXYZRGBNormal> ThinSource(const PointCloud& c, double voxel_m) {
+  auto full = pcl::make_shared<pcl::PointCloud<pcl::PointXYZRGBNormal>>();
+  full->resize(c.size());
+  const bool normals = c.normals.size() == c.size(), colour = c.colors.size() == c.size();
+  for (size_t i = 0; i < c.size(); ++i) {
+    (*full)[i].getVector3fMap() = c.points[i];
+    (*full)[i].getNormalVector3fMap() = normals ? c.normals[i] : Eigen::Vector3f::Zero();
+    if (colour) (*full)[i].r = c.colors[i][0], (*full)[i].g = c.colors[i][1], (*full)[i].b = c.colors[i][2];
+  }
+  if (voxel_m <= 0) return *full;
+  pcl::UniformSampling<pcl::PointXYZRGBNormal> sampler;
+  sampler.setInputCloud(full);
+  sampler.setRadiusSearch(voxel_m);
+  pcl::PointCloud<pcl::PointXYZRGBNormal> out;
+  sampler.filter(out);
+  return out;
+}
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+}  // namespace
+
+const char* TerminationName(Termination t) {
+  switch (t) {
+    case Termination::kNotRun: return "not run";
+    case Termination::kConverged: return "converged";
+    case Termination::kMaxIterations: return "max iterations";
+    case Termination::kFailed: return "failed";
+  }
+  return "?";
+}
+
+Status IcpOptions::Validate() const {
+  if (!(max_correspondence_m > 0)) return InvalidArgument("ICP max_correspondence_m must be > 0, got " + std::to_string(max_correspondence_m));
+  if (!(initial_correspondence_m >= max_correspondence_m))
+    return InvalidArgument("ICP initial_correspondence_m (" + std::to_string(initial_correspondence_m) + ") must be >= max_correspondence_m (" +
+                           std::to_string(max_correspondence_m) + ")");
+  if (!(correspondence_decay > 0 && correspondence_decay <= 1)) return InvalidArgument("ICP correspondence_decay must be in (0, 1]");
+  if (!(source_voxel_m >= 0)) return InvalidArgument("ICP source_voxel_m must be >= 0");
+  if (!(max_normal_angle_deg >= 0 && max_normal_angle_deg <= 90)) return InvalidArgument("ICP max_normal_angle_deg must be 0..90");
+  if (!(min_rotation_step_deg >= 0) || !(min_translation_step_m >= 0)) return InvalidArgument("ICP step thresholds must be >= 0");
+  if (max_iterations < 1) return InvalidArgument("ICP max_iterations must be >= 1, got " + std::to_string(max_iterations));
+  if (!(min_robust_scale_m > 0)) return InvalidArgument("ICP min_robust_scale_m must be > 0");
+  if (!(min_eigen_ratio >= 0 && min_eigen_ratio < 1)) return InvalidArgument("ICP min_eigen_ratio must be in [0, 1)");
+  if (min_correspondences < 6) return InvalidArgument("ICP min_correspondences must be >= 6, got " + std::to_string(min_correspondences));
+  return Status::Ok();
+}
+
+std::string IcpSummary::BriefReport() const {
+  std::ostringstream o;
+  o << "ICP " << TerminationName(termination) << " after " << iterations << " iterations: " << correspondences << " of "
+    << source_points_used << " source points paired, " << degenerate_directions << " directions left open, RMSE " << rmse_m * 1e3 << " mm, " << time_s << " s";
+  if (termination == Termination::kFailed) o << " (" << message << ")";
+  return o.str();
+}
+
+Result<IcpResult> AlignPointToPlane(const IcpOptions& options, const PointCloud& source, const PointCloud& target,
+                                    const RigidTransform& initial_target_from_source) {
+  HAIR_RETURN_IF_ERROR(options.Validate());
+  if (source.size() == 0) return InvalidArgument("ICP: the source cloud is empty");
+  if (target.size() == 0) return InvalidArgument("ICP: the target cloud is empty");
+  if (target.normals.size() != target.size())
+    return InvalidArgument("ICP: point-to-plane needs target normals, the target has " + std::to_string(target.normals.size()) + " for " +
+                           std::to_string(target.size()) + " points");
+  const auto start = std::chrono::steady_clock::now();
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  tree.setInputCloud(ToPclXyz(target));
+  const pcl::PointCloud<pcl::PointXYZRGBNormal> src = ThinSource(source, options.source_voxel_m);
+  const bool gate_normals = source.normals.size() == source.size();
+  const double min_cos = std::cos(options.max_normal_angle_deg * kPi / 180);
+
+  IcpResult result;
+  IcpSummary& s = result.summary;
+  s.source_points_used = int(src.size());
+  Eigen::Matrix3d r = initial_target_from_source.R();
+  Eigen::Vector3d t = initial_target_from_source.translation;
+  double d = options.initial_correspondence_m;
+  pcl::Indices idx(1);
+  std::vector<float> dist2(1);
+  pcl::PointXYZ query;
+  // The source's centre and size: steps turn about the centre, and rotation is measured in
+  // metres at that size, so that the step's six directions compare.
+  Eigen::Vector3d centre_src = Eigen::Vector3d::Zero();
+  for (const auto& sp : src) centre_src += sp.getVector3fMap().cast<double>();
+  centre_src /= double(std::max<size_t>(1, src.size()));
+  double size_m = 0;
+  for (const auto& sp : src) size_m += (sp.getVector3fMap().cast<double>() - centre_src).squaredNorm();
+  size_m = std::max(1e-3, std::sqrt(size_m / double(std::max<size_t>(1, src.size()))));
+  Eigen::Matrix<double, 6, 1> scale;
+  scale << size_m, size_m, size_m, 1, 1, 1;
+  struct Row {
+    double res = 0;
+    Eigen::Matrix<double, 6, 1> j;
+  };
+  std::vector<Row> rows;
+  std::vector<double> abs_res;
+  for (int it = 1; it <= options.max_iterations; ++it) {
+    double sum_r2 = 0;
+    const Eigen::Matrix3f rf = r.cast<float>();
+    const Eigen::Vector3f tf = t.cast<float>();
+    const Eigen::Vector3d c = r * centre_src + t;
+    rows.clear();
+    for (const auto& sp : src) {
+      const Eigen::Vector3f p = rf * sp.getVector3fMap() + tf;
+      query.getVector3fMap() = p;
+      if (tree.nearestKSearch(query, 1, idx, dist2) != 1 || dist2[0] > d * d) continue;
+      const Eigen::Vector3f& nq = target.normals[size_t(idx[0])];
+      if (gate_normals && (rf * sp.getNormalVector3fMap()).dot(nq) < min_cos) continue;  // both face their cameras, so the same side
+      const Eigen::Vector3d pd = p.cast<double>(), nd = nq.cast<double>();
+      Row row;
+      row.res = (pd - target.points[size_t(idx[0])].cast<double>()).dot(nd);
+      row.j << (pd - c).cross(nd) / size_m, nd;  // d res / d [rotation about c (scaled to metres), translation]
+      rows.push_back(row);
+      sum_r2 += row.res * row.res;
+    }
+    const int n = int(rows.size());
+    // Tukey's biweight at 4.685 robust sigmas (the median absolute residual): pairs of surfaces
+    // that do not overlap fall away by themselves, whatever the search distance.
+    Eigen::Matrix<double, 6, 6> h = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+    if (n > 0) {
+      abs_res.resize(size_t(n));
+      for (int k = 0; k < n; ++k) abs_res[size_t(k)] = std::abs(rows[size_t(k)].res);
+      std::nth_element(abs_res.begin(), abs_res.begin() + n / 2, abs_res.end());
+      const double cut = std::max(options.min_robust_scale_m, 4.685 * 1.4826 * abs_res[size_t(n / 2)]);
+      for (const Row& row : rows) {
+        const double u = row.res / cut;
+        if (std::abs(u) >= 1) continue;
+        const double w = (1 - u * u) * (1 - u * u);
+        h.selfadjointView<Eigen::Upper>().rankUpdate(row.j, w);
+        g += w * row.res * row.j;
+      }
+    }
+    s.iterations = it;
+    s.correspondences = n;
+    if (n < options.min_correspondences) {
+      s.termination = Termination::kFailed;
+      s.message = "only " + std::to_string(n) + " point pairs within " + std::to_string(d * 1e3) + " mm, at least " +
+                  std::to_string(options.min_correspondences) + " needed";
+      break;
+    }
+    h = h.selfadjointView<Eigen::Upper>();
+    s.rmse_m = std::sqrt(sum_r2 / n);
+    // The information about the target's origin (the pose graph's convention): J_origin = M J_c
+    // with M = [I [c]x; 0 I], after undoing the scale.
+    {
+      Eigen::Matrix<double, 6, 6> m = Eigen::Matrix<double, 6, 6>::Identity();
+      m.block<3, 3>(0, 3) << 0, -c.z(), c.y(), c.z(), 0, -c.x(), -c.y(), c.x(), 0;
+      const Eigen::Matrix<double, 6, 6> unscale = scale.asDiagonal();  // J_c = diag(size, size, size, 1, 1, 1) J_scaled
+      const Eigen::Matrix<double, 6, 6> hc = unscale * h * unscale;
+      result.information = m * hc * m.transpose() / std::max(s.rmse_m * s.rmse_m, 1e-12);
+    }
+    // A step only along the directions the surfaces pin down: a head is nearly a surface of
+    // revolution, and a direction it leaves open would otherwise take a step of pure noise.
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(h);
+    const Eigen::Matrix<double, 6, 1> lambda = es.eigenvalues();
+    Eigen::Matrix<double, 6, 1> xs = Eigen::Matrix<double, 6, 1>::Zero();
+    s.degenerate_directions = 0;
+    for (int k = 0; k < 6; ++k) {
+      if (lambda(k) <= options.min_eigen_ratio * lambda(5)) {
+        ++s.degenerate_directions;
+        continue;
+      }
+      xs -= es.eigenvectors().col(k) * (es.eigenvectors().col(k).dot(g) / lambda(k));
+    }
+    const Eigen::Vector3d w = xs.head<3>() / size_m;
+    const Eigen::Vector3d v = xs.tail<3>();
+    const double angle = w.norm();
+    const Eigen::Matrix3d dr = angle > 0 ? Eigen::AngleAxisd(angle, w / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
+    r = dr * r;
+    t = dr * (t - c) + c + v;
+    const bool at_final = d <= options.max_correspondence_m;
+    if (at_final && angle * 180 / kPi < options.min_rotation_step_deg && v.norm() < options.min_translation_step_m) {
+      s.termination = Termination::kConverged;
+      s.message = "converged";
+      break;
+    }
+    d = std::max(options.max_correspondence_m, d * options.correspondence_decay);
+    if (it == options.max_iterations) {
+      s.termination = Termination::kMaxIterations;
+      s.message = "reached " + std::to_string(it) + " iterations";
+    }
+  }
+  result.target_from_source = RigidTransform(Eigen::Matrix3d(r), t);
+  s.time_s = Seconds(start);
+  return result;
+}
+
+struct OverlapScorer::Impl {
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+};
+
+OverlapScorer::OverlapScorer(const PointCloud& target) : impl_(std::make_unique<Impl>()) {
+  if (target.size() > 0) impl_->tree.setInputCloud(ToPclXyz(target));
+}
+OverlapScorer::~OverlapScorer() = default;
+
+OverlapScore OverlapScorer::Score(const PointCloud& source, const RigidTransform& target_from_source, double max_correspondence_m) const {
+  OverlapScore out;
+  if (source.size() == 0 || !impl_->tree.getInputCloud() || impl_->tree.getInputCloud()->empty()) return out;
+  const Eigen::Matrix3f r = target_from_source.R().cast<float>();
+  const Eigen::Vector3f t = target_from_source.translation.cast<float>();
+  pcl::Indices idx(1);
+  std::vector<float> dist2(1);
+  pcl::PointXYZ q;
+  double sum = 0;
+  const double d2 = max_correspondence_m * max_correspondence_m;
+  for (const auto& p : source.points) {
+    q.getVector3fMap() = r * p + t;
+    if (impl_->tree.nearestKSearch(q, 1, idx, dist2) == 1 && dist2[0] <= d2) {
+      sum += dist2[0];
+      ++out.inliers;
+    }
+  }
+  out.fitness = double(out.inliers) / double(source.size());
+  out.rmse_m = out.inliers ? std::sqrt(sum / double(out.inliers)) : 0;
+  return out;
+}
+
+PointCloud WithNormals(const PointCloud& cloud, int neighbours, const Eigen::Vector3f& viewpoint) {
+  PointCloud out = cloud;
+  out.normals.assign(cloud.size(), Eigen::Vector3f::Zero());
+  if (cloud.size() < 3) return out;
+  pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
+  ne.setInputCloud(ToPclXyz(cloud));
+  ne.setSearchMethod(pcl::make_shared<pcl::search::KdTree<pcl::PointXYZ>>());
+  ne.setKSearch(std::max(3, std::min(neighbours, int(cloud.size()))));
+  ne.setViewPoint(viewpoint.x(), viewpoint.y(), viewpoint.z());
+  pcl::PointCloud<pcl::Normal> normals;
+  ne.compute(normals);
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const Eigen::Vector3f n = normals[i].getNormalVector3fMap();
+    if (n.allFinite()) out.normals[i] = n;
+  }
+  return out;
+}
+
+OverlapScore EvaluateOverlap(const PointCloud& source, const PointCloud& target, const RigidTransform& target_from_source,
+                             double max_correspondence_m) {
+  return OverlapScorer(target).Score(source, target_from_source, max_correspondence_m);
+}
+
+}  // namespace hair::fusion
