@@ -61,6 +61,17 @@ std::vector<Pair> RingPairs(size_t n) {
   return pairs;
 }
 
+// The largest rotation and the largest translation between matching poses.
+PoseError FarthestCorrection(const std::vector<RigidTransform>& a, const std::vector<RigidTransform>& b) {
+  PoseError far;
+  for (size_t i = 0; i < a.size(); ++i) {
+    const PoseError e = ComparePoses(a[i], b[i]);
+    far.rotation_deg = std::max(far.rotation_deg, e.rotation_deg);
+    far.translation_m = std::max(far.translation_m, e.translation_m);
+  }
+  return far;
+}
+
 }  // namespace
 
 const char* BackgroundMethodName(BackgroundMethod m) {
@@ -91,6 +102,7 @@ Status FusionOptions::Validate() const {
   if (!(fitness_voxel_m >= 0) || !(fitness_distance_m > 0)) return InvalidArgument("fusion: fitness_voxel_m must be >= 0 and fitness_distance_m > 0");
   if (!(voxel_m >= 0)) return InvalidArgument("fusion: voxel_m must be >= 0");
   if (threads < 1 || threads > 64) return InvalidArgument("fusion: threads must be 1..64");
+  if (!(max_correction_deg > 0) || !(max_correction_m > 0)) return InvalidArgument("fusion: max_correction_deg and max_correction_m must be > 0");
   if (background == BackgroundMethod::kFace && face_cascade_xml.empty()) return InvalidArgument("fusion: the face box needs a face cascade");
   return Status::Ok();
 }
@@ -342,6 +354,12 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
         sum.decision = "calibration kept: every pairwise ICP failed";
       } else if (!sum.graph.converged) {
         sum.decision = "calibration kept: the pose graph did not converge (" + sum.graph.message + ")";
+      } else if (auto far = FarthestCorrection(initial, refined); far.rotation_deg > o.max_correction_deg || far.translation_m > o.max_correction_m) {
+        std::ostringstream m;
+        m.precision(3);
+        m << "calibration kept: the refinement would move a station by " << far.rotation_deg << " deg and " << far.translation_m * 1e3
+          << " mm, more than the " << o.max_correction_deg << " deg / " << o.max_correction_m * 1e3 << " mm a refinement may correct (" << why.str() << ")";
+        sum.decision = m.str();
       } else if (fit_after > fit_before + kFitnessTie || (fit_after >= fit_before - kFitnessTie && sum.rmse_after_m < sum.rmse_before_m)) {
         sum.refined = true;
         sum.decision = "refined: " + why.str();

@@ -48,6 +48,11 @@ struct FusionOptions {
   // metres; 0 = every point): skin and smooth surfaces, not the view-dependent depth of hair.
   double icp_max_roughness_m = 0.0012;
   PoseGraphOptions graph;
+  // A refinement that moves any station further than this from its calibrated pose is not
+  // believed, degrees and metres: a calibration is good to far better, and ICP sliding round a
+  // near-round head is what such a move would be.
+  double max_correction_deg = 2.0;
+  double max_correction_m = 0.03;
   // Overlap is scored on the sources thinned to this voxel, within fitness_distance_m, metres.
   double fitness_voxel_m = 0.004;
   double fitness_distance_m = 0.005;

@@ -15,3 +15,5 @@ target_include_directories(calibration_capture_test SYSTEM PRIVATE ${OpenCV_INCL
 add_dependencies(calibration_capture_test hair-server hair-node hairctl hair-sim HairSimDriver)
 hair_test(calibrate_test SOURCES calibrate_test.cc LINK hair::io hair::codec hair::geometry nlohmann_json::nlohmann_json LABELS integration)
 add_dependencies(calibrate_test hair-sim hair-calibrate hair-eval hair-server hairctl)
+hair_test(fuse_test SOURCES fuse_test.cc LINK hair::io nlohmann_json::nlohmann_json LABELS integration)
+add_dependencies(fuse_test hair-sim hair-fuse hair-eval)

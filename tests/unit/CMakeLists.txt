@@ -27,3 +27,4 @@ target_include_directories(node_dslr_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 hair_test(calib_test SOURCES calib/pairwise_test.cc calib/network_test.cc LINK hair::calib LABELS unit)
 hair_test(fusion_test SOURCES fusion/icp_test.cc fusion/pose_graph_test.cc fusion/station_cloud_test.cc
   LINK hair::fusion hair::sim LABELS unit)
+hair_test(fusion_realdata_test SOURCES fusion/bunny_realdata_test.cc LINK hair::fusion hair::export LABELS realdata)
