@@ -2,11 +2,11 @@
 
 #include <pcl/features/normal_3d.h>
 #include <pcl/filters/uniform_sampling.h>
-#include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
 #include <Eigen/Eigenvalues>
+#include <nanoflann.hpp>
 #include <chrono>
 #include <cmath>
 #include <sstream>
@@ -15,6 +15,37 @@ namespace hair::fusion {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+
+// Nearest-neighbour search over a cloud's points (nanoflann).
+struct PointsAdaptor {
+  const std::vector<Eigen::Vector3f>* points;
+  size_t kdtree_get_point_count() const { return points->size(); }
+  float kdtree_get_pt(size_t i, size_t d) const { return (*points)[i][Eigen::Index(d)]; }
+  template <class Box>
+  bool kdtree_get_bbox(Box&) const { return false; }
+};
+using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, PointsAdaptor>, PointsAdaptor, 3, uint32_t>;
+
+class NearestPoints {
+ public:
+  // Keeps a reference to `points`, which must outlive it.
+  explicit NearestPoints(const std::vector<Eigen::Vector3f>& points)
+      : adaptor_{&points}, tree_(3, adaptor_, nanoflann::KDTreeSingleIndexAdaptorParams(10)) {}
+  NearestPoints(const NearestPoints&) = delete;
+  NearestPoints& operator=(const NearestPoints&) = delete;
+  // The nearest point's index and squared distance; false for an empty cloud.
+  bool Nearest(const Eigen::Vector3f& q, uint32_t* index, float* dist2) const {
+    if (adaptor_.points->empty()) return false;
+    nanoflann::KNNResultSet<float, uint32_t> rs(1);
+    rs.init(index, dist2);
+    tree_.findNeighbors(rs, q.data(), nanoflann::SearchParams());
+    return rs.size() == 1;
+  }
+
+ private:
+  PointsAdaptor adaptor_;
+  KdTree tree_;
+};
 
 pcl::PointCloud<pcl::PointXYZ>::Ptr ToPclXyz(const PointCloud& c) {
   auto out = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
@@ -91,8 +122,7 @@ Result<IcpResult> AlignPointToPlane(const IcpOptions& options, const PointCloud&
     return InvalidArgument("ICP: point-to-plane needs target normals, the target has " + std::to_string(target.normals.size()) + " for " +
                            std::to_string(target.size()) + " points");
   const auto start = std::chrono::steady_clock::now();
-  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
-  tree.setInputCloud(ToPclXyz(target));
+  const NearestPoints tree(target.points);
   const pcl::PointCloud<pcl::PointXYZRGBNormal> src = ThinSource(source, options.source_voxel_m);
   const bool gate_normals = source.normals.size() == source.size();
   const double min_cos = std::cos(options.max_normal_angle_deg * kPi / 180);
@@ -103,9 +133,8 @@ Result<IcpResult> AlignPointToPlane(const IcpOptions& options, const PointCloud&
   Eigen::Matrix3d r = initial_target_from_source.R();
   Eigen::Vector3d t = initial_target_from_source.translation;
   double d = options.initial_correspondence_m;
-  pcl::Indices idx(1);
-  std::vector<float> dist2(1);
-  pcl::PointXYZ query;
+  uint32_t nearest = 0;
+  float dist2 = 0;
   // The source's centre and size: steps turn about the centre, and rotation is measured in
   // metres at that size, so that the step's six directions compare.
   Eigen::Vector3d centre_src = Eigen::Vector3d::Zero();
@@ -130,13 +159,12 @@ Result<IcpResult> AlignPointToPlane(const IcpOptions& options, const PointCloud&
     rows.clear();
     for (const auto& sp : src) {
       const Eigen::Vector3f p = rf * sp.getVector3fMap() + tf;
-      query.getVector3fMap() = p;
-      if (tree.nearestKSearch(query, 1, idx, dist2) != 1 || dist2[0] > d * d) continue;
-      const Eigen::Vector3f& nq = target.normals[size_t(idx[0])];
+      if (!tree.Nearest(p, &nearest, &dist2) || dist2 > d * d) continue;
+      const Eigen::Vector3f& nq = target.normals[nearest];
       if (gate_normals && (rf * sp.getNormalVector3fMap()).dot(nq) < min_cos) continue;  // both face their cameras, so the same side
       const Eigen::Vector3d pd = p.cast<double>(), nd = nq.cast<double>();
       Row row;
-      row.res = (pd - target.points[size_t(idx[0])].cast<double>()).dot(nd);
+      row.res = (pd - target.points[nearest].cast<double>()).dot(nd);
       row.j << (pd - c).cross(nd) / size_m, nd;  // d res / d [rotation about c (scaled to metres), translation]
       rows.push_back(row);
       sum_r2 += row.res * row.res;
@@ -215,28 +243,26 @@ Result<IcpResult> AlignPointToPlane(const IcpOptions& options, const PointCloud&
 }
 
 struct OverlapScorer::Impl {
-  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  explicit Impl(const PointCloud& target) : points(target.points), tree(points) {}
+  std::vector<Eigen::Vector3f> points;
+  NearestPoints tree;
 };
 
-OverlapScorer::OverlapScorer(const PointCloud& target) : impl_(std::make_unique<Impl>()) {
-  if (target.size() > 0) impl_->tree.setInputCloud(ToPclXyz(target));
-}
+OverlapScorer::OverlapScorer(const PointCloud& target) : impl_(std::make_unique<Impl>(target)) {}
 OverlapScorer::~OverlapScorer() = default;
 
 OverlapScore OverlapScorer::Score(const PointCloud& source, const RigidTransform& target_from_source, double max_correspondence_m) const {
   OverlapScore out;
-  if (source.size() == 0 || !impl_->tree.getInputCloud() || impl_->tree.getInputCloud()->empty()) return out;
+  if (source.size() == 0 || impl_->points.empty()) return out;
   const Eigen::Matrix3f r = target_from_source.R().cast<float>();
   const Eigen::Vector3f t = target_from_source.translation.cast<float>();
-  pcl::Indices idx(1);
-  std::vector<float> dist2(1);
-  pcl::PointXYZ q;
+  uint32_t idx = 0;
+  float dist2 = 0;
   double sum = 0;
   const double d2 = max_correspondence_m * max_correspondence_m;
   for (const auto& p : source.points) {
-    q.getVector3fMap() = r * p + t;
-    if (impl_->tree.nearestKSearch(q, 1, idx, dist2) == 1 && dist2[0] <= d2) {
-      sum += dist2[0];
+    if (impl_->tree.Nearest(r * p + t, &idx, &dist2) && dist2 <= d2) {
+      sum += dist2;
       ++out.inliers;
     }
   }

@@ -19,3 +19,19 @@ add_dependencies(capture_bench hair-server hair-node hairctl hair-keys HairSimDr
 add_executable(calib_bench calib_bench.cc)
 target_link_libraries(calib_bench PRIVATE hair::pipeline hair::calib hair::io CLI11::CLI11)
 hair_target_defaults(calib_bench)
+
+# Point-to-plane ICP beside PCL's IterativeClosestPointWithNormals and, where libopen3d-dev is
+# installed, Open3D's RegistrationICP, on the same clouds in the same run.
+find_package(Open3D QUIET)
+add_executable(icp_bench icp/icp_bench.cc icp/pcl_peer.cc icp/open3d_peer.cc)
+target_link_libraries(icp_bench PRIVATE hair::fusion hair::export hair_test_support CLI11::CLI11 ${PCL_LIBRARIES})
+target_include_directories(icp_bench SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(icp_bench PRIVATE ${PCL_DEFINITIONS})
+if(Open3D_FOUND)
+  target_link_libraries(icp_bench PRIVATE Open3D::Open3D)
+  set_source_files_properties(icp/open3d_peer.cc PROPERTIES COMPILE_DEFINITIONS HAIR_HAVE_OPEN3D)
+  message(STATUS "icp_bench: Open3D ${Open3D_VERSION} found, its ICP runs beside ours")
+else()
+  message(STATUS "icp_bench: Open3D not found (libopen3d-dev), its ICP is left out")
+endif()
+hair_target_defaults(icp_bench)

@@ -1,0 +1,26 @@
+// The ICP benchmark's peers, each behind plain data so that PCL and Open3D headers stay apart.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+
+#include "common/core/point_cloud.h"
+
+namespace hair::bench {
+
+struct PeerRun {
+  Eigen::Matrix4d target_from_source = Eigen::Matrix4d::Identity();
+  double time_s = 0;
+  int iterations = -1;  // -1 where the library does not say
+  std::string note;
+};
+
+// pcl::IterativeClosestPointWithNormals<PointNormal, PointNormal> (point-to-plane). `max_distance_m`
+// <= 0 leaves PCL's default correspondence distance; `iterations` <= 0 leaves its default count.
+PeerRun PclPointToPlane(const PointCloud& source, const PointCloud& target, const Eigen::Matrix4d& init, double max_distance_m, int iterations);
+
+// open3d::pipelines::registration::RegistrationICP with TransformationEstimationPointToPlane.
+// Returns a run with note "Open3D not built" where the package was missing at configure time.
+PeerRun Open3dPointToPlane(const PointCloud& source, const PointCloud& target, const Eigen::Matrix4d& init, double max_distance_m, int iterations);
+
+}  // namespace hair::bench
