@@ -5,7 +5,9 @@
 #  2. the capture network runs live on this machine: hair-server and four hair-node daemons over
 #     ZeroMQ on loopback, each node reading a simulated station through OpenNI2. hairctl triggers
 #     a calibration capture set (the simulated board moved in front of each adjacent station pair
-#     in turn, as a person would move it) and then a hair capture, into the server's session store.
+#     in turn, as a person would move it) and then a hair capture, into the server's session store;
+#  3. hair-fuse fuses the simulated capture and the live one into 360-degree clouds, and hair-eval
+#     measures the first against the true surface.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/build.sh
@@ -66,8 +68,16 @@ echo "== 2b. hair capture"
 $bin/hair-sim --world "$world" --place-board -1 $plan
 capture demo-live --frames 8
 $ctl sessions
+
+echo "== 3. fusion: station clouds, background removal, ICP check of the calibration, 360-degree merge"
+$bin/hair-fuse session --session "$session" --calibration "$out/truth/rig.yaml" --out "$out/reconstruction"
+$bin/hair-eval cloud --cloud "$out/reconstruction/fused.ply" --truth "$out/truth/$(basename "$session")" \
+  --calibration "$out/reconstruction/rig-fused.yaml"
+live=$(ls -d "$out"/rig-sessions/*-demo-live | head -n 1)
+$bin/hair-fuse session --session "$live" --calibration "$out/truth/rig.yaml" --out "$out/reconstruction-live"
 echo
 echo "simulated session: $session"
 echo "ground truth:      $out/truth/"
 echo "contact sheet:     $out/contact_sheet.png"
 echo "live sessions:     $out/rig-sessions/ (logs: $out/hair-server.log, $out/hair-node-*.log)"
+echo "fused clouds:      $out/reconstruction/fused.ply, $out/reconstruction-live/fused.ply (fusion.json: every step's counts)"

@@ -11,11 +11,13 @@ packages=(
   # messaging
   libzmq3-dev cppzmq-dev libsodium-dev libprotobuf-dev protobuf-compiler
   # vision, point clouds, optimisation
-  libopencv-dev opencv-data libpcl-dev libceres-dev libjpeg62-turbo-dev libeigen3-dev libzstd-dev libssl-dev
+  libopencv-dev opencv-data libpcl-dev libnanoflann-dev libceres-dev libjpeg62-turbo-dev libeigen3-dev libzstd-dev libssl-dev
   # command line, logging, config, JSON
   libcli11-dev libspdlog-dev libfmt-dev libyaml-cpp-dev nlohmann-json3-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # the ICP benchmark's peer (tests/bench/icp); the build leaves it out where it is missing
+  libopen3d-dev
   # rendering and the LAN test hosts
   blender iproute2
 )

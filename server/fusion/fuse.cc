@@ -61,13 +61,15 @@ std::vector<Pair> RingPairs(size_t n) {
   return pairs;
 }
 
-// The largest rotation and the largest translation between matching poses.
-PoseError FarthestCorrection(const std::vector<RigidTransform>& a, const std::vector<RigidTransform>& b) {
+// The largest turn between matching poses, and the largest RMS move of a station's points in the
+// rig frame: a turn about the head barely moves the head, however far it moves the camera.
+PoseError FarthestCorrection(const std::vector<RigidTransform>& a, const std::vector<RigidTransform>& b, const std::vector<PointCloud>& clouds) {
   PoseError far;
   for (size_t i = 0; i < a.size(); ++i) {
-    const PoseError e = ComparePoses(a[i], b[i]);
-    far.rotation_deg = std::max(far.rotation_deg, e.rotation_deg);
-    far.translation_m = std::max(far.translation_m, e.translation_m);
+    far.rotation_deg = std::max(far.rotation_deg, ComparePoses(a[i], b[i]).rotation_deg);
+    double sq = 0;
+    for (const auto& p : clouds[i].points) sq += (a[i] * p.cast<double>() - b[i] * p.cast<double>()).squaredNorm();
+    if (!clouds[i].points.empty()) far.translation_m = std::max(far.translation_m, std::sqrt(sq / double(clouds[i].size())));
   }
   return far;
 }
@@ -304,6 +306,9 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
       }
       icp[k] = *r;
       pr.icp = r->summary;
+      pr.calibrated_target_from_source = init;
+      pr.icp_target_from_source = r->target_from_source;
+      pr.correction = ComparePoses(init, r->target_from_source);
       pr.before = EvaluateOverlap(thinned[b], smooth[a], init, o.fitness_distance_m);
     });
     for (const auto& e : icp_errors) HAIR_RETURN_IF_ERROR(e);
@@ -346,6 +351,8 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
       sum.rmse_after_m = in_after ? std::sqrt(sq_after / double(in_after)) : 0;
       sum.times_s["overlap_score"] = Since(t);
       constexpr double kFitnessTie = 1e-3;
+      const PoseError far = FarthestCorrection(initial, refined, thinned);
+      sum.max_correction_deg = far.rotation_deg, sum.max_correction_m = far.translation_m;
       std::ostringstream why;
       why.precision(4);
       why << "overlap fitness " << fit_before << " -> " << fit_after << ", RMSE " << sum.rmse_before_m * 1e3 << " -> " << sum.rmse_after_m * 1e3
@@ -354,10 +361,10 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
         sum.decision = "calibration kept: every pairwise ICP failed";
       } else if (!sum.graph.converged) {
         sum.decision = "calibration kept: the pose graph did not converge (" + sum.graph.message + ")";
-      } else if (auto far = FarthestCorrection(initial, refined); far.rotation_deg > o.max_correction_deg || far.translation_m > o.max_correction_m) {
+      } else if (far.rotation_deg > o.max_correction_deg || far.translation_m > o.max_correction_m) {
         std::ostringstream m;
         m.precision(3);
-        m << "calibration kept: the refinement would move a station by " << far.rotation_deg << " deg and " << far.translation_m * 1e3
+        m << "calibration kept: the refinement would turn a station by " << far.rotation_deg << " deg and move its points by " << far.translation_m * 1e3
           << " mm, more than the " << o.max_correction_deg << " deg / " << o.max_correction_m * 1e3 << " mm a refinement may correct (" << why.str() << ")";
         sum.decision = m.str();
       } else if (fit_after > fit_before + kFitnessTie || (fit_after >= fit_before - kFitnessTie && sum.rmse_after_m < sum.rmse_before_m)) {

@@ -48,11 +48,11 @@ struct FusionOptions {
   // metres; 0 = every point): skin and smooth surfaces, not the view-dependent depth of hair.
   double icp_max_roughness_m = 0.0012;
   PoseGraphOptions graph;
-  // A refinement that moves any station further than this from its calibrated pose is not
-  // believed, degrees and metres: a calibration is good to far better, and ICP sliding round a
-  // near-round head is what such a move would be.
-  double max_correction_deg = 2.0;
-  double max_correction_m = 0.03;
+  // A refinement that turns a station by more than this from its calibrated pose, or moves its
+  // points by more than this (RMS), is not believed, degrees and metres: a calibration that far
+  // off needs recalibrating, not ICP.
+  double max_correction_deg = 10.0;
+  double max_correction_m = 0.05;
   // Overlap is scored on the sources thinned to this voxel, within fitness_distance_m, metres.
   double fitness_voxel_m = 0.004;
   double fitness_distance_m = 0.005;
@@ -76,6 +76,8 @@ struct StationReport {
 struct PairReport {
   int target_station = 0, source_station = 0;
   IcpSummary icp;
+  RigidTransform calibrated_target_from_source, icp_target_from_source;
+  PoseError correction;     // how far ICP moved the pair from its calibrated relative pose
   bool used = false;        // the edge entered the pose graph
   OverlapScore before, after;
 };
@@ -89,6 +91,7 @@ struct FusionSummary {
   std::vector<PairReport> pairs;
   PoseGraphSummary graph;
   bool refined = false;     // the refined poses replaced the calibrated ones
+  double max_correction_deg = 0, max_correction_m = 0;  // the largest turn and RMS point move the refinement proposed
   std::string decision;     // why they did or did not
   double fitness_before = 0, fitness_after = 0, rmse_before_m = 0, rmse_after_m = 0;
   size_t merged_points = 0, fused_points = 0;

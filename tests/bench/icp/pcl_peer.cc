@@ -21,15 +21,15 @@ PeerRun PclPointToPlane(const PointCloud& source, const PointCloud& target, cons
   auto src = to_pcl(source), tgt = to_pcl(target);
   PeerRun run;
   const auto start = std::chrono::steady_clock::now();
-  pcl::IterativeClosestPointWithNormals<pcl::PointNormal, pcl::PointNormal> icp;
+  pcl::IterativeClosestPointWithNormals<pcl::PointNormal, pcl::PointNormal, double> icp;
   icp.setInputSource(src);
   icp.setInputTarget(tgt);
   if (max_distance_m > 0) icp.setMaxCorrespondenceDistance(max_distance_m);
   if (iterations > 0) icp.setMaximumIterations(iterations);
   pcl::PointCloud<pcl::PointNormal> aligned;
-  icp.align(aligned, init.cast<float>());
+  icp.align(aligned, init);
   run.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  run.target_from_source = icp.getFinalTransformation().cast<double>();
+  run.target_from_source = icp.getFinalTransformation();
   run.note = icp.hasConverged() ? "converged" : "not converged";
   return run;
 }
