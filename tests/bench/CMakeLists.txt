@@ -35,3 +35,8 @@ else()
   message(STATUS "icp_bench: Open3D not found (libopen3d-dev), its ICP is left out")
 endif()
 hair_target_defaults(icp_bench)
+
+# The fusion stage on one session, with and without its ICP refinement.
+add_executable(fusion_bench fusion_bench.cc)
+target_link_libraries(fusion_bench PRIVATE hair::pipeline hair::fusion hair::io CLI11::CLI11)
+hair_target_defaults(fusion_bench)
