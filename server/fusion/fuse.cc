@@ -1,17 +1,18 @@
 #include "server/fusion/fuse.h"
 
-#include <pcl/filters/uniform_sampling.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
 #include <algorithm>
 #include <chrono>
+#include <memory>
 #include <mutex>
 #include <set>
 #include <sstream>
 
 #include "common/core/parallel.h"
+#include "server/fusion/pcl_convert.h"
 
 namespace hair::fusion {
 namespace {
@@ -20,33 +21,6 @@ using Clock = std::chrono::steady_clock;
 double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 size_t CountValid(const OrganizedPoints& p) { return size_t(std::count(p.valid.begin(), p.valid.end(), uint8_t(1))); }
-
-pcl::PointCloud<pcl::PointXYZRGBNormal>::Ptr ToPcl(const PointCloud& c) {
-  auto out = pcl::make_shared<pcl::PointCloud<pcl::PointXYZRGBNormal>>();
-  out->resize(c.size());
-  const bool colour = c.colors.size() == c.size(), normals = c.normals.size() == c.size();
-  for (size_t i = 0; i < c.size(); ++i) {
-    auto& p = (*out)[i];
-    p.getVector3fMap() = c.points[i];
-    if (colour) p.r = c.colors[i][0], p.g = c.colors[i][1], p.b = c.colors[i][2];
-    p.getNormalVector3fMap() = normals ? c.normals[i] : Eigen::Vector3f::Zero();
-  }
-  return out;
-}
-
-PointCloud FromPcl(const pcl::PointCloud<pcl::PointXYZRGBNormal>& c, bool colour, bool normals) {
-  PointCloud out;
-  out.points.reserve(c.size());
-  for (const auto& p : c) {
-    out.points.push_back(p.getVector3fMap());
-    if (colour) out.colors.push_back({p.r, p.g, p.b});
-    if (normals) {
-      Eigen::Vector3f n = p.getNormalVector3fMap();
-      out.normals.push_back(n.norm() > 0 ? Eigen::Vector3f(n.normalized()) : n);
-    }
-  }
-  return out;
-}
 
 struct Pair {
   size_t target, source;  // indices into the inputs
@@ -136,16 +110,6 @@ PointCloud VoxelDownsample(const PointCloud& c, double voxel_m) {
   grid.setLeafSize(float(voxel_m), float(voxel_m), float(voxel_m));
   pcl::PointCloud<pcl::PointXYZRGBNormal> out;
   grid.filter(out);
-  return FromPcl(out, c.colors.size() == c.size(), c.normals.size() == c.size());
-}
-
-PointCloud ThinCloud(const PointCloud& c, double voxel_m) {
-  if (voxel_m <= 0 || c.size() == 0) return c;
-  pcl::UniformSampling<pcl::PointXYZRGBNormal> sampler;
-  sampler.setInputCloud(ToPcl(c));
-  sampler.setRadiusSearch(voxel_m);
-  pcl::PointCloud<pcl::PointXYZRGBNormal> out;
-  sampler.filter(out);
   return FromPcl(out, c.colors.size() == c.size(), c.normals.size() == c.size());
 }
 
@@ -273,6 +237,7 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
     // ICP and the overlap score see the smooth surfaces only: a Kinect's depth of hair depends on
     // where it looks from, so hair seen from two stations is not one surface to align.
     std::vector<PointCloud> smooth(n), thinned(n);
+    std::vector<std::unique_ptr<OverlapScorer>> scorers(n);
     ParallelFor(n, o.threads, [&](size_t i) {
       const StationCloud& sc = result.stations[i];
       for (size_t k = 0; k < sc.cloud.size(); ++k) {
@@ -282,6 +247,7 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
         smooth[i].colors.push_back(sc.cloud.colors[k]);
       }
       thinned[i] = ThinCloud(smooth[i], o.fitness_voxel_m);
+      scorers[i] = std::make_unique<OverlapScorer>(smooth[i]);
     });
     std::vector<IcpResult> icp(pairs.size());
     std::vector<Status> icp_errors(pairs.size());
@@ -309,7 +275,7 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
       pr.calibrated_target_from_source = init;
       pr.icp_target_from_source = r->target_from_source;
       pr.correction = ComparePoses(init, r->target_from_source);
-      pr.before = EvaluateOverlap(thinned[b], smooth[a], init, o.fitness_distance_m);
+      pr.before = scorers[a]->Score(thinned[b], init, o.fitness_distance_m);
     });
     for (const auto& e : icp_errors) HAIR_RETURN_IF_ERROR(e);
     sum.times_s["icp"] = Since(t);
@@ -338,7 +304,7 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
       double sq_before = 0, sq_after = 0, fit_before = 0, fit_after = 0;
       ParallelFor(pairs.size(), o.threads, [&](size_t k) {
         const auto [a, b] = pairs[k];
-        sum.pairs[k].after = EvaluateOverlap(thinned[b], smooth[a], refined[a].Inverse() * refined[b], o.fitness_distance_m);
+        sum.pairs[k].after = scorers[a]->Score(thinned[b], refined[a].Inverse() * refined[b], o.fitness_distance_m);
       });
       for (const auto& pr : sum.pairs) {
         fit_before += pr.before.fitness / double(pairs.size()), fit_after += pr.after.fitness / double(pairs.size());

@@ -115,7 +115,5 @@ Result<FusionResult> FuseStations(const FusionOptions& options, const RigCalibra
 PointCloud StationCloudInRig(const StationCloud& cloud, const RigidTransform& rig_from_station);
 // One point per voxel: the mean position and colour, the mean normal renormalised (PCL VoxelGrid).
 PointCloud VoxelDownsample(const PointCloud& cloud, double voxel_m);
-// One real point per voxel, the one nearest the voxel's centre (PCL UniformSampling).
-PointCloud ThinCloud(const PointCloud& cloud, double voxel_m);
 
 }  // namespace hair::fusion

@@ -1,5 +1,7 @@
 #include "server/fusion/icp.h"
 
+#include "server/fusion/pcl_convert.h"
+
 #include <pcl/features/normal_3d.h>
 #include <pcl/filters/uniform_sampling.h>
 #include <pcl/point_cloud.h>
@@ -54,25 +56,6 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr ToPclXyz(const PointCloud& c) {
   return out;
 }
 
-// The source points ICP matches: one per voxel (the point nearest the voxel's centre), with normals.
-pcl::PointCloud<pcl::PointXYZRGBNormal> ThinSource(const PointCloud& c, double voxel_m) {
-  auto full = pcl::make_shared<pcl::PointCloud<pcl::PointXYZRGBNormal>>();
-  full->resize(c.size());
-  const bool normals = c.normals.size() == c.size(), colour = c.colors.size() == c.size();
-  for (size_t i = 0; i < c.size(); ++i) {
-    (*full)[i].getVector3fMap() = c.points[i];
-    (*full)[i].getNormalVector3fMap() = normals ? c.normals[i] : Eigen::Vector3f::Zero();
-    if (colour) (*full)[i].r = c.colors[i][0], (*full)[i].g = c.colors[i][1], (*full)[i].b = c.colors[i][2];
-  }
-  if (voxel_m <= 0) return *full;
-  pcl::UniformSampling<pcl::PointXYZRGBNormal> sampler;
-  sampler.setInputCloud(full);
-  sampler.setRadiusSearch(voxel_m);
-  pcl::PointCloud<pcl::PointXYZRGBNormal> out;
-  sampler.filter(out);
-  return out;
-}
-
 double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
@@ -123,7 +106,8 @@ Result<IcpResult> AlignPointToPlane(const IcpOptions& options, const PointCloud&
                            std::to_string(target.size()) + " points");
   const auto start = std::chrono::steady_clock::now();
   const NearestPoints tree(target.points);
-  const pcl::PointCloud<pcl::PointXYZRGBNormal> src = ThinSource(source, options.source_voxel_m);
+  // The source points ICP matches: one per voxel, the point nearest its centre.
+  const PointCloud src = ThinCloud(source, options.source_voxel_m);
   const bool gate_normals = source.normals.size() == source.size();
   const double min_cos = std::cos(options.max_normal_angle_deg * kPi / 180);
 
@@ -138,10 +122,10 @@ Result<IcpResult> AlignPointToPlane(const IcpOptions& options, const PointCloud&
   // The source's centre and size: steps turn about the centre, and rotation is measured in
   // metres at that size, so that the step's six directions compare.
   Eigen::Vector3d centre_src = Eigen::Vector3d::Zero();
-  for (const auto& sp : src) centre_src += sp.getVector3fMap().cast<double>();
+  for (const auto& sp : src.points) centre_src += sp.cast<double>();
   centre_src /= double(std::max<size_t>(1, src.size()));
   double size_m = 0;
-  for (const auto& sp : src) size_m += (sp.getVector3fMap().cast<double>() - centre_src).squaredNorm();
+  for (const auto& sp : src.points) size_m += (sp.cast<double>() - centre_src).squaredNorm();
   size_m = std::max(1e-3, std::sqrt(size_m / double(std::max<size_t>(1, src.size()))));
   Eigen::Matrix<double, 6, 1> scale;
   scale << size_m, size_m, size_m, 1, 1, 1;
@@ -157,11 +141,11 @@ Result<IcpResult> AlignPointToPlane(const IcpOptions& options, const PointCloud&
     const Eigen::Vector3f tf = t.cast<float>();
     const Eigen::Vector3d c = r * centre_src + t;
     rows.clear();
-    for (const auto& sp : src) {
-      const Eigen::Vector3f p = rf * sp.getVector3fMap() + tf;
+    for (size_t i = 0; i < src.size(); ++i) {
+      const Eigen::Vector3f p = rf * src.points[i] + tf;
       if (!tree.Nearest(p, &nearest, &dist2) || dist2 > d * d) continue;
       const Eigen::Vector3f& nq = target.normals[nearest];
-      if (gate_normals && (rf * sp.getNormalVector3fMap()).dot(nq) < min_cos) continue;  // both face their cameras, so the same side
+      if (gate_normals && (rf * src.normals[i]).dot(nq) < min_cos) continue;  // both face their cameras, so the same side
       const Eigen::Vector3d pd = p.cast<double>(), nd = nq.cast<double>();
       Row row;
       row.res = (pd - target.points[nearest].cast<double>()).dot(nd);
@@ -287,6 +271,16 @@ PointCloud WithNormals(const PointCloud& cloud, int neighbours, const Eigen::Vec
     if (n.allFinite()) out.normals[i] = n;
   }
   return out;
+}
+
+PointCloud ThinCloud(const PointCloud& c, double voxel_m) {
+  if (voxel_m <= 0 || c.size() == 0) return c;
+  pcl::UniformSampling<pcl::PointXYZRGBNormal> sampler;
+  sampler.setInputCloud(ToPcl(c));
+  sampler.setRadiusSearch(voxel_m);
+  pcl::PointCloud<pcl::PointXYZRGBNormal> out;
+  sampler.filter(out);
+  return FromPcl(out, c.colors.size() == c.size(), c.normals.size() == c.size());
 }
 
 OverlapScore EvaluateOverlap(const PointCloud& source, const PointCloud& target, const RigidTransform& target_from_source,

@@ -95,6 +95,10 @@ class OverlapScorer {
   std::unique_ptr<Impl> impl_;
 };
 
+// One real point per voxel, the one nearest the voxel's centre (PCL UniformSampling); the cloud
+// itself for voxel_m <= 0.
+PointCloud ThinCloud(const PointCloud& cloud, double voxel_m);
+
 // Normals for an unorganised cloud from its `neighbours` nearest points (PCL NormalEstimation),
 // turned towards `viewpoint` (a scan's sensor origin). Returns the cloud with normals.
 PointCloud WithNormals(const PointCloud& cloud, int neighbours, const Eigen::Vector3f& viewpoint = Eigen::Vector3f::Zero());

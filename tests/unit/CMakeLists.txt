@@ -25,6 +25,6 @@ hair_test(node_usb_test SOURCES node_usb_test.cc LINK hair::node_devices LABELS 
 hair_test(node_dslr_test SOURCES node_dslr_test.cc LINK hair::node_devices opencv_core opencv_imgcodecs LABELS unit)
 target_include_directories(node_dslr_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 hair_test(calib_test SOURCES calib/pairwise_test.cc calib/network_test.cc LINK hair::calib LABELS unit)
-hair_test(fusion_test SOURCES fusion/icp_test.cc fusion/pose_graph_test.cc fusion/station_cloud_test.cc
+hair_test(fusion_test SOURCES fusion/icp_test.cc fusion/pose_graph_test.cc fusion/station_cloud_test.cc fusion/fuse_test.cc
   LINK hair::fusion hair::sim LABELS unit)
 hair_test(fusion_realdata_test SOURCES fusion/bunny_realdata_test.cc LINK hair::fusion hair::export LABELS realdata)

@@ -1,0 +1,54 @@
+#include "server/fusion/fuse.h"
+
+#include <gtest/gtest.h>
+
+namespace hair::fusion {
+namespace {
+
+TEST(FusionOptions, DefaultsAreValid) { EXPECT_TRUE(FusionOptions{}.Validate().ok()); }
+
+TEST(FusionOptions, TheFaceBoxNeedsACascade) {
+  FusionOptions o;
+  o.background = BackgroundMethod::kFace;
+  auto s = o.Validate();
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("cascade"), std::string::npos);
+  EXPECT_FALSE(ParseBackgroundMethod("walls").ok());
+  EXPECT_EQ(*ParseBackgroundMethod("volume"), BackgroundMethod::kVolume);
+}
+
+TEST(FuseStations, NamesAStationTheRigFileLacks) {
+  RigCalibration rig;
+  StationCalibration s1;
+  s1.station_id = 1;
+  s1.depth.width = 4, s1.depth.height = 3;
+  rig.stations.push_back(s1);
+  StationInput in;
+  in.station_id = 2;
+  in.depth = DepthImage(4, 3);
+  auto r = FuseStations({}, rig, {in});
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("station 2 is not in the rig file"), std::string::npos) << r.status().message();
+  in.station_id = 1;
+  in.depth = DepthImage(8, 6);
+  r = FuseStations({}, rig, {in});
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("depth is 8x6"), std::string::npos) << r.status().message();
+}
+
+TEST(VoxelDownsample, KeepsOnePointPerVoxelWithItsMeans) {
+  PointCloud c;
+  c.points = {{0.0001f, 0, 0}, {0.0009f, 0, 0}, {0.0105f, 0, 0}};
+  c.colors = {{0, 0, 0}, {100, 100, 100}, {7, 7, 7}};
+  c.normals = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  const PointCloud d = VoxelDownsample(c, 0.002);
+  ASSERT_EQ(d.size(), 2u);
+  // The two points of the first voxel average, their normal too (renormalised).
+  const size_t first = d.points[0].x() < 0.005f ? 0 : 1;
+  EXPECT_NEAR(d.points[first].x(), 0.0005, 1e-6);
+  EXPECT_EQ(d.colors[first][0], 50);
+  EXPECT_NEAR(d.normals[first].norm(), 1.0, 1e-5);
+}
+
+}  // namespace
+}  // namespace hair::fusion
