@@ -191,7 +191,7 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
   t = Clock::now();
   result.stations.resize(n);
   std::vector<Status> errors(n);
-  std::vector<double> step_s(4 * n, 0);
+  std::vector<double> step_s(3 * n, 0);
   ParallelFor(n, o.threads, [&](size_t i) {
     auto& steps = sum.stations[i].steps;
     auto ts = Clock::now();
@@ -199,13 +199,13 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
     const auto normals = OrganizedNormals(organized[i], o.normal_radius_px, o.flying, &roughness);
     StationCloud c = CollectStationCloud(inputs[i].station_id, organized[i], normals, roughness, *cal[i], inputs[i].kinect_rgb);
     steps.push_back({"too few neighbours for a normal", c.cloud.size(), steps.back().kept - c.cloud.size()});
-    step_s[4 * i] = Since(ts);
+    step_s[3 * i] = Since(ts);
     ts = Clock::now();
     const std::vector<int> keep = StatisticalInliers(c.cloud.points, o.outliers);
     const size_t before = c.cloud.size();
     KeepPoints(c, keep);
     steps.push_back({"statistical outliers", c.cloud.size(), before - c.cloud.size()});
-    step_s[4 * i + 1] = Since(ts);
+    step_s[3 * i + 1] = Since(ts);
     ts = Clock::now();
     if (o.dslr_texture && inputs[i].dslr) {
       auto tex = ProjectDslrTexture(o.dslr, *cal[i], inputs[i].dslr, c);
@@ -216,14 +216,14 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
         sum.stations[i].dslr_used = true;
       }
     }
-    step_s[4 * i + 2] = Since(ts);
+    step_s[3 * i + 2] = Since(ts);
     result.stations[i] = std::move(c);
   });
   for (const auto& e : errors) HAIR_RETURN_IF_ERROR(e);
   for (size_t i = 0; i < n; ++i) {
-    sum.times_s["normals"] += step_s[4 * i];
-    sum.times_s["outliers"] += step_s[4 * i + 1];
-    sum.times_s["dslr_texture"] += step_s[4 * i + 2];
+    sum.times_s["normals"] += step_s[3 * i];
+    sum.times_s["outliers"] += step_s[3 * i + 1];
+    sum.times_s["dslr_texture"] += step_s[3 * i + 2];
   }
   sum.times_s["station_clouds_wall"] = Since(t);
   organized.clear();

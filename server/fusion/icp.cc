@@ -108,7 +108,7 @@ Result<IcpResult> AlignPointToPlane(const IcpOptions& options, const PointCloud&
   const NearestPoints tree(target.points);
   // The source points ICP matches: one per voxel, the point nearest its centre.
   const PointCloud src = ThinCloud(source, options.source_voxel_m);
-  const bool gate_normals = source.normals.size() == source.size();
+  const bool gate_normals = src.normals.size() == src.size();
   const double min_cos = std::cos(options.max_normal_angle_deg * kPi / 180);
 
   IcpResult result;

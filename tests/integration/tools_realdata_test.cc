@@ -1,6 +1,9 @@
 // hair-sim with the real head mesh and the real CT2Hair strands.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include <nlohmann/json.hpp>
 
 #include "tests/integration/run_tool.h"
@@ -24,6 +27,29 @@ TEST(ToolsRealData, RealStrandsOnTheRealHead) {
   EXPECT_EQ(j["points"].get<int>(), 1165);
   auto v = RunTool("server/tools/hair-session", "--json verify " + j["sessions"][0]["session"].get<std::string>());
   EXPECT_EQ(v.exit_code, 0) << v.out;
+}
+
+TEST(ToolsRealData, HairFuseAlignsTheBunnyFromTheIdentity) {
+  auto b0 = testing::TestDataFile("bunny/bun0.pcd"), b4 = testing::TestDataFile("bunny/bun4.pcd");
+  if (b0.empty() || b4.empty()) GTEST_SKIP() << "shared data not found: set HAIR_TEST_DATA to the shared data folder";
+  auto r = RunTool("server/tools/hair-fuse", "--json align --source " + b0.string() + " --target " + b4.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  json j = json::parse(r.out);
+  // The ground truth that maps bun0 into bun4's frame (row-major), from the data's README.
+  const double truth[3][4] = {{0.825336, 0, -0.564642, 0.037267}, {0, 1, 0, 0}, {0.564642, 0, 0.825336, 0.038325}};
+  // Rotation error from the trace of R_truth^T R, translation error from the last column.
+  double trace = 0, dt2 = 0;
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < 3; ++k) trace += truth[k][i] * j["target_from_source"][k][i].get<double>();
+    const double d = j["target_from_source"][i][3].get<double>() - truth[i][3];
+    dt2 += d * d;
+  }
+  const double rot_deg = std::acos(std::min(1.0, (trace - 1) / 2)) * 180 / M_PI;
+  // The target: within 1 deg and 2 mm (PCL's point-to-point ICP test stops about 6 deg short).
+  EXPECT_LT(rot_deg, 1.0);
+  EXPECT_LT(std::sqrt(dt2), 0.002);
+  EXPECT_GT(j["fitness"].get<double>(), 0.8);
+  EXPECT_EQ(j["source_points"].get<int>(), 397);
 }
 
 }  // namespace
