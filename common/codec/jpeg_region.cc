@@ -31,7 +31,7 @@ void OnMessage(j_common_ptr cinfo, int level) {
 
 // Decodes the rectangle into `out` (pixels of `channels` bytes each), in the colour space asked.
 Status DecodeRegion(std::span<const uint8_t> jpeg, const int x0, const int y0, const int width, const int height,
-                    const J_COLOR_SPACE space, const int channels, GrayRegion& out) {
+                    const J_COLOR_SPACE space, const int channels, JpegRegion& out) {
   if (jpeg.size() < 4) return DataLoss("JPEG: " + std::to_string(jpeg.size()) + " bytes is not an image");
   jpeg_decompress_struct cinfo;
   ErrorManager err;
@@ -71,14 +71,14 @@ Status DecodeRegion(std::span<const uint8_t> jpeg, const int x0, const int y0, c
 
 }  // namespace
 
-Result<GrayRegion> DecodeJpegGrayRegion(std::span<const uint8_t> jpeg, const int x0, const int y0, const int width, const int height) {
-  GrayRegion out;
+Result<JpegRegion> DecodeJpegGrayRegion(std::span<const uint8_t> jpeg, const int x0, const int y0, const int width, const int height) {
+  JpegRegion out;
   HAIR_RETURN_IF_ERROR(DecodeRegion(jpeg, x0, y0, width, height, JCS_GRAYSCALE, 1, out));
   return out;
 }
 
-Result<GrayRegion> DecodeJpegRgbRegion(std::span<const uint8_t> jpeg, const int x0, const int y0, const int width, const int height) {
-  GrayRegion out;
+Result<JpegRegion> DecodeJpegRgbRegion(std::span<const uint8_t> jpeg, const int x0, const int y0, const int width, const int height) {
+  JpegRegion out;
   HAIR_RETURN_IF_ERROR(DecodeRegion(jpeg, x0, y0, width, height, JCS_RGB, 3, out));
   return out;
 }

@@ -49,13 +49,6 @@ class NearestPoints {
   KdTree tree_;
 };
 
-pcl::PointCloud<pcl::PointXYZ>::Ptr ToPclXyz(const PointCloud& c) {
-  auto out = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
-  out->resize(c.size());
-  for (size_t i = 0; i < c.size(); ++i) (*out)[i].getVector3fMap() = c.points[i];
-  return out;
-}
-
 double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
@@ -259,9 +252,9 @@ PointCloud WithNormals(const PointCloud& cloud, int neighbours, const Eigen::Vec
   PointCloud out = cloud;
   out.normals.assign(cloud.size(), Eigen::Vector3f::Zero());
   if (cloud.size() < 3) return out;
-  pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
-  ne.setInputCloud(ToPclXyz(cloud));
-  ne.setSearchMethod(pcl::make_shared<pcl::search::KdTree<pcl::PointXYZ>>());
+  pcl::NormalEstimation<pcl::PointXYZRGBNormal, pcl::Normal> ne;
+  ne.setInputCloud(ToPcl(cloud));
+  ne.setSearchMethod(pcl::make_shared<pcl::search::KdTree<pcl::PointXYZRGBNormal>>());
   ne.setKSearch(std::max(3, std::min(neighbours, int(cloud.size()))));
   ne.setViewPoint(viewpoint.x(), viewpoint.y(), viewpoint.z());
   pcl::PointCloud<pcl::Normal> normals;

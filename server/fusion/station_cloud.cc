@@ -216,7 +216,7 @@ Result<DslrTextureSummary> ProjectDslrTexture(const DslrTextureOptions& o, const
     x1 = std::max(x1, int(px[i].x()) + 1), y1 = std::max(y1, int(px[i].y()) + 1);
   }
   if (x1 < 0) return s;
-  HAIR_ASSIGN_OR_RETURN(GrayRegion region, dslr(x0, y0, x1 - x0 + 1, y1 - y0 + 1));
+  HAIR_ASSIGN_OR_RETURN(JpegRegion region, dslr(x0, y0, x1 - x0 + 1, y1 - y0 + 1));
   if (region.pixels.size() != size_t(region.width) * region.height * 3)
     return Internal("DSLR region reader returned " + std::to_string(region.pixels.size()) + " bytes for a " + std::to_string(region.width) + "x" +
                     std::to_string(region.height) + " RGB rectangle");

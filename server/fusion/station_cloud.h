@@ -18,7 +18,7 @@
 namespace hair::fusion {
 
 // Decodes the rectangle (x0, y0, width, height) of a station's DSLR still at full resolution, RGB.
-using DslrRegionReader = std::function<Result<GrayRegion>(int x0, int y0, int width, int height)>;
+using DslrRegionReader = std::function<Result<JpegRegion>(int x0, int y0, int width, int height)>;
 
 struct StationInput {
   int station_id = 0;

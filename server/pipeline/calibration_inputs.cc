@@ -64,7 +64,7 @@ calib::BoardView DetectBoardInFile(const std::string& path, const calib::BoardSp
       return calib::DetectBoardReduced(
           path, reduced, 4,
           [&](int x0, int y0, int width, int height) -> Result<calib::GrayImage> {
-            HAIR_ASSIGN_OR_RETURN(GrayRegion r, DecodeJpegGrayRegion(*bytes, x0, y0, width, height));
+            HAIR_ASSIGN_OR_RETURN(JpegRegion r, DecodeJpegGrayRegion(*bytes, x0, y0, width, height));
             calib::GrayImage g;
             g.width = r.width, g.height = r.height, g.x0 = r.x0, g.y0 = r.y0, g.full_width = r.full_width, g.full_height = r.full_height;
             g.pixels = std::move(r.pixels);

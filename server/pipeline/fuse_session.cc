@@ -40,7 +40,7 @@ Result<FusionInputs> LoadFusionInputs(const fs::path& dir, int threads) {
     if (!f.dslr_jpeg.empty()) {
       auto jpeg = std::make_shared<const std::vector<uint8_t>>(std::move(f.dslr_jpeg));
       const std::string where = (dir / StationFolder(f.station_id) / "dslr.jpg").string();
-      in.dslr = [jpeg, where](int x0, int y0, int w, int h) -> Result<GrayRegion> {
+      in.dslr = [jpeg, where](int x0, int y0, int w, int h) -> Result<JpegRegion> {
         auto r = DecodeJpegRgbRegion(*jpeg, x0, y0, w, h);
         if (!r.ok()) return r.status().WithContext(where);
         return r;

@@ -76,9 +76,9 @@ TEST(ProjectDslrTexture, ColoursWhatTheDslrSeesAndNotWhatItCannot) {
   c.cloud.points = {{0.1f, 0.05f, 1.0f}, {0.15f, 0.075f, 1.5f}, {-0.1f, 0.0f, 1.2f}, {5.0f, 0.0f, 1.0f}};
   c.cloud.colors.assign(4, {1, 2, 3});
   int asked_w = 0, asked_h = 0;
-  DslrRegionReader reader = [&](int x0, int y0, int w, int h) -> Result<GrayRegion> {
+  DslrRegionReader reader = [&](int x0, int y0, int w, int h) -> Result<JpegRegion> {
     asked_w = w, asked_h = h;
-    GrayRegion r;
+    JpegRegion r;
     r.x0 = x0, r.y0 = y0, r.width = w, r.height = h, r.full_width = 400, r.full_height = 300;
     for (int y = y0; y < y0 + h; ++y)
       for (int x = x0; x < x0 + w; ++x) r.pixels.insert(r.pixels.end(), {uint8_t(x % 256), uint8_t(y % 256), 7});
