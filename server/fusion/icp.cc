@@ -8,6 +8,7 @@
 #include <pcl/point_types.h>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 #include <nanoflann.hpp>
 #include <chrono>
 #include <cmath>
@@ -104,12 +105,6 @@ Result<IcpResult> AlignPointToPlane(const IcpOptions& options, const PointCloud&
   const bool gate_normals = src.normals.size() == src.size();
   const double min_cos = std::cos(options.max_normal_angle_deg * kPi / 180);
 
-  IcpResult result;
-  IcpSummary& s = result.summary;
-  s.source_points_used = int(src.size());
-  Eigen::Matrix3d r = initial_target_from_source.R();
-  Eigen::Vector3d t = initial_target_from_source.translation;
-  double d = options.initial_correspondence_m;
   uint32_t nearest = 0;
   float dist2 = 0;
   // The source's centre and size: steps turn about the centre, and rotation is measured in
@@ -128,94 +123,145 @@ Result<IcpResult> AlignPointToPlane(const IcpOptions& options, const PointCloud&
   };
   std::vector<Row> rows;
   std::vector<double> abs_res;
-  for (int it = 1; it <= options.max_iterations; ++it) {
-    double sum_r2 = 0;
-    const Eigen::Matrix3f rf = r.cast<float>();
-    const Eigen::Vector3f tf = t.cast<float>();
-    const Eigen::Vector3d c = r * centre_src + t;
-    rows.clear();
-    for (size_t i = 0; i < src.size(); ++i) {
-      const Eigen::Vector3f p = rf * src.points[i] + tf;
-      if (!tree.Nearest(p, &nearest, &dist2) || dist2 > d * d) continue;
-      const Eigen::Vector3f& nq = target.normals[nearest];
-      if (gate_normals && (rf * src.normals[i]).dot(nq) < min_cos) continue;  // both face their cameras, so the same side
-      const Eigen::Vector3d pd = p.cast<double>(), nd = nq.cast<double>();
-      Row row;
-      row.res = (pd - target.points[nearest].cast<double>()).dot(nd);
-      row.j << (pd - c).cross(nd) / size_m, nd;  // d res / d [rotation about c (scaled to metres), translation]
-      rows.push_back(row);
-      sum_r2 += row.res * row.res;
-    }
-    const int n = int(rows.size());
-    // Tukey's biweight at 4.685 robust sigmas (the median absolute residual): pairs of surfaces
-    // that do not overlap fall away by themselves, whatever the search distance.
-    Eigen::Matrix<double, 6, 6> h = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
-    if (n > 0) {
-      abs_res.resize(size_t(n));
-      for (int k = 0; k < n; ++k) abs_res[size_t(k)] = std::abs(rows[size_t(k)].res);
-      std::nth_element(abs_res.begin(), abs_res.begin() + n / 2, abs_res.end());
-      const double cut = std::max(options.min_robust_scale_m, 4.685 * 1.4826 * abs_res[size_t(n / 2)]);
-      for (const Row& row : rows) {
-        const double u = row.res / cut;
-        if (std::abs(u) >= 1) continue;
-        const double w = (1 - u * u) * (1 - u * u);
-        h.selfadjointView<Eigen::Upper>().rankUpdate(row.j, w);
-        g += w * row.res * row.j;
+  // Directions held still for the whole run, as twists about the target origin [w * size, v]
+  // (columns, orthonormal): empty on the first run.
+  Eigen::Matrix<double, 6, Eigen::Dynamic> locked(6, 0);
+  // The weak directions of the last iteration, in the same convention.
+  Eigen::Matrix<double, 6, Eigen::Dynamic> weak(6, 0);
+  IcpResult result;
+  auto run = [&]() {
+    result = IcpResult();
+    IcpSummary& s = result.summary;
+    s.source_points_used = int(src.size());
+    Eigen::Matrix3d r = initial_target_from_source.R();
+    Eigen::Vector3d t = initial_target_from_source.translation;
+    double d = options.initial_correspondence_m;
+    for (int it = 1; it <= options.max_iterations; ++it) {
+      double sum_r2 = 0;
+      const Eigen::Matrix3f rf = r.cast<float>();
+      const Eigen::Vector3f tf = t.cast<float>();
+      const Eigen::Vector3d c = r * centre_src + t;
+      rows.clear();
+      for (size_t i = 0; i < src.size(); ++i) {
+        const Eigen::Vector3f p = rf * src.points[i] + tf;
+        if (!tree.Nearest(p, &nearest, &dist2) || dist2 > d * d) continue;
+        const Eigen::Vector3f& nq = target.normals[nearest];
+        if (gate_normals && (rf * src.normals[i]).dot(nq) < min_cos) continue;  // both face their cameras, so the same side
+        const Eigen::Vector3d pd = p.cast<double>(), nd = nq.cast<double>();
+        Row row;
+        row.res = (pd - target.points[nearest].cast<double>()).dot(nd);
+        row.j << (pd - c).cross(nd) / size_m, nd;  // d res / d [rotation about c (scaled to metres), translation]
+        rows.push_back(row);
+        sum_r2 += row.res * row.res;
+      }
+      const int n = int(rows.size());
+      // Tukey's biweight at 4.685 robust sigmas (the median absolute residual): pairs of surfaces
+      // that do not overlap fall away by themselves, whatever the search distance.
+      Eigen::Matrix<double, 6, 6> h = Eigen::Matrix<double, 6, 6>::Zero();
+      Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+      if (n > 0) {
+        abs_res.resize(size_t(n));
+        for (int k = 0; k < n; ++k) abs_res[size_t(k)] = std::abs(rows[size_t(k)].res);
+        std::nth_element(abs_res.begin(), abs_res.begin() + n / 2, abs_res.end());
+        const double cut = std::max(options.min_robust_scale_m, 4.685 * 1.4826 * abs_res[size_t(n / 2)]);
+        for (const Row& row : rows) {
+          const double u = row.res / cut;
+          if (std::abs(u) >= 1) continue;
+          const double w = (1 - u * u) * (1 - u * u);
+          h.selfadjointView<Eigen::Upper>().rankUpdate(row.j, w);
+          g += w * row.res * row.j;
+        }
+      }
+      s.iterations = it;
+      s.correspondences = n;
+      if (n < options.min_correspondences) {
+        s.termination = Termination::kFailed;
+        s.message = "only " + std::to_string(n) + " point pairs within " + std::to_string(d * 1e3) + " mm, at least " +
+                    std::to_string(options.min_correspondences) + " needed";
+        break;
+      }
+      h = h.selfadjointView<Eigen::Upper>();
+      s.rmse_m = std::sqrt(sum_r2 / n);
+      // The information about the target's origin (the pose graph's convention): J_origin = M J_c
+      // with M = [I [c]x; 0 I], after undoing the scale.
+      {
+        Eigen::Matrix<double, 6, 6> m = Eigen::Matrix<double, 6, 6>::Identity();
+        m.block<3, 3>(0, 3) << 0, -c.z(), c.y(), c.z(), 0, -c.x(), -c.y(), c.x(), 0;
+        const Eigen::Matrix<double, 6, 6> unscale = scale.asDiagonal();  // J_c = diag(size, size, size, 1, 1, 1) J_scaled
+        const Eigen::Matrix<double, 6, 6> hc = unscale * h * unscale;
+        result.information = m * hc * m.transpose() / std::max(s.rmse_m * s.rmse_m, 1e-12);
+      }
+      // A step only along the directions the surfaces pin down: a head is nearly a surface of
+      // revolution, and a direction it leaves open would otherwise take a step of pure noise.
+      // A twist about c [w * size, v] is the twist about the origin [w * size, v - w x c].
+      Eigen::Matrix<double, 6, 6> origin_from_c = Eigen::Matrix<double, 6, 6>::Identity();
+      origin_from_c.block<3, 3>(3, 0) << 0, -c.z(), c.y(), c.z(), 0, -c.x(), -c.y(), c.x(), 0;
+      origin_from_c.block<3, 3>(3, 0) /= size_m;
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(h);
+      const Eigen::Matrix<double, 6, 1> lambda = es.eigenvalues();
+      weak.resize(6, 0);
+      for (int k = 0; k < 6; ++k)
+        if (lambda(k) <= options.min_eigen_ratio * lambda(5)) {
+          weak.conservativeResize(6, weak.cols() + 1);
+          weak.col(weak.cols() - 1) = origin_from_c * es.eigenvectors().col(k);
+        }
+      s.degenerate_directions = int(std::max(weak.cols(), locked.cols()));
+      Eigen::Matrix<double, 6, 1> xs = Eigen::Matrix<double, 6, 1>::Zero();
+      if (locked.cols() == 0) {
+        for (int k = 0; k < 6; ++k) {
+          if (lambda(k) <= options.min_eigen_ratio * lambda(5)) continue;
+          xs -= es.eigenvectors().col(k) * (es.eigenvectors().col(k).dot(g) / lambda(k));
+        }
+      } else {
+        // The step within the free directions only: B spans the twists about c whose origin
+        // twists are orthogonal to the locked ones.
+        const Eigen::Matrix<double, 6, 6> c_from_origin = origin_from_c.inverse();
+        const Eigen::Matrix<double, 6, 6> free_origin =
+            Eigen::Matrix<double, 6, 6>::Identity() - locked * locked.transpose();
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> fs(free_origin);
+        const Eigen::Matrix<double, 6, Eigen::Dynamic> b = c_from_origin * fs.eigenvectors().rightCols(6 - locked.cols());
+        const Eigen::MatrixXd hb = b.transpose() * h * b;
+        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> bs(hb);
+        const Eigen::VectorXd gb = b.transpose() * g;
+        Eigen::VectorXd yb = Eigen::VectorXd::Zero(gb.size());
+        for (Eigen::Index k = 0; k < gb.size(); ++k) {
+          if (bs.eigenvalues()(k) <= options.min_eigen_ratio * lambda(5)) continue;
+          yb -= bs.eigenvectors().col(k) * (bs.eigenvectors().col(k).dot(gb) / bs.eigenvalues()(k));
+        }
+        xs = b * yb;
+      }
+      const Eigen::Vector3d w = xs.head<3>() / size_m;
+      const Eigen::Vector3d v = xs.tail<3>();
+      const double angle = w.norm();
+      const Eigen::Matrix3d dr = angle > 0 ? Eigen::AngleAxisd(angle, w / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
+      r = dr * r;
+      t = dr * (t - c) + c + v;
+      const bool at_final = d <= options.max_correspondence_m;
+      if (at_final && angle * 180 / kPi < options.min_rotation_step_deg && v.norm() < options.min_translation_step_m) {
+        s.termination = Termination::kConverged;
+        s.message = "converged";
+        break;
+      }
+      d = std::max(options.max_correspondence_m, d * options.correspondence_decay);
+      if (it == options.max_iterations) {
+        s.termination = Termination::kMaxIterations;
+        s.message = "reached " + std::to_string(it) + " iterations";
       }
     }
-    s.iterations = it;
-    s.correspondences = n;
-    if (n < options.min_correspondences) {
-      s.termination = Termination::kFailed;
-      s.message = "only " + std::to_string(n) + " point pairs within " + std::to_string(d * 1e3) + " mm, at least " +
-                  std::to_string(options.min_correspondences) + " needed";
-      break;
-    }
-    h = h.selfadjointView<Eigen::Upper>();
-    s.rmse_m = std::sqrt(sum_r2 / n);
-    // The information about the target's origin (the pose graph's convention): J_origin = M J_c
-    // with M = [I [c]x; 0 I], after undoing the scale.
-    {
-      Eigen::Matrix<double, 6, 6> m = Eigen::Matrix<double, 6, 6>::Identity();
-      m.block<3, 3>(0, 3) << 0, -c.z(), c.y(), c.z(), 0, -c.x(), -c.y(), c.x(), 0;
-      const Eigen::Matrix<double, 6, 6> unscale = scale.asDiagonal();  // J_c = diag(size, size, size, 1, 1, 1) J_scaled
-      const Eigen::Matrix<double, 6, 6> hc = unscale * h * unscale;
-      result.information = m * hc * m.transpose() / std::max(s.rmse_m * s.rmse_m, 1e-12);
-    }
-    // A step only along the directions the surfaces pin down: a head is nearly a surface of
-    // revolution, and a direction it leaves open would otherwise take a step of pure noise.
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(h);
-    const Eigen::Matrix<double, 6, 1> lambda = es.eigenvalues();
-    Eigen::Matrix<double, 6, 1> xs = Eigen::Matrix<double, 6, 1>::Zero();
-    s.degenerate_directions = 0;
-    for (int k = 0; k < 6; ++k) {
-      if (lambda(k) <= options.min_eigen_ratio * lambda(5)) {
-        ++s.degenerate_directions;
-        continue;
-      }
-      xs -= es.eigenvectors().col(k) * (es.eigenvectors().col(k).dot(g) / lambda(k));
-    }
-    const Eigen::Vector3d w = xs.head<3>() / size_m;
-    const Eigen::Vector3d v = xs.tail<3>();
-    const double angle = w.norm();
-    const Eigen::Matrix3d dr = angle > 0 ? Eigen::AngleAxisd(angle, w / angle).toRotationMatrix() : Eigen::Matrix3d::Identity();
-    r = dr * r;
-    t = dr * (t - c) + c + v;
-    const bool at_final = d <= options.max_correspondence_m;
-    if (at_final && angle * 180 / kPi < options.min_rotation_step_deg && v.norm() < options.min_translation_step_m) {
-      s.termination = Termination::kConverged;
-      s.message = "converged";
-      break;
-    }
-    d = std::max(options.max_correspondence_m, d * options.correspondence_decay);
-    if (it == options.max_iterations) {
-      s.termination = Termination::kMaxIterations;
-      s.message = "reached " + std::to_string(it) + " iterations";
-    }
+    result.target_from_source = RigidTransform(Eigen::Matrix3d(r), t);
+  };
+  run();
+  // A run drifts along directions that were weak only near its end, while the search distance
+  // was wide; so it runs again from the start with the directions its last step found open
+  // held still throughout, and those directions stay where the calibration put them.
+  if (weak.cols() > 0 && result.summary.termination != Termination::kFailed) {
+    Eigen::HouseholderQR<Eigen::MatrixXd> qr(weak);
+    locked = qr.householderQ() * Eigen::MatrixXd::Identity(6, weak.cols());
+    const int first_iterations = result.summary.iterations;
+    run();
+    result.summary.iterations += first_iterations;
   }
-  result.target_from_source = RigidTransform(Eigen::Matrix3d(r), t);
-  s.time_s = Seconds(start);
+  result.summary.time_s = Seconds(start);
   return result;
 }
 

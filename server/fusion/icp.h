@@ -38,7 +38,8 @@ struct IcpOptions {
   double min_robust_scale_m = 0.003;
   // Directions of the step whose curvature is below this share of the largest are not moved
   // along (rotation measured in metres at the source's size), [0, 1): where the surfaces do not
-  // pin the pose down, it stays where it started instead of following noise.
+  // pin the pose down, it stays where it started instead of following noise. When the first
+  // run ends with such directions, ICP runs again from the start with them held throughout.
   double min_eigen_ratio = 0.01;
   // At most this many Gauss-Newton steps (>= 1).
   int max_iterations = 60;
@@ -50,10 +51,10 @@ struct IcpOptions {
 struct IcpSummary {
   Termination termination = Termination::kNotRun;
   std::string message = "AlignPointToPlane was not called.";
-  int iterations = 0;
+  int iterations = 0;        // of both runs, when there were two
   int correspondences = 0;   // in the last iteration, of the thinned source
   int source_points_used = 0;
-  int degenerate_directions = 0;  // directions of the last step left where they were
+  int degenerate_directions = 0;  // directions held where they started (the second run's)
   double rmse_m = 0;         // point-to-plane, last iteration's inliers
   double time_s = 0;
   std::string BriefReport() const;

@@ -62,6 +62,47 @@ TEST(AlignPointToPlane, RecoversAKnownOffsetExactly) {
   EXPECT_LT(r->summary.rmse_m, 1e-5);
 }
 
+// A patch of an upright cylinder (axis along y through (0, 0, 1.1)), facing a camera at the
+// origin: turning about its axis and sliding along it leave it unchanged, as a head on its neck
+// nearly is.
+PointCloud CylinderPatch(double step_m) {
+  PointCloud c;
+  for (double phi = -1.0; phi <= 1.0; phi += step_m / 0.1) {
+    for (double y = -0.1; y <= 0.1; y += step_m) {
+      c.points.emplace_back(float(0.1 * std::sin(phi)), float(y), float(1.1 - 0.1 * std::cos(phi)));
+      c.normals.emplace_back(float(std::sin(phi)), 0.f, float(-std::cos(phi)));
+    }
+  }
+  return c;
+}
+
+TEST(AlignPointToPlane, HoldsWhatASurfaceOfRevolutionLeavesOpenAndRecoversTheRest) {
+  const PointCloud target = CylinderPatch(0.003);
+  // The source is off by a turn about the axis and a slide along it, which the surface cannot
+  // see, and by 4 mm and 3 mm across the axis, which it can.
+  const Eigen::Vector3d axis_point(0, 0, 1.1);
+  const RigidTransform turn = RigidTransform(Eigen::Matrix3d::Identity(), axis_point) * Offset(3.0, {0, 1, 0}, {0, 0.006, 0}) *
+                              RigidTransform(Eigen::Matrix3d::Identity(), -axis_point);
+  const RigidTransform truth = RigidTransform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0.004, 0, -0.003)) * turn;
+  const PointCloud source = Transformed(target, truth.Inverse());
+  auto r = AlignPointToPlane({}, source, target, RigidTransform());
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->summary.termination, Termination::kConverged) << r->summary.BriefReport();
+  EXPECT_EQ(r->summary.degenerate_directions, 2) << r->summary.BriefReport();
+  // On the surface again (the same samples, so only float rounding is left)...
+  EXPECT_LT(r->summary.rmse_m, 3e-5) << r->summary.BriefReport();
+  // ...without following the turn or the slide: the pose stays near the start, 3 deg and 6 mm
+  // from the truth. (What stays fixed is the step's component along the open twists about the
+  // target origin, so the 4 mm across the axis costs a fifth of a degree of turn.)
+  EXPECT_LT(ComparePoses(r->target_from_source, RigidTransform()).rotation_deg, 0.25);
+  EXPECT_GT(ComparePoses(r->target_from_source, truth).rotation_deg, 2.75);
+  EXPECT_LT(std::abs(r->target_from_source.translation.y()), 1e-4);
+  // The edge's information says as much: next to nothing along the turn about the axis.
+  const Eigen::Matrix<double, 6, 1> turn_twist = (Eigen::Matrix<double, 6, 1>() << 0, 1, 0, axis_point.cross(Eigen::Vector3d(0, 1, 0))).finished();
+  const Eigen::Matrix<double, 6, 1> across = (Eigen::Matrix<double, 6, 1>() << 0, 0, 0, 0, 0, 1).finished();
+  EXPECT_LT(turn_twist.dot(r->information * turn_twist), 1e-3 * across.dot(r->information * across));
+}
+
 TEST(AlignPointToPlane, StaysWithinNoiseOnDifferentSamples) {
   // Two scans of the same surface, sampled on offset grids with 1 mm noise each (the temporal
   // filter's depth noise at 1.2 m); the truth is 1.5 deg and 2 cm off.
