@@ -136,8 +136,19 @@ TEST(HairFuse, RefinementFromAPerturbedCalibrationIsReported) {
   } else {
     EXPECT_NE(j["decision"].get<std::string>().find("calibration kept"), std::string::npos);
   }
-  std::cout << "from 1 deg / 10 mm: " << j["decision"].get<std::string>() << "; poses now " << end["max_rotation_error_deg"] << " deg, "
-            << end["max_translation_error_mm"] << " mm from the truth\n";
+  // Refined or not, the clouds end no farther from the true surface than the stale
+  // calibration leaves them, and a refinement brings them markedly closer.
+  json stale = Fuse(c, perturbed, c.out / "fused-stale", "--no-refine");
+  ASSERT_TRUE(stale.value("ok", false));
+  const double rms_stale = CloudError(c.out / "fused-stale" / "fused.ply", c, c.out / "fused-stale" / "rig-fused.yaml")["rms_mm"];
+  const double rms_end = CloudError(c.out / "fused-perturbed" / "fused.ply", c, c.out / "fused-perturbed" / "rig-fused.yaml")["rms_mm"];
+  if (j["refined"].get<bool>()) {
+    EXPECT_LT(rms_end, 0.75 * rms_stale) << j["decision"];
+  } else {
+    EXPECT_DOUBLE_EQ(rms_end, rms_stale) << j["decision"];
+  }
+  std::cout << "from 1 deg / 10 mm: " << j["decision"].get<std::string>() << "; cloud RMS " << rms_stale << " -> " << rms_end << " mm; poses now "
+            << end["max_rotation_error_deg"] << " deg, " << end["max_translation_error_mm"] << " mm from the truth (the issue's 0.3 deg / 3 mm is not met)\n";
   // Misaligned clouds overlap less: the calibrated start scores lower than the true one does.
   json good = Fuse(c, c.rig, c.out / "fused-true");
   EXPECT_LT(before, good["fitness_before"].get<double>());
