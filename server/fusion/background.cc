@@ -5,7 +5,9 @@
 #include <opencv2/objdetect.hpp>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
+#include <sstream>
 
 namespace hair::fusion {
 
@@ -15,6 +17,9 @@ Status FaceBoxOptions::Validate() const {
   if (min_neighbours < 1) return InvalidArgument("face box: min_neighbours must be >= 1");
   if (min_face_px < 8) return InvalidArgument("face box: min_face_px must be >= 8");
   if (!(core_fraction > 0 && core_fraction <= 1)) return InvalidArgument("face box: core_fraction must be in (0, 1]");
+  if (!(min_face_width_m > 0) || !(max_face_width_m > min_face_width_m))
+    return InvalidArgument("face box: min_face_width_m must be > 0 and below max_face_width_m");
+  if (!(min_relief_m >= 0)) return InvalidArgument("face box: min_relief_m must be >= 0");
   return Status::Ok();
 }
 
@@ -46,31 +51,56 @@ Result<FaceBox> FindFaceBox(const FaceBoxOptions& o, const std::string& cascade_
   } catch (const cv::Exception& e) {
     return InvalidArgument(std::string("face box: the cascade does not parse as an OpenCV cascade classifier: ") + e.what());
   }
+  box.detections = int(faces.size());
   if (faces.empty()) {
     box.message = "no face found in the front view's Kinect RGB";
     return box;
   }
-  const cv::Rect face = *std::max_element(faces.begin(), faces.end(), [](const cv::Rect& a, const cv::Rect& b) { return a.area() < b.area(); });
-  box.x = face.x, box.y = face.y, box.width = face.width, box.height = face.height;
-  const double cx = face.x + face.width / 2.0, cy = face.y + face.height / 2.0;
-  const double hw = face.width * o.core_fraction / 2, hh = face.height * o.core_fraction / 2;
-  double sum = 0;
-  for (size_t i = 0; i < pts.points.size(); ++i) {
-    if (!pts.valid[i]) continue;
-    auto px = DepthPointToColorPixel(cal.rgb, cal.rgb_from_depth, pts.points[i].cast<double>());
-    if (!px || std::abs(px->x() - cx) > hw || std::abs(px->y() - cy) > hh) continue;
-    sum += pts.points[i].z();
-    ++box.face_points;
-  }
-  if (box.face_points < 20) {
-    box.message = "a face at (" + std::to_string(face.x) + ", " + std::to_string(face.y) + ") " + std::to_string(face.width) + "x" +
-                  std::to_string(face.height) + " px has only " + std::to_string(box.face_points) + " depth readings, at least 20 needed";
+  std::sort(faces.begin(), faces.end(), [](const cv::Rect& a, const cv::Rect& b) { return a.area() > b.area(); });
+  std::ostringstream why;
+  why.precision(3);
+  for (const cv::Rect& face : faces) {
+    const double cx = face.x + face.width / 2.0, cy = face.y + face.height / 2.0;
+    const double hw = face.width * o.core_fraction / 2, hh = face.height * o.core_fraction / 2;
+    std::vector<Eigen::Vector3d> core;
+    for (size_t i = 0; i < pts.points.size(); ++i) {
+      if (!pts.valid[i]) continue;
+      auto px = DepthPointToColorPixel(cal.rgb, cal.rgb_from_depth, pts.points[i].cast<double>());
+      if (!px || std::abs(px->x() - cx) > hw || std::abs(px->y() - cy) > hh) continue;
+      core.push_back(pts.points[i].cast<double>());
+    }
+    why << (why.tellp() > 0 ? "; " : "") << "the detection at (" << face.x << ", " << face.y << ") " << face.width << "x" << face.height << " px ";
+    if (core.size() < 20) {
+      why << "has " << core.size() << " depth readings, at least 20 needed";
+      continue;
+    }
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (const auto& p : core) mean += p;
+    mean /= double(core.size());
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (const auto& p : core) cov += (p - mean) * (p - mean).transpose();
+    const double relief = std::sqrt(std::max(0.0, Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov / double(core.size())).eigenvalues()(0)));
+    const double width_m = face.width * mean.z() / cal.rgb.fx;
+    if (width_m < o.min_face_width_m || width_m > o.max_face_width_m) {
+      why << "is " << width_m * 100 << " cm wide at " << mean.z() << " m; a face is " << o.min_face_width_m * 100 << "-" << o.max_face_width_m * 100
+          << " cm";
+      continue;
+    }
+    if (relief < o.min_relief_m) {
+      why << "is flat (" << relief * 1e3 << " mm RMS from its plane; a face has at least " << o.min_relief_m * 1e3 << " mm)";
+      continue;
+    }
+    box.found = true;
+    box.x = face.x, box.y = face.y, box.width = face.width, box.height = face.height;
+    box.face_points = core.size();
+    box.mean_depth_m = mean.z();
+    box.width_m = width_m;
+    box.relief_m = relief;
+    box.near_z_m = box.mean_depth_m - o.near_m;
+    box.far_z_m = box.mean_depth_m + o.far_m;
     return box;
   }
-  box.found = true;
-  box.mean_depth_m = sum / double(box.face_points);
-  box.near_z_m = box.mean_depth_m - o.near_m;
-  box.far_z_m = box.mean_depth_m + o.far_m;
+  box.message = "no face in the front view's Kinect RGB: " + why.str();
   return box;
 }
 

@@ -24,6 +24,12 @@ struct FaceBoxOptions {
   int min_face_px = 30;
   // The depth is averaged over this central share of the face rectangle, (0, 1].
   double core_fraction = 0.5;
+  // A detection is a face only if it is a face's size where its depth puts it, metres, and its
+  // core stands off its own plane by at least min_relief_m RMS (a nose and eye sockets; the
+  // flat patch of floor or wall a cascade sometimes fires on does not).
+  double min_face_width_m = 0.10;
+  double max_face_width_m = 0.30;
+  double min_relief_m = 0.004;
   Status Validate() const;
 };
 
@@ -33,13 +39,17 @@ struct FaceBox {
   int x = 0, y = 0, width = 0, height = 0;  // the face in the front view's Kinect RGB
   size_t face_points = 0;               // depth points averaged
   double mean_depth_m = 0;
+  double width_m = 0;                   // the rectangle's width at the mean depth
+  double relief_m = 0;                  // RMS of the core's points from their plane
+  int detections = 0;                   // what the cascade returned, faces or not
   double near_z_m = 0, far_z_m = 0;     // the depth range every view keeps
 };
 
 // Runs the cascade (the XML text of an OpenCV cascade, e.g. Debian opencv-data's
-// haarcascade_frontalface_default.xml) on the front view's Kinect RGB, takes the largest face
-// and the mean depth of the points that register inside its core. A cascade that does not parse
-// is an error; no face, or no depth on it, is a box that is not found.
+// haarcascade_frontalface_default.xml) on the front view's Kinect RGB, takes the largest
+// detection that is a face by its size and relief (FaceBoxOptions), and the mean depth of the
+// points that register inside its core. A cascade that does not parse is an error; no face is
+// a box that is not found, whose message says why each detection was not taken.
 Result<FaceBox> FindFaceBox(const FaceBoxOptions& options, const std::string& cascade_xml, const ColorImage& front_rgb,
                             const OrganizedPoints& front_points, const StationCalibration& front);
 

@@ -79,7 +79,7 @@ std::string FusionSummaryJson(const fusion::FusionResult& r, const FusionInputs&
   j["background"] = s.background;
   j["face"] = {{"found", s.face.found}, {"message", s.face.message}, {"rect_px", {s.face.x, s.face.y, s.face.width, s.face.height}},
                {"face_points", s.face.face_points}, {"mean_depth_m", s.face.mean_depth_m}, {"near_z_m", s.face.near_z_m},
-               {"far_z_m", s.face.far_z_m}};
+               {"far_z_m", s.face.far_z_m}, {"width_m", s.face.width_m}, {"relief_m", s.face.relief_m}, {"detections", s.face.detections}};
   if (s.volume_used)
     j["capture_volume"] = {{"centre_rig_m", {s.volume.centre_rig.x(), s.volume.centre_rig.y(), s.volume.centre_rig.z()}},
                            {"up_rig", {s.volume.up_rig.x(), s.volume.up_rig.y(), s.volume.up_rig.z()}},

@@ -29,6 +29,31 @@ TEST(ToolsRealData, RealStrandsOnTheRealHead) {
   EXPECT_EQ(v.exit_code, 0) << v.out;
 }
 
+TEST(ToolsRealData, HairFuseFindsTheFaceOfTheRealHeadMesh) {
+  auto head = testing::TestDataFile("head/generic_neutral_mesh.obj");
+  if (head.empty()) GTEST_SKIP() << "shared data not found: set HAIR_TEST_DATA to the shared data folder";
+  testing::ScopedTempDir tmp;
+  auto sim = RunTool("server/tools/hair-sim", "--out " + tmp.path().string() + " --head " + head.string() +
+                                                  " --strands 1500 --no-dslr --no-contact-sheet --json");
+  ASSERT_EQ(sim.exit_code, 0) << sim.out;
+  const std::string session = json::parse(sim.out)["sessions"][0]["session"].get<std::string>();
+  auto r = RunTool("server/tools/hair-fuse", "--json session --session " + session + " --calibration " + (tmp.path() / "truth" / "rig.yaml").string() +
+                                                 " --out " + (tmp.path() / "fused").string() + " --background face --no-refine");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  json j = json::parse(r.out);
+  EXPECT_EQ(j["background"], "face");
+  ASSERT_TRUE(j["face"]["found"].get<bool>()) << j["face"]["message"];
+  // A face's size where its depth puts it, and a face's relief (nose, eye sockets): the rules
+  // that turn down the carpet in FaceBoxRealData pass the mesh's face by a wide margin.
+  EXPECT_GT(j["face"]["width_m"].get<double>(), 0.12);
+  EXPECT_LT(j["face"]["width_m"].get<double>(), 0.25);
+  EXPECT_GT(j["face"]["relief_m"].get<double>(), 0.010);
+  // The front camera is 1.2 m from the head centre; the face is nearer than that.
+  EXPECT_GT(j["face"]["mean_depth_m"].get<double>(), 1.0);
+  EXPECT_LT(j["face"]["mean_depth_m"].get<double>(), 1.2);
+  std::cout << "face " << j["face"]["width_m"] << " m wide, relief " << j["face"]["relief_m"] << " m, at " << j["face"]["mean_depth_m"] << " m\n";
+}
+
 TEST(ToolsRealData, HairFuseAlignsTheBunnyFromTheIdentity) {
   auto b0 = testing::TestDataFile("bunny/bun0.pcd"), b4 = testing::TestDataFile("bunny/bun4.pcd");
   if (b0.empty() || b4.empty()) GTEST_SKIP() << "shared data not found: set HAIR_TEST_DATA to the shared data folder";

@@ -27,4 +27,6 @@ target_include_directories(node_dslr_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 hair_test(calib_test SOURCES calib/pairwise_test.cc calib/network_test.cc LINK hair::calib LABELS unit)
 hair_test(fusion_test SOURCES fusion/icp_test.cc fusion/pose_graph_test.cc fusion/station_cloud_test.cc fusion/fuse_test.cc
   LINK hair::fusion hair::sim LABELS unit)
-hair_test(fusion_realdata_test SOURCES fusion/bunny_realdata_test.cc LINK hair::fusion hair::export LABELS realdata)
+hair_test(fusion_realdata_test SOURCES fusion/bunny_realdata_test.cc fusion/face_box_realdata_test.cc
+  LINK hair::fusion hair::export hair::pipeline opencv_core opencv_imgcodecs opencv_imgproc LABELS realdata)
+target_include_directories(fusion_realdata_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
