@@ -125,6 +125,15 @@ TEST(CalibratedCaptureVolume, CentresOnWhereTheStationsLook) {
   EXPECT_NE(bad.status().message().find("parallel"), std::string::npos);
 }
 
+TEST(FaceBoxOptions, NamesWhatIsWrong) {
+  FaceBoxOptions o;
+  o.max_face_width_m = 0.05;  // below the minimum
+  EXPECT_NE(o.Validate().message().find("min_face_width_m"), std::string::npos) << o.Validate().message();
+  o = {};
+  o.min_relief_m = -1;
+  EXPECT_NE(o.Validate().message().find("min_relief_m"), std::string::npos) << o.Validate().message();
+}
+
 TEST(FindFaceBox, RejectsACascadeThatIsNotOne) {
   ColorImage rgb(64, 48);
   OrganizedPoints p;
