@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <utility>
 
 namespace hair::fusion {
 
@@ -57,18 +58,20 @@ Result<FaceBox> FindFaceBox(const FaceBoxOptions& o, const std::string& cascade_
     return box;
   }
   std::sort(faces.begin(), faces.end(), [](const cv::Rect& a, const cv::Rect& b) { return a.area() > b.area(); });
+  // Every depth point's colour pixel, once for all the detections.
+  std::vector<std::pair<Eigen::Vector2d, size_t>> registered;
+  for (size_t i = 0; i < pts.points.size(); ++i) {
+    if (!pts.valid[i]) continue;
+    if (auto px = DepthPointToColorPixel(cal.rgb, cal.rgb_from_depth, pts.points[i].cast<double>())) registered.emplace_back(*px, i);
+  }
   std::ostringstream why;
   why.precision(3);
   for (const cv::Rect& face : faces) {
     const double cx = face.x + face.width / 2.0, cy = face.y + face.height / 2.0;
     const double hw = face.width * o.core_fraction / 2, hh = face.height * o.core_fraction / 2;
     std::vector<Eigen::Vector3d> core;
-    for (size_t i = 0; i < pts.points.size(); ++i) {
-      if (!pts.valid[i]) continue;
-      auto px = DepthPointToColorPixel(cal.rgb, cal.rgb_from_depth, pts.points[i].cast<double>());
-      if (!px || std::abs(px->x() - cx) > hw || std::abs(px->y() - cy) > hh) continue;
-      core.push_back(pts.points[i].cast<double>());
-    }
+    for (const auto& [px, i] : registered)
+      if (std::abs(px.x() - cx) <= hw && std::abs(px.y() - cy) <= hh) core.push_back(pts.points[i].cast<double>());
     why << (why.tellp() > 0 ? "; " : "") << "the detection at (" << face.x << ", " << face.y << ") " << face.width << "x" << face.height << " px ";
     if (core.size() < 20) {
       why << "has " << core.size() << " depth readings, at least 20 needed";
