@@ -50,6 +50,13 @@ class NearestPoints {
   KdTree tree_;
 };
 
+// [v]x, the matrix of the cross product v x .
+Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+
 double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
@@ -186,7 +193,7 @@ Result<IcpResult> AlignPointToPlane(const IcpOptions& options, const PointCloud&
       // with M = [I [c]x; 0 I], after undoing the scale.
       {
         Eigen::Matrix<double, 6, 6> m = Eigen::Matrix<double, 6, 6>::Identity();
-        m.block<3, 3>(0, 3) << 0, -c.z(), c.y(), c.z(), 0, -c.x(), -c.y(), c.x(), 0;
+        m.block<3, 3>(0, 3) = Skew(c);
         const Eigen::Matrix<double, 6, 6> unscale = scale.asDiagonal();  // J_c = diag(size, size, size, 1, 1, 1) J_scaled
         const Eigen::Matrix<double, 6, 6> hc = unscale * h * unscale;
         result.information = m * hc * m.transpose() / std::max(s.rmse_m * s.rmse_m, 1e-12);
@@ -195,8 +202,7 @@ Result<IcpResult> AlignPointToPlane(const IcpOptions& options, const PointCloud&
       // revolution, and a direction it leaves open would otherwise take a step of pure noise.
       // A twist about c [w * size, v] is the twist about the origin [w * size, v - w x c].
       Eigen::Matrix<double, 6, 6> origin_from_c = Eigen::Matrix<double, 6, 6>::Identity();
-      origin_from_c.block<3, 3>(3, 0) << 0, -c.z(), c.y(), c.z(), 0, -c.x(), -c.y(), c.x(), 0;
-      origin_from_c.block<3, 3>(3, 0) /= size_m;
+      origin_from_c.block<3, 3>(3, 0) = Skew(c) / size_m;
       Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(h);
       const Eigen::Matrix<double, 6, 1> lambda = es.eigenvalues();
       weak.resize(6, 0);
