@@ -1,5 +1,6 @@
 find_package(cppzmq REQUIRED)
 hair_library(net
-  SOURCES clock_sync.cc wire.cc curve.cc convert.cc
-  PUBLIC_LINK hair::core hair::proto cppzmq
-  PRIVATE_LINK nlohmann_json::nlohmann_json)
+  SOURCES clock_sync.cc wire.cc curve.cc convert.cc messages.cc
+  PUBLIC_LINK hair::core cppzmq
+  PRIVATE_LINK hair::proto
+  nlohmann_json::nlohmann_json)

@@ -1,5 +1,7 @@
 #include "common/net/wire.h"
 
+#include "common/net/convert.h"
+
 namespace hair::net {
 
 int PollOrInterrupted(zmq::pollitem_t* items, size_t count, std::chrono::milliseconds timeout) {
@@ -11,10 +13,15 @@ int PollOrInterrupted(zmq::pollitem_t* items, size_t count, std::chrono::millise
   }
 }
 
-Status Send(zmq::socket_t& socket, const std::string& peer, v1::Envelope envelope, const std::vector<std::string_view>& blobs) {
+Status Send(zmq::socket_t& socket, const std::string& peer, const Message& message, const std::vector<std::string_view>& blobs) {
+  v1::Envelope envelope = ToProto(message);
   envelope.set_version(v1::PROTOCOL_VERSION_1);
   std::string bytes;
-  if (!envelope.SerializeToString(&bytes)) return Internal("cannot serialise an envelope");
+  if (!envelope.SerializeToString(&bytes)) return Internal("cannot serialise a " + std::string(PayloadName(message.payload)) + " envelope");
+  return SendSerialized(socket, peer, bytes, blobs);
+}
+
+Status SendSerialized(zmq::socket_t& socket, const std::string& peer, const std::string& bytes, const std::vector<std::string_view>& blobs) {
   try {
     if (!peer.empty()) socket.send(zmq::buffer(peer), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
     socket.send(zmq::buffer(bytes), (blobs.empty() ? zmq::send_flags::none : zmq::send_flags::sndmore) | zmq::send_flags::dontwait);
@@ -57,31 +64,35 @@ std::variant<WireMessage, WireError> Receive(zmq::socket_t& socket, bool router,
     err.status = InvalidArgument("message of " + std::to_string(total) + " bytes in " + std::to_string(frames.size() - first) +
                                  " frames is over the limit (" + std::to_string(limits.max_message_bytes) + " bytes, " +
                                  std::to_string(limits.max_blobs) + " blobs); dropped");
-    err.reason = v1::Reject::REASON_TOO_LARGE;
+    err.reason = RejectReason::kTooLarge;
     return err;
   }
   const zmq::message_t& env = frames[first];
   if (env.size() > limits.max_envelope_bytes) {
     err.status = InvalidArgument("envelope of " + std::to_string(env.size()) + " bytes is over the " + std::to_string(limits.max_envelope_bytes) +
                                  "-byte limit; dropped");
-    err.reason = v1::Reject::REASON_TOO_LARGE;
+    err.reason = RejectReason::kTooLarge;
+    return err;
+  }
+  v1::Envelope envelope;
+  if (!envelope.ParseFromArray(env.data(), int(env.size()))) {
+    err.status = DataLoss("envelope does not parse as hair.v1.Envelope (" + std::to_string(env.size()) + " bytes)");
+    return err;
+  }
+  if (envelope.version() != v1::PROTOCOL_VERSION_1) {
+    err.status = InvalidArgument("protocol version " + std::to_string(int(envelope.version())) + ", this build speaks 1");
+    err.reason = RejectReason::kVersionMismatch;
+    return err;
+  }
+  auto message = FromProto(envelope);
+  if (!message.ok()) {
+    err.status = message.status();
     return err;
   }
   WireMessage msg;
   msg.peer = err.peer;
-  if (!msg.envelope.ParseFromArray(env.data(), int(env.size()))) {
-    err.status = DataLoss("envelope does not parse as hair.v1.Envelope (" + std::to_string(env.size()) + " bytes)");
-    return err;
-  }
-  if (msg.envelope.version() != v1::PROTOCOL_VERSION_1) {
-    err.status = InvalidArgument("protocol version " + std::to_string(int(msg.envelope.version())) + ", this build speaks 1");
-    err.reason = v1::Reject::REASON_VERSION_MISMATCH;
-    return err;
-  }
-  if (msg.envelope.payload_case() == v1::Envelope::PAYLOAD_NOT_SET) {
-    err.status = DataLoss("envelope carries no payload");
-    return err;
-  }
+  msg.message = std::move(*message);
+  msg.envelope_bytes = env.size();
   for (size_t i = first + 1; i < frames.size(); ++i) msg.blobs.push_back(std::move(frames[i]));
   return msg;
 }

@@ -1,5 +1,6 @@
 // The wire: one versioned protobuf Envelope per ZeroMQ message, large blobs as extra frames after
-// it (DESIGN §4). Every receive checks size, version and parse before anything else sees it.
+// it (DESIGN §4). Every receive checks size, version and parse before anything else sees it, and
+// hands on the plain Message of messages.h: callers never see protobuf.
 #pragma once
 
 #include <string>
@@ -8,7 +9,7 @@
 #include <zmq.hpp>
 
 #include "common/core/status.h"
-#include "hair/v1/envelope.pb.h"
+#include "common/net/messages.h"
 
 namespace hair::net {
 
@@ -22,22 +23,25 @@ struct WireLimits {
 
 struct WireMessage {
   std::string peer;  // ROUTER routing id; empty on DEALER sockets
-  v1::Envelope envelope;
+  Message message;
   std::vector<zmq::message_t> blobs;
+  size_t envelope_bytes = 0;  // the serialised envelope's size on the wire
 };
 
 // What went wrong with a message that arrived, so the receiver can log it and reply.
 struct WireError {
   std::string peer;
   Status status;
-  v1::Reject::Reason reason = v1::Reject::REASON_MALFORMED;
+  RejectReason reason = RejectReason::kMalformed;
 };
 
 // zmq::poll that returns 0 when a signal interrupts it (a daemon's SIGTERM), instead of throwing.
 int PollOrInterrupted(zmq::pollitem_t* items, size_t count, std::chrono::milliseconds timeout);
 
 // Sends [peer] envelope [blobs...]. The envelope's version is set here.
-Status Send(zmq::socket_t& socket, const std::string& peer, v1::Envelope envelope, const std::vector<std::string_view>& blobs = {});
+Status Send(zmq::socket_t& socket, const std::string& peer, const Message& message, const std::vector<std::string_view>& blobs = {});
+// Sends a message whose envelope is already serialised (tests of what a broken peer sends).
+Status SendSerialized(zmq::socket_t& socket, const std::string& peer, const std::string& envelope_bytes, const std::vector<std::string_view>& blobs = {});
 // Receives one whole message (call after poll says readable). router: the first frame is a peer id.
 // A malformed, oversized or wrong-version message is consumed and returned as a WireError.
 std::variant<WireMessage, WireError> Receive(zmq::socket_t& socket, bool router, const WireLimits& limits);

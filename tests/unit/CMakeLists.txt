@@ -17,7 +17,7 @@ hair_test(eval_test SOURCES eval/strand_metrics_test.cc eval/surface_distance_te
   LINK hair::eval LABELS unit)
 hair_test(export_test SOURCES export/contact_sheet_test.cc LINK hair::export hair::sim opencv_core opencv_imgcodecs LABELS unit)
 target_include_directories(export_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-hair_test(net_test SOURCES net/clock_sync_test.cc net/wire_test.cc LINK hair::net LABELS unit)
+hair_test(net_test SOURCES net/clock_sync_test.cc net/wire_test.cc net/convert_test.cc LINK hair::net hair::proto LABELS unit)
 hair_test(codec_test SOURCES codec/depth_codec_test.cc codec/jpeg_region_test.cc LINK hair::codec LABELS unit)
 hair_test(node_test SOURCES node_sim_uri_test.cc LINK hair::node_sim_uri LABELS unit)
 hair_test(node_core_test SOURCES node_frame_ring_test.cc LINK hair::node_core LABELS unit)
