@@ -25,8 +25,12 @@ hair_library(node_devices SOURCES devices/openni2_camera.cc devices/usb_devices.
   PRIVATE_LINK PkgConfig::OPENNI2 PkgConfig::LIBUSB PkgConfig::GPHOTO2 opencv_core opencv_imgproc opencv_imgcodecs)
 target_include_directories(hair_node_devices SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
-hair_library(node_station SOURCES station.cc
-  PUBLIC_LINK hair::net
-  PRIVATE_LINK hair::node_core hair::node_devices hair::node_sim hair::codec hair::geometry spdlog::spdlog)
+# The simulated station's DSLR, a still camera like the real ones.
+hair_library(node_sim_dslr SOURCES devices/sim_dslr.cc PUBLIC_LINK hair::node_sim PRIVATE_LINK spdlog::spdlog)
+
+# The station: camera thread, capture job, station actor, and RunStation that wires them.
+hair_library(node_station SOURCES camera_thread.cc capture_job.cc station_actor.cc station.cc
+  PUBLIC_LINK hair::net hair::node_core hair::node_devices
+  PRIVATE_LINK hair::node_sim_dslr hair::node_sim hair::codec hair::geometry spdlog::spdlog)
 hair_tool(hair-node SOURCES hair_node_main.cc LINK hair::node_station CLI11::CLI11 spdlog::spdlog)
 install(TARGETS hair-node RUNTIME DESTINATION bin)

@@ -20,6 +20,12 @@ struct RingFrame {
   int64_t node_time_ns = 0;  // the device timestamp mapped onto the node's monotonic clock
 };
 
+// One 8-bit IR frame, taken between depth frames for a calibration capture.
+struct IrFrame {
+  std::vector<uint8_t> gray;
+  int width = 0, height = 0;
+};
+
 // Thread-safe: the camera thread pushes, the capture handler selects.
 class FrameRing {
  public:

@@ -1,5 +1,6 @@
-// The station loop of hair-node: owns the camera and the DSLR, keeps the frame ring, syncs its
-// clock with the server and answers capture commands (DESIGN §1, §4). One thread owns the socket.
+// hair-node's station: its options, and RunStation, which wires the parts together (DESIGN §1,
+// §4): the camera thread and its frame ring (camera_thread.h), the still camera (devices/), and
+// the station actor that owns the socket and runs the capture jobs (station_actor.h).
 #pragma once
 
 #include <atomic>
@@ -36,8 +37,9 @@ struct StationOptions {
   Status Validate() const;
 };
 
-// Runs until stop is set. Returns an error for what it cannot carry on from: no camera, the
-// server refusing this station for good (duplicate id, protocol version).
+// Runs until stop is set. Returns an error for what it cannot carry on from: no camera, a key
+// file it cannot read, the server refusing this station for good (protocol version). Every way
+// out stops and joins the camera thread first.
 Status RunStation(const StationOptions& options, const std::atomic<bool>& stop);
 
 }  // namespace hair::node

@@ -1,0 +1,195 @@
+#include "node/station_actor.h"
+
+#include <spdlog/spdlog.h>
+
+#include <variant>
+
+#include "common/core/clock.h"
+#include "common/sim/rig.h"
+
+namespace hair::node {
+namespace {
+
+template <class... F>
+struct Overloaded : F... {
+  using F::operator()...;
+};
+template <class... F>
+Overloaded(F...) -> Overloaded<F...>;
+
+constexpr int64_t kMsNs = 1'000'000;
+
+}  // namespace
+
+net::Hello MakeHello(int station_id, const std::string& hostname, const StationDeviceInfo& d) {
+  net::Hello h;
+  h.station_id = station_id;
+  h.hostname = hostname;
+  h.software_version = HAIR_VERSION;
+  auto add = [&](net::DeviceKind kind, const std::string& driver, const Intrinsics& k, const std::string& model) {
+    h.devices.push_back({kind, driver, d.camera_uri, d.camera_serial, model, k});
+  };
+  if (d.sim_factory) {
+    const StationDeviceInfo::Factory& f = *d.sim_factory;
+    add(net::DeviceKind::kDepth, "openni2", f.depth, "simulated Kinect v1 depth");
+    add(net::DeviceKind::kKinectRgb, "openni2", f.rgb, "simulated Kinect v1 RGB (not registered)");
+    if (d.dslr_driver == "sim") add(net::DeviceKind::kDslr, "sim", f.dslr, d.dslr_description);
+    add(net::DeviceKind::kIr, "openni2", f.ir, "simulated Kinect v1 IR");
+  } else {
+    add(net::DeviceKind::kDepth, "openni2", sim::NominalIrIntrinsics(), d.camera_name);
+    add(net::DeviceKind::kKinectRgb, "openni2", sim::NominalRgbIntrinsics(), d.camera_name);
+  }
+  if (!d.dslr_driver.empty() && d.dslr_driver != "sim")
+    h.devices.push_back({net::DeviceKind::kDslr, d.dslr_driver, "", "", d.dslr_description, sim::NominalDslrIntrinsics()});
+  return h;
+}
+
+net::Heartbeat MakeHeartbeat(const HeartbeatInputs& in) {
+  net::Heartbeat b;
+  b.station_id = in.station_id;
+  b.state = in.capturing ? net::StationState::kCapturing : in.settling ? net::StationState::kStarting : net::StationState::kStreaming;
+  b.fps = in.camera.fps;
+  b.buffer_fill = uint32_t(in.camera.buffer_fill);
+  b.buffer_capacity = uint32_t(in.camera.buffer_capacity);
+  b.frames_dropped = in.camera.frames_dropped;
+  b.last_error = in.camera.last_error;
+  b.usb_events = in.usb_events;
+  b.clock_offset_ms = in.clock.offset_ns * 1e-6;
+  b.clock_drift_ppm = in.clock.drift * 1e6;
+  b.clock_round_trip_ms = in.clock.min_round_trip_ns * 1e-6;
+  return b;
+}
+
+Status StationActorOptions::Validate() const {
+  if (station_id < 1 || station_id > 64) return InvalidArgument("station id must be 1..64, got " + std::to_string(station_id));
+  if (heartbeat_ms < 50 || clock_ping_ms < 20) return InvalidArgument("heartbeat_ms must be >= 50 and clock_ping_ms >= 20");
+  if (first_pings < 0 || first_ping_ms < 20) return InvalidArgument("first_pings must be >= 0 and first_ping_ms >= 20");
+  if (hello_ms < 20 || duplicate_retry_ms < hello_ms) return InvalidArgument("hello_ms must be >= 20 and duplicate_retry_ms >= hello_ms");
+  if (poll_ms <= 0) return InvalidArgument("poll_ms must be positive");
+  return capture.Validate();
+}
+
+StationActor::StationActor(const StationActorOptions& options, StationParts parts, zmq::socket_t socket)
+    : options_(options), parts_(std::move(parts)), socket_(std::move(socket)) {
+  HAIR_CHECK(options_.Validate().ok());
+  HAIR_CHECK(parts_.ring != nullptr && parts_.camera_status);
+}
+
+StationActor::~StationActor() {
+  for (auto& j : jobs_) j.output.wait();
+}
+
+Status StationActor::Run(const std::atomic<bool>& stop) {
+  while (!stop && !refused_) Turn();
+  for (auto& j : jobs_) j.output.wait();
+  return refused_.value_or(Status::Ok());
+}
+
+void StationActor::Turn() {
+  SendDue(MonotonicNs());
+  SendFinishedJobs();
+  zmq::pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0}};
+  net::PollOrInterrupted(items, 1, std::chrono::milliseconds(options_.poll_ms));
+  if (!(items[0].revents & ZMQ_POLLIN)) return;
+  auto received = net::Receive(socket_, false, options_.limits);
+  if (auto* err = std::get_if<net::WireError>(&received)) {
+    spdlog::warn("station {}: dropped a message from the server: {}", options_.station_id, err->status.ToString());
+    return;
+  }
+  OnMessage(std::get<net::WireMessage>(received).message);
+}
+
+void StationActor::OnMessage(const net::Message& m) {
+  std::visit(Overloaded{
+                 [&](const net::Welcome& w) { OnWelcome(w); },
+                 [&](const net::Reject& r) { OnReject(r); },
+                 [&](const net::ClockPong& p) { OnClockPong(p, MonotonicNs()); },
+                 [&](const net::CaptureCommand& c) { OnCaptureCommand(c, m.message_id); },
+                 [&](const auto&) { spdlog::warn("station {}: ignoring an unexpected {} message", options_.station_id, net::PayloadName(m.payload)); },
+             },
+             m.payload);
+}
+
+void StationActor::OnWelcome(const net::Welcome& welcome) {
+  if (!welcomed_) spdlog::info("station {}: welcomed by server {}", options_.station_id, welcome.server_version);
+  welcomed_ = true;
+}
+
+void StationActor::OnReject(const net::Reject& reject) {
+  switch (reject.reason) {
+    case net::RejectReason::kDuplicateStation:
+      // Another node holds this number, or this node's previous run has not timed out yet.
+      spdlog::error("station {}: {}; trying again", options_.station_id, reject.message);
+      last_hello_ = MonotonicNs() + int64_t(options_.duplicate_retry_ms - options_.hello_ms) * kMsNs;
+      return;
+    case net::RejectReason::kVersionMismatch:
+      refused_ = FailedPrecondition("the server refused station " + std::to_string(options_.station_id) + ": " + reject.message);
+      spdlog::error("station {}: {}", options_.station_id, refused_->message());
+      return;
+    default:
+      spdlog::warn("station {}: server says: {}; saying hello again", options_.station_id, reject.message);
+      welcomed_ = false;
+      last_hello_ = 0;
+  }
+}
+
+void StationActor::OnClockPong(const net::ClockPong& pong, int64_t t4_node_ns) {
+  ClockSample s{pong.t1_node_ns, pong.t2_server_ns, pong.t3_server_ns, t4_node_ns};
+  if (Status st = clock_.AddSample(s); !st.ok()) spdlog::warn("station {}: clock sample refused: {}", options_.station_id, st.message());
+}
+
+void StationActor::OnCaptureCommand(const net::CaptureCommand& command, uint64_t message_id) {
+  if (!clock_.estimate().valid) {
+    Send(RefusedCapture(command, options_.station_id, "no clock estimate yet"), message_id);
+    return;
+  }
+  spdlog::info("station {}: capture {} at T = {:.3f} s (server clock), {} frames", options_.station_id, command.capture_id,
+               command.trigger_server_ns * 1e-9, command.depth_frames);
+  CaptureJob job{command, options_.station_id, clock_.estimate()};
+  CaptureDevices devices{parts_.ring, parts_.still, parts_.capture_ir, parts_.world ? &*parts_.world : nullptr};
+  jobs_.push_back({message_id, std::async(std::launch::async, RunCaptureJob, options_.capture, job, devices)});
+}
+
+void StationActor::SendDue(int64_t now) {
+  if (!welcomed_ && now - last_hello_ > int64_t(options_.hello_ms) * kMsNs) {
+    Send(parts_.hello);
+    last_hello_ = now;
+  }
+  const int ping_ms = pings_sent_ < options_.first_pings ? options_.first_ping_ms : options_.clock_ping_ms;
+  if (welcomed_ && now - last_ping_ > int64_t(ping_ms) * kMsNs) {
+    Send(net::ClockPing{options_.station_id, ++ping_seq_, MonotonicNs()});
+    last_ping_ = now;
+    ++pings_sent_;
+  }
+  if (welcomed_ && now - last_beat_ > int64_t(options_.heartbeat_ms) * kMsNs) {
+    HeartbeatInputs in;
+    in.station_id = options_.station_id;
+    in.capturing = !jobs_.empty();
+    in.settling = !in.capturing && parts_.world && parts_.world->Settling();
+    in.camera = parts_.camera_status();
+    in.clock = clock_.estimate();
+    if (parts_.take_usb_events) in.usb_events = parts_.take_usb_events();
+    Send(MakeHeartbeat(in));
+    last_beat_ = now;
+  }
+}
+
+void StationActor::SendFinishedJobs() {
+  while (!jobs_.empty() && jobs_.front().output.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
+    CaptureOutput out = jobs_.front().output.get();
+    const uint64_t reply_to = jobs_.front().reply_to;
+    jobs_.pop_front();
+    std::vector<std::string_view> views(out.blobs.begin(), out.blobs.end());
+    const net::CaptureResult& r = out.result;
+    spdlog::info("station {}: capture {} {} ({} blobs, max skew {:.1f} ms)", options_.station_id, r.capture_id, r.ok ? "done" : "failed: " + r.error,
+                 out.blobs.size(), r.max_skew_ns * 1e-6);
+    Send(out.result, reply_to, views);
+  }
+}
+
+void StationActor::Send(net::Payload payload, uint64_t reply_to, const std::vector<std::string_view>& blobs) {
+  net::Message m{next_id_++, reply_to, std::move(payload)};
+  if (Status s = net::Send(socket_, "", m, blobs); !s.ok()) spdlog::warn("station {}: {}", options_.station_id, s.ToString());
+}
+
+}  // namespace hair::node
