@@ -19,11 +19,13 @@ hair_test(export_test SOURCES export/contact_sheet_test.cc LINK hair::export hai
 target_include_directories(export_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 hair_test(net_test SOURCES net/clock_sync_test.cc net/wire_test.cc net/convert_test.cc LINK hair::net hair::proto LABELS unit)
 hair_test(codec_test SOURCES codec/depth_codec_test.cc codec/jpeg_region_test.cc LINK hair::codec LABELS unit)
-hair_test(node_test SOURCES node_sim_uri_test.cc LINK hair::node_sim_uri LABELS unit)
-hair_test(node_core_test SOURCES node_frame_ring_test.cc LINK hair::node_core LABELS unit)
-hair_test(node_usb_test SOURCES node_usb_test.cc LINK hair::node_devices LABELS unit)
-hair_test(node_dslr_test SOURCES node_dslr_test.cc LINK hair::node_devices opencv_core opencv_imgcodecs LABELS unit)
-target_include_directories(node_dslr_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+hair_test(node_test SOURCES node/frame_ring_test.cc node/camera_thread_test.cc node/capture_job_test.cc node/station_actor_test.cc
+  node/station_test.cc node/openni2_driver/sim_uri_test.cc
+  LINK hair::node_station hair::node_sim_uri hair::codec hair::geometry hair::sim LABELS unit)
+hair_test(node_devices_test SOURCES node/devices/usb_devices_test.cc node/devices/jpeg_info_test.cc node/devices/v4l2_camera_test.cc
+  node/devices/gphoto2_camera_test.cc LINK hair::node_devices opencv_core opencv_imgcodecs LABELS unit)
+target_include_directories(node_devices_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+hair_test(node_sim_dslr_test SOURCES node/devices/sim_dslr_test.cc LINK hair::node_sim_dslr hair::node_devices LABELS unit)
 hair_test(calib_test SOURCES calib/pairwise_test.cc calib/network_test.cc LINK hair::calib LABELS unit)
 hair_test(fusion_test SOURCES fusion/icp_test.cc fusion/pose_graph_test.cc fusion/station_cloud_test.cc fusion/fuse_test.cc
   LINK hair::fusion hair::sim LABELS unit)
