@@ -110,12 +110,79 @@ net::CaptureResult RefusedCapture(const net::CaptureCommand& command, int statio
   return r;
 }
 
+namespace {
+
+// The frames chosen for a capture, oldest first, with their server-clock times and skews.
+struct ChosenFrames {
+  std::vector<RingFrame> frames;
+  std::vector<int64_t> server_ns, skew_ns;
+};
+
+// Waits until the ring holds the frame nearest T and the n-1 after it (frames reach the ring a
+// little after they are taken), or gives up a grace time after they should have arrived, then
+// chooses them. A busy PC drops frames, so it waits for n frames rather than for n periods.
+Result<ChosenFrames> WaitForFrames(const CaptureJobOptions& o, const FrameRing& ring, const ClockEstimate& clock, int64_t trigger, int n) {
+  const int64_t t_node = clock.ServerToNode(trigger);
+  const int64_t from = t_node - o.frame_period_ns / 2;
+  const int64_t give_up = t_node + int64_t(n) * o.frame_period_ns + o.late_frames_grace_ns;
+  while (MonotonicNs() < give_up && ring.CountSince(from) < size_t(n)) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  std::vector<RingFrame> candidates = ring.Between(t_node - 3 * o.frame_period_ns, INT64_MAX);
+  std::vector<int64_t> server_ns;
+  for (const auto& f : candidates) server_ns.push_back(clock.NodeToServer(f.node_time_ns));
+  auto choice = ChooseFrames(server_ns, trigger, n);
+  if (!choice.ok()) {
+    auto newest = ring.NewestTimeNs();
+    return FailedPrecondition(choice.status().message() + " (ring holds " + std::to_string(ring.size()) + " frames, newest at node " +
+                              std::to_string(newest ? *newest * 1e-9 : 0.0) + " s; trigger at node " + std::to_string(t_node * 1e-9) + " s)");
+  }
+  ChosenFrames c;
+  for (size_t k = 0; k < choice->indices.size(); ++k) {
+    c.frames.push_back(std::move(candidates[choice->indices[k]]));
+    c.server_ns.push_back(server_ns[choice->indices[k]]);
+    c.skew_ns.push_back(choice->skew_ns[k]);
+  }
+  return c;
+}
+
+// The chosen frames' stamps, their temporal filter (§3.2.2) with its count, and the Kinect colour
+// of the frame nearest T.
+Status AddDepth(const ChosenFrames& c, Reply& reply) {
+  net::CaptureResult& r = reply.result();
+  std::vector<DepthImage> depth;
+  for (size_t k = 0; k < c.frames.size(); ++k) {
+    depth.push_back(c.frames[k].depth);
+    r.frames.push_back({net::DeviceKind::kDepth, c.frames[k].device_timestamp_us, c.server_ns[k], c.skew_ns[k]});
+  }
+  // The trigger skew: how far the frame nearest T is from T. The frames after it are later by design.
+  r.max_skew_ns = c.skew_ns[0];
+  TemporalFilterResult filtered = TemporalFilter(depth);
+  DepthImage mean = QuantizeDepth(filtered, kSessionDepthUnitM);
+  reply.AddBlob("depth", "application/x-hair-depth", EncodeDepthLossless(mean), mean.width, mean.height);
+  HAIR_ASSIGN_OR_RETURN(Bytes count_png, EncodeGrayPng(mean.width, mean.height, filtered.count));
+  reply.AddBlob("depth_count", "image/png", std::move(count_png), mean.width, mean.height);
+  const ColorImage& color = c.frames[0].color;
+  if (!color.rgb.empty()) {
+    HAIR_ASSIGN_OR_RETURN(Bytes png, EncodeColorPng(color));
+    reply.AddBlob("kinect_rgb", "image/png", std::move(png), color.width, color.height);
+  }
+  return Status::Ok();
+}
+
+// The IR image shows the board for the depth camera's own calibration.
+Status AddIr(const CaptureDevices& devices, Reply& reply) {
+  auto ir = devices.capture_ir ? devices.capture_ir() : Result<IrFrame>(FailedPrecondition("the station takes no IR frames"));
+  if (!ir.ok()) return ir.status().WithContext("calibration capture needs an IR frame");
+  HAIR_ASSIGN_OR_RETURN(Bytes png, EncodeGrayPng(ir->width, ir->height, ir->gray));
+  reply.AddBlob("ir", "image/png", std::move(png), ir->width, ir->height);
+  return Status::Ok();
+}
+
+}  // namespace
+
 CaptureOutput RunCaptureJob(const CaptureJobOptions& o, const CaptureJob& job, const CaptureDevices& devices) {
   Reply reply(job);
   if (Status s = o.Validate(); !s.ok()) return reply.Fail(s.message());
-  const int n = std::max(1, int(job.command.depth_frames));
-  const int64_t trigger = job.command.trigger_server_ns;
-  const int64_t t_node = job.clock.ServerToNode(trigger);
+  const int64_t t_node = job.clock.ServerToNode(job.command.trigger_server_ns);
   std::optional<sim::SimWorld> world;
   if (devices.world) {
     auto w = WorldAtTrigger(*devices.world, t_node);
@@ -124,57 +191,17 @@ CaptureOutput RunCaptureJob(const CaptureJobOptions& o, const CaptureJob& job, c
   }
   std::future<Result<DslrStill>> still;
   if (job.command.dslr && devices.still) still = StillAt(devices.still, t_node);
-  // Wait until the ring holds the frame nearest T and the n-1 after it (frames reach the ring a
-  // little after they are taken), or give up a grace time after they should have arrived.
-  // A busy PC drops frames, so wait for n frames rather than for n periods.
-  const FrameRing& ring = *devices.ring;
-  const int64_t from = t_node - o.frame_period_ns / 2;
-  const int64_t give_up = t_node + int64_t(n) * o.frame_period_ns + o.late_frames_grace_ns;
-  while (MonotonicNs() < give_up && ring.CountSince(from) < size_t(n)) std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  std::vector<RingFrame> frames = ring.Between(t_node - 3 * o.frame_period_ns, INT64_MAX);
-  std::vector<int64_t> server_times;
-  for (const auto& f : frames) server_times.push_back(job.clock.NodeToServer(f.node_time_ns));
-  auto choice = ChooseFrames(server_times, trigger, n);
-  if (!choice.ok()) {
-    auto newest = ring.NewestTimeNs();
-    return reply.Fail(choice.status().message() + " (ring holds " + std::to_string(ring.size()) + " frames, newest at node " +
-                      std::to_string(newest ? *newest * 1e-9 : 0.0) + " s; trigger at node " + std::to_string(t_node * 1e-9) + " s)");
-  }
-  std::vector<DepthImage> depth;
-  net::CaptureResult& r = reply.result();
-  for (size_t k = 0; k < choice->indices.size(); ++k) {
-    const RingFrame& f = frames[choice->indices[k]];
-    depth.push_back(f.depth);
-    r.frames.push_back({net::DeviceKind::kDepth, f.device_timestamp_us, server_times[choice->indices[k]], choice->skew_ns[k]});
-  }
-  // The trigger skew: how far the frame nearest T is from T. The frames after it are later by design.
-  r.max_skew_ns = choice->skew_ns[0];
-  TemporalFilterResult filtered = TemporalFilter(depth);
-  DepthImage mean = QuantizeDepth(filtered, kSessionDepthUnitM);
-  reply.AddBlob("depth", "application/x-hair-depth", EncodeDepthLossless(mean), mean.width, mean.height);
-  auto count_png = EncodeGrayPng(mean.width, mean.height, filtered.count);
-  if (!count_png.ok()) return reply.Fail(count_png.status().message());
-  reply.AddBlob("depth_count", "image/png", std::move(*count_png), mean.width, mean.height);
-  const RingFrame& first = frames[choice->indices[0]];
-  if (!first.color.rgb.empty()) {
-    auto png = EncodeColorPng(first.color);
-    if (!png.ok()) return reply.Fail(png.status().message());
-    reply.AddBlob("kinect_rgb", "image/png", std::move(*png), first.color.width, first.color.height);
-  }
+  auto chosen = WaitForFrames(o, *devices.ring, job.clock, job.command.trigger_server_ns, std::max(1, int(job.command.depth_frames)));
+  if (!chosen.ok()) return reply.Fail(chosen.status().message());
+  if (Status s = AddDepth(*chosen, reply); !s.ok()) return reply.Fail(s.message());
   if (still.valid()) {
     auto s = still.get();
     if (!s.ok()) return reply.Fail(s.status().message());
     reply.AddBlob("dslr", "image/jpeg", std::move(s->jpeg), s->width, s->height);
-    for (const auto& [k, v] : s->settings) r.dslr_settings[k] = v;
+    for (const auto& [k, v] : s->settings) reply.result().dslr_settings[k] = v;
   }
-  if (job.command.kind == net::CaptureKind::kCalibration) {
-    // The IR image shows the board for the depth camera's own calibration.
-    auto ir = devices.capture_ir ? devices.capture_ir() : Result<IrFrame>(FailedPrecondition("the station takes no IR frames"));
-    if (!ir.ok()) return reply.Fail("calibration capture needs an IR frame: " + ir.status().message());
-    auto png = EncodeGrayPng(ir->width, ir->height, ir->gray);
-    if (!png.ok()) return reply.Fail(png.status().message());
-    reply.AddBlob("ir", "image/png", std::move(*png), ir->width, ir->height);
-  }
+  if (job.command.kind == net::CaptureKind::kCalibration)
+    if (Status s = AddIr(devices, reply); !s.ok()) return reply.Fail(s.message());
   if (world) {
     auto shown = devices.world->shown_generation();
     if (shown.ok() && *shown != world->generation) return reply.Fail("the simulated world changed during the capture; capture again");

@@ -118,35 +118,28 @@ Status StationOptions::Validate() const {
   return Status::Ok();
 }
 
-Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
-  HAIR_RETURN_IF_ERROR(o.Validate());
-  // Declared in the order they are needed, so that they go in reverse: the actor (waiting for its
-  // capture jobs) before the camera thread (joined) before the cameras and the scene.
-  std::optional<SimStationScene> sim;
-  if (o.camera_uri.rfind(kSimUriScheme, 0) == 0) {
-    HAIR_ASSIGN_OR_RETURN(SimStationUri u, ParseSimStationUri(o.camera_uri));
-    HAIR_ASSIGN_OR_RETURN(sim, MakeSimStationScene(u));
-  }
-  const std::string dslr = o.dslr == "auto" ? (sim ? "sim" : "none") : o.dslr;
-  std::shared_ptr<StillCamera> still;
-  SimDslr* sim_dslr = nullptr;
+namespace {
+
+// The still camera --dslr names ("auto" resolved): the simulated one (also returned as sim_dslr),
+// a real one, or none (null).
+Result<std::shared_ptr<StillCamera>> OpenStillCamera(const StationOptions& o, const std::string& dslr, const SimStationScene* sim,
+                                                     SimDslr** sim_dslr) {
+  if (dslr == "none") return std::shared_ptr<StillCamera>();
   if (dslr == "sim") {
     if (!sim) return InvalidArgument("--dslr sim needs a simulated camera (hairsim://...)");
     auto s = std::make_unique<SimDslr>(*sim);
-    sim_dslr = s.get();
-    still = std::make_shared<StillCamera>(std::move(s), "sim");
-  } else if (dslr != "none") {
-    HAIR_ASSIGN_OR_RETURN(still, OpenRealStillCamera(dslr));
-    spdlog::info("station {}: still camera {}", o.station_id, still->description());
+    *sim_dslr = s.get();
+    return std::make_shared<StillCamera>(std::move(s), "sim");
   }
-  HAIR_ASSIGN_OR_RETURN(std::unique_ptr<OpenNiCamera> opened, OpenNiCamera::Open({o.camera_uri, true, true}));
-  spdlog::info("station {}: camera {} ({}), serial '{}', {} fps", o.station_id, opened->info().uri, opened->info().name, opened->serial(), opened->fps());
-  CameraThread camera_thread({o.station_id, o.ring_frames, o.record_path}, std::move(opened));
-  HAIR_RETURN_IF_ERROR(camera_thread.Start());
-  OpenNiCamera& camera = camera_thread.camera();
-  UsbEvents usb_events;
-  std::unique_ptr<UsbHotplugMonitor> usb_monitor = WatchUsb(o.station_id, &usb_events);
+  HAIR_ASSIGN_OR_RETURN(std::shared_ptr<StillCamera> still, OpenRealStillCamera(dslr));
+  spdlog::info("station {}: still camera {}", o.station_id, still->description());
+  return still;
+}
 
+// What the actor works with, from the parts RunStation made (which outlive it).
+StationParts WireParts(const StationOptions& o, const SimStationScene* sim, std::shared_ptr<StillCamera> still, SimDslr* sim_dslr,
+                       CameraThread& camera_thread, UsbEvents& usb_events) {
+  OpenNiCamera& camera = camera_thread.camera();
   StationDeviceInfo devices{camera.info().uri, camera.serial(), camera.info().name, std::nullopt, "", ""};
   if (sim) {
     const StationCalibration& f = sim->rig.factory[size_t(sim->uri.station_id - 1)];
@@ -161,14 +154,37 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
   parts.ring = &camera_thread.ring();
   parts.camera_status = [&camera_thread] { return camera_thread.status(); };
   parts.capture_ir = [&camera_thread] { return camera_thread.CaptureIr(kIrTimeout); };
-  parts.still = still;
+  parts.still = std::move(still);
   if (sim && !sim->uri.world.empty()) {
     ChangingWorld world{sim->uri.world, [&camera] { return camera.IntProperty(kSimWorldGenerationProperty); }, {}};
     if (sim_dslr) world.still_ready = [sim_dslr](int64_t generation) { return sim_dslr->ViewReadyFor(generation); };
     parts.world = std::move(world);
   }
   parts.take_usb_events = [&usb_events] { return usb_events.Take(); };
+  return parts;
+}
 
+}  // namespace
+
+Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
+  HAIR_RETURN_IF_ERROR(o.Validate());
+  // Declared in the order they are needed, so that they go in reverse: the actor (waiting for its
+  // capture jobs) before the camera thread (joined) before the cameras and the scene.
+  std::optional<SimStationScene> sim;
+  if (o.camera_uri.rfind(kSimUriScheme, 0) == 0) {
+    HAIR_ASSIGN_OR_RETURN(SimStationUri u, ParseSimStationUri(o.camera_uri));
+    HAIR_ASSIGN_OR_RETURN(sim, MakeSimStationScene(u));
+  }
+  const std::string dslr = o.dslr == "auto" ? (sim ? "sim" : "none") : o.dslr;
+  SimDslr* sim_dslr = nullptr;
+  HAIR_ASSIGN_OR_RETURN(std::shared_ptr<StillCamera> still, OpenStillCamera(o, dslr, sim ? &*sim : nullptr, &sim_dslr));
+  HAIR_ASSIGN_OR_RETURN(std::unique_ptr<OpenNiCamera> opened, OpenNiCamera::Open({o.camera_uri, true, true}));
+  spdlog::info("station {}: camera {} ({}), serial '{}', {} fps", o.station_id, opened->info().uri, opened->info().name, opened->serial(), opened->fps());
+  CameraThread camera_thread({o.station_id, o.ring_frames, o.record_path}, std::move(opened));
+  HAIR_RETURN_IF_ERROR(camera_thread.Start());
+  UsbEvents usb_events;
+  std::unique_ptr<UsbHotplugMonitor> usb_monitor = WatchUsb(o.station_id, &usb_events);
+  StationParts parts = WireParts(o, sim ? &*sim : nullptr, still, sim_dslr, camera_thread, usb_events);
   zmq::context_t ctx(1);
   HAIR_ASSIGN_OR_RETURN(zmq::socket_t socket, ConnectToServer(o, ctx));
   StationActor actor(ActorOptions(o), std::move(parts), std::move(socket));

@@ -6,6 +6,8 @@ hair_test(openni2_sim_test SOURCES openni2_sim_test.cc LINK hair::node_devices P
 add_dependencies(openni2_sim_test HairSimDriver)
 hair_test(capture_network_test SOURCES capture_network_test.cc LINK hair::io nlohmann_json::nlohmann_json LABELS integration SERIAL)
 add_dependencies(capture_network_test hair-server hair-node hairctl hair-keys HairSimDriver)
+hair_test(node_startup_test SOURCES node_startup_test.cc LINK hair::core LABELS integration)
+add_dependencies(node_startup_test hair-node HairSimDriver)
 hair_test(netns_lan_test SOURCES netns_lan_test.cc LINK hair::io nlohmann_json::nlohmann_json LABELS integration SERIAL)
 target_compile_definitions(netns_lan_test PRIVATE HAIR_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HAIR_BINARY_DIR="${PROJECT_BINARY_DIR}")
 add_dependencies(netns_lan_test hair-server hair-node hairctl hair-keys HairSimDriver)
