@@ -15,7 +15,7 @@ TEST(HairNode, AMissingKeyFileIsAClearErrorAndAnExitCodeNotAnAbort) {
   // the way out with the camera thread running (it used to end in std::terminate, SIGABRT).
   auto r = RunTool("node/hair-node",
                    "--station 1 --camera 'hairsim://station/1?strands=200' --key /nonexistent.key --server-key /nonexistent.pub", true);
-  EXPECT_EQ(r.exit_code, 1) << "-1 means a signal ended it\n" << r.out;
+  EXPECT_EQ(r.exit_code, 1) << "134 is the shell reporting SIGABRT (128 + 6)\n" << r.out;
   EXPECT_THAT(r.out, HasSubstr("station 1: camera hairsim://station/1")) << "the camera must open for this test to reach the keys";
   EXPECT_THAT(r.out, HasSubstr("cannot open key file /nonexistent.key"));
   EXPECT_THAT(r.out, ::testing::Not(HasSubstr("terminate called")));
