@@ -5,6 +5,7 @@
 
 #include <mutex>
 #include <optional>
+#include <utility>
 
 #include "common/core/clock.h"
 #include "common/net/curve.h"
