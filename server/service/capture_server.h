@@ -1,15 +1,20 @@
-// hair-server's capture service: the station registry, the clock-sync replies, synchronised
-// captures with a per-station timeout, the session store, the operator API (DESIGN §1, §4), and
-// calibrate jobs that run the rig calibration on stored sessions in the background.
+// hair-server's capture service (DESIGN §1, §4): the actor that owns the station and operator
+// ROUTER sockets (and the ZAP handler under CURVE), polls them and hands each message to its
+// part: the station registry, the capture coordinator and its session writer, the operator API
+// and the job runner.
 #pragma once
 
 #include <atomic>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "common/core/status.h"
 #include "common/net/wire.h"
+#include "server/service/capture_coordinator.h"
+#include "server/service/job_runner.h"
+#include "server/service/station_registry.h"
 
 namespace hair::service {
 
@@ -21,11 +26,11 @@ struct CaptureServerOptions {
   std::filesystem::path session_root = "sessions";
   // The calibration store: calibrate jobs write <name>.yaml here, never over an existing file.
   std::filesystem::path calibration_root = "calibrations";
-  // A station silent for longer than this is marked lost, ms.
+  // A station silent for longer than this is marked lost, ms (100 or more).
   int heartbeat_timeout_ms = 3000;
-  // How long a capture waits for each station's result, ms.
+  // How long a capture waits for each station's result, ms (500 or more).
   int capture_timeout_ms = 15000;
-  // T = now + margin: time for the command to reach every station, ms.
+  // T = now + margin: time for the command to reach every station, ms (10..10000).
   int trigger_margin_ms = 300;
   // Stations a full capture must have; missing ones make a partial session. Empty: those registered.
   std::vector<int> expected_stations;
@@ -36,6 +41,11 @@ struct CaptureServerOptions {
   bool insecure = false;
   net::WireLimits limits;
   Status Validate() const;
+
+  // The options of the parts, taken from these.
+  StationRegistryOptions registry() const;
+  CaptureOptions capture() const;
+  JobRunnerOptions jobs() const;
 };
 
 class CaptureServer {
@@ -50,8 +60,8 @@ class CaptureServer {
   void Run(const std::atomic<bool>& stop);
 
  private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
+  class Actor;
+  std::unique_ptr<Actor> actor_;
 };
 
 }  // namespace hair::service

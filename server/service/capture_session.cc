@@ -1,0 +1,122 @@
+#include "server/service/capture_session.h"
+
+#include <algorithm>
+#include <cmath>
+#include <span>
+
+#include "common/codec/depth_codec.h"
+#include "common/codec/image_codec.h"
+#include "common/core/clock.h"
+#include "common/geometry/depth.h"
+#include "common/io/session_reader.h"
+#include "common/io/session_store.h"
+
+namespace hair::service {
+namespace {
+
+std::span<const uint8_t> AsBytes(const std::string& s) { return {reinterpret_cast<const uint8_t*>(s.data()), s.size()}; }
+
+// The station's depth in the session's unit, as a 16-bit PNG.
+Result<Bytes> SessionDepthPng(int id, const net::BlobInfo& blob, const std::string& bytes, double unit_m) {
+  const std::string who = "station " + std::to_string(id);
+  if (blob.depth_codec != net::DepthCodec::kHairLossless) return InvalidArgument(who + " sent depth in an unknown codec");
+  if (!(unit_m >= 1e-5 && unit_m <= 1e-2))
+    return InvalidArgument(who + " sent depth in units of " + std::to_string(unit_m) + " m; expected 1e-5..1e-2 m");
+  auto depth = DecodeDepthLossless(AsBytes(bytes), unit_m);
+  if (!depth.ok()) return depth.status().WithContext(who + " depth");
+  // One unit per session: a station that counts in other units is converted.
+  if (std::abs(unit_m - kSessionDepthUnitM) > 1e-12) {
+    for (uint16_t& d : depth->data) d = uint16_t(std::min(65535.0, std::round(d * unit_m / kSessionDepthUnitM)));
+    depth->unit_m = kSessionDepthUnitM;
+  }
+  return EncodeDepthPng(*depth);
+}
+
+StationDevices DevicesOf(int id, const RegisteredStation* station) {
+  StationDevices dev;
+  dev.station_id = id;
+  if (!station) return dev;
+  dev.hostname = station->hello.hostname;
+  for (const auto& d : station->hello.devices) dev.devices.push_back({net::DeviceKindName(d.kind), d.driver, d.serial, d.model, d.factory_intrinsics});
+  return dev;
+}
+
+// station-<n>/: depth.png, depth_count.png, kinect_rgb.png, ir.png, dslr.jpg and device.json.
+Status WriteStation(SessionWriter& w, int id, const StationResult& r, const RegisteredStation* station, std::vector<std::string>& warnings) {
+  const std::string sd = StationFolder(id);
+  for (size_t i = 0; i < r.result.blobs.size(); ++i) {
+    const net::BlobInfo& b = r.result.blobs[i];
+    const std::string& bytes = r.blobs[i];
+    if (b.name == "depth") {
+      HAIR_ASSIGN_OR_RETURN(Bytes png, SessionDepthPng(id, b, bytes, r.result.depth_unit_m));
+      HAIR_RETURN_IF_ERROR(w.AddFile(sd + "/depth.png", png));
+    } else if (b.name == "depth_count" || b.name == "kinect_rgb" || b.name == "ir") {
+      HAIR_RETURN_IF_ERROR(w.AddFile(sd + "/" + b.name + ".png", AsBytes(bytes)));
+    } else if (b.name == "dslr") {
+      HAIR_RETURN_IF_ERROR(w.AddFile(sd + "/dslr.jpg", AsBytes(bytes)));
+    } else {
+      warnings.push_back("station " + std::to_string(id) + " sent an unknown blob '" + b.name + "'; not stored");
+    }
+  }
+  return w.AddFile(sd + "/device.json", StationDevicesToJson(DevicesOf(id, station)));
+}
+
+}  // namespace
+
+Result<WrittenSession> WriteCaptureSession(const std::filesystem::path& session_root, const PendingCapture& c, const StationRegistry& registry) {
+  WrittenSession out;
+  net::CaptureReply& reply = out.reply;
+  reply.capture_id = c.id;
+  HAIR_ASSIGN_OR_RETURN(std::string name, SessionFolderName(c.wall_ns, c.request.label));
+  HAIR_ASSIGN_OR_RETURN(SessionWriter writer, SessionWriter::Begin(session_root, name));
+  SessionManifest m;
+  m.capture_id = c.id;
+  m.kind = c.request.kind == net::CaptureKind::kCalibration ? "CAPTURE_KIND_CALIBRATION" : "CAPTURE_KIND_HAIR";
+  m.label = c.request.label;
+  m.created_utc = UtcIso8601(c.wall_ns);
+  m.software_version = std::string("hair-server ") + HAIR_VERSION;
+  m.source = "rig";
+  m.depth_unit_m = kSessionDepthUnitM;
+  std::set<int> all = c.asked;
+  for (const auto& [id, why] : c.missing) all.insert(id);
+  for (int id : all) {
+    ManifestStation ms;
+    ms.station_id = id;
+    net::StationSkew sk;
+    sk.station_id = id;
+    auto missing = [&](const std::string& why) {
+      ms.present = false;
+      ms.missing_reason = why;
+      sk.present = false;
+      sk.error = why;
+    };
+    const RegisteredStation* station = registry.Find(id);
+    auto rit = c.results.find(id);
+    if (rit == c.results.end()) {
+      auto why = c.missing.find(id);
+      missing(why != c.missing.end() ? why->second : "no result");
+    } else if (Status st = WriteStation(writer, id, rit->second, station, out.warnings); !st.ok()) {
+      missing(st.message());
+    } else {
+      const net::CaptureResult& r = rit->second.result;
+      ms.present = true;
+      ms.depth_frames = int(r.frames.size());
+      ms.max_skew_ms = r.max_skew_ns * 1e-6;
+      for (const auto& f : r.frames) ms.frame_skews_ms.push_back(f.skew_ns * 1e-6);
+      if (station) ms.clock_offset_ms = station->last.clock_offset_ms;
+      sk.present = true;
+      sk.max_skew_ms = ms.max_skew_ms;
+    }
+    m.stations.push_back(ms);
+    reply.skews.push_back(sk);
+  }
+  m.partial = false;
+  for (const auto& s : m.stations) m.partial |= !s.present;
+  HAIR_ASSIGN_OR_RETURN(out.dir, writer.Commit(m));
+  reply.session_path = std::filesystem::absolute(out.dir).string();
+  for (const auto& [id, r] : c.results) reply.wire_bytes += r.wire_bytes;
+  reply.partial = m.partial;
+  return out;
+}
+
+}  // namespace hair::service

@@ -1,0 +1,200 @@
+// The job runner with a stand-in for the calibration: requests checked at once, progress, cancel,
+// failures as job states, and the rig written into the store atomically and never over a file.
+#include "server/service/job_runner.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <thread>
+
+#include "common/io/file_util.h"
+#include "common/io/session_store.h"
+#include "tests/support/test_data.h"
+
+namespace hair::service {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr int64_t kWall = 1'797'000'000'000'000'000;
+
+void AddSession(const fs::path& root, const std::string& name, bool calibration) {
+  auto w = SessionWriter::Begin(root, name);
+  ASSERT_TRUE(w.ok()) << w.status().ToString();
+  SessionManifest m;
+  m.kind = calibration ? "CAPTURE_KIND_CALIBRATION" : "CAPTURE_KIND_HAIR";
+  m.label = name;
+  ASSERT_TRUE(w->Commit(m).ok());
+}
+
+RigCalibration OneStationRig() {
+  RigCalibration rig;
+  rig.stations.resize(1);
+  rig.stations[0].station_id = 1;
+  rig.source = "job_runner_test";
+  return rig;
+}
+
+// Waits for a job to finish; a job runner test that hangs is a failure, not a stuck suite.
+net::JobProgress WaitFinished(const JobRunner& jobs, const std::string& id) {
+  for (int i = 0; i < 500; ++i) {
+    auto p = jobs.Progress(id);
+    EXPECT_TRUE(p.ok()) << p.status().ToString();
+    if (!p.ok() || net::IsFinished(p->state)) return p.ok() ? *p : net::JobProgress{};
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ADD_FAILURE() << "job " << id << " did not finish within 5 s";
+  return {};
+}
+
+class JobRunnerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    options_.session_root = dir_.path() / "sessions";
+    options_.calibration_root = dir_.path() / "calibrations";
+    AddSession(options_.session_root, "20261211T100000Z-board-1", true);
+    AddSession(options_.session_root, "20261211T100100Z-board-2", true);
+    AddSession(options_.session_root, "20261211T100200Z-head", false);
+  }
+  net::CalibrateRequest Request(const std::string& name) const { return {{"20261211T100000Z-board-1", "20261211T100100Z-board-2"}, name}; }
+
+  testing::ScopedTempDir dir_{"hair-job-runner"};
+  JobRunnerOptions options_;
+};
+
+TEST(JobRunnerOptions, DefaultsAreValid) { EXPECT_TRUE(JobRunnerOptions{}.Validate().ok()); }
+
+TEST_F(JobRunnerTest, ARequestIsCheckedAtOnce) {
+  std::atomic<int> runs{0};
+  JobRunner jobs(options_, [&](const std::vector<fs::path>&, const JobReporter&) -> Result<RigCalibrationOutput> {
+    ++runs;
+    return Internal("not to be run");
+  });
+  auto message = [&](const net::CalibrateRequest& r) { return jobs.StartCalibration(r, kWall).status().message(); };
+  EXPECT_NE(message({}).find("at least one calibration session"), std::string::npos);
+  EXPECT_NE(message({{"../sessions"}, ""}).find("not a path"), std::string::npos);
+  EXPECT_NE(message({{"20261211T000000Z-nothing"}, ""}).find("is not in the store"), std::string::npos);
+  EXPECT_NE(message({{"20261211T100200Z-head"}, ""}).find("is a hair session, not a calibration session"), std::string::npos);
+  EXPECT_NE(message(Request("rig/../x")).find("use letters, digits"), std::string::npos);
+  fs::create_directories(options_.calibration_root);
+  ASSERT_TRUE(WriteFileAtomic(options_.calibration_root / "taken.yaml", "kept\n").ok());
+  EXPECT_NE(message(Request("taken.yaml")).find("taken.yaml already exists; choose another --name"), std::string::npos);
+  EXPECT_EQ(runs, 0);
+}
+
+TEST_F(JobRunnerTest, AJobReportsItsProgressAndWritesTheRig) {
+  std::atomic<bool> release{false};
+  std::vector<fs::path> seen;
+  JobRunner jobs(options_, [&](const std::vector<fs::path>& sessions, const JobReporter& report) -> Result<RigCalibrationOutput> {
+    seen = sessions;
+    report("finding the boards (1 of 2 images)", 0.4);
+    while (!release) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    return RigCalibrationOutput{OneStationRig(), "2 stations calibrated\n"};
+  });
+  auto started = jobs.StartCalibration(Request(""), kWall);
+  ASSERT_TRUE(started.ok()) << started.status().ToString();
+  EXPECT_EQ(started->job_id.rfind("calibrate-", 0), 0u);
+  net::JobProgress p;
+  for (int i = 0; i < 500 && p.fraction == 0; ++i, std::this_thread::sleep_for(std::chrono::milliseconds(10))) p = *jobs.Progress(started->job_id);
+  EXPECT_EQ(p.state, net::JobState::kRunning);
+  EXPECT_EQ(p.stage, "finding the boards (1 of 2 images)");
+  EXPECT_DOUBLE_EQ(p.fraction, 0.4);
+  auto second = jobs.StartCalibration(Request("other"), kWall);
+  EXPECT_NE(second.status().message().find("is still running; wait for it or cancel it"), std::string::npos);
+  release = true;
+  p = WaitFinished(jobs, started->job_id);
+  EXPECT_EQ(p.state, net::JobState::kSucceeded);
+  EXPECT_EQ(p.stage, "done");
+  EXPECT_EQ(p.fraction, 1);
+  EXPECT_EQ(p.message, "2 stations calibrated\n");
+  ASSERT_EQ(seen.size(), 2u);
+  EXPECT_EQ(seen[0], options_.session_root / "20261211T100000Z-board-1");
+  // Named by the wall clock of the request, with ':' made '-'.
+  const fs::path dest = fs::absolute(options_.calibration_root / "rig-2026-12-11T14-40-00.000Z.yaml");
+  EXPECT_EQ(p.result_path, dest.string());
+  auto rig = ReadRigCalibration(dest);
+  ASSERT_TRUE(rig.ok()) << rig.status().ToString();
+  EXPECT_EQ(rig->source, "job_runner_test");
+  EXPECT_EQ(std::distance(fs::directory_iterator(options_.calibration_root), fs::directory_iterator()), 1) << "no temporary is left beside the rig";
+}
+
+TEST_F(JobRunnerTest, ACancelledJobEndsCancelledAndWritesNothing) {
+  JobRunner jobs(options_, [](const std::vector<fs::path>&, const JobReporter& report) -> Result<RigCalibrationOutput> {
+    while (report("finding the boards", 0.1)) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    return Cancelled("stopped while finding the boards");
+  });
+  auto started = jobs.StartCalibration(Request("cancelled-rig"), kWall);
+  ASSERT_TRUE(started.ok());
+  auto at_cancel = jobs.Cancel(started->job_id);
+  ASSERT_TRUE(at_cancel.ok());
+  EXPECT_EQ(at_cancel->job_id, started->job_id);
+  net::JobProgress p = WaitFinished(jobs, started->job_id);
+  EXPECT_EQ(p.state, net::JobState::kCancelled);
+  EXPECT_EQ(p.stage, "cancelled");
+  EXPECT_NE(p.message.find("stopped while finding the boards"), std::string::npos);
+  EXPECT_FALSE(fs::exists(options_.calibration_root / "cancelled-rig.yaml"));
+  EXPECT_TRUE(jobs.StartCalibration(Request("next"), kWall).ok()) << "a finished job does not block the next";
+}
+
+TEST_F(JobRunnerTest, AFailedCalibrationIsAFailedJobThatSaysWhy) {
+  JobRunner jobs(options_, [](const std::vector<fs::path>&, const JobReporter&) -> Result<RigCalibrationOutput> {
+    return InvalidArgument("station 3: too few usable board views");
+  });
+  auto started = jobs.StartCalibration(Request("failed-rig"), kWall);
+  ASSERT_TRUE(started.ok());
+  net::JobProgress p = WaitFinished(jobs, started->job_id);
+  EXPECT_EQ(p.state, net::JobState::kFailed);
+  EXPECT_EQ(p.stage, "failed");
+  EXPECT_EQ(p.message, "InvalidArgument: station 3: too few usable board views");
+  EXPECT_FALSE(fs::exists(options_.calibration_root / "failed-rig.yaml"));
+}
+
+TEST_F(JobRunnerTest, ARigThatAppearedWhileTheJobRanIsNotReplaced) {
+  const fs::path dest = options_.calibration_root / "raced.yaml";
+  JobRunner jobs(options_, [&](const std::vector<fs::path>&, const JobReporter&) -> Result<RigCalibrationOutput> {
+    fs::create_directories(dest.parent_path());
+    EXPECT_TRUE(WriteFileAtomic(dest, "someone else's\n").ok());
+    return RigCalibrationOutput{OneStationRig(), "done"};
+  });
+  auto started = jobs.StartCalibration(Request("raced"), kWall);
+  ASSERT_TRUE(started.ok());
+  net::JobProgress p = WaitFinished(jobs, started->job_id);
+  EXPECT_EQ(p.state, net::JobState::kFailed);
+  EXPECT_NE(p.message.find("already exists"), std::string::npos) << p.message;
+  EXPECT_EQ(*ReadFileText(dest), "someone else's\n");
+}
+
+TEST_F(JobRunnerTest, AnUnknownJobIsAnErrorThatSaysJobsDoNotOutliveARestart) {
+  JobRunner jobs(options_);
+  EXPECT_EQ(jobs.Progress("calibrate-9").status().message(), "no job 'calibrate-9' on this server (jobs do not outlive a server restart)");
+  EXPECT_FALSE(jobs.Cancel("calibrate-9").ok());
+}
+
+TEST_F(JobRunnerTest, DestroyingTheRunnerCancelsAndJoinsARunningJob) {
+  std::atomic<bool> stopped{false};
+  {
+    JobRunner jobs(options_, [&](const std::vector<fs::path>&, const JobReporter& report) -> Result<RigCalibrationOutput> {
+      while (report("refining", 0.9)) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      stopped = true;
+      return Cancelled("cancelled");
+    });
+    ASSERT_TRUE(jobs.StartCalibration(Request("never"), kWall).ok());
+  }
+  EXPECT_TRUE(stopped);
+}
+
+TEST(WriteRigIntoStore, WritesANewFileAndRefusesAnExistingOne) {
+  testing::ScopedTempDir dir("hair-rig-store");
+  const fs::path dest = dir.path() / "store" / "rig.yaml";
+  ASSERT_TRUE(WriteRigIntoStore(dest, OneStationRig()).ok());
+  auto first = ReadFileText(dest);
+  ASSERT_TRUE(first.ok());
+  RigCalibration other = OneStationRig();
+  other.source = "another";
+  Status again = WriteRigIntoStore(dest, other);
+  EXPECT_EQ(again.code(), StatusCode::kFailedPrecondition);
+  EXPECT_EQ(*ReadFileText(dest), *first);
+}
+
+}  // namespace
+}  // namespace hair::service
