@@ -10,6 +10,13 @@ namespace {
 constexpr int64_t kMs = 1'000'000;
 constexpr int64_t kWall = 1'797'000'000'000'000'000;  // 2026-12-11, names the session
 
+CaptureOptions Times(int capture_timeout_ms, int trigger_margin_ms) {
+  CaptureOptions o;
+  o.capture_timeout_ms = capture_timeout_ms;
+  o.trigger_margin_ms = trigger_margin_ms;
+  return o;
+}
+
 StationRegistry TwoStations() {
   StationRegistry r;
   for (int id : {1, 2}) {
@@ -26,7 +33,9 @@ net::CaptureResult OkResult(const std::string& capture_id, int station, size_t b
   r.capture_id = capture_id;
   r.station_id = station;
   r.ok = true;
-  for (size_t i = 0; i < blobs; ++i) r.blobs.push_back({"kinect_rgb", "image/png"});
+  net::BlobInfo rgb;
+  rgb.name = "kinect_rgb";
+  r.blobs.assign(blobs, rgb);
   return r;
 }
 
@@ -43,7 +52,7 @@ TEST(CaptureOptions, OutOfRangeTimesAreRefused) {
 
 TEST(CaptureCoordinator, OneCommandPerLiveStationWithOneTriggerTime) {
   StationRegistry reg = TwoStations();
-  CaptureCoordinator c({.trigger_margin_ms = 300});
+  CaptureCoordinator c(Times(15000, 300));
   net::CaptureRequest req{"head", net::CaptureKind::kUnspecified, 0, true};
   auto s = c.Start(req, reg, "op", 42, 1000 * kMs, kWall);
   ASSERT_TRUE(s.ok()) << s.status().ToString();
@@ -107,7 +116,7 @@ TEST(CaptureCoordinator, ABlobCountMismatchMakesTheStationMissing) {
 
 TEST(CaptureCoordinator, AfterTheDeadlineSilentStationsAreMissingWithTheTimeout) {
   StationRegistry reg = TwoStations();
-  CaptureCoordinator c({.capture_timeout_ms = 2000, .trigger_margin_ms = 100});
+  CaptureCoordinator c(Times(2000, 100));
   auto s = c.Start({"head"}, reg, "op", 7, 0, kWall);
   ASSERT_TRUE(s.ok());
   ASSERT_TRUE(c.AddResult(1, OkResult(s->capture_id, 1, 0), {}, 10).ok());

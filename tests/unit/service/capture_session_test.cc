@@ -25,7 +25,8 @@ StationRegistry Registry(std::initializer_list<int> ids) {
     net::Hello h;
     h.station_id = id;
     h.hostname = "host-" + std::to_string(id);
-    h.devices.push_back({net::DeviceKind::kDepth, "sim", "hairsim://x", "SN" + std::to_string(id), "Sim Kinect", {}});
+    const Intrinsics kinect{640, 480, 575.8, 575.8, 319.5, 239.5, {0, 0, 0, 0, 0}};
+    h.devices.push_back({net::DeviceKind::kDepth, "sim", "hairsim://x", "SN" + std::to_string(id), "Sim Kinect", kinect});
     EXPECT_TRUE(r.Admit("peer-" + std::to_string(id), h, 0).admitted);
     net::Heartbeat beat;
     beat.clock_offset_ms = 0.25 * id;
@@ -53,7 +54,10 @@ StationResult DepthResult(const std::string& capture_id, int id, double unit_m, 
   net::BlobInfo depth;
   depth.name = "depth";
   depth.depth_codec = codec;
-  r.result.blobs = {depth, {"dslr", "image/jpeg"}, {"thermal", "image/png"}};
+  net::BlobInfo dslr, thermal;
+  dslr.name = "dslr";
+  thermal.name = "thermal";
+  r.result.blobs = {depth, dslr, thermal};
   r.blobs = {AsString(EncodeDepthLossless(Depth(unit_m))), "jpeg bytes", "??"};
   r.wire_bytes = 1000;
   return r;
@@ -114,6 +118,7 @@ TEST(WriteCaptureSession, AFullSessionOnDiskAndTheReplyWithSkews) {
   ASSERT_EQ(devices->devices.size(), 1u);
   EXPECT_EQ(devices->devices[0].serial, "SN2");
   EXPECT_EQ(devices->devices[0].kind, "depth");
+  EXPECT_DOUBLE_EQ(devices->devices[0].factory_intrinsics.fx, 575.8);
   EXPECT_FALSE(std::filesystem::exists(w->dir / StationFolder(2) / "thermal.png"));
 }
 

@@ -31,6 +31,8 @@ RigCalibration OneStationRig() {
   RigCalibration rig;
   rig.stations.resize(1);
   rig.stations[0].station_id = 1;
+  const Intrinsics k{640, 480, 575.8, 575.8, 319.5, 239.5, {0, 0, 0, 0, 0}};
+  rig.stations[0].depth = rig.stations[0].ir = rig.stations[0].rgb = rig.stations[0].dslr = k;
   rig.source = "job_runner_test";
   return rig;
 }

@@ -29,7 +29,7 @@ class OperatorApiTest : public ::testing::Test {
 
   testing::ScopedTempDir dir_{"hair-operator-api"};
   StationRegistry registry_;
-  CaptureCoordinator captures_{{.session_root = dir_.path() / "sessions"}};
+  CaptureCoordinator captures_{CaptureOptions{.session_root = dir_.path() / "sessions", .expected_stations = {}}};
   JobRunner jobs_{{.session_root = dir_.path() / "sessions", .calibration_root = dir_.path() / "calibrations"}};
   OperatorApi api_{dir_.path() / "sessions", registry_, captures_, jobs_};
 };
