@@ -61,6 +61,33 @@ Status WriteStation(SessionWriter& w, int id, const StationResult& r, const Regi
   return w.AddFile(sd + "/device.json", StationDevicesToJson(DevicesOf(id, station)));
 }
 
+// A station's files written into the session, and its line in the manifest and in the reply:
+// present with its skews, or missing with the reason.
+std::pair<ManifestStation, net::StationSkew> StationEntry(SessionWriter& writer, const PendingCapture& c, int id, const RegisteredStation* station,
+                                                          std::vector<std::string>& warnings) {
+  ManifestStation ms;
+  ms.station_id = id;
+  net::StationSkew sk;
+  sk.station_id = id;
+  auto missing = [&](const std::string& why) {
+    ms.missing_reason = sk.error = why;
+    return std::pair(ms, sk);
+  };
+  auto rit = c.results.find(id);
+  if (rit == c.results.end()) {
+    auto why = c.missing.find(id);
+    return missing(why != c.missing.end() ? why->second : "no result");
+  }
+  if (Status st = WriteStation(writer, id, rit->second, station, warnings); !st.ok()) return missing(st.message());
+  const net::CaptureResult& r = rit->second.result;
+  ms.present = sk.present = true;
+  ms.depth_frames = int(r.frames.size());
+  ms.max_skew_ms = sk.max_skew_ms = r.max_skew_ns * 1e-6;
+  for (const auto& f : r.frames) ms.frame_skews_ms.push_back(f.skew_ns * 1e-6);
+  if (station) ms.clock_offset_ms = station->last.clock_offset_ms;
+  return {ms, sk};
+}
+
 }  // namespace
 
 Result<WrittenSession> WriteCaptureSession(const std::filesystem::path& session_root, const PendingCapture& c, const StationRegistry& registry) {
@@ -80,35 +107,9 @@ Result<WrittenSession> WriteCaptureSession(const std::filesystem::path& session_
   std::set<int> all = c.asked;
   for (const auto& [id, why] : c.missing) all.insert(id);
   for (int id : all) {
-    ManifestStation ms;
-    ms.station_id = id;
-    net::StationSkew sk;
-    sk.station_id = id;
-    auto missing = [&](const std::string& why) {
-      ms.present = false;
-      ms.missing_reason = why;
-      sk.present = false;
-      sk.error = why;
-    };
-    const RegisteredStation* station = registry.Find(id);
-    auto rit = c.results.find(id);
-    if (rit == c.results.end()) {
-      auto why = c.missing.find(id);
-      missing(why != c.missing.end() ? why->second : "no result");
-    } else if (Status st = WriteStation(writer, id, rit->second, station, out.warnings); !st.ok()) {
-      missing(st.message());
-    } else {
-      const net::CaptureResult& r = rit->second.result;
-      ms.present = true;
-      ms.depth_frames = int(r.frames.size());
-      ms.max_skew_ms = r.max_skew_ns * 1e-6;
-      for (const auto& f : r.frames) ms.frame_skews_ms.push_back(f.skew_ns * 1e-6);
-      if (station) ms.clock_offset_ms = station->last.clock_offset_ms;
-      sk.present = true;
-      sk.max_skew_ms = ms.max_skew_ms;
-    }
-    m.stations.push_back(ms);
-    reply.skews.push_back(sk);
+    auto [ms, sk] = StationEntry(writer, c, id, registry.Find(id), out.warnings);
+    m.stations.push_back(std::move(ms));
+    reply.skews.push_back(std::move(sk));
   }
   m.partial = false;
   for (const auto& s : m.stations) m.partial |= !s.present;

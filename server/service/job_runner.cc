@@ -94,26 +94,41 @@ JobRunner::~JobRunner() {
     if (j->thread.joinable()) j->thread.join();
 }
 
-Result<net::JobStarted> JobRunner::StartCalibration(const net::CalibrateRequest& req, int64_t wall_ns) {
-  if (req.sessions.empty()) return InvalidArgument("calibrate needs at least one calibration session (hairctl sessions lists them)");
-  for (const auto& [id, j] : jobs_)
-    if (!net::IsFinished(j->Snapshot().state)) return FailedPrecondition("calibration job " + id + " is still running; wait for it or cancel it");
+namespace {
+
+// The calibration sessions a request names, as folders of the store.
+Result<std::vector<std::filesystem::path>> CalibrationSessionDirs(const std::filesystem::path& session_root, const std::vector<std::string>& names) {
   std::vector<std::filesystem::path> dirs;
-  for (const auto& name : req.sessions) {
+  for (const auto& name : names) {
     if (!PlainName(name)) return InvalidArgument("session '" + name + "': give the session's name as hairctl sessions lists it, not a path");
-    const auto dir = options_.session_root / name;
+    const auto dir = session_root / name;
     auto man = ReadManifest(dir);
     if (!man.ok()) return NotFound("session '" + name + "' is not in the store: " + man.status().message());
     if (!man->IsCalibration()) return InvalidArgument("session '" + name + "' is a hair session, not a calibration session");
     dirs.push_back(dir);
   }
-  std::string out = req.output_name.empty() ? "rig-" + UtcIso8601(wall_ns) : req.output_name;
+  return dirs;
+}
+
+// <calibration_root>/<name>.yaml for the output name asked for (rig-<UTC> by default), not yet taken.
+Result<std::filesystem::path> RigDestination(const std::filesystem::path& calibration_root, const std::string& output_name, int64_t wall_ns) {
+  std::string out = output_name.empty() ? "rig-" + UtcIso8601(wall_ns) : output_name;
   std::replace(out.begin(), out.end(), ':', '-');
   if (out.size() > 5 && out.ends_with(".yaml")) out.resize(out.size() - 5);
-  if (!PlainName(out)) return InvalidArgument("output name '" + req.output_name + "': use letters, digits, '.', '-' and '_'");
-  const auto dest = options_.calibration_root / (out + ".yaml");
+  if (!PlainName(out)) return InvalidArgument("output name '" + output_name + "': use letters, digits, '.', '-' and '_'");
+  const auto dest = calibration_root / (out + ".yaml");
   if (std::filesystem::exists(dest)) return FailedPrecondition(dest.string() + " already exists; choose another --name");
+  return dest;
+}
 
+}  // namespace
+
+Result<net::JobStarted> JobRunner::StartCalibration(const net::CalibrateRequest& req, int64_t wall_ns) {
+  if (req.sessions.empty()) return InvalidArgument("calibrate needs at least one calibration session (hairctl sessions lists them)");
+  for (const auto& [id, j] : jobs_)
+    if (!net::IsFinished(j->Snapshot().state)) return FailedPrecondition("calibration job " + id + " is still running; wait for it or cancel it");
+  HAIR_ASSIGN_OR_RETURN(std::vector<std::filesystem::path> dirs, CalibrationSessionDirs(options_.session_root, req.sessions));
+  HAIR_ASSIGN_OR_RETURN(std::filesystem::path dest, RigDestination(options_.calibration_root, req.output_name, wall_ns));
   auto job = std::make_unique<Job>();
   Job* j = job.get();
   j->id = "calibrate-" + std::to_string(++counter_);

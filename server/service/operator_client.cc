@@ -100,8 +100,19 @@ std::vector<WatchEvent> RigWatch::Update(const Result<RigLook>& look) {
   }
   if (!reachable_) events.push_back({"server_back", {{"text", "server answers again at " + endpoint_}}});
   reachable_ = true;
+  StationEvents(look->stations, events);
+  SessionEvents(look->sessions, events);
+  if (first_)
+    events.push_back({"watching", {{"text", "watching " + endpoint_ + ": " + std::to_string(state_.size()) + " stations, " +
+                                                std::to_string(sessions_.size()) + " sessions"},
+                                   {"stations", state_.size()}, {"sessions", sessions_.size()}}});
+  first_ = false;
+  return events;
+}
+
+void RigWatch::StationEvents(const net::ListStationsReply& stations, std::vector<WatchEvent>& events) {
   std::set<int> seen;
-  for (const auto& s : look->stations.stations) {
+  for (const auto& s : stations.stations) {
     seen.insert(s.station_id);
     const std::string now = net::StationStateName(s.state);
     auto it = state_.find(s.station_id);
@@ -124,18 +135,15 @@ std::vector<WatchEvent> RigWatch::Update(const Result<RigLook>& look) {
     events.push_back({"station", {{"text", "station " + std::to_string(it->first) + " left the registry"}, {"station", it->first}, {"state", "gone"}}});
     it = state_.erase(it);
   }
-  for (const auto& s : look->sessions.sessions) {
+}
+
+void RigWatch::SessionEvents(const net::ListSessionsReply& sessions, std::vector<WatchEvent>& events) {
+  for (const auto& s : sessions.sessions) {
     if (!sessions_.insert(s.path).second || first_) continue;
     const std::string kind = s.kind == net::CaptureKind::kCalibration ? "calibration" : "hair";
     events.push_back({"session", {{"text", "new " + kind + " session " + s.path + (s.partial ? " (PARTIAL)" : "")}, {"session", s.path}, {"kind", kind},
                                   {"partial", s.partial}}});
   }
-  if (first_)
-    events.push_back({"watching", {{"text", "watching " + endpoint_ + ": " + std::to_string(state_.size()) + " stations, " +
-                                                std::to_string(sessions_.size()) + " sessions"},
-                                   {"stations", state_.size()}, {"sessions", sessions_.size()}}});
-  first_ = false;
-  return events;
 }
 
 bool JobProgressLines::Shows(const net::JobProgress& p) {

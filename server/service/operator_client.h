@@ -73,6 +73,8 @@ class RigWatch {
   std::vector<WatchEvent> Update(const Result<RigLook>& look);
 
  private:
+  void StationEvents(const net::ListStationsReply& stations, std::vector<WatchEvent>& events);
+  void SessionEvents(const net::ListSessionsReply& sessions, std::vector<WatchEvent>& events);
   std::string endpoint_;
   std::map<int, std::string> state_;  // station -> state name
   std::set<std::string> sessions_;    // paths
