@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "common/core/units.h"
+
 namespace hair {
 
 RigidTransform RigidTransform::FromMatrix(const Eigen::Matrix4d& m) {
@@ -27,7 +29,7 @@ RigidTransform RigidTransform::operator*(const RigidTransform& other) const {
 
 double RigidTransform::RotationAngleDeg() const {
   double w = std::clamp(std::abs(rotation.normalized().w()), 0.0, 1.0);
-  return 2.0 * std::acos(w) * 180.0 / M_PI;
+  return RadToDeg(2.0 * std::acos(w));
 }
 
 PoseError ComparePoses(const RigidTransform& a, const RigidTransform& b) {

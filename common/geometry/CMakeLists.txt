@@ -1,3 +1,4 @@
 hair_library(geometry
-  SOURCES camera.cc depth.cc
-  PUBLIC_LINK hair::core)
+  SOURCES camera.cc depth.cc nearest_points.cc
+  PUBLIC_LINK hair::core
+  PRIVATE_LINK nanoflann::nanoflann)

@@ -61,11 +61,6 @@ Status ReadTransform(const cv::FileNode& n, const std::string& where, RigidTrans
 
 }  // namespace
 
-const StationCalibration* RigCalibration::Station(int id) const {
-  for (const auto& s : stations) if (s.station_id == id) return &s;
-  return nullptr;
-}
-
 Status WriteRigCalibration(const std::filesystem::path& path, const RigCalibration& rig) {
   std::string text;
   try {

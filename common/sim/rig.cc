@@ -1,5 +1,7 @@
 #include "common/sim/rig.h"
 
+#include "common/core/units.h"
+
 #include <cmath>
 #include <random>
 
@@ -43,7 +45,7 @@ Eigen::Vector2d NominalIrToDepthOffsetPx() { return {5.0, 4.0}; }
 namespace {
 
 Eigen::Matrix3d SmallRotation(std::mt19937_64& rng, double sigma_deg) {
-  std::normal_distribution<double> n(0.0, sigma_deg * M_PI / 180.0);
+  std::normal_distribution<double> n(0.0, DegToRad(sigma_deg));
   Eigen::Vector3d w(n(rng), n(rng), n(rng));
   double a = w.norm();
   if (a < 1e-15) return Eigen::Matrix3d::Identity();

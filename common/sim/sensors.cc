@@ -1,5 +1,7 @@
 #include "common/sim/sensors.h"
 
+#include "common/core/units.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -63,7 +65,7 @@ KinectStatic PrepareKinectDepth(const Frame& r, double fx, const Eigen::Vector2i
   k.bf = o.baseline_m * fx;
   k.z_m.assign(size_t(W) * H, 0.f);
   k.hair.assign(size_t(W) * H, 0);
-  const double cos_max = std::cos(o.max_incidence_deg * M_PI / 180.0);
+  const double cos_max = std::cos(DegToRad(o.max_incidence_deg));
   for (int v = 0; v < H; ++v) {
     for (int u = 0; u < W; ++u) {
       int su = u + off.x(), sv = v + off.y();

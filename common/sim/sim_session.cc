@@ -9,6 +9,8 @@
 
 #include "common/codec/image_codec.h"
 #include "common/core/clock.h"
+#include "common/core/stopwatch.h"
+#include "common/core/units.h"
 #include "common/io/file_util.h"
 #include "common/io/hair_format.h"
 #include "common/io/ply.h"
@@ -59,7 +61,7 @@ Status WriteRigTruth(const SimRig& rig, const fs::path& out) {
 
 Result<SimCaptureResult> WriteSimCapture(const SimRig& rig, const Scene& scene, const SimCaptureOptions& o) {
   HAIR_RETURN_IF_ERROR(o.render.Validate());
-  int64_t t0 = MonotonicNs();
+  const Stopwatch watch;
   int64_t wall = o.wall_ns ? o.wall_ns : WallClockNs();
   HAIR_ASSIGN_OR_RETURN(std::string name, SessionFolderName(wall, o.label));
   HAIR_ASSIGN_OR_RETURN(SessionWriter writer, SessionWriter::Begin(o.out / "sessions", name));
@@ -164,7 +166,7 @@ Result<SimCaptureResult> WriteSimCapture(const SimRig& rig, const Scene& scene, 
   result.truth_dir = truth_dir;
   for (const auto& e : fs::recursive_directory_iterator(result.session_dir))
     if (e.is_regular_file()) result.bytes += e.file_size();
-  result.seconds = (MonotonicNs() - t0) * 1e-9;
+  result.seconds = watch.ElapsedS();
   return result;
 }
 
@@ -185,7 +187,7 @@ bool SeesWholeBoard(const StationCalibration& s, const Board& b) {
     // The printed side must face the camera, at no more than 60 degrees.
     Eigen::Vector3d n = (v.cam_from_rig * b.rig_from_board).rotation * Eigen::Vector3d::UnitZ();
     Eigen::Vector3d c = v.cam_from_rig * b.CentreInRig();
-    if (n.dot(c.normalized()) < std::cos(60 * M_PI / 180)) return false;
+    if (n.dot(c.normalized()) < std::cos(DegToRad(60))) return false;
     Eigen::Vector4d e = b.Extent();
     for (double x : {e[0], e[1]})
       for (double y : {e[2], e[3]}) {
@@ -205,7 +207,7 @@ RigidTransform BoardPose(const Board& b, const Eigen::Vector3d& centre, const Ei
   Eigen::Vector3d x = y.cross(z);
   Eigen::Matrix3d r;
   r.col(0) = x; r.col(1) = y; r.col(2) = z;
-  double k = tilt_deg * M_PI / 180;
+  double k = DegToRad(tilt_deg);
   Eigen::Matrix3d tilt = (Eigen::AngleAxisd(k * u(rng), x) * Eigen::AngleAxisd(k * u(rng), y) * Eigen::AngleAxisd(0.5 * k * u(rng), z)).toRotationMatrix();
   r = tilt * r;
   Eigen::Vector4d e = b.Extent();

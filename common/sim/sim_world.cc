@@ -1,5 +1,7 @@
 #include "common/sim/sim_world.h"
 
+#include "common/io/file_util.h"
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -48,14 +50,7 @@ Status WriteSimWorld(const std::string& path, const SimWorld& w) {
                      {"cols", w.plan.board.cols},
                      {"rows", w.plan.board.rows},
                      {"square_m", w.plan.board.square_m}}}};
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    out << j.dump(2) << "\n";
-    if (!out) return IoError("cannot write " + tmp);
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) return IoError("cannot rename " + tmp + " to " + path);
-  return Status::Ok();
+  return WriteFileAtomic(path, j.dump(2) + "\n");
 }
 
 Result<const std::vector<BoardPlacement>*> SimWorldScenes::Plan(const CalibrationPlanOptions& p) {

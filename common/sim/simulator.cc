@@ -6,6 +6,7 @@
 
 #include "common/codec/image_codec.h"
 #include "common/core/clock.h"
+#include "common/core/stopwatch.h"
 #include "common/geometry/depth.h"
 #include "common/sim/raster.h"
 #include "common/sim/rig.h"
@@ -101,7 +102,7 @@ DepthImage NextDepthFrame(const StationViews& v, const StationRenderOptions& o, 
 
 Result<StationCapture> RenderStation(const Scene& scene, const StationCalibration& st, const StationRenderOptions& o) {
   HAIR_RETURN_IF_ERROR(o.Validate());
-  int64_t t0 = MonotonicNs();
+  const Stopwatch watch;
   StationCapture cap;
   cap.station_id = st.station_id;
   std::mt19937_64 rng(o.seed * 7919 + uint64_t(st.station_id));
@@ -155,7 +156,7 @@ Result<StationCapture> RenderStation(const Scene& scene, const StationCalibratio
   if (o.dslr) {
     HAIR_ASSIGN_OR_RETURN(cap.dslr_jpeg, RenderDslrJpeg(scene, st, o, &cap.truth.hair_mask_dslr));
   }
-  cap.render_time_s = (MonotonicNs() - t0) * 1e-9;
+  cap.render_time_s = watch.ElapsedS();
   return cap;
 }
 

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "common/core/status.h"
-#include "common/io/rig_calibration.h"
+#include "common/core/rig_calibration.h"
 
 namespace hair::calib {
 

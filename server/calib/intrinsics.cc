@@ -6,6 +6,9 @@
 #include <opencv2/calib3d.hpp>
 #include <sstream>
 
+#include "common/core/clock.h"
+#include "common/core/stopwatch.h"
+
 namespace hair::calib {
 namespace {
 
@@ -47,19 +50,19 @@ double ViewRms(const std::vector<cv::Point3f>& obj, const std::vector<cv::Point2
 Status IntrinsicsOptions::Validate() const {
   if (min_views < 3) return InvalidArgument("min_views must be at least 3");
   if (!(max_view_rms_px > 0)) return InvalidArgument("max_view_rms_px must be positive");
+  if (!(max_rms_px > 0)) return InvalidArgument("max_rms_px must be positive");
   return Status::Ok();
 }
 
-std::string IntrinsicsResult::BriefReport() const {
+std::string IntrinsicsSummary::BriefReport() const {
   std::ostringstream s;
-  s << "fx " << intrinsics.fx << " fy " << intrinsics.fy << " cx " << intrinsics.cx << " cy " << intrinsics.cy << ", RMS " << rms_px << " px over "
-    << used_names.size() << " views";
+  s << "intrinsics " << StageSummary::BriefReport() << "; RMS " << rms_px << " px over " << used << " of " << views << " views";
   return s.str();
 }
 
-std::string StereoResult::BriefReport() const {
+std::string StereoSummary::BriefReport() const {
   std::ostringstream s;
-  s << "baseline " << baseline_m * 1e3 << " mm, RMS " << rms_px << " px over " << pairs << " view pairs";
+  s << "stereo " << StageSummary::BriefReport() << "; baseline " << baseline_m * 1e3 << " mm, RMS " << rms_px << " px over " << pairs << " view pairs";
   return s.str();
 }
 
@@ -73,10 +76,19 @@ Result<RigidTransform> BoardPose(const std::vector<Eigen::Vector2d>& corners, co
   return FromRvecTvec(rvec, tvec);
 }
 
-Result<IntrinsicsResult> CalibrateIntrinsics(const std::vector<BoardView>& views, const BoardSpec& board, const IntrinsicsOptions& o) {
+Result<IntrinsicsResult> CalibrateIntrinsics(const IntrinsicsOptions& o, const std::vector<BoardView>& views, const BoardSpec& board) {
   HAIR_RETURN_IF_ERROR(board.Validate());
   HAIR_RETURN_IF_ERROR(o.Validate());
+  const Stopwatch watch;
   IntrinsicsResult r;
+  r.summary.views = int(views.size());
+  auto finish = [&](Termination t, std::string message) {
+    r.summary.termination = t;
+    r.summary.message = std::move(message);
+    r.summary.used = int(r.used_names.size());
+    r.summary.time_s = watch.ElapsedS();
+    return r;
+  };
   const size_t expected = size_t(board.cols) * board.rows;
   int width = 0, height = 0;
   std::vector<size_t> usable;
@@ -106,7 +118,7 @@ Result<IntrinsicsResult> CalibrateIntrinsics(const std::vector<BoardView>& views
   double rms = 0;
   for (int round = 0; round < 2; ++round) {
     if (int(usable.size()) < o.min_views)
-      return FailedPrecondition("only " + std::to_string(usable.size()) + " usable board views of " + std::to_string(views.size()) + ", at least " +
+      return finish(Termination::kFailed, "only " + std::to_string(usable.size()) + " usable board views of " + std::to_string(views.size()) + ", at least " +
                                 std::to_string(o.min_views) + " needed; the views dropped and why: " + [&] {
                                   std::string s;
                                   for (const auto& v : r.views)
@@ -137,8 +149,7 @@ Result<IntrinsicsResult> CalibrateIntrinsics(const std::vector<BoardView>& views
     if (kept.size() == usable.size()) break;
     usable = kept;
   }
-  if (rms > 2.0) return FailedPrecondition("calibration did not converge: RMS " + std::to_string(rms) + " px over " + std::to_string(usable.size()) + " views");
-  r.rms_px = rms;
+  r.summary.rms_px = rms;
   r.intrinsics.width = width;
   r.intrinsics.height = height;
   r.intrinsics.fx = K.at<double>(0, 0);
@@ -151,12 +162,15 @@ Result<IntrinsicsResult> CalibrateIntrinsics(const std::vector<BoardView>& views
     r.used_names.push_back(views[usable[j]].name);
     r.camera_from_board.push_back(FromRvecTvec(rvecs[j], tvecs[j]));
   }
-  return r;
+  if (rms > o.max_rms_px)
+    return finish(Termination::kNoConvergence, "calibration did not converge: RMS " + std::to_string(rms) + " px over " + std::to_string(usable.size()) + " views");
+  return finish(Termination::kConverged, "RMS " + std::to_string(rms) + " px over " + std::to_string(usable.size()) + " views");
 }
 
 Result<StereoResult> CalibrateStereo(const std::vector<BoardView>& left, const std::vector<BoardView>& right, const Intrinsics& lk, const Intrinsics& rk,
                                      const BoardSpec& board) {
   HAIR_RETURN_IF_ERROR(board.Validate());
+  const Stopwatch watch;
   std::map<std::string, const BoardView*> by_name;
   for (const auto& v : right) by_name[v.name] = &v;
   const size_t expected = size_t(board.cols) * board.rows;
@@ -184,19 +198,26 @@ Result<StereoResult> CalibrateStereo(const std::vector<BoardView>& left, const s
     }
     r.views.push_back(rep);
   }
+  auto finish = [&](Termination t, std::string message) {
+    r.summary.termination = t;
+    r.summary.message = std::move(message);
+    r.summary.time_s = watch.ElapsedS();
+    return r;
+  };
   if (objs.size() < 3)
-    return FailedPrecondition("only " + std::to_string(objs.size()) + " board views seen by both cameras, at least 3 needed (" + std::to_string(left.size()) +
-                              " left views, " + std::to_string(right.size()) + " right views)");
+    return finish(Termination::kFailed, "only " + std::to_string(objs.size()) + " board views seen by both cameras, at least 3 needed (" +
+                                            std::to_string(left.size()) + " left views, " + std::to_string(right.size()) + " right views)");
   cv::Mat K1 = CameraMatrix(lk), D1 = Distortion(lk), K2 = CameraMatrix(rk), D2 = Distortion(rk), R, T, E, F;
-  r.rms_px = cv::stereoCalibrate(objs, li, ri, K1, D1, K2, D2, cv::Size(lk.width, lk.height), R, T, E, F, cv::CALIB_FIX_INTRINSIC,
+  r.summary.rms_px = cv::stereoCalibrate(objs, li, ri, K1, D1, K2, D2, cv::Size(lk.width, lk.height), R, T, E, F, cv::CALIB_FIX_INTRINSIC,
                                  cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-9));
   cv::Mat rvec;
   cv::Rodrigues(R, rvec);
   r.right_from_left = FromRvecTvec(rvec, T);
-  r.baseline_m = cv::norm(T);
-  r.pairs = int(objs.size());
-  if (r.rms_px > 2.0) return FailedPrecondition("stereo calibration did not converge: RMS " + std::to_string(r.rms_px) + " px over " + std::to_string(r.pairs) + " pairs");
-  return r;
+  r.summary.baseline_m = cv::norm(T);
+  r.summary.pairs = int(objs.size());
+  const std::string fit = "RMS " + std::to_string(r.summary.rms_px) + " px over " + std::to_string(r.summary.pairs) + " pairs";
+  if (r.summary.rms_px > 2.0) return finish(Termination::kNoConvergence, "stereo calibration did not converge: " + fit);
+  return finish(Termination::kConverged, fit);
 }
 
 }  // namespace hair::calib

@@ -1,6 +1,7 @@
 // One camera's intrinsics from chessboard views (Zhang's method through OpenCV), and the
 // extrinsic between two cameras that saw the same boards. Every view that is not used is named
-// with the reason, and a calibration that cannot be trusted is an error, not a result.
+// with the reason. Bad input is an error; too few usable views, or a fit whose RMS says it cannot
+// be trusted, is a summary termination (kFailed, kNoConvergence) the caller reads.
 #pragma once
 
 #include <string>
@@ -8,6 +9,7 @@
 
 #include "common/core/rigid_transform.h"
 #include "common/core/status.h"
+#include "common/core/summary.h"
 #include "common/core/types.h"
 #include "server/calib/board_views.h"
 
@@ -19,11 +21,13 @@ struct IntrinsicsOptions {
   // Fit the sixth-order radial term k3 too; off, it stays 0, which suits all but wide lenses and
   // keeps a few views from trading k3 against k1 and k2.
   bool fit_k3 = false;
-  // Fewer views than this after dropping is an error.
+  // Fewer views than this after dropping is a kFailed calibration (>= 3).
   int min_views = 4;
   // A view whose own RMS exceeds max(this, 3 x the median view RMS) is dropped and the camera
-  // calibrated again without it.
+  // calibrated again without it, pixels (> 0).
   double max_view_rms_px = 1.0;
+  // A final RMS above this is kNoConvergence: the model does not fit the corners, pixels (> 0).
+  double max_rms_px = 2.0;
   Status Validate() const;
 };
 
@@ -35,32 +39,46 @@ struct ViewReport {
   std::string dropped_because;
 };
 
-struct IntrinsicsResult {
-  Intrinsics intrinsics;
+// termination: kConverged, kNoConvergence (RMS over max_rms_px), kFailed (too few usable views).
+struct IntrinsicsSummary : StageSummary {
+  IntrinsicsSummary() { message = "CalibrateIntrinsics was not called."; }
   double rms_px = 0;
+  int views = 0, used = 0;
+  std::string BriefReport() const;
+};
+
+struct IntrinsicsResult {
+  Intrinsics intrinsics;  // valid when summary.converged()
   std::vector<ViewReport> views;
   // Per used view, in views order: the board's pose in the camera.
   std::vector<std::string> used_names;
   std::vector<RigidTransform> camera_from_board;
-  std::string BriefReport() const;
+  IntrinsicsSummary summary;
 };
 
-Result<IntrinsicsResult> CalibrateIntrinsics(const std::vector<BoardView>& views, const BoardSpec& board, const IntrinsicsOptions& options);
+// Views of different image sizes, or a board that is not valid, are an InvalidArgument.
+Result<IntrinsicsResult> CalibrateIntrinsics(const IntrinsicsOptions& options, const std::vector<BoardView>& views, const BoardSpec& board);
 
 // The board's pose in one camera from its corners (PnP, OpenCV's iterative solver).
 Result<RigidTransform> BoardPose(const std::vector<Eigen::Vector2d>& corners, const Intrinsics& k, const BoardSpec& board);
 
-struct StereoResult {
-  RigidTransform right_from_left;
+// termination: kConverged, kNoConvergence (RMS over 2 px), kFailed (fewer than 3 view pairs).
+struct StereoSummary : StageSummary {
+  StereoSummary() { message = "CalibrateStereo was not called."; }
   double rms_px = 0;
   double baseline_m = 0;
   int pairs = 0;
-  std::vector<ViewReport> views;  // one per left view, by name
   std::string BriefReport() const;
 };
 
+struct StereoResult {
+  RigidTransform right_from_left;  // valid when summary.converged()
+  std::vector<ViewReport> views;   // one per left view, by name
+  StereoSummary summary;
+};
+
 // right_from_left maps left-camera points into the right camera. Views pair by name; both
-// intrinsics are held fixed.
+// intrinsics are held fixed. Image sizes that do not match the intrinsics are an InvalidArgument.
 Result<StereoResult> CalibrateStereo(const std::vector<BoardView>& left, const std::vector<BoardView>& right, const Intrinsics& left_k,
                                      const Intrinsics& right_k, const BoardSpec& board);
 

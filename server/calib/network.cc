@@ -2,11 +2,14 @@
 
 #include "server/calib/intrinsics.h"
 
+#include "common/core/clock.h"
+#include "common/core/pose6.h"
+#include "common/core/stopwatch.h"
+
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
 #include <Eigen/Geometry>
-#include <chrono>
 #include <cmath>
 #include <set>
 #include <algorithm>
@@ -14,26 +17,6 @@
 
 namespace hair::calib {
 namespace {
-
-// A pose as Ceres sees it: angle-axis, then translation.
-struct Pose6 {
-  double p[6] = {0, 0, 0, 0, 0, 0};
-};
-
-Pose6 ToPose6(const RigidTransform& t) {
-  Pose6 o;
-  const Eigen::AngleAxisd aa(t.rotation);
-  const Eigen::Vector3d v = aa.axis() * aa.angle();
-  for (int i = 0; i < 3; ++i) o.p[i] = v[i], o.p[3 + i] = t.translation[i];
-  return o;
-}
-
-RigidTransform FromPose6(const double* p) {
-  const Eigen::Vector3d v(p[0], p[1], p[2]);
-  const double angle = v.norm();
-  const Eigen::Quaterniond q = angle < 1e-15 ? Eigen::Quaterniond::Identity() : Eigen::Quaterniond(Eigen::AngleAxisd(angle, v / angle));
-  return RigidTransform(q, Eigen::Vector3d(p[3], p[4], p[5]));
-}
 
 template <typename T>
 void Apply(const T* pose, const T* in, T* out) {
@@ -51,11 +34,12 @@ void ApplyInverse(const T* pose, const T* in, T* out) {
 // Intrinsics as Ceres sees them: fx, fy, cx, cy, k1, k2, p1, p2, k3 (OpenCV's order).
 struct K9 {
   double p[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+  double* data() { return p; }
 };
 K9 ToK9(const Intrinsics& k) {
   K9 o;
   const double v[9] = {k.fx, k.fy, k.cx, k.cy, k.distortion[0], k.distortion[1], k.distortion[2], k.distortion[3], k.distortion[4]};
-  std::copy(v, v + 9, o.p);
+  std::copy(v, v + 9, o.data());
   return o;
 }
 Intrinsics FromK9(const K9& o, Intrinsics k) {
@@ -169,10 +153,15 @@ Status NetworkOptions::Validate() const {
   return Status::Ok();
 }
 
-Result<NetworkResult> RefineNetwork(const NetworkProblem& pr, const NetworkOptions& o) {
+std::string NetworkSummary::BriefReport() const {
+  return "network refinement " + StageSummary::BriefReport() + "; " + std::to_string(iterations) + " iterations, cost " + std::to_string(initial_cost) +
+         " -> " + std::to_string(final_cost);
+}
+
+Result<NetworkResult> RefineNetwork(const NetworkOptions& o, const NetworkProblem& pr) {
   HAIR_RETURN_IF_ERROR(o.Validate());
   HAIR_RETURN_IF_ERROR(pr.board.Validate());
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch watch;
   const size_t n = pr.stations.size();
   if (n < 2) return InvalidArgument("the network needs at least 2 stations, got " + std::to_string(n));
   if (pr.fixed_station >= n) return InvalidArgument("the fixed station index is out of range");
@@ -209,7 +198,7 @@ Result<NetworkResult> RefineNetwork(const NetworkProblem& pr, const NetworkOptio
   ceres::Problem problem;
   std::vector<std::set<NetworkCamera>> used(n);
   std::map<std::string, int> count;
-  auto intrinsics_of = [&](size_t s, NetworkCamera c) -> double* { return c == NetworkCamera::kIr ? k_ir[s].p : c == NetworkCamera::kRgb ? k_rgb[s].p : k_dslr[s].p; };
+  auto intrinsics_of = [&](size_t s, NetworkCamera c) -> double* { return c == NetworkCamera::kIr ? k_ir[s].data() : c == NetworkCamera::kRgb ? k_rgb[s].data() : k_dslr[s].data(); };
   for (const auto& c : pr.corners) {
     auto b = boards.find(c.board);
     if (b == boards.end()) continue;  // a board only a DSLR saw cannot be placed
@@ -224,20 +213,20 @@ Result<NetworkResult> RefineNetwork(const NetworkProblem& pr, const NetworkOptio
         case NetworkCamera::kIr: {
           auto* f = new IrCost;
           f->board_point = object[i], f->observed = c.corners[i], f->chain = 0;
-          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<IrCost, 2, 6, 6, 9>(f), loss, b->second.p, station[c.station].p, k);
+          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<IrCost, 2, 6, 6, 9>(f), loss, b->second.data(), station[c.station].data(), k);
           break;
         }
         case NetworkCamera::kRgb: {
           auto* f = new RgbCost;
           f->board_point = object[i], f->observed = c.corners[i], f->chain = 1;
-          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RgbCost, 2, 6, 6, 6, 9>(f), loss, b->second.p, station[c.station].p, rgb[c.station].p, k);
+          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RgbCost, 2, 6, 6, 6, 9>(f), loss, b->second.data(), station[c.station].data(), rgb[c.station].data(), k);
           break;
         }
         case NetworkCamera::kDslr: {
           auto* f = new DslrCost;
           f->board_point = object[i], f->observed = c.corners[i], f->chain = 2;
-          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DslrCost, 2, 6, 6, 6, 6, 9>(f), loss, b->second.p, station[c.station].p, rgb[c.station].p,
-                                   dslr[c.station].p, k);
+          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DslrCost, 2, 6, 6, 6, 6, 9>(f), loss, b->second.data(), station[c.station].data(), rgb[c.station].data(),
+                                   dslr[c.station].data(), k);
           break;
         }
       }
@@ -252,19 +241,19 @@ Result<NetworkResult> RefineNetwork(const NetworkProblem& pr, const NetworkOptio
       for (const auto& p : s.readings) {
         auto* f = new PlaneCost;
         f->pixel = p, f->inv_sigma = 1 / o.depth_sigma_m;
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PlaneCost, 1, 6, 6, 9, 2>(f), new ceres::HuberLoss(2.0), b->second.p, station[s.station].p,
-                                 k_ir[s.station].p, offset[s.station].data());
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PlaneCost, 1, 6, 6, 9, 2>(f), new ceres::HuberLoss(2.0), b->second.data(), station[s.station].data(),
+                                 k_ir[s.station].data(), offset[s.station].data());
       }
       count["station_" + std::to_string(pr.stations[s.station].station_id) + "_depth_points"] += int(s.readings.size());
     }
   for (size_t s = 0; s < n; ++s) {
     const std::string name = "station " + std::to_string(pr.stations[s].station_id);
-    if (used[s].empty() || !problem.HasParameterBlock(station[s].p))
+    if (used[s].empty() || !problem.HasParameterBlock(station[s].data()))
       return FailedPrecondition(name + " has no board observation that another camera could place; it cannot join the network");
-    if (s == pr.fixed_station) problem.SetParameterBlockConstant(station[s].p);
-    if (problem.HasParameterBlock(rgb[s].p) && (!o.refine_station_extrinsics || !used[s].count(NetworkCamera::kIr)))
-      problem.SetParameterBlockConstant(rgb[s].p);  // without IR views nothing ties RGB to the depth frame
-    if (problem.HasParameterBlock(dslr[s].p) && !o.refine_station_extrinsics) problem.SetParameterBlockConstant(dslr[s].p);
+    if (s == pr.fixed_station) problem.SetParameterBlockConstant(station[s].data());
+    if (problem.HasParameterBlock(rgb[s].data()) && (!o.refine_station_extrinsics || !used[s].count(NetworkCamera::kIr)))
+      problem.SetParameterBlockConstant(rgb[s].data());  // without IR views nothing ties RGB to the depth frame
+    if (problem.HasParameterBlock(dslr[s].data()) && !o.refine_station_extrinsics) problem.SetParameterBlockConstant(dslr[s].data());
     if (problem.HasParameterBlock(offset[s].data()) && !o.estimate_ir_offset) problem.SetParameterBlockConstant(offset[s].data());
     for (NetworkCamera c : {NetworkCamera::kIr, NetworkCamera::kRgb, NetworkCamera::kDslr}) {
       double* k = intrinsics_of(s, c);
@@ -284,22 +273,26 @@ Result<NetworkResult> RefineNetwork(const NetworkProblem& pr, const NetworkOptio
   ceres::Solve(so, &problem, &summary);
 
   NetworkResult out;
-  out.initial_cost = summary.initial_cost;
-  out.final_cost = summary.final_cost;
-  out.iterations = int(summary.iterations.size());
-  out.summary = summary.BriefReport();
+  out.summary.initial_cost = summary.initial_cost;
+  out.summary.final_cost = summary.final_cost;
+  out.summary.iterations = int(summary.iterations.size());
+  out.summary.ceres_report = summary.BriefReport();
   out.observations = count;
-  if (summary.termination_type != ceres::CONVERGENCE)
-    return FailedPrecondition("the network refinement did not converge (" + summary.message + ") after " + std::to_string(out.iterations) +
-                              " iterations, cost " + std::to_string(summary.initial_cost) + " -> " + std::to_string(summary.final_cost) +
-                              "; check the boards each station pair saw");
-
   out.stations = pr.stations;
+  if (summary.termination_type != ceres::CONVERGENCE) {
+    out.summary.termination = summary.termination_type == ceres::NO_CONVERGENCE ? Termination::kNoConvergence : Termination::kFailed;
+    out.summary.message = "the network refinement did not converge (" + summary.message + ") after " + std::to_string(out.summary.iterations) +
+                          " iterations, cost " + std::to_string(summary.initial_cost) + " -> " + std::to_string(summary.final_cost) +
+                          "; check the boards each station pair saw";
+    out.summary.time_s = watch.ElapsedS();
+    return out;
+  }
+
   for (size_t s = 0; s < n; ++s) {
     StationCalibration& sc = out.stations[s];
-    sc.rig_from_station = FromPose6(station[s].p).Inverse();
-    sc.rgb_from_depth = FromPose6(rgb[s].p);
-    sc.dslr_from_rgb = FromPose6(dslr[s].p);
+    sc.rig_from_station = FromPose6(station[s]).Inverse();
+    sc.rgb_from_depth = FromPose6(rgb[s]);
+    sc.dslr_from_rgb = FromPose6(dslr[s]);
     sc.ir = FromK9(k_ir[s], sc.ir);
     sc.rgb = FromK9(k_rgb[s], sc.rgb);
     sc.dslr = FromK9(k_dslr[s], sc.dslr);
@@ -308,7 +301,7 @@ Result<NetworkResult> RefineNetwork(const NetworkProblem& pr, const NetworkOptio
     sc.depth.cx -= sc.ir_to_depth_offset_px.x();
     sc.depth.cy -= sc.ir_to_depth_offset_px.y();
   }
-  for (const auto& [name, p] : boards) out.rig_from_board[name] = FromPose6(p.p);
+  for (const auto& [name, p] : boards) out.rig_from_board[name] = FromPose6(p);
   // Plain RMS per station and camera, without the robust loss.
   std::map<std::string, std::pair<double, int>> sums;
   for (const auto& c : pr.corners) {
@@ -318,7 +311,7 @@ Result<NetworkResult> RefineNetwork(const NetworkProblem& pr, const NetworkOptio
       double r[2] = {0, 0};
       CornerCost f;
       f.board_point = object[i], f.observed = c.corners[i], f.chain = int(c.camera);
-      if (!f.Residual<double>(b->second.p, station[c.station].p, rgb[c.station].p, dslr[c.station].p, intrinsics_of(c.station, c.camera), r)) continue;
+      if (!f.Residual<double>(b->second.data(), station[c.station].data(), rgb[c.station].data(), dslr[c.station].data(), intrinsics_of(c.station, c.camera), r)) continue;
       auto& s = sums["station_" + std::to_string(pr.stations[c.station].station_id) + "_" + NetworkCameraName(c.camera)];
       s.first += r[0] * r[0] + r[1] * r[1];
       s.second += 1;
@@ -332,13 +325,15 @@ Result<NetworkResult> RefineNetwork(const NetworkProblem& pr, const NetworkOptio
       PlaneCost f;
       f.pixel = p;
       double r = 0;
-      f(b->second.p, station[s.station].p, k_ir[s.station].p, offset[s.station].data(), &r);
+      f(b->second.data(), station[s.station].data(), k_ir[s.station].data(), offset[s.station].data(), &r);
       acc.first += r * r * 1e6;  // mm^2
       acc.second += 1;
     }
   }
   for (const auto& [k, s] : sums) out.rms[k] = std::sqrt(s.first / std::max(1, s.second));
-  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  out.summary.termination = Termination::kConverged;
+  out.summary.message = summary.message;
+  out.summary.time_s = watch.ElapsedS();
   return out;
 }
 

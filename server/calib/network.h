@@ -10,7 +10,8 @@
 #include <vector>
 
 #include "common/core/status.h"
-#include "common/io/rig_calibration.h"
+#include "common/core/summary.h"
+#include "common/core/rig_calibration.h"
 #include "server/calib/board_views.h"
 
 namespace hair::calib {
@@ -53,22 +54,29 @@ struct NetworkOptions {
   Status Validate() const;
 };
 
+// termination: Ceres' own, kConverged, kNoConvergence (out of iterations) or kFailed.
+struct NetworkSummary : StageSummary {
+  NetworkSummary() { message = "RefineNetwork was not called."; }
+  double initial_cost = 0, final_cost = 0;
+  int iterations = 0;
+  std::string ceres_report;  // Ceres' brief report
+  std::string BriefReport() const;
+};
+
 struct NetworkResult {
+  // The refined network; the initial values where the refinement did not converge.
   std::vector<StationCalibration> stations;
   std::map<std::string, RigidTransform> rig_from_board;
   // Per station and camera ("station_2_dslr"), the final reprojection RMS, pixels; per station
   // the depth-to-plane RMS, millimetres ("station_2_depth_plane").
   std::map<std::string, double> rms;
   std::map<std::string, int> observations;
-  double initial_cost = 0, final_cost = 0;
-  int iterations = 0;
-  double seconds = 0;
-  std::string summary;  // Ceres' brief report
+  NetworkSummary summary;
 };
 
 // Boards are placed from the first station whose Kinect RGB (else IR) saw them, by PnP. A
-// problem in which a station or a board has no observation, or which does not converge, is an
-// error that says so.
-Result<NetworkResult> RefineNetwork(const NetworkProblem& problem, const NetworkOptions& options);
+// problem in which a station or a board has no observation is an error that says so; a problem
+// that does not converge is a summary termination.
+Result<NetworkResult> RefineNetwork(const NetworkOptions& options, const NetworkProblem& problem);
 
 }  // namespace hair::calib

@@ -56,7 +56,7 @@ Status CorrespondenceOptions::Validate() const {
   return Status::Ok();
 }
 
-Result<CorrespondenceResult> CornerCorrespondenceExtrinsic(const CornerPairs& p, const CorrespondenceOptions& o) {
+Result<CorrespondenceResult> CornerCorrespondenceExtrinsic(const CorrespondenceOptions& o, const CornerPairs& p) {
   HAIR_RETURN_IF_ERROR(CheckPairs(p));
   HAIR_RETURN_IF_ERROR(o.Validate());
   std::vector<size_t> keep(p.in_a.size());

@@ -39,6 +39,6 @@ struct CorrespondenceResult {
 
 // (b) Every corner as a 3D correspondence: the least-squares rigid fit (Umeyama, through Eigen),
 // with outlier corners (a depth hole, a flying pixel at the board's edge) rejected.
-Result<CorrespondenceResult> CornerCorrespondenceExtrinsic(const CornerPairs& pairs, const CorrespondenceOptions& options);
+Result<CorrespondenceResult> CornerCorrespondenceExtrinsic(const CorrespondenceOptions& options, const CornerPairs& pairs);
 
 }  // namespace hair::calib

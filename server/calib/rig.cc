@@ -1,7 +1,6 @@
 #include "server/calib/rig.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cmath>
 #include <map>
@@ -10,6 +9,7 @@
 #include <sstream>
 
 #include "common/core/clock.h"
+#include "common/core/stopwatch.h"
 #include "server/calib/pairwise.h"
 
 namespace hair::calib {
@@ -40,9 +40,9 @@ const DepthPatch* Depth(const RigObservations& obs, int id, const std::string& s
 }
 
 // " (at 3.2 s)": when a step ended, from the start of the calibration.
-std::string Took(std::chrono::steady_clock::time_point start) {
+std::string Took(const Stopwatch& start) {
   char b[32];
-  std::snprintf(b, sizeof b, " (at %.1f s)", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  std::snprintf(b, sizeof b, " (at %.1f s)", start.ElapsedS());
   return b;
 }
 
@@ -61,17 +61,24 @@ std::string RigCalibrationReport::BriefReport() const {
   for (const auto& p : pairs)
     s << "stations " << p.from << "->" << p.to << ": " << p.boards_seen_by_both << " boards seen by both, RMS " << p.rms_px << " px"
       << (p.note.empty() ? "" : " (" + p.note + ")") << "\n";
+  if (!converged()) s << "rig calibration " << StageSummary::BriefReport() << "\n";
   return s.str();
 }
 
-Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, const RigCalibrationOptions& o) {
+Result<RigCalibrationResult> CalibrateRig(const RigCalibrationOptions& o, const RigObservations& observations) {
   HAIR_RETURN_IF_ERROR(o.Validate());
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch start;
   auto step = [&](const std::string& name) { return !o.progress || o.progress(name); };
   if (!step("per-camera intrinsics")) return Cancelled("calibration cancelled");
   if (observations.sessions.empty()) return InvalidArgument("no calibration sessions given");
   RigCalibrationResult out;
   RigCalibrationReport& rep = out.report;
+  auto finish = [&](Termination t, std::string message) {
+    rep.termination = t;
+    rep.message = std::move(message);
+    rep.time_s = start.ElapsedS();
+    return out;
+  };
   const RigObservations& obs = observations;
   out.rig.sessions = obs.sessions;
   std::vector<int> ids;
@@ -90,22 +97,26 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
       c.station_id = id;
       c.camera = cam;
       c.views = int(Views(obs, id, cam).size());
-      auto r = CalibrateIntrinsics(Views(obs, id, cam), o.board, o.intrinsics);
-      if (r.ok()) {
+      auto r = CalibrateIntrinsics(o.intrinsics, Views(obs, id, cam), o.board);
+      if (r.ok() && r->summary.converged()) {
         c.used = int(r->used_names.size());
         used_views[id][cam] = std::set<std::string>(r->used_names.begin(), r->used_names.end());
-        c.rms_px = r->rms_px;
+        c.rms_px = r->summary.rms_px;
         for (const auto& v : r->views)
           if (!v.used) rep.dropped.push_back({"station-" + std::to_string(id) + "/" + cam + " " + v.name, false, v.corners, v.rms_px, v.dropped_because});
-        out.rig.residuals["station_" + std::to_string(id) + "_" + cam + "_rms_px"] = r->rms_px;
+        out.rig.residuals["station_" + std::to_string(id) + "_" + cam + "_rms_px"] = r->summary.rms_px;
       } else {
-        c.note = r.status().message();
+        c.note = r.ok() ? r->summary.message : r.status().message();
       }
       rep.cameras.push_back(c);
       k.emplace(cam, std::move(r));
     }
-    if (!k.at("ir").ok()) return k.at("ir").status().WithContext("station " + std::to_string(id) + " IR camera");
-    if (!k.at("kinect_rgb").ok()) return k.at("kinect_rgb").status().WithContext("station " + std::to_string(id) + " Kinect RGB camera");
+    for (const auto& [cam, what] : {std::pair{"ir", " IR camera"}, {"kinect_rgb", " Kinect RGB camera"}}) {
+      const std::string where = "station " + std::to_string(id) + what;
+      const Result<IntrinsicsResult>& kr = k.at(cam);
+      if (!kr.ok()) return kr.status().WithContext(where);
+      if (!kr->summary.converged()) return finish(kr->summary.termination, where + ": " + kr->summary.message);
+    }
     sc.ir = k.at("ir")->intrinsics;
     sc.rgb = k.at("kinect_rgb")->intrinsics;
     sc.ir_to_depth_offset_px = Eigen::Vector2d(o.ir_to_depth_offset_x_px, o.ir_to_depth_offset_y_px);
@@ -115,16 +126,17 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
     // The depth camera is the IR camera: its frame, with the principal point moved by the offset.
     auto ir_rgb = CalibrateStereo(Views(obs, id, "ir"), Views(obs, id, "kinect_rgb"), sc.ir, sc.rgb, o.board);
     if (!ir_rgb.ok()) return ir_rgb.status().WithContext("station " + std::to_string(id) + " IR to RGB");
+    if (!ir_rgb->summary.converged()) return finish(ir_rgb->summary.termination, "station " + std::to_string(id) + " IR to RGB: " + ir_rgb->summary.message);
     sc.rgb_from_depth = ir_rgb->right_from_left;
-    out.rig.residuals["station_" + std::to_string(id) + "_rgb_from_depth_rms_px"] = ir_rgb->rms_px;
-    if (k.at("dslr").ok()) {
+    out.rig.residuals["station_" + std::to_string(id) + "_rgb_from_depth_rms_px"] = ir_rgb->summary.rms_px;
+    if (k.at("dslr").ok() && k.at("dslr")->summary.converged()) {
       sc.dslr = k.at("dslr")->intrinsics;
       auto rgb_dslr = CalibrateStereo(Views(obs, id, "kinect_rgb"), Views(obs, id, "dslr"), sc.rgb, sc.dslr, o.board);
-      if (rgb_dslr.ok()) {
+      if (rgb_dslr.ok() && rgb_dslr->summary.converged()) {
         sc.dslr_from_rgb = rgb_dslr->right_from_left;
-        out.rig.residuals["station_" + std::to_string(id) + "_dslr_from_rgb_rms_px"] = rgb_dslr->rms_px;
+        out.rig.residuals["station_" + std::to_string(id) + "_dslr_from_rgb_rms_px"] = rgb_dslr->summary.rms_px;
       } else {
-        rep.cameras.back().note = "DSLR extrinsic not calibrated: " + rgb_dslr.status().message();
+        rep.cameras.back().note = "DSLR extrinsic not calibrated: " + (rgb_dslr.ok() ? rgb_dslr->summary.message : rgb_dslr.status().message());
       }
     } else {
       // No usable DSLR views: the factory intrinsics stand in, and the report says so.
@@ -161,15 +173,18 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
     for (const char* m : {"plane", "correspondence", "pnp"}) next_from_this[m].emplace_back();
     // (c) PnP of the RGB corners: stereo with fixed intrinsics, moved into the depth frames.
     auto s = CalibrateStereo(Views(obs, a, "kinect_rgb"), Views(obs, b, "kinect_rgb"), station(a).rgb, station(b).rgb, o.board);
-    if (!s.ok()) {
-      pr.note = s.status().message();
+    if (!s.ok() || !s->summary.converged()) {
+      pr.note = s.ok() ? s->summary.message : s.status().message();
       rep.pairs.push_back(pr);
-      if (p + 1 < ids.size())
-        return s.status().WithContext("stations " + std::to_string(a) + " and " + std::to_string(b) + " (the chain around the rig breaks here)");
+      if (p + 1 < ids.size()) {
+        const std::string where = "stations " + std::to_string(a) + " and " + std::to_string(b) + " (the chain around the rig breaks here)";
+        if (!s.ok()) return s.status().WithContext(where);
+        return finish(s->summary.termination, where + ": " + s->summary.message);
+      }
       continue;  // the closing pair only measures the loop
     }
-    pr.rms_px = s->rms_px;
-    out.rig.residuals["pair_" + std::to_string(a) + "_" + std::to_string(b) + "_stereo_rms_px"] = s->rms_px;
+    pr.rms_px = s->summary.rms_px;
+    out.rig.residuals["pair_" + std::to_string(a) + "_" + std::to_string(b) + "_stereo_rms_px"] = s->summary.rms_px;
     next_from_this["pnp"].back() = station(b).rgb_from_depth.Inverse() * s->right_from_left * station(a).rgb_from_depth;
     // (a) and (b) from the IR corners lifted through each station's depth image.
     std::map<std::string, const BoardView*> ir_b;
@@ -209,7 +224,7 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
       }
       next_from_this["plane"].back() = RigidTransform(Eigen::Quaterniond(q.normalized()), t / double(per_board.size()));
     }
-    if (auto c = CornerCorrespondenceExtrinsic(all, {}); c.ok()) {
+    if (auto c = CornerCorrespondenceExtrinsic({}, all); c.ok()) {
       next_from_this["correspondence"].back() = c->b_from_a;
       pr.correspondence_rms_mm = c->rms_m * 1e3;
       pr.corners_dropped = c->dropped;
@@ -276,15 +291,16 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
       return np;
     };
     if (!step("network refinement")) return Cancelled("calibration cancelled");
-    auto refined = RefineNetwork(problem_for({}, ids), o.network);
+    auto refined = RefineNetwork(o.network, problem_for({}, ids));
     if (!refined.ok()) return refined.status().WithContext("network refinement");
+    if (!refined->summary.converged()) return finish(refined->summary.termination, "network refinement: " + refined->summary.message);
     const NetworkResult& net = *refined;
-    rep.steps.push_back("network refinement (Ceres): " + std::to_string(net.iterations) + " iterations, cost " + std::to_string(net.initial_cost) + " -> " +
-                        std::to_string(net.final_cost) + Took(start));
+    rep.steps.push_back("network refinement (Ceres): " + std::to_string(net.summary.iterations) + " iterations, cost " + std::to_string(net.summary.initial_cost) +
+                        " -> " + std::to_string(net.summary.final_cost) + Took(start));
     out.rig.stations = net.stations;
     for (const auto& [k, v] : net.rms) out.rig.residuals["refined_" + k + (k.ends_with("depth_plane") ? "_rms_mm" : "_rms_px")] = v;
-    out.rig.residuals["refined_final_cost"] = net.final_cost;
-    out.rig.residuals["refined_initial_cost"] = net.initial_cost;
+    out.rig.residuals["refined_final_cost"] = net.summary.final_cost;
+    out.rig.residuals["refined_initial_cost"] = net.summary.initial_cost;
     out.rig.source = std::string("hair-calibrate ") + HAIR_VERSION + " (pairwise PnP, refined over the network with Ceres)";
     if (closed) {
       // The loop after refinement: the chain first..last refined without the closing pair's
@@ -292,9 +308,9 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
       // With every board in one network the refined poses compose to the identity by
       // construction, which would measure nothing.
       if (!step("loop closure after refinement")) return Cancelled("calibration cancelled");
-      auto open = RefineNetwork(problem_for(closing_boards, ids), o.network);
-      auto pair = RefineNetwork(problem_for({}, {ids.back(), ids.front()}), o.network);
-      if (open.ok() && pair.ok()) {
+      auto open = RefineNetwork(o.network, problem_for(closing_boards, ids));
+      auto pair = RefineNetwork(o.network, problem_for({}, {ids.back(), ids.front()}));
+      if (open.ok() && pair.ok() && open->summary.converged() && pair->summary.converged()) {
         const auto& st = open->stations;
         const RigidTransform last_from_first = st.back().rig_from_station.Inverse() * st.front().rig_from_station;
         const RigidTransform first_from_last = pair->stations.back().rig_from_station.Inverse() * pair->stations.front().rig_from_station;  // stations {last, first}
@@ -304,13 +320,13 @@ Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, c
         rep.steps.push_back("loop closure after refinement (the chain refined without the closing pair's " + std::to_string(closing_boards.size()) +
                             " boards, against that pair refined on its own): " + PoseErrorText(loop) + Took(start));
       } else {
-        rep.steps.push_back("loop closure after refinement not measured: " + (open.ok() ? pair.status() : open.status()).message());
+        const std::string why = !open.ok() ? open.status().message() : !pair.ok() ? pair.status().message()
+                                : !open->summary.converged() ? open->summary.message : pair->summary.message;
+        rep.steps.push_back("loop closure after refinement not measured: " + why);
       }
     }
   }
-  out.rig.created_utc = UtcIso8601(WallClockNs());
-  for (auto& [m, r] : out.methods) r.created_utc = out.rig.created_utc;
-  return out;
+  return finish(Termination::kConverged, "calibrated " + std::to_string(ids.size()) + " stations from " + std::to_string(obs.sessions.size()) + " sessions");
 }
 
 }  // namespace hair::calib

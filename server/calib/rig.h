@@ -16,7 +16,8 @@
 #include <vector>
 
 #include "common/core/status.h"
-#include "common/io/rig_calibration.h"
+#include "common/core/summary.h"
+#include "common/core/rig_calibration.h"
 #include "server/calib/board_depth.h"
 #include "server/calib/board_views.h"
 #include "server/calib/intrinsics.h"
@@ -38,8 +39,13 @@ struct RigCalibrationOptions {
   Status Validate() const;
 };
 
-// What a person can act on: per camera and station pair, what was used, dropped and why.
-struct RigCalibrationReport {
+// What a person can act on: per camera and station pair, what was used, dropped and why, and how
+// the calibration ended. termination: kConverged; kFailed when a station's IR or Kinect RGB camera,
+// its IR-to-RGB extrinsic or a pair of the chain around the rig could not be calibrated (too few
+// views), kNoConvergence when one of them or the network refinement did not converge; `message`
+// names which.
+struct RigCalibrationReport : StageSummary {
+  RigCalibrationReport() { message = "CalibrateRig was not called."; }
   struct Camera {
     int station_id = 0;
     std::string camera;  // "ir", "kinect_rgb", "dslr"
@@ -76,6 +82,7 @@ struct RigObservations {
 };
 
 struct RigCalibrationResult {
+  // Valid when report.converged(). created_utc is left empty: the caller stamps it.
   RigCalibration rig;
   RigCalibrationReport report;
   // Each pairwise method chained around the ring without refinement: "plane" (a),
@@ -83,6 +90,9 @@ struct RigCalibrationResult {
   std::map<std::string, RigCalibration> methods;
 };
 
-Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, const RigCalibrationOptions& options);
+// Invalid options, no sessions, fewer than 2 stations or inconsistent views are an error; a
+// calibration cancelled through `progress` is a Cancelled error. Everything else is the report's
+// termination.
+Result<RigCalibrationResult> CalibrateRig(const RigCalibrationOptions& options, const RigObservations& observations);
 
 }  // namespace hair::calib

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "common/core/clock.h"
+#include "common/core/stopwatch.h"
+
 namespace hair::eval {
 
 Status CalibrationErrorOptions::Validate() const {
@@ -15,6 +18,7 @@ std::string CalibrationErrorSummary::BriefReport() const {
   std::snprintf(buf, sizeof(buf), "%zu stations: max rotation error %.3f deg, max translation error %.2f mm", stations.size(),
                 max_rotation_deg, max_translation_mm);
   std::string s = buf;
+  if (!converged()) s += "; " + StageSummary::BriefReport();
   if (!missing_stations.empty()) s += "; " + std::to_string(missing_stations.size()) + " station(s) missing from the estimate";
   return s;
 }
@@ -24,8 +28,9 @@ double FocalError(const Intrinsics& a, const Intrinsics& b) { return std::max(st
 double PrincipalError(const Intrinsics& a, const Intrinsics& b) { return std::hypot(a.cx - b.cx, a.cy - b.cy); }
 }  // namespace
 
-Result<CalibrationErrorSummary> CompareCalibration(const RigCalibration& est, const RigCalibration& truth, const CalibrationErrorOptions& o) {
+Result<CalibrationErrorSummary> CompareCalibration(const CalibrationErrorOptions& o, const RigCalibration& est, const RigCalibration& truth) {
   HAIR_RETURN_IF_ERROR(o.Validate());
+  const Stopwatch watch;
   const StationCalibration* er = est.Station(o.reference_station);
   const StationCalibration* tr = truth.Station(o.reference_station);
   if (!er || !tr)
@@ -64,6 +69,9 @@ Result<CalibrationErrorSummary> CompareCalibration(const RigCalibration& est, co
     s.max_translation_mm = std::max(s.max_translation_mm, r.translation_mm);
     s.stations.push_back(r);
   }
+  s.termination = Termination::kConverged;
+  s.message = "compared " + std::to_string(s.stations.size()) + " stations";
+  s.time_s = watch.ElapsedS();
   return s;
 }
 

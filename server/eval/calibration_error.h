@@ -6,7 +6,8 @@
 #include <vector>
 
 #include "common/core/status.h"
-#include "common/io/rig_calibration.h"
+#include "common/core/summary.h"
+#include "common/core/rig_calibration.h"
 
 namespace hair::eval {
 
@@ -27,7 +28,7 @@ struct StationCalibrationError {
   double ir_offset_error_px = 0;
 };
 
-struct CalibrationErrorSummary {
+struct CalibrationErrorSummary : StageSummary {
   std::vector<StationCalibrationError> stations;
   double max_rotation_deg = 0, max_translation_mm = 0;
   std::vector<int> missing_stations;   // in the truth, not in the estimate
@@ -37,7 +38,7 @@ struct CalibrationErrorSummary {
   std::string BriefReport() const;
 };
 
-Result<CalibrationErrorSummary> CompareCalibration(const RigCalibration& estimate, const RigCalibration& truth,
-                                                   const CalibrationErrorOptions& options);
+Result<CalibrationErrorSummary> CompareCalibration(const CalibrationErrorOptions& options, const RigCalibration& estimate,
+                                                   const RigCalibration& truth);
 
 }  // namespace hair::eval

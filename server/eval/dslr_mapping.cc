@@ -31,9 +31,9 @@ Status DslrMappingOptions::Validate() const {
   return Status::Ok();
 }
 
-Result<std::vector<DslrMappingError>> EvaluateDslrMapping(const RigCalibration& estimate, const RigCalibration& truth,
+Result<std::vector<DslrMappingError>> EvaluateDslrMapping(const DslrMappingOptions& o, const RigCalibration& estimate, const RigCalibration& truth,
                                                           const std::map<int, std::function<Eigen::Vector2d(const Eigen::Vector2d&)>>& piecewise,
-                                                          const std::map<std::string, std::vector<Eigen::Vector3d>>& sets, const DslrMappingOptions& o) {
+                                                          const std::map<std::string, std::vector<Eigen::Vector3d>>& sets) {
   HAIR_RETURN_IF_ERROR(o.Validate());
   std::vector<DslrMappingError> out;
   std::mt19937_64 rng(o.seed);

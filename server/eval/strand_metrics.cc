@@ -1,7 +1,9 @@
 #include "server/eval/strand_metrics.h"
 
-#include <pcl/kdtree/kdtree_flann.h>
-#include <pcl/point_types.h>
+#include "common/core/clock.h"
+#include "common/core/stopwatch.h"
+#include "common/core/units.h"
+#include "common/geometry/nearest_points.h"
 
 #include <cmath>
 #include <cstdio>
@@ -24,6 +26,7 @@ std::string StrandMetricsSummary::BriefReport() const {
                   sc.precision, sc.recall, sc.f1);
     s += buf;
   }
+  if (!converged()) s += " " + StageSummary::BriefReport();
   return s;
 }
 
@@ -50,7 +53,7 @@ Strand ResampleStrand(const Strand& s, double step) {
 namespace {
 
 struct OrientedPoints {
-  pcl::PointCloud<pcl::PointXYZ>::Ptr points{new pcl::PointCloud<pcl::PointXYZ>};
+  std::vector<Eigen::Vector3f> points;
   std::vector<Eigen::Vector3f> tangents;
 };
 
@@ -64,7 +67,7 @@ OrientedPoints Orient(const std::vector<Strand>& strands, double step) {
       const auto& a = s.points[i == 0 ? 0 : i - 1];
       const auto& b = s.points[i + 1 == n ? n - 1 : i + 1];
       Eigen::Vector3f t(b[0] - a[0], b[1] - a[1], b[2] - a[2]);
-      o.points->push_back({s.points[i][0], s.points[i][1], s.points[i][2]});
+      o.points.emplace_back(s.points[i][0], s.points[i][1], s.points[i][2]);
       o.tangents.push_back(t.norm() > 0 ? t.normalized() : Eigen::Vector3f::UnitX());
     }
   }
@@ -72,48 +75,48 @@ OrientedPoints Orient(const std::vector<Strand>& strands, double step) {
 }
 
 // Fraction of `from` points with a point of `to` within d whose tangent is within the angle.
-double MatchedFraction(const OrientedPoints& from, const OrientedPoints& to, const pcl::KdTreeFLANN<pcl::PointXYZ>& to_tree,
-                       const StrandThreshold& th) {
-  if (from.points->empty()) return 0;
-  if (to.points->empty()) return 0;
-  const float cos_max = float(std::cos(th.angle_deg * M_PI / 180));
+double MatchedFraction(const OrientedPoints& from, const OrientedPoints& to, const NearestPoints& to_tree, const StrandThreshold& th) {
+  if (from.points.empty()) return 0;
+  if (to.points.empty()) return 0;
+  const float cos_max = float(std::cos(DegToRad(th.angle_deg)));
   size_t matched = 0;
-  std::vector<int> idx;
-  std::vector<float> d2;
-  for (size_t i = 0; i < from.points->size(); ++i) {
-    if (to_tree.radiusSearch((*from.points)[i], th.distance_m, idx, d2) <= 0) continue;
-    for (int j : idx) {
+  std::vector<uint32_t> idx;
+  for (size_t i = 0; i < from.points.size(); ++i) {
+    to_tree.WithinRadius(from.points[i], float(th.distance_m), &idx);
+    for (uint32_t j : idx) {
       if (std::abs(from.tangents[i].dot(to.tangents[size_t(j)])) >= cos_max) {
         ++matched;
         break;
       }
     }
   }
-  return double(matched) / double(from.points->size());
+  return double(matched) / double(from.points.size());
 }
 
 }  // namespace
 
-Result<StrandMetricsSummary> CompareStrands(const std::vector<Strand>& est, const std::vector<Strand>& truth, const StrandMetricsOptions& o) {
+Result<StrandMetricsSummary> CompareStrands(const StrandMetricsOptions& o, const std::vector<Strand>& est, const std::vector<Strand>& truth) {
   HAIR_RETURN_IF_ERROR(o.Validate());
+  const Stopwatch watch;
   OrientedPoints e = Orient(est, o.resample_step_m), t = Orient(truth, o.resample_step_m);
-  if (t.points->empty()) return InvalidArgument("strand metrics: the true strands hold no segment");
+  if (t.points.empty()) return InvalidArgument("strand metrics: the true strands hold no segment");
   StrandMetricsSummary s;
-  s.estimate_points = e.points->size();
-  s.truth_points = t.points->size();
+  s.estimate_points = e.points.size();
+  s.truth_points = t.points.size();
   s.estimate_strands = est.size();
   s.truth_strands = truth.size();
-  pcl::KdTreeFLANN<pcl::PointXYZ> t_tree, e_tree;
-  t_tree.setInputCloud(t.points);
-  if (!e.points->empty()) e_tree.setInputCloud(e.points);
+  const NearestPoints t_tree(t.points), e_tree(e.points);
   for (const auto& th : o.thresholds) {
     StrandScore sc;
     sc.threshold = th;
     sc.precision = MatchedFraction(e, t, t_tree, th);
-    sc.recall = e.points->empty() ? 0 : MatchedFraction(t, e, e_tree, th);
+    sc.recall = e.points.empty() ? 0 : MatchedFraction(t, e, e_tree, th);
     sc.f1 = sc.precision + sc.recall > 0 ? 2 * sc.precision * sc.recall / (sc.precision + sc.recall) : 0;
     s.scores.push_back(sc);
   }
+  s.termination = Termination::kConverged;
+  s.message = "scored " + std::to_string(s.scores.size()) + " thresholds";
+  s.time_s = watch.ElapsedS();
   return s;
 }
 

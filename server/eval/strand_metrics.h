@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "common/core/status.h"
+#include "common/core/summary.h"
 #include "common/core/types.h"
 
 namespace hair::eval {
@@ -27,7 +28,7 @@ struct StrandScore {
   double precision = 0, recall = 0, f1 = 0;
 };
 
-struct StrandMetricsSummary {
+struct StrandMetricsSummary : StageSummary {
   size_t estimate_points = 0, truth_points = 0;
   size_t estimate_strands = 0, truth_strands = 0;
   std::vector<StrandScore> scores;
@@ -36,8 +37,8 @@ struct StrandMetricsSummary {
 
 // A point matches when a point of the other set lies within d and the tangents differ by less than θ.
 // Orientation is unsigned: a strand traced tip to root matches its truth.
-Result<StrandMetricsSummary> CompareStrands(const std::vector<Strand>& estimate, const std::vector<Strand>& truth,
-                                            const StrandMetricsOptions& options);
+Result<StrandMetricsSummary> CompareStrands(const StrandMetricsOptions& options, const std::vector<Strand>& estimate,
+                                            const std::vector<Strand>& truth);
 
 // Resamples a polyline to points spaced step_m apart along its length (the end point is kept).
 Strand ResampleStrand(const Strand& strand, double step_m);

@@ -1,7 +1,9 @@
 #include "server/eval/surface_distance.h"
 
-#include <pcl/kdtree/kdtree_flann.h>
-#include <pcl/point_types.h>
+#include "common/core/clock.h"
+#include "common/core/stopwatch.h"
+#include "common/geometry/nearest_points.h"
+
 
 #include <algorithm>
 #include <cmath>
@@ -20,7 +22,7 @@ std::string SurfaceDistanceSummary::BriefReport() const {
   char buf[200];
   std::snprintf(buf, sizeof(buf), "%zu points: mean %.2f mm, RMS %.2f mm, median %.2f mm, p95 %.2f mm, max %.1f mm, %zu beyond the outlier distance",
                 points, mean_mm, rms_mm, p50_mm, p95_mm, max_mm, outliers);
-  return buf;
+  return converged() ? std::string(buf) : std::string(buf) + "; " + StageSummary::BriefReport();
 }
 
 double PointTriangleDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
@@ -44,8 +46,9 @@ double PointTriangleDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
   return (p - (a + ab * (vb * denom) + ac * (vc * denom))).norm();
 }
 
-Result<SurfaceDistanceResult> DistanceToSurface(const PointCloud& cloud, const TrueSurface& s, const SurfaceDistanceOptions& o) {
+Result<SurfaceDistanceResult> DistanceToSurface(const SurfaceDistanceOptions& o, const PointCloud& cloud, const TrueSurface& s) {
   HAIR_RETURN_IF_ERROR(o.Validate());
+  const Stopwatch watch;
   if (cloud.points.empty()) return InvalidArgument("surface distance: the cloud is empty");
   if (s.mesh.triangles.empty() && s.strands.empty()) return InvalidArgument("surface distance: the true surface is empty");
   SurfaceDistanceResult r;
@@ -55,7 +58,7 @@ Result<SurfaceDistanceResult> DistanceToSurface(const PointCloud& cloud, const T
   // sample_spacing apart), each tagged with its primitive; distances are then exact.
   const double spacing = 0.01;
   if (!s.mesh.triangles.empty()) {
-    pcl::PointCloud<pcl::PointXYZ>::Ptr samples(new pcl::PointCloud<pcl::PointXYZ>);
+    std::vector<Eigen::Vector3f> samples;
     std::vector<int> owner;
     for (size_t t = 0; t < s.mesh.triangles.size(); ++t) {
       const auto& tr = s.mesh.triangles[t];
@@ -66,21 +69,18 @@ Result<SurfaceDistanceResult> DistanceToSurface(const PointCloud& cloud, const T
         for (int j = 0; i + j <= n; ++j) {
           // Barycentric grid; for n == 1 only the centroid.
           Eigen::Vector3f q = n == 1 ? Eigen::Vector3f((a + b + c) / 3.f) : Eigen::Vector3f(a + (b - a) * (float(i) / n) + (c - a) * (float(j) / n));
-          samples->push_back({q.x(), q.y(), q.z()});
+          samples.push_back(q);
           owner.push_back(int(t));
           if (n == 1) break;
         }
     }
-    pcl::KdTreeFLANN<pcl::PointXYZ> tree;
-    tree.setInputCloud(samples);
-    std::vector<int> idx;
-    std::vector<float> d2;
-    const int k = std::min<int>(o.triangle_candidates, int(samples->size()));
+    const NearestPoints tree(samples);
+    std::vector<uint32_t> idx;
     for (size_t i = 0; i < cloud.size(); ++i) {
       const Eigen::Vector3f& p = cloud.points[i];
-      tree.nearestKSearch(pcl::PointXYZ(p.x(), p.y(), p.z()), k, idx, d2);
+      tree.KNearest(p, size_t(o.triangle_candidates), &idx);
       double best = std::numeric_limits<double>::infinity();
-      for (int j : idx) {
+      for (uint32_t j : idx) {
         const auto& t = s.mesh.triangles[size_t(owner[size_t(j)])];
         best = std::min(best, PointTriangleDistance(p.cast<double>(), s.mesh.vertices[t[0]].cast<double>(), s.mesh.vertices[t[1]].cast<double>(),
                                                     s.mesh.vertices[t[2]].cast<double>()));
@@ -89,7 +89,7 @@ Result<SurfaceDistanceResult> DistanceToSurface(const PointCloud& cloud, const T
     }
   }
   if (!s.strands.empty()) {
-    pcl::PointCloud<pcl::PointXYZ>::Ptr dense(new pcl::PointCloud<pcl::PointXYZ>);
+    std::vector<Eigen::Vector3f> dense;
     std::vector<std::pair<Eigen::Vector3f, Eigen::Vector3f>> segments;
     std::vector<int> owner;
     for (const Strand& st : s.strands) {
@@ -99,22 +99,19 @@ Result<SurfaceDistanceResult> DistanceToSurface(const PointCloud& cloud, const T
         int n = std::max(1, int(std::ceil((b - a).norm() / o.strand_step_m)));
         for (int j = 0; j <= n; ++j) {
           Eigen::Vector3f q = a + (b - a) * (float(j) / n);
-          dense->push_back({q.x(), q.y(), q.z()});
+          dense.push_back(q);
           owner.push_back(int(segments.size() - 1));
         }
       }
     }
-    if (!dense->empty()) {
-      pcl::KdTreeFLANN<pcl::PointXYZ> tree;
-      tree.setInputCloud(dense);
-      std::vector<int> idx;
-      std::vector<float> d2;
-      const int k = std::min<int>(4, int(dense->size()));
+    if (!dense.empty()) {
+      const NearestPoints tree(dense);
+      std::vector<uint32_t> idx;
       for (size_t i = 0; i < cloud.size(); ++i) {
         const Eigen::Vector3d p = cloud.points[i].cast<double>();
-        tree.nearestKSearch(pcl::PointXYZ(float(p.x()), float(p.y()), float(p.z())), k, idx, d2);
+        tree.KNearest(cloud.points[i], 4, &idx);
         double best = std::numeric_limits<double>::infinity();
-        for (int j : idx) {
+        for (uint32_t j : idx) {
           const auto& [a, b] = segments[size_t(owner[size_t(j)])];
           Eigen::Vector3d ad = a.cast<double>(), ab = (b - a).cast<double>();
           double t = ab.squaredNorm() > 0 ? std::clamp((p - ad).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
@@ -139,6 +136,9 @@ Result<SurfaceDistanceResult> DistanceToSurface(const PointCloud& cloud, const T
   r.summary.p50_mm = 1e3 * sorted[n / 2];
   r.summary.p95_mm = 1e3 * sorted[std::min(n - 1, size_t(0.95 * n))];
   r.summary.max_mm = 1e3 * sorted.back();
+  r.summary.termination = Termination::kConverged;
+  r.summary.message = "measured " + std::to_string(r.summary.points) + " points";
+  r.summary.time_s = watch.ElapsedS();
   return r;
 }
 

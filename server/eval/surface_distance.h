@@ -6,6 +6,7 @@
 
 #include "common/core/point_cloud.h"
 #include "common/core/status.h"
+#include "common/core/summary.h"
 #include "common/core/types.h"
 
 namespace hair::eval {
@@ -27,7 +28,7 @@ struct SurfaceDistanceOptions {
   Status Validate() const;
 };
 
-struct SurfaceDistanceSummary {
+struct SurfaceDistanceSummary : StageSummary {
   size_t points = 0;
   double mean_mm = 0, rms_mm = 0, p50_mm = 0, p95_mm = 0, max_mm = 0;
   size_t outliers = 0;
@@ -39,7 +40,7 @@ struct SurfaceDistanceResult {
   SurfaceDistanceSummary summary;
 };
 
-Result<SurfaceDistanceResult> DistanceToSurface(const PointCloud& cloud, const TrueSurface& surface, const SurfaceDistanceOptions& options);
+Result<SurfaceDistanceResult> DistanceToSurface(const SurfaceDistanceOptions& options, const PointCloud& cloud, const TrueSurface& surface);
 
 // Exact distance from p to triangle abc.
 double PointTriangleDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c);

@@ -8,7 +8,7 @@
 #include "common/core/status.h"
 #include "common/core/types.h"
 #include "common/geometry/depth.h"
-#include "common/io/rig_calibration.h"
+#include "common/core/rig_calibration.h"
 
 namespace hair::fusion {
 

@@ -5,11 +5,13 @@
 #include <pcl/point_types.h>
 
 #include <algorithm>
-#include <chrono>
 #include <memory>
 #include <mutex>
 #include <set>
 #include <sstream>
+
+#include "common/core/clock.h"
+#include "common/core/stopwatch.h"
 
 #include "common/core/parallel.h"
 #include "server/fusion/pcl_convert.h"
@@ -17,8 +19,6 @@
 namespace hair::fusion {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 size_t CountValid(const OrganizedPoints& p) { return size_t(std::count(p.valid.begin(), p.valid.end(), uint8_t(1))); }
 
@@ -87,7 +87,7 @@ std::string FusionSummary::BriefReport() const {
   std::ostringstream o;
   o << "fusion: background " << background << ", " << stations.size() << " stations, " << merged_points << " points merged, " << fused_points
     << " after downsampling; ";
-  o << (refined ? "refined" : "calibration kept") << " (" << decision << "); " << total_s << " s";
+  o << (refined ? "refined" : "calibration kept") << " (" << decision << "); " << time_s << " s";
   return o.str();
 }
 
@@ -115,7 +115,7 @@ PointCloud VoxelDownsample(const PointCloud& c, double voxel_m) {
 
 Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& rig, const std::vector<StationInput>& inputs) {
   HAIR_RETURN_IF_ERROR(o.Validate());
-  const auto t_all = Clock::now();
+  const Stopwatch t_all;
   if (inputs.empty()) return InvalidArgument("fusion: no stations to fuse");
   std::set<int> ids;
   std::vector<const StationCalibration*> cal;
@@ -138,17 +138,17 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
   result.rig = rig;
 
   // Deprojection and flying pixels, per station.
-  auto t = Clock::now();
+  Stopwatch t;
   std::vector<OrganizedPoints> organized(n);
   ParallelFor(n, o.threads, [&](size_t i) {
     organized[i] = DepthToPoints(cal[i]->depth, inputs[i].depth);
     sum.stations[i].station_id = inputs[i].station_id;
     sum.stations[i].steps.push_back({"valid depth readings", CountValid(organized[i]), 0});
   });
-  sum.times_s["deproject"] = Since(t);
+  sum.times_s["deproject"] = t.ElapsedS();
 
   // Background: the face box of the front view, shared by every view, or the capture volume.
-  t = Clock::now();
+  t.Restart();
   BackgroundMethod method = o.background;
   if (method == BackgroundMethod::kAuto || method == BackgroundMethod::kFace) {
     const auto front = std::find_if(inputs.begin(), inputs.end(), [&](const StationInput& in) { return in.station_id == o.front_station; });
@@ -185,28 +185,28 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
     size_t d = RemoveFlyingPixels(o.flying, organized[i]);
     steps.push_back({"flying pixels", CountValid(organized[i]), d});
   });
-  sum.times_s["background"] = Since(t);
+  sum.times_s["background"] = t.ElapsedS();
 
   // Normals, colour, outliers, DSLR texture.
-  t = Clock::now();
+  t.Restart();
   result.stations.resize(n);
   std::vector<Status> errors(n);
   std::vector<double> step_s(3 * n, 0);
   ParallelFor(n, o.threads, [&](size_t i) {
     auto& steps = sum.stations[i].steps;
-    auto ts = Clock::now();
+    Stopwatch ts;
     std::vector<float> roughness;
     const auto normals = OrganizedNormals(organized[i], o.normal_radius_px, o.flying, &roughness);
     StationCloud c = CollectStationCloud(inputs[i].station_id, organized[i], normals, roughness, *cal[i], inputs[i].kinect_rgb);
     steps.push_back({"too few neighbours for a normal", c.cloud.size(), steps.back().kept - c.cloud.size()});
-    step_s[3 * i] = Since(ts);
-    ts = Clock::now();
+    step_s[3 * i] = ts.ElapsedS();
+    ts.Restart();
     const std::vector<int> keep = StatisticalInliers(c.cloud.points, o.outliers);
     const size_t before = c.cloud.size();
     KeepPoints(c, keep);
     steps.push_back({"statistical outliers", c.cloud.size(), before - c.cloud.size()});
-    step_s[3 * i + 1] = Since(ts);
-    ts = Clock::now();
+    step_s[3 * i + 1] = ts.ElapsedS();
+    ts.Restart();
     if (o.dslr_texture && inputs[i].dslr) {
       auto tex = ProjectDslrTexture(o.dslr, *cal[i], inputs[i].dslr, c);
       if (!tex.ok()) {
@@ -216,7 +216,7 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
         sum.stations[i].dslr_used = true;
       }
     }
-    step_s[3 * i + 2] = Since(ts);
+    step_s[3 * i + 2] = ts.ElapsedS();
     result.stations[i] = std::move(c);
   });
   for (const auto& e : errors) HAIR_RETURN_IF_ERROR(e);
@@ -225,7 +225,7 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
     sum.times_s["outliers"] += step_s[3 * i + 1];
     sum.times_s["dslr_texture"] += step_s[3 * i + 2];
   }
-  sum.times_s["station_clouds_wall"] = Since(t);
+  sum.times_s["station_clouds_wall"] = t.ElapsedS();
   organized.clear();
 
   // Alignment: pairwise ICP from the calibration, the pose graph, and the overlap test.
@@ -233,7 +233,7 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
   for (size_t i = 0; i < n; ++i) initial[i] = poses[i] = cal[i]->rig_from_station;
   const std::vector<Pair> pairs = RingPairs(n);
   if (o.refine && !pairs.empty()) {
-    t = Clock::now();
+    t.Restart();
     // ICP and the overlap score see the smooth surfaces only: a Kinect's depth of hair depends on
     // where it looks from, so hair seen from two stations is not one surface to align.
     std::vector<PointCloud> smooth(n), thinned(n);
@@ -278,9 +278,9 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
       pr.before = scorers[a]->Score(thinned[b], init, o.fitness_distance_m);
     });
     for (const auto& e : icp_errors) HAIR_RETURN_IF_ERROR(e);
-    sum.times_s["icp"] = Since(t);
+    sum.times_s["icp"] = t.ElapsedS();
 
-    t = Clock::now();
+    t.Restart();
     std::vector<PoseGraphEdge> edges;
     for (size_t k = 0; k < pairs.size(); ++k) {
       if (icp[k].summary.termination == Termination::kFailed) continue;
@@ -298,8 +298,8 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
       sum.graph = graph->summary;
       // The fixed station's pose is the calibration's; the others follow from the graph.
       std::vector<RigidTransform> refined = graph->rig_from_node;
-      sum.times_s["pose_graph"] = Since(t);
-      t = Clock::now();
+      sum.times_s["pose_graph"] = t.ElapsedS();
+      t.Restart();
       size_t in_before = 0, in_after = 0;
       double sq_before = 0, sq_after = 0, fit_before = 0, fit_after = 0;
       ParallelFor(pairs.size(), o.threads, [&](size_t k) {
@@ -315,7 +315,7 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
       sum.fitness_before = fit_before, sum.fitness_after = fit_after;
       sum.rmse_before_m = in_before ? std::sqrt(sq_before / double(in_before)) : 0;
       sum.rmse_after_m = in_after ? std::sqrt(sq_after / double(in_after)) : 0;
-      sum.times_s["overlap_score"] = Since(t);
+      sum.times_s["overlap_score"] = t.ElapsedS();
       constexpr double kFitnessTie = 1e-3;
       const PoseError far = FarthestCorrection(initial, refined, thinned);
       sum.max_correction_deg = far.rotation_deg, sum.max_correction_m = far.translation_m;
@@ -325,7 +325,7 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
           << " mm";
       if (edges.empty()) {
         sum.decision = "calibration kept: every pairwise ICP failed";
-      } else if (!sum.graph.converged) {
+      } else if (!sum.graph.converged()) {
         sum.decision = "calibration kept: the pose graph did not converge (" + sum.graph.message + ")";
       } else if (far.rotation_deg > o.max_correction_deg || far.translation_m > o.max_correction_m) {
         std::ostringstream m;
@@ -350,7 +350,7 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
   if (sum.refined) result.rig.source = rig.source + ", poses refined by fusion ICP";
 
   // Merge.
-  t = Clock::now();
+  t.Restart();
   PointCloud merged;
   for (size_t i = 0; i < n; ++i) {
     PointCloud c = StationCloudInRig(result.stations[i], poses[i]);
@@ -361,8 +361,10 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
   sum.merged_points = merged.size();
   result.fused = VoxelDownsample(merged, o.voxel_m);
   sum.fused_points = result.fused.size();
-  sum.times_s["merge"] = Since(t);
-  sum.total_s = Since(t_all);
+  sum.times_s["merge"] = t.ElapsedS();
+  sum.termination = Termination::kConverged;
+  sum.message = "fused " + std::to_string(sum.stations.size()) + " stations";
+  sum.time_s = t_all.ElapsedS();
   return result;
 }
 

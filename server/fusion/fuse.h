@@ -9,7 +9,8 @@
 
 #include "common/core/point_cloud.h"
 #include "common/core/status.h"
-#include "common/io/rig_calibration.h"
+#include "common/core/summary.h"
+#include "common/core/rig_calibration.h"
 #include "server/fusion/background.h"
 #include "server/fusion/icp.h"
 #include "server/fusion/pose_graph.h"
@@ -82,7 +83,10 @@ struct PairReport {
   OverlapScore before, after;
 };
 
-struct FusionSummary {
+// termination: kConverged once the stations are fused, whether or not the refinement was kept
+// (`decision` says why).
+struct FusionSummary : StageSummary {
+  FusionSummary() { message = "FuseStations was not called."; }
   std::string background;   // the method that ran
   FaceBox face;
   bool volume_used = false;
@@ -96,7 +100,6 @@ struct FusionSummary {
   double fitness_before = 0, fitness_after = 0, rmse_before_m = 0, rmse_after_m = 0;
   size_t merged_points = 0, fused_points = 0;
   std::map<std::string, double> times_s;  // per step
-  double total_s = 0;
   std::string BriefReport() const;
 };
 

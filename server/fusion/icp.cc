@@ -2,6 +2,11 @@
 
 #include "server/fusion/pcl_convert.h"
 
+#include "common/core/clock.h"
+#include "common/core/stopwatch.h"
+#include "common/core/units.h"
+#include "common/geometry/nearest_points.h"
+
 #include <pcl/features/normal_3d.h>
 #include <pcl/filters/uniform_sampling.h>
 #include <pcl/point_cloud.h>
@@ -9,46 +14,11 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
-#include <nanoflann.hpp>
-#include <chrono>
 #include <cmath>
 #include <sstream>
 
 namespace hair::fusion {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-
-// Nearest-neighbour search over a cloud's points (nanoflann).
-struct PointsAdaptor {
-  const std::vector<Eigen::Vector3f>* points;
-  size_t kdtree_get_point_count() const { return points->size(); }
-  float kdtree_get_pt(size_t i, size_t d) const { return (*points)[i][Eigen::Index(d)]; }
-  template <class Box>
-  bool kdtree_get_bbox(Box&) const { return false; }
-};
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, PointsAdaptor>, PointsAdaptor, 3, uint32_t>;
-
-class NearestPoints {
- public:
-  // Keeps a reference to `points`, which must outlive it.
-  explicit NearestPoints(const std::vector<Eigen::Vector3f>& points)
-      : adaptor_{&points}, tree_(3, adaptor_, nanoflann::KDTreeSingleIndexAdaptorParams(10)) {}
-  NearestPoints(const NearestPoints&) = delete;
-  NearestPoints& operator=(const NearestPoints&) = delete;
-  // The nearest point's index and squared distance; false for an empty cloud.
-  bool Nearest(const Eigen::Vector3f& q, uint32_t* index, float* dist2) const {
-    if (adaptor_.points->empty()) return false;
-    nanoflann::KNNResultSet<float, uint32_t> rs(1);
-    rs.init(index, dist2);
-    tree_.findNeighbors(rs, q.data(), nanoflann::SearchParams());
-    return rs.size() == 1;
-  }
-
- private:
-  PointsAdaptor adaptor_;
-  KdTree tree_;
-};
 
 // [v]x, the matrix of the cross product v x .
 Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
@@ -57,21 +27,7 @@ Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
   return m;
 }
 
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
-
 }  // namespace
-
-const char* TerminationName(Termination t) {
-  switch (t) {
-    case Termination::kNotRun: return "not run";
-    case Termination::kConverged: return "converged";
-    case Termination::kMaxIterations: return "max iterations";
-    case Termination::kFailed: return "failed";
-  }
-  return "?";
-}
 
 Status IcpOptions::Validate() const {
   if (!(max_correspondence_m > 0)) return InvalidArgument("ICP max_correspondence_m must be > 0, got " + std::to_string(max_correspondence_m));
@@ -105,12 +61,12 @@ Result<IcpResult> AlignPointToPlane(const IcpOptions& options, const PointCloud&
   if (target.normals.size() != target.size())
     return InvalidArgument("ICP: point-to-plane needs target normals, the target has " + std::to_string(target.normals.size()) + " for " +
                            std::to_string(target.size()) + " points");
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch watch;
   const NearestPoints tree(target.points);
   // The source points ICP matches: one per voxel, the point nearest its centre.
   const PointCloud src = ThinCloud(source, options.source_voxel_m);
   const bool gate_normals = src.normals.size() == src.size();
-  const double min_cos = std::cos(options.max_normal_angle_deg * kPi / 180);
+  const double min_cos = std::cos(DegToRad(options.max_normal_angle_deg));
 
   uint32_t nearest = 0;
   float dist2 = 0;
@@ -243,14 +199,14 @@ Result<IcpResult> AlignPointToPlane(const IcpOptions& options, const PointCloud&
       r = dr * r;
       t = dr * (t - c) + c + v;
       const bool at_final = d <= options.max_correspondence_m;
-      if (at_final && angle * 180 / kPi < options.min_rotation_step_deg && v.norm() < options.min_translation_step_m) {
+      if (at_final && RadToDeg(angle) < options.min_rotation_step_deg && v.norm() < options.min_translation_step_m) {
         s.termination = Termination::kConverged;
         s.message = "converged";
         break;
       }
       d = std::max(options.max_correspondence_m, d * options.correspondence_decay);
       if (it == options.max_iterations) {
-        s.termination = Termination::kMaxIterations;
+        s.termination = Termination::kNoConvergence;
         s.message = "reached " + std::to_string(it) + " iterations";
       }
     }
@@ -267,7 +223,7 @@ Result<IcpResult> AlignPointToPlane(const IcpOptions& options, const PointCloud&
     run();
     result.summary.iterations += first_iterations;
   }
-  result.summary.time_s = Seconds(start);
+  result.summary.time_s = watch.ElapsedS();
   return result;
 }
 

@@ -9,11 +9,9 @@
 #include "common/core/point_cloud.h"
 #include "common/core/rigid_transform.h"
 #include "common/core/status.h"
+#include "common/core/summary.h"
 
 namespace hair::fusion {
-
-enum class Termination { kNotRun, kConverged, kMaxIterations, kFailed };
-const char* TerminationName(Termination t);
 
 struct IcpOptions {
   // Correspondences farther apart than this at the end are dropped, metres (> 0).
@@ -48,15 +46,15 @@ struct IcpOptions {
   Status Validate() const;
 };
 
-struct IcpSummary {
-  Termination termination = Termination::kNotRun;
-  std::string message = "AlignPointToPlane was not called.";
+// termination: kConverged when a step fell below the thresholds, kNoConvergence after
+// max_iterations, kFailed on too few pairs.
+struct IcpSummary : StageSummary {
+  IcpSummary() { message = "AlignPointToPlane was not called."; }
   int iterations = 0;        // of both runs, when there were two
   int correspondences = 0;   // in the last iteration, of the thinned source
   int source_points_used = 0;
   int degenerate_directions = 0;  // directions held where they started (the second run's)
   double rmse_m = 0;         // point-to-plane, last iteration's inliers
-  double time_s = 0;
   std::string BriefReport() const;
 };
 

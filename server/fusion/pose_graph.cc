@@ -5,32 +5,16 @@
 
 #include <Eigen/Cholesky>
 #include <array>
-#include <chrono>
 #include <functional>
 #include <sstream>
 
+#include "common/core/clock.h"
+#include "common/core/pose6.h"
+#include "common/core/stopwatch.h"
+#include "common/core/units.h"
+
 namespace hair::fusion {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-
-// A node's pose as [angle-axis, translation] of rig_from_node.
-using Pose6 = std::array<double, 6>;
-
-Pose6 ToPose6(const RigidTransform& t) {
-  Pose6 p;
-  Eigen::AngleAxisd aa(t.rotation);
-  Eigen::Vector3d w = aa.angle() * aa.axis();
-  for (int k = 0; k < 3; ++k) p[k] = w[k], p[3 + k] = t.translation[k];
-  return p;
-}
-
-RigidTransform FromPose6(const Pose6& p) {
-  Eigen::Vector3d w(p[0], p[1], p[2]);
-  const double a = w.norm();
-  Eigen::Quaterniond q = a > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(a, w / a)) : Eigen::Quaterniond::Identity();
-  return RigidTransform(q, Eigen::Vector3d(p[3], p[4], p[5]));
-}
 
 // r = L^T [log(R_e), t_e], with E = (T_target^-1 T_source) * M^-1, the edge's left error in the
 // target frame, and L L^T = information.
@@ -106,9 +90,9 @@ Status PoseGraphOptions::Validate() const {
 
 std::string PoseGraphSummary::BriefReport() const {
   std::ostringstream o;
-  o << "pose graph " << (converged ? "converged" : "did not converge") << " in " << iterations << " iterations, cost " << initial_cost << " -> "
+  o << "pose graph " << (converged() ? "converged" : "did not converge") << " in " << iterations << " iterations, cost " << initial_cost << " -> "
     << final_cost << ", " << time_s << " s";
-  if (!converged) o << " (" << message << ")";
+  if (!converged()) o << " (" << message << ")";
   return o.str();
 }
 
@@ -130,7 +114,7 @@ Result<PoseGraphResult> OptimizePoseGraph(const PoseGraphOptions& o, const std::
   for (int i = 0; i < n; ++i)
     if (find(i) != find(o.fixed_node)) return InvalidArgument("pose graph: node " + std::to_string(i) + " has no edge path to the fixed node");
 
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch watch;
   std::vector<Pose6> poses(static_cast<size_t>(n));
   for (int i = 0; i < n; ++i) poses[size_t(i)] = ToPose6(initial[size_t(i)]);
   ceres::Problem problem;
@@ -144,7 +128,7 @@ Result<PoseGraphResult> OptimizePoseGraph(const PoseGraphOptions& o, const std::
   for (int i = 0; i < n; ++i) {
     if (i == o.fixed_node) continue;
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PriorCost, 6, 6>(
-                                 new PriorCost(poses[size_t(i)], o.prior_rotation_deg * kPi / 180, o.prior_translation_m)),
+                                 new PriorCost(poses[size_t(i)], DegToRad(o.prior_rotation_deg), o.prior_translation_m)),
                              nullptr, poses[size_t(i)].data());
   }
   problem.SetParameterBlockConstant(poses[size_t(o.fixed_node)].data());
@@ -158,12 +142,14 @@ Result<PoseGraphResult> OptimizePoseGraph(const PoseGraphOptions& o, const std::
   ceres::Solve(so, &problem, &cs);
 
   PoseGraphResult out;
-  out.summary.converged = cs.termination_type == ceres::CONVERGENCE;
+  out.summary.termination = cs.termination_type == ceres::CONVERGENCE        ? Termination::kConverged
+                            : cs.termination_type == ceres::NO_CONVERGENCE ? Termination::kNoConvergence
+                                                                           : Termination::kFailed;
   out.summary.message = cs.message;
   out.summary.iterations = int(cs.iterations.size());
   out.summary.initial_cost = cs.initial_cost;
   out.summary.final_cost = cs.final_cost;
-  out.summary.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  out.summary.time_s = watch.ElapsedS();
   for (const auto& p : poses) out.rig_from_node.push_back(FromPose6(p));
   return out;
 }

@@ -9,6 +9,7 @@
 
 #include "common/core/rigid_transform.h"
 #include "common/core/status.h"
+#include "common/core/summary.h"
 
 namespace hair::fusion {
 
@@ -31,12 +32,11 @@ struct PoseGraphOptions {
   Status Validate() const;
 };
 
-struct PoseGraphSummary {
-  bool converged = false;
-  std::string message = "OptimizePoseGraph was not called.";
+// termination: Ceres' own, kConverged, kNoConvergence (out of iterations) or kFailed.
+struct PoseGraphSummary : StageSummary {
+  PoseGraphSummary() { message = "OptimizePoseGraph was not called."; }
   int iterations = 0;
   double initial_cost = 0, final_cost = 0;
-  double time_s = 0;
   std::string BriefReport() const;
 };
 

@@ -9,6 +9,8 @@
 #include <cmath>
 #include <limits>
 
+#include "common/core/clock.h"
+#include "common/core/stopwatch.h"
 #include "common/geometry/camera.h"
 
 namespace hair::fusion {
@@ -173,9 +175,9 @@ void KeepPoints(StationCloud& c, const std::vector<int>& keep) {
   pick(c.dslr_seen);
 }
 
-Result<DslrTextureSummary> ProjectDslrTexture(const DslrTextureOptions& o, const StationCalibration& cal, const DslrRegionReader& dslr,
-                                              StationCloud& c) {
-  HAIR_RETURN_IF_ERROR(o.Validate());
+namespace {
+
+Result<DslrTextureSummary> SampleDslrTexture(const DslrTextureOptions& o, const StationCalibration& cal, const DslrRegionReader& dslr, StationCloud& c) {
   DslrTextureSummary s;
   const size_t n = c.cloud.size();
   c.dslr_colors = c.cloud.colors;
@@ -236,6 +238,24 @@ Result<DslrTextureSummary> ProjectDslrTexture(const DslrTextureOptions& o, const
     c.dslr_seen[i] = 1;
     ++s.seen;
   }
+  return s;
+}
+
+}  // namespace
+
+std::string DslrTextureSummary::BriefReport() const {
+  return "DSLR texture: " + std::to_string(seen) + " points seen, " + std::to_string(hidden) + " hidden, " + std::to_string(outside) + " outside; " +
+         StageSummary::BriefReport();
+}
+
+Result<DslrTextureSummary> ProjectDslrTexture(const DslrTextureOptions& o, const StationCalibration& cal, const DslrRegionReader& dslr,
+                                              StationCloud& c) {
+  HAIR_RETURN_IF_ERROR(o.Validate());
+  const Stopwatch watch;
+  HAIR_ASSIGN_OR_RETURN(DslrTextureSummary s, SampleDslrTexture(o, cal, dslr, c));
+  s.termination = Termination::kConverged;
+  s.message = dslr ? "sampled the DSLR still" : "no DSLR still";
+  s.time_s = watch.ElapsedS();
   return s;
 }
 

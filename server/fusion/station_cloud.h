@@ -7,13 +7,15 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "common/codec/jpeg_region.h"
 #include "common/core/point_cloud.h"
 #include "common/core/status.h"
+#include "common/core/summary.h"
 #include "common/geometry/depth.h"
-#include "common/io/rig_calibration.h"
+#include "common/core/rig_calibration.h"
 
 namespace hair::fusion {
 
@@ -86,9 +88,11 @@ struct DslrTextureOptions {
   double occlusion_m = 0.01;
   Status Validate() const;
 };
-struct DslrTextureSummary {
+struct DslrTextureSummary : StageSummary {
+  DslrTextureSummary() { message = "ProjectDslrTexture was not called."; }
   size_t seen = 0, hidden = 0, outside = 0;
   int region_x0 = 0, region_y0 = 0, region_width = 0, region_height = 0;
+  std::string BriefReport() const;
 };
 
 // Projects every point into the DSLR (projective model through rgb_from_depth and

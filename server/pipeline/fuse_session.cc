@@ -101,13 +101,13 @@ std::string FusionSummaryJson(const fusion::FusionResult& r, const FusionInputs&
   json pairs = json::array();
   for (const auto& p : s.pairs)
     pairs.push_back({{"target", p.target_station}, {"source", p.source_station}, {"icp", p.icp.BriefReport()},
-                     {"termination", fusion::TerminationName(p.icp.termination)}, {"iterations", p.icp.iterations},
+                     {"termination", hair::TerminationName(p.icp.termination)}, {"iterations", p.icp.iterations},
                      {"icp_rmse_mm", p.icp.rmse_m * 1e3}, {"used", p.used},
                      {"calibrated_target_from_source", PoseJson(p.calibrated_target_from_source)},
                      {"icp_target_from_source", PoseJson(p.icp_target_from_source)},
                      {"icp_correction_deg", p.correction.rotation_deg}, {"icp_correction_mm", p.correction.translation_m * 1e3}, {"before", OverlapJson(p.before)}, {"after", OverlapJson(p.after)}});
   j["pairs"] = pairs;
-  j["pose_graph"] = {{"converged", s.graph.converged}, {"iterations", s.graph.iterations}, {"initial_cost", s.graph.initial_cost},
+  j["pose_graph"] = {{"converged", s.graph.converged()}, {"iterations", s.graph.iterations}, {"initial_cost", s.graph.initial_cost},
                      {"final_cost", s.graph.final_cost}, {"message", s.graph.message}};
   j["refined"] = s.refined;
   j["max_correction_deg"] = s.max_correction_deg, j["max_correction_mm"] = s.max_correction_m * 1e3;
@@ -119,7 +119,7 @@ std::string FusionSummaryJson(const fusion::FusionResult& r, const FusionInputs&
   j["rig_from_station"] = poses;
   j["merged_points"] = s.merged_points, j["fused_points"] = s.fused_points;
   j["times_s"] = s.times_s;
-  j["total_s"] = s.total_s;
+  j["total_s"] = s.time_s;
   return j.dump(2);
 }
 

@@ -1,16 +1,20 @@
+# The tools' one way of printing JSON and failures.
+hair_library(tool_output
+  SOURCES tool_output.cc
+  PUBLIC_LINK hair::core nlohmann_json::nlohmann_json)
 hair_tool(hair-sim SOURCES hair_sim_main.cc
-  LINK hair::sim hair::export CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
+  LINK hair::sim hair::export hair::tool_output CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 hair_tool(hair-eval SOURCES hair_eval_main.cc
-  LINK hair::eval hair::pipeline hair::calib hair::io CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
+  LINK hair::eval hair::pipeline hair::calib hair::io hair::tool_output CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 hair_tool(hair-session SOURCES hair_session_main.cc
-  LINK hair::io CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
+  LINK hair::io hair::tool_output CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 install(TARGETS hair-sim hair-eval hair-session RUNTIME DESTINATION bin)
 hair_tool(hair-server SOURCES hair_server_main.cc LINK hair::service CLI11::CLI11 spdlog::spdlog)
 hair_tool(hairctl SOURCES hairctl_main.cc LINK hair::net CLI11::CLI11 nlohmann_json::nlohmann_json)
 install(TARGETS hair-server hairctl RUNTIME DESTINATION bin)
 hair_tool(hair-keys SOURCES hair_keys_main.cc LINK hair::net CLI11::CLI11)
 install(TARGETS hair-keys RUNTIME DESTINATION bin)
-hair_tool(hair-calibrate SOURCES hair_calibrate_main.cc LINK hair::pipeline hair::calib hair::io CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
+hair_tool(hair-calibrate SOURCES hair_calibrate_main.cc LINK hair::pipeline hair::calib hair::io hair::tool_output CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 install(TARGETS hair-calibrate RUNTIME DESTINATION bin)
-hair_tool(hair-fuse SOURCES hair_fuse_main.cc LINK hair::pipeline hair::fusion hair::export hair::io CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
+hair_tool(hair-fuse SOURCES hair_fuse_main.cc LINK hair::pipeline hair::fusion hair::export hair::io hair::tool_output CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 install(TARGETS hair-fuse RUNTIME DESTINATION bin)

@@ -3,7 +3,6 @@
 //   hair-calibrate stereo --left GLOB... --right GLOB... --board 9x6 --square 0.04 [--json]
 //   hair-calibrate rig --sessions DIR... --out rig.yaml [--board 9x6 --square 0.04] [--json]
 #include <CLI/CLI.hpp>
-#include <chrono>
 #include <glob.h>
 
 #include <algorithm>
@@ -12,11 +11,16 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "common/core/clock.h"
+#include "common/core/stopwatch.h"
 #include "common/core/logging.h"
+#include "common/core/units.h"
+#include "common/io/rig_calibration.h"
 #include "server/calib/board_views.h"
 #include "server/calib/intrinsics.h"
 #include "server/calib/rig.h"
 #include "server/pipeline/calibration_inputs.h"
+#include "server/tools/tool_output.h"
 
 using nlohmann::json;
 namespace calib = hair::calib;
@@ -25,10 +29,12 @@ namespace {
 
 bool g_json = false;
 
-int Fail(const hair::Status& s) {
-  if (g_json) std::cout << json{{"ok", false}, {"error", s.ToString()}}.dump() << "\n";
-  else std::cerr << "hair-calibrate: " << s.ToString() << "\n";
-  return 1;
+int Fail(const hair::Status& s) { return hair::tools::ReportFailure("hair-calibrate", s, g_json); }
+
+// A stage that ended without converging fails the command, as an error naming why.
+int FailUnconverged(const hair::StageSummary& s, const std::string& context = "") {
+  const hair::Status st = hair::FailedPrecondition(s.message);
+  return Fail(context.empty() ? st : st.WithContext(context));
 }
 
 // Each argument is a file or a glob pattern (quoted, so that the shell leaves it); sorted.
@@ -72,7 +78,7 @@ void PrintIntrinsics(const char* title, const calib::IntrinsicsResult& r) {
   std::printf("  K = [%.3f 0 %.3f; 0 %.3f %.3f; 0 0 1]\n", k.fx, k.cx, k.fy, k.cy);
   std::printf("  distortion (k1 k2 p1 p2 k3) = %.6f %.6f %.6f %.6f %.6f\n", k.distortion[0], k.distortion[1], k.distortion[2], k.distortion[3],
               k.distortion[4]);
-  std::printf("  RMS %.4f px over %zu of %zu views\n", r.rms_px, r.used_names.size(), r.views.size());
+  std::printf("  RMS %.4f px over %zu of %zu views\n", r.summary.rms_px, r.used_names.size(), r.views.size());
 }
 
 }  // namespace
@@ -134,20 +140,23 @@ int main(int argc, char** argv) {
   if (*rig) {
     auto dirs = hair::pipeline::CalibrationSessions(session_dirs);
     if (!dirs.ok()) return Fail(dirs.status());
-    const auto t0 = std::chrono::steady_clock::now();
+    hair::Stopwatch watch;
     auto obs = hair::pipeline::LoadRigObservations(*dirs, *board);
     if (!obs.ok()) return Fail(obs.status());
-    const auto t1 = std::chrono::steady_clock::now();
+    const double detect_s = watch.ElapsedS();
+    watch.Restart();
     calib::RigCalibrationOptions ro;
     ro.board = *board;
     ro.intrinsics = io;
     ro.refine = !no_refine;
     ro.ir_to_depth_offset_x_px = offset_start[0];
     ro.ir_to_depth_offset_y_px = offset_start[1];
-    auto r = calib::CalibrateRig(*obs, ro);
+    auto r = calib::CalibrateRig(ro, *obs);
     if (!r.ok()) return Fail(r.status());
-    const double detect_s = std::chrono::duration<double>(t1 - t0).count();
-    const double solve_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+    if (!r->report.converged()) return FailUnconverged(r->report);
+    const double solve_s = watch.ElapsedS();
+    r->rig.created_utc = hair::UtcIso8601(hair::WallClockNs());
+    for (auto& [m, rig_m] : r->methods) rig_m.created_utc = r->rig.created_utc;
     if (hair::Status st = hair::WriteRigCalibration(out_path, r->rig); !st.ok()) return Fail(st);
     json methods = json::object();
     if (!methods_dir.empty()) {
@@ -173,7 +182,7 @@ int main(int argc, char** argv) {
                          {"correspondence_rms_mm", p.correspondence_rms_mm},
                          {"corners_dropped", p.corners_dropped},
                          {"note", p.note}});
-      std::cout << json{{"ok", true},
+      hair::tools::PrintJson(json{{"ok", true},
                         {"out", out_path},
                         {"sessions", dirs->size()},
                         {"cameras", cams},
@@ -185,9 +194,7 @@ int main(int argc, char** argv) {
                         {"calibrate_s", solve_s},
                         {"methods", methods},
                         {"loop_closure_rotation_deg", r->rig.loop_closure_rotation_deg},
-                        {"loop_closure_translation_mm", r->rig.loop_closure_translation_mm}}
-                       .dump(2)
-                << "\n";
+                        {"loop_closure_translation_mm", r->rig.loop_closure_translation_mm}});
     } else {
       std::printf("%zu calibration sessions: boards found in %.1f s, calibrated in %.1f s\n%s", dirs->size(), detect_s, solve_s, rep.BriefReport().c_str());
       for (const auto& s : rep.steps) std::printf("- %s\n", s.c_str());
@@ -199,10 +206,11 @@ int main(int argc, char** argv) {
   if (*intr) {
     auto files = Expand(images, "--images");
     if (!files.ok()) return Fail(files.status());
-    auto r = calib::CalibrateIntrinsics(detect(*files), *board, io);
+    auto r = calib::CalibrateIntrinsics(io, detect(*files), *board);
     if (!r.ok()) return Fail(r.status());
+    if (!r->summary.converged()) return FailUnconverged(r->summary);
     if (g_json) {
-      std::cout << json{{"ok", true}, {"intrinsics", IntrinsicsJson(r->intrinsics)}, {"rms_px", r->rms_px}, {"views", ViewsJson(r->views)}}.dump(2) << "\n";
+      hair::tools::PrintJson({{"ok", true}, {"intrinsics", IntrinsicsJson(r->intrinsics)}, {"rms_px", r->summary.rms_px}, {"views", ViewsJson(r->views)}});
     } else {
       PrintIntrinsics("camera", *r);
       PrintViews(r->views);
@@ -221,44 +229,45 @@ int main(int argc, char** argv) {
   // Each camera's intrinsics from its pair views, or from the larger sets given for them.
   auto intrinsics_of = [&](const std::vector<std::string>& extra, const std::vector<calib::BoardView>& pair_views,
                            const char* what) -> hair::Result<calib::IntrinsicsResult> {
-    if (extra.empty()) return calib::CalibrateIntrinsics(pair_views, *board, io);
+    if (extra.empty()) return calib::CalibrateIntrinsics(io, pair_views, *board);
     HAIR_ASSIGN_OR_RETURN(std::vector<std::string> files, Expand(extra, what));
-    return calib::CalibrateIntrinsics(detect(files), *board, io);
+    return calib::CalibrateIntrinsics(io, detect(files), *board);
   };
   auto lk = intrinsics_of(left_calib, lv, "--left-intrinsics-images");
   if (!lk.ok()) return Fail(lk.status().WithContext("left camera"));
+  if (!lk->summary.converged()) return FailUnconverged(lk->summary, "left camera");
   auto rk = intrinsics_of(right_calib, rv, "--right-intrinsics-images");
   if (!rk.ok()) return Fail(rk.status().WithContext("right camera"));
+  if (!rk->summary.converged()) return FailUnconverged(rk->summary, "right camera");
   for (size_t i = 0; i < lv.size(); ++i) lv[i].name = rv[i].name = "pair " + std::to_string(i + 1) + ": " + (*lf)[i] + " | " + (*rf)[i];
   auto s = calib::CalibrateStereo(lv, rv, lk->intrinsics, rk->intrinsics, *board);
   if (!s.ok()) return Fail(s.status());
+  if (!s->summary.converged()) return FailUnconverged(s->summary);
   const Eigen::Matrix3d R = s->right_from_left.rotation.toRotationMatrix();
   const Eigen::Vector3d& T = s->right_from_left.translation;
-  const double angle_deg = Eigen::AngleAxisd(s->right_from_left.rotation).angle() * 180 / M_PI;
+  const double angle_deg = hair::RadToDeg(Eigen::AngleAxisd(s->right_from_left.rotation).angle());
   if (g_json) {
     json rj = json::array();
     for (int i = 0; i < 3; ++i) rj.push_back({R(i, 0), R(i, 1), R(i, 2)});
-    std::cout << json{{"ok", true},
+    hair::tools::PrintJson(json{{"ok", true},
                       {"R", rj},
                       {"T_m", {T.x(), T.y(), T.z()}},
                       {"rotation_deg", angle_deg},
-                      {"baseline_m", s->baseline_m},
-                      {"rms_px", s->rms_px},
-                      {"pairs", s->pairs},
+                      {"baseline_m", s->summary.baseline_m},
+                      {"rms_px", s->summary.rms_px},
+                      {"pairs", s->summary.pairs},
                       {"left_intrinsics", IntrinsicsJson(lk->intrinsics)},
                       {"right_intrinsics", IntrinsicsJson(rk->intrinsics)},
-                      {"left_rms_px", lk->rms_px},
-                      {"right_rms_px", rk->rms_px},
-                      {"views", ViewsJson(s->views)}}
-                     .dump(2)
-              << "\n";
+                      {"left_rms_px", lk->summary.rms_px},
+                      {"right_rms_px", rk->summary.rms_px},
+                      {"views", ViewsJson(s->views)}});
   } else {
     PrintIntrinsics("left camera", *lk);
     PrintIntrinsics("right camera", *rk);
     std::printf("right_from_left:\n  R = [%.6f %.6f %.6f; %.6f %.6f %.6f; %.6f %.6f %.6f]  (%.3f deg)\n", R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2),
                 R(2, 0), R(2, 1), R(2, 2), angle_deg);
-    std::printf("  T = [%.5f %.5f %.5f] m, baseline %.2f mm\n  stereo RMS %.4f px over %d pairs\n", T.x(), T.y(), T.z(), s->baseline_m * 1e3, s->rms_px,
-                s->pairs);
+    std::printf("  T = [%.5f %.5f %.5f] m, baseline %.2f mm\n  stereo RMS %.4f px over %d pairs\n", T.x(), T.y(), T.z(), s->summary.baseline_m * 1e3,
+                s->summary.rms_px, s->summary.pairs);
     PrintViews(s->views);
   }
   return 0;

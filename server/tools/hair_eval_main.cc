@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include "common/core/logging.h"
+#include "common/core/units.h"
 #include "common/io/hair_format.h"
 #include "common/io/ply.h"
 #include "common/io/rig_calibration.h"
@@ -16,6 +17,7 @@
 #include "server/pipeline/calibration_inputs.h"
 #include "server/eval/strand_metrics.h"
 #include "server/eval/surface_distance.h"
+#include "server/tools/tool_output.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -24,16 +26,9 @@ namespace {
 
 bool g_json = false;
 
-int Fail(const hair::Status& s) {
-  if (g_json) std::cout << json{{"ok", false}, {"error", s.ToString()}}.dump() << "\n";
-  else spdlog::error("{}", s.ToString());
-  return 2;
-}
+int Fail(const hair::Status& s) { return hair::tools::ReportFailure("hair-eval", s, g_json, 2); }
 
-void Print(const json& j, const std::string& brief) {
-  if (g_json) std::cout << j.dump(2) << "\n";
-  else std::cout << brief << "\n";
-}
+void Print(const json& j, const std::string& brief) { hair::tools::PrintResult(g_json, j, brief); }
 
 hair::Result<std::vector<hair::Strand>> LoadStrands(const fs::path& p, const std::string& stage, double scale) {
   if (p.extension() == ".json") {
@@ -55,7 +50,7 @@ int Calibration(const std::string& est_path, const std::string& truth_path, int 
   if (!truth.ok()) return Fail(truth.status());
   hair::eval::CalibrationErrorOptions o;
   o.reference_station = reference;
-  auto r = hair::eval::CompareCalibration(*est, *truth, o);
+  auto r = hair::eval::CompareCalibration(o, *est, *truth);
   if (!r.ok()) return Fail(r.status());
   json st = json::array();
   for (const auto& s : r->stations)
@@ -108,7 +103,7 @@ int Cloud(const std::string& cloud_path, const std::string& truth_dir, const std
     hair::RigidTransform truth_from_est = t1->rig_from_station * e1->rig_from_station.Inverse();
     for (auto& p : cloud.points) p = (truth_from_est * p.cast<double>()).cast<float>();
   }
-  auto r = hair::eval::DistanceToSurface(cloud, surface, {});
+  auto r = hair::eval::DistanceToSurface({}, cloud, surface);
   if (!r.ok()) return Fail(r.status());
   const auto& s = r->summary;
   json j{{"ok", true}, {"metric", "cloud_to_surface"}, {"cloud", cloud_path}, {"truth", truth_dir}, {"points", s.points},
@@ -123,7 +118,7 @@ int Strands(const std::string& est_path, const std::string& truth_path, const st
   if (!est.ok()) return Fail(est.status());
   auto truth = LoadStrands(truth_path, "", truth_scale);
   if (!truth.ok()) return Fail(truth.status());
-  auto r = hair::eval::CompareStrands(*est, *truth, {});
+  auto r = hair::eval::CompareStrands({}, *est, *truth);
   if (!r.ok()) return Fail(r.status());
   json scores = json::array();
   for (const auto& s : r->scores)
@@ -183,7 +178,7 @@ int DslrMap(const std::vector<std::string>& session_dirs, const std::string& est
     for (size_t i = 0; i < st.points.size(); i += 4) sets["hair"].emplace_back(st.points[i][0], st.points[i][1], st.points[i][2]);
   hair::eval::DslrMappingOptions o;
   o.seed = seed;
-  auto r = hair::eval::EvaluateDslrMapping(*est, *truth, pl, sets, o);
+  auto r = hair::eval::EvaluateDslrMapping(o, *est, *truth, pl, sets);
   if (!r.ok()) return Fail(r.status());
   json rows = json::array();
   std::string brief = "DSLR pixel error against the truth (median / RMS / p95 px); piecewise-linear from the true RGB pixel, projective from the depth reading\n";
@@ -217,7 +212,7 @@ int PerturbRig(const std::string& in, const std::string& out, int reference, dou
   for (auto& st : rig->stations) {
     if (st.station_id == reference) continue;
     const Eigen::Vector3d axis = random_unit(), dir = random_unit();
-    const Eigen::Quaterniond dq(Eigen::AngleAxisd(rotation_deg * M_PI / 180, axis));
+    const Eigen::Quaterniond dq(Eigen::AngleAxisd(hair::DegToRad(rotation_deg), axis));
     // rig_from_station' = rig_from_station * station_from_moved: the station turns about its own origin.
     const hair::RigidTransform moved(dq, Eigen::Vector3d::Zero());
     st.rig_from_station = st.rig_from_station * moved;

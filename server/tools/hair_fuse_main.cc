@@ -15,6 +15,7 @@
 #include "server/export/point_cloud_file.h"
 #include "server/fusion/fuse.h"
 #include "server/pipeline/fuse_session.h"
+#include "server/tools/tool_output.h"
 
 using nlohmann::json;
 namespace fusion = hair::fusion;
@@ -23,11 +24,7 @@ namespace {
 
 bool g_json = false;
 
-int Fail(const hair::Status& s) {
-  if (g_json) std::cout << json{{"ok", false}, {"error", s.ToString()}}.dump() << "\n";
-  else std::cerr << "hair-fuse: " << s.ToString() << "\n";
-  return 1;
-}
+int Fail(const hair::Status& s) { return hair::tools::ReportFailure("hair-fuse", s, g_json); }
 
 json MatrixJson(const Eigen::Matrix4d& m) {
   json rows = json::array();
@@ -88,7 +85,7 @@ int Align(const std::string& source_path, const std::string& target_path, const 
   const auto score = fusion::EvaluateOverlap(src, tgt, r->target_from_source, icp.max_correspondence_m);
   const auto& s = r->summary;
   if (g_json) {
-    std::cout << json{{"ok", s.termination != fusion::Termination::kFailed},
+    hair::tools::PrintJson(json{{"ok", s.termination != hair::Termination::kFailed},
                       {"source", source_path},
                       {"target", target_path},
                       {"source_points", src.size()},
@@ -98,13 +95,11 @@ int Align(const std::string& source_path, const std::string& target_path, const 
                       {"fitness", score.fitness},
                       {"rmse_mm", score.rmse_m * 1e3},
                       {"max_correspondence_m", icp.max_correspondence_m},
-                      {"termination", fusion::TerminationName(s.termination)},
+                      {"termination", hair::TerminationName(s.termination)},
                       {"message", s.message},
                       {"iterations", s.iterations},
                       {"point_to_plane_rmse_mm", s.rmse_m * 1e3},
-                      {"time_s", s.time_s}}
-                     .dump(2)
-              << "\n";
+                      {"time_s", s.time_s}});
   } else {
     const Eigen::Matrix4d m = r->target_from_source.Matrix();
     std::cout << "target_from_source:\n" << m << "\n"
@@ -112,7 +107,7 @@ int Align(const std::string& source_path, const std::string& target_path, const 
               << " mm within " << icp.max_correspondence_m * 1e3 << " mm\n"
               << s.BriefReport() << "\n";
   }
-  return s.termination == fusion::Termination::kFailed ? 2 : 0;
+  return s.termination == hair::Termination::kFailed ? 2 : 0;
 }
 
 }  // namespace
@@ -196,7 +191,7 @@ int main(int argc, char** argv) {
     auto j = json::parse(hair::pipeline::FusionSummaryJson(*r, *inputs));
     j["ok"] = true;
     j["out"] = out_dir;
-    std::cout << j.dump(2) << "\n";
+    hair::tools::PrintJson(j);
   } else {
     const auto& s = r->summary;
     for (const auto& st : s.stations) {

@@ -6,6 +6,7 @@
 
 #include "common/core/logging.h"
 #include "common/io/session_store.h"
+#include "server/tools/tool_output.h"
 
 using nlohmann::json;
 
@@ -26,14 +27,12 @@ int main(int argc, char** argv) {
   if (*verify) {
     auto r = hair::VerifySession(dir);
     if (!r.ok()) {
-      if (as_json) std::cout << json{{"ok", false}, {"error", r.status().ToString()}}.dump() << "\n";
-      else spdlog::error("{}", r.status().ToString());
-      return 2;
+      return hair::tools::ReportFailure("hair-session", r.status(), as_json, 2);
     }
     if (as_json) {
       json problems = json::array();
       for (const auto& p : r->problems) problems.push_back({{"path", p.path}, {"problem", p.what}});
-      std::cout << json{{"ok", r->ok()}, {"session", dir}, {"files_checked", r->files_checked}, {"problems", problems}}.dump(2) << "\n";
+      hair::tools::PrintJson({{"ok", r->ok()}, {"session", dir}, {"files_checked", r->files_checked}, {"problems", problems}});
     } else {
       std::cout << dir << ": " << r->BriefReport() << "\n";
     }
@@ -50,7 +49,7 @@ int main(int argc, char** argv) {
                    {"partial", m->partial}, {"stations", m->stations.size()}, {"files", m->files.size()}});
   }
   if (as_json) {
-    std::cout << json{{"ok", true}, {"sessions", out}}.dump(2) << "\n";
+    hair::tools::PrintJson({{"ok", true}, {"sessions", out}});
   } else {
     for (const auto& s : out)
       std::cout << s["session"].get<std::string>() << "  " << (s.contains("error") ? s["error"].get<std::string>() : s["kind"].get<std::string>()) << "\n";

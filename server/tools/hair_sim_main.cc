@@ -5,22 +5,20 @@
 #include <spdlog/spdlog.h>
 
 #include "common/core/clock.h"
+#include "common/core/stopwatch.h"
 #include "common/core/logging.h"
 #include "common/io/hair_format.h"
 #include "common/sim/sim_session.h"
 #include "common/sim/sim_world.h"
 #include "server/export/contact_sheet.h"
+#include "server/tools/tool_output.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
 
-int Fail(const hair::Status& s, bool as_json) {
-  if (as_json) std::cout << json{{"ok", false}, {"error", s.ToString()}}.dump() << "\n";
-  else spdlog::error("{}", s.ToString());
-  return 1;
-}
+int Fail(const hair::Status& s, bool as_json) { return hair::tools::ReportFailure("hair-sim", s, as_json); }
 
 }  // namespace
 
@@ -72,7 +70,7 @@ int main(int argc, char** argv) {
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
   CLI11_PARSE(app, argc, argv);
   hair::SetUpLogging("hair-sim", as_json ? "warn" : log_level);
-  int64_t t0 = hair::MonotonicNs();
+  const hair::Stopwatch watch;
 
   hair::sim::RigOptions ro;
   ro.num_stations = stations;
@@ -105,7 +103,7 @@ int main(int argc, char** argv) {
       r["placements"] = plan->size();
     }
     if (hair::Status st = hair::sim::WriteSimWorld(world_file, *world); !st.ok()) return Fail(st, as_json);
-    if (as_json) std::cout << r.dump() << "\n";
+    if (as_json) hair::tools::PrintJson(r, -1);
     else if (place_board >= 0)
       spdlog::info("world {} generation {}: board placement {} of {} ({}) in front of the rig", world_file, world->generation, place_board,
                    r["placements"].get<size_t>(), r["label"].get<std::string>());
@@ -204,8 +202,8 @@ int main(int argc, char** argv) {
       if (!as_json) spdlog::info("contact sheet {} ({}x{})", sheet.string(), cs->width_px, cs->height_px);
     }
   }
-  report["seconds"] = (hair::MonotonicNs() - t0) * 1e-9;
-  if (as_json) std::cout << report.dump(2) << "\n";
+  report["seconds"] = watch.ElapsedS();
+  if (as_json) hair::tools::PrintJson(report);
   else spdlog::info("done in {:.1f} s; ground truth in {}", report["seconds"].get<double>(), (fs::path(out) / "truth").string());
   return 0;
 }

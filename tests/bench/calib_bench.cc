@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
   for (bool refine : {false, true}) {
     o.refine = refine;
     auto t = std::chrono::steady_clock::now();
-    auto r = hair::calib::CalibrateRig(*obs, o);
+    auto r = hair::calib::CalibrateRig(o, *obs);
     const double solve_s = Since(t);
     if (!r.ok()) return std::fprintf(stderr, "%s\n", r.status().ToString().c_str()), 2;
     const hair::PoseError w = Worst(r->rig, *truth);

@@ -38,7 +38,7 @@ int main(int argc, char** argv) {
     for (int k = 0; k < repeat; ++k) {
       auto r = hair::fusion::FuseStations(o, *rig, inputs->stations);
       if (!r.ok()) return std::fprintf(stderr, "fusion_bench: %s\n", r.status().ToString().c_str()), 1;
-      t.push_back(r->summary.total_s);
+      t.push_back(r->summary.time_s);
       points = r->fused.size();
     }
     std::sort(t.begin(), t.end());

@@ -1,6 +1,6 @@
 hair_test(proto_test SOURCES proto/envelope_test.cc LINK hair::proto hair::io LABELS unit)
-hair_test(core_test SOURCES core/status_test.cc core/rigid_transform_test.cc LINK hair::core LABELS unit)
-hair_test(geometry_test SOURCES geometry/camera_test.cc geometry/depth_test.cc LINK hair::geometry LABELS unit)
+hair_test(core_test SOURCES core/status_test.cc core/rigid_transform_test.cc core/summary_test.cc LINK hair::core LABELS unit)
+hair_test(geometry_test SOURCES geometry/camera_test.cc geometry/depth_test.cc geometry/nearest_points_test.cc LINK hair::geometry LABELS unit)
 hair_test(geometry_realdata_test SOURCES geometry/kinect_frames_test.cc
   LINK hair::geometry opencv_core opencv_imgcodecs ${PCL_LIBRARIES} LABELS realdata)
 target_include_directories(geometry_realdata_test SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
@@ -13,7 +13,7 @@ hair_test(sim_render_test SOURCES sim/render_test.cc sim/sim_session_test.cc sim
   LINK hair::sim hair::eval opencv_core opencv_imgproc opencv_calib3d LABELS unit)
 target_include_directories(sim_render_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 hair_test(sim_realdata_test SOURCES sim/head_mesh_test.cc LINK hair::sim LABELS realdata)
-hair_test(eval_test SOURCES eval/strand_metrics_test.cc eval/surface_distance_test.cc eval/calibration_error_test.cc
+hair_test(eval_test SOURCES eval/strand_metrics_test.cc eval/surface_distance_test.cc eval/calibration_error_test.cc eval/dslr_mapping_test.cc
   LINK hair::eval LABELS unit)
 hair_test(export_test SOURCES export/contact_sheet_test.cc LINK hair::export hair::sim opencv_core opencv_imgcodecs LABELS unit)
 target_include_directories(export_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
@@ -24,7 +24,8 @@ hair_test(node_core_test SOURCES node_frame_ring_test.cc LINK hair::node_core LA
 hair_test(node_usb_test SOURCES node_usb_test.cc LINK hair::node_devices LABELS unit)
 hair_test(node_dslr_test SOURCES node_dslr_test.cc LINK hair::node_devices opencv_core opencv_imgcodecs LABELS unit)
 target_include_directories(node_dslr_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-hair_test(calib_test SOURCES calib/pairwise_test.cc calib/network_test.cc LINK hair::calib LABELS unit)
+hair_test(calib_test SOURCES calib/pairwise_test.cc calib/network_test.cc calib/intrinsics_test.cc calib/rig_test.cc
+  LINK hair::calib hair::sim LABELS unit)
 hair_test(fusion_test SOURCES fusion/icp_test.cc fusion/pose_graph_test.cc fusion/station_cloud_test.cc fusion/fuse_test.cc
   LINK hair::fusion hair::sim LABELS unit)
 hair_test(fusion_realdata_test SOURCES fusion/bunny_realdata_test.cc fusion/face_box_realdata_test.cc

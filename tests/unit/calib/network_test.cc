@@ -146,6 +146,8 @@ double WorstStationError(const std::vector<StationCalibration>& est, const std::
   return worst;
 }
 
+TEST(NetworkOptions, DefaultsAreValid) { EXPECT_TRUE(NetworkOptions{}.Validate().ok()); }
+
 TEST(NetworkRefinement, RecoversTheRigFromAPerturbedStartOnExactObservations) {
   Ring g = MakeRing();
   NetworkProblem p = Observe(g, 0, 0, 1);
@@ -153,11 +155,12 @@ TEST(NetworkRefinement, RecoversTheRigFromAPerturbedStartOnExactObservations) {
   Perturb(&p, 7);
   double mm0 = 0;
   const double deg0 = WorstStationError(p.stations, g.truth, &mm0);
-  auto r = RefineNetwork(p, {});
+  auto r = RefineNetwork({}, p);
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   double mm = 0;
   const double deg = WorstStationError(r->stations, g.truth, &mm);
-  std::printf("exact observations: worst station %.3f deg %.2f mm before, %.6f deg %.4f mm after (%d iterations)\n", deg0, mm0, deg, mm, r->iterations);
+  std::printf("exact observations: worst station %.3f deg %.2f mm before, %.6f deg %.4f mm after (%d iterations)\n", deg0, mm0, deg, mm, r->summary.iterations);
+  EXPECT_TRUE(r->summary.converged()) << r->summary.BriefReport();
   EXPECT_GT(deg0, 0.5);
   EXPECT_LT(deg, 1e-4);
   EXPECT_LT(mm, 1e-3);
@@ -176,7 +179,7 @@ TEST(NetworkRefinement, UnderCornerAndKinectDepthNoiseMeetsTheCalibrationTargets
   for (uint64_t seed : {1, 2}) {
     NetworkProblem p = Observe(g, 0.1, 1.4e-3, seed);
     Perturb(&p, seed + 10);
-    auto r = RefineNetwork(p, {});
+    auto r = RefineNetwork({}, p);
     ASSERT_TRUE(r.ok()) << r.status().ToString();
     double mm = 0;
     const double deg = WorstStationError(r->stations, g.truth, &mm);
@@ -193,16 +196,32 @@ TEST(NetworkRefinement, UnderCornerAndKinectDepthNoiseMeetsTheCalibrationTargets
   }
 }
 
+// Two Ceres iterations from a start half a degree off cannot meet the tolerances: that is the
+// summary's termination, with the start's stations handed back, not an error.
+TEST(NetworkRefinement, RunningOutOfIterationsIsNoConvergenceNotAnError) {
+  Ring g = MakeRing();
+  NetworkProblem p = Observe(g, 0, 0, 1);
+  Perturb(&p, 7);
+  NetworkOptions o;
+  o.max_iterations = 2;
+  auto r = RefineNetwork(o, p);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  EXPECT_EQ(r->summary.termination, Termination::kNoConvergence) << r->summary.BriefReport();
+  EXPECT_NE(r->summary.message.find("did not converge"), std::string::npos) << r->summary.message;
+  ASSERT_EQ(r->stations.size(), p.stations.size());
+  EXPECT_LT(ComparePoses(r->stations[1].rig_from_station, p.stations[1].rig_from_station).rotation_deg, 1e-12);
+}
+
 TEST(NetworkRefinement, AStationNoBoardReachesIsAnErrorThatNamesIt) {
   Ring g = MakeRing();
   NetworkProblem p = Observe(g, 0, 0, 1);
   std::erase_if(p.corners, [](const NetworkProblem::Corners& c) { return c.station == 2; });
-  auto r = RefineNetwork(p, {});
+  auto r = RefineNetwork({}, p);
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.status().message().find("station 3"), std::string::npos) << r.status().ToString();
   NetworkOptions bad;
   bad.pixel_loss_px = 0;
-  EXPECT_FALSE(RefineNetwork(Observe(g, 0, 0, 1), bad).ok());
+  EXPECT_FALSE(RefineNetwork(bad, Observe(g, 0, 0, 1)).ok());
 }
 
 TEST(BoardDepth, LiftsCornersOntoATiltedPlaneThroughTheOffset) {

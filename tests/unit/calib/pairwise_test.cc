@@ -50,6 +50,8 @@ Scene MakeScene(double depth_noise_m, int outliers, uint64_t seed) {
   return s;
 }
 
+TEST(CorrespondenceOptions, DefaultsAreValid) { EXPECT_TRUE(CorrespondenceOptions{}.Validate().ok()); }
+
 TEST(PairwiseExtrinsics, BothMethodsAreExactOnExactCorners) {
   Scene s = MakeScene(0, 0, 1);
   auto a = BoardPlaneExtrinsic(s.pairs);
@@ -57,7 +59,7 @@ TEST(PairwiseExtrinsics, BothMethodsAreExactOnExactCorners) {
   PoseError ea = ComparePoses(*a, s.b_from_a);
   EXPECT_LT(ea.rotation_deg, 1e-6);
   EXPECT_LT(ea.translation_m, 1e-9);
-  auto b = CornerCorrespondenceExtrinsic(s.pairs, {});
+  auto b = CornerCorrespondenceExtrinsic({}, s.pairs);
   ASSERT_TRUE(b.ok()) << b.status().ToString();
   PoseError eb = ComparePoses(b->b_from_a, s.b_from_a);
   EXPECT_LT(eb.rotation_deg, 1e-6);
@@ -70,7 +72,7 @@ TEST(PairwiseExtrinsics, UnderKinectNoiseBothRecoverThePoseAndCorrespondencesRej
   double worst_a_deg = 0, worst_b_deg = 0, worst_a_mm = 0, worst_b_mm = 0;
   for (uint64_t seed = 1; seed <= 20; ++seed) {
     Scene s = MakeScene(1.7e-3, 3, seed);
-    auto b = CornerCorrespondenceExtrinsic(s.pairs, {});
+    auto b = CornerCorrespondenceExtrinsic({}, s.pairs);
     ASSERT_TRUE(b.ok()) << b.status().ToString();
     EXPECT_GE(b->dropped, 3) << "seed " << seed;
     PoseError eb = ComparePoses(b->b_from_a, s.b_from_a);
@@ -96,11 +98,11 @@ TEST(PairwiseExtrinsics, MalformedInputIsRefused) {
   p.in_a.resize(54);
   p.in_b.resize(53);
   EXPECT_FALSE(BoardPlaneExtrinsic(p).ok());
-  EXPECT_FALSE(CornerCorrespondenceExtrinsic(p, {}).ok());
+  EXPECT_FALSE(CornerCorrespondenceExtrinsic({}, p).ok());
   CorrespondenceOptions bad;
   bad.outlier_factor = 0.5;
   Scene s = MakeScene(0, 0, 1);
-  EXPECT_FALSE(CornerCorrespondenceExtrinsic(s.pairs, bad).ok());
+  EXPECT_FALSE(CornerCorrespondenceExtrinsic(bad, s.pairs).ok());
 }
 
 }  // namespace

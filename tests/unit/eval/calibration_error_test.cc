@@ -27,7 +27,7 @@ TEST(CalibrationError, AFrameChangeIsNoErrorAndAPerturbationIsReported) {
   RigCalibration est = truth;
   RigidTransform s1_from_rig = truth.stations[0].rig_from_station.Inverse();
   for (auto& s : est.stations) s.rig_from_station = s1_from_rig * s.rig_from_station;
-  auto r = CompareCalibration(est, truth, {});
+  auto r = CompareCalibration({}, est, truth);
   ASSERT_TRUE(r.ok());
   EXPECT_LT(r->max_rotation_deg, 1e-6);
   EXPECT_LT(r->max_translation_mm, 1e-6);
@@ -36,7 +36,7 @@ TEST(CalibrationError, AFrameChangeIsNoErrorAndAPerturbationIsReported) {
   RigidTransform delta(Eigen::Matrix3d(Eigen::AngleAxisd(0.5 * M_PI / 180, Eigen::Vector3d::UnitZ())), Eigen::Vector3d(0.002, 0, 0));
   est.stations[2].rig_from_station = est.stations[2].rig_from_station * delta;
   est.stations[3].rgb.fx += 1.5;
-  r = CompareCalibration(est, truth, {});
+  r = CompareCalibration({}, est, truth);
   ASSERT_TRUE(r.ok());
   EXPECT_NEAR(r->stations[2].rotation_deg, 0.5, 1e-6);
   EXPECT_NEAR(r->stations[2].translation_mm, 2.0, 1e-6);
@@ -48,12 +48,12 @@ TEST(CalibrationError, AFrameChangeIsNoErrorAndAPerturbationIsReported) {
 TEST(CalibrationError, MissingStationsAreNamed) {
   RigCalibration truth = Rig(), est = Rig();
   est.stations.pop_back();
-  auto r = CompareCalibration(est, truth, {});
+  auto r = CompareCalibration({}, est, truth);
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r->missing_stations, std::vector<int>{4});
   CalibrationErrorOptions o;
   o.reference_station = 4;
-  EXPECT_FALSE(CompareCalibration(est, truth, o).ok());
+  EXPECT_FALSE(CompareCalibration(o, est, truth).ok());
 }
 
 }  // namespace

@@ -19,7 +19,7 @@ std::vector<Strand> Comb(double shift_z = 0) {
 TEST(StrandMetrics, DefaultsAreValid) { EXPECT_TRUE(StrandMetricsOptions{}.Validate().ok()); }
 
 TEST(StrandMetrics, IdenticalStrandsScoreOne) {
-  auto r = CompareStrands(Comb(), Comb(), {});
+  auto r = CompareStrands({}, Comb(), Comb());
   ASSERT_TRUE(r.ok());
   ASSERT_EQ(r->scores.size(), 3u);
   for (const auto& s : r->scores) {
@@ -30,7 +30,7 @@ TEST(StrandMetrics, IdenticalStrandsScoreOne) {
 }
 
 TEST(StrandMetrics, ThreeMillimetreShiftFailsAtTwoAndPassesAtFour) {
-  auto r = CompareStrands(Comb(0.003), Comb(), {});
+  auto r = CompareStrands({}, Comb(0.003), Comb());
   ASSERT_TRUE(r.ok());
   EXPECT_DOUBLE_EQ(r->scores[0].f1, 0.0);  // (2 mm, 20 deg)
   EXPECT_DOUBLE_EQ(r->scores[2].f1, 1.0);  // (4 mm, 40 deg)
@@ -39,7 +39,7 @@ TEST(StrandMetrics, ThreeMillimetreShiftFailsAtTwoAndPassesAtFour) {
 TEST(StrandMetrics, OrientationIsUnsigned) {
   auto reversed = Comb();
   for (auto& s : reversed) std::reverse(s.points.begin(), s.points.end());
-  auto r = CompareStrands(reversed, Comb(), {});
+  auto r = CompareStrands({}, reversed, Comb());
   ASSERT_TRUE(r.ok());
   for (const auto& s : r->scores) EXPECT_DOUBLE_EQ(s.f1, 1.0);
 }
@@ -52,7 +52,7 @@ TEST(StrandMetrics, CrossingStrandsFailTheAngleTest) {
     for (int i = 0; i <= 90; ++i) s.points.push_back({float(0.001 * i), float(-0.002 * k), 0.f});
     across.push_back(s);
   }
-  auto r = CompareStrands(across, Comb(), {});
+  auto r = CompareStrands({}, across, Comb());
   ASSERT_TRUE(r.ok());
   EXPECT_LT(r->scores[2].precision, 0.05);
 }
@@ -60,12 +60,12 @@ TEST(StrandMetrics, CrossingStrandsFailTheAngleTest) {
 TEST(StrandMetrics, HalfTheStrandsGiveHalfTheRecall) {
   auto all = Comb();
   std::vector<Strand> half(all.begin(), all.begin() + 5);
-  auto r = CompareStrands(half, all, {});
+  auto r = CompareStrands({}, half, all);
   ASSERT_TRUE(r.ok());
   EXPECT_DOUBLE_EQ(r->scores[1].precision, 1.0);
   EXPECT_NEAR(r->scores[1].recall, 0.5, 1e-9);
   EXPECT_NEAR(r->scores[1].f1, 2 * 0.5 / 1.5, 1e-9);
-  auto none = CompareStrands({}, all, {});
+  auto none = CompareStrands({}, {}, all);
   ASSERT_TRUE(none.ok());
   EXPECT_EQ(none->scores[0].f1, 0.0);
 }

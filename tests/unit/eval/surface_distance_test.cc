@@ -29,7 +29,7 @@ TEST(SurfaceDistance, CloudAboveAPlaneAndBesideAStrand) {
     }
   PointCloud c;
   for (int i = 0; i < 100; ++i) c.points.emplace_back(0.1f + 0.008f * i, 0.5f, (i % 2 ? 0.002f : -0.002f));
-  auto r = DistanceToSurface(c, s, {});
+  auto r = DistanceToSurface({}, c, s);
   ASSERT_TRUE(r.ok());
   EXPECT_NEAR(r->summary.mean_mm, 2.0, 1e-3);
   EXPECT_NEAR(r->summary.rms_mm, 2.0, 1e-3);
@@ -42,10 +42,10 @@ TEST(SurfaceDistance, CloudAboveAPlaneAndBesideAStrand) {
   strand.fibre_radius_m = 0;
   PointCloud q;
   q.points.emplace_back(0.003f, 0.05f, 1.0f);
-  auto rs = DistanceToSurface(q, strand, {});
+  auto rs = DistanceToSurface({}, q, strand);
   ASSERT_TRUE(rs.ok());
   EXPECT_NEAR(rs->summary.max_mm, 3.0, 1e-4);
-  EXPECT_FALSE(DistanceToSurface({}, s, {}).ok());
+  EXPECT_FALSE(DistanceToSurface({}, {}, s).ok());
 }
 
 }  // namespace

@@ -43,7 +43,7 @@ TEST(OptimizePoseGraph, ExactEdgesBringPerturbedPosesHome) {
   // ICP information for thousands of millimetre residuals is about 1e9; the prior is 2 deg / 2 cm.
   auto r = OptimizePoseGraph({}, start, RingEdges(truth, 1e9));
   ASSERT_TRUE(r.ok()) << r.status().ToString();
-  EXPECT_TRUE(r->summary.converged) << r->summary.BriefReport();
+  EXPECT_TRUE(r->summary.converged()) << r->summary.BriefReport();
   for (int k = 1; k < 4; ++k) {
     const PoseError e = ComparePoses(r->rig_from_node[size_t(k)], truth[size_t(k)]);
     EXPECT_LT(e.rotation_deg, 1e-3) << "node " << k;

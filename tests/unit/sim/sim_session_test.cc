@@ -101,7 +101,7 @@ TEST_F(SimSession, DepthLiesOnTheTrueSurfaceWithinKinectNoise) {
       if (p.norm() < 0.25) cloud.points.push_back(p.cast<float>());  // the head and hair, not the backdrop
     }
     ASSERT_GT(cloud.size(), 10000u);
-    auto d = eval::DistanceToSurface(cloud, surface, {});
+    auto d = eval::DistanceToSurface({}, cloud, surface);
     ASSERT_TRUE(d.ok());
     // 4 averaged frames of sigma 2 mm plus 4 mm disparity steps give about 1.5 mm RMS on smooth
     // surfaces; hair adds wisp width. A misplaced render or a wrong depth intrinsic exceeds 5 mm.

@@ -1,0 +1,20 @@
+#include "server/tools/tool_output.h"
+
+#include <iostream>
+
+namespace hair::tools {
+
+void PrintJson(const nlohmann::json& j, int indent) { std::cout << j.dump(indent) << "\n"; }
+
+void PrintResult(bool as_json, const nlohmann::json& j, const std::string& text) {
+  if (as_json) PrintJson(j);
+  else std::cout << text << "\n";
+}
+
+int ReportFailure(const std::string& tool, const Status& status, bool as_json, int exit_code) {
+  if (as_json) PrintJson({{"ok", false}, {"error", status.ToString()}}, -1);
+  else std::cerr << tool << ": " << status.ToString() << "\n";
+  return exit_code;
+}
+
+}  // namespace hair::tools
