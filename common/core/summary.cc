@@ -1,17 +1,14 @@
 #include "common/core/summary.h"
 
 #include <cstdio>
+#include <iterator>
 
 namespace hair {
 
 const char* TerminationName(Termination t) {
-  switch (t) {
-    case Termination::kNotRun: return "not run";
-    case Termination::kConverged: return "converged";
-    case Termination::kNoConvergence: return "no convergence";
-    case Termination::kFailed: return "failed";
-  }
-  return "?";
+  static constexpr const char* kNames[] = {"not run", "converged", "no convergence", "failed"};  // in enum order
+  const auto i = static_cast<size_t>(t);
+  return i < std::size(kNames) ? kNames[i] : "?";
 }
 
 std::string StageSummary::BriefReport() const {

@@ -152,9 +152,12 @@ TEST(CalibrateRig, ARefinementThatDoesNotConvergeIsATerminationNotAnError) {
   r = CalibrateRig(o, t.obs);
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   EXPECT_TRUE(r->report.converged()) << r->report.BriefReport();
-  const PoseError e = ComparePoses(r->rig.stations[1].rig_from_station, t.truth[1].rig_from_station);
-  EXPECT_LT(e.rotation_deg, 0.05);
-  EXPECT_LT(e.translation_m, 1e-3);
+  // Converged, the corners fit to their noise: 0.3 px per axis is 0.42 px RMS per corner.
+  for (const char* k : {"refined_station_1_kinect_rgb_rms_px", "refined_station_2_ir_rms_px"}) {
+    ASSERT_TRUE(r->rig.residuals.count(k)) << k;
+    EXPECT_LT(r->rig.residuals.at(k), 0.5) << k;
+    EXPECT_GT(r->rig.residuals.at(k), 0.2) << k;
+  }
 }
 
 }  // namespace

@@ -44,8 +44,8 @@ TEST(EvaluateDslrMapping, ScoresBothModelsAgainstTheTrueProjection) {
   const StationCalibration& s = truth.stations[0];
   std::map<int, std::function<Eigen::Vector2d(const Eigen::Vector2d&)>> maps;
   maps[1] = [&s](const Eigen::Vector2d& rgb) {
-    const Eigen::Vector3d ray = Deproject(s.rgb, rgb, 1.0);
-    return *Project(s.dslr, s.dslr_from_rgb * ray) + Eigen::Vector2d(3, 0);
+    const Eigen::Vector3d q = s.dslr_from_rgb * Deproject(s.rgb, rgb, 1.0);  // the pinhole, no distortion
+    return Eigen::Vector2d(s.dslr.fx * q.x() / q.z() + s.dslr.cx + 3, s.dslr.fy * q.y() / q.z() + s.dslr.cy);
   };
   DslrMappingOptions o;
   o.depth_noise_per_m2 = 0;
