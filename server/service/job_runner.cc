@@ -37,9 +37,12 @@ Result<RigCalibrationOutput> CalibrateRigFromSessions(const std::vector<std::fil
   });
   if (!obs.ok()) return obs.status();
   ro.progress = [&report, fraction = 0.8](const std::string& step) mutable { return report(step, fraction += 0.04); };
-  HAIR_ASSIGN_OR_RETURN(calib::RigCalibrationResult r, calib::CalibrateRig(*obs, ro));
+  HAIR_ASSIGN_OR_RETURN(calib::RigCalibrationResult r, calib::CalibrateRig(ro, *obs));
+  // A calibration that did not converge is the report's to say; the job fails with it.
+  if (!r.report.converged()) return FailedPrecondition("the rig calibration did not succeed: " + r.report.BriefReport());
   RigCalibrationOutput out;
   out.rig = std::move(r.rig);
+  out.rig.created_utc = UtcIso8601(WallClockNs());
   out.summary = r.report.BriefReport();
   for (const auto& s : r.report.steps) out.summary += "- " + s + "\n";
   return out;
