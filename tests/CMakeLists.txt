@@ -1,7 +1,7 @@
-find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Where the third-party data of ../shared/data lives; tests read HAIR_TEST_DATA first.
+# Real third-party data: the files whose licence allows it ship in tests/data (found through
+# HAIR_SOURCE_DIR); the rest stay in ../shared/data. HAIR_TEST_DATA, when set, is searched first.
 set(HAIR_DEFAULT_TEST_DATA "${PROJECT_SOURCE_DIR}/../shared/data")
 
 # hair_test(NAME SOURCES ... LINK ... LABELS ... [SERIAL])
@@ -20,7 +20,7 @@ endfunction()
 add_library(hair_test_support STATIC support/test_data.cc)
 target_include_directories(hair_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(hair_test_support PRIVATE HAIR_DEFAULT_TEST_DATA="${HAIR_DEFAULT_TEST_DATA}"
-  HAIR_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  HAIR_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HAIR_BINARY_DIR="${PROJECT_BINARY_DIR}")
 target_link_libraries(hair_test_support PUBLIC hair::core)
 
 add_subdirectory(unit)

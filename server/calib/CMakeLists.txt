@@ -3,5 +3,4 @@
 hair_library(calib
   SOURCES board_views.cc board_depth.cc dslr_map.cc intrinsics.cc network.cc rig.cc pairwise.cc
   PUBLIC_LINK hair::core hair::io hair::geometry
-  PRIVATE_LINK opencv_core opencv_imgproc opencv_calib3d Ceres::ceres)
-target_include_directories(hair_calib SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  PRIVATE_LINK hair::opencv Ceres::ceres)

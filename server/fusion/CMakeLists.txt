@@ -3,6 +3,4 @@
 hair_library(fusion
   SOURCES background.cc fuse.cc icp.cc pose_graph.cc station_cloud.cc
   PUBLIC_LINK hair::core hair::io hair::geometry hair::codec
-  PRIVATE_LINK ${PCL_LIBRARIES} opencv_core opencv_imgproc opencv_objdetect Ceres::ceres nanoflann::nanoflann)
-target_include_directories(hair_fusion SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
-target_compile_definitions(hair_fusion PRIVATE ${PCL_DEFINITIONS})
+  PRIVATE_LINK hair::pcl hair::opencv Ceres::ceres nanoflann::nanoflann)

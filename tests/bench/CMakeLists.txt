@@ -1,12 +1,10 @@
-find_package(benchmark REQUIRED)
 add_executable(sim_bench sim_bench.cc)
 target_link_libraries(sim_bench PRIVATE hair::sim benchmark::benchmark)
 hair_target_defaults(sim_bench)
 
 add_executable(depth_codec_bench depth_codec_bench.cc)
 target_link_libraries(depth_codec_bench PRIVATE hair::codec hair::sim hair_test_support benchmark::benchmark PkgConfig::ZSTD
-  opencv_core opencv_imgcodecs)
-target_include_directories(depth_codec_bench SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  hair::opencv)
 hair_target_defaults(depth_codec_bench)
 
 # The capture network's throughput: real hair-server, hair-node and hairctl processes.
@@ -22,11 +20,8 @@ hair_target_defaults(calib_bench)
 
 # Point-to-plane ICP beside PCL's IterativeClosestPointWithNormals and, where libopen3d-dev is
 # installed, Open3D's RegistrationICP, on the same clouds in the same run.
-find_package(Open3D QUIET)
 add_executable(icp_bench icp/icp_bench.cc icp/pcl_peer.cc icp/open3d_peer.cc)
-target_link_libraries(icp_bench PRIVATE hair::fusion hair::export hair_test_support CLI11::CLI11 ${PCL_LIBRARIES})
-target_include_directories(icp_bench SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-target_compile_definitions(icp_bench PRIVATE ${PCL_DEFINITIONS})
+target_link_libraries(icp_bench PRIVATE hair::fusion hair::export hair_test_support CLI11::CLI11 hair::pcl)
 if(Open3D_FOUND)
   target_link_libraries(icp_bench PRIVATE Open3D::Open3D)
   set_source_files_properties(icp/open3d_peer.cc PROPERTIES COMPILE_DEFINITIONS HAIR_HAVE_OPEN3D)

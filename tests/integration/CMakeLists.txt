@@ -10,8 +10,7 @@ hair_test(netns_lan_test SOURCES netns_lan_test.cc LINK hair::io nlohmann_json::
 target_compile_definitions(netns_lan_test PRIVATE HAIR_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HAIR_BINARY_DIR="${PROJECT_BINARY_DIR}")
 add_dependencies(netns_lan_test hair-server hair-node hairctl hair-keys HairSimDriver)
 hair_test(calibration_capture_test SOURCES calibration_capture_test.cc
-  LINK hair::io nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs opencv_imgproc opencv_calib3d LABELS integration SERIAL)
-target_include_directories(calibration_capture_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  LINK hair::io nlohmann_json::nlohmann_json hair::opencv LABELS integration SERIAL)
 add_dependencies(calibration_capture_test hair-server hair-node hairctl hair-sim HairSimDriver)
 hair_test(calibrate_test SOURCES calibrate_test.cc LINK hair::io hair::codec hair::geometry nlohmann_json::nlohmann_json LABELS integration)
 add_dependencies(calibrate_test hair-sim hair-calibrate hair-eval hair-server hairctl)
