@@ -11,19 +11,12 @@ target_link_libraries(HairSimDriver PRIVATE hair::node_sim PkgConfig::OPENNI2)
 target_compile_options(HairSimDriver PRIVATE -Wall -Wextra -Wno-unused-parameter)
 # Debian's OpenNI2 loads the drivers named lib*.so.0 in its repository.
 set_target_properties(HairSimDriver PROPERTIES SUFFIX ".so.0")
-find_library(HAIR_OPENNI2_LIBRARY NAMES OpenNI2 HINTS ${OPENNI2_LIBRARY_DIRS} REQUIRED)
-get_filename_component(HAIR_OPENNI2_REAL "${HAIR_OPENNI2_LIBRARY}" REALPATH)
-get_filename_component(HAIR_OPENNI2_LIBDIR "${HAIR_OPENNI2_REAL}" DIRECTORY)
-set(HAIR_OPENNI2_DRIVER_DIR "${HAIR_OPENNI2_LIBDIR}/OpenNI2/Drivers" CACHE PATH "OpenNI2 driver repository for the simulated-station plugin")
 install(TARGETS HairSimDriver LIBRARY DESTINATION "${HAIR_OPENNI2_DRIVER_DIR}" COMPONENT openni2-driver)
 
-pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
-pkg_check_modules(GPHOTO2 REQUIRED IMPORTED_TARGET libgphoto2)
 hair_library(node_devices SOURCES devices/openni2_camera.cc devices/usb_devices.cc
   devices/jpeg_info.cc devices/gphoto2_camera.cc devices/v4l2_camera.cc
   PUBLIC_LINK hair::core
-  PRIVATE_LINK PkgConfig::OPENNI2 PkgConfig::LIBUSB PkgConfig::GPHOTO2 opencv_core opencv_imgproc opencv_imgcodecs)
-target_include_directories(hair_node_devices SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  PRIVATE_LINK PkgConfig::OPENNI2 PkgConfig::LIBUSB PkgConfig::GPHOTO2 hair::opencv)
 
 hair_library(node_station SOURCES station.cc
   PUBLIC_LINK hair::net

@@ -1,4 +1,3 @@
-find_package(cppzmq REQUIRED)
 hair_library(net
   SOURCES clock_sync.cc wire.cc curve.cc convert.cc
   PUBLIC_LINK hair::core hair::proto cppzmq
