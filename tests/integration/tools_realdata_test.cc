@@ -1,4 +1,5 @@
-// hair-sim with the real head mesh and the real CT2Hair strands.
+// hair-sim and hair-fuse on real data: the head mesh and the bunny (shipped in tests/data) and the
+// CT2Hair strands (../shared/data only).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -17,7 +18,7 @@ using testing::RunTool;
 TEST(ToolsRealData, RealStrandsOnTheRealHead) {
   auto hair = testing::TestDataFile("hair/Bangs_100.hair");
   auto head = testing::TestDataFile("head/generic_neutral_mesh.obj");
-  if (hair.empty() || head.empty()) GTEST_SKIP() << "shared data not found: set HAIR_TEST_DATA to the shared data folder";
+  if (hair.empty() || head.empty()) GTEST_SKIP() << testing::TestDataMissing(hair.empty() ? "hair/Bangs_100.hair" : "head/generic_neutral_mesh.obj");
   testing::ScopedTempDir tmp;
   auto sim = RunTool("server/tools/hair-sim", "--out " + tmp.path().string() + " --hair " + hair.string() + " --hair-scale 0.001 --head " +
                                                   head.string() + " --frames 2 --no-dslr --json");
@@ -31,7 +32,7 @@ TEST(ToolsRealData, RealStrandsOnTheRealHead) {
 
 TEST(ToolsRealData, HairFuseFindsTheFaceOfTheRealHeadMesh) {
   auto head = testing::TestDataFile("head/generic_neutral_mesh.obj");
-  if (head.empty()) GTEST_SKIP() << "shared data not found: set HAIR_TEST_DATA to the shared data folder";
+  if (head.empty()) GTEST_SKIP() << testing::TestDataMissing("head/generic_neutral_mesh.obj");
   testing::ScopedTempDir tmp;
   auto sim = RunTool("server/tools/hair-sim", "--out " + tmp.path().string() + " --head " + head.string() +
                                                   " --strands 1500 --no-dslr --no-contact-sheet --json");
@@ -56,7 +57,7 @@ TEST(ToolsRealData, HairFuseFindsTheFaceOfTheRealHeadMesh) {
 
 TEST(ToolsRealData, HairFuseAlignsTheBunnyFromTheIdentity) {
   auto b0 = testing::TestDataFile("bunny/bun0.pcd"), b4 = testing::TestDataFile("bunny/bun4.pcd");
-  if (b0.empty() || b4.empty()) GTEST_SKIP() << "shared data not found: set HAIR_TEST_DATA to the shared data folder";
+  if (b0.empty() || b4.empty()) GTEST_SKIP() << testing::TestDataMissing(b0.empty() ? "bunny/bun0.pcd" : "bunny/bun4.pcd");
   auto r = RunTool("server/tools/hair-fuse", "--json align --source " + b0.string() + " --target " + b4.string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
   json j = json::parse(r.out);

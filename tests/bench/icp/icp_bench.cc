@@ -115,7 +115,7 @@ int main(int argc, char** argv) {
   double perturb_deg = 1.0, perturb_mm = 10.0;
   int repeat = 5;
   uint64_t seed = 1;
-  app.add_option("--bunny", bunny_dir, "folder with bun0.pcd and bun4.pcd (default: the shared data's bunny/)");
+  app.add_option("--bunny", bunny_dir, "folder with bun0.pcd and bun4.pcd (default: tests/data/bunny/)");
   app.add_option("--source", source_path, "a station cloud (PLY) to move");
   app.add_option("--target", target_path, "a neighbouring station cloud in the same frame");
   app.add_option("--perturb-deg", perturb_deg, "start this far off in rotation, degrees");
