@@ -22,6 +22,22 @@ TEST(TemporalFilter, AveragesOnlyNonZeroReadingsAndCountsThem) {
   EXPECT_EQ(fine.data[0], 10015);
 }
 
+// The session stores depth as 16-bit counts of kSessionDepthUnitM: a reading at the Kinect's far
+// limit (10 m in far mode) keeps its value to the count, one beyond 16.4 m saturates instead of
+// wrapping round to a near depth, and a reading nearer than half a count stays a reading.
+TEST(QuantizeDepth, QuarterMillimetresReachTheKinectsRangeAndSaturateBeyond) {
+  TemporalFilterResult r;
+  r.width = 4, r.height = 1;
+  r.mean_m = {10.0f, 20.0f, 0.0001f, 0.0f};
+  r.count = {1, 1, 1, 0};
+  DepthImage q = QuantizeDepth(r, kSessionDepthUnitM);
+  EXPECT_EQ(q.unit_m, kSessionDepthUnitM);
+  EXPECT_EQ(q.data[0], 40000);
+  EXPECT_EQ(q.data[1], 65535);
+  EXPECT_EQ(q.data[2], 1);
+  EXPECT_EQ(q.data[3], 0);  // no reading
+}
+
 TEST(DepthToPoints, MarksHolesInvalid) {
   Intrinsics k;
   k.width = 2; k.height = 1; k.fx = k.fy = 500; k.cx = 0.5; k.cy = 0;

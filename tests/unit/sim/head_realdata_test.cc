@@ -10,7 +10,7 @@ namespace {
 
 TEST(HeadMesh, LoadsInMetresWithAScalpAndGrowsHair) {
   auto obj = testing::TestDataFile("head/generic_neutral_mesh.obj");
-  if (obj.empty()) GTEST_SKIP() << "shared data not found: set HAIR_TEST_DATA to the folder holding head/";
+  if (obj.empty()) GTEST_SKIP() << testing::TestDataMissing("head/generic_neutral_mesh.obj");
   HeadOptions o;
   o.mesh_path = obj;
   auto head = MakeHead(o);

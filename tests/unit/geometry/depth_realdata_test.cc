@@ -17,7 +17,7 @@ namespace {
 TEST(KinectFrames, BackProjectionMatchesThePclCloudOnEveryValidPixel) {
   auto tiff = testing::TestDataFile("kinect_frames/frame_20121214T142255.814212_depth.tiff");
   auto pcd = testing::TestDataFile("kinect_frames/frame_20121214T142255.814212.pcd");
-  if (tiff.empty() || pcd.empty()) GTEST_SKIP() << "shared data not found: set HAIR_TEST_DATA to the folder holding kinect_frames/";
+  if (tiff.empty() || pcd.empty()) GTEST_SKIP() << testing::TestDataMissing(tiff.empty() ? "kinect_frames/frame_20121214T142255.814212_depth.tiff" : "kinect_frames/frame_20121214T142255.814212.pcd");
   cv::Mat d = cv::imread(tiff.string(), cv::IMREAD_UNCHANGED);
   ASSERT_EQ(d.type(), CV_16UC1);
   ASSERT_EQ(d.cols, 640);

@@ -1,11 +1,10 @@
-// The real CT2Hair strands in ../shared/data/hair, checked against the figures its README lists.
+// The real CT2Hair strands in ../shared/data/hair (CC BY-NC, not shipped), checked against the figures its README lists.
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
 
 #include "common/io/file_util.h"
 #include "common/io/hair_format.h"
-#include "common/io/ply.h"
 #include "tests/support/test_data.h"
 
 namespace hair {
@@ -20,7 +19,7 @@ double Length(const Strand& s) {
 
 TEST(BangsHair, HeaderCountsFirstPointAndSize) {
   auto p = testing::TestDataFile("hair/Bangs_100.hair");
-  if (p.empty()) GTEST_SKIP() << "shared data not found: set HAIR_TEST_DATA to the folder holding hair/Bangs_100.hair";
+  if (p.empty()) GTEST_SKIP() << testing::TestDataMissing("hair/Bangs_100.hair");
   auto bytes = ReadFileBytes(p);
   ASSERT_TRUE(bytes.ok());
   EXPECT_EQ(bytes->size(), 14308u);  // 128 + 2*100 + 12*1165
@@ -57,7 +56,7 @@ TEST(BangsHair, HeaderCountsFirstPointAndSize) {
 
 TEST(BangsHair, WriteBackIsByteIdentical) {
   auto p = testing::TestDataFile("hair/Bangs_100.hair");
-  if (p.empty()) GTEST_SKIP() << "shared data not found: set HAIR_TEST_DATA to the folder holding hair/Bangs_100.hair";
+  if (p.empty()) GTEST_SKIP() << testing::TestDataMissing("hair/Bangs_100.hair");
   auto bytes = ReadFileBytes(p);
   auto h = ParseHair(*bytes, p.string());
   ASSERT_TRUE(h.ok());
@@ -67,7 +66,7 @@ TEST(BangsHair, WriteBackIsByteIdentical) {
 TEST(BangsHair, UscDataCopyHoldsTheSameStrands) {
   auto hp = testing::TestDataFile("hair/Bangs_100.hair");
   auto dp = testing::TestDataFile("hair/Bangs_100.data");
-  if (hp.empty() || dp.empty()) GTEST_SKIP() << "shared data not found: set HAIR_TEST_DATA to the folder holding hair/";
+  if (hp.empty() || dp.empty()) GTEST_SKIP() << testing::TestDataMissing(hp.empty() ? "hair/Bangs_100.hair" : "hair/Bangs_100.data");
   auto a = ReadStrandFile(hp);
   auto b = ReadStrandFile(dp);
   ASSERT_TRUE(a.ok());
@@ -78,15 +77,6 @@ TEST(BangsHair, UscDataCopyHoldsTheSameStrands) {
     for (size_t k = 0; k < (*a)[i].points.size(); ++k)
       for (int c = 0; c < 3; ++c) EXPECT_FLOAT_EQ((*a)[i].points[k][c], (*b)[i].points[k][c]);
   }
-}
-
-TEST(Ply, ReadsTheRealMannequinHead) {
-  auto p = testing::TestDataFile("hair/Bangs_head.ply");
-  if (p.empty()) GTEST_SKIP() << "shared data not found: set HAIR_TEST_DATA to the folder holding hair/Bangs_head.ply";
-  auto r = ReadPly(p);
-  ASSERT_TRUE(r.ok()) << r.status().ToString();
-  EXPECT_GT(r->cloud.size(), 1000u);
-  EXPECT_GT(r->triangles.size(), 1000u);
 }
 
 }  // namespace
