@@ -121,6 +121,8 @@ Result<calib::RigObservations> LoadRigObservations(const std::vector<fs::path>& 
     for (const auto& st : m.stations) {
       if (!st.present) continue;
       const fs::path sd = dir / StationFolder(st.station_id);
+      if (!fs::is_directory(sd))
+        return NotFound(sd.string() + " is missing, but the manifest lists station " + std::to_string(st.station_id) + " as present");
       if (!obs.factory_dslr.count(st.station_id)) {
         if (auto text = ReadFileText(sd / "device.json"); text.ok())
           if (auto d = StationDevicesFromJson(*text, (sd / "device.json").string()); d.ok())

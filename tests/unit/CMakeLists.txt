@@ -12,6 +12,8 @@ hair_test(sim_realdata_test SOURCES sim/head_realdata_test.cc LINK hair::sim LAB
 hair_test(eval_test SOURCES eval/strand_metrics_test.cc eval/surface_distance_test.cc eval/calibration_error_test.cc
   LINK hair::eval LABELS unit)
 hair_test(export_test SOURCES export/contact_sheet_test.cc LINK hair::export hair::sim hair::opencv LABELS unit)
+hair_test(pipeline_test SOURCES pipeline/calibration_inputs_test.cc pipeline/fuse_session_test.cc
+  LINK hair::pipeline hair::sim nlohmann_json::nlohmann_json LABELS unit)
 hair_test(net_test SOURCES net/clock_sync_test.cc net/wire_test.cc LINK hair::net LABELS unit)
 hair_test(codec_test SOURCES codec/depth_codec_test.cc codec/jpeg_region_test.cc codec/image_codec_test.cc LINK hair::codec LABELS unit)
 hair_test(node_test SOURCES node_sim_uri_test.cc LINK hair::node_sim_uri LABELS unit)

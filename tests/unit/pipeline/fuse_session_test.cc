@@ -1,0 +1,174 @@
+// The fusion stage's I/O (server/pipeline/fuse_session.h): a stored hair session's stations as
+// fusion inputs, the errors that name what is wrong with a session, and the reconstruction folder.
+#include "server/pipeline/fuse_session.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <nlohmann/json.hpp>
+
+#include "common/codec/image_codec.h"
+#include "common/io/session_store.h"
+#include "tests/unit/pipeline/sim_sessions.h"
+
+namespace hair::pipeline {
+namespace {
+
+namespace fs = std::filesystem;
+
+class FuseSession : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { sessions_ = new testing::SimSessions; }
+  static void TearDownTestSuite() {
+    delete sessions_;
+    sessions_ = nullptr;
+  }
+  // The simulated sessions, rendered on first use; a failure to render one fails the test that asked.
+  static fs::path Hair() { return sessions_->Hair(); }
+  static fs::path Calibration() { return sessions_->Calibration(); }
+  fs::path HairCopy() { return testing::CopySession(Hair(), scratch_.path()); }
+  static testing::SimSessions* sessions_;
+  testing::ScopedTempDir scratch_{"hair-fuse-session"};
+};
+testing::SimSessions* FuseSession::sessions_ = nullptr;
+
+TEST_F(FuseSession, LoadsEveryStationOfAHairSession) {
+  auto in = LoadFusionInputs(Hair(), 2);
+  ASSERT_TRUE(in.ok()) << in.status().ToString();
+  EXPECT_EQ(in->session_name, Hair().filename().string());
+  EXPECT_TRUE(in->skipped.empty());
+  ASSERT_EQ(in->stations.size(), 4u);
+  auto manifest = ReadManifest(Hair());
+  ASSERT_TRUE(manifest.ok());
+  for (int i = 0; i < 4; ++i) {
+    const fusion::StationInput& s = in->stations[size_t(i)];
+    EXPECT_EQ(s.station_id, i + 1);
+    EXPECT_EQ(s.depth.width, 640);
+    EXPECT_EQ(s.depth.height, 480);
+    // The depth counts are in the unit the manifest records, not OpenNI's millimetres.
+    EXPECT_EQ(s.depth.unit_m, manifest->depth_unit_m);
+    EXPECT_EQ(s.depth.unit_m, kSessionDepthUnitM);
+    // The head fills a good part of every view, about 1.2 m away.
+    size_t near = 0;
+    for (uint16_t d : s.depth.data) near += d != 0 && d * s.depth.unit_m > 1.0 && d * s.depth.unit_m < 1.4;
+    EXPECT_GT(near, 10000u) << "station " << s.station_id;
+    EXPECT_EQ(s.kinect_rgb.width, 640);
+    EXPECT_EQ(s.kinect_rgb.rgb.size(), 640u * 480u * 3u);
+    EXPECT_FALSE(s.dslr) << "the session has no dslr.jpg";
+  }
+}
+
+TEST_F(FuseSession, ACalibrationSessionIsRefused) {
+  auto in = LoadFusionInputs(Calibration(), 2);
+  ASSERT_FALSE(in.ok());
+  EXPECT_EQ(in.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(in.status().message().find(Calibration().string()), std::string::npos) << in.status().message();
+  EXPECT_NE(in.status().message().find("a calibration session; fusion needs a hair session"), std::string::npos) << in.status().message();
+}
+
+TEST_F(FuseSession, AFolderThatIsNoSessionIsNamed) {
+  auto in = LoadFusionInputs(scratch_.path(), 2);
+  ASSERT_FALSE(in.ok());
+  EXPECT_NE(in.status().message().find((scratch_.path() / "manifest.json").string()), std::string::npos) << in.status().message();
+}
+
+TEST_F(FuseSession, AMissingStationFolderIsNamed) {
+  const fs::path copy = HairCopy();
+  fs::remove_all(copy / "station-3");
+  auto in = LoadFusionInputs(copy, 2);
+  ASSERT_FALSE(in.ok());
+  EXPECT_NE(in.status().message().find((copy / "station-3").string()), std::string::npos) << in.status().message();
+}
+
+TEST_F(FuseSession, ACorruptDepthPngIsNamed) {
+  const fs::path copy = HairCopy();
+  testing::Corrupt(copy / "station-2" / "depth.png");
+  auto in = LoadFusionInputs(copy, 2);
+  ASSERT_FALSE(in.ok());
+  EXPECT_EQ(in.status().code(), StatusCode::kDataLoss);
+  EXPECT_NE(in.status().message().find((copy / "station-2" / "depth.png").string()), std::string::npos) << in.status().message();
+}
+
+TEST_F(FuseSession, StationsTheManifestMarksMissingAreSkippedWithTheirReason) {
+  const fs::path copy = HairCopy();
+  auto m = ReadManifest(copy);
+  ASSERT_TRUE(m.ok());
+  for (auto& s : m->stations)
+    if (s.station_id == 3) s.present = false, s.missing_reason = "no heartbeat for 5 s";
+  ASSERT_TRUE(WriteFileAtomic(copy / "manifest.json", ManifestToJson(*m)).ok());
+  fs::remove_all(copy / "station-3");
+  auto in = LoadFusionInputs(copy, 2);
+  ASSERT_TRUE(in.ok()) << in.status().ToString();
+  EXPECT_EQ(in->skipped, std::vector<std::string>{"station 3: no heartbeat for 5 s"});
+  ASSERT_EQ(in->stations.size(), 3u);
+  EXPECT_EQ(in->stations[2].station_id, 4);
+
+  for (auto& s : m->stations) s.present = false, s.missing_reason.clear();
+  ASSERT_TRUE(WriteFileAtomic(copy / "manifest.json", ManifestToJson(*m)).ok());
+  auto none = LoadFusionInputs(copy, 2);
+  ASSERT_FALSE(none.ok());
+  EXPECT_EQ(none.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(none.status().message().find("no station is present"), std::string::npos) << none.status().message();
+}
+
+// Fusion decodes only the part of dslr.jpg it needs, later; the reader names the file when the
+// JPEG turns out to be corrupt.
+TEST_F(FuseSession, TheDslrReaderDecodesRegionsAndNamesACorruptJpeg) {
+  const fs::path copy = HairCopy();
+  ColorImage still(64, 48);
+  std::fill(still.rgb.begin(), still.rgb.end(), uint8_t(200));
+  auto jpeg = EncodeColorJpeg(still, 90);
+  ASSERT_TRUE(jpeg.ok());
+  ASSERT_TRUE(WriteFileAtomic(copy / "station-1" / "dslr.jpg", *jpeg).ok());
+  testing::Corrupt(copy / "station-2" / "dslr.jpg");
+  auto in = LoadFusionInputs(copy, 2);
+  ASSERT_TRUE(in.ok()) << in.status().ToString();
+  ASSERT_TRUE(in->stations[0].dslr);
+  auto region = in->stations[0].dslr(16, 16, 16, 16);
+  ASSERT_TRUE(region.ok()) << region.status().ToString();
+  EXPECT_EQ(region->full_width, 64);
+  EXPECT_EQ(region->full_height, 48);
+  EXPECT_GE(region->width, 16);
+  EXPECT_NEAR(region->pixels[0], 200, 3);
+  ASSERT_TRUE(in->stations[1].dslr);
+  auto bad = in->stations[1].dslr(0, 0, 16, 16);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find((copy / "station-2" / "dslr.jpg").string()), std::string::npos) << bad.status().message();
+  EXPECT_FALSE(in->stations[2].dslr);
+}
+
+TEST(FaceCascade, AMissingFileNamesTheDebianPackage) {
+  auto c = ReadFaceCascade("/nonexistent/haarcascade.xml");
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.status().message().find("/nonexistent/haarcascade.xml"), std::string::npos) << c.status().message();
+  EXPECT_NE(c.status().message().find("opencv-data"), std::string::npos) << c.status().message();
+}
+
+TEST_F(FuseSession, WritesTheReconstructionFolderItCreates) {
+  auto in = LoadFusionInputs(Hair(), 2);
+  ASSERT_TRUE(in.ok()) << in.status().ToString();
+  fusion::FusionResult r;
+  r.rig = sessions_->rig().truth;
+  r.fused.points = {Eigen::Vector3f(0, 0, 0), Eigen::Vector3f(0.1f, 0, 0)};
+  const fs::path out = scratch_.path() / "reconstruction" / "nested";
+  ASSERT_TRUE(WriteFusionOutputs(out, r, *in).ok());
+  for (const char* f : {"fused.ply", "fusion.json", "rig-fused.yaml"}) EXPECT_TRUE(fs::exists(out / f)) << f;
+  auto text = ReadFileText(out / "fusion.json");
+  ASSERT_TRUE(text.ok());
+  auto j = nlohmann::json::parse(*text);
+  EXPECT_EQ(j["session"], in->session_name);
+  EXPECT_TRUE(j["skipped_stations"].empty());
+  auto rig = ReadRigCalibration(out / "rig-fused.yaml");
+  ASSERT_TRUE(rig.ok()) << rig.status().ToString();
+  EXPECT_EQ(rig->stations.size(), 4u);
+
+  // A path through a regular file cannot be a folder.
+  ASSERT_TRUE(WriteFileAtomic(scratch_.path() / "a-file", std::string("x")).ok());
+  Status s = WriteFusionOutputs(scratch_.path() / "a-file" / "out", r, *in);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.code(), StatusCode::kIoError);
+  EXPECT_NE(s.message().find("cannot create the output folder"), std::string::npos) << s.message();
+}
+
+}  // namespace
+}  // namespace hair::pipeline
