@@ -10,7 +10,9 @@
 #     measures the first against the true surface.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash deploy/build.sh
+# Only the programs the demo runs and the OpenNI2 plugin they read the simulated stations through;
+# deploy/run-tests.sh builds the rest (the tests and benchmarks).
+bash deploy/build.sh hair-sim hair-session hair-keys hair-server hair-node hairctl hair-fuse hair-eval HairSimDriver
 out="${HAIR_DEMO_OUT:-demo-out}"
 rm -rf "$out"
 mkdir -p "$out"
