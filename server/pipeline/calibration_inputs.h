@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "common/core/status.h"
+#include "common/io/rig_calibration.h"  // WriteRigCalibration, for the rig CalibrateRig returns
 #include "server/calib/board_views.h"
 #include "server/calib/rig.h"
 

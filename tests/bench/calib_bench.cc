@@ -7,17 +7,15 @@
 //   calib_bench --sessions DIR/sessions --truth DIR/truth/rig.yaml
 #include <CLI/CLI.hpp>
 
-#include <chrono>
 #include <cstdio>
 
 #include "common/core/rigid_transform.h"
+#include "common/core/stopwatch.h"
 #include "common/io/rig_calibration.h"
 #include "server/calib/rig.h"
 #include "server/pipeline/calibration_inputs.h"
 
 namespace {
-
-double Since(std::chrono::steady_clock::time_point t) { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count(); }
 
 hair::PoseError Worst(const hair::RigCalibration& est, const hair::RigCalibration& truth) {
   const hair::RigidTransform align = truth.Station(1)->rig_from_station * est.Station(1)->rig_from_station.Inverse();
@@ -45,10 +43,10 @@ int main(int argc, char** argv) {
   auto dirs = hair::pipeline::CalibrationSessions({sessions});
   if (!dirs.ok()) return std::fprintf(stderr, "%s\n", dirs.status().ToString().c_str()), 2;
   hair::calib::RigCalibrationOptions o;
-  auto t0 = std::chrono::steady_clock::now();
+  const hair::Stopwatch detect;
   auto obs = hair::pipeline::LoadRigObservations(*dirs, o.board, threads);
   if (!obs.ok()) return std::fprintf(stderr, "%s\n", obs.status().ToString().c_str()), 2;
-  const double detect_s = Since(t0);
+  const double detect_s = detect.ElapsedS();
   size_t images = 0;
   for (const auto& [id, cams] : obs->views)
     for (const auto& [cam, views] : cams) images += views.size();
@@ -57,10 +55,11 @@ int main(int argc, char** argv) {
   std::printf("%-34s %9s %9s %12s %12s %12s %12s\n", "run", "solve s", "total s", "worst deg", "worst mm", "loop deg", "loop mm");
   for (bool refine : {false, true}) {
     o.refine = refine;
-    auto t = std::chrono::steady_clock::now();
+    const hair::Stopwatch solve;
     auto r = hair::calib::CalibrateRig(o, *obs);
-    const double solve_s = Since(t);
+    const double solve_s = solve.ElapsedS();
     if (!r.ok()) return std::fprintf(stderr, "%s\n", r.status().ToString().c_str()), 2;
+    if (!r->report.converged()) return std::fprintf(stderr, "%s\n", r->report.BriefReport().c_str()), 2;
     const hair::PoseError w = Worst(r->rig, *truth);
     std::printf("%-34s %9.2f %9.2f %12.4f %12.3f %12.4f %12.3f\n", refine ? "pairwise + Ceres network refinement" : "pairwise PnP chain (baseline)", solve_s,
                 detect_s + solve_s, w.rotation_deg, w.translation_m * 1e3, r->rig.loop_closure_rotation_deg, r->rig.loop_closure_translation_mm);

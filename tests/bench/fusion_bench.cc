@@ -4,10 +4,10 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <vector>
 
+#include "common/core/stopwatch.h"
 #include "common/io/rig_calibration.h"
 #include "server/fusion/fuse.h"
 #include "server/pipeline/fuse_session.h"
@@ -23,10 +23,10 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   auto rig = hair::ReadRigCalibration(calibration);
   if (!rig.ok()) return std::fprintf(stderr, "fusion_bench: %s\n", rig.status().ToString().c_str()), 1;
-  const auto t0 = std::chrono::steady_clock::now();
+  const hair::Stopwatch load;
   auto inputs = hair::pipeline::LoadFusionInputs(session, threads);
   if (!inputs.ok()) return std::fprintf(stderr, "fusion_bench: %s\n", inputs.status().ToString().c_str()), 1;
-  const double load_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double load_s = load.ElapsedS();
   std::printf("# %s: %zu stations, loaded in %.3f s; %d threads\n", session.c_str(), inputs->stations.size(), load_s, threads);
   std::printf("%-34s %10s %10s %10s %12s\n", "variant", "median s", "min s", "max s", "fused points");
   for (bool refine : {false, true}) {
