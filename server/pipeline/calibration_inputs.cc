@@ -6,7 +6,6 @@
 #include <thread>
 
 #include "common/codec/image_codec.h"
-#include "common/core/clock.h"
 #include "common/codec/jpeg_region.h"
 #include "common/io/file_util.h"
 #include "common/io/session_reader.h"
@@ -168,15 +167,3 @@ Result<calib::RigObservations> LoadRigObservations(const std::vector<fs::path>& 
 }
 
 }  // namespace hair::pipeline
-
-namespace hair::calib {
-
-Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, const RigCalibrationOptions& options) {
-  HAIR_ASSIGN_OR_RETURN(RigCalibrationResult r, CalibrateRig(options, observations));
-  if (!r.report.converged()) return FailedPrecondition(r.report.message);
-  r.rig.created_utc = UtcIso8601(WallClockNs());
-  for (auto& [method, rig] : r.methods) rig.created_utc = r.rig.created_utc;
-  return r;
-}
-
-}  // namespace hair::calib

@@ -8,7 +8,6 @@
 #include <vector>
 
 #include "common/core/status.h"
-#include "common/io/rig_calibration.h"  // WriteRigCalibration, for the rig CalibrateRig returns
 #include "server/calib/board_views.h"
 #include "server/calib/rig.h"
 
@@ -31,13 +30,3 @@ Result<calib::RigObservations> LoadRigObservations(const std::vector<std::filesy
                                                    const std::function<bool(size_t done, size_t total)>& progress = {});
 
 }  // namespace hair::pipeline
-
-namespace hair::calib {
-
-// Transitional, for server/service until it calls CalibrateRig(options, observations) itself and
-// stamps created_utc: the old argument order and behaviour. A calibration whose report did not
-// converge is a FailedPrecondition with the report's message, and the rig and its methods are
-// stamped with the wall clock. Remove with its last caller.
-Result<RigCalibrationResult> CalibrateRig(const RigObservations& observations, const RigCalibrationOptions& options);
-
-}  // namespace hair::calib

@@ -10,6 +10,7 @@
 
 #include "common/core/clock.h"
 #include "common/io/file_util.h"
+#include "common/io/rig_calibration.h"
 #include "common/io/session_store.h"
 #include "server/calib/rig.h"
 #include "server/pipeline/calibration_inputs.h"
@@ -39,7 +40,7 @@ Result<RigCalibrationOutput> CalibrateRigFromSessions(const std::vector<std::fil
   ro.progress = [&report, fraction = 0.8](const std::string& step) mutable { return report(step, fraction += 0.04); };
   HAIR_ASSIGN_OR_RETURN(calib::RigCalibrationResult r, calib::CalibrateRig(ro, *obs));
   // A calibration that did not converge is the report's to say; the job fails with it.
-  if (!r.report.converged()) return FailedPrecondition("the rig calibration did not succeed: " + r.report.BriefReport());
+  if (!r.report.converged()) return FailedPrecondition(r.report.message);
   RigCalibrationOutput out;
   out.rig = std::move(r.rig);
   out.rig.created_utc = UtcIso8601(WallClockNs());

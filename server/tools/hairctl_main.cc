@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "server/service/operator_client.h"
+#include "server/tools/tool_output.h"
 
 using nlohmann::json;
 namespace net = hair::net;
@@ -21,11 +22,7 @@ namespace {
 bool g_json = false;
 std::atomic<bool> g_stop{false};
 
-int Fail(const std::string& why, int code = 2) {
-  if (g_json) std::cout << json{{"ok", false}, {"error", why}}.dump() << "\n";
-  else std::cerr << "hairctl: " << why << "\n";
-  return code;
-}
+int Fail(const std::string& why, int code = 2) { return hair::tools::ReportFailure("hairctl", why, g_json, code); }
 int Fail(const hair::Status& status) { return Fail(status.message()); }
 
 std::string UtcNow() {
@@ -45,7 +42,7 @@ void PrintEvent(const service::WatchEvent& e) {
     json fields = e.fields;
     fields["time"] = UtcNow();
     fields["event"] = e.name;
-    std::cout << fields.dump() << std::endl;
+    hair::tools::PrintJson(fields, -1);
   } else {
     std::cout << UtcNow() << "  " << e.fields.value("text", e.name) << std::endl;
   }
@@ -68,12 +65,10 @@ int Watch(const service::OperatorClient& client, int interval_ms, double for_s) 
 
 void PrintProgress(const net::JobProgress& p, bool last) {
   if (g_json && last)
-    std::cout << json{{"ok", p.state != net::JobState::kFailed}, {"job_id", p.job_id}, {"state", net::JobStateName(p.state)}, {"stage", p.stage},
-                      {"fraction", p.fraction}, {"message", p.message}, {"result", p.result_path}}
-                     .dump(2)
-              << "\n";
+    hair::tools::PrintJson({{"ok", p.state != net::JobState::kFailed}, {"job_id", p.job_id}, {"state", net::JobStateName(p.state)}, {"stage", p.stage},
+                            {"fraction", p.fraction}, {"message", p.message}, {"result", p.result_path}});
   else if (g_json)
-    std::cout << json{{"event", "progress"}, {"job_id", p.job_id}, {"stage", p.stage}, {"fraction", p.fraction}}.dump() << "\n";
+    hair::tools::PrintJson({{"event", "progress"}, {"job_id", p.job_id}, {"stage", p.stage}, {"fraction", p.fraction}}, -1);
   else
     std::printf("%3.0f%%  %-10s %s\n", 100 * p.fraction, net::JobStateName(p.state), p.stage.c_str());
   std::fflush(stdout);
@@ -90,7 +85,7 @@ int Job(const service::OperatorClient& client, const std::vector<std::string>& s
     id = started->job_id;
     if (!g_json) std::printf("job %s started\n", id.c_str());
     if (no_wait) {
-      if (g_json) std::cout << json{{"ok", true}, {"job_id", id}}.dump() << "\n";
+      if (g_json) hair::tools::PrintJson({{"ok", true}, {"job_id", id}}, -1);
       return 0;
     }
   }
@@ -114,7 +109,7 @@ void PrintStations(const net::ListStationsReply& r) {
                   {"frames_dropped", s.frames_dropped}});
   }
   if (g_json) {
-    std::cout << json{{"ok", true}, {"stations", st}}.dump(2) << "\n";
+    hair::tools::PrintJson({{"ok", true}, {"stations", st}});
     return;
   }
   std::printf("%-8s %-18s %-10s %6s %14s %12s  %s\n", "station", "host", "state", "fps", "clock off ms", "last beat", "devices");
@@ -131,11 +126,13 @@ void PrintCapture(const net::CaptureReply& c) {
   json sk = json::array();
   for (const auto& s : c.skews) sk.push_back({{"station", s.station_id}, {"present", s.present}, {"max_skew_ms", s.max_skew_ms}, {"error", s.error}});
   if (g_json) {
-    std::cout << json{{"ok", true},         {"capture_id", c.capture_id}, {"session", c.session_path},
-                      {"partial", c.partial}, {"skews", sk},               {"wire_bytes", c.wire_bytes},
-                      {"trigger_to_disk_s", c.trigger_to_disk_s}}
-                     .dump(2)
-              << "\n";
+    hair::tools::PrintJson({{"ok", true},
+                            {"capture_id", c.capture_id},
+                            {"session", c.session_path},
+                            {"partial", c.partial},
+                            {"skews", sk},
+                            {"wire_bytes", c.wire_bytes},
+                            {"trigger_to_disk_s", c.trigger_to_disk_s}});
     return;
   }
   std::printf("session %s%s\n", c.session_path.c_str(), c.partial ? "  (PARTIAL)" : "");
@@ -148,7 +145,7 @@ void PrintSessions(const net::ListSessionsReply& r) {
   json ss = json::array();
   for (const auto& s : r.sessions)
     ss.push_back({{"name", s.name}, {"path", s.path}, {"calibration", s.kind == net::CaptureKind::kCalibration}, {"partial", s.partial}});
-  if (g_json) std::cout << json{{"ok", true}, {"sessions", ss}}.dump(2) << "\n";
+  if (g_json) hair::tools::PrintJson({{"ok", true}, {"sessions", ss}});
   else
     for (const auto& s : ss) std::printf("%s%s\n", s["path"].get<std::string>().c_str(), s["partial"].get<bool>() ? "  (partial)" : "");
 }

@@ -9,7 +9,8 @@
 
 namespace hair::tools {
 
-// `j` on stdout, indented by `indent` spaces (-1: on one line), then a newline.
+// `j` on stdout, indented by `indent` spaces (-1: on one line), then a newline, flushed so that
+// a pipe sees each line as it is printed.
 void PrintJson(const nlohmann::json& j, int indent = 2);
 
 // With as_json `j` (indented by 2), else `text`, on stdout, then a newline.
@@ -18,5 +19,7 @@ void PrintResult(bool as_json, const nlohmann::json& j, const std::string& text)
 // A command that failed: {"ok": false, "error": "<status>"} on stdout with as_json, else
 // "<tool>: <status>" on stderr. Returns exit_code, for `return ReportFailure(...)` from main.
 int ReportFailure(const std::string& tool, const Status& status, bool as_json, int exit_code = 1);
+// The same for a message that is already written for a person (no status code before it).
+int ReportFailure(const std::string& tool, const std::string& message, bool as_json, int exit_code = 1);
 
 }  // namespace hair::tools

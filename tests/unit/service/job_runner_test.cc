@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "common/io/file_util.h"
+#include "common/io/rig_calibration.h"
 #include "common/io/session_store.h"
 #include "tests/support/test_data.h"
 
