@@ -16,20 +16,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class CalibrationInputs : public ::testing::Test {
+class CalibrationInputs : public testing::SimSessionsTest {
  protected:
-  static void SetUpTestSuite() { sessions_ = new testing::SimSessions; }
-  static void TearDownTestSuite() {
-    delete sessions_;
-    sessions_ = nullptr;
-  }
-  // The simulated sessions, rendered on first use; a failure to render one fails the test that asked.
-  static fs::path Hair() { return sessions_->Hair(); }
-  static fs::path Calibration() { return sessions_->Calibration(); }
-  static testing::SimSessions* sessions_;
   testing::ScopedTempDir scratch_{"hair-calib-inputs"};
 };
-testing::SimSessions* CalibrationInputs::sessions_ = nullptr;
 
 TEST_F(CalibrationInputs, PicksTheCalibrationSessionsOutOfAFolderOfSessions) {
   ASSERT_FALSE(Hair().empty());

@@ -16,21 +16,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class FuseSession : public ::testing::Test {
+class FuseSession : public testing::SimSessionsTest {
  protected:
-  static void SetUpTestSuite() { sessions_ = new testing::SimSessions; }
-  static void TearDownTestSuite() {
-    delete sessions_;
-    sessions_ = nullptr;
-  }
-  // The simulated sessions, rendered on first use; a failure to render one fails the test that asked.
-  static fs::path Hair() { return sessions_->Hair(); }
-  static fs::path Calibration() { return sessions_->Calibration(); }
   fs::path HairCopy() { return testing::CopySession(Hair(), scratch_.path()); }
-  static testing::SimSessions* sessions_;
   testing::ScopedTempDir scratch_{"hair-fuse-session"};
 };
-testing::SimSessions* FuseSession::sessions_ = nullptr;
 
 TEST_F(FuseSession, LoadsEveryStationOfAHairSession) {
   auto in = LoadFusionInputs(Hair(), 2);

@@ -91,6 +91,20 @@ inline fs::path CopySession(const fs::path& session, const fs::path& into) {
   return copy;
 }
 
+// A test suite whose cases share one SimSessions, made before the first case and removed after
+// the last; a failure to render a session fails the case that asked for it.
+class SimSessionsTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { sessions_ = new SimSessions; }
+  static void TearDownTestSuite() {
+    delete sessions_;
+    sessions_ = nullptr;
+  }
+  static fs::path Hair() { return sessions_->Hair(); }
+  static fs::path Calibration() { return sessions_->Calibration(); }
+  static inline SimSessions* sessions_ = nullptr;
+};
+
 // Replaces a file of a session with bytes that are no image.
 inline void Corrupt(const fs::path& file) { ASSERT_TRUE(WriteFileAtomic(file, std::string("not an image at all")).ok()) << file; }
 
