@@ -15,7 +15,7 @@ namespace hair::node {
 
 struct RingFrame {
   DepthImage depth;
-  ColorImage color;          // may be empty
+  ColorImage color;  // may be empty
   uint64_t device_timestamp_us = 0;
   int64_t node_time_ns = 0;  // the device timestamp mapped onto the node's monotonic clock
 };

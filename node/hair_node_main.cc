@@ -1,7 +1,7 @@
 // hair-node: the capture daemon of one Kinect+DSLR station.
+#include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 #include <csignal>
-#include <spdlog/spdlog.h>
 
 #include "common/core/logging.h"
 #include "node/station.h"

@@ -100,14 +100,15 @@ void StationActor::Turn() {
 }
 
 void StationActor::OnMessage(const net::Message& m) {
-  std::visit(Overloaded{
-                 [&](const net::Welcome& w) { OnWelcome(w); },
-                 [&](const net::Reject& r) { OnReject(r); },
-                 [&](const net::ClockPong& p) { OnClockPong(p, MonotonicNs()); },
-                 [&](const net::CaptureCommand& c) { OnCaptureCommand(c, m.message_id); },
-                 [&](const auto&) { spdlog::warn("station {}: ignoring an unexpected {} message", options_.station_id, net::PayloadName(m.payload)); },
-             },
-             m.payload);
+  std::visit(
+      Overloaded{
+          [&](const net::Welcome& w) { OnWelcome(w); },
+          [&](const net::Reject& r) { OnReject(r); },
+          [&](const net::ClockPong& p) { OnClockPong(p, MonotonicNs()); },
+          [&](const net::CaptureCommand& c) { OnCaptureCommand(c, m.message_id); },
+          [&](const auto&) { spdlog::warn("station {}: ignoring an unexpected {} message", options_.station_id, net::PayloadName(m.payload)); },
+      },
+      m.payload);
 }
 
 void StationActor::OnWelcome(const net::Welcome& welcome) {

@@ -245,7 +245,8 @@ struct PixelDecoder {
     }
     c = uint32_t(int32_t(col[u]) + UnZigZag(z));
   have_symbol:
-    if (c >= symbols) [[unlikely]] return false;
+    if (c >= symbols) [[unlikely]]
+      return false;
     row[u] = value_of[c];
     col[u] = uint16_t(c);
     return true;
@@ -457,8 +458,8 @@ Result<DepthImage> DecodeDepthLossless(std::span<const uint8_t> in, double unit_
   const int W = h.width, H = h.height;
   s.column.assign(size_t(W), 0);
   const uint8_t* mask = s.section[kMask].data();
-  PixelDecoder pd{s.residual.data(), s.overflow.data(), s.section[kEscape].data(), s.column.data(), s.value_of.data(),
-                  h.overflows,       h.escapes,         symbols};
+  PixelDecoder pd{
+      s.residual.data(), s.overflow.data(), s.section[kEscape].data(), s.column.data(), s.value_of.data(), h.overflows, h.escapes, symbols};
   uint16_t* col = s.column.data();
   auto corrupt = [&](int v) { return DataLoss("depth stream: corrupt residual, overflow or escape in row " + std::to_string(v)); };
   auto short_codes = [] { return DataLoss("depth stream: the hole mask has more valid pixels than the residuals"); };

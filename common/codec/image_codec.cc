@@ -70,7 +70,10 @@ Result<std::vector<uint8_t>> DecodeGray(std::span<const uint8_t> bytes, int* w, 
 }
 
 Result<std::vector<uint8_t>> DecodeGrayReduced(std::span<const uint8_t> bytes, int factor, int* w, int* h) {
-  const int flag = factor == 2 ? cv::IMREAD_REDUCED_GRAYSCALE_2 : factor == 4 ? cv::IMREAD_REDUCED_GRAYSCALE_4 : factor == 8 ? cv::IMREAD_REDUCED_GRAYSCALE_8 : -1;
+  const int flag = factor == 2   ? cv::IMREAD_REDUCED_GRAYSCALE_2
+                   : factor == 4 ? cv::IMREAD_REDUCED_GRAYSCALE_4
+                   : factor == 8 ? cv::IMREAD_REDUCED_GRAYSCALE_8
+                                 : -1;
   if (flag < 0) return InvalidArgument("reduction factor must be 2, 4 or 8, got " + std::to_string(factor));
   HAIR_ASSIGN_OR_RETURN(cv::Mat m, Decode(bytes, flag, "image"));
   *w = m.cols;
@@ -89,9 +92,7 @@ static cv::Mat ToBgr(const ColorImage& im) {
 
 Result<Bytes> EncodeColorPng(const ColorImage& im) { return Encode(".png", ToBgr(im), {cv::IMWRITE_PNG_COMPRESSION, 3}); }
 
-Result<Bytes> EncodeColorJpeg(const ColorImage& im, int quality) {
-  return Encode(".jpg", ToBgr(im), {cv::IMWRITE_JPEG_QUALITY, quality});
-}
+Result<Bytes> EncodeColorJpeg(const ColorImage& im, int quality) { return Encode(".jpg", ToBgr(im), {cv::IMWRITE_JPEG_QUALITY, quality}); }
 
 Result<ColorImage> DecodeColor(std::span<const uint8_t> bytes) {
   HAIR_ASSIGN_OR_RETURN(cv::Mat m, Decode(bytes, cv::IMREAD_COLOR, "colour image"));

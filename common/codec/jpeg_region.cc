@@ -30,8 +30,8 @@ void OnMessage(j_common_ptr cinfo, int level) {
 }
 
 // Decodes the rectangle into `out` (pixels of `channels` bytes each), in the colour space asked.
-Status DecodeRegion(std::span<const uint8_t> jpeg, const int x0, const int y0, const int width, const int height,
-                    const J_COLOR_SPACE space, const int channels, JpegRegion& out) {
+Status DecodeRegion(std::span<const uint8_t> jpeg, const int x0, const int y0, const int width, const int height, const J_COLOR_SPACE space,
+                    const int channels, JpegRegion& out) {
   if (jpeg.size() < 4) return DataLoss("JPEG: " + std::to_string(jpeg.size()) + " bytes is not an image");
   jpeg_decompress_struct cinfo;
   ErrorManager err;

@@ -14,7 +14,7 @@ namespace hair {
 struct JpegRegion {
   int x0 = 0, y0 = 0, width = 0, height = 0;  // where the pixels sit in the full image
   int full_width = 0, full_height = 0;
-  std::vector<uint8_t> pixels;                // width x height, 1 byte (grey) or 3 (RGB) per pixel, row-major
+  std::vector<uint8_t> pixels;  // width x height, 1 byte (grey) or 3 (RGB) per pixel, row-major
 };
 
 // The rectangle is clipped to the image; it may come back a little wider, starting on the

@@ -15,8 +15,8 @@ namespace hair {
 // One station. Its frame is the depth camera's (OpenCV axes).
 struct StationCalibration {
   int station_id = 0;
-  Intrinsics depth;   // the depth image's intrinsics (the IR camera's, moved by the IR-to-depth offset)
-  Intrinsics ir;      // the IR camera's
+  Intrinsics depth;  // the depth image's intrinsics (the IR camera's, moved by the IR-to-depth offset)
+  Intrinsics ir;     // the IR camera's
   Intrinsics rgb;
   Intrinsics dslr;
   // Depth pixel (u, v) sees what IR pixel (u + offset.x, v + offset.y) sees (§3.1.2: 5 px, 4 px).

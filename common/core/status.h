@@ -44,7 +44,7 @@ inline Status Cancelled(std::string m) { return {StatusCode::kCancelled, std::mo
 template <typename T>
 class [[nodiscard]] Result {
  public:
-  Result(T value) : data_(std::move(value)) {}  // NOLINT: implicit by design
+  Result(T value) : data_(std::move(value)) {}        // NOLINT: implicit by design
   Result(Status status) : data_(std::move(status)) {  // NOLINT
     if (std::get<Status>(data_).ok()) {
       std::cerr << "Result constructed from an OK status without a value\n";
@@ -77,17 +77,17 @@ class [[nodiscard]] Result {
 
 }  // namespace hair
 
-#define HAIR_CHECK(cond)                                                              \
-  do {                                                                                \
-    if (!(cond)) {                                                                    \
+#define HAIR_CHECK(cond)                                                            \
+  do {                                                                              \
+    if (!(cond)) {                                                                  \
       std::cerr << __FILE__ << ":" << __LINE__ << ": check failed: " #cond << "\n"; \
-      std::abort();                                                                   \
-    }                                                                                 \
+      std::abort();                                                                 \
+    }                                                                               \
   } while (0)
 
-#define HAIR_RETURN_IF_ERROR(expr)          \
-  do {                                      \
-    ::hair::Status hair_status_ = (expr);   \
+#define HAIR_RETURN_IF_ERROR(expr)               \
+  do {                                           \
+    ::hair::Status hair_status_ = (expr);        \
     if (!hair_status_.ok()) return hair_status_; \
   } while (0)
 

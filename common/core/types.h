@@ -19,7 +19,8 @@ struct Intrinsics {
   double fx = 0, fy = 0, cx = 0, cy = 0;
   std::array<double, 5> distortion{0, 0, 0, 0, 0};
   bool HasDistortion() const {
-    for (double d : distortion) if (d != 0) return true;
+    for (double d : distortion)
+      if (d != 0) return true;
     return false;
   }
   bool operator==(const Intrinsics&) const = default;

@@ -38,8 +38,6 @@ Eigen::Vector3d Deproject(const Intrinsics& k, const Eigen::Vector2d& px, double
   return {n.x() * z_m, n.y() * z_m, z_m};
 }
 
-Eigen::Vector3d PixelRay(const Intrinsics& k, const Eigen::Vector2d& px) {
-  return Deproject(k, px, 1.0).normalized();
-}
+Eigen::Vector3d PixelRay(const Intrinsics& k, const Eigen::Vector2d& px) { return Deproject(k, px, 1.0).normalized(); }
 
 }  // namespace hair

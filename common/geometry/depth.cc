@@ -25,8 +25,7 @@ OrganizedPoints DepthToPoints(const Intrinsics& k, const DepthImage& depth) {
   return out;
 }
 
-std::optional<Eigen::Vector2d> DepthPointToColorPixel(const Intrinsics& color, const RigidTransform& rgb_from_depth,
-                                                      const Eigen::Vector3d& p_depth) {
+std::optional<Eigen::Vector2d> DepthPointToColorPixel(const Intrinsics& color, const RigidTransform& rgb_from_depth, const Eigen::Vector3d& p_depth) {
   return Project(color, rgb_from_depth * p_depth);  // (3.4), then (3.5)-(3.6)
 }
 

@@ -11,7 +11,9 @@ struct PointsAdaptor {
   size_t kdtree_get_point_count() const { return points->size(); }
   float kdtree_get_pt(size_t i, size_t d) const { return (*points)[i][Eigen::Index(d)]; }
   template <class Box>
-  bool kdtree_get_bbox(Box&) const { return false; }
+  bool kdtree_get_bbox(Box&) const {
+    return false;
+  }
 };
 using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, PointsAdaptor>, PointsAdaptor, 3, uint32_t>;
 

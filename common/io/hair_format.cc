@@ -29,8 +29,7 @@ std::vector<Strand> HairFile::ToStrands(float scale) const {
   for (size_t s = 0; s < num_strands; ++s) {
     uint32_t n = SegmentsOf(s) + 1;
     out[s].points.resize(n);
-    for (uint32_t i = 0; i < n; ++i, ++p)
-      out[s].points[i] = {points[3 * p] * scale, points[3 * p + 1] * scale, points[3 * p + 2] * scale};
+    for (uint32_t i = 0; i < n; ++i, ++p) out[s].points[i] = {points[3 * p] * scale, points[3 * p + 1] * scale, points[3 * p + 2] * scale};
   }
   return out;
 }
@@ -42,14 +41,14 @@ HairFile HairFile::FromStrands(std::span<const Strand> strands, const std::strin
   std::strncpy(h.info.data(), info.c_str(), h.info.size() - 1);
   for (const Strand& s : strands) {
     h.segments.push_back(uint16_t(s.points.empty() ? 0 : s.points.size() - 1));
-    for (const auto& p : s.points) for (float c : p) h.points.push_back(c * scale);
+    for (const auto& p : s.points)
+      for (float c : p) h.points.push_back(c * scale);
   }
   return h;
 }
 
 Result<HairFile> ParseHair(std::span<const uint8_t> b, const std::string& where) {
-  if (b.size() < kHeaderBytes)
-    return DataLoss(where + ": " + std::to_string(b.size()) + " bytes is shorter than the 128-byte HAIR header");
+  if (b.size() < kHeaderBytes) return DataLoss(where + ": " + std::to_string(b.size()) + " bytes is shorter than the 128-byte HAIR header");
   if (std::memcmp(b.data(), "HAIR", 4) != 0) return DataLoss(where + ": does not start with 'HAIR'; not a HAIR file");
   HairFile h;
   h.num_strands = Load<uint32_t>(&b[4]);
@@ -62,9 +61,8 @@ Result<HairFile> ParseHair(std::span<const uint8_t> b, const std::string& where)
   std::memcpy(h.info.data(), &b[40], 88);
   if (!(h.arrays & 2)) return DataLoss(where + ": HAIR file has no point array (bit 2 of the arrays field)");
   if (h.arrays & ~31u) return DataLoss(where + ": HAIR arrays field " + std::to_string(h.arrays) + " has unknown bits");
-  uint64_t expect = kHeaderBytes + ((h.arrays & 1) ? 2ull * h.num_strands : 0) + 12ull * num_points +
-                    ((h.arrays & 4) ? 4ull * num_points : 0) + ((h.arrays & 8) ? 4ull * num_points : 0) +
-                    ((h.arrays & 16) ? 12ull * num_points : 0);
+  uint64_t expect = kHeaderBytes + ((h.arrays & 1) ? 2ull * h.num_strands : 0) + 12ull * num_points + ((h.arrays & 4) ? 4ull * num_points : 0) +
+                    ((h.arrays & 8) ? 4ull * num_points : 0) + ((h.arrays & 16) ? 12ull * num_points : 0);
   if (b.size() != expect)
     return DataLoss(where + ": " + std::to_string(b.size()) + " bytes, but the header (" + std::to_string(h.num_strands) + " strands, " +
                     std::to_string(num_points) + " points, arrays " + std::to_string(h.arrays) + ") needs " + std::to_string(expect) +
@@ -165,7 +163,9 @@ Result<std::vector<Strand>> ReadStrandFile(const std::filesystem::path& path, fl
   }
   if (ext == ".data") {
     HAIR_ASSIGN_OR_RETURN(std::vector<Strand> s, ReadUscDataFile(path));
-    for (auto& st : s) for (auto& p : st.points) for (float& c : p) c *= scale;
+    for (auto& st : s)
+      for (auto& p : st.points)
+        for (float& c : p) c *= scale;
     return s;
   }
   return InvalidArgument(path.string() + ": unknown strand file type '" + ext + "'; expected .hair or .data");

@@ -22,11 +22,11 @@ struct HairFile {
   float default_transparency = 0.0f;
   std::array<float, 3> default_color{1, 1, 1};
   std::array<char, 88> info{};
-  std::vector<uint16_t> segments;        // per strand, when arrays & 1
-  std::vector<float> points;             // 3 per point
-  std::vector<float> thickness;          // per point, when arrays & 4
-  std::vector<float> transparency;       // per point, when arrays & 8
-  std::vector<float> colors;             // 3 per point, when arrays & 16
+  std::vector<uint16_t> segments;   // per strand, when arrays & 1
+  std::vector<float> points;        // 3 per point
+  std::vector<float> thickness;     // per point, when arrays & 4
+  std::vector<float> transparency;  // per point, when arrays & 8
+  std::vector<float> colors;        // 3 per point, when arrays & 16
   uint32_t num_strands = 0;
 
   size_t num_points() const { return points.size() / 3; }

@@ -11,8 +11,7 @@
 namespace hair {
 
 inline nlohmann::json IntrinsicsToJson(const Intrinsics& k) {
-  return {{"width", k.width}, {"height", k.height}, {"fx", k.fx}, {"fy", k.fy}, {"cx", k.cx}, {"cy", k.cy},
-          {"distortion", k.distortion}};
+  return {{"width", k.width}, {"height", k.height}, {"fx", k.fx}, {"fy", k.fy}, {"cx", k.cx}, {"cy", k.cy}, {"distortion", k.distortion}};
 }
 
 inline Result<Intrinsics> IntrinsicsFromJson(const nlohmann::json& j, const std::string& where) {
@@ -30,8 +29,7 @@ inline Result<Intrinsics> IntrinsicsFromJson(const nlohmann::json& j, const std:
   } catch (const nlohmann::json::exception& e) {
     return DataLoss(where + ": malformed intrinsics: " + e.what());
   }
-  if (k.width <= 0 || k.height <= 0 || k.fx <= 0 || k.fy <= 0)
-    return DataLoss(where + ": intrinsics need positive width, height, fx and fy");
+  if (k.width <= 0 || k.height <= 0 || k.fx <= 0 || k.fy <= 0) return DataLoss(where + ": intrinsics need positive width, height, fx and fy");
   return k;
 }
 

@@ -37,7 +37,8 @@ Result<TriangleMesh> ReadObjMesh(const std::filesystem::path& path) {
   }
   for (const auto& t : m.triangles)
     for (int v : t)
-      if (size_t(v) >= m.vertices.size()) return DataLoss(path.string() + ": a face refers to vertex " + std::to_string(v + 1) + " of " + std::to_string(m.vertices.size()));
+      if (size_t(v) >= m.vertices.size())
+        return DataLoss(path.string() + ": a face refers to vertex " + std::to_string(v + 1) + " of " + std::to_string(m.vertices.size()));
   if (m.triangles.empty()) return DataLoss(path.string() + ": no faces");
   return m;
 }

@@ -26,8 +26,8 @@ struct Element {
 };
 
 int TypeSize(const std::string& t) {
-  static const std::map<std::string, int> k{{"char", 1}, {"uchar", 1}, {"int8", 1}, {"uint8", 1}, {"short", 2}, {"ushort", 2},
-                                            {"int16", 2}, {"uint16", 2}, {"int", 4}, {"uint", 4}, {"int32", 4}, {"uint32", 4},
+  static const std::map<std::string, int> k{{"char", 1},  {"uchar", 1},   {"int8", 1},   {"uint8", 1},  {"short", 2}, {"ushort", 2},
+                                            {"int16", 2}, {"uint16", 2},  {"int", 4},    {"uint", 4},   {"int32", 4}, {"uint32", 4},
                                             {"float", 4}, {"float32", 4}, {"double", 8}, {"float64", 8}};
   auto it = k.find(t);
   return it == k.end() ? 0 : it->second;
@@ -36,12 +36,32 @@ int TypeSize(const std::string& t) {
 double ReadScalar(const uint8_t* p, const std::string& t) {
   if (t == "char" || t == "int8") return *reinterpret_cast<const int8_t*>(p);
   if (t == "uchar" || t == "uint8") return *p;
-  int16_t s; uint16_t us; int32_t i; uint32_t ui; float f; double d;
-  if (t == "short" || t == "int16") { std::memcpy(&s, p, 2); return s; }
-  if (t == "ushort" || t == "uint16") { std::memcpy(&us, p, 2); return us; }
-  if (t == "int" || t == "int32") { std::memcpy(&i, p, 4); return i; }
-  if (t == "uint" || t == "uint32") { std::memcpy(&ui, p, 4); return ui; }
-  if (t == "float" || t == "float32") { std::memcpy(&f, p, 4); return f; }
+  int16_t s;
+  uint16_t us;
+  int32_t i;
+  uint32_t ui;
+  float f;
+  double d;
+  if (t == "short" || t == "int16") {
+    std::memcpy(&s, p, 2);
+    return s;
+  }
+  if (t == "ushort" || t == "uint16") {
+    std::memcpy(&us, p, 2);
+    return us;
+  }
+  if (t == "int" || t == "int32") {
+    std::memcpy(&i, p, 4);
+    return i;
+  }
+  if (t == "uint" || t == "uint32") {
+    std::memcpy(&ui, p, 4);
+    return ui;
+  }
+  if (t == "float" || t == "float32") {
+    std::memcpy(&f, p, 4);
+    return f;
+  }
   std::memcpy(&d, p, 8);
   return d;
 }
@@ -85,8 +105,10 @@ Status WritePly(const std::filesystem::path& path, const PointCloud& c) {
   out.reserve(out.size() + c.size() * 27);
   for (size_t i = 0; i < c.size(); ++i) {
     for (int k = 0; k < 3; ++k) Put(out, c.points[i][k]);
-    if (rgb) for (int k = 0; k < 3; ++k) Put(out, c.colors[i][k]);
-    if (nrm) for (int k = 0; k < 3; ++k) Put(out, c.normals[i][k]);
+    if (rgb)
+      for (int k = 0; k < 3; ++k) Put(out, c.colors[i][k]);
+    if (nrm)
+      for (int k = 0; k < 3; ++k) Put(out, c.normals[i][k]);
   }
   return WriteFileAtomic(path, out);
 }
@@ -94,7 +116,8 @@ Status WritePly(const std::filesystem::path& path, const PointCloud& c) {
 Status WritePlyMesh(const std::filesystem::path& path, const TriangleMesh& m) {
   std::string out = VertexHeader(m.vertices.size(), false, false) + "element face " + std::to_string(m.triangles.size()) +
                     "\nproperty list uchar int vertex_indices\nend_header\n";
-  for (const auto& v : m.vertices) for (int k = 0; k < 3; ++k) Put(out, v[k]);
+  for (const auto& v : m.vertices)
+    for (int k = 0; k < 3; ++k) Put(out, v[k]);
   for (const auto& t : m.triangles) {
     Put(out, uint8_t(3));
     for (int k = 0; k < 3; ++k) Put(out, int32_t(t[k]));
@@ -130,8 +153,12 @@ Result<PlyData> ReadPly(const std::filesystem::path& path) {
       Property p;
       std::string t;
       ls >> t;
-      if (t == "list") ls >> p.count_type >> p.type >> p.name;
-      else { p.type = t; ls >> p.name; }
+      if (t == "list")
+        ls >> p.count_type >> p.type >> p.name;
+      else {
+        p.type = t;
+        ls >> p.name;
+      }
       if (TypeSize(p.type) == 0 || (!p.count_type.empty() && TypeSize(p.count_type) == 0))
         return DataLoss(where + ": unknown PLY property type in '" + line + "'");
       elements.back().props.push_back(p);
@@ -177,7 +204,8 @@ Result<PlyData> ReadPly(const std::filesystem::path& path) {
   }
   for (const auto& t : out.triangles)
     for (int v : t)
-      if (v < 0 || size_t(v) >= out.cloud.size()) return DataLoss(where + ": a face refers to vertex " + std::to_string(v) + " of " + std::to_string(out.cloud.size()));
+      if (v < 0 || size_t(v) >= out.cloud.size())
+        return DataLoss(where + ": a face refers to vertex " + std::to_string(v) + " of " + std::to_string(out.cloud.size()));
   return out;
 }
 

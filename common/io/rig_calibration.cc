@@ -65,11 +65,15 @@ Status WriteRigCalibration(const std::filesystem::path& path, const RigCalibrati
   std::string text;
   try {
     cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
-    fs << "format" << "hair-rig calibration" << "format_version" << 1;
+    fs << "format"
+       << "hair-rig calibration"
+       << "format_version" << 1;
     fs << "source" << rig.source << "created_utc" << rig.created_utc;
-    fs << "stations" << "[";
+    fs << "stations"
+       << "[";
     for (const auto& s : rig.stations) {
-      fs << "{" << "station_id" << s.station_id;
+      fs << "{"
+         << "station_id" << s.station_id;
       WriteIntrinsics(fs, "depth", s.depth);
       WriteIntrinsics(fs, "ir", s.ir);
       WriteIntrinsics(fs, "rgb", s.rgb);
@@ -81,7 +85,8 @@ Status WriteRigCalibration(const std::filesystem::path& path, const RigCalibrati
       fs << "}";
     }
     fs << "]";
-    fs << "residuals" << "{";
+    fs << "residuals"
+       << "{";
     for (const auto& [k, v] : rig.residuals) fs << k << v;
     fs << "}";
     fs << "loop_closure_rotation_deg" << rig.loop_closure_rotation_deg;
@@ -103,7 +108,8 @@ Result<RigCalibration> ReadRigCalibration(const std::filesystem::path& path) {
     if (!fs.isOpened()) return DataLoss(where + ": not an OpenCV YAML file");
     if (std::string(fs["format"]) != "hair-rig calibration")
       return DataLoss(where + ": 'format' is not 'hair-rig calibration'; is this a rig calibration file?");
-    if (int(fs["format_version"]) != 1) return DataLoss(where + ": format_version " + std::to_string(int(fs["format_version"])) + ", this build reads 1");
+    if (int(fs["format_version"]) != 1)
+      return DataLoss(where + ": format_version " + std::to_string(int(fs["format_version"])) + ", this build reads 1");
     rig.source = std::string(fs["source"]);
     rig.created_utc = std::string(fs["created_utc"]);
     cv::FileNode stations = fs["stations"];

@@ -11,14 +11,18 @@ namespace hair {
 using nlohmann::json;
 
 const DeviceInfo* StationDevices::Find(const std::string& kind) const {
-  for (const auto& d : devices) if (d.kind == kind) return &d;
+  for (const auto& d : devices)
+    if (d.kind == kind) return &d;
   return nullptr;
 }
 
 std::string StationDevicesToJson(const StationDevices& d) {
   json j{{"station_id", d.station_id}, {"hostname", d.hostname}, {"devices", json::array()}};
   for (const auto& dev : d.devices) {
-    j["devices"].push_back({{"kind", dev.kind}, {"driver", dev.driver}, {"serial", dev.serial}, {"model", dev.model},
+    j["devices"].push_back({{"kind", dev.kind},
+                            {"driver", dev.driver},
+                            {"serial", dev.serial},
+                            {"model", dev.model},
                             {"factory_intrinsics", IntrinsicsToJson(dev.factory_intrinsics)}});
   }
   return j.dump(2) + "\n";
@@ -50,8 +54,7 @@ std::string StationFolder(int station_id) { return "station-" + std::to_string(s
 Result<StationFrames> LoadStationFrames(const std::filesystem::path& dir, const SessionManifest& m, int id) {
   const ManifestStation* ms = m.Station(id);
   if (!ms) return NotFound(dir.string() + ": the manifest lists no station " + std::to_string(id));
-  if (!ms->present)
-    return NotFound(dir.string() + ": station " + std::to_string(id) + " is missing from this capture (" + ms->missing_reason + ")");
+  if (!ms->present) return NotFound(dir.string() + ": station " + std::to_string(id) + " is missing from this capture (" + ms->missing_reason + ")");
   StationFrames f;
   f.station_id = id;
   fs::path sd = dir / StationFolder(id);

@@ -14,8 +14,8 @@ namespace hair {
 
 // station-<n>/device.json: what the node knew about its devices.
 struct DeviceInfo {
-  std::string kind;     // "depth", "kinect_rgb", "dslr", "ir"
-  std::string driver;   // "openni2", "gphoto2", "v4l2", "sim"
+  std::string kind;    // "depth", "kinect_rgb", "dslr", "ir"
+  std::string driver;  // "openni2", "gphoto2", "v4l2", "sim"
   std::string serial;
   std::string model;
   Intrinsics factory_intrinsics;
@@ -34,8 +34,8 @@ struct StationFrames {
   DepthImage depth;
   std::vector<uint8_t> depth_count;
   ColorImage kinect_rgb;
-  std::vector<uint8_t> dslr_jpeg;       // the camera's own bytes
-  std::vector<uint8_t> ir;              // calibration sessions only, empty otherwise
+  std::vector<uint8_t> dslr_jpeg;  // the camera's own bytes
+  std::vector<uint8_t> ir;         // calibration sessions only, empty otherwise
   int ir_width = 0, ir_height = 0;
   StationDevices devices;
 };

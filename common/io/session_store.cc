@@ -1,7 +1,7 @@
 #include "common/io/session_store.h"
 
-#include <nlohmann/json.hpp>
 #include <algorithm>
+#include <nlohmann/json.hpp>
 #include <set>
 
 #include "common/core/clock.h"
@@ -12,7 +12,8 @@ namespace hair {
 using nlohmann::json;
 
 const ManifestStation* SessionManifest::Station(int id) const {
-  for (const auto& s : stations) if (s.station_id == id) return &s;
+  for (const auto& s : stations)
+    if (s.station_id == id) return &s;
   return nullptr;
 }
 
@@ -29,8 +30,9 @@ std::string ManifestToJson(const SessionManifest& m) {
   j["source"] = m.source;
   j["stations"] = json::array();
   for (const auto& s : m.stations) {
-    json js{{"station_id", s.station_id}, {"present", s.present}, {"clock_offset_ms", s.clock_offset_ms},
-            {"max_skew_ms", s.max_skew_ms}, {"frame_skews_ms", s.frame_skews_ms}, {"depth_frames", s.depth_frames}};
+    json js{{"station_id", s.station_id},           {"present", s.present},
+            {"clock_offset_ms", s.clock_offset_ms}, {"max_skew_ms", s.max_skew_ms},
+            {"frame_skews_ms", s.frame_skews_ms},   {"depth_frames", s.depth_frames}};
     if (!s.missing_reason.empty()) js["missing_reason"] = s.missing_reason;
     j["stations"].push_back(js);
   }
@@ -86,8 +88,7 @@ Result<std::string> SessionFolderName(int64_t wall_ns, const std::string& label)
   return UtcCompact(wall_ns) + "-" + label;
 }
 
-SessionWriter::SessionWriter(fs::path root, std::string name)
-    : root_(std::move(root)), tmp_(root_ / ("." + name + ".tmp")), name_(std::move(name)) {}
+SessionWriter::SessionWriter(fs::path root, std::string name) : root_(std::move(root)), tmp_(root_ / ("." + name + ".tmp")), name_(std::move(name)) {}
 
 SessionWriter::SessionWriter(SessionWriter&& o) noexcept
     : root_(std::move(o.root_)), tmp_(std::move(o.tmp_)), name_(std::move(o.name_)), files_(std::move(o.files_)), committed_(o.committed_) {

@@ -79,8 +79,8 @@ class SessionWriter {
 Result<SessionManifest> ReadManifest(const fs::path& session_dir);
 
 struct SessionProblem {
-  std::string path;   // relative path, or "manifest.json"
-  std::string what;   // "missing", "size 10 != 12", "sha256 mismatch", "not listed in the manifest"
+  std::string path;  // relative path, or "manifest.json"
+  std::string what;  // "missing", "size 10 != 12", "sha256 mismatch", "not listed in the manifest"
 };
 struct VerifyReport {
   int files_checked = 0;

@@ -9,7 +9,8 @@ namespace hair {
 using nlohmann::json;
 
 const std::vector<StrandRecord>* StrandSet::Stage(const std::string& name) const {
-  for (const auto& [n, s] : stages) if (n == name) return &s;
+  for (const auto& [n, s] : stages)
+    if (n == name) return &s;
   return nullptr;
 }
 

@@ -13,8 +13,8 @@ namespace hair {
 
 struct StrandRecord {
   int id = 0;
-  int view = 0;                // station the strand came from, 0 for merged
-  std::string provenance;      // "manual", "auto", "connected", ...
+  int view = 0;            // station the strand came from, 0 for merged
+  std::string provenance;  // "manual", "auto", "connected", ...
   Strand strand;
 };
 

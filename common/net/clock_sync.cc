@@ -18,14 +18,12 @@ Status ClockSyncOptions::Validate() const {
 std::string ClockEstimate::BriefReport() const {
   if (!valid) return "no clock estimate yet";
   char buf[160];
-  std::snprintf(buf, sizeof(buf), "offset %.3f ms, drift %.2f ppm, min round trip %.3f ms (+-%.3f ms), %d/%d samples trusted",
-                offset_ns * 1e-6, drift * 1e6, min_round_trip_ns * 1e-6, error_bound_ns * 1e-6, trusted, samples);
+  std::snprintf(buf, sizeof(buf), "offset %.3f ms, drift %.2f ppm, min round trip %.3f ms (+-%.3f ms), %d/%d samples trusted", offset_ns * 1e-6,
+                drift * 1e6, min_round_trip_ns * 1e-6, error_bound_ns * 1e-6, trusted, samples);
   return buf;
 }
 
-ClockEstimator::ClockEstimator(const ClockSyncOptions& options) : options_(options) {
-  HAIR_CHECK(options_.Validate().ok());
-}
+ClockEstimator::ClockEstimator(const ClockSyncOptions& options) : options_(options) { HAIR_CHECK(options_.Validate().ok()); }
 
 Status ClockEstimator::AddSample(const ClockSample& s) {
   if (s.t4_node_ns < s.t1_node_ns) return InvalidArgument("clock sample: t4 is before t1 on the node clock");
@@ -59,7 +57,10 @@ void ClockEstimator::Refit() {
     const double n = double(trusted.size());
     for (const ClockSample* s : trusted) {
       double x = s->MidpointNodeNs() - t0, y = s->OffsetNs();
-      sx += x; sy += y; sxx += x * x; sxy += x * y;
+      sx += x;
+      sy += y;
+      sxx += x * x;
+      sxy += x * y;
     }
     double den = n * sxx - sx * sx;
     e.drift = den > 0 ? (n * sxy - sx * sy) / den : 0;

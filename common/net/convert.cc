@@ -227,8 +227,7 @@ Result<Payload> PayloadFromProto(const v1::Envelope& e) {
       HAIR_ASSIGN_OR_RETURN(int id, StationIdFromProto(p.station_id(), "welcome"));
       return Payload(Welcome{id, p.server_version(), p.heartbeat_interval_ms()});
     }
-    case E::kReject:
-      return Payload(Reject{EnumFromProto(e.reject().reason(), RejectReason::kTooLarge), e.reject().message()});
+    case E::kReject: return Payload(Reject{EnumFromProto(e.reject().reason(), RejectReason::kTooLarge), e.reject().message()});
     case E::kHeartbeat: {
       const auto& p = e.heartbeat();
       Heartbeat m;
@@ -271,8 +270,8 @@ Result<Payload> PayloadFromProto(const v1::Envelope& e) {
       m.max_skew_ns = p.max_skew_ns();
       m.depth_unit_m = p.depth_unit_m();
       for (const auto& b : p.blobs())
-        m.blobs.push_back({b.name(), b.media_type(), EnumFromProto(b.depth_codec(), DepthCodec::kHairLossless), b.width(), b.height(),
-                           b.size_bytes(), b.sha256()});
+        m.blobs.push_back(
+            {b.name(), b.media_type(), EnumFromProto(b.depth_codec(), DepthCodec::kHairLossless), b.width(), b.height(), b.size_bytes(), b.sha256()});
       for (const auto& [k, v] : p.dslr_settings()) m.dslr_settings[k] = v;
       return Payload(std::move(m));
     }
@@ -281,8 +280,7 @@ Result<Payload> PayloadFromProto(const v1::Envelope& e) {
       HAIR_ASSIGN_OR_RETURN(int id, StationIdFromProto(p.station_id(), "preview"));
       return Payload(Preview{id, EnumFromProto(p.kind(), DeviceKind::kIr), p.width(), p.height(), p.server_time_ns()});
     }
-    case E::kListStations:
-      return Payload(ListStationsRequest{});
+    case E::kListStations: return Payload(ListStationsRequest{});
     case E::kStations: {
       ListStationsReply m;
       for (const auto& s : e.stations().stations()) {
@@ -314,8 +312,7 @@ Result<Payload> PayloadFromProto(const v1::Envelope& e) {
       }
       return Payload(std::move(m));
     }
-    case E::kListSessions:
-      return Payload(ListSessionsRequest{});
+    case E::kListSessions: return Payload(ListSessionsRequest{});
     case E::kSessions: {
       ListSessionsReply m;
       for (const auto& s : e.sessions().sessions())
@@ -324,24 +321,17 @@ Result<Payload> PayloadFromProto(const v1::Envelope& e) {
     }
     case E::kCalibrate:
       return Payload(CalibrateRequest{{e.calibrate().sessions().begin(), e.calibrate().sessions().end()}, e.calibrate().output_name()});
-    case E::kReconstruct:
-      return Payload(ReconstructRequest{e.reconstruct().session(), e.reconstruct().calibration()});
-    case E::kJobStarted:
-      return Payload(JobStarted{e.job_started().job_id()});
-    case E::kJobStatus:
-      return Payload(JobStatusRequest{e.job_status().job_id()});
+    case E::kReconstruct: return Payload(ReconstructRequest{e.reconstruct().session(), e.reconstruct().calibration()});
+    case E::kJobStarted: return Payload(JobStarted{e.job_started().job_id()});
+    case E::kJobStatus: return Payload(JobStatusRequest{e.job_status().job_id()});
     case E::kJobProgress: {
       const auto& p = e.job_progress();
       return Payload(JobProgress{p.job_id(), EnumFromProto(p.state(), JobState::kCancelled), p.stage(), p.fraction(), p.message(), p.result_path()});
     }
-    case E::kCancelJob:
-      return Payload(CancelJobRequest{e.cancel_job().job_id()});
-    case E::kWatch:
-      return Payload(WatchRequest{});
-    case E::kError:
-      return Payload(ErrorReply{e.error().message()});
-    case E::PAYLOAD_NOT_SET:
-      break;
+    case E::kCancelJob: return Payload(CancelJobRequest{e.cancel_job().job_id()});
+    case E::kWatch: return Payload(WatchRequest{});
+    case E::kError: return Payload(ErrorReply{e.error().message()});
+    case E::PAYLOAD_NOT_SET: break;
   }
   return DataLoss("envelope carries no payload this build knows (payload field " + std::to_string(int(e.payload_case())) + ")");
 }

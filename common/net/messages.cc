@@ -44,9 +44,9 @@ bool IsFinished(JobState s) { return s == JobState::kSucceeded || s == JobState:
 const char* PayloadName(const Payload& payload) {
   // In the order of the variant, with the names of envelope.proto's oneof fields.
   static constexpr std::array<const char*, std::variant_size_v<Payload>> kNames = {
-      "none",          "hello",          "welcome",       "reject",   "heartbeat",   "clock_ping",   "clock_pong",     "capture_command",
-      "capture_result", "preview",       "list_stations", "stations", "capture",     "capture_reply", "list_sessions", "sessions",
-      "calibrate",     "reconstruct",    "job_started",   "job_status", "job_progress", "cancel_job",  "watch",          "error"};
+      "none",           "hello",       "welcome",       "reject",     "heartbeat",    "clock_ping",    "clock_pong",    "capture_command",
+      "capture_result", "preview",     "list_stations", "stations",   "capture",      "capture_reply", "list_sessions", "sessions",
+      "calibrate",      "reconstruct", "job_started",   "job_status", "job_progress", "cancel_job",    "watch",         "error"};
   return kNames[payload.index()];
 }
 

@@ -202,8 +202,8 @@ struct CaptureReply {
   std::string session_path;
   bool partial = false;
   std::vector<StationSkew> skews;
-  uint64_t wire_bytes = 0;        // bytes the stations' results carried (envelopes and blobs)
-  double trigger_to_disk_s = 0;   // from the trigger time T to the session committed
+  uint64_t wire_bytes = 0;       // bytes the stations' results carried (envelopes and blobs)
+  double trigger_to_disk_s = 0;  // from the trigger time T to the session committed
   bool operator==(const CaptureReply&) const = default;
 };
 
@@ -272,10 +272,10 @@ struct ErrorReply {
 };
 
 // The payload of one envelope; monostate only for a message that carries none.
-using Payload = std::variant<std::monostate, Hello, Welcome, Reject, Heartbeat, ClockPing, ClockPong, CaptureCommand, CaptureResult, Preview,
-                             ListStationsRequest, ListStationsReply, CaptureRequest, CaptureReply, ListSessionsRequest, ListSessionsReply,
-                             CalibrateRequest, ReconstructRequest, JobStarted, JobStatusRequest, JobProgress, CancelJobRequest, WatchRequest,
-                             ErrorReply>;
+using Payload =
+    std::variant<std::monostate, Hello, Welcome, Reject, Heartbeat, ClockPing, ClockPong, CaptureCommand, CaptureResult, Preview, ListStationsRequest,
+                 ListStationsReply, CaptureRequest, CaptureReply, ListSessionsRequest, ListSessionsReply, CalibrateRequest, ReconstructRequest,
+                 JobStarted, JobStatusRequest, JobProgress, CancelJobRequest, WatchRequest, ErrorReply>;
 
 // One message on the wire, without its blobs. The protocol version is set and checked by the wire.
 struct Message {

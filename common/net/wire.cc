@@ -43,8 +43,10 @@ std::variant<WireMessage, WireError> Receive(zmq::socket_t& socket, bool router,
       if (!socket.recv(m, zmq::recv_flags::dontwait)) break;
       total += m.size();
       // Past the limits the rest of the message is read and dropped, never kept.
-      if (total <= limits.max_message_bytes && frames.size() <= limits.max_blobs + 2) frames.push_back(std::move(m));
-      else frames.emplace_back();
+      if (total <= limits.max_message_bytes && frames.size() <= limits.max_blobs + 2)
+        frames.push_back(std::move(m));
+      else
+        frames.emplace_back();
     } while (socket.get(zmq::sockopt::rcvmore));
   } catch (const zmq::error_t& e) {
     return WireError{"", Status(StatusCode::kUnavailable, std::string("receive failed: ") + e.what())};
@@ -61,9 +63,9 @@ std::variant<WireMessage, WireError> Receive(zmq::socket_t& socket, bool router,
     return err;
   }
   if (total > limits.max_message_bytes || frames.size() - first - 1 > limits.max_blobs) {
-    err.status = InvalidArgument("message of " + std::to_string(total) + " bytes in " + std::to_string(frames.size() - first) +
-                                 " frames is over the limit (" + std::to_string(limits.max_message_bytes) + " bytes, " +
-                                 std::to_string(limits.max_blobs) + " blobs); dropped");
+    err.status =
+        InvalidArgument("message of " + std::to_string(total) + " bytes in " + std::to_string(frames.size() - first) + " frames is over the limit (" +
+                        std::to_string(limits.max_message_bytes) + " bytes, " + std::to_string(limits.max_blobs) + " blobs); dropped");
     err.reason = RejectReason::kTooLarge;
     return err;
   }

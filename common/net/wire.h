@@ -41,7 +41,8 @@ int PollOrInterrupted(zmq::pollitem_t* items, size_t count, std::chrono::millise
 // Sends [peer] envelope [blobs...]. The envelope's version is set here.
 Status Send(zmq::socket_t& socket, const std::string& peer, const Message& message, const std::vector<std::string_view>& blobs = {});
 // Sends a message whose envelope is already serialised (tests of what a broken peer sends).
-Status SendSerialized(zmq::socket_t& socket, const std::string& peer, const std::string& envelope_bytes, const std::vector<std::string_view>& blobs = {});
+Status SendSerialized(zmq::socket_t& socket, const std::string& peer, const std::string& envelope_bytes,
+                      const std::vector<std::string_view>& blobs = {});
 // Receives one whole message (call after poll says readable). router: the first frame is a peer id.
 // A malformed, oversized or wrong-version message is consumed and returned as a WireError.
 std::variant<WireMessage, WireError> Receive(zmq::socket_t& socket, bool router, const WireLimits& limits);

@@ -64,7 +64,10 @@ std::vector<Root> SampleRoots(const Head& head, int count, std::mt19937_64& rng)
     size_t k = size_t(std::lower_bound(cdf.begin(), cdf.end(), u(rng) * total) - cdf.begin());
     const auto& tr = m.triangles[tris[std::min(k, tris.size() - 1)]];
     double a = u(rng), b = u(rng);
-    if (a + b > 1) { a = 1 - a; b = 1 - b; }
+    if (a + b > 1) {
+      a = 1 - a;
+      b = 1 - b;
+    }
     Eigen::Vector3d p0 = m.vertices[tr[0]].cast<double>(), p1 = m.vertices[tr[1]].cast<double>(), p2 = m.vertices[tr[2]].cast<double>();
     Eigen::Vector3d p = p0 + a * (p1 - p0) + b * (p2 - p0);
     Eigen::Vector3d n = (head.vertex_normals[tr[0]] + head.vertex_normals[tr[1]] + head.vertex_normals[tr[2]]).cast<double>().normalized();
@@ -129,8 +132,10 @@ Result<HairModel> GrowHair(const Head& head, const HairOptions& o) {
         double arc = double(i) * o.step_m;
         double ramp = std::min(1.0, arc / 0.02);  // roots stay on the scalp
         double ph = phase + 2 * M_PI * arc / o.curl_period_m;
-        if (o.style == HairStyle::kWavy) q += ramp * amp * std::sin(ph) * n;
-        else q += ramp * amp * (std::cos(ph) * n + std::sin(ph) * b);
+        if (o.style == HairStyle::kWavy)
+          q += ramp * amp * std::sin(ph) * n;
+        else
+          q += ramp * amp * (std::cos(ph) * n + std::sin(ph) * b);
         PushOutOfHead(head, margin, &q);
       }
       s.points.push_back({float(q.x()), float(q.y()), float(q.z())});
@@ -169,7 +174,9 @@ Result<HairModel> PlaceHair(const Head& head, std::vector<Strand> strands, const
   model.fibre_radius_m = o.fibre_radius_m;
   model.wisp_radius_m = o.wisp_radius_m;
   model.color = o.color;
-  for (auto& s : strands) for (auto& p : s.points) for (float& c : p) c *= float(o.scale_to_m);
+  for (auto& s : strands)
+    for (auto& p : s.points)
+      for (float& c : p) c *= float(o.scale_to_m);
   RigidTransform rig_from_file;
   double scale = 1.0;
   Eigen::Vector3d file_centre = Eigen::Vector3d::Zero();
@@ -177,7 +184,8 @@ Result<HairModel> PlaceHair(const Head& head, std::vector<Strand> strands, const
     rig_from_file = *o.rig_from_file;
   } else {
     std::vector<Eigen::Vector3d> roots;
-    for (const auto& s : strands) if (!s.points.empty()) roots.emplace_back(s.points[0][0], s.points[0][1], s.points[0][2]);
+    for (const auto& s : strands)
+      if (!s.points.empty()) roots.emplace_back(s.points[0][0], s.points[0][1], s.points[0][2]);
     double radius = 0;
     if (!FitSphere(roots, &file_centre, &radius) || radius > 1.0) {
       // Too few or coplanar roots: use their centroid, one head radius below the topmost root.

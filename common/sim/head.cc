@@ -118,10 +118,14 @@ Result<Head> MakeHead(const HeadOptions& o) {
       if (t[0] < keep && t[1] < keep && t[2] < keep) h.mesh.triangles.push_back(t);
     m.vertices.resize(size_t(keep));
     h.mesh.vertices = std::move(m.vertices);
-    if (h.mesh.triangles.empty()) return InvalidArgument(o.mesh_path.string() + ": no faces left among the first " + std::to_string(keep) + " vertices");
+    if (h.mesh.triangles.empty())
+      return InvalidArgument(o.mesh_path.string() + ": no faces left among the first " + std::to_string(keep) + " vertices");
     // The cranium: the part of the mesh above the ears, which a y-up head mesh has at its top.
     Eigen::Vector3f lo = Eigen::Vector3f::Constant(1e9), hi = Eigen::Vector3f::Constant(-1e9);
-    for (const auto& v : h.mesh.vertices) { lo = lo.cwiseMin(v); hi = hi.cwiseMax(v); }
+    for (const auto& v : h.mesh.vertices) {
+      lo = lo.cwiseMin(v);
+      hi = hi.cwiseMax(v);
+    }
     double top = hi.y();
     double half_height = 0.105 * (hi.y() - lo.y()) / 0.338;  // scaled from a 33.8 cm head-and-neck mesh
     Eigen::Vector3f clo = Eigen::Vector3f::Constant(1e9), chi = Eigen::Vector3f::Constant(-1e9);

@@ -26,9 +26,9 @@ struct HeadOptions {
 };
 
 struct Head {
-  TriangleMesh mesh;                        // rig frame, metres, centred on the cranium
+  TriangleMesh mesh;  // rig frame, metres, centred on the cranium
   std::vector<Eigen::Vector3f> vertex_normals;
-  std::vector<uint8_t> scalp_triangle;      // 1 where hair may grow
+  std::vector<uint8_t> scalp_triangle;  // 1 where hair may grow
   // Ellipsoid that bounds the cranium: used for hair collision and root snapping.
   Eigen::Vector3d centre_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d semi_axes_m{0.078, 0.105, 0.098};

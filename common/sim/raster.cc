@@ -150,8 +150,10 @@ void DrawBoard(const RenderCamera& cam, const Board& board, const RenderOptions&
     for (double y : {e[2], e[3]}) {
       Eigen::Vector2d px;
       if (!cam.ToPixel(cam_from_board * Eigen::Vector3d(x, y, 0), &px)) return;
-      umin = std::min(umin, px.x()); umax = std::max(umax, px.x());
-      vmin = std::min(vmin, px.y()); vmax = std::max(vmax, px.y());
+      umin = std::min(umin, px.x());
+      umax = std::max(umax, px.x());
+      vmin = std::min(vmin, px.y());
+      vmax = std::max(vmax, px.y());
     }
   int u0 = std::max(0, int(umin) - 2), u1 = std::min(f->width - 1, int(umax) + 2);
   int v0 = std::max(0, int(vmin) - 2), v1 = std::min(f->height - 1, int(vmax) + 2);
@@ -309,8 +311,10 @@ void DrawStrandsShaded(const RenderCamera& cam, const std::vector<Strand>& stran
     double reach = w < 1 ? 1.0 : 0.5 * w + 0.5;
     Eigen::Vector2d ab = g.b - g.a;
     double len2 = ab.squaredNorm();
-    int u0 = std::max(0, int(std::floor(std::min(g.a.x(), g.b.x()) - reach))), u1 = std::min(f->width - 1, int(std::ceil(std::max(g.a.x(), g.b.x()) + reach)));
-    int v0 = std::max(0, int(std::floor(std::min(g.a.y(), g.b.y()) - reach))), v1 = std::min(f->height - 1, int(std::ceil(std::max(g.a.y(), g.b.y()) + reach)));
+    int u0 = std::max(0, int(std::floor(std::min(g.a.x(), g.b.x()) - reach))),
+        u1 = std::min(f->width - 1, int(std::ceil(std::max(g.a.x(), g.b.x()) + reach)));
+    int v0 = std::max(0, int(std::floor(std::min(g.a.y(), g.b.y()) - reach))),
+        v1 = std::min(f->height - 1, int(std::ceil(std::max(g.a.y(), g.b.y()) + reach)));
     for (int v = v0; v <= v1; ++v)
       for (int u = u0; u <= u1; ++u) {
         double t;

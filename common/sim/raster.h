@@ -56,31 +56,31 @@ struct SurfaceMaterial {
 // What one render produced, per pixel.
 struct Frame {
   int width = 0, height = 0;
-  std::vector<float> z_m;                // camera z, +inf where nothing was hit
+  std::vector<float> z_m;  // camera z, +inf where nothing was hit
   std::vector<Material> material;
-  std::vector<Eigen::Vector3f> normal;   // camera frame, only for RenderOptions::normals
-  std::vector<Eigen::Vector3f> color;    // linear RGB, only for RenderOptions::shade
-  std::vector<float> hair_alpha;         // accumulated strand coverage, colour renders only
-  std::vector<float> board_albedo;       // box-filtered board reflectance where material is board
+  std::vector<Eigen::Vector3f> normal;  // camera frame, only for RenderOptions::normals
+  std::vector<Eigen::Vector3f> color;   // linear RGB, only for RenderOptions::shade
+  std::vector<float> hair_alpha;        // accumulated strand coverage, colour renders only
+  std::vector<float> board_albedo;      // box-filtered board reflectance where material is board
   size_t Index(int u, int v) const { return size_t(v) * width + u; }
 };
 
 struct RenderOptions {
-  bool shade = true;        // compute colour
-  bool normals = false;     // keep camera-frame normals
+  bool shade = true;          // compute colour
+  bool normals = false;       // keep camera-frame normals
   int board_supersample = 4;  // board samples per pixel along each axis (1 = centre only)
   Lighting lighting = Lighting::Studio();
 };
 
 Frame MakeFrame(const RenderCamera& cam, const RenderOptions& options);
-void DrawMesh(const RenderCamera& cam, const TriangleMesh& mesh, const std::vector<Eigen::Vector3f>& vertex_normals,
-              Material material, const SurfaceMaterial& surface, const RenderOptions& options, Frame* frame);
+void DrawMesh(const RenderCamera& cam, const TriangleMesh& mesh, const std::vector<Eigen::Vector3f>& vertex_normals, Material material,
+              const SurfaceMaterial& surface, const RenderOptions& options, Frame* frame);
 void DrawBoard(const RenderCamera& cam, const Board& board, const RenderOptions& options, Frame* frame);
 // Depth-style strands: each segment as a z-tested line at least one pixel wide ("outer strands within the footprint").
 void DrawStrandsSolid(const RenderCamera& cam, const std::vector<Strand>& strands, double fibre_radius_m, Frame* frame);
 // Photo-style strands: anti-aliased fibres of sub-pixel width, Kajiya-Kay shaded, blended back to front.
-void DrawStrandsShaded(const RenderCamera& cam, const std::vector<Strand>& strands, double fibre_radius_m,
-                       const Eigen::Vector3d& albedo, const RenderOptions& options, Frame* frame);
+void DrawStrandsShaded(const RenderCamera& cam, const std::vector<Strand>& strands, double fibre_radius_m, const Eigen::Vector3d& albedo,
+                       const RenderOptions& options, Frame* frame);
 
 // The studio backdrop: an inward-facing cylinder around the rig, radius and half-height in metres.
 TriangleMesh MakeBackdrop(double radius_m, double half_height_m, int segments);

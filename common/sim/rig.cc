@@ -18,15 +18,21 @@ Status RigOptions::Validate() const {
 
 Intrinsics NominalIrIntrinsics() {
   Intrinsics k;
-  k.width = 640; k.height = 480;
-  k.fx = k.fy = 580.0; k.cx = 314.5; k.cy = 235.5;
+  k.width = 640;
+  k.height = 480;
+  k.fx = k.fy = 580.0;
+  k.cx = 314.5;
+  k.cy = 235.5;
   return k;
 }
 
 Intrinsics NominalRgbIntrinsics() {
   Intrinsics k;
-  k.width = 640; k.height = 480;
-  k.fx = k.fy = 525.0; k.cx = 319.5; k.cy = 239.5;
+  k.width = 640;
+  k.height = 480;
+  k.fx = k.fy = 525.0;
+  k.cx = 319.5;
+  k.cy = 239.5;
   k.distortion = {0.04, -0.09, 0.0, 0.0, 0.0};
   return k;
 }
@@ -34,8 +40,11 @@ Intrinsics NominalRgbIntrinsics() {
 Intrinsics NominalDslrIntrinsics() {
   // Canon 500D class: 22.3 mm sensor over 4752 px is 4.69 um pixels; a 20 mm lens gives f = 4264 px.
   Intrinsics k;
-  k.width = 4752; k.height = 3168;
-  k.fx = k.fy = 4264.0; k.cx = 2375.5; k.cy = 1583.5;
+  k.width = 4752;
+  k.height = 3168;
+  k.fx = k.fy = 4264.0;
+  k.cx = 2375.5;
+  k.cy = 1583.5;
   k.distortion = {-0.06, 0.03, 0.0, 0.0, 0.0};
   return k;
 }
@@ -92,7 +101,9 @@ Result<SimRig> MakeRig(const RigOptions& o) {
     Eigen::Vector3d x = Eigen::Vector3d::UnitY().cross(z).normalized() * -1.0;
     Eigen::Vector3d y = z.cross(x);
     Eigen::Matrix3d r;
-    r.col(0) = x; r.col(1) = y; r.col(2) = z;
+    r.col(0) = x;
+    r.col(1) = y;
+    r.col(2) = z;
     f.rig_from_station = RigidTransform(r, c);
     rig.factory.push_back(f);
 
@@ -104,7 +115,8 @@ Result<SimRig> MakeRig(const RigOptions& o) {
     t.rgb = Perturb(f.rgb, rng, o.focal_spread, 2.0);
     t.dslr = Perturb(f.dslr, rng, o.focal_spread, 8.0);
     t.rgb_from_depth = RigidTransform(SmallRotation(rng, 0.3), f.rgb_from_depth.translation + 0.002 * Eigen::Vector3d(n(rng), n(rng), n(rng)));
-    t.dslr_from_rgb = RigidTransform(SmallRotation(rng, 0.5) * f.dslr_from_rgb.R(), f.dslr_from_rgb.translation + 0.005 * Eigen::Vector3d(n(rng), n(rng), n(rng)));
+    t.dslr_from_rgb =
+        RigidTransform(SmallRotation(rng, 0.5) * f.dslr_from_rgb.R(), f.dslr_from_rgb.translation + 0.005 * Eigen::Vector3d(n(rng), n(rng), n(rng)));
     Eigen::Vector3d dt(n(rng), n(rng), n(rng));
     t.rig_from_station = RigidTransform(SmallRotation(rng, o.rotation_sigma_deg) * r, c + o.translation_sigma_m * dt);
     rig.truth.stations.push_back(t);

@@ -33,7 +33,11 @@ class FastNoise {
   }
   uint64_t Next() {
     uint64_t r = s_[0] + s_[3], t = s_[1] << 17;
-    s_[2] ^= s_[0]; s_[3] ^= s_[1]; s_[1] ^= s_[2]; s_[0] ^= s_[3]; s_[2] ^= t;
+    s_[2] ^= s_[0];
+    s_[3] ^= s_[1];
+    s_[1] ^= s_[2];
+    s_[0] ^= s_[3];
+    s_[2] ^= t;
     s_[3] = (s_[3] << 45) | (s_[3] >> 19);
     return r;
   }
@@ -85,7 +89,10 @@ KinectStatic PrepareKinectDepth(const Frame& r, double fx, const Eigen::Vector2i
         int nu = su + du, nv = sv + dv;
         if (nu < 0 || nv < 0 || nu >= W || nv >= H) continue;
         double zn = r.z_m[r.Index(nu, nv)];
-        if (std::isfinite(zn) && z - zn > o.edge_jump_ratio * z) { edge = true; break; }
+        if (std::isfinite(zn) && z - zn > o.edge_jump_ratio * z) {
+          edge = true;
+          break;
+        }
       }
       if (edge) continue;
       size_t j = size_t(v) * W + u;

@@ -40,15 +40,16 @@ struct KinectStatic {
   std::vector<float> z_m;
   std::vector<uint8_t> hair;
 };
-KinectStatic PrepareKinectDepth(const Frame& ir_render, double ir_fx, const Eigen::Vector2i& ir_to_depth_offset_px, const KinectDepthOptions& options);
+KinectStatic PrepareKinectDepth(const Frame& ir_render, double ir_fx, const Eigen::Vector2i& ir_to_depth_offset_px,
+                                const KinectDepthOptions& options);
 // One noisy frame from the static part: dropout, disparity noise and quantisation.
 DepthImage SimulateKinectDepth(const KinectStatic& prepared, const KinectDepthOptions& options, double unit_m, std::mt19937_64& rng);
 
 // One noisy Kinect depth frame (counts of unit_m) from a noise-free render in the IR camera's geometry.
 // The render must carry normals. The frame is moved by the IR-to-depth offset: depth pixel (u, v)
 // holds what IR pixel (u + offset.x, v + offset.y) saw.
-DepthImage SimulateKinectDepth(const Frame& ir_render, double ir_fx, const Eigen::Vector2i& ir_to_depth_offset_px,
-                               const KinectDepthOptions& options, double unit_m, std::mt19937_64& rng);
+DepthImage SimulateKinectDepth(const Frame& ir_render, double ir_fx, const Eigen::Vector2i& ir_to_depth_offset_px, const KinectDepthOptions& options,
+                               double unit_m, std::mt19937_64& rng);
 
 // The IR camera's image with the projector covered: the board's pattern under an on-axis lamp.
 std::vector<uint8_t> SimulateIrImage(const Frame& ir_render, std::mt19937_64& rng);

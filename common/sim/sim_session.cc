@@ -133,7 +133,11 @@ Result<SimCaptureResult> WriteSimCapture(const SimRig& rig, const Scene& scene, 
       size_t visible = 0, total = 0;
       for (const auto& vis : c.truth.strand_point_visible) {
         std::string bits(vis.size(), '0');
-        for (size_t k = 0; k < vis.size(); ++k) if (vis[k]) { bits[k] = '1'; ++visible; }
+        for (size_t k = 0; k < vis.size(); ++k)
+          if (vis[k]) {
+            bits[k] = '1';
+            ++visible;
+          }
         total += vis.size();
         strands.push_back(bits);
       }
@@ -152,8 +156,12 @@ Result<SimCaptureResult> WriteSimCapture(const SimRig& rig, const Scene& scene, 
     const Board& b = *scene.board;
     json corners = json::array();
     for (const auto& c : b.CornersInRig()) corners.push_back({c.x(), c.y(), c.z()});
-    scene_json["board"] = {{"cols", b.options.cols}, {"rows", b.options.rows}, {"square_m", b.options.square_m},
-                           {"margin_m", b.options.margin_m}, {"rig_from_board", MatrixJson(b.rig_from_board)}, {"corners_in_rig", corners}};
+    scene_json["board"] = {{"cols", b.options.cols},
+                           {"rows", b.options.rows},
+                           {"square_m", b.options.square_m},
+                           {"margin_m", b.options.margin_m},
+                           {"rig_from_board", MatrixJson(b.rig_from_board)},
+                           {"corners_in_rig", corners}};
   }
   if (scene.hair) {
     scene_json["strands"] = scene.hair->strands.size();
@@ -181,7 +189,10 @@ namespace {
 
 bool SeesWholeBoard(const StationCalibration& s, const Board& b) {
   const double margin_px = 10;
-  struct View { Intrinsics k; RigidTransform cam_from_rig; };
+  struct View {
+    Intrinsics k;
+    RigidTransform cam_from_rig;
+  };
   for (const View& v : {View{s.ir, DepthFromRig(s)}, View{s.rgb, RgbFromRig(s)}, View{s.dslr, DslrFromRig(s)}}) {
     RenderCamera cam(v.k, v.cam_from_rig);
     // The printed side must face the camera, at no more than 60 degrees.
@@ -206,9 +217,12 @@ RigidTransform BoardPose(const Board& b, const Eigen::Vector3d& centre, const Ei
   Eigen::Vector3d y = (Eigen::Vector3d(0, -1, 0) - z * z.dot(Eigen::Vector3d(0, -1, 0))).normalized();
   Eigen::Vector3d x = y.cross(z);
   Eigen::Matrix3d r;
-  r.col(0) = x; r.col(1) = y; r.col(2) = z;
+  r.col(0) = x;
+  r.col(1) = y;
+  r.col(2) = z;
   double k = DegToRad(tilt_deg);
-  Eigen::Matrix3d tilt = (Eigen::AngleAxisd(k * u(rng), x) * Eigen::AngleAxisd(k * u(rng), y) * Eigen::AngleAxisd(0.5 * k * u(rng), z)).toRotationMatrix();
+  Eigen::Matrix3d tilt =
+      (Eigen::AngleAxisd(k * u(rng), x) * Eigen::AngleAxisd(k * u(rng), y) * Eigen::AngleAxisd(0.5 * k * u(rng), z)).toRotationMatrix();
   r = tilt * r;
   Eigen::Vector4d e = b.Extent();
   Eigen::Vector3d local_centre(0.5 * (e[0] + e[1]), 0.5 * (e[2] + e[3]), 0);
@@ -242,14 +256,15 @@ Result<std::vector<BoardPlacement>> PlanCalibrationBoards(const SimRig& rig, con
         centre += 0.15 * (u(rng) - 0.5) * Eigen::Vector3d(-mid.z(), 0, mid.x());
         board.rig_from_board = BoardPose(board, centre, mid, 20, rng);
         if (SeesWholeBoard(st[a], board) && SeesWholeBoard(st[b], board)) {
-          out.push_back({board, label("calib-pair-" + std::to_string(st[a].station_id) + "-" + std::to_string(st[b].station_id), k),
+          out.push_back({board,
+                         label("calib-pair-" + std::to_string(st[a].station_id) + "-" + std::to_string(st[b].station_id), k),
                          {st[a].station_id, st[b].station_id}});
           placed = true;
         }
       }
       if (!placed)
-        return FailedPrecondition("calibration plan: no board pose is fully visible to stations " + std::to_string(st[a].station_id) +
-                                  " and " + std::to_string(st[b].station_id) + "; the board may be too large for this rig");
+        return FailedPrecondition("calibration plan: no board pose is fully visible to stations " + std::to_string(st[a].station_id) + " and " +
+                                  std::to_string(st[b].station_id) + "; the board may be too large for this rig");
     }
   }
   for (int a = 0; a < n; ++a) {
@@ -259,7 +274,8 @@ Result<std::vector<BoardPlacement>> PlanCalibrationBoards(const SimRig& rig, con
       bool placed = false;
       for (int attempt = 0; attempt < 400 && !placed; ++attempt) {
         Board board{o.board, {}};
-        Eigen::Vector3d centre = c + (0.75 + 0.4 * u(rng)) * axis + st[a].rig_from_station.R() * Eigen::Vector3d(0.3 * (u(rng) - 0.5), 0.2 * (u(rng) - 0.5), 0);
+        Eigen::Vector3d centre =
+            c + (0.75 + 0.4 * u(rng)) * axis + st[a].rig_from_station.R() * Eigen::Vector3d(0.3 * (u(rng) - 0.5), 0.2 * (u(rng) - 0.5), 0);
         board.rig_from_board = BoardPose(board, centre, -axis, 40, rng);
         if (SeesWholeBoard(st[a], board)) {
           out.push_back({board, label("calib-intrinsics-" + std::to_string(st[a].station_id), k), {st[a].station_id}});

@@ -43,8 +43,8 @@ Status WriteRigTruth(const SimRig& rig, const fs::path& out);
 // One calibration board placement, and which stations it was placed for.
 struct BoardPlacement {
   Board board;
-  std::string label;              // "calib-pair-1-2-07", "calib-intrinsics-3-02"
-  std::vector<int> stations;      // the stations that see the whole board
+  std::string label;          // "calib-pair-1-2-07", "calib-intrinsics-3-02"
+  std::vector<int> stations;  // the stations that see the whole board
 };
 struct CalibrationPlanOptions {
   BoardOptions board;

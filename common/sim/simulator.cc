@@ -53,8 +53,10 @@ Frame RenderView(const Scene& scene, const RenderCamera& cam, const RenderOption
   }
   if (scene.board) DrawBoard(cam, *scene.board, ro, &f);
   if (scene.hair) {
-    if (photo_strands) DrawStrandsShaded(cam, scene.hair->strands, scene.hair->wisp_radius_m, scene.hair->color, ro, &f);
-    else DrawStrandsSolid(cam, scene.hair->strands, scene.hair->wisp_radius_m, &f);
+    if (photo_strands)
+      DrawStrandsShaded(cam, scene.hair->strands, scene.hair->wisp_radius_m, scene.hair->color, ro, &f);
+    else
+      DrawStrandsSolid(cam, scene.hair->strands, scene.hair->wisp_radius_m, &f);
   }
   return f;
 }

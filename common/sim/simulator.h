@@ -48,19 +48,19 @@ struct StationRenderOptions {
 };
 
 struct StationTruth {
-  std::vector<uint8_t> hair_mask_depth;   // depth image geometry, 255 = hair
-  std::vector<uint8_t> hair_mask_dslr;    // DSLR geometry, 255 = hair
+  std::vector<uint8_t> hair_mask_depth;  // depth image geometry, 255 = hair
+  std::vector<uint8_t> hair_mask_dslr;   // DSLR geometry, 255 = hair
   // Per strand, per point: 1 when the point is visible from this station's depth camera.
   std::vector<std::vector<uint8_t>> strand_point_visible;
 };
 
 struct StationCapture {
   int station_id = 0;
-  DepthImage depth;                 // temporally filtered
-  std::vector<uint8_t> depth_count; // readings per pixel
+  DepthImage depth;                  // temporally filtered
+  std::vector<uint8_t> depth_count;  // readings per pixel
   ColorImage kinect_rgb;
   std::vector<uint8_t> dslr_jpeg;
-  std::vector<uint8_t> ir;          // 640x480, when requested
+  std::vector<uint8_t> ir;  // 640x480, when requested
   StationTruth truth;
   double render_time_s = 0;
 };

@@ -139,8 +139,7 @@ Status Gphoto2Error(std::string_view call, int rc, std::string_view what) {
     case GP_ERROR_MODEL_NOT_FOUND:
     case GP_ERROR_FILE_NOT_FOUND:
     case GP_ERROR_DIRECTORY_NOT_FOUND:
-    case GP_ERROR_IO_USB_FIND:
-      return NotFound(m);
+    case GP_ERROR_IO_USB_FIND: return NotFound(m);
     case GP_ERROR_CAMERA_BUSY:
     case GP_ERROR_IO_USB_CLAIM:
     case GP_ERROR_IO_LOCK:
@@ -150,21 +149,16 @@ Status Gphoto2Error(std::string_view call, int rc, std::string_view what) {
     case GP_ERROR_IO_READ:
     case GP_ERROR_IO_WRITE:
     case GP_ERROR_IO_UPDATE:
-    case GP_ERROR_IO_USB_CLEAR_HALT:
-      return Status(StatusCode::kUnavailable, m);
+    case GP_ERROR_IO_USB_CLEAR_HALT: return Status(StatusCode::kUnavailable, m);
     case GP_ERROR_NOT_SUPPORTED:
     case GP_ERROR_IO_SUPPORTED_SERIAL:
     case GP_ERROR_IO_SUPPORTED_USB:
-    case GP_ERROR_NO_SPACE:
-      return FailedPrecondition(m);
+    case GP_ERROR_NO_SPACE: return FailedPrecondition(m);
     case GP_ERROR_BAD_PARAMETERS:
     case GP_ERROR_UNKNOWN_PORT:
-    case GP_ERROR_PATH_NOT_ABSOLUTE:
-      return InvalidArgument(m);
-    case GP_ERROR_CORRUPTED_DATA:
-      return DataLoss(m);
-    default:
-      return IoError(m);
+    case GP_ERROR_PATH_NOT_ABSOLUTE: return InvalidArgument(m);
+    case GP_ERROR_CORRUPTED_DATA: return DataLoss(m);
+    default: return IoError(m);
   }
 }
 
@@ -230,8 +224,7 @@ std::string WidgetValue(CameraWidget* w) {
       int v = 0;
       return gp_widget_get_value(w, &v) == GP_OK ? std::to_string(v) : std::string();
     }
-    default:
-      return "";
+    default: return "";
   }
 }
 
@@ -294,8 +287,7 @@ Result<std::unique_ptr<Gphoto2Camera>> Gphoto2Camera::Open(const std::string& po
   const int port_index = gp_port_info_list_lookup_path(ports.get(), cam->detected_.port.c_str());
   if (port_index < GP_OK) return im.Fail("gp_port_info_list_lookup_path", port_index, what);
   GPPortInfo port_info;
-  if (int rc = gp_port_info_list_get_info(ports.get(), port_index, &port_info); rc < GP_OK)
-    return im.Fail("gp_port_info_list_get_info", rc, what);
+  if (int rc = gp_port_info_list_get_info(ports.get(), port_index, &port_info); rc < GP_OK) return im.Fail("gp_port_info_list_get_info", rc, what);
 
   if (int rc = gp_camera_new(&im.camera); rc < GP_OK) return im.Fail("gp_camera_new", rc, what);
   if (int rc = gp_camera_set_abilities(im.camera, im.abilities); rc < GP_OK) return im.Fail("gp_camera_set_abilities", rc, what);

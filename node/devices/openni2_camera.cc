@@ -11,9 +11,7 @@
 namespace hair::node {
 namespace {
 
-Status OniError(const std::string& what) {
-  return FailedPrecondition(what + ": " + openni::OpenNI::getExtendedError());
-}
+Status OniError(const std::string& what) { return FailedPrecondition(what + ": " + openni::OpenNI::getExtendedError()); }
 
 Status InitializeOnce() {
   static std::mutex mu;
@@ -140,7 +138,8 @@ Result<DepthFrame> OpenNiCamera::ReadDepth(int timeout_ms) {
     return FailedPrecondition("depth stream of '" + info_.uri + "' is not in millimetres (PIXEL_FORMAT_DEPTH_1_MM)");
   out.depth = DepthImage(f.getWidth(), f.getHeight(), 1e-3);
   const uint8_t* src = static_cast<const uint8_t*>(f.getData());
-  for (int v = 0; v < f.getHeight(); ++v) std::memcpy(&out.depth.data[size_t(v) * f.getWidth()], src + size_t(v) * f.getStrideInBytes(), size_t(f.getWidth()) * 2);
+  for (int v = 0; v < f.getHeight(); ++v)
+    std::memcpy(&out.depth.data[size_t(v) * f.getWidth()], src + size_t(v) * f.getStrideInBytes(), size_t(f.getWidth()) * 2);
   return out;
 }
 
@@ -160,7 +159,8 @@ Result<ColorFrame> OpenNiCamera::ReadColor(int timeout_ms) {
   out.frame_index = f.getFrameIndex();
   out.color = ColorImage(f.getWidth(), f.getHeight());
   const uint8_t* src = static_cast<const uint8_t*>(f.getData());
-  for (int v = 0; v < f.getHeight(); ++v) std::memcpy(&out.color.rgb[size_t(v) * f.getWidth() * 3], src + size_t(v) * f.getStrideInBytes(), size_t(f.getWidth()) * 3);
+  for (int v = 0; v < f.getHeight(); ++v)
+    std::memcpy(&out.color.rgb[size_t(v) * f.getWidth() * 3], src + size_t(v) * f.getStrideInBytes(), size_t(f.getWidth()) * 3);
   return out;
 }
 

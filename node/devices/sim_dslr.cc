@@ -114,8 +114,10 @@ void SimDslr::Loop() {
       std::lock_guard<std::mutex> l(mu_);
       exposure = ++exposures_;
     }
-    if (view.ok()) still = Expose(**view, exposure);
-    else still = view.status();
+    if (view.ok())
+      still = Expose(**view, exposure);
+    else
+      still = view.status();
     lock.lock();
     next_ = std::move(still);
     cv_.notify_all();

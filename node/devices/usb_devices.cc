@@ -32,7 +32,7 @@ UsbDeviceRole ClassifyUsbDevice(uint16_t vid, uint16_t pid, uint8_t device_class
     if (pid == 0x02b0) return UsbDeviceRole::kKinectMotor;
     if (pid == 0x02ad || pid == 0x02bb) return UsbDeviceRole::kKinectAudio;
   }
-  if (vid == 0x1d27) return UsbDeviceRole::kKinectCamera;  // PrimeSense / ASUS Xtion, same PS1080 driver
+  if (vid == 0x1d27) return UsbDeviceRole::kKinectCamera;                                             // PrimeSense / ASUS Xtion, same PS1080 driver
   if (vid == 0x04a9 || vid == 0x04b0 || vid == 0x054c || vid == 0x04cb) return UsbDeviceRole::kDslr;  // Canon, Nikon, Sony, Fujifilm
   if (device_class == LIBUSB_CLASS_VIDEO || interface_class == LIBUSB_CLASS_VIDEO) return UsbDeviceRole::kVideoCapture;
   return UsbDeviceRole::kOther;

@@ -1,10 +1,10 @@
 #include "node/devices/v4l2_camera.h"
 
 #include <errno.h>
-#include <string.h>
 #include <fcntl.h>
 #include <linux/videodev2.h>
 #include <poll.h>
+#include <string.h>
 #include <sys/ioctl.h>
 #include <sys/mman.h>
 #include <unistd.h>
@@ -30,9 +30,7 @@ namespace {
 bool IsJpegFourCc(uint32_t f) { return f == kFourCcMjpeg || f == kFourCcJpeg; }
 bool CanStore(uint32_t f) { return IsJpegFourCc(f) || f == kFourCcYuyv; }
 
-std::string FormatName(const V4l2FormatOption& f) {
-  return FourCcName(f.fourcc) + " " + std::to_string(f.width) + "x" + std::to_string(f.height);
-}
+std::string FormatName(const V4l2FormatOption& f) { return FourCcName(f.fourcc) + " " + std::to_string(f.width) + "x" + std::to_string(f.height); }
 
 // `call` on `device` failed with errno `err`.
 Status ErrnoStatus(const std::string& device, const std::string& call, int err) {
@@ -40,19 +38,14 @@ Status ErrnoStatus(const std::string& device, const std::string& call, int err) 
   switch (err) {
     case ENOENT:
     case ENODEV:
-    case ENXIO:
-      return NotFound(m);
+    case ENXIO: return NotFound(m);
     case EACCES:
     case EPERM:
     case EBUSY:
-    case EAGAIN:
-      return Status(StatusCode::kUnavailable, m);
-    case ENOTTY:
-      return FailedPrecondition(m + " (not a V4L2 device)");
-    case EINVAL:
-      return InvalidArgument(m);
-    default:
-      return IoError(m);
+    case EAGAIN: return Status(StatusCode::kUnavailable, m);
+    case ENOTTY: return FailedPrecondition(m + " (not a V4L2 device)");
+    case EINVAL: return InvalidArgument(m);
+    default: return IoError(m);
   }
 }
 
@@ -121,8 +114,8 @@ Result<V4l2FormatOption> ChooseV4l2Format(const std::vector<V4l2FormatOption>& o
     const int64_t distance = std::abs(int64_t(f.width) - o.width) + std::abs(int64_t(f.height) - o.height);
     const int64_t area = int64_t(f.width) * f.height;
     const bool better = !best || distance < best_distance ||
-                        (distance == best_distance && (area > int64_t(best->width) * best->height ||
-                                                       (area == int64_t(best->width) * best->height && rank < best_rank)));
+                        (distance == best_distance &&
+                         (area > int64_t(best->width) * best->height || (area == int64_t(best->width) * best->height && rank < best_rank)));
     if (better) {
       best = &f;
       best_distance = distance;
@@ -350,9 +343,7 @@ Result<std::unique_ptr<V4l2Camera>> V4l2Camera::Open(const V4l2Options& o) {
 
 V4l2Camera::~V4l2Camera() = default;
 
-std::string V4l2Camera::Describe() const {
-  return "V4L2 " + options_.device + " (" + driver_ + ": " + card_ + "), " + FormatName(format_);
-}
+std::string V4l2Camera::Describe() const { return "V4L2 " + options_.device + " (" + driver_ + ": " + card_ + "), " + FormatName(format_); }
 
 Result<DslrStill> V4l2Camera::Capture() {
   Impl& im = *impl_;
@@ -386,8 +377,14 @@ Result<DslrStill> V4l2Camera::Capture() {
     if (!still.ok() && still.status().code() == StatusCode::kDataLoss && bad + 1 < kMaxBadFrames) continue;
     if (!still.ok())
       return still.status().WithContext(options_.device + (bad > 0 ? " (after " + std::to_string(bad) + " damaged frames)" : std::string()));
-    still->settings = {{"format", FormatName(format_)}, {"driver", driver_}, {"card", card_}, {"model", card_}, {"bus", bus_},
-                       {"iso", "n/a"}, {"shutter", "n/a"}, {"aperture", "n/a"}};
+    still->settings = {{"format", FormatName(format_)},
+                       {"driver", driver_},
+                       {"card", card_},
+                       {"model", card_},
+                       {"bus", bus_},
+                       {"iso", "n/a"},
+                       {"shutter", "n/a"},
+                       {"aperture", "n/a"}};
     return still;
   }
 }

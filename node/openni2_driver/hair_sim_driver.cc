@@ -104,13 +104,15 @@ class SimStream : public oni::driver::StreamBase {
 
   OniBool isPropertySupported(int id) override {
     switch (id) {
-      case ONI_STREAM_PROPERTY_VIDEO_MODE: case ONI_STREAM_PROPERTY_STRIDE: case ONI_STREAM_PROPERTY_CROPPING:
-      case ONI_STREAM_PROPERTY_MIRRORING: case ONI_STREAM_PROPERTY_HORIZONTAL_FOV: case ONI_STREAM_PROPERTY_VERTICAL_FOV:
-        return TRUE;
-      case ONI_STREAM_PROPERTY_MAX_VALUE: case ONI_STREAM_PROPERTY_MIN_VALUE:
-        return type_ == ONI_SENSOR_DEPTH;
-      default:
-        return FALSE;
+      case ONI_STREAM_PROPERTY_VIDEO_MODE:
+      case ONI_STREAM_PROPERTY_STRIDE:
+      case ONI_STREAM_PROPERTY_CROPPING:
+      case ONI_STREAM_PROPERTY_MIRRORING:
+      case ONI_STREAM_PROPERTY_HORIZONTAL_FOV:
+      case ONI_STREAM_PROPERTY_VERTICAL_FOV: return TRUE;
+      case ONI_STREAM_PROPERTY_MAX_VALUE:
+      case ONI_STREAM_PROPERTY_MIN_VALUE: return type_ == ONI_SENSOR_DEPTH;
+      default: return FALSE;
     }
   }
 
@@ -160,7 +162,8 @@ class SimStream : public oni::driver::StreamBase {
       switch (id) {
         case ONI_STREAM_PROPERTY_VIDEO_MODE: size = sizeof(OniVideoMode); break;
         case ONI_STREAM_PROPERTY_CROPPING: size = sizeof(OniCropping); break;
-        case ONI_STREAM_PROPERTY_HORIZONTAL_FOV: case ONI_STREAM_PROPERTY_VERTICAL_FOV: size = sizeof(float); break;
+        case ONI_STREAM_PROPERTY_HORIZONTAL_FOV:
+        case ONI_STREAM_PROPERTY_VERTICAL_FOV: size = sizeof(float); break;
         default: size = sizeof(int); break;
       }
       if (getProperty(id, buf.data(), &size) == ONI_STATUS_OK) raisePropertyChanged(id, buf.data(), size);
@@ -301,7 +304,8 @@ class SimDevice : public oni::driver::DeviceBase {
         if (scene.ok())
           station_->SetViews(std::make_shared<const sim::StationViews>(sim::RenderStationViews(*scene, station_->base.station())), world->generation);
       }
-      if (!st.ok() && st.message() != last_error) std::fprintf(stderr, "hair-sim driver: station %d: %s\n", station_->uri.station_id, st.message().c_str());
+      if (!st.ok() && st.message() != last_error)
+        std::fprintf(stderr, "hair-sim driver: station %d: %s\n", station_->uri.station_id, st.message().c_str());
       last_error = st.ok() ? "" : st.message();
       for (int i = 0; i < 4 && watching_; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
@@ -340,8 +344,8 @@ class HairSimDriver : public oni::driver::DriverBase {
  public:
   explicit HairSimDriver(OniDriverServices* services) : DriverBase(services) {}
 
-  OniStatus initialize(oni::driver::DeviceConnectedCallback c, oni::driver::DeviceDisconnectedCallback d,
-                       oni::driver::DeviceStateChangedCallback s, void* cookie) override {
+  OniStatus initialize(oni::driver::DeviceConnectedCallback c, oni::driver::DeviceDisconnectedCallback d, oni::driver::DeviceStateChangedCallback s,
+                       void* cookie) override {
     DriverBase::initialize(c, d, s, cookie);
     if (const char* list = std::getenv("HAIR_SIM_STATIONS")) {
       std::istringstream in(list);

@@ -1,6 +1,5 @@
 #include "node/openni2_driver/sim_station.h"
 
-
 namespace hair::node {
 
 Result<SimStationScene> MakeSimStationScene(const SimStationUri& u) {

@@ -43,17 +43,31 @@ Result<SimStationUri> ParseSimStationUri(const std::string& uri) {
         return InvalidArgument("'" + uri + "': " + k + "=" + v + " must be a number in " + std::to_string(lo) + ".." + std::to_string(hi));
       return x;
     };
-    if (k == "stations") { HAIR_ASSIGN_OR_RETURN(double x, number(1, 8)); r.num_stations = int(x); }
-    else if (k == "rig_seed") { HAIR_ASSIGN_OR_RETURN(double x, number(0, 1e18)); r.rig_seed = uint64_t(x); }
-    else if (k == "seed") { HAIR_ASSIGN_OR_RETURN(double x, number(0, 1e18)); r.seed = uint64_t(x); }
-    else if (k == "strands") { HAIR_ASSIGN_OR_RETURN(double x, number(0, 200000)); r.strands = int(x); }
-    else if (k == "fps") { HAIR_ASSIGN_OR_RETURN(r.fps, number(1, 120)); }
-    else if (k == "style") r.style = v;
-    else if (k == "head") r.head = v;
-    else if (k == "world") r.world = v;
-    else return InvalidArgument("'" + uri + "': unknown key '" + k + "'; known: stations, rig_seed, seed, strands, style, fps, head, world");
+    if (k == "stations") {
+      HAIR_ASSIGN_OR_RETURN(double x, number(1, 8));
+      r.num_stations = int(x);
+    } else if (k == "rig_seed") {
+      HAIR_ASSIGN_OR_RETURN(double x, number(0, 1e18));
+      r.rig_seed = uint64_t(x);
+    } else if (k == "seed") {
+      HAIR_ASSIGN_OR_RETURN(double x, number(0, 1e18));
+      r.seed = uint64_t(x);
+    } else if (k == "strands") {
+      HAIR_ASSIGN_OR_RETURN(double x, number(0, 200000));
+      r.strands = int(x);
+    } else if (k == "fps") {
+      HAIR_ASSIGN_OR_RETURN(r.fps, number(1, 120));
+    } else if (k == "style")
+      r.style = v;
+    else if (k == "head")
+      r.head = v;
+    else if (k == "world")
+      r.world = v;
+    else
+      return InvalidArgument("'" + uri + "': unknown key '" + k + "'; known: stations, rig_seed, seed, strands, style, fps, head, world");
   }
-  if (r.station_id > r.num_stations) return InvalidArgument("'" + uri + "': station " + std::to_string(r.station_id) + " of only " + std::to_string(r.num_stations));
+  if (r.station_id > r.num_stations)
+    return InvalidArgument("'" + uri + "': station " + std::to_string(r.station_id) + " of only " + std::to_string(r.num_stations));
   return r;
 }
 

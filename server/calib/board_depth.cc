@@ -46,7 +46,7 @@ std::vector<std::optional<Eigen::Vector3d>> LiftCorners(const DepthPatch& depth,
 }
 
 std::vector<Eigen::Vector3d> BoardSurfaceReadings(const DepthPatch& depth, const std::vector<Eigen::Vector2d>& ir_corners, int cols,
-                                                const Eigen::Vector2d& offset, int step_px, double inset) {
+                                                  const Eigen::Vector2d& offset, int step_px, double inset) {
   std::vector<Eigen::Vector3d> out;
   if (cols < 2 || ir_corners.size() < size_t(2 * cols) || ir_corners.size() % size_t(cols) != 0) return out;
   const size_t rows = ir_corners.size() / size_t(cols);
@@ -61,8 +61,10 @@ std::vector<Eigen::Vector3d> BoardSurfaceReadings(const DepthPatch& depth, const
       const Eigen::Vector2d a = q[e], b = q[(e + 1) % 4];
       const double cross = (b - a).x() * (p - a).y() - (b - a).y() * (p - a).x();
       const int s = cross > 0 ? 1 : -1;
-      if (sign == 0) sign = s;
-      else if (s != sign) return false;
+      if (sign == 0)
+        sign = s;
+      else if (s != sign)
+        return false;
     }
     return true;
   };

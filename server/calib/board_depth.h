@@ -33,8 +33,9 @@ bool FitPlane(const std::vector<Eigen::Vector3d>& points, Eigen::Vector3d* centr
 // pixel = IR pixel - offset) and lifted: a least-squares plane through the depth readings within
 // `radius_px` of each corner, intersected with the corner's ray. A corner with readings in under
 // half its window around it is empty.
-std::vector<std::optional<Eigen::Vector3d>> LiftCorners(const DepthPatch& depth, const Intrinsics& depth_k, const std::vector<Eigen::Vector2d>& ir_corners,
-                                                        const Eigen::Vector2d& ir_to_depth_offset_px, int radius_px = 4);
+std::vector<std::optional<Eigen::Vector3d>> LiftCorners(const DepthPatch& depth, const Intrinsics& depth_k,
+                                                        const std::vector<Eigen::Vector2d>& ir_corners, const Eigen::Vector2d& ir_to_depth_offset_px,
+                                                        int radius_px = 4);
 
 // Depth readings on the board: every `step_px`-th pixel inside the quadrilateral of the outer
 // corners (IR pixels, moved by the offset), shrunk by `inset` of its size so that no reading from

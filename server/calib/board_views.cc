@@ -9,8 +9,11 @@
 namespace hair::calib {
 
 Status BoardSpec::Validate() const {
-  if (cols < 3 || rows < 3 || cols > 60 || rows > 60) return InvalidArgument("board must have 3..60 inner corners each way, got " + std::to_string(cols) + "x" + std::to_string(rows));
-  if (cols == rows) return InvalidArgument("a square board (" + std::to_string(cols) + "x" + std::to_string(rows) + ") is ambiguous under rotation; use unequal corner counts such as 9x6");
+  if (cols < 3 || rows < 3 || cols > 60 || rows > 60)
+    return InvalidArgument("board must have 3..60 inner corners each way, got " + std::to_string(cols) + "x" + std::to_string(rows));
+  if (cols == rows)
+    return InvalidArgument("a square board (" + std::to_string(cols) + "x" + std::to_string(rows) +
+                           ") is ambiguous under rotation; use unequal corner counts such as 9x6");
   if (!(square_m > 0.001 && square_m < 1)) return InvalidArgument("square side must be 1 mm..1 m, got " + std::to_string(square_m) + " m");
   return Status::Ok();
 }
@@ -60,7 +63,8 @@ BoardView Refine(BoardView v, const cv::Mat& img, int x0, int y0, std::vector<cv
   // The refinement window: under half a square, in full-size pixels.
   double square_px = 1e9;
   for (int r = 0; r < board.rows; ++r)
-    for (int k = 0; k + 1 < board.cols; ++k) square_px = std::min(square_px, double(cv::norm(c[size_t(r * board.cols + k + 1)] - c[size_t(r * board.cols + k)])));
+    for (int k = 0; k + 1 < board.cols; ++k)
+      square_px = std::min(square_px, double(cv::norm(c[size_t(r * board.cols + k + 1)] - c[size_t(r * board.cols + k)])));
   if (square_px < 6) {
     v.problem = "squares only " + std::to_string(int(square_px)) + " px across; move the board closer";
     return v;

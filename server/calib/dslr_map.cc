@@ -9,7 +9,8 @@
 namespace hair::calib {
 
 Result<PiecewiseLinearMap> PiecewiseLinearMap::Build(const std::vector<Eigen::Vector2d>& rgb, const std::vector<Eigen::Vector2d>& dslr) {
-  if (rgb.size() != dslr.size()) return InvalidArgument("point lists differ in length: " + std::to_string(rgb.size()) + " RGB, " + std::to_string(dslr.size()) + " DSLR");
+  if (rgb.size() != dslr.size())
+    return InvalidArgument("point lists differ in length: " + std::to_string(rgb.size()) + " RGB, " + std::to_string(dslr.size()) + " DSLR");
   if (rgb.size() < 3) return InvalidArgument("a piecewise-linear map needs at least 3 matching points, got " + std::to_string(rgb.size()));
   double x_lo = 1e18, y_lo = 1e18, x_hi = -1e18, y_hi = -1e18;
   for (const auto& p : rgb) x_lo = std::min(x_lo, p.x()), y_lo = std::min(y_lo, p.y()), x_hi = std::max(x_hi, p.x()), y_hi = std::max(y_hi, p.y());

@@ -9,8 +9,8 @@
 #include <optional>
 #include <vector>
 
-#include "common/core/status.h"
 #include "common/core/rig_calibration.h"
+#include "common/core/status.h"
 
 namespace hair::calib {
 
@@ -23,7 +23,7 @@ class PiecewiseLinearMap {
 
  private:
   struct Triangle {
-    Eigen::Vector2d a, b, c;  // RGB vertices
+    Eigen::Vector2d a, b, c;             // RGB vertices
     Eigen::Matrix<double, 2, 3> affine;  // dslr = affine * (u, v, 1)
   };
   std::vector<Triangle> affine_;

@@ -25,7 +25,9 @@ std::vector<cv::Point2f> Image(const BoardView& v) {
 }
 
 cv::Mat CameraMatrix(const Intrinsics& k) { return (cv::Mat_<double>(3, 3) << k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1); }
-cv::Mat Distortion(const Intrinsics& k) { return (cv::Mat_<double>(1, 5) << k.distortion[0], k.distortion[1], k.distortion[2], k.distortion[3], k.distortion[4]); }
+cv::Mat Distortion(const Intrinsics& k) {
+  return (cv::Mat_<double>(1, 5) << k.distortion[0], k.distortion[1], k.distortion[2], k.distortion[3], k.distortion[4]);
+}
 
 RigidTransform FromRvecTvec(const cv::Mat& rvec, const cv::Mat& tvec) {
   cv::Mat r;
@@ -62,13 +64,15 @@ std::string IntrinsicsSummary::BriefReport() const {
 
 std::string StereoSummary::BriefReport() const {
   std::ostringstream s;
-  s << "stereo " << StageSummary::BriefReport() << "; baseline " << baseline_m * 1e3 << " mm, RMS " << rms_px << " px over " << pairs << " view pairs";
+  s << "stereo " << StageSummary::BriefReport() << "; baseline " << baseline_m * 1e3 << " mm, RMS " << rms_px << " px over " << pairs
+    << " view pairs";
   return s.str();
 }
 
 Result<RigidTransform> BoardPose(const std::vector<Eigen::Vector2d>& corners, const Intrinsics& k, const BoardSpec& board) {
   const std::vector<cv::Point3f> obj = Object(board);
-  if (obj.size() != corners.size()) return InvalidArgument("a view holds " + std::to_string(corners.size()) + " corners, the board has " + std::to_string(obj.size()));
+  if (obj.size() != corners.size())
+    return InvalidArgument("a view holds " + std::to_string(corners.size()) + " corners, the board has " + std::to_string(obj.size()));
   std::vector<cv::Point2f> img;
   for (const auto& c : corners) img.emplace_back(float(c.x()), float(c.y()));
   cv::Mat rvec, tvec;
@@ -102,8 +106,8 @@ Result<IntrinsicsResult> CalibrateIntrinsics(const IntrinsicsOptions& o, const s
     } else if (v.corners.size() != expected) {
       rep.dropped_because = std::to_string(v.corners.size()) + " corners, expected " + std::to_string(expected);
     } else if (width && (v.width != width || v.height != height)) {
-      return InvalidArgument("inconsistent image sizes: " + v.name + " is " + std::to_string(v.width) + "x" + std::to_string(v.height) + ", earlier views are " +
-                             std::to_string(width) + "x" + std::to_string(height) + "; calibrate one camera at a time");
+      return InvalidArgument("inconsistent image sizes: " + v.name + " is " + std::to_string(v.width) + "x" + std::to_string(v.height) +
+                             ", earlier views are " + std::to_string(width) + "x" + std::to_string(height) + "; calibrate one camera at a time");
     } else {
       width = v.width;
       height = v.height;
@@ -118,13 +122,14 @@ Result<IntrinsicsResult> CalibrateIntrinsics(const IntrinsicsOptions& o, const s
   double rms = 0;
   for (int round = 0; round < 2; ++round) {
     if (int(usable.size()) < o.min_views)
-      return finish(Termination::kFailed, "only " + std::to_string(usable.size()) + " usable board views of " + std::to_string(views.size()) + ", at least " +
-                                std::to_string(o.min_views) + " needed; the views dropped and why: " + [&] {
-                                  std::string s;
-                                  for (const auto& v : r.views)
-                                    if (!v.dropped_because.empty()) s += "\n  " + v.name + ": " + v.dropped_because;
-                                  return s.empty() ? std::string(" none") : s;
-                                }());
+      return finish(
+          Termination::kFailed, "only " + std::to_string(usable.size()) + " usable board views of " + std::to_string(views.size()) + ", at least " +
+                                    std::to_string(o.min_views) + " needed; the views dropped and why: " + [&] {
+                                      std::string s;
+                                      for (const auto& v : r.views)
+                                        if (!v.dropped_because.empty()) s += "\n  " + v.name + ": " + v.dropped_because;
+                                      return s.empty() ? std::string(" none") : s;
+                                    }());
     std::vector<std::vector<cv::Point3f>> objs(usable.size(), obj);
     std::vector<std::vector<cv::Point2f>> imgs;
     for (size_t i : usable) imgs.push_back(Image(views[i]));
@@ -141,7 +146,8 @@ Result<IntrinsicsResult> CalibrateIntrinsics(const IntrinsicsOptions& o, const s
       ViewReport& rep = r.views[usable[j]];
       rep.rms_px = per[j];
       if (per[j] > limit && round == 0) {
-        rep.dropped_because = "reprojection RMS " + std::to_string(per[j]) + " px, over the limit of " + std::to_string(limit) + " px (poor corners?)";
+        rep.dropped_because =
+            "reprojection RMS " + std::to_string(per[j]) + " px, over the limit of " + std::to_string(limit) + " px (poor corners?)";
       } else {
         kept.push_back(usable[j]);
       }
@@ -163,12 +169,13 @@ Result<IntrinsicsResult> CalibrateIntrinsics(const IntrinsicsOptions& o, const s
     r.camera_from_board.push_back(FromRvecTvec(rvecs[j], tvecs[j]));
   }
   if (rms > o.max_rms_px)
-    return finish(Termination::kNoConvergence, "calibration did not converge: RMS " + std::to_string(rms) + " px over " + std::to_string(usable.size()) + " views");
+    return finish(Termination::kNoConvergence,
+                  "calibration did not converge: RMS " + std::to_string(rms) + " px over " + std::to_string(usable.size()) + " views");
   return finish(Termination::kConverged, "RMS " + std::to_string(rms) + " px over " + std::to_string(usable.size()) + " views");
 }
 
-Result<StereoResult> CalibrateStereo(const std::vector<BoardView>& left, const std::vector<BoardView>& right, const Intrinsics& lk, const Intrinsics& rk,
-                                     const BoardSpec& board) {
+Result<StereoResult> CalibrateStereo(const std::vector<BoardView>& left, const std::vector<BoardView>& right, const Intrinsics& lk,
+                                     const Intrinsics& rk, const BoardSpec& board) {
   HAIR_RETURN_IF_ERROR(board.Validate());
   const Stopwatch watch;
   std::map<std::string, const BoardView*> by_name;
@@ -182,13 +189,15 @@ Result<StereoResult> CalibrateStereo(const std::vector<BoardView>& left, const s
     ViewReport rep;
     rep.name = l.name;
     auto it = by_name.find(l.name);
-    if (it == by_name.end()) rep.dropped_because = "no right view of the same name";
-    else if (!l.found || l.corners.size() != expected) rep.dropped_because = "left: " + (l.problem.empty() ? std::string("board not found") : l.problem);
+    if (it == by_name.end())
+      rep.dropped_because = "no right view of the same name";
+    else if (!l.found || l.corners.size() != expected)
+      rep.dropped_because = "left: " + (l.problem.empty() ? std::string("board not found") : l.problem);
     else if (!it->second->found || it->second->corners.size() != expected)
       rep.dropped_because = "right: " + (it->second->problem.empty() ? std::string("board not found") : it->second->problem);
     else if (l.width != lk.width || l.height != lk.height || it->second->width != rk.width || it->second->height != rk.height)
-      return InvalidArgument("view " + l.name + ": image sizes do not match the intrinsics' (" + std::to_string(lk.width) + "x" + std::to_string(lk.height) +
-                             " and " + std::to_string(rk.width) + "x" + std::to_string(rk.height) + ")");
+      return InvalidArgument("view " + l.name + ": image sizes do not match the intrinsics' (" + std::to_string(lk.width) + "x" +
+                             std::to_string(lk.height) + " and " + std::to_string(rk.width) + "x" + std::to_string(rk.height) + ")");
     else {
       rep.used = true;
       rep.corners = int(expected);
@@ -209,7 +218,7 @@ Result<StereoResult> CalibrateStereo(const std::vector<BoardView>& left, const s
                                             std::to_string(left.size()) + " left views, " + std::to_string(right.size()) + " right views)");
   cv::Mat K1 = CameraMatrix(lk), D1 = Distortion(lk), K2 = CameraMatrix(rk), D2 = Distortion(rk), R, T, E, F;
   r.summary.rms_px = cv::stereoCalibrate(objs, li, ri, K1, D1, K2, D2, cv::Size(lk.width, lk.height), R, T, E, F, cv::CALIB_FIX_INTRINSIC,
-                                 cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-9));
+                                         cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-9));
   cv::Mat rvec;
   cv::Rodrigues(R, rvec);
   r.right_from_left = FromRvecTvec(rvec, T);

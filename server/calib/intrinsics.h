@@ -35,7 +35,7 @@ struct ViewReport {
   std::string name;
   bool used = false;
   int corners = 0;
-  double rms_px = 0;   // this view's reprojection RMS in the final calibration (used views)
+  double rms_px = 0;  // this view's reprojection RMS in the final calibration (used views)
   std::string dropped_because;
 };
 

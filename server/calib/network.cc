@@ -10,10 +10,10 @@
 #include <ceres/rotation.h>
 
 #include <Eigen/Geometry>
-#include <cmath>
-#include <set>
 #include <algorithm>
 #include <array>
+#include <cmath>
+#include <set>
 
 namespace hair::calib {
 namespace {
@@ -105,15 +105,21 @@ struct CornerCost {
 };
 struct IrCost : CornerCost {
   template <typename T>
-  bool operator()(const T* b, const T* s, const T* k, T* r) const { return Residual<T>(b, s, nullptr, nullptr, k, r); }
+  bool operator()(const T* b, const T* s, const T* k, T* r) const {
+    return Residual<T>(b, s, nullptr, nullptr, k, r);
+  }
 };
 struct RgbCost : CornerCost {
   template <typename T>
-  bool operator()(const T* b, const T* s, const T* e, const T* k, T* r) const { return Residual<T>(b, s, e, nullptr, k, r); }
+  bool operator()(const T* b, const T* s, const T* e, const T* k, T* r) const {
+    return Residual<T>(b, s, e, nullptr, k, r);
+  }
 };
 struct DslrCost : CornerCost {
   template <typename T>
-  bool operator()(const T* b, const T* s, const T* e, const T* d, const T* k, T* r) const { return Residual<T>(b, s, e, d, k, r); }
+  bool operator()(const T* b, const T* s, const T* e, const T* d, const T* k, T* r) const {
+    return Residual<T>(b, s, e, d, k, r);
+  }
 };
 
 // A depth reading's distance to its board's plane, in sigmas; the reading is deprojected through
@@ -154,8 +160,8 @@ Status NetworkOptions::Validate() const {
 }
 
 std::string NetworkSummary::BriefReport() const {
-  return "network refinement " + StageSummary::BriefReport() + "; " + std::to_string(iterations) + " iterations, cost " + std::to_string(initial_cost) +
-         " -> " + std::to_string(final_cost);
+  return "network refinement " + StageSummary::BriefReport() + "; " + std::to_string(iterations) + " iterations, cost " +
+         std::to_string(initial_cost) + " -> " + std::to_string(final_cost);
 }
 
 Result<NetworkResult> RefineNetwork(const NetworkOptions& o, const NetworkProblem& pr) {
@@ -198,7 +204,9 @@ Result<NetworkResult> RefineNetwork(const NetworkOptions& o, const NetworkProble
   ceres::Problem problem;
   std::vector<std::set<NetworkCamera>> used(n);
   std::map<std::string, int> count;
-  auto intrinsics_of = [&](size_t s, NetworkCamera c) -> double* { return c == NetworkCamera::kIr ? k_ir[s].data() : c == NetworkCamera::kRgb ? k_rgb[s].data() : k_dslr[s].data(); };
+  auto intrinsics_of = [&](size_t s, NetworkCamera c) -> double* {
+    return c == NetworkCamera::kIr ? k_ir[s].data() : c == NetworkCamera::kRgb ? k_rgb[s].data() : k_dslr[s].data();
+  };
   for (const auto& c : pr.corners) {
     auto b = boards.find(c.board);
     if (b == boards.end()) continue;  // a board only a DSLR saw cannot be placed
@@ -219,14 +227,15 @@ Result<NetworkResult> RefineNetwork(const NetworkOptions& o, const NetworkProble
         case NetworkCamera::kRgb: {
           auto* f = new RgbCost;
           f->board_point = object[i], f->observed = c.corners[i], f->chain = 1;
-          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RgbCost, 2, 6, 6, 6, 9>(f), loss, b->second.data(), station[c.station].data(), rgb[c.station].data(), k);
+          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RgbCost, 2, 6, 6, 6, 9>(f), loss, b->second.data(), station[c.station].data(),
+                                   rgb[c.station].data(), k);
           break;
         }
         case NetworkCamera::kDslr: {
           auto* f = new DslrCost;
           f->board_point = object[i], f->observed = c.corners[i], f->chain = 2;
-          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DslrCost, 2, 6, 6, 6, 6, 9>(f), loss, b->second.data(), station[c.station].data(), rgb[c.station].data(),
-                                   dslr[c.station].data(), k);
+          problem.AddResidualBlock(new ceres::AutoDiffCostFunction<DslrCost, 2, 6, 6, 6, 6, 9>(f), loss, b->second.data(), station[c.station].data(),
+                                   rgb[c.station].data(), dslr[c.station].data(), k);
           break;
         }
       }
@@ -241,8 +250,8 @@ Result<NetworkResult> RefineNetwork(const NetworkOptions& o, const NetworkProble
       for (const auto& p : s.readings) {
         auto* f = new PlaneCost;
         f->pixel = p, f->inv_sigma = 1 / o.depth_sigma_m;
-        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PlaneCost, 1, 6, 6, 9, 2>(f), new ceres::HuberLoss(2.0), b->second.data(), station[s.station].data(),
-                                 k_ir[s.station].data(), offset[s.station].data());
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PlaneCost, 1, 6, 6, 9, 2>(f), new ceres::HuberLoss(2.0), b->second.data(),
+                                 station[s.station].data(), k_ir[s.station].data(), offset[s.station].data());
       }
       count["station_" + std::to_string(pr.stations[s.station].station_id) + "_depth_points"] += int(s.readings.size());
     }
@@ -258,8 +267,10 @@ Result<NetworkResult> RefineNetwork(const NetworkOptions& o, const NetworkProble
     for (NetworkCamera c : {NetworkCamera::kIr, NetworkCamera::kRgb, NetworkCamera::kDslr}) {
       double* k = intrinsics_of(s, c);
       if (!problem.HasParameterBlock(k)) continue;
-      if (!o.refine_intrinsics) problem.SetParameterBlockConstant(k);
-      else if (!o.refine_k3) problem.SetManifold(k, new ceres::SubsetManifold(9, {8}));
+      if (!o.refine_intrinsics)
+        problem.SetParameterBlockConstant(k);
+      else if (!o.refine_k3)
+        problem.SetManifold(k, new ceres::SubsetManifold(9, {8}));
     }
   }
 
@@ -311,7 +322,9 @@ Result<NetworkResult> RefineNetwork(const NetworkOptions& o, const NetworkProble
       double r[2] = {0, 0};
       CornerCost f;
       f.board_point = object[i], f.observed = c.corners[i], f.chain = int(c.camera);
-      if (!f.Residual<double>(b->second.data(), station[c.station].data(), rgb[c.station].data(), dslr[c.station].data(), intrinsics_of(c.station, c.camera), r)) continue;
+      if (!f.Residual<double>(b->second.data(), station[c.station].data(), rgb[c.station].data(), dslr[c.station].data(),
+                              intrinsics_of(c.station, c.camera), r))
+        continue;
       auto& s = sums["station_" + std::to_string(pr.stations[c.station].station_id) + "_" + NetworkCameraName(c.camera)];
       s.first += r[0] * r[0] + r[1] * r[1];
       s.second += 1;

@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
+#include "common/core/rig_calibration.h"
 #include "common/core/status.h"
 #include "common/core/summary.h"
-#include "common/core/rig_calibration.h"
 #include "server/calib/board_views.h"
 
 namespace hair::calib {
@@ -27,7 +27,7 @@ struct NetworkProblem {
   struct Corners {
     size_t station = 0;
     NetworkCamera camera = NetworkCamera::kRgb;
-    std::string board;  // the placement, by name
+    std::string board;                     // the placement, by name
     std::vector<Eigen::Vector2d> corners;  // ObjectPoints() order
   };
   struct Surface {

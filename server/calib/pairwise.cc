@@ -11,15 +11,17 @@ namespace hair::calib {
 namespace {
 
 Status CheckPairs(const CornerPairs& p) {
-  if (p.in_a.size() != p.in_b.size()) return InvalidArgument("corner lists differ in length: " + std::to_string(p.in_a.size()) + " and " + std::to_string(p.in_b.size()));
-  if (p.cols < 2 || p.in_a.size() < size_t(2 * p.cols)) return InvalidArgument("need at least two rows of corners, got " + std::to_string(p.in_a.size()));
+  if (p.in_a.size() != p.in_b.size())
+    return InvalidArgument("corner lists differ in length: " + std::to_string(p.in_a.size()) + " and " + std::to_string(p.in_b.size()));
+  if (p.cols < 2 || p.in_a.size() < size_t(2 * p.cols))
+    return InvalidArgument("need at least two rows of corners, got " + std::to_string(p.in_a.size()));
   return Status::Ok();
 }
 
 // The least-squares plane's centroid and unit normal, turned towards the camera (-z side).
 void FitBoardPlane(const std::vector<Eigen::Vector3d>& pts, Eigen::Vector3d* centre, Eigen::Vector3d* normal) {
   if (!FitPlane(pts, centre, normal)) *normal = Eigen::Vector3d(0, 0, -1);  // CheckPairs has ruled this out
-  if (normal->dot(*centre) > 0) *normal = -*normal;  // the camera sits at the origin, in front of the printed side
+  if (normal->dot(*centre) > 0) *normal = -*normal;                         // the camera sits at the origin, in front of the printed side
 }
 
 // The board's row direction: the mean of the vectors from each row's first corner to its last.

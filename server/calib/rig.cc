@@ -1,8 +1,8 @@
 #include "server/calib/rig.h"
 
 #include <algorithm>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <optional>
 #include <set>
@@ -103,7 +103,8 @@ Result<RigCalibrationResult> CalibrateRig(const RigCalibrationOptions& o, const 
         used_views[id][cam] = std::set<std::string>(r->used_names.begin(), r->used_names.end());
         c.rms_px = r->summary.rms_px;
         for (const auto& v : r->views)
-          if (!v.used) rep.dropped.push_back({"station-" + std::to_string(id) + "/" + cam + " " + v.name, false, v.corners, v.rms_px, v.dropped_because});
+          if (!v.used)
+            rep.dropped.push_back({"station-" + std::to_string(id) + "/" + cam + " " + v.name, false, v.corners, v.rms_px, v.dropped_because});
         out.rig.residuals["station_" + std::to_string(id) + "_" + cam + "_rms_px"] = r->summary.rms_px;
       } else {
         c.note = r.ok() ? r->summary.message : r.status().message();
@@ -126,7 +127,8 @@ Result<RigCalibrationResult> CalibrateRig(const RigCalibrationOptions& o, const 
     // The depth camera is the IR camera: its frame, with the principal point moved by the offset.
     auto ir_rgb = CalibrateStereo(Views(obs, id, "ir"), Views(obs, id, "kinect_rgb"), sc.ir, sc.rgb, o.board);
     if (!ir_rgb.ok()) return ir_rgb.status().WithContext("station " + std::to_string(id) + " IR to RGB");
-    if (!ir_rgb->summary.converged()) return finish(ir_rgb->summary.termination, "station " + std::to_string(id) + " IR to RGB: " + ir_rgb->summary.message);
+    if (!ir_rgb->summary.converged())
+      return finish(ir_rgb->summary.termination, "station " + std::to_string(id) + " IR to RGB: " + ir_rgb->summary.message);
     sc.rgb_from_depth = ir_rgb->right_from_left;
     out.rig.residuals["station_" + std::to_string(id) + "_rgb_from_depth_rms_px"] = ir_rgb->summary.rms_px;
     if (k.at("dslr").ok() && k.at("dslr")->summary.converged()) {
@@ -234,14 +236,19 @@ Result<RigCalibrationResult> CalibrateRig(const RigCalibrationOptions& o, const 
     if (pr.boards_lifted == 0) pr.note = "no board seen in both IR images with depth: methods (a) and (b) did not run";
     rep.pairs.push_back(pr);
   }
-  rep.steps.push_back("pairwise station extrinsics: (c) PnP/stereo of adjacent Kinect RGB cameras, (a) board plane and (b) 3D corner correspondences from depth-lifted IR corners" + Took(start));
+  rep.steps.push_back(
+      "pairwise station extrinsics: (c) PnP/stereo of adjacent Kinect RGB cameras, (a) board plane and (b) 3D corner correspondences from "
+      "depth-lifted IR corners" +
+      Took(start));
 
   // Station 1's frame is the rig frame; the others follow around the ring, per method.
   auto chain = [&](const std::vector<std::optional<RigidTransform>>& steps, RigCalibration* rig) -> bool {
     for (size_t k = 0; k + 1 < ids.size(); ++k)
       if (!steps[k]) return false;
     for (auto& s : rig->stations) s.rig_from_station = RigidTransform();
-    auto at = [&](int id) -> StationCalibration& { return *std::find_if(rig->stations.begin(), rig->stations.end(), [&](const StationCalibration& s) { return s.station_id == id; }); };
+    auto at = [&](int id) -> StationCalibration& {
+      return *std::find_if(rig->stations.begin(), rig->stations.end(), [&](const StationCalibration& s) { return s.station_id == id; });
+    };
     for (size_t k = 0; k + 1 < ids.size(); ++k) at(ids[k + 1]).rig_from_station = at(ids[k]).rig_from_station * steps[k]->Inverse();
     if (ids.size() >= 3 && steps.size() == ids.size() && steps.back()) {
       RigidTransform loop;
@@ -256,7 +263,8 @@ Result<RigCalibrationResult> CalibrateRig(const RigCalibrationOptions& o, const 
     if (!chain(steps, &r)) continue;
     r.source = std::string("hair-calibrate ") + HAIR_VERSION + " (pairwise " + m + ", chained, not refined)";
     out.methods[m] = r;
-    rep.steps.push_back("method " + m + ": loop closure " + std::to_string(r.loop_closure_rotation_deg) + " deg, " + std::to_string(r.loop_closure_translation_mm) + " mm");
+    rep.steps.push_back("method " + m + ": loop closure " + std::to_string(r.loop_closure_rotation_deg) + " deg, " +
+                        std::to_string(r.loop_closure_translation_mm) + " mm");
   }
   chain(next_from_this["pnp"], &out.rig);
   const bool closed = ids.size() >= 3 && next_from_this["pnp"].back().has_value();
@@ -275,7 +283,9 @@ Result<RigCalibrationResult> CalibrateRig(const RigCalibrationOptions& o, const 
       for (size_t s = 0; s < members.size(); ++s) {
         const int id = members[s];
         for (const char* cam : kCameras) {
-          const NetworkCamera nc = std::string(cam) == "ir" ? NetworkCamera::kIr : std::string(cam) == "kinect_rgb" ? NetworkCamera::kRgb : NetworkCamera::kDslr;
+          const NetworkCamera nc = std::string(cam) == "ir"           ? NetworkCamera::kIr
+                                   : std::string(cam) == "kinect_rgb" ? NetworkCamera::kRgb
+                                                                      : NetworkCamera::kDslr;
           if (nc == NetworkCamera::kDslr && out.rig.residuals.count("station_" + std::to_string(id) + "_dslr_calibrated")) continue;
           const std::set<std::string>& ok = used_views[id][cam];
           for (const auto& v : Views(obs, id, cam))
@@ -295,8 +305,8 @@ Result<RigCalibrationResult> CalibrateRig(const RigCalibrationOptions& o, const 
     if (!refined.ok()) return refined.status().WithContext("network refinement");
     if (!refined->summary.converged()) return finish(refined->summary.termination, "network refinement: " + refined->summary.message);
     const NetworkResult& net = *refined;
-    rep.steps.push_back("network refinement (Ceres): " + std::to_string(net.summary.iterations) + " iterations, cost " + std::to_string(net.summary.initial_cost) +
-                        " -> " + std::to_string(net.summary.final_cost) + Took(start));
+    rep.steps.push_back("network refinement (Ceres): " + std::to_string(net.summary.iterations) + " iterations, cost " +
+                        std::to_string(net.summary.initial_cost) + " -> " + std::to_string(net.summary.final_cost) + Took(start));
     out.rig.stations = net.stations;
     for (const auto& [k, v] : net.rms) out.rig.residuals["refined_" + k + (k.ends_with("depth_plane") ? "_rms_mm" : "_rms_px")] = v;
     out.rig.residuals["refined_final_cost"] = net.summary.final_cost;
@@ -313,20 +323,24 @@ Result<RigCalibrationResult> CalibrateRig(const RigCalibrationOptions& o, const 
       if (open.ok() && pair.ok() && open->summary.converged() && pair->summary.converged()) {
         const auto& st = open->stations;
         const RigidTransform last_from_first = st.back().rig_from_station.Inverse() * st.front().rig_from_station;
-        const RigidTransform first_from_last = pair->stations.back().rig_from_station.Inverse() * pair->stations.front().rig_from_station;  // stations {last, first}
+        const RigidTransform first_from_last =
+            pair->stations.back().rig_from_station.Inverse() * pair->stations.front().rig_from_station;  // stations {last, first}
         const RigidTransform loop = first_from_last * last_from_first;
         out.rig.loop_closure_rotation_deg = loop.RotationAngleDeg();
         out.rig.loop_closure_translation_mm = loop.translation.norm() * 1e3;
         rep.steps.push_back("loop closure after refinement (the chain refined without the closing pair's " + std::to_string(closing_boards.size()) +
                             " boards, against that pair refined on its own): " + PoseErrorText(loop) + Took(start));
       } else {
-        const std::string why = !open.ok() ? open.status().message() : !pair.ok() ? pair.status().message()
-                                : !open->summary.converged() ? open->summary.message : pair->summary.message;
+        const std::string why = !open.ok()                   ? open.status().message()
+                                : !pair.ok()                 ? pair.status().message()
+                                : !open->summary.converged() ? open->summary.message
+                                                             : pair->summary.message;
         rep.steps.push_back("loop closure after refinement not measured: " + why);
       }
     }
   }
-  return finish(Termination::kConverged, "calibrated " + std::to_string(ids.size()) + " stations from " + std::to_string(obs.sessions.size()) + " sessions");
+  return finish(Termination::kConverged,
+                "calibrated " + std::to_string(ids.size()) + " stations from " + std::to_string(obs.sessions.size()) + " sessions");
 }
 
 }  // namespace hair::calib

@@ -15,9 +15,9 @@
 #include <string>
 #include <vector>
 
+#include "common/core/rig_calibration.h"
 #include "common/core/status.h"
 #include "common/core/summary.h"
-#include "common/core/rig_calibration.h"
 #include "server/calib/board_depth.h"
 #include "server/calib/board_views.h"
 #include "server/calib/intrinsics.h"
@@ -56,10 +56,10 @@ struct RigCalibrationReport : StageSummary {
   struct Pair {
     int from = 0, to = 0;
     int boards_seen_by_both = 0;
-    double rms_px = 0;               // (c): the stereo's reprojection RMS
-    int boards_lifted = 0;           // boards whose corners both depth images lifted, for (a) and (b)
+    double rms_px = 0;                 // (c): the stereo's reprojection RMS
+    int boards_lifted = 0;             // boards whose corners both depth images lifted, for (a) and (b)
     double correspondence_rms_mm = 0;  // (b): the rigid fit's residual
-    int corners_dropped = 0;         // (b): outlier corners
+    int corners_dropped = 0;           // (b): outlier corners
     std::string note;
   };
   std::vector<Camera> cameras;

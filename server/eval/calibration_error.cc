@@ -15,8 +15,8 @@ Status CalibrationErrorOptions::Validate() const {
 
 std::string CalibrationErrorSummary::BriefReport() const {
   char buf[160];
-  std::snprintf(buf, sizeof(buf), "%zu stations: max rotation error %.3f deg, max translation error %.2f mm", stations.size(),
-                max_rotation_deg, max_translation_mm);
+  std::snprintf(buf, sizeof(buf), "%zu stations: max rotation error %.3f deg, max translation error %.2f mm", stations.size(), max_rotation_deg,
+                max_translation_mm);
   std::string s = buf;
   if (!converged()) s += "; " + StageSummary::BriefReport();
   if (!missing_stations.empty()) s += "; " + std::to_string(missing_stations.size()) + " station(s) missing from the estimate";

@@ -5,9 +5,9 @@
 #include <string>
 #include <vector>
 
+#include "common/core/rig_calibration.h"
 #include "common/core/status.h"
 #include "common/core/summary.h"
-#include "common/core/rig_calibration.h"
 
 namespace hair::eval {
 
@@ -19,7 +19,7 @@ struct CalibrationErrorOptions {
 
 struct StationCalibrationError {
   int station_id = 0;
-  double rotation_deg = 0;      // rig_from_station, after aligning the reference station
+  double rotation_deg = 0;  // rig_from_station, after aligning the reference station
   double translation_mm = 0;
   double rgb_from_depth_rotation_deg = 0, rgb_from_depth_translation_mm = 0;
   double dslr_from_rgb_rotation_deg = 0, dslr_from_rgb_translation_mm = 0;
@@ -31,7 +31,7 @@ struct StationCalibrationError {
 struct CalibrationErrorSummary : StageSummary {
   std::vector<StationCalibrationError> stations;
   double max_rotation_deg = 0, max_translation_mm = 0;
-  std::vector<int> missing_stations;   // in the truth, not in the estimate
+  std::vector<int> missing_stations;  // in the truth, not in the estimate
   // Copied from the estimate: its own residuals and loop-closure error.
   std::map<std::string, double> residuals;
   double loop_closure_rotation_deg = 0, loop_closure_translation_mm = 0;

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "common/core/status.h"
 #include "common/core/rig_calibration.h"
+#include "common/core/status.h"
 
 namespace hair::eval {
 
@@ -37,8 +37,9 @@ struct DslrMappingError {
 // Per station: `piecewise_linear[id]` maps a Kinect RGB pixel to a DSLR pixel. Point sets are in
 // the truth's rig frame, metres; each station scores the points that project into both its true
 // RGB and DSLR images.
-Result<std::vector<DslrMappingError>> EvaluateDslrMapping(const DslrMappingOptions& options, const RigCalibration& estimate, const RigCalibration& truth,
-                                                          const std::map<int, std::function<Eigen::Vector2d(const Eigen::Vector2d&)>>& piecewise_linear,
-                                                          const std::map<std::string, std::vector<Eigen::Vector3d>>& point_sets);
+Result<std::vector<DslrMappingError>> EvaluateDslrMapping(
+    const DslrMappingOptions& options, const RigCalibration& estimate, const RigCalibration& truth,
+    const std::map<int, std::function<Eigen::Vector2d(const Eigen::Vector2d&)>>& piecewise_linear,
+    const std::map<std::string, std::vector<Eigen::Vector3d>>& point_sets);
 
 }  // namespace hair::eval

@@ -13,7 +13,8 @@ namespace hair::eval {
 Status StrandMetricsOptions::Validate() const {
   if (thresholds.empty()) return InvalidArgument("strand metrics: give at least one threshold");
   for (const auto& t : thresholds)
-    if (t.distance_m <= 0 || t.angle_deg <= 0 || t.angle_deg > 90) return InvalidArgument("strand metrics: thresholds need d > 0 and 0 < angle <= 90 deg");
+    if (t.distance_m <= 0 || t.angle_deg <= 0 || t.angle_deg > 90)
+      return InvalidArgument("strand metrics: thresholds need d > 0 and 0 < angle <= 90 deg");
   if (resample_step_m <= 0 || resample_step_m > 0.01) return InvalidArgument("strand metrics: resample_step_m must be in (0, 10 mm]");
   return Status::Ok();
 }

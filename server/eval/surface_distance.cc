@@ -4,7 +4,6 @@
 #include "common/core/stopwatch.h"
 #include "common/geometry/nearest_points.h"
 
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

@@ -12,8 +12,8 @@
 namespace hair::eval {
 
 struct TrueSurface {
-  TriangleMesh mesh;              // head (and any other solid), metres
-  std::vector<Strand> strands;    // hair centre lines, metres
+  TriangleMesh mesh;            // head (and any other solid), metres
+  std::vector<Strand> strands;  // hair centre lines, metres
   double fibre_radius_m = 40e-6;
 };
 

@@ -24,8 +24,7 @@ void Label(cv::Mat& tile, const std::string& text) {
 
 }  // namespace
 
-Result<ContactSheetSummary> WriteContactSheet(const std::filesystem::path& dir, const std::filesystem::path& out_png,
-                                              const ContactSheetOptions& o) {
+Result<ContactSheetSummary> WriteContactSheet(const std::filesystem::path& dir, const std::filesystem::path& out_png, const ContactSheetOptions& o) {
   HAIR_ASSIGN_OR_RETURN(SessionManifest m, ReadManifest(dir));
   std::vector<cv::Mat> rows;
   const int h = o.tile_height_px;
@@ -48,7 +47,8 @@ Result<ContactSheetSummary> WriteContactSheet(const std::filesystem::path& dir, 
     cv::Mat bgr;
     cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
     std::vector<cv::Mat> tiles{Fit(depth, h), Fit(bgr, h)};
-    Label(tiles[0], "station " + std::to_string(st.station_id) + " depth (" + std::to_string(f.depth.width) + "x" + std::to_string(f.depth.height) + ")");
+    Label(tiles[0],
+          "station " + std::to_string(st.station_id) + " depth (" + std::to_string(f.depth.width) + "x" + std::to_string(f.depth.height) + ")");
     Label(tiles[1], "Kinect RGB");
     if (!f.dslr_jpeg.empty()) {
       cv::Mat dslr = cv::imdecode(cv::Mat(1, int(f.dslr_jpeg.size()), CV_8U, f.dslr_jpeg.data()), cv::IMREAD_COLOR);

@@ -21,8 +21,7 @@ Result<PointCloud> ReadPcd(const std::filesystem::path& path) {
   pcl::PCLPointCloud2 blob;
   pcl::PCDReader reader;
   if (reader.read(path.string(), blob) < 0) return DataLoss(path.string() + ": not a readable PCD file");
-  if (!HasField(blob, "x") || !HasField(blob, "y") || !HasField(blob, "z"))
-    return DataLoss(path.string() + ": the PCD file has no x, y, z fields");
+  if (!HasField(blob, "x") || !HasField(blob, "y") || !HasField(blob, "z")) return DataLoss(path.string() + ": the PCD file has no x, y, z fields");
   pcl::PointCloud<pcl::PointXYZ> xyz;
   pcl::fromPCLPointCloud2(blob, xyz);
   const bool normals = HasField(blob, "normal_x") && HasField(blob, "normal_y") && HasField(blob, "normal_z");

@@ -25,8 +25,7 @@ Status FaceBoxOptions::Validate() const {
 }
 
 Status CaptureVolumeOptions::Validate() const {
-  if (!(radius_m > 0) || !(below_m > 0) || !(above_m > 0))
-    return InvalidArgument("capture volume: radius_m, below_m and above_m must be > 0");
+  if (!(radius_m > 0) || !(below_m > 0) || !(above_m > 0)) return InvalidArgument("capture volume: radius_m, below_m and above_m must be > 0");
   if (!(single_station_distance_m > 0)) return InvalidArgument("capture volume: single_station_distance_m must be > 0");
   return Status::Ok();
 }
@@ -141,8 +140,7 @@ Result<CaptureVolume> CalibratedCaptureVolume(const CaptureVolumeOptions& o, con
   // a is symmetric and positive semi-definite; it is singular only when every axis is parallel.
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(a);
   const Eigen::Vector3d ev = es.eigenvalues();  // ascending
-  if (ev(0) < 1e-3 * ev(2))
-    return FailedPrecondition("capture volume: the stations' optical axes are parallel, so they do not meet at a rig centre");
+  if (ev(0) < 1e-3 * ev(2)) return FailedPrecondition("capture volume: the stations' optical axes are parallel, so they do not meet at a rig centre");
   v.centre_rig = a.ldlt().solve(b);
   return v;
 }

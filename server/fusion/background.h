@@ -5,10 +5,10 @@
 #include <Eigen/Core>
 #include <string>
 
+#include "common/core/rig_calibration.h"
 #include "common/core/status.h"
 #include "common/core/types.h"
 #include "common/geometry/depth.h"
-#include "common/core/rig_calibration.h"
 
 namespace hair::fusion {
 
@@ -35,14 +35,14 @@ struct FaceBoxOptions {
 
 struct FaceBox {
   bool found = false;
-  std::string message;                  // why no face box, when not found
+  std::string message;                      // why no face box, when not found
   int x = 0, y = 0, width = 0, height = 0;  // the face in the front view's Kinect RGB
-  size_t face_points = 0;               // depth points averaged
+  size_t face_points = 0;                   // depth points averaged
   double mean_depth_m = 0;
-  double width_m = 0;                   // the rectangle's width at the mean depth
-  double relief_m = 0;                  // RMS of the core's points from their plane
-  int detections = 0;                   // what the cascade returned, faces or not
-  double near_z_m = 0, far_z_m = 0;     // the depth range every view keeps
+  double width_m = 0;                // the rectangle's width at the mean depth
+  double relief_m = 0;               // RMS of the core's points from their plane
+  int detections = 0;                // what the cascade returned, faces or not
+  double near_z_m = 0, far_z_m = 0;  // the depth range every view keeps
 };
 
 // Runs the cascade (the XML text of an OpenCV cascade, e.g. Debian opencv-data's

@@ -19,7 +19,6 @@
 namespace hair::fusion {
 namespace {
 
-
 size_t CountValid(const OrganizedPoints& p) { return size_t(std::count(p.valid.begin(), p.valid.end(), uint8_t(1))); }
 
 struct Pair {
@@ -330,8 +329,9 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
       } else if (far.rotation_deg > o.max_correction_deg || far.translation_m > o.max_correction_m) {
         std::ostringstream m;
         m.precision(3);
-        m << "calibration kept: the refinement would turn a station by " << far.rotation_deg << " deg and move its points by " << far.translation_m * 1e3
-          << " mm, more than the " << o.max_correction_deg << " deg / " << o.max_correction_m * 1e3 << " mm a refinement may correct (" << why.str() << ")";
+        m << "calibration kept: the refinement would turn a station by " << far.rotation_deg << " deg and move its points by "
+          << far.translation_m * 1e3 << " mm, more than the " << o.max_correction_deg << " deg / " << o.max_correction_m * 1e3
+          << " mm a refinement may correct (" << why.str() << ")";
         sum.decision = m.str();
       } else if (fit_after > fit_before + kFitnessTie || (fit_after >= fit_before - kFitnessTie && sum.rmse_after_m < sum.rmse_before_m)) {
         sum.refined = true;

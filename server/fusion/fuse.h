@@ -8,9 +8,9 @@
 #include <vector>
 
 #include "common/core/point_cloud.h"
+#include "common/core/rig_calibration.h"
 #include "common/core/status.h"
 #include "common/core/summary.h"
-#include "common/core/rig_calibration.h"
 #include "server/fusion/background.h"
 #include "server/fusion/icp.h"
 #include "server/fusion/pose_graph.h"
@@ -78,8 +78,8 @@ struct PairReport {
   int target_station = 0, source_station = 0;
   IcpSummary icp;
   RigidTransform calibrated_target_from_source, icp_target_from_source;
-  PoseError correction;     // how far ICP moved the pair from its calibrated relative pose
-  bool used = false;        // the edge entered the pose graph
+  PoseError correction;  // how far ICP moved the pair from its calibrated relative pose
+  bool used = false;     // the edge entered the pose graph
   OverlapScore before, after;
 };
 
@@ -87,16 +87,16 @@ struct PairReport {
 // (`decision` says why).
 struct FusionSummary : StageSummary {
   FusionSummary() { message = "FuseStations was not called."; }
-  std::string background;   // the method that ran
+  std::string background;  // the method that ran
   FaceBox face;
   bool volume_used = false;
   CaptureVolume volume;
   std::vector<StationReport> stations;
   std::vector<PairReport> pairs;
   PoseGraphSummary graph;
-  bool refined = false;     // the refined poses replaced the calibrated ones
+  bool refined = false;                                 // the refined poses replaced the calibrated ones
   double max_correction_deg = 0, max_correction_m = 0;  // the largest turn and RMS point move the refinement proposed
-  std::string decision;     // why they did or did not
+  std::string decision;                                 // why they did or did not
   double fitness_before = 0, fitness_after = 0, rmse_before_m = 0, rmse_after_m = 0;
   size_t merged_points = 0, fused_points = 0;
   std::map<std::string, double> times_s;  // per step

@@ -47,8 +47,8 @@ Status IcpOptions::Validate() const {
 
 std::string IcpSummary::BriefReport() const {
   std::ostringstream o;
-  o << "ICP " << TerminationName(termination) << " after " << iterations << " iterations: " << correspondences << " of "
-    << source_points_used << " source points paired, " << degenerate_directions << " directions left open, RMSE " << rmse_m * 1e3 << " mm, " << time_s << " s";
+  o << "ICP " << TerminationName(termination) << " after " << iterations << " iterations: " << correspondences << " of " << source_points_used
+    << " source points paired, " << degenerate_directions << " directions left open, RMSE " << rmse_m * 1e3 << " mm, " << time_s << " s";
   if (termination == Termination::kFailed) o << " (" << message << ")";
   return o.str();
 }
@@ -178,8 +178,7 @@ Result<IcpResult> AlignPointToPlane(const IcpOptions& options, const PointCloud&
         // The step within the free directions only: B spans the twists about c whose origin
         // twists are orthogonal to the locked ones.
         const Eigen::Matrix<double, 6, 6> c_from_origin = origin_from_c.inverse();
-        const Eigen::Matrix<double, 6, 6> free_origin =
-            Eigen::Matrix<double, 6, 6>::Identity() - locked * locked.transpose();
+        const Eigen::Matrix<double, 6, 6> free_origin = Eigen::Matrix<double, 6, 6>::Identity() - locked * locked.transpose();
         Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> fs(free_origin);
         const Eigen::Matrix<double, 6, Eigen::Dynamic> b = c_from_origin * fs.eigenvectors().rightCols(6 - locked.cols());
         const Eigen::MatrixXd hb = b.transpose() * h * b;

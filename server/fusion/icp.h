@@ -50,11 +50,11 @@ struct IcpOptions {
 // max_iterations, kFailed on too few pairs.
 struct IcpSummary : StageSummary {
   IcpSummary() { message = "AlignPointToPlane was not called."; }
-  int iterations = 0;        // of both runs, when there were two
-  int correspondences = 0;   // in the last iteration, of the thinned source
+  int iterations = 0;       // of both runs, when there were two
+  int correspondences = 0;  // in the last iteration, of the thinned source
   int source_points_used = 0;
   int degenerate_directions = 0;  // directions held where they started (the second run's)
-  double rmse_m = 0;         // point-to-plane, last iteration's inliers
+  double rmse_m = 0;              // point-to-plane, last iteration's inliers
   std::string BriefReport() const;
 };
 

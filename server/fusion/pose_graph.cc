@@ -127,9 +127,9 @@ Result<PoseGraphResult> OptimizePoseGraph(const PoseGraphOptions& o, const std::
   }
   for (int i = 0; i < n; ++i) {
     if (i == o.fixed_node) continue;
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PriorCost, 6, 6>(
-                                 new PriorCost(poses[size_t(i)], DegToRad(o.prior_rotation_deg), o.prior_translation_m)),
-                             nullptr, poses[size_t(i)].data());
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<PriorCost, 6, 6>(new PriorCost(poses[size_t(i)], DegToRad(o.prior_rotation_deg), o.prior_translation_m)),
+        nullptr, poses[size_t(i)].data());
   }
   problem.SetParameterBlockConstant(poses[size_t(o.fixed_node)].data());
   ceres::Solver::Options so;
@@ -142,7 +142,7 @@ Result<PoseGraphResult> OptimizePoseGraph(const PoseGraphOptions& o, const std::
   ceres::Solve(so, &problem, &cs);
 
   PoseGraphResult out;
-  out.summary.termination = cs.termination_type == ceres::CONVERGENCE        ? Termination::kConverged
+  out.summary.termination = cs.termination_type == ceres::CONVERGENCE      ? Termination::kConverged
                             : cs.termination_type == ceres::NO_CONVERGENCE ? Termination::kNoConvergence
                                                                            : Termination::kFailed;
   out.summary.message = cs.message;

@@ -177,7 +177,8 @@ void KeepPoints(StationCloud& c, const std::vector<int>& keep) {
 
 namespace {
 
-Result<DslrTextureSummary> SampleDslrTexture(const DslrTextureOptions& o, const StationCalibration& cal, const DslrRegionReader& dslr, StationCloud& c) {
+Result<DslrTextureSummary> SampleDslrTexture(const DslrTextureOptions& o, const StationCalibration& cal, const DslrRegionReader& dslr,
+                                             StationCloud& c) {
   DslrTextureSummary s;
   const size_t n = c.cloud.size();
   c.dslr_colors = c.cloud.colors;
@@ -232,7 +233,8 @@ Result<DslrTextureSummary> SampleDslrTexture(const DslrTextureOptions& o, const 
     const int x = int(px[i].x()), y = int(px[i].y());
     const float ax = px[i].x() - x, ay = px[i].y() - y;
     for (int ch = 0; ch < 3; ++ch) {
-      const float v = (1 - ax) * (1 - ay) * at(x, y, ch) + ax * (1 - ay) * at(x + 1, y, ch) + (1 - ax) * ay * at(x, y + 1, ch) + ax * ay * at(x + 1, y + 1, ch);
+      const float v =
+          (1 - ax) * (1 - ay) * at(x, y, ch) + ax * (1 - ay) * at(x + 1, y, ch) + (1 - ax) * ay * at(x, y + 1, ch) + ax * ay * at(x + 1, y + 1, ch);
       c.dslr_colors[i][ch] = uint8_t(std::clamp(std::lround(v), 0l, 255l));
     }
     c.dslr_seen[i] = 1;

@@ -12,10 +12,10 @@
 
 #include "common/codec/jpeg_region.h"
 #include "common/core/point_cloud.h"
+#include "common/core/rig_calibration.h"
 #include "common/core/status.h"
 #include "common/core/summary.h"
 #include "common/geometry/depth.h"
-#include "common/core/rig_calibration.h"
 
 namespace hair::fusion {
 
@@ -98,7 +98,7 @@ struct DslrTextureSummary : StageSummary {
 // Projects every point into the DSLR (projective model through rgb_from_depth and
 // dslr_from_rgb), decodes only the rectangle they cover, and samples its colour where the point
 // is the nearest surface the DSLR sees.
-Result<DslrTextureSummary> ProjectDslrTexture(const DslrTextureOptions& options, const StationCalibration& calibration,
-                                              const DslrRegionReader& dslr, StationCloud& cloud);
+Result<DslrTextureSummary> ProjectDslrTexture(const DslrTextureOptions& options, const StationCalibration& calibration, const DslrRegionReader& dslr,
+                                              StationCloud& cloud);
 
 }  // namespace hair::fusion

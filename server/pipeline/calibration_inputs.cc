@@ -24,7 +24,8 @@ Result<calib::DepthPatch> DepthAroundCorners(const fs::path& depth_png, double u
   auto depth = DecodeDepthPng(bytes, unit_m);
   if (!depth.ok()) return depth.status().WithContext(depth_png.string());
   double x_lo = 1e9, y_lo = 1e9, x_hi = -1e9, y_hi = -1e9;
-  for (const auto& c : corners) x_lo = std::min(x_lo, c.x()), y_lo = std::min(y_lo, c.y()), x_hi = std::max(x_hi, c.x()), y_hi = std::max(y_hi, c.y());
+  for (const auto& c : corners)
+    x_lo = std::min(x_lo, c.x()), y_lo = std::min(y_lo, c.y()), x_hi = std::max(x_hi, c.x()), y_hi = std::max(y_hi, c.y());
   constexpr int kMargin = 40;
   calib::DepthPatch p;
   p.unit_m = depth->unit_m;
@@ -147,8 +148,10 @@ Result<calib::RigObservations> LoadRigObservations(const std::vector<fs::path>& 
       t.view.name = t.session;
       if (t.view.found && !t.depth_png.empty()) {
         auto patch = DepthAroundCorners(t.depth_png, t.depth_unit_m, t.view.corners);
-        if (patch.ok()) t.depth = std::move(patch).value();
-        else t.status = patch.status().WithContext(t.session + " station " + std::to_string(t.station_id));
+        if (patch.ok())
+          t.depth = std::move(patch).value();
+        else
+          t.status = patch.status().WithContext(t.session + " station " + std::to_string(t.station_id));
       }
       if (progress && !progress(++done, tasks.size())) cancelled = true;
     }

@@ -53,8 +53,7 @@ Result<FusionInputs> LoadFusionInputs(const fs::path& dir, int threads) {
 
 Result<std::string> ReadFaceCascade(const fs::path& path) {
   auto text = ReadFileText(path);
-  if (!text.ok())
-    return text.status().WithContext("face cascade (Debian opencv-data installs " + std::string(kDefaultFaceCascade) + ")");
+  if (!text.ok()) return text.status().WithContext("face cascade (Debian opencv-data installs " + std::string(kDefaultFaceCascade) + ")");
   return text;
 }
 
@@ -77,13 +76,22 @@ std::string FusionSummaryJson(const fusion::FusionResult& r, const FusionInputs&
   j["session"] = inputs.session_name;
   j["skipped_stations"] = inputs.skipped;
   j["background"] = s.background;
-  j["face"] = {{"found", s.face.found}, {"message", s.face.message}, {"rect_px", {s.face.x, s.face.y, s.face.width, s.face.height}},
-               {"face_points", s.face.face_points}, {"mean_depth_m", s.face.mean_depth_m}, {"near_z_m", s.face.near_z_m},
-               {"far_z_m", s.face.far_z_m}, {"width_m", s.face.width_m}, {"relief_m", s.face.relief_m}, {"detections", s.face.detections}};
+  j["face"] = {{"found", s.face.found},
+               {"message", s.face.message},
+               {"rect_px", {s.face.x, s.face.y, s.face.width, s.face.height}},
+               {"face_points", s.face.face_points},
+               {"mean_depth_m", s.face.mean_depth_m},
+               {"near_z_m", s.face.near_z_m},
+               {"far_z_m", s.face.far_z_m},
+               {"width_m", s.face.width_m},
+               {"relief_m", s.face.relief_m},
+               {"detections", s.face.detections}};
   if (s.volume_used)
     j["capture_volume"] = {{"centre_rig_m", {s.volume.centre_rig.x(), s.volume.centre_rig.y(), s.volume.centre_rig.z()}},
                            {"up_rig", {s.volume.up_rig.x(), s.volume.up_rig.y(), s.volume.up_rig.z()}},
-                           {"radius_m", s.volume.radius_m}, {"below_m", s.volume.below_m}, {"above_m", s.volume.above_m}};
+                           {"radius_m", s.volume.radius_m},
+                           {"below_m", s.volume.below_m},
+                           {"above_m", s.volume.above_m}};
   json stations = json::array();
   for (size_t i = 0; i < s.stations.size(); ++i) {
     const auto& st = s.stations[i];
@@ -91,7 +99,9 @@ std::string FusionSummaryJson(const fusion::FusionResult& r, const FusionInputs&
     for (const auto& f : st.steps) steps.push_back({{"step", f.name}, {"kept", f.kept}, {"removed", f.removed}});
     json js{{"station", st.station_id}, {"steps", steps}, {"points", r.stations[i].cloud.size()}};
     if (st.dslr_used)
-      js["dslr"] = {{"seen", st.dslr.seen}, {"hidden", st.dslr.hidden}, {"outside", st.dslr.outside},
+      js["dslr"] = {{"seen", st.dslr.seen},
+                    {"hidden", st.dslr.hidden},
+                    {"outside", st.dslr.outside},
                     {"region_px", {st.dslr.region_x0, st.dslr.region_y0, st.dslr.region_width, st.dslr.region_height}}};
     else
       js["dslr"] = nullptr;
@@ -100,15 +110,25 @@ std::string FusionSummaryJson(const fusion::FusionResult& r, const FusionInputs&
   j["stations"] = stations;
   json pairs = json::array();
   for (const auto& p : s.pairs)
-    pairs.push_back({{"target", p.target_station}, {"source", p.source_station}, {"icp", p.icp.BriefReport()},
-                     {"termination", hair::TerminationName(p.icp.termination)}, {"iterations", p.icp.iterations},
-                     {"icp_rmse_mm", p.icp.rmse_m * 1e3}, {"used", p.used},
+    pairs.push_back({{"target", p.target_station},
+                     {"source", p.source_station},
+                     {"icp", p.icp.BriefReport()},
+                     {"termination", hair::TerminationName(p.icp.termination)},
+                     {"iterations", p.icp.iterations},
+                     {"icp_rmse_mm", p.icp.rmse_m * 1e3},
+                     {"used", p.used},
                      {"calibrated_target_from_source", PoseJson(p.calibrated_target_from_source)},
                      {"icp_target_from_source", PoseJson(p.icp_target_from_source)},
-                     {"icp_correction_deg", p.correction.rotation_deg}, {"icp_correction_mm", p.correction.translation_m * 1e3}, {"before", OverlapJson(p.before)}, {"after", OverlapJson(p.after)}});
+                     {"icp_correction_deg", p.correction.rotation_deg},
+                     {"icp_correction_mm", p.correction.translation_m * 1e3},
+                     {"before", OverlapJson(p.before)},
+                     {"after", OverlapJson(p.after)}});
   j["pairs"] = pairs;
-  j["pose_graph"] = {{"converged", s.graph.converged()}, {"iterations", s.graph.iterations}, {"initial_cost", s.graph.initial_cost},
-                     {"final_cost", s.graph.final_cost}, {"message", s.graph.message}};
+  j["pose_graph"] = {{"converged", s.graph.converged()},
+                     {"iterations", s.graph.iterations},
+                     {"initial_cost", s.graph.initial_cost},
+                     {"final_cost", s.graph.final_cost},
+                     {"message", s.graph.message}};
   j["refined"] = s.refined;
   j["max_correction_deg"] = s.max_correction_deg, j["max_correction_mm"] = s.max_correction_m * 1e3;
   j["decision"] = s.decision;

@@ -20,8 +20,8 @@ bool PendingCapture::Answered() const {
 
 CaptureCoordinator::CaptureCoordinator(const CaptureOptions& options) : options_(options) {}
 
-Result<StartedCapture> CaptureCoordinator::Start(const net::CaptureRequest& request, const StationRegistry& registry, const std::string& operator_peer,
-                                                 uint64_t operator_message, int64_t now_ns, int64_t wall_ns) {
+Result<StartedCapture> CaptureCoordinator::Start(const net::CaptureRequest& request, const StationRegistry& registry,
+                                                 const std::string& operator_peer, uint64_t operator_message, int64_t now_ns, int64_t wall_ns) {
   if (request.label.empty()) return InvalidArgument("capture needs a --label");
   auto name = SessionFolderName(wall_ns, request.label);
   if (!name.ok()) return name.status();

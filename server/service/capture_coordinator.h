@@ -43,8 +43,8 @@ struct PendingCapture {
   net::CaptureRequest request;  // depth_frames filled in when the operator gave 0
   int64_t trigger_ns = 0;       // T, server monotonic clock
   int64_t deadline_ns = 0;
-  int64_t wall_ns = 0;          // when it was asked for, UTC: names the session
-  std::string operator_peer;    // who to answer, and to which message
+  int64_t wall_ns = 0;        // when it was asked for, UTC: names the session
+  std::string operator_peer;  // who to answer, and to which message
   uint64_t operator_message = 0;
   std::set<int> asked;
   std::map<int, std::string> missing;  // station -> why it is not in the session

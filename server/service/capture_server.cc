@@ -17,8 +17,9 @@ Status CaptureServerOptions::Validate() const {
   HAIR_RETURN_IF_ERROR(capture().Validate());
   HAIR_RETURN_IF_ERROR(jobs().Validate());
   if (!insecure && keys_dir.empty())
-    return InvalidArgument("no keys: give a keys folder (server.key, authorized_keys/stations, authorized_keys/operators; hair-keys rig makes one) "
-                           "or run --insecure on a closed test bench");
+    return InvalidArgument(
+        "no keys: give a keys folder (server.key, authorized_keys/stations, authorized_keys/operators; hair-keys rig makes one) "
+        "or run --insecure on a closed test bench");
   return Status::Ok();
 }
 
@@ -91,7 +92,8 @@ Status CaptureServer::Actor::Bind() {
       HAIR_ASSIGN_OR_RETURN(net::CurveKeyPair server, net::ReadCurveKeyFile(o_.keys_dir / "server.key"));
       HAIR_ASSIGN_OR_RETURN(std::set<std::string> station_keys, net::ReadAuthorizedKeys(o_.keys_dir / "authorized_keys" / "stations"));
       HAIR_ASSIGN_OR_RETURN(std::set<std::string> operator_keys, net::ReadAuthorizedKeys(o_.keys_dir / "authorized_keys" / "operators"));
-      zap_ = std::make_unique<net::ZapHandler>(ctx_, std::map<std::string, std::set<std::string>>{{"stations", station_keys}, {"operators", operator_keys}});
+      zap_ = std::make_unique<net::ZapHandler>(
+          ctx_, std::map<std::string, std::set<std::string>>{{"stations", station_keys}, {"operators", operator_keys}});
       net::MakeCurveServer(stations_, server, "stations");
       net::MakeCurveServer(operators_, server, "operators");
       spdlog::info("CURVE on: {} station keys, {} operator keys admitted", station_keys.size(), operator_keys.size());
@@ -195,8 +197,10 @@ void CaptureServer::Actor::Run(const std::atomic<bool>& stop) {
         continue;
       }
       auto& m = std::get<net::WireMessage>(received);
-      if (k == 0) OnStationMessage(m);
-      else OnOperatorMessage(m);
+      if (k == 0)
+        OnStationMessage(m);
+      else
+        OnOperatorMessage(m);
     }
     Tick();
   }

@@ -37,7 +37,8 @@ StationDevices DevicesOf(int id, const RegisteredStation* station) {
   dev.station_id = id;
   if (!station) return dev;
   dev.hostname = station->hello.hostname;
-  for (const auto& d : station->hello.devices) dev.devices.push_back({net::DeviceKindName(d.kind), d.driver, d.serial, d.model, d.factory_intrinsics});
+  for (const auto& d : station->hello.devices)
+    dev.devices.push_back({net::DeviceKindName(d.kind), d.driver, d.serial, d.model, d.factory_intrinsics});
   return dev;
 }
 

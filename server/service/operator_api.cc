@@ -59,7 +59,9 @@ OperatorOutcome OperatorApi::OnCapture(const std::string& peer, uint64_t message
   return {std::nullopt, std::move(started->commands)};
 }
 
-net::Payload OperatorApi::OnCalibrate(const net::CalibrateRequest& request, int64_t wall_ns) { return ReplyOrError(jobs_.StartCalibration(request, wall_ns)); }
+net::Payload OperatorApi::OnCalibrate(const net::CalibrateRequest& request, int64_t wall_ns) {
+  return ReplyOrError(jobs_.StartCalibration(request, wall_ns));
+}
 
 net::Payload OperatorApi::OnJobStatus(const net::JobStatusRequest& request) const { return ReplyOrError(jobs_.Progress(request.job_id)); }
 

@@ -103,9 +103,11 @@ std::vector<WatchEvent> RigWatch::Update(const Result<RigLook>& look) {
   StationEvents(look->stations, events);
   SessionEvents(look->sessions, events);
   if (first_)
-    events.push_back({"watching", {{"text", "watching " + endpoint_ + ": " + std::to_string(state_.size()) + " stations, " +
-                                                std::to_string(sessions_.size()) + " sessions"},
-                                   {"stations", state_.size()}, {"sessions", sessions_.size()}}});
+    events.push_back(
+        {"watching",
+         {{"text", "watching " + endpoint_ + ": " + std::to_string(state_.size()) + " stations, " + std::to_string(sessions_.size()) + " sessions"},
+          {"stations", state_.size()},
+          {"sessions", sessions_.size()}}});
   first_ = false;
   return events;
 }
@@ -132,7 +134,8 @@ void RigWatch::StationEvents(const net::ListStationsReply& stations, std::vector
       ++it;
       continue;
     }
-    events.push_back({"station", {{"text", "station " + std::to_string(it->first) + " left the registry"}, {"station", it->first}, {"state", "gone"}}});
+    events.push_back(
+        {"station", {{"text", "station " + std::to_string(it->first) + " left the registry"}, {"station", it->first}, {"state", "gone"}}});
     it = state_.erase(it);
   }
 }
@@ -141,8 +144,11 @@ void RigWatch::SessionEvents(const net::ListSessionsReply& sessions, std::vector
   for (const auto& s : sessions.sessions) {
     if (!sessions_.insert(s.path).second || first_) continue;
     const std::string kind = s.kind == net::CaptureKind::kCalibration ? "calibration" : "hair";
-    events.push_back({"session", {{"text", "new " + kind + " session " + s.path + (s.partial ? " (PARTIAL)" : "")}, {"session", s.path}, {"kind", kind},
-                                  {"partial", s.partial}}});
+    events.push_back({"session",
+                      {{"text", "new " + kind + " session " + s.path + (s.partial ? " (PARTIAL)" : "")},
+                       {"session", s.path},
+                       {"kind", kind},
+                       {"partial", s.partial}}});
   }
 }
 

@@ -18,8 +18,8 @@ Admission StationRegistry::Admit(const std::string& peer, const net::Hello& hell
   }
   auto it = stations_.find(id);
   if (it != stations_.end() && it->second.peer != peer && !it->second.lost) {
-    a.reject = {net::RejectReason::kDuplicateStation, "station " + std::to_string(id) + " is already connected from " + it->second.hello.hostname +
-                                                          "; give this node another --station"};
+    a.reject = {net::RejectReason::kDuplicateStation,
+                "station " + std::to_string(id) + " is already connected from " + it->second.hello.hostname + "; give this node another --station"};
     return a;
   }
   a.admitted = true;

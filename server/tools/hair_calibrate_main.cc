@@ -2,8 +2,8 @@
 //   hair-calibrate intrinsics --images GLOB... --board 9x6 --square 0.04 [--fix-aspect] [--json]
 //   hair-calibrate stereo --left GLOB... --right GLOB... --board 9x6 --square 0.04 [--json]
 //   hair-calibrate rig --sessions DIR... --out rig.yaml [--board 9x6 --square 0.04] [--json]
-#include <CLI/CLI.hpp>
 #include <glob.h>
+#include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -12,8 +12,8 @@
 #include <nlohmann/json.hpp>
 
 #include "common/core/clock.h"
-#include "common/core/stopwatch.h"
 #include "common/core/logging.h"
+#include "common/core/stopwatch.h"
 #include "common/core/units.h"
 #include "common/io/rig_calibration.h"
 #include "server/calib/board_views.h"
@@ -118,7 +118,8 @@ int main(int argc, char** argv) {
   rig->add_flag("--fix-aspect", fix_aspect, "keep fx = fy");
   std::string methods_dir;
   bool no_refine = false;
-  rig->add_option("--methods-out", methods_dir, "also write each pairwise method chained, unrefined: DIR/rig-plane.yaml, rig-correspondence.yaml, rig-pnp.yaml");
+  rig->add_option("--methods-out", methods_dir,
+                  "also write each pairwise method chained, unrefined: DIR/rig-plane.yaml, rig-correspondence.yaml, rig-pnp.yaml");
   rig->add_flag("--no-refine", no_refine, "skip the network refinement: the result is the pairwise PnP chain");
   std::vector<double> offset_start{5, 4};
   rig->add_option("--ir-offset-start", offset_start, "the IR-to-depth offset the refinement starts from, x y pixels (the Kinect's 5 4)")->expected(2);
@@ -172,7 +173,8 @@ int main(int argc, char** argv) {
     if (g_json) {
       json cams = json::array(), pairs = json::array();
       for (const auto& c : rep.cameras)
-        cams.push_back({{"station", c.station_id}, {"camera", c.camera}, {"views", c.views}, {"used", c.used}, {"rms_px", c.rms_px}, {"note", c.note}});
+        cams.push_back(
+            {{"station", c.station_id}, {"camera", c.camera}, {"views", c.views}, {"used", c.used}, {"rms_px", c.rms_px}, {"note", c.note}});
       for (const auto& p : rep.pairs)
         pairs.push_back({{"from", p.from},
                          {"to", p.to},
@@ -183,20 +185,21 @@ int main(int argc, char** argv) {
                          {"corners_dropped", p.corners_dropped},
                          {"note", p.note}});
       hair::tools::PrintJson(json{{"ok", true},
-                        {"out", out_path},
-                        {"sessions", dirs->size()},
-                        {"cameras", cams},
-                        {"pairs", pairs},
-                        {"dropped_views", ViewsJson(rep.dropped)},
-                        {"steps", rep.steps},
-                        {"residuals", r->rig.residuals},
-                        {"detect_s", detect_s},
-                        {"calibrate_s", solve_s},
-                        {"methods", methods},
-                        {"loop_closure_rotation_deg", r->rig.loop_closure_rotation_deg},
-                        {"loop_closure_translation_mm", r->rig.loop_closure_translation_mm}});
+                                  {"out", out_path},
+                                  {"sessions", dirs->size()},
+                                  {"cameras", cams},
+                                  {"pairs", pairs},
+                                  {"dropped_views", ViewsJson(rep.dropped)},
+                                  {"steps", rep.steps},
+                                  {"residuals", r->rig.residuals},
+                                  {"detect_s", detect_s},
+                                  {"calibrate_s", solve_s},
+                                  {"methods", methods},
+                                  {"loop_closure_rotation_deg", r->rig.loop_closure_rotation_deg},
+                                  {"loop_closure_translation_mm", r->rig.loop_closure_translation_mm}});
     } else {
-      std::printf("%zu calibration sessions: boards found in %.1f s, calibrated in %.1f s\n%s", dirs->size(), detect_s, solve_s, rep.BriefReport().c_str());
+      std::printf("%zu calibration sessions: boards found in %.1f s, calibrated in %.1f s\n%s", dirs->size(), detect_s, solve_s,
+                  rep.BriefReport().c_str());
       for (const auto& s : rep.steps) std::printf("- %s\n", s.c_str());
       std::printf("%zu views dropped (--json lists them with the reasons)\nwrote %s\n", rep.dropped.size(), out_path.c_str());
     }
@@ -210,7 +213,8 @@ int main(int argc, char** argv) {
     if (!r.ok()) return Fail(r.status());
     if (!r->summary.converged()) return FailUnconverged(r->summary);
     if (g_json) {
-      hair::tools::PrintJson({{"ok", true}, {"intrinsics", IntrinsicsJson(r->intrinsics)}, {"rms_px", r->summary.rms_px}, {"views", ViewsJson(r->views)}});
+      hair::tools::PrintJson(
+          {{"ok", true}, {"intrinsics", IntrinsicsJson(r->intrinsics)}, {"rms_px", r->summary.rms_px}, {"views", ViewsJson(r->views)}});
     } else {
       PrintIntrinsics("camera", *r);
       PrintViews(r->views);
@@ -250,22 +254,22 @@ int main(int argc, char** argv) {
     json rj = json::array();
     for (int i = 0; i < 3; ++i) rj.push_back({R(i, 0), R(i, 1), R(i, 2)});
     hair::tools::PrintJson(json{{"ok", true},
-                      {"R", rj},
-                      {"T_m", {T.x(), T.y(), T.z()}},
-                      {"rotation_deg", angle_deg},
-                      {"baseline_m", s->summary.baseline_m},
-                      {"rms_px", s->summary.rms_px},
-                      {"pairs", s->summary.pairs},
-                      {"left_intrinsics", IntrinsicsJson(lk->intrinsics)},
-                      {"right_intrinsics", IntrinsicsJson(rk->intrinsics)},
-                      {"left_rms_px", lk->summary.rms_px},
-                      {"right_rms_px", rk->summary.rms_px},
-                      {"views", ViewsJson(s->views)}});
+                                {"R", rj},
+                                {"T_m", {T.x(), T.y(), T.z()}},
+                                {"rotation_deg", angle_deg},
+                                {"baseline_m", s->summary.baseline_m},
+                                {"rms_px", s->summary.rms_px},
+                                {"pairs", s->summary.pairs},
+                                {"left_intrinsics", IntrinsicsJson(lk->intrinsics)},
+                                {"right_intrinsics", IntrinsicsJson(rk->intrinsics)},
+                                {"left_rms_px", lk->summary.rms_px},
+                                {"right_rms_px", rk->summary.rms_px},
+                                {"views", ViewsJson(s->views)}});
   } else {
     PrintIntrinsics("left camera", *lk);
     PrintIntrinsics("right camera", *rk);
-    std::printf("right_from_left:\n  R = [%.6f %.6f %.6f; %.6f %.6f %.6f; %.6f %.6f %.6f]  (%.3f deg)\n", R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1), R(1, 2),
-                R(2, 0), R(2, 1), R(2, 2), angle_deg);
+    std::printf("right_from_left:\n  R = [%.6f %.6f %.6f; %.6f %.6f %.6f; %.6f %.6f %.6f]  (%.3f deg)\n", R(0, 0), R(0, 1), R(0, 2), R(1, 0), R(1, 1),
+                R(1, 2), R(2, 0), R(2, 1), R(2, 2), angle_deg);
     std::printf("  T = [%.5f %.5f %.5f] m, baseline %.2f mm\n  stereo RMS %.4f px over %d pairs\n", T.x(), T.y(), T.z(), s->summary.baseline_m * 1e3,
                 s->summary.rms_px, s->summary.pairs);
     PrintViews(s->views);

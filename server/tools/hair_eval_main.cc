@@ -1,9 +1,9 @@
 // hair-eval: every accuracy figure of DESIGN §7, measured against the simulator's truth/.
+#include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
-#include <random>
 #include <iostream>
 #include <nlohmann/json.hpp>
-#include <spdlog/spdlog.h>
+#include <random>
 
 #include "common/core/logging.h"
 #include "common/core/units.h"
@@ -14,9 +14,9 @@
 #include "server/calib/dslr_map.h"
 #include "server/eval/calibration_error.h"
 #include "server/eval/dslr_mapping.h"
-#include "server/pipeline/calibration_inputs.h"
 #include "server/eval/strand_metrics.h"
 #include "server/eval/surface_distance.h"
+#include "server/pipeline/calibration_inputs.h"
 #include "server/tools/tool_output.h"
 
 namespace fs = std::filesystem;
@@ -54,19 +54,32 @@ int Calibration(const std::string& est_path, const std::string& truth_path, int 
   if (!r.ok()) return Fail(r.status());
   json st = json::array();
   for (const auto& s : r->stations)
-    st.push_back({{"station", s.station_id}, {"rotation_error_deg", s.rotation_deg}, {"translation_error_mm", s.translation_mm},
+    st.push_back({{"station", s.station_id},
+                  {"rotation_error_deg", s.rotation_deg},
+                  {"translation_error_mm", s.translation_mm},
                   {"rgb_from_depth_rotation_error_deg", s.rgb_from_depth_rotation_deg},
                   {"rgb_from_depth_translation_error_mm", s.rgb_from_depth_translation_mm},
                   {"dslr_from_rgb_rotation_error_deg", s.dslr_from_rgb_rotation_deg},
                   {"dslr_from_rgb_translation_error_mm", s.dslr_from_rgb_translation_mm},
-                  {"depth_focal_error_px", s.depth_focal_error_px}, {"rgb_focal_error_px", s.rgb_focal_error_px},
-                  {"dslr_focal_error_px", s.dslr_focal_error_px}, {"depth_principal_point_error_px", s.depth_principal_error_px},
-                  {"rgb_principal_point_error_px", s.rgb_principal_error_px}, {"dslr_principal_point_error_px", s.dslr_principal_error_px},
+                  {"depth_focal_error_px", s.depth_focal_error_px},
+                  {"rgb_focal_error_px", s.rgb_focal_error_px},
+                  {"dslr_focal_error_px", s.dslr_focal_error_px},
+                  {"depth_principal_point_error_px", s.depth_principal_error_px},
+                  {"rgb_principal_point_error_px", s.rgb_principal_error_px},
+                  {"dslr_principal_point_error_px", s.dslr_principal_error_px},
                   {"ir_offset_error_px", s.ir_offset_error_px}});
-  json j{{"ok", true}, {"metric", "calibration"}, {"estimate", est_path}, {"truth", truth_path}, {"reference_station", reference},
-         {"stations", st}, {"max_rotation_error_deg", r->max_rotation_deg}, {"max_translation_error_mm", r->max_translation_mm},
-         {"missing_stations", r->missing_stations}, {"residuals", r->residuals},
-         {"loop_closure_rotation_deg", r->loop_closure_rotation_deg}, {"loop_closure_translation_mm", r->loop_closure_translation_mm}};
+  json j{{"ok", true},
+         {"metric", "calibration"},
+         {"estimate", est_path},
+         {"truth", truth_path},
+         {"reference_station", reference},
+         {"stations", st},
+         {"max_rotation_error_deg", r->max_rotation_deg},
+         {"max_translation_error_mm", r->max_translation_mm},
+         {"missing_stations", r->missing_stations},
+         {"residuals", r->residuals},
+         {"loop_closure_rotation_deg", r->loop_closure_rotation_deg},
+         {"loop_closure_translation_mm", r->loop_closure_translation_mm}};
   Print(j, r->BriefReport());
   return 0;
 }
@@ -106,9 +119,9 @@ int Cloud(const std::string& cloud_path, const std::string& truth_dir, const std
   auto r = hair::eval::DistanceToSurface({}, cloud, surface);
   if (!r.ok()) return Fail(r.status());
   const auto& s = r->summary;
-  json j{{"ok", true}, {"metric", "cloud_to_surface"}, {"cloud", cloud_path}, {"truth", truth_dir}, {"points", s.points},
-         {"mean_mm", s.mean_mm}, {"rms_mm", s.rms_mm}, {"median_mm", s.p50_mm}, {"p95_mm", s.p95_mm}, {"max_mm", s.max_mm},
-         {"outliers", s.outliers}};
+  json j{{"ok", true},         {"metric", "cloud_to_surface"}, {"cloud", cloud_path},   {"truth", truth_dir},
+         {"points", s.points}, {"mean_mm", s.mean_mm},         {"rms_mm", s.rms_mm},    {"median_mm", s.p50_mm},
+         {"p95_mm", s.p95_mm}, {"max_mm", s.max_mm},           {"outliers", s.outliers}};
   Print(j, s.BriefReport());
   return 0;
 }
@@ -122,10 +135,20 @@ int Strands(const std::string& est_path, const std::string& truth_path, const st
   if (!r.ok()) return Fail(r.status());
   json scores = json::array();
   for (const auto& s : r->scores)
-    scores.push_back({{"distance_mm", s.threshold.distance_m * 1e3}, {"angle_deg", s.threshold.angle_deg}, {"precision", s.precision},
-                      {"recall", s.recall}, {"f1", s.f1}});
-  json j{{"ok", true}, {"metric", "strands"}, {"estimate", est_path}, {"truth", truth_path}, {"estimate_strands", r->estimate_strands},
-         {"truth_strands", r->truth_strands}, {"estimate_points", r->estimate_points}, {"truth_points", r->truth_points}, {"scores", scores}};
+    scores.push_back({{"distance_mm", s.threshold.distance_m * 1e3},
+                      {"angle_deg", s.threshold.angle_deg},
+                      {"precision", s.precision},
+                      {"recall", s.recall},
+                      {"f1", s.f1}});
+  json j{{"ok", true},
+         {"metric", "strands"},
+         {"estimate", est_path},
+         {"truth", truth_path},
+         {"estimate_strands", r->estimate_strands},
+         {"truth_strands", r->truth_strands},
+         {"estimate_points", r->estimate_points},
+         {"truth_points", r->truth_points},
+         {"scores", scores}};
   Print(j, r->BriefReport());
   return 0;
 }
@@ -164,7 +187,8 @@ int DslrMap(const std::vector<std::string>& session_dirs, const std::string& est
       maps.insert_or_assign(id, std::move(m).value());
       map_view[id] = v.name;
     }
-    if (!maps.count(id)) return Fail(hair::FailedPrecondition("station " + std::to_string(id) + ": no board seen by both its Kinect RGB and its DSLR"));
+    if (!maps.count(id))
+      return Fail(hair::FailedPrecondition("station " + std::to_string(id) + ": no board seen by both its Kinect RGB and its DSLR"));
   }
   std::map<int, std::function<Eigen::Vector2d(const Eigen::Vector2d&)>> pl;
   for (const auto& [id, m] : maps) pl[id] = [&m = maps.at(id)](const Eigen::Vector2d& p) { return m.Map(p); };
@@ -181,18 +205,31 @@ int DslrMap(const std::vector<std::string>& session_dirs, const std::string& est
   auto r = hair::eval::EvaluateDslrMapping(o, *est, *truth, pl, sets);
   if (!r.ok()) return Fail(r.status());
   json rows = json::array();
-  std::string brief = "DSLR pixel error against the truth (median / RMS / p95 px); piecewise-linear from the true RGB pixel, projective from the depth reading\n";
-  auto js = [](const hair::eval::DslrErrorStats& s) { return json{{"points", s.points}, {"median_px", s.median_px}, {"rms_px", s.rms_px}, {"p95_px", s.p95_px}}; };
+  std::string brief =
+      "DSLR pixel error against the truth (median / RMS / p95 px); piecewise-linear from the true RGB pixel, projective from the depth reading\n";
+  auto js = [](const hair::eval::DslrErrorStats& s) {
+    return json{{"points", s.points}, {"median_px", s.median_px}, {"rms_px", s.rms_px}, {"p95_px", s.p95_px}};
+  };
   char line[256];
   for (const auto& e : *r) {
-    rows.push_back({{"station", e.station_id}, {"points", e.points}, {"map_view", map_view[e.station_id]}, {"triangles", maps.at(e.station_id).triangles()},
-                    {"piecewise_linear", js(e.piecewise_linear)}, {"projective", js(e.projective)}});
-    std::snprintf(line, sizeof line, "station %d %-4s %6d points: piecewise-linear %.2f / %.2f / %.2f, projective %.2f / %.2f / %.2f\n", e.station_id, e.points.c_str(),
-                  e.projective.points, e.piecewise_linear.median_px, e.piecewise_linear.rms_px, e.piecewise_linear.p95_px, e.projective.median_px, e.projective.rms_px,
-                  e.projective.p95_px);
+    rows.push_back({{"station", e.station_id},
+                    {"points", e.points},
+                    {"map_view", map_view[e.station_id]},
+                    {"triangles", maps.at(e.station_id).triangles()},
+                    {"piecewise_linear", js(e.piecewise_linear)},
+                    {"projective", js(e.projective)}});
+    std::snprintf(line, sizeof line, "station %d %-4s %6d points: piecewise-linear %.2f / %.2f / %.2f, projective %.2f / %.2f / %.2f\n", e.station_id,
+                  e.points.c_str(), e.projective.points, e.piecewise_linear.median_px, e.piecewise_linear.rms_px, e.piecewise_linear.p95_px,
+                  e.projective.median_px, e.projective.rms_px, e.projective.p95_px);
     brief += line;
   }
-  Print(json{{"ok", true}, {"metric", "dslr_mapping"}, {"estimate", est_path}, {"truth", truth_dir}, {"depth_noise_per_m2", o.depth_noise_per_m2}, {"stations", rows}}, brief);
+  Print(json{{"ok", true},
+             {"metric", "dslr_mapping"},
+             {"estimate", est_path},
+             {"truth", truth_dir},
+             {"depth_noise_per_m2", o.depth_noise_per_m2},
+             {"stations", rows}},
+        brief);
   return 0;
 }
 
@@ -219,7 +256,8 @@ int PerturbRig(const std::string& in, const std::string& out, int reference, dou
     st.rig_from_station.translation += dir * translation_mm * 1e-3;
     rows.push_back({{"station", st.station_id}, {"axis", {axis.x(), axis.y(), axis.z()}}, {"direction", {dir.x(), dir.y(), dir.z()}}});
   }
-  rig->source += ", perturbed by " + std::to_string(rotation_deg) + " deg and " + std::to_string(translation_mm) + " mm (seed " + std::to_string(seed) + ")";
+  rig->source +=
+      ", perturbed by " + std::to_string(rotation_deg) + " deg and " + std::to_string(translation_mm) + " mm (seed " + std::to_string(seed) + ")";
   auto w = hair::WriteRigCalibration(out, *rig);
   if (!w.ok()) return Fail(w);
   Print(json{{"ok", true}, {"out", out}, {"rotation_deg", rotation_deg}, {"translation_mm", translation_mm}, {"seed", seed}, {"stations", rows}},
@@ -256,7 +294,9 @@ int main(int argc, char** argv) {
   std::string board = "9x6";
   double square = 0.04;
   uint64_t seed = 1;
-  d->add_option("--sessions", sessions, "calibration sessions, or folders of them, to build the piecewise-linear maps from")->required()->expected(1, -1);
+  d->add_option("--sessions", sessions, "calibration sessions, or folders of them, to build the piecewise-linear maps from")
+      ->required()
+      ->expected(1, -1);
   d->add_option("--estimate", est, "rig calibration whose projective DSLR model to score (YAML)")->required()->check(CLI::ExistingFile);
   d->add_option("--truth", truth, "truth folder of a hair session of the same rig (truth/<session>)")->required()->check(CLI::ExistingDirectory);
   d->add_option("--board", board, "chessboard inner corners, COLSxROWS");

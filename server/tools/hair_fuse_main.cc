@@ -1,8 +1,8 @@
 // hair-fuse: the fusion stage on its own (thesis §3.2, §3.3.2).
 //   hair-fuse session --session DIR --calibration rig.yaml --out DIR [--background auto|face|volume|none] [--json]
 //   hair-fuse align --source A.pcd --target B.ply [--init T] [--json]
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include <cmath>
 #include <fstream>
@@ -59,8 +59,7 @@ hair::Result<hair::RigidTransform> ParseInit(const std::string& arg) {
   return hair::RigidTransform(Eigen::Matrix3d(rot), Eigen::Vector3d(m.topRightCorner<3, 1>()));
 }
 
-int Align(const std::string& source_path, const std::string& target_path, const std::string& init_arg, const fusion::IcpOptions& icp,
-          int normal_k) {
+int Align(const std::string& source_path, const std::string& target_path, const std::string& init_arg, const fusion::IcpOptions& icp, int normal_k) {
   auto source = hair::ReadPointCloudFile(source_path);
   if (!source.ok()) return Fail(source.status());
   auto target = hair::ReadPointCloudFile(target_path);
@@ -86,23 +85,24 @@ int Align(const std::string& source_path, const std::string& target_path, const 
   const auto& s = r->summary;
   if (g_json) {
     hair::tools::PrintJson(json{{"ok", s.termination != hair::Termination::kFailed},
-                      {"source", source_path},
-                      {"target", target_path},
-                      {"source_points", src.size()},
-                      {"target_points", tgt.size()},
-                      {"target_from_source", MatrixJson(r->target_from_source.Matrix())},
-                      {"rotation_deg", r->target_from_source.RotationAngleDeg()},
-                      {"fitness", score.fitness},
-                      {"rmse_mm", score.rmse_m * 1e3},
-                      {"max_correspondence_m", icp.max_correspondence_m},
-                      {"termination", hair::TerminationName(s.termination)},
-                      {"message", s.message},
-                      {"iterations", s.iterations},
-                      {"point_to_plane_rmse_mm", s.rmse_m * 1e3},
-                      {"time_s", s.time_s}});
+                                {"source", source_path},
+                                {"target", target_path},
+                                {"source_points", src.size()},
+                                {"target_points", tgt.size()},
+                                {"target_from_source", MatrixJson(r->target_from_source.Matrix())},
+                                {"rotation_deg", r->target_from_source.RotationAngleDeg()},
+                                {"fitness", score.fitness},
+                                {"rmse_mm", score.rmse_m * 1e3},
+                                {"max_correspondence_m", icp.max_correspondence_m},
+                                {"termination", hair::TerminationName(s.termination)},
+                                {"message", s.message},
+                                {"iterations", s.iterations},
+                                {"point_to_plane_rmse_mm", s.rmse_m * 1e3},
+                                {"time_s", s.time_s}});
   } else {
     const Eigen::Matrix4d m = r->target_from_source.Matrix();
-    std::cout << "target_from_source:\n" << m << "\n"
+    std::cout << "target_from_source:\n"
+              << m << "\n"
               << "rotation " << r->target_from_source.RotationAngleDeg() << " deg; fitness " << score.fitness << ", RMSE " << score.rmse_m * 1e3
               << " mm within " << icp.max_correspondence_m * 1e3 << " mm\n"
               << s.BriefReport() << "\n";
@@ -135,7 +135,8 @@ int main(int argc, char** argv) {
   ses->add_option("--voxel", fo.voxel_m, "voxel side of the merged cloud, metres (0 = keep every point)")->check(CLI::Range(0.0, 0.05));
   ses->add_option("--volume-radius", fo.volume.radius_m, "capture volume radius around the rig centre, metres")->check(CLI::Range(0.05, 2.0));
   ses->add_option("--icp-distance", fo.icp.max_correspondence_m, "final ICP correspondence distance, metres")->check(CLI::Range(0.001, 0.1));
-  ses->add_option("--icp-start-distance", fo.icp.initial_correspondence_m, "first ICP correspondence distance, metres")->check(CLI::Range(0.001, 0.5));
+  ses->add_option("--icp-start-distance", fo.icp.initial_correspondence_m, "first ICP correspondence distance, metres")
+      ->check(CLI::Range(0.001, 0.5));
   ses->add_option("--icp-min-eigen-ratio", fo.icp.min_eigen_ratio, "ICP step directions weaker than this share of the strongest stay put")
       ->check(CLI::Range(0.0, 0.99));
   ses->add_option("--icp-max-roughness", fo.icp_max_roughness_m, "ICP uses points whose depth is smoother than this, metres (0 = all)")
@@ -156,8 +157,10 @@ int main(int argc, char** argv) {
   al->add_option("--init", init_arg, "initial target_from_source: a file with a row-major 4x4 matrix, or its 16 numbers (default: identity)");
   al->add_option("--max-distance", icp.max_correspondence_m, "final correspondence distance, metres; fitness and RMSE count pairs within it")
       ->check(CLI::Range(1e-5, 10.0));
-  al->add_option("--start-distance", icp.initial_correspondence_m, "correspondence distance of the first iteration, metres")->check(CLI::Range(1e-5, 10.0));
-  al->add_option("--voxel", icp.source_voxel_m, "thin the source to one point per voxel of this side, metres (0 = every point)")->check(CLI::Range(0.0, 1.0));
+  al->add_option("--start-distance", icp.initial_correspondence_m, "correspondence distance of the first iteration, metres")
+      ->check(CLI::Range(1e-5, 10.0));
+  al->add_option("--voxel", icp.source_voxel_m, "thin the source to one point per voxel of this side, metres (0 = every point)")
+      ->check(CLI::Range(0.0, 1.0));
   al->add_option("--max-iterations", icp.max_iterations, "Gauss-Newton steps at most")->check(CLI::Range(1, 10000));
   al->add_option("--normal-neighbours", normal_k, "neighbours for normals when a cloud has none")->check(CLI::Range(3, 200));
   CLI11_PARSE(app, argc, argv);
@@ -201,9 +204,10 @@ int main(int argc, char** argv) {
       std::cout << "\n";
     }
     for (const auto& p : s.pairs)
-      std::cout << "pair " << p.target_station << "<-" << p.source_station << ": " << p.icp.BriefReport() << "; fitness " << p.before.fitness << " -> "
-                << p.after.fitness << "\n";
-    std::cout << s.BriefReport() << "\n" << "wrote " << out_dir << "/fused.ply\n";
+      std::cout << "pair " << p.target_station << "<-" << p.source_station << ": " << p.icp.BriefReport() << "; fitness " << p.before.fitness
+                << " -> " << p.after.fitness << "\n";
+    std::cout << s.BriefReport() << "\n"
+              << "wrote " << out_dir << "/fused.ply\n";
   }
   return 0;
 }

@@ -1,8 +1,8 @@
 // hair-server: registers the stations, syncs their clocks, runs synchronised captures and writes
 // every capture to the session store.
+#include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 #include <csignal>
-#include <spdlog/spdlog.h>
 
 #include "common/core/logging.h"
 #include "server/service/capture_server.h"

@@ -1,8 +1,8 @@
 // hair-session: list the sessions of a store and verify a session against its manifest.
+#include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 #include <iostream>
 #include <nlohmann/json.hpp>
-#include <spdlog/spdlog.h>
 
 #include "common/core/logging.h"
 #include "common/io/session_store.h"
@@ -45,14 +45,20 @@ int main(int argc, char** argv) {
       out.push_back({{"session", p.string()}, {"error", m.status().ToString()}});
       continue;
     }
-    out.push_back({{"session", p.string()}, {"kind", m->kind}, {"label", m->label}, {"created_utc", m->created_utc},
-                   {"partial", m->partial}, {"stations", m->stations.size()}, {"files", m->files.size()}});
+    out.push_back({{"session", p.string()},
+                   {"kind", m->kind},
+                   {"label", m->label},
+                   {"created_utc", m->created_utc},
+                   {"partial", m->partial},
+                   {"stations", m->stations.size()},
+                   {"files", m->files.size()}});
   }
   if (as_json) {
     hair::tools::PrintJson({{"ok", true}, {"sessions", out}});
   } else {
     for (const auto& s : out)
-      std::cout << s["session"].get<std::string>() << "  " << (s.contains("error") ? s["error"].get<std::string>() : s["kind"].get<std::string>()) << "\n";
+      std::cout << s["session"].get<std::string>() << "  " << (s.contains("error") ? s["error"].get<std::string>() : s["kind"].get<std::string>())
+                << "\n";
   }
   return 0;
 }

@@ -1,12 +1,12 @@
 // hair-sim: renders simulated hair or calibration sessions, in the session-store format, plus truth/.
+#include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 #include <iostream>
 #include <nlohmann/json.hpp>
-#include <spdlog/spdlog.h>
 
 #include "common/core/clock.h"
-#include "common/core/stopwatch.h"
 #include "common/core/logging.h"
+#include "common/core/stopwatch.h"
 #include "common/io/hair_format.h"
 #include "common/sim/sim_session.h"
 #include "common/sim/sim_world.h"
@@ -53,9 +53,13 @@ int main(int argc, char** argv) {
       ->expected(12);
   app.add_option("--head", head_file, "head mesh (.obj, centimetres, ICT-FaceKit layout); default: an ellipsoid")->check(CLI::ExistingFile);
   app.add_flag("--calibration", calibration, "write calibration sessions (boards, no head) instead of a hair session");
-  app.add_option("--board", board, "calibration: chessboard inner corners, COLSxROWS")->check(CLI::Validator(
-      [](std::string& v) { int c, r; return std::sscanf(v.c_str(), "%dx%d", &c, &r) == 2 ? std::string() : std::string("expected COLSxROWS, e.g. 9x6"); },
-      "COLSxROWS"));
+  app.add_option("--board", board, "calibration: chessboard inner corners, COLSxROWS")
+      ->check(CLI::Validator(
+          [](std::string& v) {
+            int c, r;
+            return std::sscanf(v.c_str(), "%dx%d", &c, &r) == 2 ? std::string() : std::string("expected COLSxROWS, e.g. 9x6");
+          },
+          "COLSxROWS"));
   app.add_option("--square", square_m, "calibration: chessboard square side, metres")->check(CLI::Range(0.005, 0.2));
   app.add_option("--pair-poses", pair_poses, "calibration: board poses per adjacent station pair")->check(CLI::Range(0, 500));
   app.add_option("--intrinsic-poses", intrinsic_poses, "calibration: board poses per single station")->check(CLI::Range(0, 500));
@@ -95,7 +99,8 @@ int main(int argc, char** argv) {
       auto plan = hair::sim::PlanCalibrationBoards(*rig, world->plan);
       if (!plan.ok()) return Fail(plan.status(), as_json);
       if (size_t(place_board) >= plan->size())
-        return Fail(hair::InvalidArgument("--place-board " + std::to_string(place_board) + ": the plan has placements 0.." + std::to_string(plan->size() - 1)),
+        return Fail(hair::InvalidArgument("--place-board " + std::to_string(place_board) + ": the plan has placements 0.." +
+                                          std::to_string(plan->size() - 1)),
                     as_json);
       const auto& p = (*plan)[size_t(place_board)];
       r["label"] = p.label;
@@ -103,11 +108,13 @@ int main(int argc, char** argv) {
       r["placements"] = plan->size();
     }
     if (hair::Status st = hair::sim::WriteSimWorld(world_file, *world); !st.ok()) return Fail(st, as_json);
-    if (as_json) hair::tools::PrintJson(r, -1);
+    if (as_json)
+      hair::tools::PrintJson(r, -1);
     else if (place_board >= 0)
       spdlog::info("world {} generation {}: board placement {} of {} ({}) in front of the rig", world_file, world->generation, place_board,
                    r["placements"].get<size_t>(), r["label"].get<std::string>());
-    else spdlog::info("world {} generation {}: the head of hair in front of the rig", world_file, world->generation);
+    else
+      spdlog::info("world {} generation {}: the head of hair in front of the rig", world_file, world->generation);
     return 0;
   }
   if (out.empty()) return Fail(hair::InvalidArgument("--out is required (or --world with --place-board)"), as_json);
@@ -203,7 +210,9 @@ int main(int argc, char** argv) {
     }
   }
   report["seconds"] = watch.ElapsedS();
-  if (as_json) hair::tools::PrintJson(report);
-  else spdlog::info("done in {:.1f} s; ground truth in {}", report["seconds"].get<double>(), (fs::path(out) / "truth").string());
+  if (as_json)
+    hair::tools::PrintJson(report);
+  else
+    spdlog::info("done in {:.1f} s; ground truth in {}", report["seconds"].get<double>(), (fs::path(out) / "truth").string());
   return 0;
 }

@@ -65,8 +65,13 @@ int Watch(const service::OperatorClient& client, int interval_ms, double for_s) 
 
 void PrintProgress(const net::JobProgress& p, bool last) {
   if (g_json && last)
-    hair::tools::PrintJson({{"ok", p.state != net::JobState::kFailed}, {"job_id", p.job_id}, {"state", net::JobStateName(p.state)}, {"stage", p.stage},
-                            {"fraction", p.fraction}, {"message", p.message}, {"result", p.result_path}});
+    hair::tools::PrintJson({{"ok", p.state != net::JobState::kFailed},
+                            {"job_id", p.job_id},
+                            {"state", net::JobStateName(p.state)},
+                            {"stage", p.stage},
+                            {"fraction", p.fraction},
+                            {"message", p.message},
+                            {"result", p.result_path}});
   else if (g_json)
     hair::tools::PrintJson({{"event", "progress"}, {"job_id", p.job_id}, {"stage", p.stage}, {"fraction", p.fraction}}, -1);
   else
@@ -104,8 +109,14 @@ void PrintStations(const net::ListStationsReply& r) {
   for (const auto& s : r.stations) {
     json devs = json::array();
     for (const auto& d : s.devices) devs.push_back(d.model);
-    st.push_back({{"station", s.station_id}, {"host", s.host}, {"state", net::StationStateName(s.state)}, {"devices", devs}, {"fps", s.fps},
-                  {"clock_offset_ms", s.clock_offset_ms}, {"clock_drift_ppm", s.clock_drift_ppm}, {"last_heartbeat_ago_ms", s.last_heartbeat_age_ms},
+    st.push_back({{"station", s.station_id},
+                  {"host", s.host},
+                  {"state", net::StationStateName(s.state)},
+                  {"devices", devs},
+                  {"fps", s.fps},
+                  {"clock_offset_ms", s.clock_offset_ms},
+                  {"clock_drift_ppm", s.clock_drift_ppm},
+                  {"last_heartbeat_ago_ms", s.last_heartbeat_age_ms},
                   {"frames_dropped", s.frames_dropped}});
   }
   if (g_json) {
@@ -117,8 +128,8 @@ void PrintStations(const net::ListStationsReply& r) {
     std::string devs;
     for (const auto& d : s["devices"]) devs += (devs.empty() ? "" : ", ") + d.get<std::string>();
     std::printf("%-8d %-18s %-10s %6.1f %14.3f %9.0f ms  %s\n", s["station"].get<int>(), s["host"].get<std::string>().c_str(),
-                s["state"].get<std::string>().c_str(), s["fps"].get<double>(), s["clock_offset_ms"].get<double>(), s["last_heartbeat_ago_ms"].get<double>(),
-                devs.c_str());
+                s["state"].get<std::string>().c_str(), s["fps"].get<double>(), s["clock_offset_ms"].get<double>(),
+                s["last_heartbeat_ago_ms"].get<double>(), devs.c_str());
   }
 }
 
@@ -145,7 +156,8 @@ void PrintSessions(const net::ListSessionsReply& r) {
   json ss = json::array();
   for (const auto& s : r.sessions)
     ss.push_back({{"name", s.name}, {"path", s.path}, {"calibration", s.kind == net::CaptureKind::kCalibration}, {"partial", s.partial}});
-  if (g_json) hair::tools::PrintJson({{"ok", true}, {"sessions", ss}});
+  if (g_json)
+    hair::tools::PrintJson({{"ok", true}, {"sessions", ss}});
   else
     for (const auto& s : ss) std::printf("%s%s\n", s["path"].get<std::string>().c_str(), s["partial"].get<bool>() ? "  (partial)" : "");
 }
@@ -196,7 +208,8 @@ int main(int argc, char** argv) {
   const service::OperatorClient client(o);
 
   if (*watch) return Watch(client, interval_ms, for_s);
-  if (*calibrate || *job || *cancel) return Job(client, *calibrate ? calib_sessions : std::vector<std::string>{}, calib_name, job_id, bool(*cancel), no_wait);
+  if (*calibrate || *job || *cancel)
+    return Job(client, *calibrate ? calib_sessions : std::vector<std::string>{}, calib_name, job_id, bool(*cancel), no_wait);
   if (*status) {
     auto r = client.ListStations();
     if (!r.ok()) return Fail(r.status());

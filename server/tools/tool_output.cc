@@ -7,8 +7,10 @@ namespace hair::tools {
 void PrintJson(const nlohmann::json& j, int indent) { std::cout << j.dump(indent) << std::endl; }
 
 void PrintResult(bool as_json, const nlohmann::json& j, const std::string& text) {
-  if (as_json) PrintJson(j);
-  else std::cout << text << "\n";
+  if (as_json)
+    PrintJson(j);
+  else
+    std::cout << text << "\n";
 }
 
 int ReportFailure(const std::string& tool, const Status& status, bool as_json, int exit_code) {
@@ -16,8 +18,10 @@ int ReportFailure(const std::string& tool, const Status& status, bool as_json, i
 }
 
 int ReportFailure(const std::string& tool, const std::string& message, bool as_json, int exit_code) {
-  if (as_json) PrintJson({{"ok", false}, {"error", message}}, -1);
-  else std::cerr << tool << ": " << message << "\n";
+  if (as_json)
+    PrintJson({{"ok", false}, {"error", message}}, -1);
+  else
+    std::cerr << tool << ": " << message << "\n";
   return exit_code;
 }
 

@@ -50,8 +50,8 @@ int main(int argc, char** argv) {
   size_t images = 0;
   for (const auto& [id, cams] : obs->views)
     for (const auto& [cam, views] : cams) images += views.size();
-  std::printf("%zu sessions, %zu images: boards found in %.2f s (%.1f ms per image, %d threads)\n\n", dirs->size(), images, detect_s, 1e3 * detect_s / double(images),
-              threads);
+  std::printf("%zu sessions, %zu images: boards found in %.2f s (%.1f ms per image, %d threads)\n\n", dirs->size(), images, detect_s,
+              1e3 * detect_s / double(images), threads);
   std::printf("%-34s %9s %9s %12s %12s %12s %12s\n", "run", "solve s", "total s", "worst deg", "worst mm", "loop deg", "loop mm");
   for (bool refine : {false, true}) {
     o.refine = refine;
@@ -61,8 +61,9 @@ int main(int argc, char** argv) {
     if (!r.ok()) return std::fprintf(stderr, "%s\n", r.status().ToString().c_str()), 2;
     if (!r->report.converged()) return std::fprintf(stderr, "%s\n", r->report.BriefReport().c_str()), 2;
     const hair::PoseError w = Worst(r->rig, *truth);
-    std::printf("%-34s %9.2f %9.2f %12.4f %12.3f %12.4f %12.3f\n", refine ? "pairwise + Ceres network refinement" : "pairwise PnP chain (baseline)", solve_s,
-                detect_s + solve_s, w.rotation_deg, w.translation_m * 1e3, r->rig.loop_closure_rotation_deg, r->rig.loop_closure_translation_mm);
+    std::printf("%-34s %9.2f %9.2f %12.4f %12.3f %12.4f %12.3f\n", refine ? "pairwise + Ceres network refinement" : "pairwise PnP chain (baseline)",
+                solve_s, detect_s + solve_s, w.rotation_deg, w.translation_m * 1e3, r->rig.loop_closure_rotation_deg,
+                r->rig.loop_closure_translation_mm);
   }
   std::printf("\ntarget: the whole calibration (detection + solve, refined) within 30 s\n");
   return 0;

@@ -27,9 +27,9 @@
 
 namespace {
 
-using nlohmann::json;
 using hair::testing::ChildProcess;
 using hair::testing::RunTool;
+using nlohmann::json;
 namespace fs = std::filesystem;
 
 double Now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
@@ -68,9 +68,12 @@ int main(int argc, char** argv) {
   std::string keep_logs;
   for (int i = 1; i + 1 < argc; i += 2) {
     std::string a = argv[i];
-    if (a == "--seconds") window_s = std::atof(argv[i + 1]);
-    else if (a == "--captures") captures = std::atoi(argv[i + 1]);
-    else if (a == "--keep-logs") keep_logs = argv[i + 1];
+    if (a == "--seconds")
+      window_s = std::atof(argv[i + 1]);
+    else if (a == "--captures")
+      captures = std::atoi(argv[i + 1]);
+    else if (a == "--keep-logs")
+      keep_logs = argv[i + 1];
     else {
       std::fprintf(stderr, "usage: capture_bench [--seconds 60] [--captures 3] [--keep-logs DIR]\n");
       return 2;
@@ -93,8 +96,9 @@ int main(int argc, char** argv) {
   for (int s = 1; s <= 4; ++s)
     nodes.push_back(std::make_unique<ChildProcess>(
         hair::testing::BuiltTool("node/hair-node").string(),
-        std::vector<std::string>{"--station", std::to_string(s), "--server", stations, "--key", keys + "/stations/station-" + std::to_string(s) + ".key",
-                                 "--server-key", keys + "/server.pub", "--camera", "hairsim://station/" + std::to_string(s) + "?strands=3000&style=wavy"},
+        std::vector<std::string>{"--station", std::to_string(s), "--server", stations, "--key",
+                                 keys + "/stations/station-" + std::to_string(s) + ".key", "--server-key", keys + "/server.pub", "--camera",
+                                 "hairsim://station/" + std::to_string(s) + "?strands=3000&style=wavy"},
         (tmp.path() / ("node" + std::to_string(s) + ".log")).string()));
   auto ctl = [&](const std::string& args) {
     auto r = RunTool("server/tools/hairctl",
@@ -185,9 +189,15 @@ int main(int argc, char** argv) {
   std::printf("\n== against the goals\n");
   std::printf("worst drop rate            %10.2f /min  (goal < 1)   %s\n", worst_drop_rate, worst_drop_rate < 1 ? "met" : "NOT met");
   std::printf("median T to disk           %10.3f s     (goal <= 2)  %s\n", median, median <= 2 ? "met" : "NOT met");
-  json summary{{"window_s", minutes * 60},       {"worst_drops_per_min", worst_drop_rate}, {"median_trigger_to_disk_s", median},
-               {"wire_bytes", wire},             {"depth_codec_bytes", ours},            {"depth_png_bytes", png},
-               {"depth_raw_bytes", raw},         {"gigabit_s", gigabit_s},               {"bare_zmq_s", bare}};
+  json summary{{"window_s", minutes * 60},
+               {"worst_drops_per_min", worst_drop_rate},
+               {"median_trigger_to_disk_s", median},
+               {"wire_bytes", wire},
+               {"depth_codec_bytes", ours},
+               {"depth_png_bytes", png},
+               {"depth_raw_bytes", raw},
+               {"gigabit_s", gigabit_s},
+               {"bare_zmq_s", bare}};
   std::printf("%s\n", summary.dump().c_str());
   if (!keep_logs.empty()) {
     fs::create_directories(keep_logs);

@@ -18,8 +18,8 @@ using hair::DepthImage;
 
 std::vector<DepthImage> RealFrames() {
   std::vector<DepthImage> out;
-  for (const char* name : {"frame_20121214T142255.814212_depth.tiff", "frame_20121214T142256.068683_depth.tiff",
-                           "frame_20121214T142256.332395_depth.tiff"}) {
+  for (const char* name :
+       {"frame_20121214T142255.814212_depth.tiff", "frame_20121214T142256.068683_depth.tiff", "frame_20121214T142256.332395_depth.tiff"}) {
     auto p = hair::testing::TestDataFile(std::string("kinect_frames/") + name);
     if (p.empty()) continue;
     cv::Mat m = cv::imread(p.string(), cv::IMREAD_UNCHANGED);

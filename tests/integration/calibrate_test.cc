@@ -4,15 +4,15 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
-#include <cmath>
 #include <chrono>
+#include <cmath>
+#include <fstream>
 #include <set>
 #include <sstream>
 #include <thread>
-#include <fstream>
 
-#include "common/core/rigid_transform.h"
 #include "common/codec/image_codec.h"
+#include "common/core/rigid_transform.h"
 #include "common/geometry/camera.h"
 #include "common/geometry/depth.h"
 #include "common/io/file_util.h"
@@ -31,8 +31,8 @@ class Calibrate : public ::testing::Test {
  public:
   static void SetUpTestSuite() {
     dir_ = new testing::ScopedTempDir("hair-calibrate");
-    auto r = RunTool("server/tools/hair-sim", "--out " + dir_->path().string() +
-                                                  " --calibration --pair-poses 4 --intrinsic-poses 4 --no-dslr --no-contact-sheet --json");
+    auto r = RunTool("server/tools/hair-sim",
+                     "--out " + dir_->path().string() + " --calibration --pair-poses 4 --intrinsic-poses 4 --no-dslr --no-contact-sheet --json");
     ASSERT_EQ(r.exit_code, 0) << r.out;
     auto truth = ReadRigCalibration(dir_->path() / "truth" / "rig.yaml");
     ASSERT_TRUE(truth.ok()) << truth.status().ToString();
@@ -55,7 +55,8 @@ class Calibrate : public ::testing::Test {
 void IntrinsicsOfTheKinectRgbAndIrCamerasMatchTheTruth() {
   for (const char* cam : {"kinect_rgb", "ir"}) {
     int code = 0;
-    json r = Calibrate::Run("intrinsics --images " + Calibrate::Sessions(std::string("*/station-1/") + cam + ".png") + " --board 9x6 --square 0.04", &code);
+    json r = Calibrate::Run("intrinsics --images " + Calibrate::Sessions(std::string("*/station-1/") + cam + ".png") + " --board 9x6 --square 0.04",
+                            &code);
     ASSERT_EQ(code, 0) << r.dump();
     const Intrinsics& t = std::string(cam) == "ir" ? Calibrate::truth_->Station(1)->ir : Calibrate::truth_->Station(1)->rgb;
     const json& k = r["intrinsics"];
@@ -81,9 +82,10 @@ void StereoBetweenAdjacentStationsMatchesTheTruth() {
   int code = 0;
   // Each camera's intrinsics from all its views; the extrinsic from the boards both saw.
   json r = Calibrate::Run("stereo --left " + Calibrate::Sessions("*-calib-pair-1-2-*/station-1/kinect_rgb.png") + " --right " +
-                   Calibrate::Sessions("*-calib-pair-1-2-*/station-2/kinect_rgb.png") + " --left-intrinsics-images " + Calibrate::Sessions("*/station-1/kinect_rgb.png") +
-                   " --right-intrinsics-images " + Calibrate::Sessions("*/station-2/kinect_rgb.png") + " --board 9x6 --square 0.04",
-               &code);
+                              Calibrate::Sessions("*-calib-pair-1-2-*/station-2/kinect_rgb.png") + " --left-intrinsics-images " +
+                              Calibrate::Sessions("*/station-1/kinect_rgb.png") + " --right-intrinsics-images " +
+                              Calibrate::Sessions("*/station-2/kinect_rgb.png") + " --board 9x6 --square 0.04",
+                          &code);
   ASSERT_EQ(code, 0) << r.dump();
   const StationCalibration& s1 = *Calibrate::truth_->Station(1);
   const StationCalibration& s2 = *Calibrate::truth_->Station(2);
@@ -145,9 +147,10 @@ void TheWholeRigChainsAroundTheRingAndReportsItsLoop() {
   }
   // The refined network against each pairwise method chained on its own.
   const PoseError refined = WorstStation(*est, *Calibrate::truth_);
-  std::printf("rig refined: worst station %.3f deg, %.2f mm; loop closure after refinement %.3f deg, %.2f mm, before (pairwise PnP) %.3f deg, %.2f mm\n",
-              refined.rotation_deg, refined.translation_m * 1e3, est->loop_closure_rotation_deg, est->loop_closure_translation_mm,
-              est->residuals.at("loop_closure_pairwise_rotation_deg"), est->residuals.at("loop_closure_pairwise_translation_mm"));
+  std::printf(
+      "rig refined: worst station %.3f deg, %.2f mm; loop closure after refinement %.3f deg, %.2f mm, before (pairwise PnP) %.3f deg, %.2f mm\n",
+      refined.rotation_deg, refined.translation_m * 1e3, est->loop_closure_rotation_deg, est->loop_closure_translation_mm,
+      est->residuals.at("loop_closure_pairwise_rotation_deg"), est->residuals.at("loop_closure_pairwise_translation_mm"));
   EXPECT_LT(refined.rotation_deg, 0.2);
   EXPECT_LT(refined.translation_m, 0.002);
   EXPECT_LT(est->loop_closure_rotation_deg, 0.3);
@@ -165,7 +168,8 @@ void TheWholeRigChainsAroundTheRingAndReportsItsLoop() {
   }
   // The IR-to-depth offset from the depth readings on tilted boards, starting from none at all.
   const std::string from_zero = (Calibrate::dir_->path() / "rig-offset-from-zero.yaml").string();
-  json z = Calibrate::Run("rig --sessions " + (Calibrate::dir_->path() / "sessions").string() + " --out " + from_zero + " --ir-offset-start 0 0", &code);
+  json z =
+      Calibrate::Run("rig --sessions " + (Calibrate::dir_->path() / "sessions").string() + " --out " + from_zero + " --ir-offset-start 0 0", &code);
   ASSERT_EQ(code, 0) << z.dump();
   auto zero = ReadRigCalibration(from_zero);
   ASSERT_TRUE(zero.ok());
@@ -194,10 +198,13 @@ void CalibrateAsAServerJob() {
   const fs::path store = Calibrate::dir_->path() / "sessions";
   int base = 33000 + int(getpid() % 10000) * 2;
   const std::string operators = "tcp://127.0.0.1:" + std::to_string(base + 1);
-  testing::ChildProcess server(testing::BuiltTool("server/tools/hair-server").string(),
-                               {"--insecure", "--stations", "tcp://127.0.0.1:" + std::to_string(base), "--operators", operators, "--sessions", store.string()},
-                               (Calibrate::dir_->path() / "server.log").string());
-  auto ctl = [&](const std::string& args) { return RunTool("server/tools/hairctl", "--insecure --timeout-ms 10000 --server " + operators + " --json " + args); };
+  testing::ChildProcess server(
+      testing::BuiltTool("server/tools/hair-server").string(),
+      {"--insecure", "--stations", "tcp://127.0.0.1:" + std::to_string(base), "--operators", operators, "--sessions", store.string()},
+      (Calibrate::dir_->path() / "server.log").string());
+  auto ctl = [&](const std::string& args) {
+    return RunTool("server/tools/hairctl", "--insecure --timeout-ms 10000 --server " + operators + " --json " + args);
+  };
   std::string names;
   for (const auto& e : fs::directory_iterator(store)) names += " " + e.path().filename().string();
   auto r = ctl("calibrate --name job-rig" + names);
@@ -206,8 +213,10 @@ void CalibrateAsAServerJob() {
   std::string final_json;
   std::istringstream lines(r.out);
   for (std::string line; std::getline(lines, line);) {
-    if (line.rfind("{\"event\"", 0) == 0) stages.insert(json::parse(line)["stage"].get<std::string>().substr(0, 18));
-    else final_json += line + "\n";
+    if (line.rfind("{\"event\"", 0) == 0)
+      stages.insert(json::parse(line)["stage"].get<std::string>().substr(0, 18));
+    else
+      final_json += line + "\n";
   }
   EXPECT_GE(stages.size(), 3u) << r.out;  // the board search and the calibration's steps
   json done = json::parse(final_json, nullptr, false);
@@ -217,7 +226,8 @@ void CalibrateAsAServerJob() {
   auto rig = ReadRigCalibration(done["result"].get<std::string>());
   ASSERT_TRUE(rig.ok()) << rig.status().ToString();
   const PoseError e = WorstStation(*rig, *Calibrate::truth_);
-  std::printf("hairctl calibrate (server job): worst station %.3f deg, %.2f mm; %zu progress stages\n", e.rotation_deg, e.translation_m * 1e3, stages.size());
+  std::printf("hairctl calibrate (server job): worst station %.3f deg, %.2f mm; %zu progress stages\n", e.rotation_deg, e.translation_m * 1e3,
+              stages.size());
   EXPECT_LT(e.rotation_deg, 0.2);
   EXPECT_LT(e.translation_m, 0.002);
   // The mistakes: a session not in the store, a path, a name already taken.
@@ -313,8 +323,9 @@ void RegisteredColourEdgesMeetDepthEdges() {
     double mean = 0, bias = 0;
     for (double d : gaps) mean += d / double(gaps.size());
     for (double d : sg) bias += d / double(sg.size());
-    std::printf("%s: registered colour edges against depth edges over %zu board-edge rows: mean %.2f px, median %.2f px, p90 %.2f px, signed mean %.2f px\n",
-                rig == Calibrate::truth_ ? "true rig" : "calibrated rig", gaps.size(), mean, gaps[gaps.size() / 2], gaps[gaps.size() * 9 / 10], bias);
+    std::printf(
+        "%s: registered colour edges against depth edges over %zu board-edge rows: mean %.2f px, median %.2f px, p90 %.2f px, signed mean %.2f px\n",
+        rig == Calibrate::truth_ ? "true rig" : "calibrated rig", gaps.size(), mean, gaps[gaps.size() / 2], gaps[gaps.size() * 9 / 10], bias);
     means[rig == Calibrate::truth_] = mean;
     if (rig != Calibrate::truth_) {
       EXPECT_LT(mean, 1.0);
@@ -362,9 +373,11 @@ namespace {
 // map against the projective model on the true head and hair of a hair session of the same rig.
 TEST(CalibrateWithDslr, ProjectiveDslrModelBeatsThePiecewiseLinearMapOffTheBoard) {
   testing::ScopedTempDir dir("hair-calibrate-dslr");
-  auto sim = RunTool("server/tools/hair-sim", "--out " + dir.path().string() + " --calibration --pair-poses 3 --intrinsic-poses 1 --seed 3 --no-contact-sheet --json");
+  auto sim = RunTool("server/tools/hair-sim",
+                     "--out " + dir.path().string() + " --calibration --pair-poses 3 --intrinsic-poses 1 --seed 3 --no-contact-sheet --json");
   ASSERT_EQ(sim.exit_code, 0) << sim.out;
-  auto hair = RunTool("server/tools/hair-sim", "--out " + (dir.path() / "hair").string() + " --no-dslr --strands 400 --seed 3 --no-contact-sheet --json");
+  auto hair =
+      RunTool("server/tools/hair-sim", "--out " + (dir.path() / "hair").string() + " --no-dslr --strands 400 --seed 3 --no-contact-sheet --json");
   ASSERT_EQ(hair.exit_code, 0) << hair.out;
   const std::string rig = (dir.path() / "rig.yaml").string();
   auto r = RunTool("server/tools/hair-calibrate", "--json rig --sessions " + (dir.path() / "sessions").string() + " --out " + rig);
@@ -381,14 +394,15 @@ TEST(CalibrateWithDslr, ProjectiveDslrModelBeatsThePiecewiseLinearMapOffTheBoard
   for (const auto& e : fs::directory_iterator(dir.path() / "hair" / "truth"))
     if (e.is_directory()) truth_dir = e.path();
   ASSERT_FALSE(truth_dir.empty());
-  auto m = RunTool("server/tools/hair-eval", "--json dslr-map --sessions " + (dir.path() / "sessions").string() + " --estimate " + rig + " --truth " + truth_dir.string());
+  auto m = RunTool("server/tools/hair-eval",
+                   "--json dslr-map --sessions " + (dir.path() / "sessions").string() + " --estimate " + rig + " --truth " + truth_dir.string());
   ASSERT_EQ(m.exit_code, 0) << m.out;
   json j = json::parse(m.out);
   ASSERT_EQ(j["stations"].size(), 8u) << m.out;  // 4 stations x {head, hair}
   for (const auto& s : j["stations"]) {
     const double pl = s["piecewise_linear"]["median_px"], pr = s["projective"]["median_px"];
-    std::printf("station %d %s: piecewise-linear median %.2f px, projective %.2f px over %d points\n", s["station"].get<int>(), s["points"].get<std::string>().c_str(),
-                pl, pr, s["projective"]["points"].get<int>());
+    std::printf("station %d %s: piecewise-linear median %.2f px, projective %.2f px over %d points\n", s["station"].get<int>(),
+                s["points"].get<std::string>().c_str(), pl, pr, s["projective"]["points"].get<int>());
     EXPECT_GT(s["projective"]["points"].get<int>(), 100);
     EXPECT_LT(pr, 2.0);
     EXPECT_LT(pr, pl);

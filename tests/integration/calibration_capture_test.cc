@@ -46,11 +46,11 @@ TEST(CalibrationCapture, TheBoardMovesAndEveryStationThatSeesItSavesItsViews) {
                       (tmp.path() / "server.log").string());
   std::vector<std::unique_ptr<ChildProcess>> nodes;
   for (int s : {1, 2})
-    nodes.push_back(std::make_unique<ChildProcess>(
-        testing::BuiltTool("node/hair-node").string(),
-        std::vector<std::string>{"--insecure", "--station", std::to_string(s), "--server", stations, "--camera",
-                                 "hairsim://station/" + std::to_string(s) + "?strands=200&world=" + world},
-        (tmp.path() / ("node" + std::to_string(s) + ".log")).string()));
+    nodes.push_back(
+        std::make_unique<ChildProcess>(testing::BuiltTool("node/hair-node").string(),
+                                       std::vector<std::string>{"--insecure", "--station", std::to_string(s), "--server", stations, "--camera",
+                                                                "hairsim://station/" + std::to_string(s) + "?strands=200&world=" + world},
+                                       (tmp.path() / ("node" + std::to_string(s) + ".log")).string()));
   auto ctl = [&](const std::string& args) {
     auto r = RunTool("server/tools/hairctl", "--insecure --server " + operators + " --json " + args);
     return json::parse(r.out, nullptr, false);

@@ -28,11 +28,11 @@ class CaptureNetwork : public ::testing::Test {
     int base = 30000 + int(getpid() % 10000) * 2;
     stations_ = "tcp://127.0.0.1:" + std::to_string(base);
     operators_ = "tcp://127.0.0.1:" + std::to_string(base + 1);
-    server_ = std::make_unique<ChildProcess>(testing::BuiltTool("server/tools/hair-server").string(),
-                                             std::vector<std::string>{"--keys", keys_, "--stations", stations_, "--operators", operators_, "--sessions",
-                                                                      (tmp_.path() / "sessions").string(), "--heartbeat-timeout-ms", "1500",
-                                                                      "--capture-timeout-ms", "5000"},
-                                             (tmp_.path() / "server.log").string());
+    server_ = std::make_unique<ChildProcess>(
+        testing::BuiltTool("server/tools/hair-server").string(),
+        std::vector<std::string>{"--keys", keys_, "--stations", stations_, "--operators", operators_, "--sessions",
+                                 (tmp_.path() / "sessions").string(), "--heartbeat-timeout-ms", "1500", "--capture-timeout-ms", "5000"},
+        (tmp_.path() / "server.log").string());
     for (int s = 1; s <= 4; ++s) StartNode(s, s);
   }
   void StartNode(int slot, int station) {
@@ -77,7 +77,7 @@ TEST_F(CaptureNetwork, SynchronisedCapturePartialCaptureDuplicatesAndReconnects)
   ASSERT_TRUE(WaitForStations(4)) << server_->Log();
   json status = Ctl("status");
   ASSERT_EQ(status["stations"].size(), 4u);
-  EXPECT_EQ(status["stations"][0]["devices"].size(), 3u);  // depth, RGB and IR; no DSLR with --dslr none
+  EXPECT_EQ(status["stations"][0]["devices"].size(), 3u);                            // depth, RGB and IR; no DSLR with --dslr none
   EXPECT_LT(std::abs(status["stations"][0]["clock_offset_ms"].get<double>()), 1.0);  // one machine, one clock
 
   int code = 0;
@@ -141,7 +141,7 @@ TEST_F(CaptureNetwork, SynchronisedCapturePartialCaptureDuplicatesAndReconnects)
   auto saw = [&](auto pred) { return std::any_of(events.begin(), events.end(), pred); };
   EXPECT_TRUE(saw([](const json& e) { return e.is_object() && e["event"] == "watching"; })) << watch.Log();
   auto lost_at = std::find_if(events.begin(), events.end(),
-                               [](const json& e) { return e.is_object() && e["event"] == "station" && e["station"] == 4 && e["state"] == "LOST"; });
+                              [](const json& e) { return e.is_object() && e["event"] == "station" && e["station"] == 4 && e["state"] == "LOST"; });
   ASSERT_NE(lost_at, events.end()) << watch.Log();
   EXPECT_TRUE(std::any_of(lost_at, events.end(), [](const json& e) {
     return e.is_object() && e["event"] == "station" && e["station"] == 4 && e["state"] == "streaming";

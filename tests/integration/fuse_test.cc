@@ -36,8 +36,8 @@ SimCapture Render(const fs::path& root, const std::string& style, int seed, cons
 }
 
 json Fuse(const SimCapture& c, const fs::path& rig, const fs::path& out, const std::string& extra = "") {
-  auto r = RunTool("server/tools/hair-fuse", "--json session --session " + c.session.string() + " --calibration " + rig.string() + " --out " +
-                                                 out.string() + " " + extra);
+  auto r = RunTool("server/tools/hair-fuse",
+                   "--json session --session " + c.session.string() + " --calibration " + rig.string() + " --out " + out.string() + " " + extra);
   EXPECT_EQ(r.exit_code, 0) << r.out;
   return r.exit_code == 0 ? json::parse(r.out) : json{};
 }
@@ -49,8 +49,8 @@ json PoseError(const fs::path& estimate, const fs::path& truth) {
 }
 
 json CloudError(const fs::path& cloud, const SimCapture& c, const fs::path& calibration) {
-  auto r = RunTool("server/tools/hair-eval", "--json cloud --cloud " + cloud.string() + " --truth " + c.truth.string() + " --calibration " +
-                                                 calibration.string());
+  auto r = RunTool("server/tools/hair-eval",
+                   "--json cloud --cloud " + cloud.string() + " --truth " + c.truth.string() + " --calibration " + calibration.string());
   EXPECT_EQ(r.exit_code, 0) << r.out;
   return json::parse(r.out);
 }
@@ -116,8 +116,8 @@ TEST(HairFuse, RefinementFromAPerturbedCalibrationIsReported) {
   const SimCapture c = Render(tmp.path(), "wavy", 1, "--no-dslr");
   ASSERT_FALSE(c.session.empty());
   const fs::path perturbed = c.out / "perturbed.yaml";
-  auto p = RunTool("server/tools/hair-eval", "--json perturb-rig --rig " + c.rig.string() + " --out " + perturbed.string() +
-                                                 " --rotation-deg 1 --translation-mm 10 --seed 1");
+  auto p = RunTool("server/tools/hair-eval",
+                   "--json perturb-rig --rig " + c.rig.string() + " --out " + perturbed.string() + " --rotation-deg 1 --translation-mm 10 --seed 1");
   ASSERT_EQ(p.exit_code, 0) << p.out;
   json start = PoseError(perturbed, c.rig);
   EXPECT_NEAR(start["max_rotation_error_deg"].get<double>(), 1.0, 1e-6);
@@ -148,7 +148,8 @@ TEST(HairFuse, RefinementFromAPerturbedCalibrationIsReported) {
     EXPECT_DOUBLE_EQ(rms_end, rms_stale) << j["decision"];
   }
   std::cout << "from 1 deg / 10 mm: " << j["decision"].get<std::string>() << "; cloud RMS " << rms_stale << " -> " << rms_end << " mm; poses now "
-            << end["max_rotation_error_deg"] << " deg, " << end["max_translation_error_mm"] << " mm from the truth (the issue's 0.3 deg / 3 mm is not met)\n";
+            << end["max_rotation_error_deg"] << " deg, " << end["max_translation_error_mm"]
+            << " mm from the truth (the issue's 0.3 deg / 3 mm is not met)\n";
   // Misaligned clouds overlap less: the calibrated start scores lower than the true one does.
   json good = Fuse(c, c.rig, c.out / "fused-true");
   EXPECT_LT(before, good["fitness_before"].get<double>());
@@ -169,8 +170,8 @@ TEST(HairFuse, BadInputIsNamed) {
     std::ofstream f(copy / "station-2" / "depth.png", std::ios::binary | std::ios::trunc);
     f << "not a png";
   }
-  r = RunTool("server/tools/hair-fuse", "--json session --session " + copy.string() + " --calibration " + c.rig.string() + " --out " +
-                                            (tmp.path() / "out").string());
+  r = RunTool("server/tools/hair-fuse",
+              "--json session --session " + copy.string() + " --calibration " + c.rig.string() + " --out " + (tmp.path() / "out").string());
   EXPECT_EQ(r.exit_code, 1);
   json j = json::parse(r.out);
   EXPECT_FALSE(j["ok"].get<bool>());
@@ -178,23 +179,26 @@ TEST(HairFuse, BadInputIsNamed) {
   EXPECT_FALSE(fs::exists(tmp.path() / "out" / "fused.ply"));
   // A calibration session is not a hair session.
   testing::ScopedTempDir cal;
-  auto sim = RunTool("server/tools/hair-sim", "--out " + cal.path().string() + " --calibration --pair-poses 0 --intrinsic-poses 1 --stations 1 "
-                                              "--no-dslr --no-contact-sheet --json");
+  auto sim = RunTool("server/tools/hair-sim", "--out " + cal.path().string() +
+                                                  " --calibration --pair-poses 0 --intrinsic-poses 1 --stations 1 "
+                                                  "--no-dslr --no-contact-sheet --json");
   ASSERT_EQ(sim.exit_code, 0) << sim.out;
   const std::string cal_session = json::parse(sim.out)["sessions"][0]["session"];
-  r = RunTool("server/tools/hair-fuse", "--json session --session " + cal_session + " --calibration " + c.rig.string() + " --out " +
-                                            (tmp.path() / "out2").string());
+  r = RunTool("server/tools/hair-fuse",
+              "--json session --session " + cal_session + " --calibration " + c.rig.string() + " --out " + (tmp.path() / "out2").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(json::parse(r.out)["error"].get<std::string>().find("calibration session"), std::string::npos) << r.out;
   // align: a file that is not a cloud, and an --init that is not a rotation.
-  r = RunTool("server/tools/hair-fuse", "--json align --source " + (copy / "manifest.json").string() + " --target " + (copy / "manifest.json").string());
+  r = RunTool("server/tools/hair-fuse",
+              "--json align --source " + (copy / "manifest.json").string() + " --target " + (copy / "manifest.json").string());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(json::parse(r.out)["error"].get<std::string>().find("expected .pcd or .ply"), std::string::npos) << r.out;
   const fs::path st1 = tmp.path() / "two.ply";
   PointCloud two;
   two.points = {{0, 0, 1}, {0.1f, 0, 1}};
   ASSERT_TRUE(WritePly(st1, two).ok());
-  r = RunTool("server/tools/hair-fuse", "--json align --source " + st1.string() + " --target " + st1.string() + " --init '2 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1'");
+  r = RunTool("server/tools/hair-fuse",
+              "--json align --source " + st1.string() + " --target " + st1.string() + " --init '2 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1'");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(json::parse(r.out)["error"].get<std::string>().find("not a rotation"), std::string::npos) << r.out;
 }

@@ -1,10 +1,10 @@
 // Runs a built tool as a real process and captures its exit code and standard output.
 #pragma once
 
+#include <sys/wait.h>
 #include <array>
 #include <cstdio>
 #include <string>
-#include <sys/wait.h>
 
 #include "tests/support/test_data.h"
 

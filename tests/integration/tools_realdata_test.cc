@@ -34,12 +34,13 @@ TEST(ToolsRealData, HairFuseFindsTheFaceOfTheRealHeadMesh) {
   auto head = testing::TestDataFile("head/generic_neutral_mesh.obj");
   if (head.empty()) GTEST_SKIP() << testing::TestDataMissing("head/generic_neutral_mesh.obj");
   testing::ScopedTempDir tmp;
-  auto sim = RunTool("server/tools/hair-sim", "--out " + tmp.path().string() + " --head " + head.string() +
-                                                  " --strands 1500 --no-dslr --no-contact-sheet --json");
+  auto sim = RunTool("server/tools/hair-sim",
+                     "--out " + tmp.path().string() + " --head " + head.string() + " --strands 1500 --no-dslr --no-contact-sheet --json");
   ASSERT_EQ(sim.exit_code, 0) << sim.out;
   const std::string session = json::parse(sim.out)["sessions"][0]["session"].get<std::string>();
-  auto r = RunTool("server/tools/hair-fuse", "--json session --session " + session + " --calibration " + (tmp.path() / "truth" / "rig.yaml").string() +
-                                                 " --out " + (tmp.path() / "fused").string() + " --background face --no-refine");
+  auto r =
+      RunTool("server/tools/hair-fuse", "--json session --session " + session + " --calibration " + (tmp.path() / "truth" / "rig.yaml").string() +
+                                            " --out " + (tmp.path() / "fused").string() + " --background face --no-refine");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   json j = json::parse(r.out);
   EXPECT_EQ(j["background"], "face");

@@ -34,8 +34,8 @@ TEST(Tools, SimulateVerifyAndScoreAHairSession) {
   ASSERT_EQ(ej["scores"].size(), 3u);
   for (const auto& s : ej["scores"]) EXPECT_DOUBLE_EQ(s["f1"].get<double>(), 1.0);
 
-  auto rig = RunTool("server/tools/hair-eval", "--json calibration --estimate " + tmp.path().string() + "/truth/rig.yaml --truth " +
-                                                   tmp.path().string() + "/truth/rig.yaml");
+  auto rig = RunTool("server/tools/hair-eval",
+                     "--json calibration --estimate " + tmp.path().string() + "/truth/rig.yaml --truth " + tmp.path().string() + "/truth/rig.yaml");
   ASSERT_EQ(rig.exit_code, 0) << rig.out;
   EXPECT_LT(json::parse(rig.out)["max_rotation_error_deg"].get<double>(), 1e-6);
 
@@ -58,8 +58,8 @@ TEST(Tools, SimulateVerifyAndScoreAHairSession) {
 
 TEST(Tools, CalibrationSessionsCarryTheBoardAndTheIrImage) {
   testing::ScopedTempDir tmp;
-  auto sim = RunTool("server/tools/hair-sim", "--out " + tmp.path().string() +
-                                                  " --calibration --pair-poses 1 --intrinsic-poses 1 --frames 1 --no-dslr --json");
+  auto sim = RunTool("server/tools/hair-sim",
+                     "--out " + tmp.path().string() + " --calibration --pair-poses 1 --intrinsic-poses 1 --frames 1 --no-dslr --json");
   ASSERT_EQ(sim.exit_code, 0) << sim.out;
   json j = json::parse(sim.out);
   ASSERT_EQ(j["sessions"].size(), 8u);  // 4 pairs + 4 single stations

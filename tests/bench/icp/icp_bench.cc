@@ -72,8 +72,9 @@ void RunCase(const Case& c, int repeat) {
       }
       t.push_back(r->summary.time_s);
     }
-    rows.push_back(Score(c, "hair-rig AlignPointToPlane (fusion defaults)", r->target_from_source.Matrix(), t,
-                         std::to_string(r->summary.iterations) + " iterations, " + std::to_string(r->summary.source_points_used) + " source points used"));
+    rows.push_back(
+        Score(c, "hair-rig AlignPointToPlane (fusion defaults)", r->target_from_source.Matrix(), t,
+              std::to_string(r->summary.iterations) + " iterations, " + std::to_string(r->summary.source_points_used) + " source points used"));
   }
   auto peer = [&](const std::string& name, auto&& fn) {
     std::vector<double> t;

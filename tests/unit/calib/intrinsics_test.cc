@@ -42,8 +42,9 @@ class RenderedViews : public ::testing::Test {
     int k = 0;
     for (const auto& t : tilts) {
       sim::Board b;
-      const Eigen::Matrix3d r = (Eigen::AngleAxisd(DegToRad(t[0]), Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(DegToRad(t[1]), Eigen::Vector3d::UnitX()))
-                                    .toRotationMatrix();
+      const Eigen::Matrix3d r =
+          (Eigen::AngleAxisd(DegToRad(t[0]), Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(DegToRad(t[1]), Eigen::Vector3d::UnitX()))
+              .toRotationMatrix();
       const Eigen::Vector4d e = b.Extent();
       const Eigen::Vector3d centre(0.5 * (e[0] + e[1]), 0.5 * (e[2] + e[3]), 0);
       b.rig_from_board = rig_from_rgb * RigidTransform(r, Eigen::Vector3d(0, 0, t[2]) - r * centre);

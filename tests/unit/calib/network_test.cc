@@ -48,8 +48,10 @@ Ring MakeRing() {
     sc.depth.cx -= 5, sc.depth.cy -= 4;
     sc.rgb = MakeK(640, 480, 522, 0.08);
     sc.dslr = MakeK(4752, 3168, 4228, -0.03);
-    sc.rgb_from_depth = RigidTransform(Eigen::Quaterniond(Eigen::AngleAxisd(0.004, Eigen::Vector3d::UnitY())), Eigen::Vector3d(-0.025, 0.001, 0.0005));
-    sc.dslr_from_rgb = RigidTransform(Eigen::Quaterniond(Eigen::AngleAxisd(0.01, Eigen::Vector3d(1, 2, 0).normalized())), Eigen::Vector3d(0.0, -0.12, 0.02));
+    sc.rgb_from_depth =
+        RigidTransform(Eigen::Quaterniond(Eigen::AngleAxisd(0.004, Eigen::Vector3d::UnitY())), Eigen::Vector3d(-0.025, 0.001, 0.0005));
+    sc.dslr_from_rgb =
+        RigidTransform(Eigen::Quaterniond(Eigen::AngleAxisd(0.01, Eigen::Vector3d(1, 2, 0).normalized())), Eigen::Vector3d(0.0, -0.12, 0.02));
     g.truth.push_back(sc);
   }
   // Boards 0.7 m out from the centre: in front of each station and between each pair, tilted a
@@ -63,7 +65,8 @@ Ring MakeRing() {
       RigidTransform face = LookAt(centre, Eigen::Vector3d(1.5 * std::sin(a), 0.1 * tilt, -1.5 * std::cos(a)));
       face = face * RigidTransform(Eigen::Quaterniond(Eigen::AngleAxisd(0.2 * tilt, Eigen::Vector3d::UnitX())), Eigen::Vector3d(-0.16, -0.1, 0));
       // The board's +z points away from the cameras (its printed side faces -z).
-      g.rig_from_board.push_back(face * RigidTransform(Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY())), Eigen::Vector3d(0.32, 0, 0)));
+      g.rig_from_board.push_back(face *
+                                 RigidTransform(Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY())), Eigen::Vector3d(0.32, 0, 0)));
       g.names.push_back("board-" + std::to_string(n++));
     }
   return g;
@@ -123,7 +126,8 @@ void Perturb(NetworkProblem* p, uint64_t seed) {
   std::uniform_real_distribution<double> u(-1, 1);
   auto jitter = [&](const RigidTransform& t, double deg, double m) {
     const Eigen::Vector3d axis = Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized();
-    return t * RigidTransform(Eigen::Quaterniond(Eigen::AngleAxisd(deg * M_PI / 180, axis)), m * Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized());
+    return t *
+           RigidTransform(Eigen::Quaterniond(Eigen::AngleAxisd(deg * M_PI / 180, axis)), m * Eigen::Vector3d(u(rng), u(rng), u(rng)).normalized());
   };
   for (size_t s = 0; s < p->stations.size(); ++s) {
     StationCalibration& sc = p->stations[s];
@@ -159,7 +163,8 @@ TEST(NetworkRefinement, RecoversTheRigFromAPerturbedStartOnExactObservations) {
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   double mm = 0;
   const double deg = WorstStationError(r->stations, g.truth, &mm);
-  std::printf("exact observations: worst station %.3f deg %.2f mm before, %.6f deg %.4f mm after (%d iterations)\n", deg0, mm0, deg, mm, r->summary.iterations);
+  std::printf("exact observations: worst station %.3f deg %.2f mm before, %.6f deg %.4f mm after (%d iterations)\n", deg0, mm0, deg, mm,
+              r->summary.iterations);
   EXPECT_TRUE(r->summary.converged()) << r->summary.BriefReport();
   EXPECT_GT(deg0, 0.5);
   EXPECT_LT(deg, 1e-4);
@@ -186,9 +191,11 @@ TEST(NetworkRefinement, UnderCornerAndKinectDepthNoiseMeetsTheCalibrationTargets
     double worst_offset = 0;
     for (size_t s = 0; s < g.truth.size(); ++s)
       worst_offset = std::max(worst_offset, (r->stations[s].ir_to_depth_offset_px - g.truth[s].ir_to_depth_offset_px).norm());
-    std::printf("seed %llu, 0.1 px corners, 1.4e-3 z^2 depth: worst station %.4f deg %.3f mm, IR-to-depth offset %.3f px (from 2, 1), station 2 DSLR RMS %.3f px, "
-                "depth-to-plane RMS %.2f mm\n",
-                (unsigned long long)seed, deg, mm, worst_offset, r->rms.at("station_2_dslr"), r->rms.at("station_2_depth_plane"));
+    std::printf(
+        "seed %llu, 0.1 px corners, 1.4e-3 z^2 depth: worst station %.4f deg %.3f mm, IR-to-depth offset %.3f px (from 2, 1), station 2 DSLR RMS "
+        "%.3f px, "
+        "depth-to-plane RMS %.2f mm\n",
+        (unsigned long long)seed, deg, mm, worst_offset, r->rms.at("station_2_dslr"), r->rms.at("station_2_depth_plane"));
     EXPECT_LT(worst_offset, 0.3);
     EXPECT_LT(deg, 0.2);
     EXPECT_LT(mm, 2.0);

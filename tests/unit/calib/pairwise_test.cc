@@ -39,7 +39,9 @@ Scene MakeScene(double depth_noise_m, int outliers, uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> noise(0, depth_noise_m > 0 ? depth_noise_m : 1);
   // Depth noise along each camera's viewing ray, as a Kinect's.
-  auto along_ray = [&](const Eigen::Vector3d& p) -> Eigen::Vector3d { return depth_noise_m > 0 ? Eigen::Vector3d(p + noise(rng) * p.normalized()) : p; };
+  auto along_ray = [&](const Eigen::Vector3d& p) -> Eigen::Vector3d {
+    return depth_noise_m > 0 ? Eigen::Vector3d(p + noise(rng) * p.normalized()) : p;
+  };
   for (const auto& o : board.ObjectPoints()) {
     Eigen::Vector3d pa = s.a_from_board * o;
     s.pairs.in_a.push_back(along_ray(pa));

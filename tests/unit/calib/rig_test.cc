@@ -43,7 +43,8 @@ TwoStations MakeTwoStations(double noise_px) {
     StationCalibration sc;
     sc.station_id = s + 1;
     const double side = s == 0 ? -1 : 1;
-    sc.rig_from_station = RigidTransform(Eigen::Matrix3d(Eigen::AngleAxisd(DegToRad(-10 * side), Eigen::Vector3d::UnitY())), Eigen::Vector3d(0.2 * side, 0, 0));
+    sc.rig_from_station =
+        RigidTransform(Eigen::Matrix3d(Eigen::AngleAxisd(DegToRad(-10 * side), Eigen::Vector3d::UnitY())), Eigen::Vector3d(0.2 * side, 0, 0));
     sc.ir = MakeK(580);
     sc.rgb = MakeK(525);
     sc.rgb_from_depth = RigidTransform(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-0.025, 0, 0));

@@ -116,8 +116,7 @@ TEST(AlignPointToPlane, StaysWithinNoiseOnDifferentSamples) {
   // The surface sits 1 m from the origin the rotation turns about, so judge the pose where the
   // surface is: how far the estimate puts each source point from where the truth puts it.
   double worst_m = 0;
-  for (const auto& p : source.points)
-    worst_m = std::max(worst_m, (r->target_from_source * p.cast<double>() - truth * p.cast<double>()).norm());
+  for (const auto& p : source.points) worst_m = std::max(worst_m, (r->target_from_source * p.cast<double>() - truth * p.cast<double>()).norm());
   // 1 mm noise on each cloud, averaged over about 7,000 pairs: a tenth of a millimetre at the
   // centre, growing towards the corners with the small rotation error.
   EXPECT_LT(worst_m, 0.0003);

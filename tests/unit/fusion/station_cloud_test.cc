@@ -2,8 +2,8 @@
 
 #include <gtest/gtest.h>
 
-#include "server/fusion/background.h"
 #include "common/sim/rig.h"
+#include "server/fusion/background.h"
 
 namespace hair::fusion {
 namespace {

@@ -9,8 +9,12 @@ namespace {
 
 Intrinsics Lens(bool distorted) {
   Intrinsics k;
-  k.width = 640; k.height = 480;
-  k.fx = 525; k.fy = 526; k.cx = 319.5; k.cy = 239.5;
+  k.width = 640;
+  k.height = 480;
+  k.fx = 525;
+  k.fy = 526;
+  k.cx = 319.5;
+  k.cy = 239.5;
   if (distorted) k.distortion = {0.04, -0.09, 0.001, -0.0005, 0.01};
   return k;
 }
@@ -31,9 +35,7 @@ TEST(Camera, ProjectThenDeprojectIsIdentity) {
   }
 }
 
-TEST(Camera, PointsBehindTheCameraDoNotProject) {
-  EXPECT_FALSE(Project(Lens(false), {0, 0, -1}).has_value());
-}
+TEST(Camera, PointsBehindTheCameraDoNotProject) { EXPECT_FALSE(Project(Lens(false), {0, 0, -1}).has_value()); }
 
 TEST(Camera, DepthToColourRegistrationFollowsTheExtrinsic) {
   // (3.4)-(3.6): a colour camera 2.5 cm to the left sees a point 1 m ahead 13.125 px to the right.

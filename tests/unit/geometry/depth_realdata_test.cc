@@ -17,7 +17,9 @@ namespace {
 TEST(KinectFrames, BackProjectionMatchesThePclCloudOnEveryValidPixel) {
   auto tiff = testing::TestDataFile("kinect_frames/frame_20121214T142255.814212_depth.tiff");
   auto pcd = testing::TestDataFile("kinect_frames/frame_20121214T142255.814212.pcd");
-  if (tiff.empty() || pcd.empty()) GTEST_SKIP() << testing::TestDataMissing(tiff.empty() ? "kinect_frames/frame_20121214T142255.814212_depth.tiff" : "kinect_frames/frame_20121214T142255.814212.pcd");
+  if (tiff.empty() || pcd.empty())
+    GTEST_SKIP() << testing::TestDataMissing(tiff.empty() ? "kinect_frames/frame_20121214T142255.814212_depth.tiff"
+                                                          : "kinect_frames/frame_20121214T142255.814212.pcd");
   cv::Mat d = cv::imread(tiff.string(), cv::IMREAD_UNCHANGED);
   ASSERT_EQ(d.type(), CV_16UC1);
   ASSERT_EQ(d.cols, 640);
@@ -27,7 +29,11 @@ TEST(KinectFrames, BackProjectionMatchesThePclCloudOnEveryValidPixel) {
     for (int u = 0; u < d.cols; ++u) depth.at(u, v) = d.at<uint16_t>(v, u);
   // kinect_frames/intrinsics.xml: fx = fy = 525, cx = 320, cy = 240, z = d * 0.001.
   Intrinsics k;
-  k.width = 640; k.height = 480; k.fx = k.fy = 525; k.cx = 320; k.cy = 240;
+  k.width = 640;
+  k.height = 480;
+  k.fx = k.fy = 525;
+  k.cx = 320;
+  k.cy = 240;
   OrganizedPoints ours = DepthToPoints(k, depth);
 
   pcl::PointCloud<pcl::PointXYZRGBA> cloud;

@@ -40,7 +40,11 @@ TEST(QuantizeDepth, QuarterMillimetresReachTheKinectsRangeAndSaturateBeyond) {
 
 TEST(DepthToPoints, MarksHolesInvalid) {
   Intrinsics k;
-  k.width = 2; k.height = 1; k.fx = k.fy = 500; k.cx = 0.5; k.cy = 0;
+  k.width = 2;
+  k.height = 1;
+  k.fx = k.fy = 500;
+  k.cx = 0.5;
+  k.cy = 0;
   DepthImage d(2, 1);
   d.data = {0, 2000};
   OrganizedPoints p = DepthToPoints(k, d);

@@ -12,8 +12,7 @@ namespace {
 
 double Length(const Strand& s) {
   double l = 0;
-  for (size_t i = 1; i < s.points.size(); ++i)
-    l += (Eigen::Vector3f(s.points[i].data()) - Eigen::Vector3f(s.points[i - 1].data())).norm();
+  for (size_t i = 1; i < s.points.size(); ++i) l += (Eigen::Vector3f(s.points[i].data()) - Eigen::Vector3f(s.points[i - 1].data())).norm();
   return l;
 }
 
@@ -43,7 +42,10 @@ TEST(BangsHair, HeaderCountsFirstPointAndSize) {
     min_len = std::min(min_len, l);
     max_len = std::max(max_len, l);
     sum += l;
-    for (const auto& q : st.points) { lo = lo.cwiseMin(Eigen::Vector3f(q.data())); hi = hi.cwiseMax(Eigen::Vector3f(q.data())); }
+    for (const auto& q : st.points) {
+      lo = lo.cwiseMin(Eigen::Vector3f(q.data()));
+      hi = hi.cwiseMax(Eigen::Vector3f(q.data()));
+    }
   }
   EXPECT_EQ(min_pts, 5u);
   EXPECT_EQ(max_pts, 21u);

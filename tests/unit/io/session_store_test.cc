@@ -46,9 +46,7 @@ TEST(SessionStore, CommitWritesManifestWithSha256AndVerifies) {
   for (const auto& e : fs::directory_iterator(tmp.path())) EXPECT_NE(e.path().filename().string()[0], '.');
 }
 
-TEST(SessionStore, Sha256OfAKnownString) {
-  EXPECT_EQ(Sha256Hex(Bytes("abc")), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
-}
+TEST(SessionStore, Sha256OfAKnownString) { EXPECT_EQ(Sha256Hex(Bytes("abc")), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"); }
 
 TEST(SessionStore, VerifyNamesTheCorruptedTheMissingAndTheUnlistedFile) {
   testing::ScopedTempDir tmp;

@@ -91,7 +91,8 @@ TEST_F(OperatorApiTest, JobRequestsAnswerWithTheJobRunnersErrors) {
 
 TEST_F(OperatorApiTest, OtherRequestsSayWhatThisServerServes) {
   EXPECT_EQ(ErrorOf(Ask(net::ReconstructRequest{"s", "r"})),
-            "this server build does not run 'reconstruct' requests yet; it serves list_stations, capture, list_sessions, calibrate, job_status and cancel_job");
+            "this server build does not run 'reconstruct' requests yet; it serves list_stations, capture, list_sessions, calibrate, job_status and "
+            "cancel_job");
   EXPECT_NE(ErrorOf(Ask(net::Hello{})).find("'hello'"), std::string::npos);
 }
 

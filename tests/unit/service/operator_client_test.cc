@@ -63,7 +63,8 @@ TEST(OperatorClient, FollowJobEndsOnAnError) {
   LiveServer server;
   ASSERT_TRUE(server.bound().ok());
   int answers = 0;
-  auto r = FollowJob(ClientOf(server.operators()), "calibrate-1", false, true, [&](const net::JobProgress&) { ++answers; }, 10);
+  auto r = FollowJob(
+      ClientOf(server.operators()), "calibrate-1", false, true, [&](const net::JobProgress&) { ++answers; }, 10);
   EXPECT_NE(r.status().message().find("no job 'calibrate-1'"), std::string::npos);
   EXPECT_EQ(answers, 0);
 }

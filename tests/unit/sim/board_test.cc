@@ -11,7 +11,7 @@ TEST(Board, CornersAndPatternFollowOpenCvConventions) {
   Board b;
   auto c = b.CornersInBoard();
   ASSERT_EQ(c.size(), 54u);
-  EXPECT_EQ(c[1], Eigen::Vector3d(0.04, 0, 0));   // x runs fastest
+  EXPECT_EQ(c[1], Eigen::Vector3d(0.04, 0, 0));  // x runs fastest
   EXPECT_EQ(c[9], Eigen::Vector3d(0, 0.04, 0));
   // Every inner corner is a junction of two black and two white squares.
   const double e = 1e-4;

@@ -15,6 +15,8 @@
 namespace hair::sim {
 namespace {
 
+TEST(CalibrationPlanOptions, DefaultsAreValid) { EXPECT_TRUE(CalibrationPlanOptions{}.Validate().ok()); }
+
 class SimSession : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {

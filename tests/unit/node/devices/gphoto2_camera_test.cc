@@ -2,9 +2,9 @@
 // download path through libgphoto2's real "directory" driver.
 #include "node/devices/gphoto2_camera.h"
 
+#include <gmock/gmock.h>
 #include <gphoto2/gphoto2-port-result.h>
 #include <gphoto2/gphoto2-result.h>
-#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -27,7 +27,8 @@ TEST(Gphoto2Choice, NoCameraIsNotFound) {
 }
 
 TEST(Gphoto2Choice, TheFirstCameraOrTheOneOnThePort) {
-  const std::vector<Gphoto2Detected> d = {{"USB PTP Class Camera", "usb:001,004"}, {"Canon EOS 500D", "usb:001,004"}, {"Nikon DSC D90", "usb:002,007"}};
+  const std::vector<Gphoto2Detected> d = {
+      {"USB PTP Class Camera", "usb:001,004"}, {"Canon EOS 500D", "usb:001,004"}, {"Nikon DSC D90", "usb:002,007"}};
   auto first = ChooseGphoto2Camera(d, "");
   ASSERT_TRUE(first.ok());
   EXPECT_EQ(first->model, "Canon EOS 500D");  // the named driver, not the generic one, on the same port

@@ -37,7 +37,9 @@ inline Bytes Encode(const cv::Mat& image, const std::vector<int>& params = {cv::
   return out;
 }
 
-inline cv::Mat Decode(const Bytes& jpeg) { return cv::imdecode(cv::Mat(1, int(jpeg.size()), CV_8U, const_cast<uint8_t*>(jpeg.data())), cv::IMREAD_COLOR); }
+inline cv::Mat Decode(const Bytes& jpeg) {
+  return cv::imdecode(cv::Mat(1, int(jpeg.size()), CV_8U, const_cast<uint8_t*>(jpeg.data())), cv::IMREAD_COLOR);
+}
 
 struct Segment {
   uint8_t marker;
