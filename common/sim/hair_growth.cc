@@ -168,7 +168,18 @@ bool FitSphere(const std::vector<Eigen::Vector3d>& pts, Eigen::Vector3d* c, doub
 
 }  // namespace
 
+Status PlaceHairOptions::Validate() const {
+  if (!(scale_to_m > 0 && scale_to_m <= 1))
+    return InvalidArgument("hair scale_to_m must be in (0, 1] metres per file unit, got " + std::to_string(scale_to_m));
+  if (!(fibre_radius_m > 0 && fibre_radius_m <= wisp_radius_m && wisp_radius_m <= 0.01))
+    return InvalidArgument("hair radii must satisfy 0 < fibre_radius_m <= wisp_radius_m <= 0.01 m, got " + std::to_string(fibre_radius_m) + " and " +
+                           std::to_string(wisp_radius_m));
+  if (!(color.minCoeff() >= 0 && color.maxCoeff() <= 1)) return InvalidArgument("hair colour channels must be 0..1");
+  return Status::Ok();
+}
+
 Result<HairModel> PlaceHair(const Head& head, std::vector<Strand> strands, const PlaceHairOptions& o) {
+  HAIR_RETURN_IF_ERROR(o.Validate());
   if (strands.empty()) return InvalidArgument("hair: the strand file holds no strands");
   HairModel model;
   model.fibre_radius_m = o.fibre_radius_m;

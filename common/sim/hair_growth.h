@@ -58,9 +58,12 @@ struct PlaceHairOptions {
   double scale_to_m = 0.001;
   // rig_from_file after scaling; when empty, roots are fitted to the scalp and the hair scaled to the head.
   std::optional<RigidTransform> rig_from_file;
+  // Radius of one fibre and of the wisp a simulated strand stands for, metres (fibre <= wisp <= 1 cm).
   double fibre_radius_m = 40e-6;
   double wisp_radius_m = 0.35e-3;
+  // Linear RGB albedo of the hair, each channel 0..1.
   Eigen::Vector3d color{0.10, 0.06, 0.035};
+  Status Validate() const;
 };
 // Places loaded strands (file frame assumed y-up, face towards +z) on the head.
 Result<HairModel> PlaceHair(const Head& head, std::vector<Strand> strands, const PlaceHairOptions& options);

@@ -145,6 +145,13 @@ std::vector<uint8_t> SimulateIrImage(const Frame& r, std::mt19937_64& rng) {
   return out;
 }
 
+Status ColorSensorOptions::Validate() const {
+  if (!(noise_counts >= 0 && noise_counts <= 64))
+    return InvalidArgument("colour sensor noise_counts must be 0..64, got " + std::to_string(noise_counts));
+  if (!(exposure > 0 && exposure <= 16)) return InvalidArgument("colour sensor exposure must be in (0, 16], got " + std::to_string(exposure));
+  return Status::Ok();
+}
+
 ColorImage DevelopColor(const Frame& r, const ColorSensorOptions& o, std::mt19937_64& rng) {
   ColorImage img(r.width, r.height);
   FastNoise noise(rng);

@@ -57,8 +57,9 @@ std::vector<uint8_t> SimulateIrImage(const Frame& ir_render, std::mt19937_64& rn
 struct ColorSensorOptions {
   // Gaussian sensor noise, in 8-bit counts.
   double noise_counts = 2.0;
-  // Exposure multiplier before the sRGB-like gamma.
+  // Exposure multiplier before the sRGB-like gamma, (0, 16].
   double exposure = 1.6;
+  Status Validate() const;
 };
 // Linear render to an 8-bit gamma-encoded RGB image with sensor noise.
 ColorImage DevelopColor(const Frame& render, const ColorSensorOptions& options, std::mt19937_64& rng);

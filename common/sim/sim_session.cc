@@ -59,8 +59,14 @@ Status WriteRigTruth(const SimRig& rig, const fs::path& out) {
   return WriteRigCalibration(out / "truth" / "rig.yaml", t);
 }
 
+Status SimCaptureOptions::Validate() const {
+  if (out.empty()) return InvalidArgument("simulated capture: no output folder (out) given");
+  if (threads < 0 || threads > 256) return InvalidArgument("simulated capture: threads must be 0..256, got " + std::to_string(threads));
+  return render.Validate();
+}
+
 Result<SimCaptureResult> WriteSimCapture(const SimRig& rig, const Scene& scene, const SimCaptureOptions& o) {
-  HAIR_RETURN_IF_ERROR(o.render.Validate());
+  HAIR_RETURN_IF_ERROR(o.Validate());
   const Stopwatch watch;
   int64_t wall = o.wall_ns ? o.wall_ns : WallClockNs();
   HAIR_ASSIGN_OR_RETURN(std::string name, SessionFolderName(wall, o.label));

@@ -25,6 +25,8 @@ struct SimCaptureOptions {
   int64_t wall_ns = 0;
   // Free-form facts about the scene, recorded in truth/<session>/scene.json.
   std::string scene_json = "{}";
+  // `out` must be given; the render options must be valid.
+  Status Validate() const;
 };
 
 struct SimCaptureResult {

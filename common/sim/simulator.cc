@@ -24,6 +24,8 @@ Status StationRenderOptions::Validate() const {
   if (depth_unit_m < 1e-5 || depth_unit_m > 1e-2) return InvalidArgument("depth_unit_m must be 1e-5..1e-2 m");
   if (frame_unit_m < 1e-5 || frame_unit_m > 1e-2) return InvalidArgument("frame_unit_m must be 1e-5..1e-2 m");
   if (jpeg_quality < 50 || jpeg_quality > 100) return InvalidArgument("jpeg_quality must be 50..100");
+  HAIR_RETURN_IF_ERROR(rgb.Validate().WithContext("Kinect RGB"));
+  HAIR_RETURN_IF_ERROR(dslr_sensor.Validate().WithContext("DSLR"));
   return kinect.Validate();
 }
 

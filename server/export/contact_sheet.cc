@@ -24,7 +24,17 @@ void Label(cv::Mat& tile, const std::string& text) {
 
 }  // namespace
 
+Status ContactSheetOptions::Validate() const {
+  if (tile_height_px < 16 || tile_height_px > 4096)
+    return InvalidArgument("contact sheet tile_height_px must be 16..4096, got " + std::to_string(tile_height_px));
+  if (!(depth_near_m > 0 && depth_near_m < depth_far_m))
+    return InvalidArgument("contact sheet depth range must satisfy 0 < depth_near_m < depth_far_m, got " + std::to_string(depth_near_m) + ".." +
+                           std::to_string(depth_far_m));
+  return Status::Ok();
+}
+
 Result<ContactSheetSummary> WriteContactSheet(const std::filesystem::path& dir, const std::filesystem::path& out_png, const ContactSheetOptions& o) {
+  HAIR_RETURN_IF_ERROR(o.Validate());
   HAIR_ASSIGN_OR_RETURN(SessionManifest m, ReadManifest(dir));
   std::vector<cv::Mat> rows;
   const int h = o.tile_height_px;

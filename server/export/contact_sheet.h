@@ -13,6 +13,8 @@ struct ContactSheetOptions {
   // Depth colour scale, metres: near and far ends of the colour map.
   double depth_near_m = 0.9;
   double depth_far_m = 1.5;
+  // Tiles 16..4096 px high; 0 < depth_near_m < depth_far_m.
+  Status Validate() const;
 };
 
 struct ContactSheetSummary {

@@ -10,6 +10,16 @@
 namespace hair {
 namespace {
 
+TEST(ContactSheetOptions, DefaultsAreValid) {
+  EXPECT_TRUE(ContactSheetOptions{}.Validate().ok());
+  ContactSheetOptions o;
+  o.depth_far_m = o.depth_near_m;
+  EXPECT_NE(o.Validate().message().find("depth_near_m < depth_far_m"), std::string::npos);
+  o = {};
+  o.tile_height_px = 4;
+  EXPECT_FALSE(o.Validate().ok());
+}
+
 TEST(ContactSheet, OneRowPerStationThreeTilesWithDslr) {
   testing::ScopedTempDir tmp;
   sim::RigOptions ro;

@@ -5,6 +5,16 @@
 namespace hair::sim {
 namespace {
 
+TEST(PlaceHairOptions, DefaultsAreValid) {
+  EXPECT_TRUE(PlaceHairOptions{}.Validate().ok());
+  PlaceHairOptions o;
+  o.wisp_radius_m = o.fibre_radius_m / 2;
+  EXPECT_NE(o.Validate().message().find("fibre_radius_m <= wisp_radius_m"), std::string::npos);
+  o = {};
+  o.scale_to_m = 0;
+  EXPECT_FALSE(o.Validate().ok());
+}
+
 double Length(const Strand& s) {
   double l = 0;
   for (size_t i = 1; i < s.points.size(); ++i) l += (Eigen::Vector3f(s.points[i].data()) - Eigen::Vector3f(s.points[i - 1].data())).norm();

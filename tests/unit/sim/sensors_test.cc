@@ -1,5 +1,6 @@
 // The Kinect depth model against its published numbers, on a rendered flat wall.
 #include "common/sim/sensors.h"
+#include "common/sim/simulator.h"
 
 #include <gtest/gtest.h>
 
@@ -8,6 +9,16 @@
 
 namespace hair::sim {
 namespace {
+
+TEST(ColorSensorOptions, DefaultsAreValid) {
+  EXPECT_TRUE(ColorSensorOptions{}.Validate().ok());
+  ColorSensorOptions dark;
+  dark.exposure = 0;
+  EXPECT_NE(dark.Validate().message().find("exposure"), std::string::npos);
+  StationRenderOptions render;
+  render.dslr_sensor.noise_counts = -1;
+  EXPECT_NE(render.Validate().message().find("DSLR: colour sensor noise_counts"), std::string::npos) << render.Validate().message();
+}
 
 Frame Wall(double z, const Eigen::Vector3f& normal, Material m = Material::kBackdrop) {
   Frame f;

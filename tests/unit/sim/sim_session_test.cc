@@ -15,6 +15,15 @@
 namespace hair::sim {
 namespace {
 
+TEST(SimCaptureOptions, DefaultsAreValidOnceTheOutputFolderIsGiven) {
+  SimCaptureOptions o;
+  EXPECT_NE(o.Validate().message().find("no output folder"), std::string::npos);
+  o.out = "/tmp/sim-out";
+  EXPECT_TRUE(o.Validate().ok());
+  o.threads = -1;
+  EXPECT_FALSE(o.Validate().ok());
+}
+
 TEST(CalibrationPlanOptions, DefaultsAreValid) { EXPECT_TRUE(CalibrationPlanOptions{}.Validate().ok()); }
 
 class SimSession : public ::testing::Test {
