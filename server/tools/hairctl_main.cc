@@ -5,11 +5,11 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
-#include <ctime>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "common/core/clock.h"
 #include "server/service/operator_client.h"
 #include "server/tools/tool_output.h"
 
@@ -25,16 +25,7 @@ std::atomic<bool> g_stop{false};
 int Fail(const std::string& why, int code = 2) { return hair::tools::ReportFailure("hairctl", why, g_json, code); }
 int Fail(const hair::Status& status) { return Fail(status.message()); }
 
-std::string UtcNow() {
-  auto now = std::chrono::system_clock::now();
-  std::time_t t = std::chrono::system_clock::to_time_t(now);
-  int ms = int(std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000);
-  char buf[40];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%S", std::gmtime(&t));
-  char out[48];
-  std::snprintf(out, sizeof out, "%s.%03dZ", buf, ms);
-  return out;
-}
+std::string UtcNow() { return hair::UtcIso8601(hair::WallClockNs()); }
 
 // One line per change, flushed at once so that a log or a pipe sees it as it happens.
 void PrintEvent(const service::WatchEvent& e) {
