@@ -81,170 +81,133 @@ void PrintIntrinsics(const char* title, const calib::IntrinsicsResult& r) {
   std::printf("  RMS %.4f px over %zu of %zu views\n", r.summary.rms_px, r.used_names.size(), r.views.size());
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  CLI::App app{"hair-calibrate: camera intrinsics and extrinsics from chessboard images"};
-  app.require_subcommand(1);
+struct Flags {
   std::string board_s = "9x6";
   double square_m = 0.04;
   bool fix_aspect = false, fit_k3 = false;
   std::vector<std::string> images, left, right, left_calib, right_calib;
-  app.add_flag("--json", g_json, "print one JSON object");
-  auto add_board = [&](CLI::App* c) {
-    c->add_option("--board", board_s, "chessboard inner corners, COLSxROWS");
-    c->add_option("--square", square_m, "chessboard square side, metres");
-  };
-  auto* intr = app.add_subcommand("intrinsics", "one camera's K, distortion and RMS from chessboard photos (Zhang's method)");
-  intr->add_option("--images", images, "image files or quoted glob patterns")->required()->expected(1, -1);
-  intr->add_flag("--fix-aspect", fix_aspect, "keep fx = fy");
-  intr->add_flag("--k3", fit_k3, "fit the sixth-order radial distortion term too (wide lenses)");
-  add_board(intr);
-  auto* stereo = app.add_subcommand("stereo", "the extrinsic between two cameras that saw the same boards (images pair in sorted order)");
-  stereo->add_option("--left", left, "left camera's images or quoted glob patterns")->required()->expected(1, -1);
-  stereo->add_option("--right", right, "right camera's images, one per left image")->required()->expected(1, -1);
-  stereo->add_option("--left-intrinsics-images", left_calib, "more left-camera board images for its intrinsics (default: the --left images)")
-      ->expected(1, -1);
-  stereo->add_option("--right-intrinsics-images", right_calib, "more right-camera board images for its intrinsics (default: the --right images)")
-      ->expected(1, -1);
-  stereo->add_flag("--fix-aspect", fix_aspect, "keep fx = fy in each camera's intrinsics");
-  stereo->add_flag("--k3", fit_k3, "fit the sixth-order radial distortion term too");
-  add_board(stereo);
-  auto* rig = app.add_subcommand("rig", "the whole rig from calibration sessions: intrinsics, depth->RGB, RGB->DSLR, station poses");
   std::vector<std::string> session_dirs;
-  std::string out_path;
-  rig->add_option("--sessions", session_dirs, "calibration session folders, or folders of sessions")->required()->expected(1, -1);
-  rig->add_option("--out", out_path, "the rig calibration YAML to write")->required();
-  rig->add_flag("--fix-aspect", fix_aspect, "keep fx = fy");
-  std::string methods_dir;
+  std::string out_path, methods_dir;
   bool no_refine = false;
-  rig->add_option("--methods-out", methods_dir,
-                  "also write each pairwise method chained, unrefined: DIR/rig-plane.yaml, rig-correspondence.yaml, rig-pnp.yaml");
-  rig->add_flag("--no-refine", no_refine, "skip the network refinement: the result is the pairwise PnP chain");
   std::vector<double> offset_start{5, 4};
-  rig->add_option("--ir-offset-start", offset_start, "the IR-to-depth offset the refinement starts from, x y pixels (the Kinect's 5 4)")->expected(2);
-  add_board(rig);
-  CLI11_PARSE(app, argc, argv);
-  hair::SetUpLogging("hair-calibrate", "warn");
+};
 
-  auto board = calib::BoardSpec::Parse(board_s, square_m);
-  if (!board.ok()) return Fail(board.status());
-  calib::IntrinsicsOptions io;
-  io.fix_aspect = fix_aspect;
-  io.fit_k3 = fit_k3;
-  auto detect = [&](const std::vector<std::string>& files) {
-    std::vector<calib::BoardView> v;
-    for (const auto& f : files) v.push_back(hair::pipeline::DetectBoardInFile(f, *board));
-    return v;
-  };
+std::vector<calib::BoardView> DetectBoards(const calib::BoardSpec& board, const std::vector<std::string>& files) {
+  std::vector<calib::BoardView> v;
+  for (const auto& file : files) v.push_back(hair::pipeline::DetectBoardInFile(file, board));
+  return v;
+}
 
-  if (*rig) {
-    auto dirs = hair::pipeline::CalibrationSessions(session_dirs);
-    if (!dirs.ok()) return Fail(dirs.status());
-    hair::Stopwatch watch;
-    auto obs = hair::pipeline::LoadRigObservations(*dirs, *board);
-    if (!obs.ok()) return Fail(obs.status());
-    const double detect_s = watch.ElapsedS();
-    watch.Restart();
-    calib::RigCalibrationOptions ro;
-    ro.board = *board;
-    ro.intrinsics = io;
-    ro.refine = !no_refine;
-    ro.ir_to_depth_offset_x_px = offset_start[0];
-    ro.ir_to_depth_offset_y_px = offset_start[1];
-    auto r = calib::CalibrateRig(ro, *obs);
-    if (!r.ok()) return Fail(r.status());
-    if (!r->report.converged()) return FailUnconverged(r->report);
-    const double solve_s = watch.ElapsedS();
-    r->rig.created_utc = hair::UtcIso8601(hair::WallClockNs());
-    for (auto& [m, rig_m] : r->methods) rig_m.created_utc = r->rig.created_utc;
-    if (hair::Status st = hair::WriteRigCalibration(out_path, r->rig); !st.ok()) return Fail(st);
-    json methods = json::object();
-    if (!methods_dir.empty()) {
-      std::error_code ec;
-      std::filesystem::create_directories(methods_dir, ec);
-      for (const auto& [m, rig_m] : r->methods) {
-        const std::string path = (std::filesystem::path(methods_dir) / ("rig-" + m + ".yaml")).string();
-        if (hair::Status st = hair::WriteRigCalibration(path, rig_m); !st.ok()) return Fail(st);
-        methods[m] = path;
-      }
+// hair-calibrate rig: the whole rig from calibration sessions.
+int RunRig(const Flags& f, const calib::BoardSpec& board, const calib::IntrinsicsOptions& io) {
+  auto dirs = hair::pipeline::CalibrationSessions(f.session_dirs);
+  if (!dirs.ok()) return Fail(dirs.status());
+  hair::Stopwatch watch;
+  auto obs = hair::pipeline::LoadRigObservations(*dirs, board);
+  if (!obs.ok()) return Fail(obs.status());
+  const double detect_s = watch.ElapsedS();
+  watch.Restart();
+  calib::RigCalibrationOptions ro;
+  ro.board = board;
+  ro.intrinsics = io;
+  ro.refine = !f.no_refine;
+  ro.ir_to_depth_offset_x_px = f.offset_start[0];
+  ro.ir_to_depth_offset_y_px = f.offset_start[1];
+  auto r = calib::CalibrateRig(ro, *obs);
+  if (!r.ok()) return Fail(r.status());
+  if (!r->report.converged()) return FailUnconverged(r->report);
+  const double solve_s = watch.ElapsedS();
+  r->rig.created_utc = hair::UtcIso8601(hair::WallClockNs());
+  for (auto& [m, rig_m] : r->methods) rig_m.created_utc = r->rig.created_utc;
+  if (hair::Status st = hair::WriteRigCalibration(f.out_path, r->rig); !st.ok()) return Fail(st);
+  json methods = json::object();
+  if (!f.methods_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(f.methods_dir, ec);
+    for (const auto& [m, rig_m] : r->methods) {
+      const std::string path = (std::filesystem::path(f.methods_dir) / ("rig-" + m + ".yaml")).string();
+      if (hair::Status st = hair::WriteRigCalibration(path, rig_m); !st.ok()) return Fail(st);
+      methods[m] = path;
     }
-    const auto& rep = r->report;
-    if (g_json) {
-      json cams = json::array(), pairs = json::array();
-      for (const auto& c : rep.cameras)
-        cams.push_back(
-            {{"station", c.station_id}, {"camera", c.camera}, {"views", c.views}, {"used", c.used}, {"rms_px", c.rms_px}, {"note", c.note}});
-      for (const auto& p : rep.pairs)
-        pairs.push_back({{"from", p.from},
-                         {"to", p.to},
-                         {"boards_seen_by_both", p.boards_seen_by_both},
-                         {"rms_px", p.rms_px},
-                         {"boards_lifted", p.boards_lifted},
-                         {"correspondence_rms_mm", p.correspondence_rms_mm},
-                         {"corners_dropped", p.corners_dropped},
-                         {"note", p.note}});
-      hair::tools::PrintJson(json{{"ok", true},
-                                  {"out", out_path},
-                                  {"sessions", dirs->size()},
-                                  {"cameras", cams},
-                                  {"pairs", pairs},
-                                  {"dropped_views", ViewsJson(rep.dropped)},
-                                  {"steps", rep.steps},
-                                  {"residuals", r->rig.residuals},
-                                  {"detect_s", detect_s},
-                                  {"calibrate_s", solve_s},
-                                  {"methods", methods},
-                                  {"loop_closure_rotation_deg", r->rig.loop_closure_rotation_deg},
-                                  {"loop_closure_translation_mm", r->rig.loop_closure_translation_mm}});
-    } else {
-      std::printf("%zu calibration sessions: boards found in %.1f s, calibrated in %.1f s\n%s", dirs->size(), detect_s, solve_s,
-                  rep.BriefReport().c_str());
-      for (const auto& s : rep.steps) std::printf("- %s\n", s.c_str());
-      std::printf("%zu views dropped (--json lists them with the reasons)\nwrote %s\n", rep.dropped.size(), out_path.c_str());
-    }
-    return 0;
   }
-
-  if (*intr) {
-    auto files = Expand(images, "--images");
-    if (!files.ok()) return Fail(files.status());
-    auto r = calib::CalibrateIntrinsics(io, detect(*files), *board);
-    if (!r.ok()) return Fail(r.status());
-    if (!r->summary.converged()) return FailUnconverged(r->summary);
-    if (g_json) {
-      hair::tools::PrintJson(
-          {{"ok", true}, {"intrinsics", IntrinsicsJson(r->intrinsics)}, {"rms_px", r->summary.rms_px}, {"views", ViewsJson(r->views)}});
-    } else {
-      PrintIntrinsics("camera", *r);
-      PrintViews(r->views);
-    }
-    return 0;
+  const auto& rep = r->report;
+  if (g_json) {
+    json cams = json::array(), pairs = json::array();
+    for (const auto& c : rep.cameras)
+      cams.push_back({{"station", c.station_id}, {"camera", c.camera}, {"views", c.views}, {"used", c.used}, {"rms_px", c.rms_px}, {"note", c.note}});
+    for (const auto& p : rep.pairs)
+      pairs.push_back({{"from", p.from},
+                       {"to", p.to},
+                       {"boards_seen_by_both", p.boards_seen_by_both},
+                       {"rms_px", p.rms_px},
+                       {"boards_lifted", p.boards_lifted},
+                       {"correspondence_rms_mm", p.correspondence_rms_mm},
+                       {"corners_dropped", p.corners_dropped},
+                       {"note", p.note}});
+    hair::tools::PrintJson(json{{"ok", true},
+                                {"out", f.out_path},
+                                {"sessions", dirs->size()},
+                                {"cameras", cams},
+                                {"pairs", pairs},
+                                {"dropped_views", ViewsJson(rep.dropped)},
+                                {"steps", rep.steps},
+                                {"residuals", r->rig.residuals},
+                                {"detect_s", detect_s},
+                                {"calibrate_s", solve_s},
+                                {"methods", methods},
+                                {"loop_closure_rotation_deg", r->rig.loop_closure_rotation_deg},
+                                {"loop_closure_translation_mm", r->rig.loop_closure_translation_mm}});
+  } else {
+    std::printf("%zu calibration sessions: boards found in %.1f s, calibrated in %.1f s\n%s", dirs->size(), detect_s, solve_s,
+                rep.BriefReport().c_str());
+    for (const auto& s : rep.steps) std::printf("- %s\n", s.c_str());
+    std::printf("%zu views dropped (--json lists them with the reasons)\nwrote %s\n", rep.dropped.size(), f.out_path.c_str());
   }
+  return 0;
+}
 
-  auto lf = Expand(left, "--left");
+// hair-calibrate intrinsics: one camera's K and distortion.
+int RunIntrinsics(const Flags& f, const calib::BoardSpec& board, const calib::IntrinsicsOptions& io) {
+  auto files = Expand(f.images, "--images");
+  if (!files.ok()) return Fail(files.status());
+  auto r = calib::CalibrateIntrinsics(io, DetectBoards(board, *files), board);
+  if (!r.ok()) return Fail(r.status());
+  if (!r->summary.converged()) return FailUnconverged(r->summary);
+  if (g_json) {
+    hair::tools::PrintJson(
+        {{"ok", true}, {"intrinsics", IntrinsicsJson(r->intrinsics)}, {"rms_px", r->summary.rms_px}, {"views", ViewsJson(r->views)}});
+  } else {
+    PrintIntrinsics("camera", *r);
+    PrintViews(r->views);
+  }
+  return 0;
+}
+
+// hair-calibrate stereo: the extrinsic between two cameras.
+int RunStereo(const Flags& f, const calib::BoardSpec& board, const calib::IntrinsicsOptions& io) {
+  auto lf = Expand(f.left, "--left");
   if (!lf.ok()) return Fail(lf.status());
-  auto rf = Expand(right, "--right");
+  auto rf = Expand(f.right, "--right");
   if (!rf.ok()) return Fail(rf.status());
   if (lf->size() != rf->size())
     return Fail(hair::InvalidArgument(std::to_string(lf->size()) + " left images and " + std::to_string(rf->size()) +
                                       " right images; stereo pairs them in sorted order, one right image per left image"));
-  std::vector<calib::BoardView> lv = detect(*lf), rv = detect(*rf);
+  std::vector<calib::BoardView> lv = DetectBoards(board, *lf), rv = DetectBoards(board, *rf);
   // Each camera's intrinsics from its pair views, or from the larger sets given for them.
   auto intrinsics_of = [&](const std::vector<std::string>& extra, const std::vector<calib::BoardView>& pair_views,
                            const char* what) -> hair::Result<calib::IntrinsicsResult> {
-    if (extra.empty()) return calib::CalibrateIntrinsics(io, pair_views, *board);
+    if (extra.empty()) return calib::CalibrateIntrinsics(io, pair_views, board);
     HAIR_ASSIGN_OR_RETURN(std::vector<std::string> files, Expand(extra, what));
-    return calib::CalibrateIntrinsics(io, detect(files), *board);
+    return calib::CalibrateIntrinsics(io, DetectBoards(board, files), board);
   };
-  auto lk = intrinsics_of(left_calib, lv, "--left-intrinsics-images");
+  auto lk = intrinsics_of(f.left_calib, lv, "--left-intrinsics-images");
   if (!lk.ok()) return Fail(lk.status().WithContext("left camera"));
   if (!lk->summary.converged()) return FailUnconverged(lk->summary, "left camera");
-  auto rk = intrinsics_of(right_calib, rv, "--right-intrinsics-images");
+  auto rk = intrinsics_of(f.right_calib, rv, "--right-intrinsics-images");
   if (!rk.ok()) return Fail(rk.status().WithContext("right camera"));
   if (!rk->summary.converged()) return FailUnconverged(rk->summary, "right camera");
   for (size_t i = 0; i < lv.size(); ++i) lv[i].name = rv[i].name = "pair " + std::to_string(i + 1) + ": " + (*lf)[i] + " | " + (*rf)[i];
-  auto s = calib::CalibrateStereo(lv, rv, lk->intrinsics, rk->intrinsics, *board);
+  auto s = calib::CalibrateStereo(lv, rv, lk->intrinsics, rk->intrinsics, board);
   if (!s.ok()) return Fail(s.status());
   if (!s->summary.converged()) return FailUnconverged(s->summary);
   const Eigen::Matrix3d R = s->right_from_left.rotation.toRotationMatrix();
@@ -275,4 +238,53 @@ int main(int argc, char** argv) {
     PrintViews(s->views);
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"hair-calibrate: camera intrinsics and extrinsics from chessboard images"};
+  app.require_subcommand(1);
+  Flags f;
+  app.add_flag("--json", g_json, "print one JSON object");
+  auto add_board = [&](CLI::App* c) {
+    c->add_option("--board", f.board_s, "chessboard inner corners, COLSxROWS");
+    c->add_option("--square", f.square_m, "chessboard square side, metres");
+  };
+  auto* intr = app.add_subcommand("intrinsics", "one camera's K, distortion and RMS from chessboard photos (Zhang's method)");
+  intr->add_option("--images", f.images, "image files or quoted glob patterns")->required()->expected(1, -1);
+  intr->add_flag("--fix-aspect", f.fix_aspect, "keep fx = fy");
+  intr->add_flag("--k3", f.fit_k3, "fit the sixth-order radial distortion term too (wide lenses)");
+  add_board(intr);
+  auto* stereo = app.add_subcommand("stereo", "the extrinsic between two cameras that saw the same boards (images pair in sorted order)");
+  stereo->add_option("--left", f.left, "left camera's images or quoted glob patterns")->required()->expected(1, -1);
+  stereo->add_option("--right", f.right, "right camera's images, one per left image")->required()->expected(1, -1);
+  stereo->add_option("--left-intrinsics-images", f.left_calib, "more left-camera board images for its intrinsics (default: the --left images)")
+      ->expected(1, -1);
+  stereo->add_option("--right-intrinsics-images", f.right_calib, "more right-camera board images for its intrinsics (default: the --right images)")
+      ->expected(1, -1);
+  stereo->add_flag("--fix-aspect", f.fix_aspect, "keep fx = fy in each camera's intrinsics");
+  stereo->add_flag("--k3", f.fit_k3, "fit the sixth-order radial distortion term too");
+  add_board(stereo);
+  auto* rig = app.add_subcommand("rig", "the whole rig from calibration sessions: intrinsics, depth->RGB, RGB->DSLR, station poses");
+  rig->add_option("--sessions", f.session_dirs, "calibration session folders, or folders of sessions")->required()->expected(1, -1);
+  rig->add_option("--out", f.out_path, "the rig calibration YAML to write")->required();
+  rig->add_flag("--fix-aspect", f.fix_aspect, "keep fx = fy");
+  rig->add_option("--methods-out", f.methods_dir,
+                  "also write each pairwise method chained, unrefined: DIR/rig-plane.yaml, rig-correspondence.yaml, rig-pnp.yaml");
+  rig->add_flag("--no-refine", f.no_refine, "skip the network refinement: the result is the pairwise PnP chain");
+  rig->add_option("--ir-offset-start", f.offset_start, "the IR-to-depth offset the refinement starts from, x y pixels (the Kinect's 5 4)")
+      ->expected(2);
+  add_board(rig);
+  CLI11_PARSE(app, argc, argv);
+  hair::SetUpLogging("hair-calibrate", "warn");
+
+  auto board = calib::BoardSpec::Parse(f.board_s, f.square_m);
+  if (!board.ok()) return Fail(board.status());
+  calib::IntrinsicsOptions io;
+  io.fix_aspect = f.fix_aspect;
+  io.fit_k3 = f.fit_k3;
+  if (*rig) return RunRig(f, *board, io);
+  if (*intr) return RunIntrinsics(f, *board, io);
+  return RunStereo(f, *board, io);
 }
