@@ -45,6 +45,11 @@ struct HairOptions {
 
 struct HairModel {
   std::vector<Strand> strands;  // rig frame, metres, root first
+  // Per strand, parallel to strands, or empty: its linear RGB albedo (empty: `color` for all),
+  // the clump it belongs to and the guide strand it was interpolated from (-1: it is a guide).
+  std::vector<Eigen::Vector3f> strand_albedo;
+  std::vector<int> clump;
+  std::vector<int> guide;
   double fibre_radius_m = 40e-6;
   double wisp_radius_m = 0.35e-3;
   Eigen::Vector3d color{0.10, 0.06, 0.035};

@@ -13,7 +13,8 @@
 
 namespace hair::sim {
 
-enum class Material : uint8_t { kNone = 0, kBackdrop = 1, kSkin = 2, kHair = 3, kBoard = 4 };
+// What a pixel sees. kBackdrop is any part of the studio (walls, floor, stands, props).
+enum class Material : uint8_t { kNone = 0, kBackdrop = 1, kSkin = 2, kHair = 3, kBoard = 4, kClothing = 5 };
 
 // A camera to render through. Pixel centres sit at integer coordinates (OpenCV's convention).
 class RenderCamera {

@@ -13,9 +13,23 @@
 
 namespace hair::sim {
 
+std::vector<Eigen::Vector3f> FaceNormals(const TriangleMesh& m) {
+  std::vector<Eigen::Vector3f> n(m.vertices.size(), Eigen::Vector3f::Zero());
+  for (const auto& t : m.triangles) {
+    Eigen::Vector3f f = (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]);
+    for (int k = 0; k < 3; ++k) n[t[k]] += f;
+  }
+  for (auto& v : n) v = v.norm() > 0 ? v.normalized() : Eigen::Vector3f::UnitY();
+  return n;
+}
+
 Scene MakeStudio() {
   Scene s;
-  s.backdrop = MakeBackdrop(2.5, 3.0, 256);
+  SceneMesh backdrop;
+  backdrop.name = "backdrop";
+  backdrop.mesh = MakeBackdrop(2.5, 3.0, 256);
+  backdrop.vertex_normals = FaceNormals(backdrop.mesh);
+  s.meshes.push_back(std::move(backdrop));
   return s;
 }
 
@@ -31,20 +45,15 @@ Status StationRenderOptions::Validate() const {
 
 namespace {
 
-std::vector<Eigen::Vector3f> FlatNormals(const TriangleMesh& m) {
-  std::vector<Eigen::Vector3f> n(m.vertices.size(), Eigen::Vector3f::Zero());
-  for (const auto& t : m.triangles) {
-    Eigen::Vector3f f = (m.vertices[t[1]] - m.vertices[t[0]]).cross(m.vertices[t[2]] - m.vertices[t[0]]);
-    for (int k = 0; k < 3; ++k) n[t[k]] += f;
-  }
-  for (auto& v : n) v = v.norm() > 0 ? v.normalized() : Eigen::Vector3f::UnitY();
-  return n;
-}
-
-Frame RenderView(const Scene& scene, const RenderCamera& cam, const RenderOptions& ro, const std::vector<Eigen::Vector3f>& backdrop_normals,
-                 bool photo_strands) {
+Frame RenderView(const Scene& scene, const RenderCamera& cam, RenderOptions ro, bool photo_strands) {
+  ro.lighting = scene.lighting;
   Frame f = MakeFrame(cam, ro);
-  DrawMesh(cam, scene.backdrop, backdrop_normals, Material::kBackdrop, {scene.backdrop_albedo}, ro, &f);
+  for (const SceneMesh& m : scene.meshes) {
+    if (m.vertex_normals.size() == m.mesh.vertices.size())
+      DrawMesh(cam, m.mesh, m.vertex_normals, m.material, {m.albedo}, ro, &f);
+    else
+      DrawMesh(cam, m.mesh, FaceNormals(m.mesh), m.material, {m.albedo}, ro, &f);
+  }
   if (scene.head) {
     SurfaceMaterial skin{scene.skin_albedo};
     if (scene.hair) {
@@ -66,14 +75,13 @@ Frame RenderView(const Scene& scene, const RenderCamera& cam, const RenderOption
 }  // namespace
 
 StationViews RenderStationViews(const Scene& scene, const StationCalibration& st) {
-  const std::vector<Eigen::Vector3f> backdrop_normals = FlatNormals(scene.backdrop);
   StationViews v;
   RenderOptions geo;
   geo.shade = false;
   geo.normals = true;
   geo.board_supersample = 2;
-  v.ir = RenderView(scene, RenderCamera(st.ir, DepthFromRig(st)), geo, backdrop_normals, false);
-  v.rgb = RenderView(scene, RenderCamera(st.rgb, RgbFromRig(st)), RenderOptions{}, backdrop_normals, true);
+  v.ir = RenderView(scene, RenderCamera(st.ir, DepthFromRig(st)), geo, false);
+  v.rgb = RenderView(scene, RenderCamera(st.rgb, RgbFromRig(st)), RenderOptions{}, true);
   v.ir_fx = st.ir.fx;
   v.ir_to_depth_offset_px = {int(std::lround(st.ir_to_depth_offset_px.x())), int(std::lround(st.ir_to_depth_offset_px.y()))};
   v.depth = PrepareKinectDepth(v.ir, v.ir_fx, v.ir_to_depth_offset_px, KinectDepthOptions{});
@@ -81,7 +89,7 @@ StationViews RenderStationViews(const Scene& scene, const StationCalibration& st
 }
 
 Frame RenderDslrView(const Scene& scene, const StationCalibration& st) {
-  return RenderView(scene, RenderCamera(st.dslr, DslrFromRig(st)), RenderOptions{}, FlatNormals(scene.backdrop), true);
+  return RenderView(scene, RenderCamera(st.dslr, DslrFromRig(st)), RenderOptions{}, true);
 }
 
 Result<std::vector<uint8_t>> ExposeDslrJpeg(const Frame& view, const StationRenderOptions& o, std::mt19937_64& rng) {
@@ -110,7 +118,6 @@ Result<StationCapture> RenderStation(const Scene& scene, const StationCalibratio
   StationCapture cap;
   cap.station_id = st.station_id;
   std::mt19937_64 rng(o.seed * 7919 + uint64_t(st.station_id));
-  const std::vector<Eigen::Vector3f> backdrop_normals = FlatNormals(scene.backdrop);
 
   // Depth and IR: one noise-free render in the IR camera's geometry, then N noisy Kinect frames.
   RenderCamera ir_cam(st.ir, DepthFromRig(st));
@@ -118,7 +125,7 @@ Result<StationCapture> RenderStation(const Scene& scene, const StationCalibratio
   geo.shade = false;
   geo.normals = true;
   geo.board_supersample = 2;
-  Frame ir = RenderView(scene, ir_cam, geo, backdrop_normals, false);
+  Frame ir = RenderView(scene, ir_cam, geo, false);
   Eigen::Vector2i off(int(std::lround(st.ir_to_depth_offset_px.x())), int(std::lround(st.ir_to_depth_offset_px.y())));
   std::vector<DepthImage> frames;
   const KinectStatic prepared = PrepareKinectDepth(ir, st.ir.fx, off, o.kinect);
@@ -154,7 +161,7 @@ Result<StationCapture> RenderStation(const Scene& scene, const StationCalibratio
 
   RenderOptions photo;
   RenderCamera rgb_cam(st.rgb, RgbFromRig(st));
-  Frame rgb = RenderView(scene, rgb_cam, photo, backdrop_normals, true);
+  Frame rgb = RenderView(scene, rgb_cam, photo, true);
   cap.kinect_rgb = DevelopColor(rgb, o.rgb, rng);
 
   if (o.dslr) {

@@ -17,14 +17,27 @@
 
 namespace hair::sim {
 
+// A rigid, Lambert-shaded surface of the scene other than the head and the hair: the studio's
+// walls, floor and stands, the body and its clothing, props.
+struct SceneMesh {
+  std::string name;
+  TriangleMesh mesh;                           // rig frame, metres
+  std::vector<Eigen::Vector3f> vertex_normals;  // one per vertex; empty means computed from the faces
+  Material material = Material::kBackdrop;
+  Eigen::Vector3d albedo{0.30, 0.33, 0.37};     // linear RGB, 0..1
+};
+
 struct Scene {
   std::optional<Head> head;
   std::optional<HairModel> hair;
   std::optional<Board> board;
-  TriangleMesh backdrop;
+  // Everything else in front of the cameras, drawn in this order.
+  std::vector<SceneMesh> meshes;
   Eigen::Vector3d skin_albedo{0.62, 0.45, 0.36};
-  Eigen::Vector3d backdrop_albedo{0.30, 0.33, 0.37};
+  Lighting lighting = Lighting::Studio();
 };
+// Vertex normals of a mesh from its faces (area-weighted).
+std::vector<Eigen::Vector3f> FaceNormals(const TriangleMesh& mesh);
 // A studio: the backdrop cylinder around the rig and nothing else yet.
 Scene MakeStudio();
 
