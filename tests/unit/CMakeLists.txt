@@ -10,7 +10,8 @@ hair_test(sim_test SOURCES sim/rig_test.cc sim/hair_growth_test.cc sim/sensors_t
 hair_test(sim_render_test SOURCES sim/simulator_test.cc sim/sim_session_test.cc LINK hair::sim hair::eval hair::opencv LABELS unit)
 hair_test(sim_realdata_test SOURCES sim/head_realdata_test.cc LINK hair::sim LABELS realdata)
 hair_test(eval_test SOURCES eval/strand_metrics_test.cc eval/surface_distance_test.cc eval/calibration_error_test.cc eval/dslr_mapping_test.cc
-  LINK hair::eval LABELS unit)
+  eval/realism_test.cc LINK hair::eval LABELS unit)
+hair_test(eval_realdata_test SOURCES eval/realism_realdata_test.cc LINK hair::eval hair::io LABELS realdata)
 hair_test(export_test SOURCES export/contact_sheet_test.cc LINK hair::export hair::sim hair::opencv LABELS unit)
 hair_test(pipeline_test SOURCES pipeline/calibration_inputs_test.cc pipeline/fuse_session_test.cc
   LINK hair::pipeline hair::sim nlohmann_json::nlohmann_json LABELS unit)
