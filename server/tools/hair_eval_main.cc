@@ -5,15 +5,20 @@
 #include <nlohmann/json.hpp>
 #include <random>
 
+#include "common/codec/image_codec.h"
 #include "common/core/logging.h"
 #include "common/core/units.h"
+#include "common/io/file_util.h"
 #include "common/io/hair_format.h"
 #include "common/io/ply.h"
 #include "common/io/rig_calibration.h"
+#include "common/io/session_reader.h"
+#include "common/io/session_store.h"
 #include "common/io/strands_json.h"
 #include "server/calib/dslr_map.h"
 #include "server/eval/calibration_error.h"
 #include "server/eval/dslr_mapping.h"
+#include "server/eval/realism.h"
 #include "server/eval/strand_metrics.h"
 #include "server/eval/surface_distance.h"
 #include "server/pipeline/calibration_inputs.h"
@@ -265,6 +270,120 @@ int PerturbRig(const std::string& in, const std::string& out, int reference, dou
   return 0;
 }
 
+// One photo and its hair mask, each from a file (JPEG/PNG; the mask PNG/PBM, non-zero = hair).
+hair::Result<hair::eval::RealismStats> MeasurePhoto(const fs::path& image_path, const fs::path& mask_path) {
+  HAIR_ASSIGN_OR_RETURN(std::vector<uint8_t> image_bytes, hair::ReadFileBytes(image_path));
+  auto image = hair::DecodeColor(image_bytes);
+  if (!image.ok()) return image.status().WithContext(image_path.string());
+  HAIR_ASSIGN_OR_RETURN(std::vector<uint8_t> mask_bytes, hair::ReadFileBytes(mask_path));
+  int w = 0, h = 0;
+  auto mask = hair::DecodeGray(mask_bytes, &w, &h);
+  if (!mask.ok()) return mask.status().WithContext(mask_path.string());
+  if (w != image->width || h != image->height)
+    return hair::InvalidArgument(mask_path.string() + " is " + std::to_string(w) + "x" + std::to_string(h) + ", its photo " + image_path.string() +
+                                 " " + std::to_string(image->width) + "x" + std::to_string(image->height) + ": expected the same size");
+  auto r = hair::eval::MeasureHairRealism({}, *image, *mask);
+  if (!r.ok()) return r.status().WithContext(image_path.string());
+  return r;
+}
+
+json RealismJson(const hair::eval::RealismStats& s) {
+  return {{"median_coherence", s.median_coherence}, {"coherent_share", s.coherent_share},
+          {"luminance_spread", s.luminance_spread}, {"fine_contrast", s.fine_contrast},
+          {"median_lightness", s.median_lightness}, {"pixels", s.pixels},
+          {"coherence_pixels", s.coherence_pixels}, {"scale", s.scale}};
+}
+
+std::string RealismRow(const std::string& name, const hair::eval::RealismStats& s) {
+  char line[160];
+  std::snprintf(line, sizeof line, "%-9s %9.3f %10.3f %7.2f %7.3f %8d\n", name.c_str(), s.median_coherence, s.coherent_share, s.luminance_spread,
+                s.fine_contrast, s.pixels);
+  return line;
+}
+
+// Issue 12's realism statistics per station on the true DSLR hair mask (or of one photo), with
+// the style's targets when the style is known; with `check` a missed target exits 1.
+int Realism(const std::string& session_dir, const std::string& truth_dir, const std::string& image, const std::string& mask, std::string style,
+            bool check) {
+  std::vector<std::pair<std::string, hair::eval::RealismStats>> rows;
+  json j{{"ok", true}, {"metric", "realism"}};
+  if (!image.empty()) {
+    auto r = MeasurePhoto(image, mask);
+    if (!r.ok()) return Fail(r.status());
+    rows.emplace_back("photo", *r);
+    j["image"] = image, j["mask"] = mask;
+    j.update(RealismJson(*r));
+  } else {
+    auto manifest = hair::ReadManifest(session_dir);
+    if (!manifest.ok()) return Fail(manifest.status());
+    fs::path scene = fs::path(truth_dir) / "scene.json";
+    if (style.empty() && fs::exists(scene)) {
+      auto text = hair::ReadFileText(scene);
+      if (!text.ok()) return Fail(text.status());
+      json sj = json::parse(*text, nullptr, false);
+      if (sj.is_object() && sj.contains("style") && sj["style"].is_string()) style = sj["style"];
+    }
+    json stations = json::array();
+    std::vector<hair::eval::RealismStats> all;
+    for (const auto& st : manifest->stations) {
+      if (!st.present) continue;
+      const std::string sd = hair::StationFolder(st.station_id);
+      const fs::path photo = fs::path(session_dir) / sd / "dslr.jpg", truth_mask = fs::path(truth_dir) / sd / "hair_mask_dslr.png";
+      for (const fs::path& f : {photo, truth_mask})
+        if (!fs::exists(f)) return Fail(hair::NotFound("station " + std::to_string(st.station_id) + ": no " + f.string()));
+      auto r = MeasurePhoto(photo, truth_mask);
+      if (!r.ok()) return Fail(r.status().WithContext("station " + std::to_string(st.station_id)));
+      rows.emplace_back("station " + std::to_string(st.station_id), *r);
+      all.push_back(*r);
+      json row = RealismJson(*r);
+      row["station"] = st.station_id;
+      stations.push_back(row);
+    }
+    if (all.empty()) return Fail(hair::NotFound(session_dir + ": no station present in its manifest"));
+    rows.emplace_back("median", hair::eval::MedianRealism(all));
+    j["session"] = session_dir, j["truth"] = truth_dir, j["stations"] = stations, j["median"] = RealismJson(rows.back().second);
+  }
+  std::string brief = "realism of the hair pixels" + std::string(image.empty() ? " on the true DSLR hair mask" : "") + "\n" +
+                      "          coherence  share>0.5  spread    fine   pixels\n";
+  for (const auto& [name, s] : rows) brief += RealismRow(name, s);
+  if (style.empty()) {
+    if (check) return Fail(hair::InvalidArgument("--check needs the hair style: give --style, or a truth folder whose scene.json names it"));
+    brief.pop_back();
+    Print(j, brief);
+    return 0;
+  }
+  // Targets on the photo, or on the median over stations (as the issue's real figures are medians).
+  auto checks = hair::eval::CheckRealismTargets({}, style, rows.back().second);
+  if (!checks.ok()) return Fail(checks.status());
+  json targets = json::array();
+  std::string failed;
+  brief += "targets for " + style + (image.empty() ? " hair, on the median over stations:\n" : " hair:\n");
+  for (const auto& c : *checks) {
+    targets.push_back({{"statistic", c.statistic}, {"requirement", c.requirement}, {"value", c.value}, {"pass", c.pass}});
+    char line[160];
+    std::snprintf(line, sizeof line, "  %-17s %7.3f %-16s %s\n", c.statistic.c_str(), c.value, c.requirement.c_str(), c.pass ? "pass" : "FAIL");
+    brief += line;
+    std::snprintf(line, sizeof line, "%s %.3f (%s)", c.statistic.c_str(), c.value, c.requirement.c_str());
+    if (!c.pass) failed += (failed.empty() ? "" : ", ") + std::string(line);
+  }
+  j["style"] = style, j["targets"] = targets, j["pass"] = failed.empty();
+  if (j.contains("stations"))
+    for (size_t i = 0; i < j["stations"].size(); ++i) {
+      auto station_checks = hair::eval::CheckRealismTargets({}, style, rows[i].second);
+      json missed = json::array();
+      for (const auto& c : *station_checks)
+        if (!c.pass) missed.push_back(c.statistic);
+      j["stations"][i]["targets_missed"] = missed;
+    }
+  brief.pop_back();
+  Print(j, brief);
+  if (check && !failed.empty()) {
+    if (!g_json) std::cerr << "hair-eval: realism targets for " << style << " hair not met: " << failed << "\n";
+    return 1;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -311,8 +430,28 @@ int main(int argc, char** argv) {
   pr->add_option("--translation-mm", perturb_mm, "shift of each station in a random direction, millimetres")->check(CLI::Range(0.0, 500.0));
   pr->add_option("--reference", reference, "station left where it is");
   pr->add_option("--seed", seed, "seed of the axes and directions");
+  auto* re = app.add_subcommand("realism", "issue 12's hair-photo statistics per station on the true DSLR hair mask, or of one photo");
+  std::string re_session, re_image, re_mask, re_style;
+  bool re_check = false;
+  auto* re_s = re->add_option("--session", re_session, "simulated hair session folder")->check(CLI::ExistingDirectory);
+  auto* re_t =
+      re->add_option("--truth", truth, "its truth folder (truth/<session>), holding station-N/hair_mask_dslr.png")->check(CLI::ExistingDirectory);
+  auto* re_i = re->add_option("--image", re_image, "instead: one photo (JPEG or PNG)")->check(CLI::ExistingFile);
+  auto* re_m = re->add_option("--mask", re_mask, "the photo's hair mask (PNG or PBM, white = hair)")->check(CLI::ExistingFile);
+  re_s->needs(re_t);
+  re_t->needs(re_s);
+  re_i->needs(re_m);
+  re_m->needs(re_i);
+  re_s->excludes(re_i);
+  re->add_option("--style", re_style, "hair style whose targets to report (default: truth/<session>/scene.json's)")
+      ->check(CLI::IsMember({"straight", "wavy", "curly"}));
+  re->add_flag("--check", re_check, "exit 1 when a target is missed (on the median over stations)");
   CLI11_PARSE(app, argc, argv);
   hair::SetUpLogging("hair-eval", g_json ? "warn" : "info");
+  if (*re) {
+    if (re_session.empty() && re_image.empty()) return Fail(hair::InvalidArgument("realism needs --session and --truth, or --image and --mask"));
+    return Realism(re_session, truth, re_image, re_mask, re_style, re_check);
+  }
   if (*pr) return PerturbRig(est, perturb_out, reference, perturb_deg, perturb_mm, seed);
   if (*d) return DslrMap(sessions, est, truth, board, square, seed);
   if (*c) return Calibration(est, truth, reference);
