@@ -43,6 +43,25 @@ json MatrixJson(const RigidTransform& t) {
   return rows;
 }
 
+// truth/<session>/strands_meta.json: the groom structure of strands.hair, strand i of one array
+// being strand i of the file (every rendered strand):
+//   {"strands": N, "guides": G,
+//    "clump": [N ints]   the clump of each strand (the index of its guide's strand),
+//    "guide": [N ints]}  the guide strand a child was interpolated from, -1 for a guide.
+// A model without that structure is written as all guides, each its own clump.
+json StrandsMetaJson(const HairModel& hair) {
+  const size_t n = hair.strands.size();
+  json clump = json::array(), guide = json::array();
+  size_t guides = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const int g = i < hair.guide.size() ? hair.guide[i] : -1;
+    guides += g < 0;
+    clump.push_back(i < hair.clump.size() ? hair.clump[i] : int(i));
+    guide.push_back(g);
+  }
+  return {{"strands", n}, {"guides", guides}, {"clump", std::move(clump)}, {"guide", std::move(guide)}};
+}
+
 Status WriteBytes(const fs::path& p, const Result<Bytes>& bytes) {
   if (!bytes.ok()) return bytes.status();
   return WriteFileAtomic(p, *bytes);
@@ -173,6 +192,8 @@ Result<SimCaptureResult> WriteSimCapture(const SimRig& rig, const Scene& scene, 
     scene_json["strands"] = scene.hair->strands.size();
     scene_json["points"] = scene.hair->NumPoints();
     HAIR_RETURN_IF_ERROR(WriteHairFile(truth_dir / "strands.hair", HairFile::FromStrands(scene.hair->strands, "hair-sim truth, metres, rig frame")));
+    HAIR_RETURN_IF_ERROR(WriteFileAtomic(truth_dir / "strands_meta.json", StrandsMetaJson(*scene.hair).dump() + "\n"));
+    scene_json["strands_meta"] = "strands_meta.json";
     HAIR_RETURN_IF_ERROR(WriteFileAtomic(truth_dir / "visibility.json", visibility.dump()));
   }
   if (scene.head) HAIR_RETURN_IF_ERROR(WritePlyMesh(truth_dir / "head.ply", scene.head->mesh));
