@@ -421,6 +421,8 @@ Status PlaceHairOptions::Validate() const {
     return InvalidArgument("hair radii must satisfy 0 < fibre_radius_m <= wisp_radius_m <= 0.01 m, got " + std::to_string(fibre_radius_m) + " and " +
                            std::to_string(wisp_radius_m));
   if (!(color.minCoeff() >= 0 && color.maxCoeff() <= 1)) return InvalidArgument("hair colour channels must be 0..1");
+  if (!rig_from_file && !(file_up.norm() > 0 && file_front.norm() > 0 && std::abs(file_up.normalized().dot(file_front.normalized())) < 0.9))
+    return InvalidArgument("hair: file_up and file_front must be non-zero and not parallel (at least 26 degrees apart)");
   if (children_per_guide < 0 || children_per_guide > 10000)
     return InvalidArgument("hair: children_per_guide must be 0..10000, got " + std::to_string(children_per_guide));
   return clumps.Validate();
@@ -454,7 +456,14 @@ Result<HairModel> PlaceHair(const Head& head, std::vector<Strand> strands, const
       radius = head.semi_axes_m.mean();
     }
     scale = head.semi_axes_m.mean() / radius;
-    rig_from_file = RigidTransform(Eigen::Matrix3d::Identity(), head.centre_m);
+    // Rows: the file's directions that become the rig's X, Y (up) and Z (face).
+    const Eigen::Vector3d up = o.file_up.normalized();
+    const Eigen::Vector3d front = (o.file_front - o.file_front.dot(up) * up).normalized();
+    Eigen::Matrix3d rig_r_file;
+    rig_r_file.row(0) = up.cross(front);
+    rig_r_file.row(1) = up;
+    rig_r_file.row(2) = front;
+    rig_from_file = RigidTransform(rig_r_file, head.centre_m);
   }
   for (auto& s : strands) {
     std::vector<Eigen::Vector3d> pts;

@@ -105,6 +105,10 @@ struct PlaceHairOptions {
   double scale_to_m = 0.001;
   // rig_from_file after scaling; when empty, roots are fitted to the scalp and the hair scaled to the head.
   std::optional<RigidTransform> rig_from_file;
+  // Without rig_from_file: the file's up and face directions (any length, not parallel), turned
+  // to the rig's +Y and +Z. CT2Hair files such as Bangs_100.hair are +X up, face towards -Y.
+  Eigen::Vector3d file_up{0, 1, 0};
+  Eigen::Vector3d file_front{0, 0, 1};
   // Radius of one fibre and of the wisp a simulated strand stands for, metres (fibre <= wisp <= 1 cm).
   double fibre_radius_m = 40e-6;
   double wisp_radius_m = 0.35e-3;
@@ -119,7 +123,7 @@ struct PlaceHairOptions {
   uint64_t seed = 1;
   Status Validate() const;
 };
-// Places loaded strands (file frame assumed y-up, face towards +z) on the head as guides, and
+// Places loaded strands on the head as guides, and
 // grows children around them. Strands [0, guides) of the model are the loaded ones, in order.
 Result<HairModel> PlaceHair(const Head& head, std::vector<Strand> strands, const PlaceHairOptions& options);
 

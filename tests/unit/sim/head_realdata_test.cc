@@ -1,6 +1,7 @@
 // The ICT-FaceKit head mesh as the simulator's head.
 #include <gtest/gtest.h>
 
+#include "common/io/hair_format.h"
 #include "common/sim/hair_growth.h"
 #include "common/sim/head.h"
 #include "tests/support/test_data.h"
@@ -33,6 +34,56 @@ TEST(HeadMesh, LoadsInMetresWithAScalpAndGrowsHair) {
   auto hair = GrowHair(*head, ho);
   ASSERT_TRUE(hair.ok());
   EXPECT_EQ(hair->strands.size(), 300u);
+}
+
+// The 100 real strands of a CT2Hair subset become the guides of a full head of hair.
+TEST(PlacedHair, HundredRealStrandsBecomeAFullHead) {
+  auto file = testing::TestDataFile("hair/Bangs_100.hair");
+  if (file.empty()) GTEST_SKIP() << testing::TestDataMissing("hair/Bangs_100.hair");
+  auto strands = ReadStrandFile(file);
+  ASSERT_TRUE(strands.ok()) << strands.status().ToString();
+  ASSERT_EQ(strands->size(), 100u);
+  auto head = MakeHead({});
+  ASSERT_TRUE(head.ok());
+  PlaceHairOptions o;     // millimetres; the default 200 children per guide
+  o.file_up = {1, 0, 0};  // CT2Hair: +X up, the face towards -Y (see Bangs_head.ply)
+  o.file_front = {0, -1, 0};
+  auto hair = PlaceHair(*head, *strands, o);
+  ASSERT_TRUE(hair.ok()) << hair.status().ToString();
+  const size_t n = 100u * (1 + size_t(o.children_per_guide));
+  ASSERT_EQ(hair->strands.size(), n);
+  EXPECT_GE(n, 20000u);
+  ASSERT_EQ(hair->guide.size(), n);
+  ASSERT_EQ(hair->clump.size(), n);
+  ASSERT_EQ(hair->strand_albedo.size(), n);
+  std::vector<int> children(100, 0);
+  for (size_t i = 0; i < n; ++i) {
+    if (i < 100) {
+      EXPECT_EQ(hair->guide[i], -1);
+      // A guide keeps its file points, one for one.
+      EXPECT_EQ(hair->strands[i].points.size(), (*strands)[i].points.size());
+      continue;
+    }
+    ASSERT_GE(hair->guide[i], 0) << i;
+    ASSERT_LT(hair->guide[i], 100) << i;
+    EXPECT_EQ(hair->clump[i], hair->guide[i]);
+    ++children[size_t(hair->guide[i])];
+    const auto& r = hair->strands[i].points[0];
+    // Children root on the scalp.
+    Eigen::Vector3d q = (Eigen::Vector3d(r[0], r[1], r[2]) - head->centre_m).cwiseQuotient(head->semi_axes_m);
+    EXPECT_NEAR(q.norm(), 1.0, 0.01);
+  }
+  // The strands that root on the scalp lead the clumps. Many CT2Hair strands are fragments that
+  // start low on the wig, so their first point lands on the face or neck: 71 of the 100 lead one.
+  EXPECT_GT(std::count_if(children.begin(), children.end(), [](int c) { return c > 0; }), 60);
+  // Hair hangs: the tips are below the roots on average.
+  double dy = 0;
+  for (const auto& s : hair->strands) dy += s.points.back()[1] - s.points.front()[1];
+  EXPECT_LT(dy / double(n), -0.03);
+  // Placing is deterministic.
+  auto again = PlaceHair(*head, *strands, o);
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again->strands[12345].points, hair->strands[12345].points);
 }
 
 }  // namespace
