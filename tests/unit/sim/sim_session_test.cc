@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <nlohmann/json.hpp>
+
 #include "common/geometry/depth.h"
 #include "common/io/hair_format.h"
 #include "common/io/ply.h"
@@ -93,6 +96,17 @@ TEST_F(SimSession, TruthTreeHoldsRigStrandsHeadMasksAndVisibility) {
   EXPECT_TRUE(fs::exists(result_->truth_dir / "head.ply"));
   EXPECT_TRUE(fs::exists(result_->truth_dir / "station-3" / "hair_mask_depth.png"));
   EXPECT_TRUE(fs::exists(result_->truth_dir / "visibility.json"));
+  // Every rendered strand's clump and guide: 1500 strands, 20 to a clump, so 75 guides.
+  std::ifstream meta_file(result_->truth_dir / "strands_meta.json");
+  auto meta = nlohmann::json::parse(meta_file, nullptr, false);
+  ASSERT_FALSE(meta.is_discarded());
+  EXPECT_EQ(meta["strands"], 1500);
+  EXPECT_EQ(meta["guides"], 75);
+  ASSERT_EQ(meta["guide"].size(), 1500u);
+  ASSERT_EQ(meta["clump"].size(), 1500u);
+  EXPECT_EQ(meta["guide"][0], -1);
+  EXPECT_GE(meta["guide"][1499].get<int>(), 0);
+  EXPECT_LT(meta["guide"][1499].get<int>(), 75);
 }
 
 TEST_F(SimSession, DepthLiesOnTheTrueSurfaceWithinKinectNoise) {
