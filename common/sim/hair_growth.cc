@@ -339,9 +339,12 @@ std::vector<Eigen::Vector3d> GrowGuide(const Head& head, const HairOptions& o, c
     }
     backbone.push_back(p);
   }
-  // Neighbouring clumps wave and curl nearly together, as real locks do: the phase is a smooth
-  // field over the scalp plus a little jitter; every child copies its guide's.
-  const double phase = 2 * M_PI * (r.p.y() / 0.05 + r.p.x() / 0.07) + 0.6 * g(rng);
+  // Every child copies its guide's wave or curl. Waves of neighbouring clumps also line up, as
+  // in real wavy hair: the wave phase is a function of height (one period per curl_period_m of
+  // drop) plus a little jitter, so that clumps rooted higher or lower do not cross their
+  // neighbours. Curls coil along the strand, each clump with its own phase (ringlets).
+  const double wave_jitter = 0.5 * g(rng);
+  const double curl_phase = 2 * M_PI * u(rng);
   const double amp = o.curl_radius_m * (0.8 + 0.4 * u(rng));
   std::vector<Eigen::Vector3d> out = backbone;
   if (o.style == HairStyle::kStraight) return out;
@@ -351,11 +354,13 @@ std::vector<Eigen::Vector3d> GrowGuide(const Head& head, const HairOptions& o, c
     Perpendiculars(t, r.n, &n, &b);
     double arc = double(i) * o.step_m;
     double ramp = std::min(1.0, arc / 0.02);  // roots stay on the scalp
-    double ph = phase + 2 * M_PI * arc / o.curl_period_m;
-    if (o.style == HairStyle::kWavy)
+    if (o.style == HairStyle::kWavy) {
+      double ph = wave_jitter - 2 * M_PI * backbone[i].y() / o.curl_period_m;
       out[i] += ramp * amp * std::sin(ph) * n;
-    else
+    } else {
+      double ph = curl_phase + 2 * M_PI * arc / o.curl_period_m;
       out[i] += ramp * amp * (std::cos(ph) * n + std::sin(ph) * b);
+    }
     PushOutOfHead(head, kMarginM, &out[i]);
   }
   return out;

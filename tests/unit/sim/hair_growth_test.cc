@@ -295,6 +295,10 @@ TEST(HairGrowth, StrandsGrowFromTheScalpWithTheRequestedLengthAndStayOutsideTheH
   ASSERT_TRUE(head.ok());
   HairOptions o;
   o.num_strands = 500;
+  o.clumps.flyaway_fraction = 0;  // flyaways drift off and grow longer; HairClumps tests them
+  // 100 guides, clumps ~3 cm across: with only 25 (the default 20 a clump) children are moved up
+  // to 6 cm from their guide, and pushing them out of the head stretches some past the bound.
+  o.strands_per_guide = 5;
   auto hair = GrowHair(*head, o);
   ASSERT_TRUE(hair.ok());
   ASSERT_EQ(hair->strands.size(), 500u);
