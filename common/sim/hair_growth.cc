@@ -339,9 +339,12 @@ std::vector<Eigen::Vector3d> GrowGuide(const Head& head, const HairOptions& o, c
     }
     backbone.push_back(p);
   }
-  // Neighbouring clumps wave and curl nearly together, as real locks do: the phase is a smooth
-  // field over the scalp plus a little jitter; every child copies its guide's.
-  const double phase = 2 * M_PI * (r.p.y() / 0.05 + r.p.x() / 0.07) + 0.6 * g(rng);
+  // Every child copies its guide's wave or curl. Waves of neighbouring clumps also line up, as
+  // in real wavy hair: the wave phase is a function of height (one period per curl_period_m of
+  // drop) plus a little jitter, so that clumps rooted higher or lower do not cross their
+  // neighbours. Curls coil along the strand, each clump with its own phase (ringlets).
+  const double wave_jitter = 0.5 * g(rng);
+  const double curl_phase = 2 * M_PI * u(rng);
   const double amp = o.curl_radius_m * (0.8 + 0.4 * u(rng));
   std::vector<Eigen::Vector3d> out = backbone;
   if (o.style == HairStyle::kStraight) return out;
@@ -351,11 +354,13 @@ std::vector<Eigen::Vector3d> GrowGuide(const Head& head, const HairOptions& o, c
     Perpendiculars(t, r.n, &n, &b);
     double arc = double(i) * o.step_m;
     double ramp = std::min(1.0, arc / 0.02);  // roots stay on the scalp
-    double ph = phase + 2 * M_PI * arc / o.curl_period_m;
-    if (o.style == HairStyle::kWavy)
+    if (o.style == HairStyle::kWavy) {
+      double ph = wave_jitter - 2 * M_PI * backbone[i].y() / o.curl_period_m;
       out[i] += ramp * amp * std::sin(ph) * n;
-    else
+    } else {
+      double ph = curl_phase + 2 * M_PI * arc / o.curl_period_m;
       out[i] += ramp * amp * (std::cos(ph) * n + std::sin(ph) * b);
+    }
     PushOutOfHead(head, kMarginM, &out[i]);
   }
   return out;
@@ -421,6 +426,8 @@ Status PlaceHairOptions::Validate() const {
     return InvalidArgument("hair radii must satisfy 0 < fibre_radius_m <= wisp_radius_m <= 0.01 m, got " + std::to_string(fibre_radius_m) + " and " +
                            std::to_string(wisp_radius_m));
   if (!(color.minCoeff() >= 0 && color.maxCoeff() <= 1)) return InvalidArgument("hair colour channels must be 0..1");
+  if (!rig_from_file && !(file_up.norm() > 0 && file_front.norm() > 0 && std::abs(file_up.normalized().dot(file_front.normalized())) < 0.9))
+    return InvalidArgument("hair: file_up and file_front must be non-zero and not parallel (at least 26 degrees apart)");
   if (children_per_guide < 0 || children_per_guide > 10000)
     return InvalidArgument("hair: children_per_guide must be 0..10000, got " + std::to_string(children_per_guide));
   return clumps.Validate();
@@ -454,7 +461,14 @@ Result<HairModel> PlaceHair(const Head& head, std::vector<Strand> strands, const
       radius = head.semi_axes_m.mean();
     }
     scale = head.semi_axes_m.mean() / radius;
-    rig_from_file = RigidTransform(Eigen::Matrix3d::Identity(), head.centre_m);
+    // Rows: the file's directions that become the rig's X, Y (up) and Z (face).
+    const Eigen::Vector3d up = o.file_up.normalized();
+    const Eigen::Vector3d front = (o.file_front - o.file_front.dot(up) * up).normalized();
+    Eigen::Matrix3d rig_r_file;
+    rig_r_file.row(0) = up.cross(front);
+    rig_r_file.row(1) = up;
+    rig_r_file.row(2) = front;
+    rig_from_file = RigidTransform(rig_r_file, head.centre_m);
   }
   for (auto& s : strands) {
     std::vector<Eigen::Vector3d> pts;
