@@ -74,6 +74,20 @@ Frame RenderView(const Scene& scene, const RenderCamera& cam, RenderOptions ro, 
 
 }  // namespace
 
+double SceneHairIrAlbedo(const Scene& scene) {
+  if (!scene.hair) return HairIrAlbedo(HairModel{}.color);
+  if (scene.hair->strand_albedo.empty()) return HairIrAlbedo(scene.hair->color);
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3f& a : scene.hair->strand_albedo) sum += a.cast<double>();
+  return HairIrAlbedo(sum / double(scene.hair->strand_albedo.size()));
+}
+
+KinectDepthOptions StationKinect(const KinectDepthOptions& o, int station_id) {
+  KinectDepthOptions k = o;
+  k.hair_hole_seed = o.hair_hole_seed * 1000003 + uint64_t(station_id);
+  return k;
+}
+
 StationViews RenderStationViews(const Scene& scene, const StationCalibration& st) {
   StationViews v;
   RenderOptions geo;
@@ -84,7 +98,7 @@ StationViews RenderStationViews(const Scene& scene, const StationCalibration& st
   v.rgb = RenderView(scene, RenderCamera(st.rgb, RgbFromRig(st)), RenderOptions{}, true);
   v.ir_fx = st.ir.fx;
   v.ir_to_depth_offset_px = {int(std::lround(st.ir_to_depth_offset_px.x())), int(std::lround(st.ir_to_depth_offset_px.y()))};
-  v.depth = PrepareKinectDepth(v.ir, v.ir_fx, v.ir_to_depth_offset_px, KinectDepthOptions{});
+  v.depth = PrepareKinectDepth(v.ir, v.ir_fx, v.ir_to_depth_offset_px, StationKinect({}, st.station_id), SceneHairIrAlbedo(scene));
   return v;
 }
 
@@ -94,7 +108,7 @@ Frame RenderDslrView(const Scene& scene, const StationCalibration& st) {
 
 Result<std::vector<uint8_t>> ExposeDslrJpeg(const Frame& view, const StationRenderOptions& o, std::mt19937_64& rng) {
   HAIR_RETURN_IF_ERROR(o.Validate());
-  return EncodeColorJpeg(DevelopColor(view, o.dslr_sensor, rng), o.jpeg_quality);
+  return EncodeColorJpeg(DevelopDslr(view, o.dslr_sensor, rng), o.jpeg_quality);
 }
 
 Result<std::vector<uint8_t>> RenderDslrJpeg(const Scene& scene, const StationCalibration& st, const StationRenderOptions& o,
@@ -128,7 +142,7 @@ Result<StationCapture> RenderStation(const Scene& scene, const StationCalibratio
   Frame ir = RenderView(scene, ir_cam, geo, false);
   Eigen::Vector2i off(int(std::lround(st.ir_to_depth_offset_px.x())), int(std::lround(st.ir_to_depth_offset_px.y())));
   std::vector<DepthImage> frames;
-  const KinectStatic prepared = PrepareKinectDepth(ir, st.ir.fx, off, o.kinect);
+  const KinectStatic prepared = PrepareKinectDepth(ir, st.ir.fx, off, StationKinect(o.kinect, st.station_id), SceneHairIrAlbedo(scene));
   for (int k = 0; k < o.depth_frames; ++k) frames.push_back(SimulateKinectDepth(prepared, o.kinect, o.frame_unit_m, rng));
   TemporalFilterResult filtered = TemporalFilter(frames);
   cap.depth = QuantizeDepth(filtered, o.depth_unit_m);

@@ -21,10 +21,10 @@ namespace hair::sim {
 // walls, floor and stands, the body and its clothing, props.
 struct SceneMesh {
   std::string name;
-  TriangleMesh mesh;                           // rig frame, metres
+  TriangleMesh mesh;                            // rig frame, metres
   std::vector<Eigen::Vector3f> vertex_normals;  // one per vertex; empty means computed from the faces
   Material material = Material::kBackdrop;
-  Eigen::Vector3d albedo{0.30, 0.33, 0.37};     // linear RGB, 0..1
+  Eigen::Vector3d albedo{0.30, 0.33, 0.37};  // linear RGB, 0..1
 };
 
 struct Scene {
@@ -53,9 +53,10 @@ struct StationRenderOptions {
   bool ir = false;
   // JPEG quality of the DSLR still, 50..100.
   int jpeg_quality = 92;
+  // The Kinect depth model; each station's device draws its own hair-hole field (seed + station id).
   KinectDepthOptions kinect;
   ColorSensorOptions rgb{2.0, 1.6};
-  ColorSensorOptions dslr_sensor{1.0, 1.6};
+  DslrSensorOptions dslr_sensor;
   uint64_t seed = 1;
   Status Validate() const;
 };
@@ -79,6 +80,11 @@ struct StationCapture {
 };
 
 Result<StationCapture> RenderStation(const Scene& scene, const StationCalibration& station, const StationRenderOptions& options);
+
+// The near-infrared albedo of the scene's hair (HairIrAlbedo of its mean strand colour), for the depth model.
+double SceneHairIrAlbedo(const Scene& scene);
+// A station's Kinect: the options with the hair-hole field of this station's device.
+KinectDepthOptions StationKinect(const KinectDepthOptions& options, int station_id);
 
 // A station's noise-free views of a still scene, rendered once. A live stream (the OpenNI2
 // driver plugin) adds fresh sensor noise to them for every frame.

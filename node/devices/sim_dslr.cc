@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cstdio>
 #include <random>
 
 namespace hair::node {
@@ -13,9 +14,7 @@ constexpr int64_t kStillWorld = 0;
 
 sim::Frame RenderView(const sim::Scene& scene, const StationCalibration& station) {
   sim::Frame f = sim::RenderDslrView(scene, station);
-  f.z_m = {};  // only the colour is needed for exposures
-  f.material = {};
-  f.hair_alpha = {};
+  f.material = {};  // exposures need the colour, and the depth and hair coverage for the lens blur
   return f;
 }
 
@@ -67,7 +66,9 @@ Result<DslrStill> SimDslr::Expose(const sim::Frame& view, uint64_t exposure) con
   HAIR_ASSIGN_OR_RETURN(s.jpeg, sim::ExposeDslrJpeg(view, ro, rng));
   s.width = base_.station().dslr.width;
   s.height = base_.station().dslr.height;
-  s.settings = {{"iso", "100"}, {"shutter", "1/125"}, {"aperture", "f/8"}, {"model", Describe()}};
+  char aperture[16];
+  std::snprintf(aperture, sizeof aperture, "f/%.3g", ro.dslr_sensor.f_number);
+  s.settings = {{"iso", std::to_string(int(ro.dslr_sensor.iso))}, {"shutter", "1/125"}, {"aperture", aperture}, {"model", Describe()}};
   return s;
 }
 

@@ -36,7 +36,8 @@ TEST(SimDslr, ExposesTheStationsViewAtTheDslrsSizeWithFreshNoiseEachTime) {
   EXPECT_EQ(info->height, a->height);
   EXPECT_NE(a->jpeg, b->jpeg) << "each exposure has its own noise";
   EXPECT_EQ(a->settings.at("model"), "simulated Canon 500D class, 20 mm");
-  EXPECT_EQ(a->settings.at("iso"), "100");
+  EXPECT_EQ(a->settings.at("iso"), "200");  // DslrSensorOptions::iso
+  EXPECT_EQ(a->settings.at("aperture"), "f/8");
 }
 
 TEST(SimDslr, InAChangingWorldRendersTheViewOfEachNewGenerationAhead) {
