@@ -293,14 +293,6 @@ ColorImage DevelopDslr(const Frame& r, const DslrSensorOptions& o, std::mt19937_
   // Light on the sensor: the render under the lights' colour, at the exposure (green = the render's).
   const Eigen::Vector3d tint = BlackBodyRgb(o.light_temperature_k) * o.exposure;
   const Eigen::Vector3d wb_gain = BlackBodyRgb(o.white_balance_k).cwiseInverse();
-  cv::Mat raw(H, W, CV_32FC3);
-  for (int v = 0; v < H; ++v) {
-    auto* row = raw.ptr<cv::Vec3f>(v);
-    for (int u = 0; u < W; ++u) {
-      const Eigen::Vector3f& c = r.color[r.Index(u, v)];
-      row[u] = cv::Vec3f(float(c.x() * tint.x()), float(c.y() * tint.y()), float(c.z() * tint.z()));
-    }
-  }
   // Per pixel blur sigma: the in-focus MTF and the thin-lens circle of confusion in quadrature.
   // CoC diameter c = f^2 / (N (s - f)) * |d - s| / d; a uniform disc of diameter c has sigma c / 4.
   const double f_m = o.focal_length_mm * 1e-3, s_m = o.focus_distance_m;
@@ -322,7 +314,12 @@ ColorImage DevelopDslr(const Frame& r, const DslrSensorOptions& o, std::mt19937_
   while (levels.back() < max_sigma - 1e-6) levels.push_back(std::max(levels.back() + 0.4, levels.back() * 1.5));
   const int margin = int(std::ceil(4 * levels.back())) + 2;
   const int strip = 256;
-  cv::Mat blurred(H, W, CV_32FC3);
+  // The sensor: shot noise (Poisson, as a Gaussian of variance = electrons) and read noise, both in
+  // electrons, at a saturation level that falls with ISO; then the white balance and the tone curve.
+  const double sat_e = o.full_well_e * 100.0 / o.iso, read2 = o.read_noise_e * o.read_noise_e;
+  FastNoise noise(rng);
+  uint8_t lut[4096];
+  for (int k = 0; k < 4096; ++k) lut[k] = uint8_t(std::clamp(255.0 * std::pow(k / 4095.0, 1 / 2.2) + 0.5, 0.0, 255.0));
   std::vector<float> sigma(size_t(strip) * W);
   for (int y0 = 0; y0 < H; y0 += strip) {
     const int y1 = std::min(H, y0 + strip);
@@ -330,7 +327,14 @@ ColorImage DevelopDslr(const Frame& r, const DslrSensorOptions& o, std::mt19937_
     float strip_max = 0;
     for (int v = y0; v < y1; ++v)
       for (int u = 0; u < W; ++u) strip_max = std::max(strip_max, sigma[size_t(v - y0) * W + u] = float(sigma_at(r.Index(u, v))));
-    cv::Mat level = raw.rowRange(a0, a1).clone();
+    cv::Mat level(a1 - a0, W, CV_32FC3);
+    for (int v = a0; v < a1; ++v) {
+      auto* row = level.ptr<cv::Vec3f>(v - a0);
+      for (int u = 0; u < W; ++u) {
+        const Eigen::Vector3f& c = r.color[r.Index(u, v)];
+        row[u] = cv::Vec3f(float(c.x() * tint.x()), float(c.y() * tint.y()), float(c.z() * tint.z()));
+      }
+    }
     if (levels[0] > 0) cv::GaussianBlur(level, level, cv::Size(0, 0), levels[0], levels[0], cv::BORDER_REFLECT);
     cv::Mat acc(y1 - y0, W, CV_32FC3, cv::Scalar::all(0));
     for (size_t l = 0; l < levels.size(); ++l) {
@@ -354,23 +358,16 @@ ColorImage DevelopDslr(const Frame& r, const DslrSensorOptions& o, std::mt19937_
         }
       }
     }
-    acc.copyTo(blurred.rowRange(y0, y1));
-  }
-  // The sensor: shot noise (Poisson, as a Gaussian of variance = electrons) and read noise, both in
-  // electrons, at a saturation level that falls with ISO; then the white balance and the tone curve.
-  const double sat_e = o.full_well_e * 100.0 / o.iso, read2 = o.read_noise_e * o.read_noise_e;
-  FastNoise noise(rng);
-  uint8_t lut[4096];
-  for (int k = 0; k < 4096; ++k) lut[k] = uint8_t(std::clamp(255.0 * std::pow(k / 4095.0, 1 / 2.2) + 0.5, 0.0, 255.0));
-  for (int v = 0; v < H; ++v) {
-    const cv::Vec3f* row = blurred.ptr<cv::Vec3f>(v);
-    for (int u = 0; u < W; ++u) {
-      for (int c = 0; c < 3; ++c) {
-        double e = std::clamp(double(row[u][c]), 0.0, 1.0) * sat_e;
-        e += std::sqrt(e + read2) * noise.Gaussian();
-        double lin = std::clamp(std::clamp(e / sat_e, 0.0, 1.0) * wb_gain[c], 0.0, 1.0);
-        img.rgb[3 * r.Index(u, v) + c] = lut[int(lin * 4095 + 0.5)];
-      }
+    for (int v = y0; v < y1; ++v) {
+      const cv::Vec3f* row = acc.ptr<cv::Vec3f>(v - y0);
+      uint8_t* out = &img.rgb[3 * r.Index(0, v)];
+      for (int u = 0; u < W; ++u)
+        for (int c = 0; c < 3; ++c) {
+          double e = std::clamp(double(row[u][c]), 0.0, 1.0) * sat_e;
+          e += std::sqrt(e + read2) * noise.Gaussian();
+          double lin = std::clamp(std::clamp(e / sat_e, 0.0, 1.0) * wb_gain[c], 0.0, 1.0);
+          out[3 * u + c] = lut[int(lin * 4095 + 0.5)];
+        }
     }
   }
   return img;

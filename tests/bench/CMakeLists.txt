@@ -2,6 +2,10 @@ add_executable(sim_bench sim_bench.cc)
 target_link_libraries(sim_bench PRIVATE hair::sim benchmark::benchmark)
 hair_target_defaults(sim_bench)
 
+add_executable(dslr_bench dslr_bench.cc)
+target_link_libraries(dslr_bench PRIVATE hair::sim benchmark::benchmark)
+hair_target_defaults(dslr_bench)
+
 add_executable(depth_codec_bench depth_codec_bench.cc)
 target_link_libraries(depth_codec_bench PRIVATE hair::codec hair::sim hair_test_support benchmark::benchmark PkgConfig::ZSTD
   hair::opencv)
