@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <map>
 
+#include "common/geometry/depth.h"
 #include "common/sim/hair_growth.h"
 #include "common/sim/head.h"
 #include "common/sim/rig.h"
@@ -189,8 +190,11 @@ TEST(KinectHairHoles, HolesAreBlobsAndTheSameInEveryFrame) {
   std::mt19937_64 rng(5);
   for (int frame = 0; frame < 2; ++frame) {
     DepthImage d = SimulateKinectDepth(k, o, 1e-3, rng);
-    for (size_t i = 0; i < d.data.size(); ++i)
-      if (k.hair_hole[i]) ASSERT_EQ(d.data[i], 0) << "pixel " << i << " frame " << frame;
+    for (size_t i = 0; i < d.data.size(); ++i) {
+      if (k.hair_hole[i]) {
+        ASSERT_EQ(d.data[i], 0) << "pixel " << i << " frame " << frame;
+      }
+    }
   }
 }
 
@@ -214,10 +218,9 @@ struct StationHoles {
   std::vector<uint8_t> hole;  // per depth pixel, 1 = a hair pixel without depth
 };
 
-StationHoles HairHolesAfterTheFilter(const Scene& scene, const StationCalibration& station, uint64_t seed, bool hair_holes = true) {
+StationHoles HairHolesAfterTheFilter(const Scene& scene, const StationCalibration& station, uint64_t seed) {
   StationRenderOptions o;
   o.dslr = false;
-  if (!hair_holes) o.kinect.hair_hole_signal_50 = 0;
   o.seed = seed;
   auto cap = RenderStation(scene, station, o);
   EXPECT_TRUE(cap.ok()) << cap.status().message();
@@ -257,30 +260,54 @@ TEST(KinectHairHoles, DarkBrownHairAtOnePointTwoMetresKeepsItsHolesThroughTheTem
   EXPECT_GT(double(both) / double(either), 0.9) << both << " of " << either;
 }
 
+// The same hair geometry in every colour: one render per station, the colour only changes the IR albedo.
 TEST(KinectHairHoles, FractionsPerStationAndColour) {
   auto rig = MakeRig({});
   ASSERT_TRUE(rig.ok());
   const std::vector<std::pair<const char*, Eigen::Vector3d>> colours = {
       {"black", {0.03, 0.025, 0.02}}, {"dark brown", {0.10, 0.06, 0.035}}, {"medium brown", {0.20, 0.12, 0.07}}, {"blond", {0.45, 0.32, 0.18}}};
-  std::printf("hair pixels without depth after the 8-frame filter, %% (stations 1..4)\n");
-  std::vector<double> mean(colours.size(), 0);
-  for (size_t c = 0; c < colours.size(); ++c) {
-    const Scene scene = HairyHead(colours[c].second);
-    std::printf("%-13s IR albedo %.3f:", colours[c].first, HairIrAlbedo(colours[c].second));
-    for (const StationCalibration& st : rig->truth.stations) {
-      StationHoles h = HairHolesAfterTheFilter(scene, st, 1);
-      std::printf(" %5.1f (%zu px)", 100 * h.fraction, h.hair_px);
-      mean[c] += h.fraction / double(rig->truth.stations.size());
-    }
-    std::printf("  mean %.1f\n", 100 * mean[c]);
-    if (c == 1) {
-      std::printf("%-13s  without them:", "");
-      for (const StationCalibration& st : rig->truth.stations)
-        std::printf(" %5.1f           ", 100 * HairHolesAfterTheFilter(scene, st, 1, false).fraction);
-      std::printf("\n");
+  const Scene scene = HairyHead(colours[1].second);
+  std::vector<std::vector<double>> fraction(colours.size() + 1);  // the last row: dark brown without the persistent holes
+  std::vector<size_t> hair_px;
+  for (const StationCalibration& st : rig->truth.stations) {
+    const StationViews views = RenderStationViews(scene, st);
+    std::vector<uint8_t> truth(views.depth.z_m.size(), 0);
+    const Eigen::Vector2i off = views.ir_to_depth_offset_px;
+    size_t n = 0;
+    for (int v = 0; v < views.ir.height; ++v)
+      for (int u = 0; u < views.ir.width; ++u) {
+        int su = u + off.x(), sv = v + off.y();
+        if (su < 0 || sv < 0 || su >= views.ir.width || sv >= views.ir.height) continue;
+        if (views.ir.material[views.ir.Index(su, sv)] == Material::kHair) n += truth[size_t(v) * views.ir.width + u] = 1;
+      }
+    hair_px.push_back(n);
+    for (size_t c = 0; c <= colours.size(); ++c) {
+      KinectDepthOptions o = StationKinect({}, st.station_id);
+      if (c == colours.size()) o.hair_hole_signal_50 = 0;
+      const KinectStatic k = PrepareKinectDepth(views.ir, views.ir_fx, off, o, HairIrAlbedo(colours[c == colours.size() ? 1 : c].second));
+      std::mt19937_64 rng(uint64_t(st.station_id));
+      std::vector<DepthImage> frames;
+      for (int f = 0; f < 8; ++f) frames.push_back(SimulateKinectDepth(k, o, 1e-3, rng));
+      const TemporalFilterResult filtered = TemporalFilter(frames);
+      size_t holes = 0;
+      for (size_t i = 0; i < truth.size(); ++i) holes += truth[i] && filtered.count[i] == 0;
+      fraction[c].push_back(double(holes) / double(std::max<size_t>(1, n)));
     }
   }
+  std::printf("hair pixels without depth after the 8-frame filter, %% (stations 1..4; hair px %zu %zu %zu %zu)\n", hair_px[0], hair_px[1], hair_px[2],
+              hair_px[3]);
+  std::vector<double> mean(fraction.size(), 0);
+  for (size_t c = 0; c < fraction.size(); ++c) {
+    const bool off = c == colours.size();
+    std::printf("%-24s IR albedo %.3f:", off ? "dark brown, no hair holes" : colours[c].first, HairIrAlbedo(colours[off ? 1 : c].second));
+    for (double f : fraction[c]) {
+      std::printf(" %5.1f", 100 * f);
+      mean[c] += f / double(fraction[c].size());
+    }
+    std::printf("  mean %.1f\n", 100 * mean[c]);
+  }
   for (size_t c = 1; c < colours.size(); ++c) EXPECT_LT(mean[c], mean[c - 1]) << colours[c].first;
+  EXPECT_LT(mean.back(), 0.5 * mean[1]);
 }
 
 TEST(DslrSensorOptions, DefaultsAreValid) {
