@@ -1,5 +1,6 @@
 // A small software renderer for the simulator: z-buffered triangles, the chessboard by ray casting,
-// and hair strands as z-tested lines (depth) or anti-aliased, Kajiya-Kay-shaded fibres (colour).
+// and hair strands as z-tested lines (depth) or anti-aliased, Marschner-shaded (or, as the baseline,
+// Kajiya-Kay-shaded) fibres (colour), self-shadowed through the scene's ShadowMaps.
 #pragma once
 
 #include <Eigen/Core>
@@ -10,6 +11,7 @@
 #include "common/core/rigid_transform.h"
 #include "common/core/types.h"
 #include "common/sim/board.h"
+#include "common/sim/hair_shading.h"
 
 namespace hair::sim {
 
@@ -44,8 +46,12 @@ struct Lighting {
   double ambient = 0.25;
   // Light carried with the camera, towards the scene.
   double camera_fill = 0.35;
+  // A photo studio: key from front-left above (1.0), fill from front-right (0.4), rim from behind
+  // above (0.8), little ambient, so that shadows read.
   static Lighting Studio();
 };
+
+struct ShadowMaps;
 
 struct SurfaceMaterial {
   Eigen::Vector3d albedo;
@@ -71,6 +77,12 @@ struct RenderOptions {
   bool normals = false;       // keep camera-frame normals
   int board_supersample = 4;  // board samples per pixel along each axis (1 = centre only)
   Lighting lighting = Lighting::Studio();
+  // Fibre model of DrawStrandsShaded; kKajiyaKay is the original renderer, without shadows.
+  HairShading hair_shading = HairShading::kMarschner;
+  MarschnerOptions marschner;
+  // Per light of `lighting`, read by DrawMesh and the Marschner strands; null: nothing is shadowed.
+  const ShadowMaps* shadows = nullptr;
+  Status Validate() const;
 };
 
 Frame MakeFrame(const RenderCamera& cam, const RenderOptions& options);
@@ -79,9 +91,12 @@ void DrawMesh(const RenderCamera& cam, const TriangleMesh& mesh, const std::vect
 void DrawBoard(const RenderCamera& cam, const Board& board, const RenderOptions& options, Frame* frame);
 // Depth-style strands: each segment as a z-tested line at least one pixel wide ("outer strands within the footprint").
 void DrawStrandsSolid(const RenderCamera& cam, const std::vector<Strand>& strands, double fibre_radius_m, Frame* frame);
-// Photo-style strands: anti-aliased fibres of sub-pixel width, Kajiya-Kay shaded, blended back to front.
+// Photo-style strands: anti-aliased fibres of sub-pixel width blended back to front. kMarschner shades
+// each strand point (R, TT, TRT and diffuse under the shadow maps) and interpolates along segments
+// binned into screen tiles; kKajiyaKay is the original per-segment shading and global sort.
+// strand_albedo, when given and parallel to strands, overrides albedo per strand.
 void DrawStrandsShaded(const RenderCamera& cam, const std::vector<Strand>& strands, double fibre_radius_m, const Eigen::Vector3d& albedo,
-                       const RenderOptions& options, Frame* frame);
+                       const RenderOptions& options, Frame* frame, const std::vector<Eigen::Vector3f>* strand_albedo = nullptr);
 
 // The studio backdrop: an inward-facing cylinder around the rig, radius and half-height in metres.
 TriangleMesh MakeBackdrop(double radius_m, double half_height_m, int segments);

@@ -45,8 +45,25 @@ Status StationRenderOptions::Validate() const {
 
 namespace {
 
+// The scene's shadow maps (built on first use, shared afterwards), or null when there is no hair or
+// the shadow options are unusable (the photo is then rendered unshadowed).
+std::shared_ptr<const ShadowMaps> SceneShadows(const Scene& scene) {
+  if (!scene.hair || scene.hair->strands.empty()) return nullptr;
+  std::vector<const TriangleMesh*> occluders;
+  if (scene.head) occluders.push_back(&scene.head->mesh);
+  for (const SceneMesh& m : scene.meshes)
+    if (m.material == Material::kSkin || m.material == Material::kClothing) occluders.push_back(&m.mesh);
+  ShadowMapCache local;
+  ShadowMapCache& cache = scene.shadow_cache ? *scene.shadow_cache : local;
+  auto maps = cache.Get(scene.shadow_maps, scene.lighting, scene.hair->strands, scene.hair->wisp_radius_m, occluders);
+  return maps.ok() ? *maps : nullptr;
+}
+
 Frame RenderView(const Scene& scene, const RenderCamera& cam, RenderOptions ro, bool photo_strands) {
   ro.lighting = scene.lighting;
+  std::shared_ptr<const ShadowMaps> shadows;
+  if (ro.shade && photo_strands && ro.hair_shading == HairShading::kMarschner) shadows = SceneShadows(scene);
+  ro.shadows = shadows.get();
   Frame f = MakeFrame(cam, ro);
   for (const SceneMesh& m : scene.meshes) {
     if (m.vertex_normals.size() == m.mesh.vertices.size())
@@ -65,7 +82,7 @@ Frame RenderView(const Scene& scene, const RenderCamera& cam, RenderOptions ro, 
   if (scene.board) DrawBoard(cam, *scene.board, ro, &f);
   if (scene.hair) {
     if (photo_strands)
-      DrawStrandsShaded(cam, scene.hair->strands, scene.hair->wisp_radius_m, scene.hair->color, ro, &f);
+      DrawStrandsShaded(cam, scene.hair->strands, scene.hair->wisp_radius_m, scene.hair->color, ro, &f, &scene.hair->strand_albedo);
     else
       DrawStrandsSolid(cam, scene.hair->strands, scene.hair->wisp_radius_m, &f);
   }
@@ -92,6 +109,16 @@ Frame RenderDslrView(const Scene& scene, const StationCalibration& st) {
   return RenderView(scene, RenderCamera(st.dslr, DslrFromRig(st)), RenderOptions{}, true);
 }
 
+namespace {
+
+Frame RenderDslrView(const Scene& scene, const StationCalibration& st, HairShading hair_shading) {
+  RenderOptions ro;
+  ro.hair_shading = hair_shading;
+  return RenderView(scene, RenderCamera(st.dslr, DslrFromRig(st)), ro, true);
+}
+
+}  // namespace
+
 Result<std::vector<uint8_t>> ExposeDslrJpeg(const Frame& view, const StationRenderOptions& o, std::mt19937_64& rng) {
   HAIR_RETURN_IF_ERROR(o.Validate());
   return EncodeColorJpeg(DevelopColor(view, o.dslr_sensor, rng), o.jpeg_quality);
@@ -100,7 +127,7 @@ Result<std::vector<uint8_t>> ExposeDslrJpeg(const Frame& view, const StationRend
 Result<std::vector<uint8_t>> RenderDslrJpeg(const Scene& scene, const StationCalibration& st, const StationRenderOptions& o,
                                             std::vector<uint8_t>* hair_mask) {
   std::mt19937_64 rng(o.seed * 7919 + uint64_t(st.station_id) + 101);
-  Frame dslr = RenderDslrView(scene, st);
+  Frame dslr = RenderDslrView(scene, st, o.hair_shading);
   if (hair_mask) {
     hair_mask->assign(dslr.hair_alpha.size(), 0);
     for (size_t i = 0; i < dslr.hair_alpha.size(); ++i) (*hair_mask)[i] = dslr.hair_alpha[i] > 0.5f ? 255 : 0;
@@ -160,6 +187,7 @@ Result<StationCapture> RenderStation(const Scene& scene, const StationCalibratio
   }
 
   RenderOptions photo;
+  photo.hair_shading = o.hair_shading;
   RenderCamera rgb_cam(st.rgb, RgbFromRig(st));
   Frame rgb = RenderView(scene, rgb_cam, photo, true);
   cap.kinect_rgb = DevelopColor(rgb, o.rgb, rng);

@@ -2,6 +2,7 @@
 // together with the ground truth that only evaluation may read.
 #pragma once
 
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -14,6 +15,7 @@
 #include "common/sim/head.h"
 #include "common/sim/raster.h"
 #include "common/sim/sensors.h"
+#include "common/sim/shadow_map.h"
 
 namespace hair::sim {
 
@@ -21,10 +23,10 @@ namespace hair::sim {
 // walls, floor and stands, the body and its clothing, props.
 struct SceneMesh {
   std::string name;
-  TriangleMesh mesh;                           // rig frame, metres
+  TriangleMesh mesh;                            // rig frame, metres
   std::vector<Eigen::Vector3f> vertex_normals;  // one per vertex; empty means computed from the faces
   Material material = Material::kBackdrop;
-  Eigen::Vector3d albedo{0.30, 0.33, 0.37};     // linear RGB, 0..1
+  Eigen::Vector3d albedo{0.30, 0.33, 0.37};  // linear RGB, 0..1
 };
 
 struct Scene {
@@ -35,6 +37,12 @@ struct Scene {
   std::vector<SceneMesh> meshes;
   Eigen::Vector3d skin_albedo{0.62, 0.45, 0.36};
   Lighting lighting = Lighting::Studio();
+  // Self-shadowing of the photos: opacity maps of the hair and depth maps of the head and of the
+  // kSkin and kClothing meshes, per light.
+  ShadowMapOptions shadow_maps;
+  // The maps, built by the first shaded render that needs them and then shared read-only by every
+  // station and thread; copies of a Scene share the cache, which keys the maps by the scene's content.
+  std::shared_ptr<ShadowMapCache> shadow_cache = std::make_shared<ShadowMapCache>();
 };
 // Vertex normals of a mesh from its faces (area-weighted).
 std::vector<Eigen::Vector3f> FaceNormals(const TriangleMesh& mesh);
@@ -56,6 +64,8 @@ struct StationRenderOptions {
   KinectDepthOptions kinect;
   ColorSensorOptions rgb{2.0, 1.6};
   ColorSensorOptions dslr_sensor{1.0, 1.6};
+  // Fibre model of the photos (Kinect RGB and DSLR); kKajiyaKay is the original renderer, unshadowed.
+  HairShading hair_shading = HairShading::kMarschner;
   uint64_t seed = 1;
   Status Validate() const;
 };
