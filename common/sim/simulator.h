@@ -2,6 +2,7 @@
 // together with the ground truth that only evaluation may read.
 #pragma once
 
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -14,6 +15,7 @@
 #include "common/sim/head.h"
 #include "common/sim/raster.h"
 #include "common/sim/sensors.h"
+#include "common/sim/shadow_map.h"
 
 namespace hair::sim {
 
@@ -35,6 +37,12 @@ struct Scene {
   std::vector<SceneMesh> meshes;
   Eigen::Vector3d skin_albedo{0.62, 0.45, 0.36};
   Lighting lighting = Lighting::Studio();
+  // Self-shadowing of the photos: opacity maps of the hair and depth maps of the head and of the
+  // kSkin and kClothing meshes, per light.
+  ShadowMapOptions shadow_maps;
+  // The maps, built by the first shaded render that needs them and then shared read-only by every
+  // station and thread; copies of a Scene share the cache, which keys the maps by the scene's content.
+  std::shared_ptr<ShadowMapCache> shadow_cache = std::make_shared<ShadowMapCache>();
 };
 // Vertex normals of a mesh from its faces (area-weighted).
 std::vector<Eigen::Vector3f> FaceNormals(const TriangleMesh& mesh);
@@ -57,6 +65,8 @@ struct StationRenderOptions {
   KinectDepthOptions kinect;
   ColorSensorOptions rgb{2.0, 1.6};
   DslrSensorOptions dslr_sensor;
+  // Fibre model of the photos (Kinect RGB and DSLR); kKajiyaKay is the original renderer, unshadowed.
+  HairShading hair_shading = HairShading::kMarschner;
   uint64_t seed = 1;
   Status Validate() const;
 };
