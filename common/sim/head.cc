@@ -13,6 +13,7 @@ Status HeadOptions::Validate() const {
   if ((semi_axes_m.array() < 0.03).any() || (semi_axes_m.array() > 0.2).any())
     return InvalidArgument("head: ellipsoid semi-axes must each be 0.03..0.2 m");
   if (rings < 8 || segments < 8) return InvalidArgument("head: rings and segments must be at least 8");
+  if (neck_length_m < 0.02 || neck_length_m > 0.6) return InvalidArgument("head: neck_length_m must be 0.02..0.6 m");
   return Status::Ok();
 }
 
@@ -89,7 +90,7 @@ Head MakeEllipsoid(const HeadOptions& o) {
   }
   // A neck, so the head does not float: a cylinder from inside the skull down out of view.
   const int base = int(h.mesh.vertices.size());
-  const double neck_r = 0.62 * o.semi_axes_m.x(), top = -0.65 * o.semi_axes_m.y(), bottom = top - 0.45;
+  const double neck_r = 0.62 * o.semi_axes_m.x(), top = -0.65 * o.semi_axes_m.y(), bottom = top - o.neck_length_m;
   for (double y : {top, bottom})
     for (int s = 0; s < o.segments; ++s) {
       double th = 2 * M_PI * s / o.segments;
@@ -135,9 +136,15 @@ Result<Head> MakeHead(const HeadOptions& o) {
       chi = chi.cwiseMax(v);
     }
     Eigen::Vector3d centre(0.5 * (clo.x() + chi.x()), top - half_height, 0.5 * (clo.z() + chi.z()));
-    // Ears widen the bounding box; the cranium is about 80 % of it.
-    h.semi_axes_m = Eigen::Vector3d(0.5 * (chi.x() - clo.x()) * 0.8, half_height, 0.5 * (chi.z() - clo.z()));
+    // The width from the cranium above the ears (1.5 cm over the centre), the depth from the
+    // forehead to the back of the skull; both widened by 6 %, as a skull is boxier than an
+    // ellipsoid (ICT head: 8.4 x 10.5 x 10.3 cm semi-axes).
+    double half_width = 0;
+    for (const auto& v : h.mesh.vertices)
+      if (v.y() > centre.y() + 0.015) half_width = std::max(half_width, std::abs(double(v.x()) - centre.x()));
+    h.semi_axes_m = Eigen::Vector3d(1.06 * half_width, half_height, 1.06 * 0.5 * (chi.z() - clo.z()));
     for (auto& v : h.mesh.vertices) v -= centre.cast<float>();
+    h.mesh_offset_m = centre;
     h.centre_m = Eigen::Vector3d::Zero();
   }
   ComputeNormals(&h);

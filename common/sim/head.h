@@ -22,6 +22,8 @@ struct HeadOptions {
   // Ellipsoid tessellation: rings from pole to pole and segments around.
   int rings = 64;
   int segments = 128;
+  // Length of the ellipsoid head's neck, a cylinder down from inside the skull, metres, 0.02..0.6.
+  double neck_length_m = 0.45;
   Status Validate() const;
 };
 
@@ -29,9 +31,13 @@ struct Head {
   TriangleMesh mesh;  // rig frame, metres, centred on the cranium
   std::vector<Eigen::Vector3f> vertex_normals;
   std::vector<uint8_t> scalp_triangle;  // 1 where hair may grow
-  // Ellipsoid that bounds the cranium: used for hair collision and root snapping.
+  // Ellipsoid fitted to the cranium (for a mesh: to its part above the ears, so that half of it
+  // lies within 1 % of the surface and nine tenths within 4 %): hair collision and root snapping.
   Eigen::Vector3d centre_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d semi_axes_m{0.078, 0.105, 0.098};
+  // For a mesh head: the point of the scaled mesh that became the rig origin (subtracted from
+  // every vertex), so that other parts of the same file (the eyes) can be placed with it.
+  Eigen::Vector3d mesh_offset_m = Eigen::Vector3d::Zero();
   double ScalpArea() const;
 };
 

@@ -17,6 +17,7 @@
 #include "common/io/session_reader.h"
 #include "common/io/session_store.h"
 #include "common/sim/raster.h"
+#include "common/sim/scene.h"
 
 namespace hair::sim {
 
@@ -176,6 +177,8 @@ Result<SimCaptureResult> WriteSimCapture(const SimRig& rig, const Scene& scene, 
     HAIR_RETURN_IF_ERROR(WriteFileAtomic(truth_dir / "visibility.json", visibility.dump()));
   }
   if (scene.head) HAIR_RETURN_IF_ERROR(WritePlyMesh(truth_dir / "head.ply", scene.head->mesh));
+  // The rest of the subject (the body, the wig's stand): hair-eval measures fused clouds against it too.
+  if (const TriangleMesh body = SubjectBodySurface(scene); !body.triangles.empty()) HAIR_RETURN_IF_ERROR(WritePlyMesh(truth_dir / "body.ply", body));
   HAIR_RETURN_IF_ERROR(WriteFileAtomic(truth_dir / "scene.json", scene_json.dump(2) + "\n"));
   result.truth_dir = truth_dir;
   for (const auto& e : fs::recursive_directory_iterator(result.session_dir))

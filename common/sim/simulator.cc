@@ -10,6 +10,7 @@
 #include "common/geometry/depth.h"
 #include "common/sim/raster.h"
 #include "common/sim/rig.h"
+#include "common/sim/studio.h"
 
 namespace hair::sim {
 
@@ -24,12 +25,10 @@ std::vector<Eigen::Vector3f> FaceNormals(const TriangleMesh& m) {
 }
 
 Scene MakeStudio() {
+  // The default studio (studio.h): its options are valid, so the room is always there.
   Scene s;
-  SceneMesh backdrop;
-  backdrop.name = "backdrop";
-  backdrop.mesh = MakeBackdrop(2.5, 3.0, 256);
-  backdrop.vertex_normals = FaceNormals(backdrop.mesh);
-  s.meshes.push_back(std::move(backdrop));
+  auto meshes = MakeStudioMeshes(StudioOptions{});
+  if (meshes.ok()) s.meshes = std::move(meshes).value();
   return s;
 }
 

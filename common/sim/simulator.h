@@ -21,10 +21,10 @@ namespace hair::sim {
 // walls, floor and stands, the body and its clothing, props.
 struct SceneMesh {
   std::string name;
-  TriangleMesh mesh;                           // rig frame, metres
+  TriangleMesh mesh;                            // rig frame, metres
   std::vector<Eigen::Vector3f> vertex_normals;  // one per vertex; empty means computed from the faces
   Material material = Material::kBackdrop;
-  Eigen::Vector3d albedo{0.30, 0.33, 0.37};     // linear RGB, 0..1
+  Eigen::Vector3d albedo{0.30, 0.33, 0.37};  // linear RGB, 0..1
 };
 
 struct Scene {
@@ -38,7 +38,7 @@ struct Scene {
 };
 // Vertex normals of a mesh from its faces (area-weighted).
 std::vector<Eigen::Vector3f> FaceNormals(const TriangleMesh& mesh);
-// A studio: the backdrop cylinder around the rig and nothing else yet.
+// The default studio room (studio.h) with no one in it.
 Scene MakeStudio();
 
 struct StationRenderOptions {

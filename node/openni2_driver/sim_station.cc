@@ -1,5 +1,7 @@
 #include "node/openni2_driver/sim_station.h"
 
+#include "common/sim/scene.h"
+
 namespace hair::node {
 
 Result<SimStationScene> MakeSimStationScene(const SimStationUri& u) {
@@ -9,18 +11,15 @@ Result<SimStationScene> MakeSimStationScene(const SimStationUri& u) {
   ro.num_stations = u.num_stations;
   ro.seed = u.rig_seed;
   HAIR_ASSIGN_OR_RETURN(s.rig, sim::MakeRig(ro));
-  sim::HeadOptions ho;
-  if (!u.head.empty()) ho.mesh_path = u.head;
-  HAIR_ASSIGN_OR_RETURN(sim::Head head, sim::MakeHead(ho));
-  s.scene = sim::MakeStudio();
-  s.scene.head = head;
+  sim::SceneOptions so;
+  HAIR_ASSIGN_OR_RETURN(so.kind, sim::ParseSceneKind(u.scene));
+  so.head_mesh = u.head;
+  so.hair.num_strands = u.strands;
   if (u.strands > 0) {
-    sim::HairOptions hopt;
-    HAIR_ASSIGN_OR_RETURN(hopt.style, sim::ParseHairStyle(u.style));
-    hopt.num_strands = u.strands;
-    hopt.seed = u.seed;
-    HAIR_ASSIGN_OR_RETURN(s.scene.hair, sim::GrowHair(head, hopt));
+    HAIR_ASSIGN_OR_RETURN(so.hair.style, sim::ParseHairStyle(u.style));
+    so.hair.seed = u.seed;
   }
+  HAIR_ASSIGN_OR_RETURN(s.scene, sim::MakeScene(so));
   return s;
 }
 

@@ -19,7 +19,7 @@ namespace hair::node {
 struct SimStationScene {
   SimStationUri uri;
   sim::SimRig rig;
-  sim::Scene scene;  // the head of hair
+  sim::Scene scene;  // the person or the wig in the studio (uri.scene)
   const StationCalibration& station() const { return rig.truth.stations[size_t(uri.station_id - 1)]; }
 };
 

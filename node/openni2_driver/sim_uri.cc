@@ -9,6 +9,7 @@ std::string SimStationUri::ToString() const {
   std::ostringstream s;
   s << kSimUriScheme << "station/" << station_id << "?stations=" << num_stations << "&rig_seed=" << rig_seed << "&seed=" << seed
     << "&strands=" << strands << "&style=" << style << "&fps=" << fps;
+  if (scene != "person") s << "&scene=" << scene;
   if (!head.empty()) s << "&head=" << head;
   if (!world.empty()) s << "&world=" << world;
   return s.str();
@@ -59,12 +60,15 @@ Result<SimStationUri> ParseSimStationUri(const std::string& uri) {
       HAIR_ASSIGN_OR_RETURN(r.fps, number(1, 120));
     } else if (k == "style")
       r.style = v;
-    else if (k == "head")
+    else if (k == "scene") {
+      if (v != "person" && v != "wig") return InvalidArgument("'" + uri + "': scene=" + v + " must be person or wig");
+      r.scene = v;
+    } else if (k == "head")
       r.head = v;
     else if (k == "world")
       r.world = v;
     else
-      return InvalidArgument("'" + uri + "': unknown key '" + k + "'; known: stations, rig_seed, seed, strands, style, fps, head, world");
+      return InvalidArgument("'" + uri + "': unknown key '" + k + "'; known: stations, rig_seed, seed, strands, style, fps, scene, head, world");
   }
   if (r.station_id > r.num_stations)
     return InvalidArgument("'" + uri + "': station " + std::to_string(r.station_id) + " of only " + std::to_string(r.num_stations));

@@ -15,15 +15,16 @@ struct SimStationUri {
   uint64_t seed = 1;
   int strands = 2000;
   std::string style = "straight";
-  std::string head;   // OBJ path; empty for the ellipsoid
-  std::string world;  // world file (sim_station.h); empty for a world that never changes
+  std::string scene = "person";  // person or wig (common/sim/scene.h)
+  std::string head;              // OBJ path or "ellipsoid"; empty for the default ICT-FaceKit head
+  std::string world;             // world file (sim_station.h); empty for a world that never changes
   double fps = 30;
   std::string ToString() const;
 };
 
 inline constexpr const char* kSimUriScheme = "hairsim://";
 
-// Parses "hairsim://station/N[?rig_seed=R&seed=S&strands=K&style=wavy&stations=4&fps=30&head=PATH&world=PATH]".
+// Parses "hairsim://station/N[?rig_seed=R&seed=S&strands=K&style=wavy&stations=4&fps=30&scene=person|wig&head=PATH&world=PATH]".
 Result<SimStationUri> ParseSimStationUri(const std::string& uri);
 
 }  // namespace hair::node

@@ -88,18 +88,24 @@ int Cloud(const std::string& cloud_path, const std::string& truth_dir, const std
   auto ply = hair::ReadPly(cloud_path);
   if (!ply.ok()) return Fail(ply.status());
   hair::eval::TrueSurface surface;
-  fs::path head = fs::path(truth_dir) / "head.ply";
-  if (fs::exists(head)) {
-    auto mesh = hair::ReadPly(head);
+  // The true solid surfaces: the head, and the body (or a wig's stand) where the truth has one.
+  json surfaces = json::array();
+  for (const char* part : {"head", "body"}) {
+    fs::path path = fs::path(truth_dir) / (std::string(part) + ".ply");
+    if (!fs::exists(path)) continue;
+    auto mesh = hair::ReadPly(path);
     if (!mesh.ok()) return Fail(mesh.status());
-    surface.mesh.vertices = mesh->cloud.points;
-    surface.mesh.triangles = mesh->triangles;
+    const int base = int(surface.mesh.vertices.size());
+    surface.mesh.vertices.insert(surface.mesh.vertices.end(), mesh->cloud.points.begin(), mesh->cloud.points.end());
+    for (const auto& t : mesh->triangles) surface.mesh.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+    surfaces.push_back(part);
   }
   fs::path strands = fs::path(truth_dir) / "strands.hair";
   if (fs::exists(strands)) {
     auto s = hair::ReadStrandFile(strands);
     if (!s.ok()) return Fail(s.status());
     surface.strands = std::move(s).value();
+    surfaces.push_back("hair");
   }
   hair::PointCloud cloud = ply->cloud;
   if (!calib_path.empty()) {
@@ -122,6 +128,7 @@ int Cloud(const std::string& cloud_path, const std::string& truth_dir, const std
   json j{{"ok", true},         {"metric", "cloud_to_surface"}, {"cloud", cloud_path},   {"truth", truth_dir},
          {"points", s.points}, {"mean_mm", s.mean_mm},         {"rms_mm", s.rms_mm},    {"median_mm", s.p50_mm},
          {"p95_mm", s.p95_mm}, {"max_mm", s.max_mm},           {"outliers", s.outliers}};
+  j["surfaces"] = surfaces;
   Print(j, s.BriefReport());
   return 0;
 }

@@ -8,6 +8,7 @@
 #include "common/core/logging.h"
 #include "common/core/stopwatch.h"
 #include "common/io/hair_format.h"
+#include "common/sim/scene.h"
 #include "common/sim/sim_session.h"
 #include "common/sim/sim_world.h"
 #include "server/export/contact_sheet.h"
@@ -51,7 +52,15 @@ int main(int argc, char** argv) {
   app.add_option("--hair-transform", hair_transform,
                  "rig_from_file for --hair after scaling: 12 numbers, a row-major 3x4 [R|t] in metres; default: fit the roots to the scalp")
       ->expected(12);
-  app.add_option("--head", head_file, "head mesh (.obj, centimetres, ICT-FaceKit layout); default: an ellipsoid")->check(CLI::ExistingFile);
+  std::string scene_name = "person";
+  app.add_option("--scene", scene_name, "person (a head with a face, shoulders and hair in the studio) or wig (a wig on a head form on a stand)")
+      ->check(CLI::IsMember({"person", "wig"}));
+  app.add_option("--head", head_file,
+                 "person: head mesh (.obj, centimetres, ICT-FaceKit layout), or 'ellipsoid'; default: the ICT-FaceKit head "
+                 "($HAIR_HEAD_MESH, else the installed or source copy)")
+      ->check(CLI::Validator(
+          [](std::string& v) { return v == "ellipsoid" || std::filesystem::is_regular_file(v) ? std::string() : "no such file: " + v; },
+          "FILE|ellipsoid"));
   app.add_flag("--calibration", calibration, "write calibration sessions (boards, no head) instead of a hair session");
   app.add_option("--board", board, "calibration: chessboard inner corners, COLSxROWS")
       ->check(CLI::Validator(
@@ -156,44 +165,42 @@ int main(int argc, char** argv) {
     }
     report["board_poses"] = plan->size();
   } else {
-    hair::sim::HeadOptions ho;
-    if (!head_file.empty()) ho.mesh_path = head_file;
-    auto head = hair::sim::MakeHead(ho);
-    if (!head.ok()) return Fail(head.status(), as_json);
-    hair::sim::Scene scene = hair::sim::MakeStudio();
-    scene.head = *head;
-    json sj{{"rig_seed", rig_seed}, {"seed", seed}, {"head", head_file.empty() ? "ellipsoid" : head_file}};
+    hair::sim::SceneOptions so;
+    auto kind = hair::sim::ParseSceneKind(scene_name);
+    if (!kind.ok()) return Fail(kind.status(), as_json);
+    so.kind = *kind;
+    so.head_mesh = head_file;
+    json sj{{"rig_seed", rig_seed}, {"seed", seed}, {"scene", scene_name}};
     if (hair_file.empty()) {
-      hair::sim::HairOptions hopt;
       auto st = hair::sim::ParseHairStyle(style);
       if (!st.ok()) return Fail(st.status(), as_json);
-      hopt.style = *st;
-      hopt.num_strands = strands;
-      hopt.length_m = length_m;
-      hopt.curl_radius_m = curl_m;
-      hopt.seed = seed;
-      auto h = hair::sim::GrowHair(*head, hopt);
-      if (!h.ok()) return Fail(h.status(), as_json);
-      scene.hair = std::move(h).value();
+      so.hair.style = *st;
+      so.hair.num_strands = strands;
+      so.hair.length_m = length_m;
+      so.hair.curl_radius_m = curl_m;
+      so.hair.seed = seed;
       sj["style"] = style;
     } else {
-      auto loaded = hair::ReadStrandFile(hair_file);
-      if (!loaded.ok()) return Fail(loaded.status(), as_json);
-      hair::sim::PlaceHairOptions po;
-      po.scale_to_m = hair_scale;
+      so.hair_file = hair_file;
+      so.place.scale_to_m = hair_scale;
       if (!hair_transform.empty()) {
         Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
         for (int i = 0; i < 12; ++i) m(i / 4, i % 4) = hair_transform[size_t(i)];
         Eigen::Matrix3d r = m.topLeftCorner<3, 3>();
         if ((r * r.transpose() - Eigen::Matrix3d::Identity()).norm() > 1e-3 || r.determinant() < 0)
           return Fail(hair::InvalidArgument("--hair-transform: the 3x3 part is not a rotation (orthonormal, determinant +1)"), as_json);
-        po.rig_from_file = hair::RigidTransform::FromMatrix(m);
+        so.place.rig_from_file = hair::RigidTransform::FromMatrix(m);
       }
-      auto h = hair::sim::PlaceHair(*head, std::move(loaded).value(), po);
-      if (!h.ok()) return Fail(h.status(), as_json);
-      scene.hair = std::move(h).value();
       sj["hair_file"] = hair_file;
     }
+    if (so.kind == hair::sim::SceneKind::kPerson)
+      sj["head"] = head_file == "ellipsoid" ? std::string("ellipsoid") : (head_file.empty() ? hair::sim::DefaultHeadMeshPath().string() : head_file);
+    else
+      sj["head"] = "head form (ellipsoid)";
+    auto made = hair::sim::MakeScene(so);
+    if (!made.ok()) return Fail(made.status(), as_json);
+    hair::sim::Scene scene = std::move(made).value();
+    if (!scene.hair) return Fail(hair::InvalidArgument("the scene has no hair"), as_json);
     co.label = label.empty() ? (hair_file.empty() ? style : "loaded") : label;
     co.scene_json = sj.dump();
     auto r = hair::sim::WriteSimCapture(*rig, scene, co);
