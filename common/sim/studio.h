@@ -23,7 +23,7 @@ struct StudioOptions {
   // Floor below the head centre, metres, 0.8..2.2 (1.6: a standing person; the Kinects see it past ~4 m).
   double floor_below_m = 1.6;
   // Ceiling above the floor, metres, 2.4..5.
-  double ceiling_height_m = 3.2;
+  double ceiling_height_m = 3.4;
   // Room: side walls at -+room_half_width_m on x, the front wall at +room_front_m on z, the back
   // wall at -room_back_m; metres, each 2.5..10 (the rig is 1.2 m in radius).
   double room_half_width_m = 3.6;

@@ -105,7 +105,7 @@ TEST(PersonScene, ShouldersAreWideLeftRightAndThinFrontBack) {
   EXPECT_GT(nhi.y(), -0.12);  // inside the head's neck
 }
 
-TEST(PersonScene, FloorIsBelowTheHeadAndEveryStudioSurfaceAboveItIsAwayFromThePerson) {
+TEST(PersonScene, FloorIsBelowTheHeadAndEveryStudioSurfaceIsAwayFromThePerson) {
   auto s = MakeScene(SmallPerson());
   ASSERT_TRUE(s.ok());
   Eigen::Vector3f lo, hi;
@@ -114,8 +114,7 @@ TEST(PersonScene, FloorIsBelowTheHeadAndEveryStudioSurfaceAboveItIsAwayFromThePe
   EXPECT_GT(hi.x() - lo.x(), 6.0);  // a room, wider than the rig
   for (const SceneMesh& m : s->meshes) {
     if (IsSubjectMesh(m)) continue;
-    for (const auto& v : m.mesh.vertices)
-      if (v.y() > -1.55 && v.y() < 1.7) ASSERT_GT(Eigen::Vector2f(v.x(), v.z()).norm(), 1.4) << m.name << " stands too close to the person";
+    for (const auto& v : m.mesh.vertices) ASSERT_GT(v.norm(), 1.4) << m.name << " stands too close to the person";
   }
 }
 
