@@ -46,7 +46,7 @@ struct Scene {
 };
 // Vertex normals of a mesh from its faces (area-weighted).
 std::vector<Eigen::Vector3f> FaceNormals(const TriangleMesh& mesh);
-// A studio: the backdrop cylinder around the rig and nothing else yet.
+// The default studio room (studio.h) with no one in it.
 Scene MakeStudio();
 
 struct StationRenderOptions {
