@@ -13,6 +13,14 @@ Status RigOptions::Validate() const {
   if (rotation_sigma_deg < 0 || rotation_sigma_deg > 10) return InvalidArgument("rig: rotation_sigma_deg must be 0..10");
   if (translation_sigma_m < 0 || translation_sigma_m > 0.2) return InvalidArgument("rig: translation_sigma_m must be 0..0.2 m");
   if (focal_spread < 0 || focal_spread > 0.1) return InvalidArgument("rig: focal_spread must be 0..0.1");
+  if (!(radius_jitter_m >= 0 && radius_jitter_m <= 0.3))
+    return InvalidArgument("rig: radius_jitter_m must be 0..0.3 m, got " + std::to_string(radius_jitter_m));
+  if (radius_m - radius_jitter_m < 0.5) return InvalidArgument("rig: radius_m - radius_jitter_m must stay >= 0.5 m (Kinect range)");
+  if (!(height_jitter_m >= 0 && height_jitter_m <= 0.3))
+    return InvalidArgument("rig: height_jitter_m must be 0..0.3 m, got " + std::to_string(height_jitter_m));
+  if (!(angle_jitter_deg >= 0 && angle_jitter_deg <= 20))
+    return InvalidArgument("rig: angle_jitter_deg must be 0..20 degrees (neighbours must still share a board), got " +
+                           std::to_string(angle_jitter_deg));
   return Status::Ok();
 }
 
@@ -77,6 +85,11 @@ Result<SimRig> MakeRig(const RigOptions& o) {
   HAIR_RETURN_IF_ERROR(o.Validate());
   std::mt19937_64 rng(o.seed);
   std::normal_distribution<double> n(0.0, 1.0);
+  // The geometry draws come from a stream of their own, so the perturbations and intrinsics of a
+  // seed are the same whatever the jitter.
+  std::mt19937_64 geometry_rng(o.seed ^ 0x9E3779B97F4A7C15ull);
+  std::uniform_real_distribution<double> jitter(-1.0, 1.0);
+  double first_dtheta = 0;
   SimRig rig;
   rig.truth.source = "hair-sim truth (rig seed " + std::to_string(o.seed) + ")";
   for (int i = 0; i < o.num_stations; ++i) {
@@ -91,12 +104,18 @@ Result<SimRig> MakeRig(const RigOptions& o) {
     f.dslr = NominalDslrIntrinsics();
     // RGB camera 2.5 cm beside the depth camera; DSLR 12 cm above the RGB camera, toed in to the head.
     f.rgb_from_depth = RigidTransform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(-0.025, 0, 0));
-    double tilt = std::atan2(0.12, o.radius_m);
+    const double radius = o.radius_m + o.radius_jitter_m * jitter(geometry_rng);
+    const double height = o.height_m + o.height_jitter_m * jitter(geometry_rng);
+    // Each station turns by up to half the jitter; measured from station 1, which fixes the rig
+    // frame, every gap between neighbours stays within the jitter of 360 / n degrees.
+    const double dtheta = 0.5 * DegToRad(o.angle_jitter_deg) * jitter(geometry_rng);
+    if (i == 0) first_dtheta = dtheta;
+    double tilt = std::atan2(0.12, radius);
     Eigen::Matrix3d toe_in(Eigen::AngleAxisd(tilt, Eigen::Vector3d::UnitX()));
     f.dslr_from_rgb = RigidTransform(toe_in, toe_in * Eigen::Vector3d(0.0, 0.12, 0.0));
 
-    double theta = 2.0 * M_PI * i / o.num_stations;
-    Eigen::Vector3d c(o.radius_m * std::sin(theta), o.height_m, o.radius_m * std::cos(theta));
+    const double theta = 2.0 * M_PI * i / o.num_stations + dtheta - first_dtheta;
+    Eigen::Vector3d c(radius * std::sin(theta), height, radius * std::cos(theta));
     Eigen::Vector3d z = (-c).normalized();
     Eigen::Vector3d x = Eigen::Vector3d::UnitY().cross(z).normalized() * -1.0;
     Eigen::Vector3d y = z.cross(x);

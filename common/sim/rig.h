@@ -11,12 +11,20 @@
 namespace hair::sim {
 
 struct RigOptions {
-  // Number of stations, 1..8, evenly spaced around the head.
+  // Number of stations, 1..8, nominally evenly spaced around the head.
   int num_stations = 4;
-  // Distance from the head centre to each depth camera, metres.
+  // Nominal distance from the head centre to each depth camera, metres.
   double radius_m = 1.2;
-  // Height of the cameras above the head centre, metres; they look at the centre.
+  // Nominal height of the cameras above the head centre, metres; they look at the centre.
   double height_m = 0.05;
+  // Per-station geometry of this rig, as real rigs differ from one set-up to the next: each
+  // station's radius and height are the nominal ones plus a seeded draw uniform within +- these,
+  // metres; the angular gap between neighbours is 360 / n degrees within +- angle_jitter_deg
+  // (each station turns by up to half of it). 0 = the nominal circle. Station 1 stays on +Z (it
+  // fixes the rig frame); every station still looks at the head centre.
+  double radius_jitter_m = 0.10;
+  double height_jitter_m = 0.08;
+  double angle_jitter_deg = 8.0;
   // Standard deviation of the perturbation of each station's rotation, degrees.
   double rotation_sigma_deg = 2.0;
   // Standard deviation of the perturbation of each station's position, metres.
@@ -39,7 +47,8 @@ Eigen::Vector2d NominalIrToDepthOffsetPx();
 // +Y up, station 1 on +Z looking at the head. A station's frame is its depth camera's.
 struct SimRig {
   RigCalibration truth;
-  // Nominal values, as a real station's device.json would report them.
+  // Nominal values, as a real station's device.json would report them; rig_from_station is the
+  // station's set-up pose (this rig's geometry) before the perturbation.
   std::vector<StationCalibration> factory;
 };
 
