@@ -4,7 +4,9 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <cmath>
 #include <memory>
 #include <mutex>
 #include <set>
@@ -12,6 +14,7 @@
 
 #include "common/core/clock.h"
 #include "common/core/stopwatch.h"
+#include "common/core/units.h"
 
 #include "common/core/parallel.h"
 #include "server/fusion/pcl_convert.h"
@@ -47,7 +50,86 @@ PoseError FarthestCorrection(const std::vector<RigidTransform>& a, const std::ve
   return far;
 }
 
+// [v]x, the matrix of the cross product v x .
+Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+
+// The adjoint of T for twists [w, v] about the origin: T exp(xi) T^-1 = exp(Ad xi).
+Eigen::Matrix<double, 6, 6> Adjoint(const RigidTransform& t) {
+  Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
+  const Eigen::Matrix3d r = t.R();
+  a.block<3, 3>(0, 0) = r;
+  a.block<3, 3>(3, 3) = r;
+  a.block<3, 3>(3, 0) = Skew(t.translation) * r;
+  return a;
+}
+
+// A station's information from its pairs (see StationObservability). Edge k's information is for
+// a left perturbation of target_from_source in the target frame; a left perturbation delta of
+// either station's rig_from_station in the rig frame perturbs that edge by +-Ad(target_from_rig) delta.
+StationObservability Observe(size_t station, const std::vector<std::pair<size_t, size_t>>& edges,
+                             const std::vector<Eigen::Matrix<double, 6, 6>>& info, const std::vector<RigidTransform>& rig_from_station,
+                             const PointCloud& smooth, const CaptureVolume& volume, double determined_ratio) {
+  StationObservability out;
+  Eigen::Matrix<double, 6, 6> h = Eigen::Matrix<double, 6, 6>::Zero();
+  for (size_t k = 0; k < edges.size(); ++k) {
+    if (edges[k].first != station && edges[k].second != station) continue;
+    const Eigen::Matrix<double, 6, 6> ad = Adjoint(rig_from_station[edges[k].first].Inverse());
+    h += ad.transpose() * info[k] * ad;
+    out.computed = true;
+  }
+  if (!out.computed || smooth.size() == 0) {
+    out.computed = false;
+    return out;
+  }
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (const auto& p : smooth.points) c += rig_from_station[station] * p.cast<double>();
+  c /= double(smooth.size());
+  double sq = 0;
+  for (const auto& p : smooth.points) sq += (rig_from_station[station] * p.cast<double>() - c).squaredNorm();
+  const double size = std::max(1e-3, std::sqrt(sq / double(smooth.size())));
+  out.centroid_rig = c, out.size_m = size;
+  // [w, v_origin] = P [w * size, v_c]: v_origin = v_c + c x w.
+  Eigen::Matrix<double, 6, 6> p = Eigen::Matrix<double, 6, 6>::Identity();
+  p.block<3, 3>(0, 0) /= size;
+  p.block<3, 3>(3, 0) = Skew(c) / size;
+  const Eigen::Matrix<double, 6, 6> hc = p.transpose() * h * p;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(0.5 * (hc + hc.transpose()));
+  const double top = std::max(es.eigenvalues()(5), 1e-300);
+  for (int k = 0; k < 6; ++k) out.eigen_ratios[k] = std::max(0.0, es.eigenvalues()(k)) / top;
+  out.min_eigen_ratio = out.eigen_ratios[0];
+  const Eigen::Matrix<double, 6, 1> e = es.eigenvectors().col(0);
+  for (int k = 0; k < 6; ++k) out.weakest_twist[k] = e(k);
+  out.rotation_share = e.head<3>().squaredNorm();
+  const Eigen::Vector3d w = e.head<3>() / size, v = e.tail<3>();
+  if (out.rotation_share >= 0.5 && w.norm() > 0) {
+    out.axis_rig = w.normalized();
+    const Eigen::Vector3d q = c + w.cross(v) / w.squaredNorm();  // a point on the screw's axis
+    const Eigen::Vector3d d = q - volume.centre_rig;
+    out.axis_offset_m = (d - out.axis_rig * out.axis_rig.dot(d)).norm();
+  } else {
+    out.axis_rig = v.norm() > 0 ? Eigen::Vector3d(v.normalized()) : Eigen::Vector3d::Zero();
+  }
+  out.axis_from_up_deg = RadToDeg(std::acos(std::min(1.0, std::abs(out.axis_rig.dot(volume.up_rig.normalized())))));
+  out.determined = out.min_eigen_ratio >= determined_ratio;
+  return out;
+}
+
 }  // namespace
+
+std::string StationObservability::Describe() const {
+  if (!computed) return "not observed (no pair)";
+  std::ostringstream o;
+  o.precision(3);
+  if (rotation_share >= 0.5)
+    o << "turn about an axis " << axis_from_up_deg << " deg from vertical, " << axis_offset_m * 1e3 << " mm from the capture centre";
+  else
+    o << "shift along a direction " << axis_from_up_deg << " deg from vertical";
+  return o.str();
+}
 
 const char* BackgroundMethodName(BackgroundMethod m) {
   switch (m) {
@@ -78,6 +160,11 @@ Status FusionOptions::Validate() const {
   if (!(voxel_m >= 0)) return InvalidArgument("fusion: voxel_m must be >= 0");
   if (threads < 1 || threads > 64) return InvalidArgument("fusion: threads must be 1..64");
   if (!(max_correction_deg > 0) || !(max_correction_m > 0)) return InvalidArgument("fusion: max_correction_deg and max_correction_m must be > 0");
+  if (!(drift_warning_deg > 0) || !(drift_warning_m > 0))
+    return InvalidArgument("fusion: drift_warning_deg and drift_warning_m must be > 0, got " + std::to_string(drift_warning_deg) + " and " +
+                           std::to_string(drift_warning_m));
+  if (!(determined_min_eigen_ratio >= 0 && determined_min_eigen_ratio < 1))
+    return InvalidArgument("fusion: determined_min_eigen_ratio must be in [0, 1), got " + std::to_string(determined_min_eigen_ratio));
   if (background == BackgroundMethod::kFace && face_cascade_xml.empty()) return InvalidArgument("fusion: the face box needs a face cascade");
   return Status::Ok();
 }
@@ -87,6 +174,7 @@ std::string FusionSummary::BriefReport() const {
   o << "fusion: background " << background << ", " << stations.size() << " stations, " << merged_points << " points merged, " << fused_points
     << " after downsampling; ";
   o << (refined ? "refined" : "calibration kept") << " (" << decision << "); " << time_s << " s";
+  for (const auto& w : drift_warnings) o << "; DRIFT: " << w;
   return o.str();
 }
 
@@ -281,11 +369,20 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
 
     t.Restart();
     std::vector<PoseGraphEdge> edges;
+    std::vector<std::pair<size_t, size_t>> edge_nodes;
+    std::vector<Eigen::Matrix<double, 6, 6>> edge_info;
     for (size_t k = 0; k < pairs.size(); ++k) {
       if (icp[k].summary.termination == Termination::kFailed) continue;
       edges.push_back({int(pairs[k].target), int(pairs[k].source), icp[k].target_from_source, icp[k].information});
+      edge_nodes.push_back({pairs[k].target, pairs[k].source});
+      edge_info.push_back(icp[k].information);
       sum.pairs[k].used = true;
     }
+    // Which stations the data pins down, described against the rig's up and centre.
+    CaptureVolume frame;
+    if (auto v = CalibratedCaptureVolume(o.volume, rig); v.ok()) frame = *v;
+    for (size_t i = 0; i < n; ++i)
+      sum.stations[i].observability = Observe(i, edge_nodes, edge_info, initial, smooth[i], frame, o.determined_min_eigen_ratio);
     PoseGraphOptions go = o.graph;
     go.fixed_node = 0;
     for (size_t i = 0; i < n; ++i)
@@ -317,6 +414,7 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
       sum.times_s["overlap_score"] = t.ElapsedS();
       constexpr double kFitnessTie = 1e-3;
       const PoseError far = FarthestCorrection(initial, refined, thinned);
+      const bool drift_checked = !edges.empty() && sum.graph.converged();
       sum.max_correction_deg = far.rotation_deg, sum.max_correction_m = far.translation_m;
       std::ostringstream why;
       why.precision(4);
@@ -339,6 +437,21 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
         poses = refined;
       } else {
         sum.decision = "calibration kept: " + why.str();
+      }
+      // Drift: how far the refinement found each station from where the calibration put it.
+      for (size_t i = 0; i < n && drift_checked; ++i) {
+        StationDrift& d = sum.stations[i].drift;
+        d.computed = true;
+        d.refined_vs_given = ComparePoses(initial[i], refined[i]);
+        d.warning = d.refined_vs_given.rotation_deg > o.drift_warning_deg || d.refined_vs_given.translation_m > o.drift_warning_m;
+        if (!d.warning) continue;
+        std::ostringstream m;
+        m.precision(3);
+        m << "station " << inputs[i].station_id << " calibration moved " << d.refined_vs_given.rotation_deg << " deg, "
+          << d.refined_vs_given.translation_m * 1e3 << " mm (more than " << o.drift_warning_deg << " deg / " << o.drift_warning_m * 1e3
+          << " mm; refinement " << (sum.refined ? "kept" : "not kept") << "): recalibrate the rig";
+        if (!sum.stations[i].observability.determined) m << "; its " << sum.stations[i].observability.Describe() << " is not determined by the data";
+        sum.drift_warnings.push_back(m.str());
       }
     }
   } else {

@@ -54,6 +54,16 @@ struct FusionOptions {
   // off needs recalibrating, not ICP.
   double max_correction_deg = 10.0;
   double max_correction_m = 0.05;
+  // A station whose refined pose differs from the given calibration by more than either of these
+  // (turn, degrees; move of the station's origin, metres) is named in a drift warning: its
+  // calibration has moved and the rig wants recalibrating (> 0). Checked whether or not the
+  // refinement is kept.
+  double drift_warning_deg = 0.5;
+  double drift_warning_m = 0.005;
+  // A station's pose counts as determined by the data when every eigenvalue of its registration's
+  // information (see StationObservability) is at least this share of the largest, [0, 1). The
+  // default is ICP's own min_eigen_ratio: weaker directions ICP holds where the calibration put them.
+  double determined_min_eigen_ratio = 0.01;
   // Overlap is scored on the sources thinned to this voxel, within fitness_distance_m, metres.
   double fitness_voxel_m = 0.004;
   double fitness_distance_m = 0.005;
@@ -68,8 +78,37 @@ struct FilterStep {
   std::string name;
   size_t kept = 0, removed = 0;
 };
+// How well a station's ring pairs pin its pose down: the sum of the ICP information (J^T J over the
+// point-to-plane variance) of the pairs it is in, for a turn and shift of the station with its
+// neighbours held, written as a twist [w * size_m, v] about the centroid of the station's smooth
+// points in the rig frame, with the rotation in metres at their RMS radius size_m (as ICP
+// compares directions). A round head leaves the turn about its vertical axis nearly free.
+struct StationObservability {
+  bool computed = false;                               // false when the station had no successful pair
+  double eigen_ratios[6] = {};                         // eigenvalues over the largest, ascending
+  double min_eigen_ratio = 0;                          // eigen_ratios[0]
+  double weakest_twist[6] = {};                        // the eigenvector of the smallest, [w * size_m, v] about centroid_rig (unit)
+  double rotation_share = 0;                           // |w * size_m|^2 of that unit twist: 1 = a pure turn, 0 = a pure shift
+  Eigen::Vector3d axis_rig = Eigen::Vector3d::Zero();  // its turn's axis (unit), or its shift's direction when rotation_share < 0.5
+  double axis_from_up_deg = 0;                         // angle between that axis and the rig's up direction (the capture volume's), 0..90
+  double axis_offset_m = 0;                            // distance of the turn's axis from the capture volume's centre
+  Eigen::Vector3d centroid_rig = Eigen::Vector3d::Zero();
+  double size_m = 0;
+  bool determined = false;       // min_eigen_ratio >= FusionOptions::determined_min_eigen_ratio
+  std::string Describe() const;  // "turn about an axis 3 deg from vertical, 12 mm from the centre", ...
+};
+
+// The refined pose against the given calibration, and whether that is a drift to warn about.
+struct StationDrift {
+  bool computed = false;  // false when the refinement did not run or the pose graph failed
+  PoseError refined_vs_given;
+  bool warning = false;
+};
+
 struct StationReport {
   int station_id = 0;
+  StationObservability observability;
+  StationDrift drift;
   std::vector<FilterStep> steps;  // in order; the first is the valid depth readings
   DslrTextureSummary dslr;
   bool dslr_used = false;
@@ -97,6 +136,9 @@ struct FusionSummary : StageSummary {
   bool refined = false;                                 // the refined poses replaced the calibrated ones
   double max_correction_deg = 0, max_correction_m = 0;  // the largest turn and RMS point move the refinement proposed
   std::string decision;                                 // why they did or did not
+  // One line per station whose refined pose moved past the drift thresholds, naming it and how
+  // far: "station 3 calibration moved 0.92 deg, 11.3 mm (refinement kept): recalibrate".
+  std::vector<std::string> drift_warnings;
   double fitness_before = 0, fitness_after = 0, rmse_before_m = 0, rmse_after_m = 0;
   size_t merged_points = 0, fused_points = 0;
   std::map<std::string, double> times_s;  // per step

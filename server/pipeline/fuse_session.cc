@@ -98,6 +98,27 @@ std::string FusionSummaryJson(const fusion::FusionResult& r, const FusionInputs&
     json steps = json::array();
     for (const auto& f : st.steps) steps.push_back({{"step", f.name}, {"kept", f.kept}, {"removed", f.removed}});
     json js{{"station", st.station_id}, {"steps", steps}, {"points", r.stations[i].cloud.size()}};
+    const auto& ob = st.observability;
+    if (ob.computed)
+      js["observability"] = {{"determined", ob.determined},
+                             {"min_eigen_ratio", ob.min_eigen_ratio},
+                             {"eigen_ratios", std::vector<double>(ob.eigen_ratios, ob.eigen_ratios + 6)},
+                             {"weakest_twist", std::vector<double>(ob.weakest_twist, ob.weakest_twist + 6)},
+                             {"weakest_direction", ob.Describe()},
+                             {"rotation_share", ob.rotation_share},
+                             {"axis_rig", {ob.axis_rig.x(), ob.axis_rig.y(), ob.axis_rig.z()}},
+                             {"axis_from_up_deg", ob.axis_from_up_deg},
+                             {"axis_offset_mm", ob.axis_offset_m * 1e3},
+                             {"centroid_rig_m", {ob.centroid_rig.x(), ob.centroid_rig.y(), ob.centroid_rig.z()}},
+                             {"size_m", ob.size_m}};
+    else
+      js["observability"] = nullptr;
+    if (st.drift.computed)
+      js["drift"] = {{"refined_vs_given_deg", st.drift.refined_vs_given.rotation_deg},
+                     {"refined_vs_given_mm", st.drift.refined_vs_given.translation_m * 1e3},
+                     {"warning", st.drift.warning}};
+    else
+      js["drift"] = nullptr;
     if (st.dslr_used)
       js["dslr"] = {{"seen", st.dslr.seen},
                     {"hidden", st.dslr.hidden},
@@ -132,6 +153,8 @@ std::string FusionSummaryJson(const fusion::FusionResult& r, const FusionInputs&
   j["refined"] = s.refined;
   j["max_correction_deg"] = s.max_correction_deg, j["max_correction_mm"] = s.max_correction_m * 1e3;
   j["decision"] = s.decision;
+  j["drift_warnings"] = s.drift_warnings;
+  j["recalibrate"] = !s.drift_warnings.empty();
   j["fitness_before"] = s.fitness_before, j["fitness_after"] = s.fitness_after;
   j["rmse_before_mm"] = s.rmse_before_m * 1e3, j["rmse_after_mm"] = s.rmse_after_m * 1e3;
   json poses = json::object();

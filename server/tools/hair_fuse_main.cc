@@ -1,5 +1,6 @@
 // hair-fuse: the fusion stage on its own (thesis §3.2, §3.3.2).
-//   hair-fuse session --session DIR --calibration rig.yaml --out DIR [--background auto|face|volume|none] [--json]
+//   hair-fuse session --session DIR --calibration rig.yaml --out DIR [--background auto|face|volume|none]
+//             [--drift-warn-deg 0.5 --drift-warn-mm 5] [--determined-ratio 0.01] [--json]
 //   hair-fuse align --source A.pcd --target B.ply [--init T] [--json]
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
@@ -146,6 +147,16 @@ int main(int argc, char** argv) {
   ses->add_option("--prior-mm", fo.graph.prior_translation_m, "pose graph: how far a station may move from its calibrated pose, one sigma, metres")
       ->check(CLI::Range(1e-5, 1.0));
   ses->add_option("--threads", fo.threads, "threads for stations and pairs")->check(CLI::Range(1, 64));
+  double drift_warn_mm = fo.drift_warning_m * 1e3;
+  ses->add_option("--drift-warn-deg", fo.drift_warning_deg,
+                  "warn (recalibrate) when a station's refined pose turned more than this from the calibration, degrees")
+      ->check(CLI::Range(1e-3, 45.0));
+  ses->add_option("--drift-warn-mm", drift_warn_mm,
+                  "warn (recalibrate) when a station's refined origin moved more than this from the calibration, millimetres")
+      ->check(CLI::Range(1e-3, 1000.0));
+  ses->add_option("--determined-ratio", fo.determined_min_eigen_ratio,
+                  "a station's pose is determined when its registration's smallest information eigenvalue is at least this share of the largest")
+      ->check(CLI::Range(0.0, 0.99));
 
   auto* al = app.add_subcommand("align", "point-to-plane ICP of two PCD/PLY clouds; prints the transform, fitness and RMSE");
   std::string source_path, target_path, init_arg;
@@ -174,6 +185,7 @@ int main(int argc, char** argv) {
   auto method = fusion::ParseBackgroundMethod(background);
   if (!method.ok()) return Fail(method.status());
   fo.background = *method;
+  fo.drift_warning_m = drift_warn_mm * 1e-3;
   fo.refine = !no_refine;
   fo.dslr_texture = !no_dslr;
   if (fo.background == fusion::BackgroundMethod::kAuto || fo.background == fusion::BackgroundMethod::kFace) {
@@ -190,6 +202,7 @@ int main(int argc, char** argv) {
   if (!r.ok()) return Fail(r.status());
   auto w = hair::pipeline::WriteFusionOutputs(out_dir, *r, *inputs);
   if (!w.ok()) return Fail(w);
+  for (const auto& d : r->summary.drift_warnings) spdlog::warn("{}", d);
   if (g_json) {
     auto j = json::parse(hair::pipeline::FusionSummaryJson(*r, *inputs));
     j["ok"] = true;
@@ -203,6 +216,21 @@ int main(int argc, char** argv) {
       if (st.dslr_used) std::cout << "  DSLR colour on " << st.dslr.seen << ", hidden " << st.dslr.hidden;
       std::cout << "\n";
     }
+    for (const auto& st : s.stations) {
+      const auto& ob = st.observability;
+      std::cout << "station " << st.station_id << " registration: ";
+      if (!ob.computed) {
+        std::cout << "not observed";
+      } else {
+        std::cout << (ob.determined ? "determined" : "NOT determined") << ", smallest information " << ob.min_eigen_ratio << " of the largest ("
+                  << ob.Describe() << ")";
+      }
+      if (st.drift.computed)
+        std::cout << "; refined vs calibration " << st.drift.refined_vs_given.rotation_deg << " deg, "
+                  << st.drift.refined_vs_given.translation_m * 1e3 << " mm" << (st.drift.warning ? " DRIFT" : "");
+      std::cout << "\n";
+    }
+    for (const auto& d : s.drift_warnings) std::cout << "WARNING: " << d << "\n";
     for (const auto& p : s.pairs)
       std::cout << "pair " << p.target_station << "<-" << p.source_station << ": " << p.icp.BriefReport() << "; fitness " << p.before.fitness
                 << " -> " << p.after.fitness << "\n";

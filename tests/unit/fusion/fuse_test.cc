@@ -17,6 +17,22 @@ TEST(FusionOptions, TheFaceBoxNeedsACascade) {
   EXPECT_EQ(*ParseBackgroundMethod("volume"), BackgroundMethod::kVolume);
 }
 
+TEST(FusionOptions, DriftAndDeterminedThresholdsAreChecked) {
+  FusionOptions o;
+  o.drift_warning_deg = 0;
+  auto s = o.Validate();
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("drift_warning_deg"), std::string::npos) << s.message();
+  o = {};
+  o.drift_warning_m = -1;
+  EXPECT_FALSE(o.Validate().ok());
+  o = {};
+  o.determined_min_eigen_ratio = 1.0;
+  s = o.Validate();
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("determined_min_eigen_ratio"), std::string::npos) << s.message();
+}
+
 TEST(FuseStations, NamesAStationTheRigFileLacks) {
   RigCalibration rig;
   StationCalibration s1;

@@ -160,5 +160,59 @@ TEST_F(FuseSession, WritesTheReconstructionFolderItCreates) {
   EXPECT_NE(s.message().find("cannot create the output folder"), std::string::npos) << s.message();
 }
 
+// Fusion from the true rig proposes no move past the drift thresholds; with station 3 moved 1 cm
+// along its optical axis and tilted 1 deg, fusion.json and the summary name station 3 and how far.
+TEST_F(FuseSession, AMovedStationIsNamedInADriftWarningAndATrueRigIsNot) {
+  auto in = LoadFusionInputs(Hair(), 2);
+  ASSERT_TRUE(in.ok()) << in.status().ToString();
+  fusion::FusionOptions o;
+  o.background = fusion::BackgroundMethod::kVolume;
+  o.dslr_texture = false;
+  const RigCalibration truth = sessions_->rig().truth;
+  auto calibrated = fusion::FuseStations(o, truth, in->stations);
+  ASSERT_TRUE(calibrated.ok()) << calibrated.status().ToString();
+  EXPECT_TRUE(calibrated->summary.drift_warnings.empty()) << calibrated->summary.drift_warnings.front();
+  for (const auto& st : calibrated->summary.stations) {
+    EXPECT_TRUE(st.drift.computed) << st.station_id;
+    EXPECT_FALSE(st.drift.warning) << st.station_id << ": " << st.drift.refined_vs_given.rotation_deg << " deg";
+    // The registration's information: ratios to the largest, ascending, the largest 1.
+    const auto& ob = st.observability;
+    ASSERT_TRUE(ob.computed) << st.station_id;
+    EXPECT_NEAR(ob.eigen_ratios[5], 1.0, 1e-12);
+    for (int k = 0; k < 5; ++k) EXPECT_LE(ob.eigen_ratios[k], ob.eigen_ratios[k + 1]);
+    EXPECT_EQ(ob.min_eigen_ratio, ob.eigen_ratios[0]);
+    EXPECT_EQ(ob.determined, ob.min_eigen_ratio >= o.determined_min_eigen_ratio);
+    EXPECT_GT(ob.size_m, 0.02);
+    EXPECT_FALSE(ob.Describe().empty());
+  }
+  auto j0 = nlohmann::json::parse(FusionSummaryJson(*calibrated, *in));
+  EXPECT_EQ(j0["recalibrate"], false);
+  EXPECT_TRUE(j0["drift_warnings"].empty());
+
+  RigCalibration moved = truth;
+  for (auto& s : moved.stations)
+    if (s.station_id == 3) {
+      const RigidTransform& p = s.rig_from_station;
+      const Eigen::Matrix3d tilt(Eigen::AngleAxisd(1.0 * M_PI / 180, p.R().col(0)));
+      s.rig_from_station = RigidTransform(tilt * p.R(), p.translation + 0.01 * p.R().col(2));
+    }
+  auto r = fusion::FuseStations(o, moved, in->stations);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  const auto& sum = r->summary;
+  ASSERT_FALSE(sum.drift_warnings.empty()) << sum.decision;
+  bool named = false;
+  for (const auto& w : sum.drift_warnings) named = named || w.find("station 3 calibration moved") != std::string::npos;
+  EXPECT_TRUE(named) << sum.drift_warnings.front();
+  EXPECT_TRUE(sum.stations[2].drift.warning);
+  EXPECT_GT(sum.stations[2].drift.refined_vs_given.translation_m, o.drift_warning_m);
+  EXPECT_NE(sum.BriefReport().find("DRIFT: station 3"), std::string::npos) << sum.BriefReport();
+  auto j = nlohmann::json::parse(FusionSummaryJson(*r, *in));
+  EXPECT_EQ(j["recalibrate"], true);
+  ASSERT_FALSE(j["drift_warnings"].empty());
+  EXPECT_EQ(j["stations"][2]["drift"]["warning"], true);
+  EXPECT_GT(j["stations"][2]["drift"]["refined_vs_given_mm"].get<double>(), 5.0);
+  EXPECT_TRUE(j["stations"][2]["observability"].contains("min_eigen_ratio"));
+}
+
 }  // namespace
 }  // namespace hair::pipeline
