@@ -91,7 +91,9 @@ struct StationObservability {
   double rotation_share = 0;                           // |w * size_m|^2 of that unit twist: 1 = a pure turn, 0 = a pure shift
   Eigen::Vector3d axis_rig = Eigen::Vector3d::Zero();  // its turn's axis (unit), or its shift's direction when rotation_share < 0.5
   double axis_from_up_deg = 0;                         // angle between that axis and the rig's up direction (the capture volume's), 0..90
-  double axis_offset_m = 0;                            // distance of the turn's axis from the capture volume's centre
+  // Distance of the turn's axis from the capture volume's centre (where the calibrated optical
+  // axes meet, least squares: within a few centimetres of the head, since no station aims exactly).
+  double axis_offset_m = 0;
   Eigen::Vector3d centroid_rig = Eigen::Vector3d::Zero();
   double size_m = 0;
   bool determined = false;       // min_eigen_ratio >= FusionOptions::determined_min_eigen_ratio
