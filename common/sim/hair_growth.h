@@ -67,11 +67,11 @@ struct HairOptions {
   double step_m = 0.0025;
   // Curl radius for curly hair and wave amplitude for wavy hair, metres.
   double curl_radius_m = 0.006;
-  // Curl or wave period along the strand, metres.
+  // Curl period along the strand, or wave period per metre of drop, metres. Wave and curl are
+  // per clump: every child shares its guide's phase and amplitude.
   double curl_period_m = 0.035;
   // How fast gravity bends a strand down, 1/m (0 = stiff, 40 = limp).
   double droop_per_m = 22.0;
-  // Wave and curl are per clump: every child shares its guide's phase and amplitude.
   // Hair fibre radius, metres (human hair is 20..60 um).
   double fibre_radius_m = 40e-6;
   // Each simulated strand stands for a wisp of the ~100k fibres of a real head; this is the wisp's
