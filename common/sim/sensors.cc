@@ -299,12 +299,13 @@ ColorImage DevelopDslr(const Frame& r, const DslrSensorOptions& o, std::mt19937_
   const double coc_scale_px = f_m * f_m / (o.f_number * (s_m - f_m)) / (o.pixel_pitch_um * 1e-6) / 4.0;
   const bool has_depth = r.z_m.size() == size_t(W) * H;
   const bool has_alpha = r.hair_alpha.size() == size_t(W) * H;
+  auto hair_at = [&](size_t i) { return has_alpha && r.hair_alpha[i] > 0.02f; };
   auto sigma_at = [&](size_t i) {
     if (!has_depth) return o.in_focus_sigma_px;
     double d = std::isfinite(r.z_m[i]) ? std::max(double(r.z_m[i]), f_m * 1.01) : 1e9;
     double coc = coc_scale_px * std::abs(d - s_m) / d;
     // Shaded strands write no depth: where they cover the pixel, the hair (at the focus) is what is seen.
-    if (has_alpha) coc *= 1.0 - std::clamp(double(r.hair_alpha[i]), 0.0, 1.0);
+    if (hair_at(i)) coc = 0;
     return std::sqrt(o.in_focus_sigma_px * o.in_focus_sigma_px + coc * coc);
   };
   // Blur levels: sigma grows by 1.5x from the in-focus sigma; each pixel blends the two levels around
@@ -321,13 +322,17 @@ ColorImage DevelopDslr(const Frame& r, const DslrSensorOptions& o, std::mt19937_
   uint8_t lut[4096];
   for (int k = 0; k < 4096; ++k) lut[k] = uint8_t(std::clamp(255.0 * std::pow(k / 4095.0, 1 / 2.2) + 0.5, 0.0, 255.0));
   std::vector<float> sigma(size_t(strip) * W);
+  // Strip buffers, allocated once (fresh large allocations per strip cost more in page faults than the blur).
+  const int rows = std::min(H, strip + 2 * margin);
+  cv::Mat level_buf(rows, W, CV_32FC3), full_buf(rows, W, CV_32FC3), sharp_buf(rows, W, CV_32FC3), weight_buf(rows, W, CV_32F);
+  cv::Mat acc_buf(strip, W, CV_32FC3), normalised_buf(strip, W, CV_32FC3);
   for (int y0 = 0; y0 < H; y0 += strip) {
     const int y1 = std::min(H, y0 + strip);
     const int a0 = std::max(0, y0 - margin), a1 = std::min(H, y1 + margin);
     float strip_max = 0;
     for (int v = y0; v < y1; ++v)
       for (int u = 0; u < W; ++u) strip_max = std::max(strip_max, sigma[size_t(v - y0) * W + u] = float(sigma_at(r.Index(u, v))));
-    cv::Mat level(a1 - a0, W, CV_32FC3);
+    cv::Mat level = level_buf.rowRange(0, a1 - a0);
     for (int v = a0; v < a1; ++v) {
       auto* row = level.ptr<cv::Vec3f>(v - a0);
       for (int u = 0; u < W; ++u) {
@@ -335,17 +340,55 @@ ColorImage DevelopDslr(const Frame& r, const DslrSensorOptions& o, std::mt19937_
         row[u] = cv::Vec3f(float(c.x() * tint.x()), float(c.y() * tint.y()), float(c.z() * tint.z()));
       }
     }
-    if (levels[0] > 0) cv::GaussianBlur(level, level, cv::Size(0, 0), levels[0], levels[0], cv::BORDER_REFLECT);
-    cv::Mat acc(y1 - y0, W, CV_32FC3, cv::Scalar::all(0));
+    // Levels past the first blur what lies behind the hair without the hair in it (a normalised
+    // convolution that leaves hair-covered pixels out), so in-focus strands do not smear over the backdrop.
+    cv::Mat full = full_buf.rowRange(0, a1 - a0), weight = weight_buf.rowRange(0, a1 - a0), sharp = sharp_buf.rowRange(0, a1 - a0);
+    level.copyTo(full);
+    bool any_hair = false;
+    for (int v = a0; v < a1; ++v) {
+      auto* px = level.ptr<cv::Vec3f>(v - a0);
+      auto* w = weight.ptr<float>(v - a0);
+      for (int u = 0; u < W; ++u) {
+        const bool hair = hair_at(r.Index(u, v));
+        any_hair |= hair;
+        w[u] = hair ? 0.f : 1.f;
+        if (hair) px[u] = cv::Vec3f(0, 0, 0);
+      }
+    }
+    // level now holds the weighted colour; sharp the first level, of the full colour.
+    {
+      if (levels[0] > 0)
+        cv::GaussianBlur(full, sharp, cv::Size(0, 0), levels[0], levels[0], cv::BORDER_REFLECT);
+      else
+        full.copyTo(sharp);
+    }
+    cv::Mat acc = acc_buf.rowRange(0, y1 - y0), normalised = normalised_buf.rowRange(0, y1 - y0);
+    acc.setTo(cv::Scalar::all(0));
     for (size_t l = 0; l < levels.size(); ++l) {
       if (l > 0) {
         if (levels[l - 1] > strip_max) break;
-        double step = std::sqrt(levels[l] * levels[l] - levels[l - 1] * levels[l - 1]);
+        const double step = l == 1 ? levels[1] : std::sqrt(levels[l] * levels[l] - levels[l - 1] * levels[l - 1]);
         cv::GaussianBlur(level, level, cv::Size(0, 0), step, step, cv::BORDER_REFLECT);
+        if (any_hair) cv::GaussianBlur(weight, weight, cv::Size(0, 0), step, step, cv::BORDER_REFLECT);
+        for (int v = y0; v < y1; ++v) {
+          const auto* src = level.ptr<cv::Vec3f>(v - a0);
+          const float* w = weight.ptr<float>(v - a0);
+          auto* dst = normalised.ptr<cv::Vec3f>(v - y0);
+          const auto* fallback = sharp.ptr<cv::Vec3f>(v - a0);
+          for (int u = 0; u < W; ++u) {
+            if (!any_hair)
+              dst[u] = src[u];
+            else if (w[u] > 1e-3f)
+              dst[u] = src[u] * (1.f / w[u]);
+            else
+              dst[u] = fallback[u];
+          }
+        }
       }
+      const bool first = l == 0;
       const double lo = l > 0 ? levels[l - 1] : -1, here = levels[l], hi = l + 1 < levels.size() ? levels[l + 1] : 1e9;
       for (int v = y0; v < y1; ++v) {
-        const cv::Vec3f* src = level.ptr<cv::Vec3f>(v - a0);
+        const cv::Vec3f* src = first ? sharp.ptr<cv::Vec3f>(v - a0) : normalised.ptr<cv::Vec3f>(v - y0);
         cv::Vec3f* dst = acc.ptr<cv::Vec3f>(v - y0);
         const float* sg = &sigma[size_t(v - y0) * W];
         for (int u = 0; u < W; ++u) {
