@@ -33,8 +33,9 @@ struct KinectDepthOptions {
   // and where they do the decoder fails in every frame. A hair pixel's pattern signal is
   // s = ir_albedo * cos(incidence) * (1 m / z)^hair_hole_distance_exponent, with the incidence on
   // the hair's smoothed envelope; it is a hole with probability p = 1 / (1 + (s / s50)^steepness),
-  // drawn from a smooth noise field so holes come in blobs. The defaults give dark brown hair at
-  // 1.2 m 10..20 % holes after the temporal filter, blond 1..3 %, black about 30 %.
+  // drawn from a smooth noise field so holes come in blobs. The defaults give the back and side
+  // stations at 1.2 m, after the temporal filter, 13..18 % holes on dark brown hair, 2..3 % on
+  // blond, 26..34 % on black (the front station, which sees the hair edge-on, about 20 points more).
   // s50: the signal at which half the hair pixels are holes, 0..1 (0 = no such holes).
   double hair_hole_signal_50 = 0.0275;
   // Steepness of the hole probability in the signal, 0.5..8.
