@@ -49,23 +49,26 @@ void Frame2(const Vector3d& a, Vector3d* u, Vector3d* v) {
   *v = a.cross(*u).normalized();
 }
 
-// A frustum (a cylinder when r0 == r1) from bottom to top, with optional end caps.
+// A frustum (a cylinder when r0 == r1) from bottom to top, with optional end caps; cut into
+// bands at most 0.1 m long, as the renderer drops a triangle with a vertex out of view.
 TriangleMesh MakeFrustum(const Vector3d& bottom, const Vector3d& top, double r0, double r1, int segments, bool caps) {
   TriangleMesh m;
   Vector3d axis = (top - bottom).normalized(), u, v;
   Frame2(axis, &u, &v);
-  for (int e = 0; e < 2; ++e)
+  const int bands = std::max(1, int(std::ceil((top - bottom).norm() / 0.1)));
+  for (int e = 0; e <= bands; ++e)
     for (int j = 0; j < segments; ++j) {
-      double th = 2 * M_PI * j / segments, r = e ? r1 : r0;
-      m.vertices.push_back(((e ? top : bottom) + r * (std::cos(th) * u + std::sin(th) * v)).cast<float>());
+      double th = 2 * M_PI * j / segments, f = double(e) / bands, r = r0 + f * (r1 - r0);
+      m.vertices.push_back((bottom + f * (top - bottom) + r * (std::cos(th) * u + std::sin(th) * v)).cast<float>());
     }
-  for (int j = 0; j < segments; ++j) {
-    int a = j, b = (j + 1) % segments, c = a + segments, d = b + segments;
-    m.triangles.push_back({a, b, c});
-    m.triangles.push_back({b, d, c});
-  }
+  for (int e = 0; e < bands; ++e)
+    for (int j = 0; j < segments; ++j) {
+      int a = e * segments + j, b = e * segments + (j + 1) % segments, c = a + segments, d = b + segments;
+      m.triangles.push_back({a, b, c});
+      m.triangles.push_back({b, d, c});
+    }
   if (caps) {
-    for (int e = 0; e < 2; ++e) {
+    for (int e : {0, bands}) {
       const int base = int(m.vertices.size());
       for (int j = 0; j < segments; ++j) m.vertices.push_back(m.vertices[size_t(e * segments + j)]);
       m.vertices.push_back((e ? top : bottom).cast<float>());

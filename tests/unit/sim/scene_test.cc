@@ -227,6 +227,16 @@ TEST(WigScene, IsAHeadFormOnAStandWithNoBody) {
   // The head form is the smooth ellipsoid, not the face.
   EXPECT_NEAR(s->head->semi_axes_m.x(), HeadOptions{}.semi_axes_m.x(), 1e-9);
   EXPECT_FALSE(SubjectBodySurface(*s).triangles.empty());
+  // Station 1 sees the pole below the head form, though its foot is out of view.
+  auto rig = MakeRig(RigOptions{});
+  ASSERT_TRUE(rig.ok());
+  Scene alone = *s;
+  alone.meshes.erase(std::remove_if(alone.meshes.begin(), alone.meshes.end(), [](const SceneMesh& m) { return m.name != "subject/stand-pole"; }),
+                     alone.meshes.end());
+  alone.hair.reset();
+  alone.head.reset();
+  Frame f = RenderStationViews(alone, rig->truth.stations[0]).ir;
+  EXPECT_GT(std::count(f.material.begin(), f.material.end(), Material::kBackdrop), 1000);
 }
 
 TEST(EmptyStudio, HasTheRoomAndNoOne) {
