@@ -31,8 +31,8 @@ struct Head {
   TriangleMesh mesh;  // rig frame, metres, centred on the cranium
   std::vector<Eigen::Vector3f> vertex_normals;
   std::vector<uint8_t> scalp_triangle;  // 1 where hair may grow
-  // Ellipsoid fitted to the cranium (for a mesh: to its part above the ears, so that half of it
-  // lies within 1 % of the surface and nine tenths within 4 %): hair collision and root snapping.
+  // Ellipsoid fitted to the cranium (for a mesh: to its part above the ears; on the ICT head half
+  // the cranium lies inside it and nine tenths within 4 % of it): hair collision and root snapping.
   Eigen::Vector3d centre_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d semi_axes_m{0.078, 0.105, 0.098};
   // For a mesh head: the point of the scaled mesh that became the rig origin (subtracted from
