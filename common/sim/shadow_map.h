@@ -23,7 +23,7 @@ struct ShadowMapOptions {
   // The maps cover the hair's bounding box grown by this on every side, metres, 0..0.5.
   double margin_m = 0.03;
   // Share of a wisp's projected width (2 x wisp radius) that stops light, 0..1. At the default a
-  // 30,000-strand head lets e^-1 through about 0.5 cm inside and under 10 % past 1.5 cm.
+  // 30,000-strand head passes about 40 % of a light 1 cm inside the crown and 12 % at 2 cm.
   double strand_opacity = 0.12;
   // Texel of the opaque occluders' depth map, metres, 0.0002..0.02.
   double occluder_texel_m = 0.0015;

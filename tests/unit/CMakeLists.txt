@@ -9,6 +9,7 @@ hair_test(sim_test SOURCES sim/rig_test.cc sim/hair_growth_test.cc sim/sensors_t
   LINK hair::sim LABELS unit)
 hair_test(sim_render_test SOURCES sim/simulator_test.cc sim/sim_session_test.cc LINK hair::sim hair::eval hair::opencv LABELS unit)
 hair_test(sim_realdata_test SOURCES sim/head_realdata_test.cc LINK hair::sim LABELS realdata)
+hair_test(sim_shading_test SOURCES sim/hair_shading_test.cc LINK hair::sim LABELS unit)
 hair_test(eval_test SOURCES eval/strand_metrics_test.cc eval/surface_distance_test.cc eval/calibration_error_test.cc eval/dslr_mapping_test.cc
   LINK hair::eval LABELS unit)
 hair_test(export_test SOURCES export/contact_sheet_test.cc LINK hair::export hair::sim hair::opencv LABELS unit)
