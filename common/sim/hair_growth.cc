@@ -50,6 +50,8 @@ Status HairOptions::Validate() const {
   if (step_m < 0.0005 || step_m > length_m / 3) return InvalidArgument("hair: step_m must be 0.5 mm..length/3");
   if (curl_radius_m < 0 || curl_radius_m > 0.05) return InvalidArgument("hair: curl_radius_m must be 0..0.05 m");
   if (curl_period_m < 0.005) return InvalidArgument("hair: curl_period_m must be at least 5 mm");
+  if (wave_amplitude_m < 0 || wave_amplitude_m > 0.05) return InvalidArgument("hair: wave_amplitude_m must be 0..0.05 m");
+  if (wave_period_m < 0.005) return InvalidArgument("hair: wave_period_m must be at least 5 mm");
   if (droop_per_m < 0 || droop_per_m > 200) return InvalidArgument("hair: droop_per_m must be 0..200");
   if (fibre_radius_m <= 0 || fibre_radius_m > 5e-4) return InvalidArgument("hair: fibre_radius_m must be in (0, 0.5 mm]");
   if (wisp_radius_m < fibre_radius_m || wisp_radius_m > 5e-3) return InvalidArgument("hair: wisp_radius_m must be fibre_radius_m..5 mm");
@@ -345,7 +347,7 @@ std::vector<Eigen::Vector3d> GrowGuide(const Head& head, const HairOptions& o, c
   // neighbours. Curls coil along the strand, each clump with its own phase (ringlets).
   const double wave_jitter = 0.5 * g(rng);
   const double curl_phase = 2 * M_PI * u(rng);
-  const double amp = o.curl_radius_m * (0.8 + 0.4 * u(rng));
+  const double amp = (o.style == HairStyle::kWavy ? o.wave_amplitude_m : o.curl_radius_m) * (0.8 + 0.4 * u(rng));
   std::vector<Eigen::Vector3d> out = backbone;
   if (o.style == HairStyle::kStraight) return out;
   for (size_t i = 1; i < backbone.size(); ++i) {
@@ -355,7 +357,7 @@ std::vector<Eigen::Vector3d> GrowGuide(const Head& head, const HairOptions& o, c
     double arc = double(i) * o.step_m;
     double ramp = std::min(1.0, arc / 0.02);  // roots stay on the scalp
     if (o.style == HairStyle::kWavy) {
-      double ph = wave_jitter - 2 * M_PI * backbone[i].y() / o.curl_period_m;
+      double ph = wave_jitter - 2 * M_PI * backbone[i].y() / o.wave_period_m;
       out[i] += ramp * amp * std::sin(ph) * n;
     } else {
       double ph = curl_phase + 2 * M_PI * arc / o.curl_period_m;

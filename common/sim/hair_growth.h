@@ -65,11 +65,14 @@ struct HairOptions {
   double length_m = 0.22;
   // Distance between consecutive strand points, metres.
   double step_m = 0.0025;
-  // Curl radius for curly hair and wave amplitude for wavy hair, metres.
+  // Curly hair: the radius of the coil, metres (0..0.05), and its period along the strand, metres
+  // (>= 5 mm). Every child shares its guide's phase and amplitude.
   double curl_radius_m = 0.006;
-  // Curl period along the strand, or wave period per metre of drop, metres. Wave and curl are
-  // per clump: every child shares its guide's phase and amplitude.
   double curl_period_m = 0.035;
+  // Wavy hair: the amplitude of the wave, metres (0..0.05), and its period per metre of drop,
+  // metres (>= 5 mm). Real waves are long and shallow (5..10 cm); short deep ones read as a crimp.
+  double wave_amplitude_m = 0.006;
+  double wave_period_m = 0.08;
   // How fast gravity bends a strand down, 1/m (0 = stiff, 40 = limp).
   double droop_per_m = 22.0;
   // Hair fibre radius, metres (human hair is 20..60 um).

@@ -25,12 +25,12 @@ struct MarschnerOptions {
   double tt_azimuth_width_deg = 28.0;
   // Peak radiance of each lobe per unit light intensity, before absorption, >= 0. R is the
   // Fresnel-weighted surface reflection; TT and TRT pass once and twice through the fibre.
-  double r_gain = 0.08;
+  double r_gain = 0.30;
   double tt_gain = 0.60;
-  double trt_gain = 0.12;
+  double trt_gain = 0.25;
   // Diffuse (multiple-scattering) radiance per unit albedo and light intensity, >= 0: keeps dark hair
   // from rendering black and gives light hair its body colour.
-  double diffuse_gain = 0.80;
+  double diffuse_gain = 0.50;
   // Azimuthal roughness beta_n of the albedo-to-absorption mapping (Chiang et al. 2016, eq. 9), 0.1..1.
   double azimuthal_roughness = 0.3;
   Status Validate() const;

@@ -94,8 +94,9 @@ ColorImage DevelopColor(const Frame& render, const ColorSensorOptions& options, 
 // The DSLR (a Canon 500D class APS-C body, 4.7 um pixels, behind a 20 mm lens): lens blur at the
 // set aperture, white balance, and sensor noise by ISO.
 struct DslrSensorOptions {
-  // Exposure multiplier on the linear render before the sensor, (0, 16].
-  double exposure = 1.6;
+  // Exposure multiplier on the linear render before the sensor, (0, 16]; under the studio's key
+  // light 1.0 keeps skin and white paper below clipping.
+  double exposure = 1.0;
   // Lens: focal length, millimetres (1..1000); f-number (1..64); focus distance along the optical axis, metres (> focal length).
   double focal_length_mm = 20.0;
   double f_number = 8.0;

@@ -24,7 +24,7 @@ struct ShadowMapOptions {
   double margin_m = 0.03;
   // Share of a wisp's projected width (2 x wisp radius) that stops light, 0..1. At the default a
   // 30,000-strand head passes about 40 % of a light 1 cm inside the crown and 12 % at 2 cm.
-  double strand_opacity = 0.12;
+  double strand_opacity = 0.25;
   // Texel of the opaque occluders' depth map, metres, 0.0002..0.02.
   double occluder_texel_m = 0.0015;
   // A surface point is shadowed by an occluder that lies more than this in front of it, metres, 0..0.1.

@@ -28,7 +28,7 @@ int main(int argc, char** argv) {
   std::string out, style = "straight", hair_file, head_file, label, contact_sheet, log_level = "info";
   int strands = 3000, stations = 4, frames = 8, pair_poses = 20, intrinsic_poses = 10, threads = 0;
   uint64_t seed = 1, rig_seed = 20261213;
-  double hair_scale = 0.001, length_m = 0.22, curl_m = 0.008;
+  double hair_scale = 0.001, length_m = 0.22, curl_m = -1, curl_period_m = -1;
   bool calibration = false, no_dslr = false, as_json = false, no_sheet = false;
   std::string board = "9x6";
   double square_m = 0.04;
@@ -44,7 +44,8 @@ int main(int argc, char** argv) {
   app.add_option("--style", style, "procedural hair style: straight, wavy or curly")->check(CLI::IsMember({"straight", "wavy", "curly"}));
   app.add_option("--strands", strands, "number of procedural strands")->check(CLI::Range(1, 200000));
   app.add_option("--length", length_m, "mean strand length, metres")->check(CLI::Range(0.01, 1.0));
-  app.add_option("--curl-radius", curl_m, "curl radius (curly) or wave amplitude (wavy), metres")->check(CLI::Range(0.0, 0.05));
+  app.add_option("--curl-radius", curl_m, "curl radius (curly) or wave amplitude (wavy), metres; default: the style's")->check(CLI::Range(0.0, 0.05));
+  app.add_option("--curl-period", curl_period_m, "curl or wave period along the strand, metres; default: the style's")->check(CLI::Range(0.005, 0.5));
   app.add_option("--seed", seed, "seed of the hair, the noise and the board poses");
   app.add_option("--rig-seed", rig_seed, "seed of the rig's true poses and intrinsics; keep it to pair calibration and hair sessions");
   app.add_option("--hair", hair_file, "load strands from a .hair or .data file instead of growing them")->check(CLI::ExistingFile);
@@ -177,7 +178,8 @@ int main(int argc, char** argv) {
       so.hair.style = *st;
       so.hair.num_strands = strands;
       so.hair.length_m = length_m;
-      so.hair.curl_radius_m = curl_m;
+      if (curl_m >= 0) (*st == hair::sim::HairStyle::kWavy ? so.hair.wave_amplitude_m : so.hair.curl_radius_m) = curl_m;
+      if (curl_period_m > 0) (*st == hair::sim::HairStyle::kWavy ? so.hair.wave_period_m : so.hair.curl_period_m) = curl_period_m;
       so.hair.seed = seed;
       sj["style"] = style;
     } else {
