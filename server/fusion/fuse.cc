@@ -443,13 +443,15 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
         StationDrift& d = sum.stations[i].drift;
         d.computed = true;
         d.refined_vs_given = ComparePoses(initial[i], refined[i]);
-        d.warning = d.refined_vs_given.rotation_deg > o.drift_warning_deg || d.refined_vs_given.translation_m > o.drift_warning_m;
+        // Only a refinement the overlap test kept is believed: one it turned down (ICP slid on the
+        // view-dependent depth of hair, say) proves nothing about the calibration.
+        d.warning = sum.refined && (d.refined_vs_given.rotation_deg > o.drift_warning_deg || d.refined_vs_given.translation_m > o.drift_warning_m);
         if (!d.warning) continue;
         std::ostringstream m;
         m.precision(3);
         m << "station " << inputs[i].station_id << " calibration moved " << d.refined_vs_given.rotation_deg << " deg, "
           << d.refined_vs_given.translation_m * 1e3 << " mm (more than " << o.drift_warning_deg << " deg / " << o.drift_warning_m * 1e3
-          << " mm; refinement " << (sum.refined ? "kept" : "not kept") << "): recalibrate the rig";
+          << " mm; the refinement fits the clouds better): recalibrate the rig";
         if (!sum.stations[i].observability.determined) m << "; its " << sum.stations[i].observability.Describe() << " is not determined by the data";
         sum.drift_warnings.push_back(m.str());
       }

@@ -56,8 +56,8 @@ struct FusionOptions {
   double max_correction_m = 0.05;
   // A station whose refined pose differs from the given calibration by more than either of these
   // (turn, degrees; move of the station's origin, metres) is named in a drift warning: its
-  // calibration has moved and the rig wants recalibrating (> 0). Checked whether or not the
-  // refinement is kept.
+  // calibration has moved and the rig wants recalibrating (> 0). Only a refinement the overlap
+  // test kept warns; the drift of one it turned down is still reported per station.
   double drift_warning_deg = 0.5;
   double drift_warning_m = 0.005;
   // A station's pose counts as determined by the data when every eigenvalue of its registration's
@@ -104,7 +104,7 @@ struct StationObservability {
 struct StationDrift {
   bool computed = false;  // false when the refinement did not run or the pose graph failed
   PoseError refined_vs_given;
-  bool warning = false;
+  bool warning = false;  // past FusionOptions::drift_warning_deg or drift_warning_m, and the refinement was kept
 };
 
 struct StationReport {
@@ -139,7 +139,7 @@ struct FusionSummary : StageSummary {
   double max_correction_deg = 0, max_correction_m = 0;  // the largest turn and RMS point move the refinement proposed
   std::string decision;                                 // why they did or did not
   // One line per station whose refined pose moved past the drift thresholds, naming it and how
-  // far: "station 3 calibration moved 0.92 deg, 11.3 mm (refinement kept): recalibrate".
+  // far: "station 3 calibration moved 0.92 deg, 11.3 mm (...): recalibrate the rig".
   std::vector<std::string> drift_warnings;
   double fitness_before = 0, fitness_after = 0, rmse_before_m = 0, rmse_after_m = 0;
   size_t merged_points = 0, fused_points = 0;

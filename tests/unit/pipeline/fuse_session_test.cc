@@ -175,6 +175,9 @@ TEST_F(FuseSession, AMovedStationIsNamedInADriftWarningAndATrueRigIsNot) {
   for (const auto& st : calibrated->summary.stations) {
     EXPECT_TRUE(st.drift.computed) << st.station_id;
     EXPECT_FALSE(st.drift.warning) << st.station_id << ": " << st.drift.refined_vs_given.rotation_deg << " deg";
+    // Whether or not the refinement was kept, it proposed no move past the thresholds.
+    EXPECT_LE(st.drift.refined_vs_given.rotation_deg, o.drift_warning_deg) << st.station_id;
+    EXPECT_LE(st.drift.refined_vs_given.translation_m, o.drift_warning_m) << st.station_id;
     // The registration's information: ratios to the largest, ascending, the largest 1.
     const auto& ob = st.observability;
     ASSERT_TRUE(ob.computed) << st.station_id;
@@ -199,6 +202,7 @@ TEST_F(FuseSession, AMovedStationIsNamedInADriftWarningAndATrueRigIsNot) {
   auto r = fusion::FuseStations(o, moved, in->stations);
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   const auto& sum = r->summary;
+  ASSERT_TRUE(sum.refined) << sum.decision;
   ASSERT_FALSE(sum.drift_warnings.empty()) << sum.decision;
   bool named = false;
   for (const auto& w : sum.drift_warnings) named = named || w.find("station 3 calibration moved") != std::string::npos;
