@@ -107,7 +107,7 @@ done
 
 emit "### Fusion from the calibrated rig perturbed by 1 deg and 1 cm (hair-eval perturb-rig; station 1 is the reference)"
 emit ""
-emit "Determined: every eigenvalue of the station's registration information (its ring pairs' ICP J^T J, a twist about its points' centroid, rotation in metres at their RMS radius) is at least the threshold share of the largest (hair-fuse --determined-ratio, default 0.01). Targets for determined stations: 0.3 deg and 3 mm from the truth."
+emit "Determined: every eigenvalue of the station's registration information (its ring pairs' ICP J^T J, a twist about its points' centroid, rotation in metres at their RMS radius) is at least the threshold share of the largest (hair-fuse --determined-ratio, default 0.05). Targets for determined stations: 0.3 deg and 3 mm from the truth."
 emit ""
 emit "| rig seed | station | perturbed start vs truth deg / mm | refined vs truth deg / mm | from the calibrated rig: refined vs truth deg / mm | smallest information / largest | weakest direction | determined | within 0.3 deg, 3 mm | drift warning (perturbed / calibrated) |"
 emit "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"

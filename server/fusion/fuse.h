@@ -61,9 +61,10 @@ struct FusionOptions {
   double drift_warning_deg = 0.5;
   double drift_warning_m = 0.005;
   // A station's pose counts as determined by the data when every eigenvalue of its registration's
-  // information (see StationObservability) is at least this share of the largest, [0, 1). The
-  // default is ICP's own min_eigen_ratio: weaker directions ICP holds where the calibration put them.
-  double determined_min_eigen_ratio = 0.01;
+  // information (see StationObservability) is at least this share of the largest, [0, 1). ICP
+  // holds directions under its min_eigen_ratio (1 %) still; on the round scene a station at 1.02 %
+  // came back only half way from 1 deg / 1 cm (0.51 deg, 5.7 mm), so 5 % is asked for here.
+  double determined_min_eigen_ratio = 0.05;
   // Overlap is scored on the sources thinned to this voxel, within fitness_distance_m, metres.
   double fitness_voxel_m = 0.004;
   double fitness_distance_m = 0.005;

@@ -1,6 +1,6 @@
 // hair-fuse: the fusion stage on its own (thesis §3.2, §3.3.2).
 //   hair-fuse session --session DIR --calibration rig.yaml --out DIR [--background auto|face|volume|none]
-//             [--drift-warn-deg 0.5 --drift-warn-mm 5] [--determined-ratio 0.01] [--json]
+//             [--drift-warn-deg 0.5 --drift-warn-mm 5] [--determined-ratio 0.05] [--json]
 //   hair-fuse align --source A.pcd --target B.ply [--init T] [--json]
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
