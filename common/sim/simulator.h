@@ -63,7 +63,7 @@ struct StationRenderOptions {
   int jpeg_quality = 92;
   // The Kinect depth model; each station's device draws its own hair-hole field (seed + station id).
   KinectDepthOptions kinect;
-  ColorSensorOptions rgb{2.0, 1.6};
+  ColorSensorOptions rgb{2.0, 1.0};  // exposure 1.0 under the studio key light, as the DSLR
   DslrSensorOptions dslr_sensor;
   // Fibre model of the photos (Kinect RGB and DSLR); kKajiyaKay is the original renderer, unshadowed.
   HairShading hair_shading = HairShading::kMarschner;

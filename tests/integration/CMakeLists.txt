@@ -18,3 +18,4 @@ hair_test(calibrate_test SOURCES calibrate_test.cc LINK hair::io hair::codec hai
 add_dependencies(calibrate_test hair-sim hair-calibrate hair-eval hair-server hairctl)
 hair_test(fuse_test SOURCES fuse_test.cc LINK hair::io nlohmann_json::nlohmann_json LABELS integration)
 add_dependencies(fuse_test hair-sim hair-fuse hair-eval)
+hair_test(sim_realism_test SOURCES sim_realism_test.cc LINK hair::sim hair::eval hair::codec LABELS integration)

@@ -32,7 +32,7 @@ class Calibrate : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new testing::ScopedTempDir("hair-calibrate");
     auto r = RunTool("server/tools/hair-sim",
-                     "--out " + dir_->path().string() + " --calibration --pair-poses 4 --intrinsic-poses 4 --no-dslr --no-contact-sheet --json");
+                     "--out " + dir_->path().string() + " --calibration --pair-poses 4 --intrinsic-poses 6 --no-dslr --no-contact-sheet --json");
     ASSERT_EQ(r.exit_code, 0) << r.out;
     auto truth = ReadRigCalibration(dir_->path() / "truth" / "rig.yaml");
     ASSERT_TRUE(truth.ok()) << truth.status().ToString();

@@ -25,7 +25,7 @@ SimCapture Render(const fs::path& root, const std::string& style, int seed, cons
   SimCapture c;
   c.out = root / (style + std::to_string(seed));
   auto r = RunTool("server/tools/hair-sim", "--out " + c.out.string() + " --style " + style + " --seed " + std::to_string(seed) +
-                                                " --strands 3000 --no-contact-sheet --json " + extra);
+                                                " --strands 3000 --scene wig --no-contact-sheet --json " + extra);
   EXPECT_EQ(r.exit_code, 0) << r.out;
   if (r.exit_code != 0) return c;
   json j = json::parse(r.out);
@@ -64,7 +64,7 @@ TEST(HairFuse, FusedCloudLiesOnTheTrueSurface) {
     const fs::path out = c.out / "fused";
     json j = Fuse(c, c.rig, out);
     ASSERT_TRUE(j.value("ok", false));
-    // The simulated studio has no face to find on the ellipsoid head: the capture volume runs.
+    // The wig's head form has no face to find: the capture volume runs.
     EXPECT_EQ(j["background"], "volume");
     EXPECT_FALSE(j["face"]["found"].get<bool>());
     ASSERT_EQ(j["stations"].size(), 4u);
@@ -75,8 +75,9 @@ TEST(HairFuse, FusedCloudLiesOnTheTrueSurface) {
       EXPECT_EQ(steps[1]["step"], "capture volume");
       EXPECT_EQ(steps[2]["step"], "flying pixels");
       EXPECT_EQ(steps[4]["step"], "statistical outliers");
-      // About 300k readings of a 640x480 frame, most of them the backdrop the volume removes.
-      EXPECT_GT(steps[0]["kept"].get<int>(), 250000);
+      // Many readings of a 640x480 frame, most of them the studio the volume removes (its far walls
+      // lie beyond the Kinect's 4 m and read nothing).
+      EXPECT_GT(steps[0]["kept"].get<int>(), 30000);
       EXPECT_LT(steps[1]["kept"].get<int>(), 40000);
       EXPECT_GT(steps[1]["kept"].get<int>(), 10000);
       for (size_t k = 1; k < steps.size(); ++k)
