@@ -72,6 +72,13 @@ Status RenderOptions::Validate() const {
   return marschner.Validate();
 }
 
+Lighting Lighting::Calibration() {
+  Lighting l = Studio();
+  l.ambient = 0.25;
+  l.camera_fill = 0.35;
+  return l;
+}
+
 Frame MakeFrame(const RenderCamera& cam, const RenderOptions& o) {
   Frame f;
   f.width = cam.intrinsics().width;

@@ -49,6 +49,9 @@ struct Lighting {
   // A photo studio: key from front-left above (1.0), fill from front-right (0.4), rim from behind
   // above (0.8), little ambient, so that shadows read.
   static Lighting Studio();
+  // Board captures: the same lights with the room lit flat (ambient 0.25, camera fill 0.35), as an
+  // operator lights calibration, so a board turned away from the key light still reads.
+  static Lighting Calibration();
 };
 
 struct ShadowMaps;

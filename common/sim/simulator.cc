@@ -25,10 +25,11 @@ std::vector<Eigen::Vector3f> FaceNormals(const TriangleMesh& m) {
 }
 
 Scene MakeStudio() {
-  // The default studio (studio.h): its options are valid, so the room is always there.
+  // The default studio (studio.h) lit for board captures: its options are valid, so the room is always there.
   Scene s;
   auto meshes = MakeStudioMeshes(StudioOptions{});
   if (meshes.ok()) s.meshes = std::move(meshes).value();
+  s.lighting = Lighting::Calibration();
   return s;
 }
 

@@ -50,6 +50,25 @@ PoseError FarthestCorrection(const std::vector<RigidTransform>& a, const std::ve
   return far;
 }
 
+// The refined pose with the part of its move along a direction the data does not determine taken
+// out: a turn about the weakest twist of an undetermined station (a round head's vertical axis)
+// is where ICP slides freely, so it is no evidence that the calibration moved.
+RigidTransform DeterminedPart(const StationObservability& ob, const RigidTransform& given, const RigidTransform& refined) {
+  if (!ob.computed || ob.determined || !(ob.size_m > 0)) return refined;
+  const RigidTransform delta = refined * given.Inverse();
+  const Eigen::AngleAxisd aa(delta.R());
+  Eigen::Matrix<double, 6, 1> x, u;
+  x.head<3>() = aa.angle() * aa.axis() * ob.size_m;
+  x.tail<3>() = delta * ob.centroid_rig - ob.centroid_rig;
+  for (int k = 0; k < 6; ++k) u(k) = ob.weakest_twist[k];
+  if (!(u.norm() > 0)) return refined;
+  x -= u.normalized().dot(x) * u.normalized();
+  const Eigen::Vector3d w = x.head<3>() / ob.size_m;
+  const Eigen::Matrix3d r = w.norm() > 0 ? Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() : Eigen::Matrix3d::Identity();
+  const RigidTransform kept(r, ob.centroid_rig + x.tail<3>() - r * ob.centroid_rig);
+  return kept * given;
+}
+
 // [v]x, the matrix of the cross product v x .
 Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {
   Eigen::Matrix3d m;
@@ -442,7 +461,7 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
       for (size_t i = 0; i < n && drift_checked; ++i) {
         StationDrift& d = sum.stations[i].drift;
         d.computed = true;
-        d.refined_vs_given = ComparePoses(initial[i], refined[i]);
+        d.refined_vs_given = ComparePoses(initial[i], DeterminedPart(sum.stations[i].observability, initial[i], refined[i]));
         // Only a refinement the overlap test kept is believed: one it turned down (ICP slid on the
         // view-dependent depth of hair, say) proves nothing about the calibration.
         d.warning = sum.refined && (d.refined_vs_given.rotation_deg > o.drift_warning_deg || d.refined_vs_given.translation_m > o.drift_warning_m);
@@ -452,7 +471,8 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
         m << "station " << inputs[i].station_id << " calibration moved " << d.refined_vs_given.rotation_deg << " deg, "
           << d.refined_vs_given.translation_m * 1e3 << " mm (more than " << o.drift_warning_deg << " deg / " << o.drift_warning_m * 1e3
           << " mm; the refinement fits the clouds better): recalibrate the rig";
-        if (!sum.stations[i].observability.determined) m << "; its " << sum.stations[i].observability.Describe() << " is not determined by the data";
+        if (!sum.stations[i].observability.determined)
+          m << "; its " << sum.stations[i].observability.Describe() << " is not determined by the data, and the move along it is left out";
         sum.drift_warnings.push_back(m.str());
       }
     }
