@@ -1,0 +1,46 @@
+// Plain data the strand pipeline's stages pass to each other (thesis ch. 4): a mask, an
+// orientation field and 2D strands in DSLR pixels. Images are row-major; (0, 0) is the top-left
+// pixel's centre; x runs right and y down, as OpenCV's.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+namespace hair::strands {
+
+// One byte per pixel, non-zero = inside (hair, for a hair mask).
+struct Mask {
+  int width = 0;
+  int height = 0;
+  std::vector<uint8_t> data;
+  Mask() = default;
+  Mask(int w, int h, uint8_t value = 0) : width(w), height(h), data(size_t(w) * h, value) {}
+  uint8_t& at(int x, int y) { return data[size_t(y) * width + x]; }
+  uint8_t at(int x, int y) const { return data[size_t(y) * width + x]; }
+  bool empty() const { return width == 0 || height == 0; }
+};
+
+// An axis-aligned pixel box: x, y of the top-left corner, width and height, px.
+struct PixelBox {
+  int x = 0, y = 0, width = 0, height = 0;
+  bool empty() const { return width <= 0 || height <= 0; }
+};
+
+// Per pixel the undirected orientation of the image's fine texture, radians in [0, pi) measured
+// from +x toward +y (image down), and a confidence >= 0 (0 = no orientation).
+struct OrientationField {
+  int width = 0;
+  int height = 0;
+  std::vector<float> angle_rad;
+  std::vector<float> confidence;
+  float angle(int x, int y) const { return angle_rad[size_t(y) * width + x]; }
+  float conf(int x, int y) const { return confidence[size_t(y) * width + x]; }
+};
+
+// A 2D strand: control points in one station's DSLR image, from root to tip, px.
+struct Strand2d {
+  std::vector<Eigen::Vector2d> points;
+};
+
+}  // namespace hair::strands
