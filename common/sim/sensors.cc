@@ -68,6 +68,8 @@ Status KinectDepthOptions::Validate() const {
     return InvalidArgument("kinect: hair_hole_steepness must be 0.5..8, got " + std::to_string(hair_hole_steepness));
   if (!(hair_hole_distance_exponent >= 0 && hair_hole_distance_exponent <= 4))
     return InvalidArgument("kinect: hair_hole_distance_exponent must be 0..4, got " + std::to_string(hair_hole_distance_exponent));
+  if (!(hair_hole_incidence_exponent >= 0 && hair_hole_incidence_exponent <= 4))
+    return InvalidArgument("kinect: hair_hole_incidence_exponent must be 0..4, got " + std::to_string(hair_hole_incidence_exponent));
   if (!(hair_hole_blob_px >= 0.5 && hair_hole_blob_px <= 20))
     return InvalidArgument("kinect: hair_hole_blob_px must be 0.5..20 pixels, got " + std::to_string(hair_hole_blob_px));
   return Status::Ok();
@@ -120,7 +122,7 @@ void DrawHairHoles(double fx, double cx, double cy, const KinectDepthOptions& o,
       Eigen::Vector3d tu = dzu * ray + Eigen::Vector3d(zc / fx, 0, 0), tv = dzv * ray + Eigen::Vector3d(0, zc / fx, 0);
       Eigen::Vector3d n = tu.cross(tv);
       double cos_incidence = n.norm() > 0 ? std::abs(n.dot(ray)) / (n.norm() * ray.norm()) : 1.0;
-      double signal = ir_albedo * cos_incidence * std::pow(zc, -o.hair_hole_distance_exponent);
+      double signal = ir_albedo * std::pow(cos_incidence, o.hair_hole_incidence_exponent) * std::pow(zc, -o.hair_hole_distance_exponent);
       double p = 1.0 / (1.0 + std::pow(signal / o.hair_hole_signal_50, o.hair_hole_steepness));
       double uniform = 0.5 * std::erfc(-field.at<float>(v, u) * inv_sd / std::sqrt(2.0));
       if (uniform < p) {

@@ -31,18 +31,23 @@ struct KinectDepthOptions {
   double hair_dropout = 0.06;
   // Persistent holes on hair (issue 19): dark fibres absorb and scatter the projector's pattern,
   // and where they do the decoder fails in every frame. A hair pixel's pattern signal is
-  // s = ir_albedo * cos(incidence) * (1 m / z)^hair_hole_distance_exponent, with the incidence on
-  // the hair's smoothed envelope; it is a hole with probability p = 1 / (1 + (s / s50)^steepness),
-  // drawn from a smooth noise field so holes come in blobs. The defaults give the back and side
-  // stations at 1.2 m, after the temporal filter, 13..18 % holes on dark brown hair, 2..3 % on
-  // blond, 26..34 % on black (the front station, which sees the hair edge-on, about 20 points more).
+  // s = ir_albedo * cos(incidence)^hair_hole_incidence_exponent * (1 m / z)^hair_hole_distance_exponent,
+  // with the incidence on the hair's smoothed envelope; it is a hole with probability
+  // p = 1 / (1 + (s / s50)^steepness), drawn from a smooth noise field so holes come in blobs. The
+  // defaults give the four stations at 1.2 m, after the temporal filter, 12..23 % holes on dark
+  // brown hair, 3..11 % on blond, 24..37 % on black (the front station, which sees the top of the
+  // head edge-on, has the most; KinectHairHoles.FractionsPerStationAndColour prints them).
   // s50: the signal at which half the hair pixels are holes, 0..1 (0 = no such holes).
-  double hair_hole_signal_50 = 0.0275;
+  double hair_hole_signal_50 = 0.030;
   // Steepness of the hole probability in the signal, 0.5..8.
   double hair_hole_steepness = 2.0;
   // Fall-off of the signal with distance, 0..4. The projector's alone would be 2; 1 matches PCL's
   // five_people.pcd (a real Kinect v1), where the darkest hair at 1.8 m has 33 % holes, not the ~60 % of 2.
   double hair_hole_distance_exponent = 1.0;
+  // Power of cos(incidence) in the signal, 0..4: how much a fibre seen edge-on loses the pattern.
+  // A fibre scatters the pattern all around, so the hair envelope's slope matters less than a
+  // surface's would (1).
+  double hair_hole_incidence_exponent = 0.5;
   // Smoothing of the noise field, IR pixels (sigma of a Gaussian, 0.5..20): holes are blobs about 2x this across.
   double hair_hole_blob_px = 1.5;
   // Seed of the noise field; one field per device, the same for every frame.

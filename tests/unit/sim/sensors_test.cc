@@ -154,8 +154,8 @@ TEST(KinectHairHoles, DarkerFartherAndMoreObliqueHairLosesMore) {
   const double black = HairIrAlbedo({0.03, 0.025, 0.02}), blond = HairIrAlbedo({0.45, 0.32, 0.18});
   auto at = [&](double albedo, double z, double theta) { return HoleFraction(PrepareKinectDepth(HairWall(z, theta), 580, {0, 0}, o, albedo)); };
   const double dark = at(kDarkBrown, 1.2, 0);
-  // Facing the camera, the field is uniform, so the fraction is the model's probability.
-  const double s = kDarkBrown / (1.2 * 1.2);
+  // Facing the camera (cos(incidence) ~ 1), the field is uniform, so the fraction is the model's probability.
+  const double s = kDarkBrown * std::pow(1.2, -o.hair_hole_distance_exponent);
   EXPECT_NEAR(dark, 1 / (1 + std::pow(s / o.hair_hole_signal_50, o.hair_hole_steepness)), 0.03);
   EXPECT_GT(at(black, 1.2, 0), dark + 0.05);
   EXPECT_LT(at(blond, 1.2, 0), 0.5 * dark);
@@ -305,6 +305,11 @@ TEST(KinectHairHoles, FractionsPerStationAndColour) {
       mean[c] += f / double(fraction[c].size());
     }
     std::printf("  mean %.1f\n", 100 * mean[c]);
+  }
+  // Issue 19: dark brown hair at 1.2 m keeps 10..30 % holes on every station, the front one too.
+  for (size_t st = 0; st < fraction[1].size(); ++st) {
+    EXPECT_GE(fraction[1][st], 0.10) << "station " << st + 1;
+    EXPECT_LE(fraction[1][st], 0.30) << "station " << st + 1;
   }
   for (size_t c = 1; c < colours.size(); ++c) EXPECT_LT(mean[c], mean[c - 1]) << colours[c].first;
   EXPECT_LT(mean.back(), 0.5 * mean[1]);
