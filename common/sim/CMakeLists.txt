@@ -1,6 +1,6 @@
 include(GNUInstallDirs)
 hair_library(sim
-  SOURCES rig.cc head.cc hair_growth.cc board.cc raster.cc hair_shading.cc shadow_map.cc sensors.cc simulator.cc sim_session.cc sim_world.cc
+  SOURCES rig.cc head.cc hair_growth.cc board.cc raster.cc strand_raster.cc hair_shading.cc shadow_map.cc sensors.cc simulator.cc sim_session.cc sim_world.cc
           studio.cc body.cc scene.cc
   PUBLIC_LINK hair::core hair::geometry
   PRIVATE_LINK hair::codec hair::opencv Threads::Threads nlohmann_json::nlohmann_json)
