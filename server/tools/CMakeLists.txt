@@ -18,3 +18,6 @@ hair_tool(hair-calibrate SOURCES hair_calibrate_main.cc LINK hair::pipeline hair
 install(TARGETS hair-calibrate RUNTIME DESTINATION bin)
 hair_tool(hair-fuse SOURCES hair_fuse_main.cc LINK hair::pipeline hair::fusion hair::export hair::io hair::tool_output CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 install(TARGETS hair-fuse RUNTIME DESTINATION bin)
+hair_tool(hair-strands SOURCES hair_strands_main.cc
+  LINK hair::strands hair::pipeline hair::export hair::codec hair::io hair::tool_output CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
+install(TARGETS hair-strands RUNTIME DESTINATION bin)

@@ -18,6 +18,7 @@
 #include "server/calib/dslr_map.h"
 #include "server/eval/calibration_error.h"
 #include "server/eval/dslr_mapping.h"
+#include "server/eval/mask_metrics.h"
 #include "server/eval/realism.h"
 #include "server/eval/strand_metrics.h"
 #include "server/eval/surface_distance.h"
@@ -405,6 +406,40 @@ int Realism(const std::string& session_dir, const std::string& truth_dir, const 
   return 0;
 }
 
+// IoU, precision and recall of a mask (PNG or PBM, non-zero = inside) against a true mask.
+int MaskScoreCommand(const std::string& mask_path, const std::string& truth_path) {
+  auto read = [](const std::string& path, int* w, int* h) -> hair::Result<std::vector<uint8_t>> {
+    HAIR_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, hair::ReadFileBytes(path));
+    auto gray = hair::DecodeGray(bytes, w, h);
+    if (!gray.ok()) return gray.status().WithContext(path);
+    return gray;
+  };
+  int mw = 0, mh = 0, tw = 0, th = 0;
+  auto mask = read(mask_path, &mw, &mh);
+  if (!mask.ok()) return Fail(mask.status());
+  auto truth = read(truth_path, &tw, &th);
+  if (!truth.ok()) return Fail(truth.status());
+  auto s = hair::eval::ScoreMask(*mask, mw, mh, *truth, tw, th);
+  if (!s.ok()) return Fail(s.status().WithContext(mask_path + " against " + truth_path));
+  json j{{"ok", true},
+         {"metric", "mask"},
+         {"mask", mask_path},
+         {"truth", truth_path},
+         {"width", mw},
+         {"height", mh},
+         {"iou", s->iou},
+         {"precision", s->precision},
+         {"recall", s->recall},
+         {"mask_pixels", s->mask_pixels},
+         {"truth_pixels", s->truth_pixels},
+         {"true_positive", s->true_positive}};
+  char brief[200];
+  std::snprintf(brief, sizeof brief, "mask %dx%d: IoU %.4f, precision %.4f, recall %.4f (%zu mask, %zu true pixels)", mw, mh, s->iou, s->precision,
+                s->recall, s->mask_pixels, s->truth_pixels);
+  Print(j, brief);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -467,8 +502,15 @@ int main(int argc, char** argv) {
   re->add_option("--style", re_style, "hair style whose targets to report (default: truth/<session>/scene.json's)")
       ->check(CLI::IsMember({"straight", "wavy", "curly"}));
   re->add_flag("--check", re_check, "exit 1 when a target is missed (on the median over stations)");
+  auto* ma = app.add_subcommand("mask", "IoU, precision and recall of a hair mask against the true mask");
+  std::string ma_mask, ma_truth;
+  ma->add_option("--mask", ma_mask, "the mask to score (PNG or PBM, non-zero = hair)")->required()->check(CLI::ExistingFile);
+  ma->add_option("--truth", ma_truth, "the true mask, the same size (e.g. truth/<session>/station-N/hair_mask_dslr.png)")
+      ->required()
+      ->check(CLI::ExistingFile);
   CLI11_PARSE(app, argc, argv);
   hair::SetUpLogging("hair-eval", g_json ? "warn" : "info");
+  if (*ma) return MaskScoreCommand(ma_mask, ma_truth);
   if (*re) {
     if (re_session.empty() && re_image.empty()) return Fail(hair::InvalidArgument("realism needs --session and --truth, or --image and --mask"));
     return Realism(re_session, truth, re_image, re_mask, re_style, re_check);

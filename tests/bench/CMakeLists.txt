@@ -39,3 +39,9 @@ hair_target_defaults(icp_bench)
 add_executable(fusion_bench fusion_bench.cc)
 target_link_libraries(fusion_bench PRIVATE hair::pipeline hair::fusion hair::io CLI11::CLI11)
 hair_target_defaults(fusion_bench)
+
+# Issue 13's 2D hair segmentation: the thesis's method beside the default, IoU and time per DSLR
+# photo, on simulated sessions (with the fused head region) and on real photos.
+add_executable(segmentation_bench segmentation_bench.cc)
+target_link_libraries(segmentation_bench PRIVATE hair::strands hair::eval hair::export hair::pipeline hair::codec hair::io CLI11::CLI11)
+hair_target_defaults(segmentation_bench)

@@ -1,0 +1,509 @@
+#include "server/hair/segmentation.h"
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/objdetect.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "common/core/stopwatch.h"
+#include "common/geometry/camera.h"
+
+namespace hair::strands {
+namespace {
+
+std::string BoxText(const PixelBox& b) {
+  std::ostringstream s;
+  s << "(" << b.x << ", " << b.y << ") " << b.width << "x" << b.height;
+  return s.str();
+}
+
+bool PhotoOk(const ColorImage& photo) { return photo.width > 0 && photo.height > 0 && photo.rgb.size() == size_t(photo.width) * photo.height * 3; }
+
+Status CheckPhoto(const char* who, const ColorImage& photo) {
+  if (PhotoOk(photo)) return Status::Ok();
+  return InvalidArgument(std::string(who) + ": the photo is empty or its pixels do not match its " + std::to_string(photo.width) + "x" +
+                         std::to_string(photo.height) + " size (expected width * height * 3 bytes of RGB)");
+}
+
+cv::Mat Wrap(const ColorImage& photo) { return cv::Mat(photo.height, photo.width, CV_8UC3, const_cast<uint8_t*>(photo.rgb.data())); }
+
+PixelBox Intersect(const PixelBox& b, int w, int h) {
+  const int x0 = std::max(b.x, 0), y0 = std::max(b.y, 0);
+  const int x1 = std::min(b.x + b.width, w), y1 = std::min(b.y + b.height, h);
+  return {x0, y0, std::max(0, x1 - x0), std::max(0, y1 - y0)};
+}
+
+PixelBox Grow(const PixelBox& b, double share, int w, int h) {
+  const int dx = int(std::lround(b.width * share)), dy = int(std::lround(b.height * share));
+  return Intersect({b.x - dx, b.y - dy, b.width + 2 * dx, b.height + 2 * dy}, w, h);
+}
+
+cv::Rect ToRect(const PixelBox& b) { return {b.x, b.y, b.width, b.height}; }
+
+PixelBox BoundingBox(const Mask& m) {
+  cv::Mat view(m.height, m.width, CV_8UC1, const_cast<uint8_t*>(m.data.data()));
+  const cv::Rect r = cv::boundingRect(view);
+  return {r.x, r.y, r.width, r.height};
+}
+
+// The working-resolution mask `small` (0/255) of the part `part` of a photo, back at the photo's
+// size: blurred by sigma, resized linearly and thresholded at one half.
+Mask ToPhotoMask(const cv::Mat& small, const PixelBox& part, int width, int height, double sigma_px) {
+  Mask out(width, height, 0);
+  cv::Mat soft;
+  small.convertTo(soft, CV_32F, 1.0 / 255);
+  if (sigma_px > 0) cv::GaussianBlur(soft, soft, cv::Size(), sigma_px);
+  cv::Mat big;
+  cv::resize(soft, big, cv::Size(part.width, part.height), 0, 0, cv::INTER_LINEAR);
+  cv::Mat full(height, width, CV_8UC1, out.data.data());
+  cv::Mat roi = full(ToRect(part));
+  cv::compare(big, 0.5, roi, cv::CMP_GT);
+  return out;
+}
+
+size_t CountNonZero(const Mask& m) {
+  return size_t(std::count_if(m.data.begin(), m.data.end(), [](uint8_t v) { return v != 0; }));
+}
+
+// The non-zero pixels of `binary` not reachable from outside through zero pixels: padded by one
+// zero pixel on every side, flood-filled from the corner.
+cv::Mat FillFromOutside(const cv::Mat& binary) {
+  cv::Mat padded;
+  cv::copyMakeBorder(binary, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, 0);
+  cv::floodFill(padded, cv::Point(0, 0), 128);
+  cv::Mat inside = padded != 128;
+  return inside(cv::Rect(1, 1, binary.cols, binary.rows)).clone();
+}
+
+// The largest 8-connected part of a 0/255 image, and parts at least min_share of it.
+cv::Mat LargestParts(const cv::Mat& binary, double min_share, int* largest_area) {
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(binary, labels, stats, centroids, 8, CV_32S);
+  int largest = 0;
+  for (int i = 1; i < n; ++i) largest = std::max(largest, stats.at<int>(i, cv::CC_STAT_AREA));
+  if (largest_area) *largest_area = largest;
+  cv::Mat keep = cv::Mat::zeros(binary.size(), CV_8UC1);
+  if (largest == 0) return keep;
+  std::vector<uint8_t> take(size_t(n), 0);
+  for (int i = 1; i < n; ++i) take[size_t(i)] = stats.at<int>(i, cv::CC_STAT_AREA) >= std::max(1.0, min_share * largest) ? 255 : 0;
+  for (int y = 0; y < binary.rows; ++y) {
+    const int* l = labels.ptr<int>(y);
+    uint8_t* k = keep.ptr<uint8_t>(y);
+    for (int x = 0; x < binary.cols; ++x) k[x] = take[size_t(l[x])];
+  }
+  return keep;
+}
+
+// Fills the holes of a 0/255 image (parts of its complement not touching the border) smaller
+// than max_area pixels.
+void FillSmallHoles(cv::Mat& binary, double max_area) {
+  cv::Mat holes = ~binary;
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(holes, labels, stats, centroids, 4, CV_32S);
+  std::vector<uint8_t> fill(size_t(n), 0);
+  for (int i = 1; i < n; ++i) {
+    const int x = stats.at<int>(i, cv::CC_STAT_LEFT), y = stats.at<int>(i, cv::CC_STAT_TOP);
+    const int w = stats.at<int>(i, cv::CC_STAT_WIDTH), h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
+    const bool touches = x == 0 || y == 0 || x + w == binary.cols || y + h == binary.rows;
+    fill[size_t(i)] = !touches && stats.at<int>(i, cv::CC_STAT_AREA) <= max_area;
+  }
+  for (int y = 0; y < binary.rows; ++y) {
+    const int* l = labels.ptr<int>(y);
+    uint8_t* b = binary.ptr<uint8_t>(y);
+    for (int x = 0; x < binary.cols; ++x)
+      if (fill[size_t(l[x])]) b[x] = 255;
+  }
+}
+
+// Structure-tensor coherence (l1 - l2) / (l1 + l2) and energy sqrt(l1 + l2) of a grey image.
+void OrientedTexture(const cv::Mat& grey8, double gradient_sigma, double tensor_sigma, cv::Mat* coherence, cv::Mat* energy) {
+  cv::Mat g, gx, gy;
+  grey8.convertTo(g, CV_32F);
+  cv::GaussianBlur(g, g, cv::Size(), gradient_sigma);
+  cv::Sobel(g, gx, CV_32F, 1, 0, 3, 1.0 / 8);
+  cv::Sobel(g, gy, CV_32F, 0, 1, 3, 1.0 / 8);
+  cv::Mat jxx = gx.mul(gx), jxy = gx.mul(gy), jyy = gy.mul(gy);
+  cv::GaussianBlur(jxx, jxx, cv::Size(), tensor_sigma);
+  cv::GaussianBlur(jxy, jxy, cv::Size(), tensor_sigma);
+  cv::GaussianBlur(jyy, jyy, cv::Size(), tensor_sigma);
+  coherence->create(g.size(), CV_32F);
+  energy->create(g.size(), CV_32F);
+  for (int y = 0; y < g.rows; ++y) {
+    const float *a = jxx.ptr<float>(y), *b = jxy.ptr<float>(y), *c = jyy.ptr<float>(y);
+    float *co = coherence->ptr<float>(y), *en = energy->ptr<float>(y);
+    for (int x = 0; x < g.cols; ++x) {
+      const float trace = a[x] + c[x];
+      const float diff = std::sqrt((a[x] - c[x]) * (a[x] - c[x]) + 4 * b[x] * b[x]);
+      co[x] = trace > 1e-6f ? diff / trace : 0.f;
+      en[x] = std::sqrt(std::max(trace, 0.f));
+    }
+  }
+}
+
+}  // namespace
+
+Status ThesisSegmentationOptions::Validate() const {
+  if (work_width_px < 32) return InvalidArgument("thesis segmentation: work_width_px must be >= 32, got " + std::to_string(work_width_px));
+  if (threshold < -1 || threshold > 255) return InvalidArgument("thesis segmentation: threshold must be -1 (Otsu) or 0..255");
+  if (dilation_px < 1 || dilation_px % 2 == 0) return InvalidArgument("thesis segmentation: dilation_px must be odd and >= 1");
+  if (dilation_step_px < 0 || dilation_step_px % 2 != 0) return InvalidArgument("thesis segmentation: dilation_step_px must be even and >= 0");
+  if (!(min_closed_fraction >= 0 && min_closed_fraction <= 1)) return InvalidArgument("thesis segmentation: min_closed_fraction must be in [0, 1]");
+  if (max_repetitions < 1) return InvalidArgument("thesis segmentation: max_repetitions must be >= 1");
+  return Status::Ok();
+}
+
+Result<SegmentationResult> SegmentHairThesis(const ThesisSegmentationOptions& o, const ColorImage& photo, const PixelBox& crop) {
+  HAIR_RETURN_IF_ERROR(o.Validate());
+  HAIR_RETURN_IF_ERROR(CheckPhoto("thesis segmentation", photo));
+  const Stopwatch clock;
+  SegmentationResult r;
+  r.summary.method = "thesis";
+  const PixelBox box = crop.empty() ? PixelBox{0, 0, photo.width, photo.height} : Intersect(crop, photo.width, photo.height);
+  if (box.empty())
+    return InvalidArgument("thesis segmentation: the crop box " + BoxText(crop) + " does not overlap the " + std::to_string(photo.width) + "x" +
+                           std::to_string(photo.height) + " photo");
+  r.summary.box = box;
+  const double scale = std::min(1.0, double(o.work_width_px) / box.width);
+  r.summary.work_scale = scale;
+  cv::Mat part, grey, binary;
+  cv::resize(Wrap(photo)(ToRect(box)), part, cv::Size(), scale, scale, cv::INTER_AREA);
+  cv::cvtColor(part, grey, cv::COLOR_RGB2GRAY);
+  // §4.1.2: the binary image, hair (dark) = 255.
+  if (o.threshold < 0)
+    cv::threshold(grey, binary, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
+  else
+    cv::threshold(grey, binary, o.threshold - 0.5, 255, cv::THRESH_BINARY_INV);
+  // The first Sobel contour. The box's edge closes hair the box cuts (the binary is padded with
+  // non-hair), as the operator's rectangle does in the thesis's Figure 4.1.
+  cv::Mat padded, gx, gy, edges;
+  cv::copyMakeBorder(binary, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, 0);
+  cv::Sobel(padded, gx, CV_16S, 1, 0);
+  cv::Sobel(padded, gy, CV_16S, 0, 1);
+  cv::Mat magnitude = cv::abs(gx) + cv::abs(gy);
+  edges = (magnitude > 0)(cv::Rect(1, 1, binary.cols, binary.rows));
+  cv::Mat area;
+  int largest = 0, kernel = o.dilation_px;
+  const double needed = o.min_closed_fraction * binary.total();
+  for (int rep = 0; rep < o.max_repetitions; ++rep, kernel += o.dilation_step_px) {
+    // Dilation closes the contour; the flood fill from outside leaves what it closes; the second
+    // Sobel's contour is that region's outline, so the region itself is the hair area (§4.1.3).
+    cv::Mat closed;
+    cv::dilate(edges, closed, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(kernel, kernel)));
+    area = LargestParts(FillFromOutside(closed), 1.0, &largest);
+    if (largest >= needed) break;
+  }
+  // Departs from the thesis: the dilation grew the area outward by half the kernel; an erosion
+  // by the same kernel takes it back, so the mask is not a band wider than the hair.
+  if (largest > 0) cv::erode(area, area, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(kernel, kernel)));
+  r.mask = ToPhotoMask(area, box, photo.width, photo.height, 0.0);
+  r.summary.hair_pixels = CountNonZero(r.mask);
+  std::ostringstream msg;
+  msg << "threshold " << (o.threshold < 0 ? "Otsu" : std::to_string(o.threshold)) << ", dilation " << kernel << " px";
+  if (largest == 0 || r.summary.hair_pixels == 0) {
+    r.summary.termination = Termination::kFailed;
+    msg << ": no closed area in the crop box";
+  } else {
+    r.summary.termination = largest >= needed ? Termination::kConverged : Termination::kNoConvergence;
+    if (largest < needed) msg << ": the largest closed area is below min_closed_fraction of the box";
+  }
+  r.summary.message = msg.str();
+  r.summary.time_s = clock.ElapsedS();
+  return r;
+}
+
+Status SegmentationOptions::Validate() const {
+  auto bad = [](const std::string& m) { return InvalidArgument("segmentation: " + m); };
+  if (work_width_px < 64) return bad("work_width_px must be >= 64, got " + std::to_string(work_width_px));
+  if (!(box_margin >= 0)) return bad("box_margin must be >= 0");
+  if (!(region_dilate_fraction >= 0)) return bad("region_dilate_fraction must be >= 0");
+  if (!(texture_upscale >= 1)) return bad("texture_upscale must be >= 1");
+  if (!(gradient_sigma_px > 0) || !(tensor_sigma_px > 0)) return bad("gradient_sigma_px and tensor_sigma_px must be > 0");
+  if (!(min_coherence >= 0 && min_coherence <= 1)) return bad("min_coherence must be in [0, 1]");
+  if (!(min_energy >= 0)) return bad("min_energy must be >= 0");
+  if (skin_min_cr < 0 || skin_min_cr > 255 || skin_min_cr_minus_cb < -255 || skin_min_cr_minus_cb > 255)
+    return bad("skin_min_cr must be in 0..255 and skin_min_cr_minus_cb in -255..255");
+  if (backdrop_min_grey < -1 || backdrop_min_grey > 255 || backdrop_max_chroma < 0 || backdrop_max_chroma > 255)
+    return bad("backdrop_min_grey must be -1 or 0..255 and backdrop_max_chroma 0..255");
+  if (grabcut_iterations < 1) return bad("grabcut_iterations must be >= 1");
+  if (!(min_part_fraction >= 0 && min_part_fraction <= 1) || !(max_hole_fraction >= 0 && max_hole_fraction <= 1))
+    return bad("min_part_fraction and max_hole_fraction must be in [0, 1]");
+  if (!(upsample_sigma_px >= 0)) return bad("upsample_sigma_px must be >= 0");
+  return Status::Ok();
+}
+
+Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const ColorImage& photo, const SegmentationPriors& priors) {
+  HAIR_RETURN_IF_ERROR(o.Validate());
+  HAIR_RETURN_IF_ERROR(CheckPhoto("segmentation", photo));
+  const Stopwatch clock;
+  const bool has_region = !priors.head_region.empty();
+  if (has_region && (priors.head_region.width != photo.width || priors.head_region.height != photo.height ||
+                     priors.head_region.data.size() != size_t(photo.width) * photo.height))
+    return InvalidArgument("segmentation: the head region is " + std::to_string(priors.head_region.width) + "x" +
+                           std::to_string(priors.head_region.height) + ", the photo " + std::to_string(photo.width) + "x" +
+                           std::to_string(photo.height) + "; expected one size");
+  SegmentationResult r;
+  r.summary.method = "default";
+  PixelBox box = priors.head_box;
+  if (box.empty() && has_region) box = BoundingBox(priors.head_region);
+  if (box.empty() && !has_region) box = {0, 0, photo.width, photo.height};
+  const PixelBox head = Intersect(box, photo.width, photo.height);
+  if (head.empty()) {
+    if (has_region && priors.head_box.empty()) {
+      r.mask = Mask(photo.width, photo.height, 0);
+      r.summary.termination = Termination::kFailed;
+      r.summary.message = "the head region is empty: nothing of the head projects into this photo";
+      r.summary.time_s = clock.ElapsedS();
+      return r;
+    }
+    return InvalidArgument("segmentation: the head box " + BoxText(box) + " does not overlap the " + std::to_string(photo.width) + "x" +
+                           std::to_string(photo.height) + " photo");
+  }
+  r.summary.box = head;
+  const PixelBox part = Grow(head, o.box_margin, photo.width, photo.height);
+  const double scale = std::min(1.0, double(o.work_width_px) / photo.width);
+  r.summary.work_scale = scale;
+  cv::Mat work;
+  cv::resize(Wrap(photo)(ToRect(part)), work, cv::Size(), scale, scale, cv::INTER_AREA);
+  const cv::Size ws = work.size();
+
+  // The prior region at the working scale: the projected head, else the head box.
+  cv::Mat region = cv::Mat::zeros(ws, CV_8UC1);
+  if (has_region) {
+    cv::Mat full(photo.height, photo.width, CV_8UC1, const_cast<uint8_t*>(priors.head_region.data.data()));
+    cv::resize(full(ToRect(part)), region, ws, 0, 0, cv::INTER_AREA);
+    region = region > 0;
+  } else {
+    const cv::Rect hb(int(std::floor((head.x - part.x) * scale)), int(std::floor((head.y - part.y) * scale)), int(std::ceil(head.width * scale)),
+                      int(std::ceil(head.height * scale)));
+    region(hb & cv::Rect(0, 0, ws.width, ws.height)).setTo(255);
+  }
+  const int grow_px = int(std::lround(o.region_dilate_fraction * head.width * scale));
+  if (grow_px > 0) cv::dilate(region, region, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * grow_px + 1, 2 * grow_px + 1)));
+
+  // Oriented texture, measured finer than the working scale (strands are a few DSLR px wide).
+  cv::Mat coherence, energy;
+  {
+    const double ts = std::min(1.0, scale * o.texture_upscale);
+    cv::Mat fine, grey;
+    cv::resize(Wrap(photo)(ToRect(part)), fine, cv::Size(), ts, ts, cv::INTER_AREA);
+    cv::cvtColor(fine, grey, cv::COLOR_RGB2GRAY);
+    cv::Mat c, e;
+    OrientedTexture(grey, o.gradient_sigma_px, o.tensor_sigma_px, &c, &e);
+    cv::resize(c, coherence, ws, 0, 0, cv::INTER_AREA);
+    cv::resize(e, energy, ws, 0, 0, cv::INTER_AREA);
+  }
+  cv::Mat ycrcb, grey;
+  cv::cvtColor(work, ycrcb, cv::COLOR_RGB2YCrCb);
+  cv::cvtColor(work, grey, cv::COLOR_RGB2GRAY);
+
+  cv::Mat gc(ws, CV_8UC1);
+  int n_hair = 0, n_bg = 0, n_definite_bg = 0;
+  for (int y = 0; y < ws.height; ++y) {
+    const cv::Vec3b* px = work.ptr<cv::Vec3b>(y);
+    const cv::Vec3b* yc = ycrcb.ptr<cv::Vec3b>(y);
+    const uint8_t* in = region.ptr<uint8_t>(y);
+    const uint8_t* gr = grey.ptr<uint8_t>(y);
+    const float *co = coherence.ptr<float>(y), *en = energy.ptr<float>(y);
+    uint8_t* g = gc.ptr<uint8_t>(y);
+    for (int x = 0; x < ws.width; ++x) {
+      if (!in[x]) {
+        g[x] = cv::GC_BGD;
+        ++n_definite_bg;
+        continue;
+      }
+      const bool oriented = co[x] > o.min_coherence && en[x] > o.min_energy;
+      const bool skin = yc[x][1] >= o.skin_min_cr && int(yc[x][1]) - int(yc[x][2]) >= o.skin_min_cr_minus_cb;
+      const int chroma = std::max({px[x][0], px[x][1], px[x][2]}) - std::min({px[x][0], px[x][1], px[x][2]});
+      const bool backdrop = o.backdrop_min_grey >= 0 && gr[x] > o.backdrop_min_grey && chroma < o.backdrop_max_chroma;
+      g[x] = oriented && !skin && !backdrop ? cv::GC_PR_FGD : cv::GC_PR_BGD;
+    }
+  }
+  // A region that covers the whole working part (a single photo whose box is all of it): its
+  // outer ring's unoriented pixels are the backdrop.
+  if (n_definite_bg == 0) {
+    const int ring = std::max(2, int(0.03 * std::min(ws.width, ws.height)));
+    for (int y = 0; y < ws.height; ++y)
+      for (int x = 0; x < ws.width; ++x) {
+        const bool edge = x < ring || y < ring || x >= ws.width - ring || y >= ws.height - ring;
+        if (edge && gc.at<uint8_t>(y, x) == cv::GC_PR_BGD) gc.at<uint8_t>(y, x) = cv::GC_BGD, ++n_definite_bg;
+      }
+  }
+  for (int y = 0; y < ws.height; ++y)
+    for (int x = 0; x < ws.width; ++x) (gc.at<uint8_t>(y, x) == cv::GC_PR_FGD ? n_hair : n_bg) += 1;
+  r.summary.seed_hair_px = n_hair;
+  r.summary.seed_background_px = n_bg;
+  auto finish = [&](Termination t, const std::string& message) {
+    r.summary.termination = t;
+    r.summary.message = message;
+    r.summary.hair_pixels = CountNonZero(r.mask);
+    r.summary.time_s = clock.ElapsedS();
+    return r;
+  };
+  if (n_hair < 16 || n_bg < 16) {
+    r.mask = Mask(photo.width, photo.height, 0);
+    return finish(Termination::kFailed, "too few seeds: " + std::to_string(n_hair) + " probable hair and " + std::to_string(n_bg) +
+                                            " background working pixels, at least 16 of each needed");
+  }
+  try {
+    cv::Mat bgd, fgd;
+    cv::grabCut(work, gc, cv::Rect(), bgd, fgd, o.grabcut_iterations, cv::GC_INIT_WITH_MASK);
+  } catch (const cv::Exception& e) {
+    return Internal(std::string("segmentation: GrabCut failed: ") + e.what());
+  }
+  cv::Mat hair = (gc == cv::GC_FGD) | (gc == cv::GC_PR_FGD);
+  int largest = 0;
+  hair = LargestParts(hair, o.min_part_fraction, &largest);
+  FillSmallHoles(hair, o.max_hole_fraction * cv::countNonZero(hair));
+  r.mask = ToPhotoMask(hair, part, photo.width, photo.height, o.upsample_sigma_px * 1.0);
+  if (largest == 0) return finish(Termination::kFailed, "GrabCut kept no hair");
+  std::ostringstream msg;
+  msg << (has_region ? "head region" : "head box") << " prior, " << n_hair << " hair and " << n_bg << " background seeds at scale " << scale;
+  return finish(Termination::kConverged, msg.str());
+}
+
+Status HeadBoxOptions::Validate() const {
+  auto bad = [](const std::string& m) { return InvalidArgument("head box: " + m); };
+  if (detect_width_px < 64) return bad("detect_width_px must be >= 64");
+  if (!(scale_factor > 1)) return bad("scale_factor must be > 1");
+  if (min_neighbours < 1) return bad("min_neighbours must be >= 1");
+  if (!(min_face_fraction > 0 && min_face_fraction < 1)) return bad("min_face_fraction must be in (0, 1)");
+  if (!(grow_sides >= 0) || !(grow_up >= 0) || !(grow_down >= 0)) return bad("grow_sides, grow_up and grow_down must be >= 0");
+  return Status::Ok();
+}
+
+Result<HeadBox> FindHeadBox(const HeadBoxOptions& o, const ColorImage& photo, const std::string& cascade_xml) {
+  HAIR_RETURN_IF_ERROR(o.Validate());
+  HAIR_RETURN_IF_ERROR(CheckPhoto("head box", photo));
+  const double scale = std::min(1.0, double(o.detect_width_px) / photo.width);
+  cv::Mat small, grey;
+  cv::resize(Wrap(photo), small, cv::Size(), scale, scale, cv::INTER_AREA);
+  cv::cvtColor(small, grey, cv::COLOR_RGB2GRAY);
+  std::vector<cv::Rect> faces;
+  try {
+    cv::FileStorage fs(cascade_xml, cv::FileStorage::READ | cv::FileStorage::MEMORY);
+    cv::CascadeClassifier cascade;
+    if (!fs.isOpened() || !cascade.read(fs.getFirstTopLevelNode()) || cascade.empty())
+      return InvalidArgument("head box: the cascade is not an OpenCV cascade classifier (expected e.g. haarcascade_frontalface_default.xml)");
+    cv::Mat eq;
+    cv::equalizeHist(grey, eq);
+    const int min_px = std::max(12, int(o.min_face_fraction * std::min(eq.cols, eq.rows)));
+    cascade.detectMultiScale(eq, faces, o.scale_factor, o.min_neighbours, 0, cv::Size(min_px, min_px));
+  } catch (const cv::Exception& e) {
+    return InvalidArgument(std::string("head box: the cascade does not parse as an OpenCV cascade classifier: ") + e.what());
+  }
+  HeadBox out;
+  out.detections = int(faces.size());
+  if (!faces.empty()) {
+    const cv::Rect f = *std::max_element(faces.begin(), faces.end(), [](const cv::Rect& a, const cv::Rect& b) { return a.area() < b.area(); });
+    out.face = {int(f.x / scale), int(f.y / scale), int(f.width / scale), int(f.height / scale)};
+    const PixelBox& fc = out.face;
+    const int dx = int(o.grow_sides * fc.width), up = int(o.grow_up * fc.height), down = int(o.grow_down * fc.height);
+    out.box = Intersect({fc.x - dx, fc.y - up, fc.width + 2 * dx, fc.height + up + down}, photo.width, photo.height);
+    out.face_found = true;
+    out.message = "face " + BoxText(fc) + " (largest of " + std::to_string(faces.size()) + " detections) grown to " + BoxText(out.box);
+    return out;
+  }
+  // No face: the part that stands off the border's colour (a backdrop), Otsu on the Lab distance.
+  cv::Mat lab;
+  cv::cvtColor(small, lab, cv::COLOR_RGB2Lab);
+  const int ring = std::max(2, int(0.02 * std::min(lab.cols, lab.rows)));
+  std::vector<cv::Vec3b> border;
+  for (int y = 0; y < lab.rows; ++y)
+    for (int x = 0; x < lab.cols; ++x)
+      if (x < ring || y < ring || x >= lab.cols - ring || y >= lab.rows - ring) border.push_back(lab.at<cv::Vec3b>(y, x));
+  cv::Vec3f median;
+  for (int c = 0; c < 3; ++c) {
+    std::vector<uint8_t> v;
+    v.reserve(border.size());
+    for (const auto& b : border) v.push_back(b[c]);
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    median[c] = v[v.size() / 2];
+  }
+  cv::Mat distance(lab.size(), CV_8UC1);
+  for (int y = 0; y < lab.rows; ++y)
+    for (int x = 0; x < lab.cols; ++x) {
+      const cv::Vec3b p = lab.at<cv::Vec3b>(y, x);
+      const float d = std::sqrt(std::pow(p[0] - median[0], 2.f) + std::pow(p[1] - median[1], 2.f) + std::pow(p[2] - median[2], 2.f));
+      distance.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(d);
+    }
+  cv::Mat off;
+  cv::threshold(distance, off, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU);
+  cv::morphologyEx(off, off, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5)));
+  int largest = 0;
+  const cv::Mat parts = LargestParts(off, 1.0, &largest);
+  const cv::Rect b = cv::boundingRect(parts);
+  if (largest < 0.01 * off.total() || b.area() == 0) {
+    out.box = {0, 0, photo.width, photo.height};
+    out.message = "no face found (" + std::to_string(faces.size()) + " detections) and nothing stands off the border's colour: the whole photo";
+    return out;
+  }
+  out.box =
+      Intersect({int(b.x / scale), int(b.y / scale), int(std::ceil(b.width / scale)), int(std::ceil(b.height / scale))}, photo.width, photo.height);
+  out.message = "no face found (a back view?): the box " + BoxText(out.box) + " is the largest part that stands off the border's colour";
+  return out;
+}
+
+Status HeadRegionOptions::Validate() const {
+  if (!(depth_below_top_m > 0)) return InvalidArgument("head region: depth_below_top_m must be > 0");
+  if (!(top_percentile >= 0 && top_percentile <= 10)) return InvalidArgument("head region: top_percentile must be in [0, 10]");
+  if (!(max_radius_m > 0)) return InvalidArgument("head region: max_radius_m must be > 0");
+  return Status::Ok();
+}
+
+Result<std::vector<Eigen::Vector3f>> HeadRegionPoints(const HeadRegionOptions& o, const std::vector<Eigen::Vector3f>& cloud) {
+  HAIR_RETURN_IF_ERROR(o.Validate());
+  std::vector<Eigen::Vector3f> out;
+  if (cloud.empty()) return out;
+  std::vector<float> heights;
+  heights.reserve(cloud.size());
+  for (const auto& p : cloud)
+    if (p.allFinite()) heights.push_back(p.y());
+  if (heights.empty()) return out;
+  const size_t k = std::min(heights.size() - 1, size_t(std::floor((1.0 - o.top_percentile / 100.0) * double(heights.size() - 1))));
+  std::nth_element(heights.begin(), heights.begin() + long(k), heights.end());
+  const float floor_y = heights[k] - float(o.depth_below_top_m);
+  std::vector<Eigen::Vector3f> kept;
+  std::vector<float> xs, zs;
+  for (const auto& p : cloud)
+    if (p.allFinite() && p.y() >= floor_y) kept.push_back(p), xs.push_back(p.x()), zs.push_back(p.z());
+  if (kept.empty()) return out;
+  std::nth_element(xs.begin(), xs.begin() + long(xs.size() / 2), xs.end());
+  std::nth_element(zs.begin(), zs.begin() + long(zs.size() / 2), zs.end());
+  const float cx = xs[xs.size() / 2], cz = zs[zs.size() / 2], r2 = float(o.max_radius_m * o.max_radius_m);
+  for (const auto& p : kept)
+    if ((p.x() - cx) * (p.x() - cx) + (p.z() - cz) * (p.z() - cz) <= r2) out.push_back(p);
+  return out;
+}
+
+Mask ProjectRegion(const StationCalibration& station, const std::vector<Eigen::Vector3f>& points_rig, int dilate_px) {
+  const int w = station.dslr.width, h = station.dslr.height;
+  if (w <= 0 || h <= 0) return Mask();
+  // Drawn at a quarter of the resolution (the discs are many, and a region need not be finer).
+  const int f = 4;
+  cv::Mat small = cv::Mat::zeros((h + f - 1) / f, (w + f - 1) / f, CV_8UC1);
+  const RigidTransform dslr_from_rig = station.dslr_from_rgb * station.rgb_from_depth * station.rig_from_station.Inverse();
+  const int radius = std::max(0, int(std::lround(double(dilate_px) / f)));
+  for (const auto& p : points_rig) {
+    const auto px = Project(station.dslr, dslr_from_rig * p.cast<double>());
+    if (!px || px->x() < -dilate_px || px->y() < -dilate_px || px->x() >= w + dilate_px || px->y() >= h + dilate_px) continue;
+    const cv::Point c(int(std::lround(px->x() / f)), int(std::lround(px->y() / f)));
+    if (radius == 0) {
+      if (c.x >= 0 && c.y >= 0 && c.x < small.cols && c.y < small.rows) small.at<uint8_t>(c) = 255;
+    } else {
+      cv::circle(small, c, radius, 255, cv::FILLED);
+    }
+  }
+  if (radius > 0)
+    cv::morphologyEx(small, small, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1)));
+  Mask out(w, h, 0);
+  cv::Mat full(h, w, CV_8UC1, out.data.data());
+  cv::Mat big;
+  cv::resize(small, big, cv::Size(small.cols * f, small.rows * f), 0, 0, cv::INTER_NEAREST);
+  big(cv::Rect(0, 0, w, h)).copyTo(full);
+  return out;
+}
+
+}  // namespace hair::strands

@@ -1,0 +1,167 @@
+// 2D hair segmentation of a DSLR photo (thesis §4.1): the thesis's threshold / Sobel / dilation /
+// flood-fill method, kept for comparison, and the default, a GrabCut seeded by what the rig
+// knows (the fused head's projection, the studio backdrop, hair colour against skin, and the
+// oriented texture of hair). Also the priors those need: a head box from a face detection, and
+// the fused cloud's head region projected into a DSLR.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "common/core/rig_calibration.h"
+#include "common/core/status.h"
+#include "common/core/summary.h"
+#include "common/core/types.h"
+#include "server/hair/types.h"
+
+namespace hair::strands {
+
+struct SegmentationSummary : StageSummary {
+  std::string method;          // "thesis" or "default"
+  size_t hair_pixels = 0;      // non-zero pixels of the mask, at the photo's resolution
+  PixelBox box;                // the box the method worked in, photo pixels
+  double work_scale = 1;       // working image = photo scaled by this (<= 1)
+  int seed_hair_px = 0;        // default: working pixels seeded as probable hair
+  int seed_background_px = 0;  // default: working pixels seeded as (probable) background
+};
+
+struct SegmentationResult {
+  Mask mask;  // the photo's size, 255 = hair, 0 = not
+  SegmentationSummary summary;
+};
+
+// The thesis's method (§4.1.2-4.1.3) inside a crop box (the operator's rectangle in the thesis).
+struct ThesisSegmentationOptions {
+  // The photo is shrunk (area interpolation) so that the crop box is at most this wide, px (>= 32).
+  int work_width_px = 1000;
+  // Grey level below which a pixel is hair in the binary image (hair is darker than skin and
+  // backdrop), 0..255; -1 = Otsu's threshold over the crop box.
+  int threshold = -1;
+  // Side of the square dilation that closes the first Sobel contour, working px (odd, >= 1);
+  // each repetition grows it by dilation_step_px.
+  int dilation_px = 3;
+  int dilation_step_px = 2;
+  // Sobel, dilation and flood fill are repeated until the largest closed area holds at least this
+  // share of the crop box (0..1), at most max_repetitions times (>= 1).
+  double min_closed_fraction = 0.05;
+  int max_repetitions = 4;
+  Status Validate() const;
+};
+
+// Errors: an empty photo, or a crop box that does not overlap it (an empty box means the whole
+// photo). No closed area is a result with termination kFailed and an empty mask.
+Result<SegmentationResult> SegmentHairThesis(const ThesisSegmentationOptions& options, const ColorImage& photo, const PixelBox& crop);
+
+// What the rig knows about where the head is in this photo. Both may be empty.
+struct SegmentationPriors {
+  // A box holding head and hair, photo px (from FindHeadBox, or an operator's); empty: the
+  // bounding box of head_region; both empty: the whole photo.
+  PixelBox head_box;
+  // The photo's size: non-zero where the fused head-and-hair points project (ProjectRegion).
+  Mask head_region;
+};
+
+// The default: GrabCut (OpenCV) on a working copy, seeded as definite background outside the
+// (dilated) head region, probable hair where the texture is strongly oriented and not
+// skin-coloured, probable background elsewhere inside; then the largest hair parts, holes filled,
+// and an upsampling of the soft mask to the photo's resolution.
+struct SegmentationOptions {
+  // The working copy: the photo's part around the head box, shrunk so that the photo would be at
+  // most this wide, px (>= 64). The DSLR's 4752 px shrink by ~4.75 at 1000.
+  int work_width_px = 1000;
+  // The working part is the head box grown by this share of its size on every side (>= 0).
+  double box_margin = 0.25;
+  // The head region is dilated by this share of the head box's width before pixels outside it
+  // are definite background (>= 0).
+  double region_dilate_fraction = 0.04;
+  // Orientation: structure tensor of the grey image (Sobel after a Gaussian of gradient_sigma_px,
+  // tensor smoothed with tensor_sigma_px), at the working scale times texture_upscale (>= 1),
+  // px at that scale (> 0).
+  double texture_upscale = 2.0;
+  double gradient_sigma_px = 1.0;
+  double tensor_sigma_px = 3.0;
+  // A pixel is oriented when its coherence (l1 - l2) / (l1 + l2) is above this (0..1) and its
+  // gradient energy sqrt(l1 + l2) above min_energy grey levels per px (>= 0).
+  double min_coherence = 0.5;
+  double min_energy = 2.0;
+  // Skin: a pixel whose Cr (YCrCb, 0..255) is at least skin_min_cr and whose Cr - Cb is at least
+  // skin_min_cr_minus_cb is skin-coloured and never seeds hair.
+  int skin_min_cr = 140;
+  int skin_min_cr_minus_cb = 25;
+  // Backdrop: a pixel whose grey level is above this (0..255) and whose chroma (max - min of
+  // R, G, B) is below backdrop_max_chroma is backdrop-like and never seeds hair; -1 disables.
+  int backdrop_min_grey = 150;
+  int backdrop_max_chroma = 40;
+  // GrabCut iterations (>= 1).
+  int grabcut_iterations = 4;
+  // Hair parts smaller than this share of the largest are dropped (0..1); holes smaller than
+  // max_hole_fraction of the hair area are filled (0..1).
+  double min_part_fraction = 0.05;
+  double max_hole_fraction = 0.01;
+  // The working mask is blurred by a Gaussian of this sigma, working px (>= 0, 0 = none), before
+  // it is resized to the photo and thresholded at one half: smooth edges instead of blocks.
+  double upsample_sigma_px = 0.8;
+  Status Validate() const;
+};
+
+// Errors: an empty photo, a head region not of the photo's size, a head box that does not overlap
+// the photo. A photo where no hair is seeded is a result with termination kFailed and an empty mask.
+Result<SegmentationResult> SegmentHair(const SegmentationOptions& options, const ColorImage& photo, const SegmentationPriors& priors);
+
+// A box holding head and hair from a face detection, for a single photo without one.
+struct HeadBoxOptions {
+  // The cascade runs on a grey copy at most this wide, px (>= 64).
+  int detect_width_px = 800;
+  // OpenCV cascade parameters: pyramid step (> 1), neighbours a detection needs (>= 1), and the
+  // smallest face as a share of the detection image's shorter side (0..1).
+  double scale_factor = 1.1;
+  int min_neighbours = 4;
+  double min_face_fraction = 0.06;
+  // The face rectangle (w x h) grows by these multiples of its width to the sides and of its
+  // height above and below (>= 0), to hold hair down to the shoulders.
+  double grow_sides = 0.9;
+  double grow_up = 0.8;
+  double grow_down = 1.4;
+  Status Validate() const;
+};
+
+struct HeadBox {
+  PixelBox box;             // photo px, inside the photo
+  bool face_found = false;  // false: the fallback box
+  PixelBox face;            // the face taken, photo px (empty when none)
+  int detections = 0;       // what the cascade returned
+  std::string message;      // how the box was found, for a person
+};
+
+// The largest face the cascade (the XML text of an OpenCV cascade, e.g. Debian opencv-data's
+// haarcascade_frontalface_default.xml) finds, grown into a box for the hair. Without a face (a
+// back view) the box is the part of the photo that stands off its border's colour (the backdrop),
+// and the message says so; where nothing stands off, the whole photo. Errors: an empty photo, a
+// cascade that does not parse.
+Result<HeadBox> FindHeadBox(const HeadBoxOptions& options, const ColorImage& photo, const std::string& face_cascade_xml_text);
+
+// The fused cloud's head-and-hair part, rig frame. Assumes the rig frame's +Y is up and the cloud
+// holds one person (background removed): the top is the top of the head.
+struct HeadRegionOptions {
+  // Points within this far below the cloud's top are kept, metres (> 0): head and hair to the
+  // shoulders.
+  double depth_below_top_m = 0.32;
+  // The top is this upper percentile of heights, so that a few stray points do not set it (0..10).
+  double top_percentile = 0.2;
+  // Points farther than this from the kept points' vertical axis (their median x, z) are
+  // outliers, metres (> 0).
+  double max_radius_m = 0.22;
+  Status Validate() const;
+};
+
+// Errors: bad options. An empty cloud gives no points.
+Result<std::vector<Eigen::Vector3f>> HeadRegionPoints(const HeadRegionOptions& options, const std::vector<Eigen::Vector3f>& fused_rig);
+
+// The DSLR pixels where rig-frame points project (rig -> station by rig_from_station's inverse,
+// then rgb_from_depth, dslr_from_rgb and the DSLR's intrinsics with distortion), each point a
+// disc of radius dilate_px, then closed by the same radius so the sparse cloud reads as a
+// region. A mask of the DSLR's size (station.dslr width x height).
+Mask ProjectRegion(const StationCalibration& station, const std::vector<Eigen::Vector3f>& points_rig, int dilate_px);
+
+}  // namespace hair::strands

@@ -1,0 +1,147 @@
+// Benchmark: 2D hair segmentation (issue 13, stage 1) on simulated sessions, the thesis's method
+// beside the default, each timed per full-resolution DSLR photo and scored against the true DSLR
+// hair mask. The default's prior is the fused cloud's head region projected through the rig
+// calibration; the thesis's crop box is that region's bounding box (the operator's rectangle).
+// Photos without a rig (--photos, e.g. ../shared/data/photos) use FindHeadBox instead.
+//
+//   segmentation_bench --dev /work/dev13/wavy [--dev ...] [--calibration rig.yaml] [--overlays DIR]
+//   segmentation_bench --photos ../shared/data/photos
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "common/codec/image_codec.h"
+#include "common/core/stopwatch.h"
+#include "common/io/file_util.h"
+#include "common/io/ply.h"
+#include "common/io/rig_calibration.h"
+#include "server/eval/mask_metrics.h"
+#include "server/export/overlay.h"
+#include "server/hair/segmentation.h"
+#include "server/pipeline/fuse_session.h"
+
+namespace fs = std::filesystem;
+namespace strands = hair::strands;
+
+namespace {
+
+template <typename T>
+T OrDie(hair::Result<T> r, const std::string& what) {
+  if (!r.ok()) {
+    std::fprintf(stderr, "segmentation_bench: %s: %s\n", what.c_str(), r.status().ToString().c_str());
+    std::exit(1);
+  }
+  return std::move(r).value();
+}
+
+strands::Mask ReadMask(const fs::path& p) {
+  auto bytes = OrDie(hair::ReadFileBytes(p), p.string());
+  strands::Mask m;
+  m.data = OrDie(hair::DecodeGray(bytes, &m.width, &m.height), p.string());
+  return m;
+}
+
+hair::ColorImage ReadPhoto(const fs::path& p) { return OrDie(hair::DecodeColor(OrDie(hair::ReadFileBytes(p), p.string())), p.string()); }
+
+hair::eval::MaskScore Score(const strands::Mask& m, const strands::Mask& t) {
+  return OrDie(hair::eval::ScoreMask(m.data, m.width, m.height, t.data, t.width, t.height), "score");
+}
+
+void WriteOverlay(const fs::path& dir, const std::string& name, const hair::ColorImage& photo, const strands::Mask& m) {
+  if (dir.empty()) return;
+  fs::create_directories(dir);
+  auto img = OrDie(hair::DrawMaskOverlay(photo, m, 1200), "overlay");
+  auto png = OrDie(hair::EncodeColorPng(img), "png");
+  (void)hair::WriteFileAtomic(dir / (name + ".png"), png);
+}
+
+struct Totals {
+  double iou_default = 0, iou_thesis = 0, time_default = 0, time_thesis = 0, min_default = 1;
+  int views = 0, default_better = 0;
+};
+
+void Row(const std::string& name, const hair::eval::MaskScore& d, double td, const hair::eval::MaskScore& t, double tt, Totals* tot) {
+  std::printf("%-28s default IoU %.4f P %.4f R %.4f %6.3f s | thesis IoU %.4f P %.4f R %.4f %6.3f s\n", name.c_str(), d.iou, d.precision, d.recall,
+              td, t.iou, t.precision, t.recall, tt);
+  tot->iou_default += d.iou, tot->iou_thesis += t.iou, tot->time_default += td, tot->time_thesis += tt, ++tot->views;
+  tot->min_default = std::min(tot->min_default, d.iou);
+  tot->default_better += d.iou > t.iou;
+}
+
+void Dev(const fs::path& dev, const std::string& calibration, const fs::path& overlays, Totals* tot) {
+  const fs::path truth = dev / "truth";
+  const auto rig = OrDie(hair::ReadRigCalibration(calibration.empty() ? truth / "rig.yaml" : fs::path(calibration)), "rig");
+  const auto cloud = OrDie(hair::ReadPly(dev / "fused" / "fused.ply"), "fused.ply").cloud;
+  const auto head = OrDie(strands::HeadRegionPoints({}, cloud.points), "head region");
+  std::printf("%s: %zu fused points, %zu in the head region\n", dev.string().c_str(), cloud.points.size(), head.size());
+  for (const auto& entry : fs::directory_iterator(dev / "sessions")) {
+    const std::string session = entry.path().filename().string();
+    for (const auto& st : rig.stations) {
+      const fs::path photo_path = entry.path() / ("station-" + std::to_string(st.station_id)) / "dslr.jpg";
+      if (!fs::exists(photo_path)) continue;
+      const auto photo = ReadPhoto(photo_path);
+      const auto t_mask = ReadMask(truth / session / ("station-" + std::to_string(st.station_id)) / "hair_mask_dslr.png");
+      hair::Stopwatch prior_clock;
+      strands::SegmentationPriors priors;
+      priors.head_region = strands::ProjectRegion(st, head, 12);
+      const double t_prior = prior_clock.ElapsedS();
+      hair::Stopwatch c1;
+      auto d = OrDie(strands::SegmentHair({}, photo, priors), "default");
+      const double td = c1.ElapsedS() + t_prior;
+      hair::Stopwatch c2;
+      auto t = OrDie(strands::SegmentHairThesis({}, photo, d.summary.box), "thesis");
+      const double tt = c2.ElapsedS();
+      const std::string name = dev.filename().string() + "/station-" + std::to_string(st.station_id);
+      Row(name, Score(d.mask, t_mask), td, Score(t.mask, t_mask), tt, tot);
+      WriteOverlay(overlays, dev.filename().string() + "-s" + std::to_string(st.station_id) + "-default", photo, d.mask);
+      WriteOverlay(overlays, dev.filename().string() + "-s" + std::to_string(st.station_id) + "-thesis", photo, t.mask);
+    }
+  }
+}
+
+void Photos(const fs::path& dir, const fs::path& overlays, Totals* tot) {
+  const auto xml = OrDie(hair::pipeline::ReadFaceCascade(hair::pipeline::kDefaultFaceCascade), "cascade");
+  std::vector<fs::path> photos;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().extension() == ".jpg") photos.push_back(e.path());
+  std::sort(photos.begin(), photos.end());
+  for (const auto& p : photos) {
+    const fs::path mask_path = p.parent_path() / (p.stem().string() + "-mask.pbm");
+    if (!fs::exists(mask_path)) continue;
+    const auto photo = ReadPhoto(p);
+    const auto t_mask = ReadMask(mask_path);
+    hair::Stopwatch c1;
+    const auto box = OrDie(strands::FindHeadBox({}, photo, xml), "head box");
+    auto d = OrDie(strands::SegmentHair({}, photo, {box.box, {}}), "default");
+    const double td = c1.ElapsedS();
+    hair::Stopwatch c2;
+    auto t = OrDie(strands::SegmentHairThesis({}, photo, box.box), "thesis");
+    const double tt = c2.ElapsedS();
+    std::printf("  %s: %s\n", p.stem().string().c_str(), box.message.c_str());
+    Row(p.stem().string(), Score(d.mask, t_mask), td, Score(t.mask, t_mask), tt, tot);
+    WriteOverlay(overlays, p.stem().string() + "-default", photo, d.mask);
+    WriteOverlay(overlays, p.stem().string() + "-thesis", photo, t.mask);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"segmentation_bench: the thesis's hair segmentation beside the default, IoU and time per photo"};
+  std::vector<std::string> devs;
+  std::string calibration, photos, overlays;
+  app.add_option("--dev", devs, "simulated folders holding sessions/, truth/ and fused/ (hair-sim + hair-fuse)");
+  app.add_option("--calibration", calibration, "rig calibration to project the head region through (default: truth/rig.yaml)");
+  app.add_option("--photos", photos, "a folder of photos NAME.jpg with true masks NAME-mask.pbm");
+  app.add_option("--overlays", overlays, "write each mask's overlay PNG here");
+  CLI11_PARSE(app, argc, argv);
+  Totals tot;
+  for (const auto& d : devs) Dev(d, calibration, overlays, &tot);
+  if (!photos.empty()) Photos(photos, overlays, &tot);
+  if (tot.views == 0) return 1;
+  std::printf("%d views: default mean IoU %.4f (min %.4f), %.3f s per photo; thesis mean IoU %.4f, %.3f s per photo; default better on %d\n",
+              tot.views, tot.iou_default / tot.views, tot.min_default, tot.time_default / tot.views, tot.iou_thesis / tot.views,
+              tot.time_thesis / tot.views, tot.default_better);
+  return 0;
+}
