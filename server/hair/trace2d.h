@@ -16,7 +16,7 @@ namespace hair::strands {
 // Lengths are full-resolution px (the mask's), whatever the field's level.
 struct TraceOptions {
   // A seed is a field pixel at least this confident (0..1) ...
-  double seed_min_confidence = 0.4;
+  double seed_min_confidence = 0.25;
   // ... on a ridge (no more confident than its two neighbours across the orientation), the most
   // confident one of its square cell of this side, px (> 0).
   double seed_spacing_px = 8.0;
@@ -24,13 +24,13 @@ struct TraceOptions {
   double step_px = 2.0;
   // The field's direction may turn at most this much from one step to the next, degrees (0..90);
   // a sharper turn is another strand crossing, and the strand stops.
-  double max_bend_deg = 12.0;
+  double max_bend_deg = 20.0;
   // Confidence hysteresis (0 <= low <= high <= 1): a strand goes on along the field while the
   // confidence is at least `low`; below it, it goes straight on for at most occlusion_budget_px
   // and resumes only where the confidence is back at `high` and the field turns from its heading
   // by no more than max_bend_deg; otherwise it ends at its last confident point.
-  double high_confidence = 0.3;
-  double low_confidence = 0.15;
+  double high_confidence = 0.15;
+  double low_confidence = 0.05;
   // Px a strand may cross at low confidence (behind another strand, a highlight), >= 0.
   double occlusion_budget_px = 12.0;
   // Strands shorter than this are dropped, px (>= 0).

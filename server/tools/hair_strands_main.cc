@@ -1,9 +1,13 @@
 // hair-strands: the strand pipeline's stages (thesis ch. 4) on a session or a single photo.
 //   hair-strands segment --image PHOTO [--box X,Y,W,H] [--method thesis|default] --out MASK.png
 //                [--overlay OUT.png] [--face-cascade FILE] [--json]
+//   hair-strands trace --image PHOTO [--mask MASK.png | --whole-image] --out strands2d.json
+//                [--overlay OUT.png] [--scalp X,Y] [--station N] [--json]
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
+#include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -11,8 +15,11 @@
 #include "common/codec/image_codec.h"
 #include "common/core/logging.h"
 #include "common/io/file_util.h"
+#include "common/io/strand_annotations.h"
 #include "server/export/overlay.h"
+#include "server/hair/orientation.h"
 #include "server/hair/segmentation.h"
+#include "server/hair/trace2d.h"
 #include "server/pipeline/fuse_session.h"
 #include "server/tools/tool_output.h"
 
@@ -115,6 +122,138 @@ int Segment(const SegmentArgs& a) {
   return s.termination == hair::Termination::kFailed ? 2 : 0;
 }
 
+struct TraceArgs {
+  std::string image, mask, out, overlay, scalp, cascade = hair::pipeline::kDefaultFaceCascade;
+  bool whole_image = false;
+  int station = 1;
+  int overlay_width_px = 1600;
+  strands::OrientationOptions orientation;
+  strands::TraceOptions trace;
+};
+
+hair::Result<strands::Mask> ReadMaskPng(const std::string& path, const hair::ColorImage& photo) {
+  HAIR_ASSIGN_OR_RETURN(auto bytes, hair::ReadFileBytes(path));
+  strands::Mask m;
+  auto data = hair::DecodeGray(bytes, &m.width, &m.height);
+  if (!data.ok()) return data.status().WithContext(path);
+  m.data = std::move(data).value();
+  if (m.width != photo.width || m.height != photo.height)
+    return hair::InvalidArgument("--mask " + path + " is " + std::to_string(m.width) + "x" + std::to_string(m.height) + ", the photo " +
+                                 std::to_string(photo.width) + "x" + std::to_string(photo.height));
+  return m;
+}
+
+// The hair region when no --mask is given: the default segmentation in the box of a face
+// detection; where that finds no hair, the whole photo. `source` says which.
+strands::Mask AutomaticMask(const TraceArgs& a, const hair::ColorImage& photo, std::string* source) {
+  auto xml = hair::pipeline::ReadFaceCascade(a.cascade);
+  if (xml.ok()) {
+    auto box = strands::FindHeadBox(strands::HeadBoxOptions{}, photo, *xml);
+    if (box.ok()) {
+      auto seg = strands::SegmentHair(strands::SegmentationOptions{}, photo, strands::SegmentationPriors{box->box, {}});
+      if (seg.ok() && seg->summary.termination != hair::Termination::kFailed && seg->summary.hair_pixels > 0) {
+        *source = "segmented (hair-strands segment's default, head box: " + box->message + ")";
+        return seg->mask;
+      }
+    }
+  }
+  *source = "whole image (the automatic segmentation found no hair)";
+  return strands::Mask(photo.width, photo.height, 255);
+}
+
+int Trace(const TraceArgs& a) {
+  auto photo = ReadPhoto(a.image);
+  if (!photo.ok()) return Fail(photo.status());
+  strands::Mask mask;
+  std::string mask_source;
+  if (!a.mask.empty()) {
+    auto m = ReadMaskPng(a.mask, *photo);
+    if (!m.ok()) return Fail(m.status());
+    mask = std::move(m).value();
+    mask_source = "--mask " + a.mask;
+  } else if (a.whole_image) {
+    mask = strands::Mask(photo->width, photo->height, 255);
+    mask_source = "whole image (--whole-image)";
+  } else {
+    mask = AutomaticMask(a, *photo, &mask_source);
+  }
+  strands::TraceHints hints;
+  if (!a.scalp.empty()) {
+    std::string text = a.scalp;
+    std::replace(text.begin(), text.end(), ',', ' ');
+    std::istringstream in(text);
+    double x = 0, y = 0;
+    if (!(in >> x >> y) || !(in >> std::ws).eof()) return Fail(hair::InvalidArgument("--scalp '" + a.scalp + "': expected X,Y in photo pixels"));
+    hints.scalp_centre_px = Eigen::Vector2d(x, y);
+  }
+  auto field = strands::ComputeOrientationField(a.orientation, *photo, mask);
+  if (!field.ok()) return Fail(field.status());
+  auto traced = strands::TraceStrands(a.trace, field->field, mask, hints);
+  if (!traced.ok()) return Fail(traced.status());
+
+  hair::StrandAnnotations file;
+  hair::AnnotationView view;
+  view.station = a.station;
+  view.image = std::filesystem::path(a.image).filename().string();
+  view.width = photo->width;
+  view.height = photo->height;
+  int id = 0;
+  for (const auto& st : traced->strands) {
+    hair::AnnotatedStrand as;
+    as.id = ++id;
+    for (const auto& p : st.points) as.points_px.push_back({p.x(), p.y()});
+    view.strands.push_back(std::move(as));
+  }
+  file.views.push_back(std::move(view));
+  if (auto st = hair::WriteStrandAnnotations(a.out, file); !st.ok()) return Fail(st);
+  if (!a.overlay.empty()) {
+    auto img = hair::DrawStrandsOverlay(*photo, traced->strands, a.overlay_width_px);
+    if (!img.ok()) return Fail(img.status());
+    if (auto st = WriteColorPng(a.overlay, *img); !st.ok()) return Fail(st);
+  }
+  const auto& fs = field->summary;
+  const auto& ts = traced->summary;
+  json j{{"ok", ts.termination != hair::Termination::kFailed},
+         {"image", a.image},
+         {"width", photo->width},
+         {"height", photo->height},
+         {"mask", mask_source},
+         {"orientation",
+          {{"scale", field->scale},
+           {"working_width_px", fs.working_width_px},
+           {"working_height_px", fs.working_height_px},
+           {"filtered_box", BoxJson(fs.filtered_box)},
+           {"passes", fs.passes},
+           {"mean_mask_confidence", fs.mean_mask_confidence},
+           {"time_s", fs.time_s}}},
+         {"trace",
+          {{"seeds", ts.seeds},
+           {"seeds_traced", ts.seeds_traced},
+           {"strands", ts.strands},
+           {"dropped_short", ts.dropped_short},
+           {"mean_length_px", ts.mean_length_px},
+           {"points", ts.points},
+           {"occlusions_crossed", ts.occlusions_crossed},
+           {"stops",
+            {{"bend", ts.stopped_bend}, {"mask", ts.stopped_mask}, {"covered", ts.stopped_covered}, {"low_confidence", ts.stopped_low_confidence}}},
+           {"termination", hair::TerminationName(ts.termination)},
+           {"message", ts.message},
+           {"time_s", ts.time_s}}},
+         {"time_s", fs.time_s + ts.time_s},
+         {"out", a.out}};
+  if (hints.scalp_centre_px) j["scalp_px"] = {hints.scalp_centre_px->x(), hints.scalp_centre_px->y()};
+  if (!a.overlay.empty()) j["overlay"] = a.overlay;
+  std::ostringstream text;
+  text << "mask: " << mask_source << "\n"
+       << "orientation field at scale " << field->scale << " over " << fs.filtered_box.width << "x" << fs.filtered_box.height << " px, "
+       << fs.BriefReport() << "\n"
+       << ts.strands << " strands (mean " << int(ts.mean_length_px + 0.5) << " px, " << ts.points << " points) from " << ts.seeds_traced << " of "
+       << ts.seeds << " seeds, " << ts.dropped_short << " too short; " << ts.BriefReport() << "\n"
+       << "wrote " << a.out << (a.overlay.empty() ? "" : " and " + a.overlay);
+  hair::tools::PrintResult(g_json, j, text.str());
+  return ts.termination == hair::Termination::kFailed ? 2 : 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -137,8 +276,31 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 100000));
   sg->add_option("--face-cascade", seg.cascade, "OpenCV face cascade XML (Debian opencv-data)");
 
+  TraceArgs tr;
+  auto* tc = app.add_subcommand("trace", "automatic 2D strands of one photo: orientation field and tracing (strands2d.json, annotation format v1)");
+  tc->add_option("--image", tr.image, "the photo, JPEG or PNG")->required()->check(CLI::ExistingFile);
+  tc->add_option("--mask", tr.mask, "the hair mask PNG (non-zero = hair, the photo's size); default: hair-strands segment's default mask");
+  tc->add_flag("--whole-image", tr.whole_image, "without --mask, trace over the whole photo instead of segmenting it");
+  tc->add_option("--out", tr.out, "where to write the strands (JSON, the strand annotation format)")->required();
+  tc->add_option("--overlay", tr.overlay, "where to write the photo with the strands drawn on it (PNG)");
+  tc->add_option("--overlay-width", tr.overlay_width_px, "the overlay is shrunk to at most this wide, px (0 = full size)")
+      ->check(CLI::Range(0, 100000));
+  tc->add_option("--scalp", tr.scalp, "X,Y: the scalp's centre in the photo, px; roots are the strand ends nearer it (default: the top of the mask)");
+  tc->add_option("--station", tr.station, "the station id written in the file")->check(CLI::Range(1, 1000));
+  tc->add_option("--face-cascade", tr.cascade, "OpenCV face cascade XML, for the automatic mask");
+  tc->add_option("--working-width", tr.orientation.working_width_px, "width of the level the orientation field is computed on, px")
+      ->check(CLI::Range(16, 100000));
+  tc->add_option("--orientations", tr.orientation.num_orientations, "filters in the bank")->check(CLI::Range(16, 180));
+  tc->add_option("--refinement-passes", tr.orientation.refinement_passes, "passes that re-filter the orientation field")->check(CLI::Range(0, 5));
+  tc->add_option("--min-length", tr.trace.min_length_px, "strands shorter than this are dropped, px")->check(CLI::Range(0.0, 1e5));
+  tc->add_option("--max-strands", tr.trace.max_strands, "at most this many strands")->check(CLI::Range(1, 1000000));
+
   CLI11_PARSE(app, argc, argv);
   hair::SetUpLogging("hair-strands", log_level);
   if (*sg) return Segment(seg);
+  if (*tc) {
+    if (!tr.mask.empty() && tr.whole_image) return Fail(hair::InvalidArgument("give --mask or --whole-image, not both"));
+    return Trace(tr);
+  }
   return Fail(hair::InvalidArgument("no subcommand"));
 }

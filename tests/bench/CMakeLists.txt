@@ -45,3 +45,10 @@ hair_target_defaults(fusion_bench)
 add_executable(segmentation_bench segmentation_bench.cc)
 target_link_libraries(segmentation_bench PRIVATE hair::strands hair::eval hair::export hair::pipeline hair::codec hair::io CLI11::CLI11)
 hair_target_defaults(segmentation_bench)
+
+# Automatic 2D strands on a simulated session: time per view and 2D precision against the truth,
+# beside the same run without the orientation field's refinement pass.
+add_executable(trace2d_bench trace2d_bench.cc)
+target_link_libraries(trace2d_bench PRIVATE hair::strands hair::eval hair::calib hair::export hair::io hair::codec CLI11::CLI11
+  nlohmann_json::nlohmann_json)
+hair_target_defaults(trace2d_bench)
