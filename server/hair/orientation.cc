@@ -62,10 +62,11 @@ void FilterBank(const OrientationOptions& o, const cv::Mat& input, cv::Mat* angl
 // One refinement pass (our form of Paris et al.'s and Chai et al.'s re-filtering): the field
 // itself filtered by the bank's orientations, each with a line kernel along it. For each
 // orientation t the response is the mean of c cos(2 (a - t)) along the line, so a pixel keeps
-// the orientation its neighbours along the strand agree on, at the share of confidence they
-// share (never above its own); a lone wrong angle, or one across a strand's direction, loses.
+// the orientation its neighbours along the strand agree on, and its confidence is scaled by how
+// much they agree (that mean over the neighbours' plain mean confidence, clamped to 0..1); a lone
+// wrong angle, or one across a strand's direction, loses.
 void RefineField(const OrientationOptions& o, cv::Mat* angle, cv::Mat* conf) {
-  const int n = o.num_orientations;
+  const int n = o.refine_orientations;
   cv::Mat vx(angle->size(), CV_32F), vy(angle->size(), CV_32F);
   for (int y = 0; y < angle->rows; ++y)
     for (int x = 0; x < angle->cols; ++x) {
@@ -93,11 +94,15 @@ void RefineField(const OrientationOptions& o, cv::Mat* angle, cv::Mat* conf) {
       resp[size_t(i)] = fx * std::cos(2 * t) + fy * std::sin(2 * t);
     }
   });
+  // The confidence the neighbours could give at most, were they all at this pixel's angle.
+  cv::Mat mean_conf;
+  cv::GaussianBlur(*conf, mean_conf, cv::Size(), along);
   std::vector<const float*> rows(static_cast<size_t>(n));
   for (int y = 0; y < angle->rows; ++y) {
     for (int i = 0; i < n; ++i) rows[size_t(i)] = resp[size_t(i)].ptr<float>(y);
     float* a = angle->ptr<float>(y);
     float* c = conf->ptr<float>(y);
+    const float* m = mean_conf.ptr<float>(y);
     for (int x = 0; x < angle->cols; ++x) {
       int best = 0;
       for (int i = 1; i < n; ++i)
@@ -108,7 +113,8 @@ void RefineField(const OrientationOptions& o, cv::Mat* angle, cv::Mat* conf) {
       double th = std::fmod((best + delta) * kPi / n, kPi);
       if (th < 0) th += kPi;
       a[x] = float(th);
-      c[x] = std::clamp(f0, 0.f, c[x]);  // agreement can lower a confidence, not raise it past the texture's
+      // The pixel's own confidence times its neighbours' agreement (0..1).
+      c[x] *= m[x] > 1e-6f ? std::clamp(f0 / m[x], 0.f, 1.f) : 0.f;
     }
   }
 }
@@ -138,6 +144,8 @@ Status OrientationOptions::Validate() const {
   if (crop_margin_px < 0) return InvalidArgument("crop_margin_px must be >= 0, got " + std::to_string(crop_margin_px));
   if (!(refine_length_px >= 0.5 && refine_length_px <= 20))
     return InvalidArgument("refine_length_px must be in 0.5..20, got " + std::to_string(refine_length_px));
+  if (refine_orientations < 8 || refine_orientations > 180)
+    return InvalidArgument("refine_orientations must be in 8..180, got " + std::to_string(refine_orientations));
   if (!(smoothing_sigma_px >= 0 && smoothing_sigma_px <= 10))
     return InvalidArgument("smoothing_sigma_px must be in 0..10, got " + std::to_string(smoothing_sigma_px));
   if (!(min_response > 0 && min_response <= 255)) return InvalidArgument("min_response must be in (0, 255], got " + std::to_string(min_response));

@@ -26,6 +26,9 @@ struct OrientationOptions {
   // The refinement's line kernel: Gaussian sigma along the line, working-level px (0.5..20); across
   // it is 0.7 px.
   double refine_length_px = 3.0;
+  // Line orientations the refinement tries, evenly over [0, pi) (8..180); the best is refined to
+  // between bins by a parabola, as the bank's.
+  int refine_orientations = 16;
   // The photo is filtered at the level whose width is this many px (16..; at least the photo's
   // width = full resolution). 2376 is half of the 4752 px DSLR, where a strand is ~2-3 px wide.
   int working_width_px = 2376;

@@ -110,7 +110,7 @@ struct Tracer {
   // From p0 along `heading`, the points after p0, and why it stopped.
   Stop OneWay(const Vector2d& p0, Vector2d heading, std::vector<Vector2d>* pts, int* occlusions) const {
     Vector2d p = p0, d = heading;
-    size_t confident = 0;  // pts[0, confident) end at a confident point
+    size_t confident = 0;  // pts[0, confident) end at a point of high confidence
     bool occluded = false;
     double occluded_len = 0;
     int covered_run = 0;
@@ -155,7 +155,7 @@ struct Tracer {
         occluded = false;
         ++*occlusions;
       }
-      if (!occluded) confident = pts->size();
+      if (!occluded && cq >= o.high_confidence) confident = pts->size();
       if (coverage.Covered(q, d, cover_angle)) {
         if (++covered_run > o.max_covered_steps) {
           pts->resize(std::min(confident, pts->size() - size_t(covered_run)));
@@ -204,6 +204,7 @@ Status TraceOptions::Validate() const {
   };
   if (!(seed_min_confidence >= 0 && seed_min_confidence <= 1)) return bad("seed_min_confidence", "in 0..1", seed_min_confidence);
   if (!(seed_spacing_px > 0)) return bad("seed_spacing_px", "> 0", seed_spacing_px);
+  if (!(ridge_halfwidth_px >= 0)) return bad("ridge_halfwidth_px", ">= 0", ridge_halfwidth_px);
   if (!(step_px >= 0.25 && step_px <= 20)) return bad("step_px", "in 0.25..20", step_px);
   if (!(max_bend_deg > 0 && max_bend_deg <= 90)) return bad("max_bend_deg", "in (0, 90]", max_bend_deg);
   if (!(low_confidence >= 0 && low_confidence <= 1)) return bad("low_confidence", "in 0..1", low_confidence);
@@ -271,6 +272,7 @@ Result<TraceResult> TraceStrands(const TraceOptions& o, const OrientationField& 
   std::vector<Seed> seeds;
   {
     const double cell = std::max(1.0, o.seed_spacing_px * scale);
+    const int ridge_reach = std::max(1, int(std::lround(o.ridge_halfwidth_px * scale)));
     const int fx0 = std::max(0, int(bx0 * scale) - 1), fy0 = std::max(0, int(by0 * scale) - 1);
     const int fx1 = std::min(field.width - 1, int(std::ceil(bx1 * scale)) + 1), fy1 = std::min(field.height - 1, int(std::ceil(by1 * scale)) + 1);
     const int cw = int(std::ceil((fx1 - fx0 + 1) / cell)), ch = int(std::ceil((fy1 - fy0 + 1) / cell));
@@ -280,8 +282,14 @@ Result<TraceResult> TraceStrands(const TraceOptions& o, const OrientationField& 
         const float c = field.conf(x, y);
         if (c < o.seed_min_confidence) continue;
         const float a = field.angle(x, y);
-        const int nx = int(std::lround(-std::sin(a))), ny = int(std::lround(std::cos(a)));
-        if (c < field.conf(x + nx, y + ny) || c < field.conf(x - nx, y - ny)) continue;
+        const Vector2d nrm(-std::sin(a), std::cos(a));
+        bool ridge = true;
+        for (int k = 1; k <= ridge_reach && ridge; ++k)
+          for (int side : {-1, 1}) {
+            const int qx = x + int(std::lround(side * k * nrm.x())), qy = y + int(std::lround(side * k * nrm.y()));
+            if (qx >= 0 && qy >= 0 && qx < field.width && qy < field.height && field.conf(qx, qy) > c) ridge = false;
+          }
+        if (!ridge) continue;
         if (!tracer.InMask(Vector2d(x, y))) continue;
         Seed& b = best[size_t(int((y - fy0) / cell)) * cw + size_t(int((x - fx0) / cell))];
         if (c > b.conf) b = {c, x, y};

@@ -17,8 +17,11 @@ namespace hair::strands {
 struct TraceOptions {
   // A seed is a field pixel at least this confident (0..1) ...
   double seed_min_confidence = 0.25;
-  // ... on a ridge (no more confident than its two neighbours across the orientation), the most
-  // confident one of its square cell of this side, px (> 0).
+  // ... on a ridge: no pixel across the orientation within this distance is more confident, px
+  // (>= 0; at least the next pixel is looked at). 4 px puts no seed on a filter's side lobe beside
+  // a lone strand ...
+  double ridge_halfwidth_px = 4.0;
+  // ... and the most confident such pixel of its square cell of this side, px (> 0).
   double seed_spacing_px = 8.0;
   // Each step moves this far along the field (midpoint rule), px (0.25..20).
   double step_px = 2.0;
@@ -28,7 +31,8 @@ struct TraceOptions {
   // Confidence hysteresis (0 <= low <= high <= 1): a strand goes on along the field while the
   // confidence is at least `low`; below it, it goes straight on for at most occlusion_budget_px
   // and resumes only where the confidence is back at `high` and the field turns from its heading
-  // by no more than max_bend_deg; otherwise it ends at its last confident point.
+  // by no more than max_bend_deg; otherwise it stops. Wherever it stops, its end is cut back to
+  // its last point of `high` confidence (a tip does not trail off into faint texture).
   double high_confidence = 0.15;
   double low_confidence = 0.05;
   // Px a strand may cross at low confidence (behind another strand, a highlight), >= 0.

@@ -58,6 +58,7 @@ int main(int argc, char** argv) {
   app.add_option("--working-width", oo.working_width_px, "OrientationOptions::working_width_px");
   app.add_option("--wavelength", oo.gabor_wavelength_px, "OrientationOptions::gabor_wavelength_px");
   app.add_option("--sigma", oo.gabor_sigma_px, "OrientationOptions::gabor_sigma_px");
+  app.add_option("--refine-orientations", oo.refine_orientations, "OrientationOptions::refine_orientations");
   app.add_option("--refine-length", oo.refine_length_px, "OrientationOptions::refine_length_px");
   app.add_option("--occlusion", to.occlusion_budget_px, "TraceOptions::occlusion_budget_px");
   app.add_option("--refine", oo.refinement_passes, "OrientationOptions::refinement_passes");

@@ -85,7 +85,7 @@ TEST(TraceOptions, ValidateNamesTheField) {
   o.step_px = 0;
   EXPECT_NE(o.Validate().message().find("step_px"), std::string::npos) << o.Validate().message();
   o = {};
-  o.high_confidence = 0.1;  // below low_confidence
+  o.high_confidence = 0.01;  // below low_confidence
   EXPECT_NE(o.Validate().message().find("high_confidence"), std::string::npos);
   o = {};
   o.max_length_px = 10;  // below min_length_px
