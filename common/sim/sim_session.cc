@@ -197,7 +197,13 @@ Result<SimCaptureResult> WriteSimCapture(const SimRig& rig, const Scene& scene, 
     scene_json["strands_meta"] = "strands_meta.json";
     HAIR_RETURN_IF_ERROR(WriteFileAtomic(truth_dir / "visibility.json", visibility.dump()));
   }
-  if (scene.head) HAIR_RETURN_IF_ERROR(WritePlyMesh(truth_dir / "head.ply", scene.head->mesh));
+  if (scene.head) {
+    // The cranium's ellipsoid (Head::centre_m, semi_axes_m): the truth a skull fit is scored against.
+    const Head& h = *scene.head;
+    scene_json["head_centre_m"] = {h.centre_m.x(), h.centre_m.y(), h.centre_m.z()};
+    scene_json["head_semi_axes_m"] = {h.semi_axes_m.x(), h.semi_axes_m.y(), h.semi_axes_m.z()};
+    HAIR_RETURN_IF_ERROR(WritePlyMesh(truth_dir / "head.ply", scene.head->mesh));
+  }
   // The rest of the subject (the body, the wig's stand): hair-eval measures fused clouds against it too.
   if (const TriangleMesh body = SubjectBodySurface(scene); !body.triangles.empty()) HAIR_RETURN_IF_ERROR(WritePlyMesh(truth_dir / "body.ply", body));
   HAIR_RETURN_IF_ERROR(WriteFileAtomic(truth_dir / "scene.json", scene_json.dump(2) + "\n"));
