@@ -40,6 +40,22 @@ double MedianSpacing(const std::vector<Eigen::Vector3f>& points) {
 
 }  // namespace
 
+const char* SurfaceEstimateName(SurfaceEstimate e) {
+  switch (e) {
+    case SurfaceEstimate::kPlane: return "plane";
+    case SurfaceEstimate::kMedianDepth: return "median";
+    case SurfaceEstimate::kNearestPoint: return "nearest";
+  }
+  return "?";
+}
+
+Result<SurfaceEstimate> ParseSurfaceEstimate(const std::string& name) {
+  if (name == "plane") return SurfaceEstimate::kPlane;
+  if (name == "median") return SurfaceEstimate::kMedianDepth;
+  if (name == "nearest") return SurfaceEstimate::kNearestPoint;
+  return InvalidArgument("surface estimate '" + name + "': expected plane, median or nearest");
+}
+
 const char* DslrMappingName(DslrMapping m) { return m == DslrMapping::kThesis640 ? "thesis640" : "projective"; }
 
 Result<DslrMapping> ParseDslrMapping(const std::string& name) {
@@ -269,6 +285,7 @@ Status LiftOptions::Validate() const {
   if (!(surface_window_px >= 0)) return InvalidArgument("LiftOptions.surface_window_px must be >= 0 (0 = the splat radius)");
   if (!(fallback_radius_px >= 0)) return InvalidArgument("LiftOptions.fallback_radius_px must be >= 0 (0 = no nearby search)");
   if (!(ring_step_px > 0)) return InvalidArgument("LiftOptions.ring_step_px must be > 0");
+  if (!(layer_band_m >= 0)) return InvalidArgument("LiftOptions.layer_band_m must be >= 0 (0 = every candidate)");
   if (!(max_depth_jump_m > 0)) return InvalidArgument("LiftOptions.max_depth_jump_m must be > 0");
   if (!(reference_window_px > 0)) return InvalidArgument("LiftOptions.reference_window_px must be > 0");
   if (!(split_depth_jump_m > 0)) return InvalidArgument("LiftOptions.split_depth_jump_m must be > 0");
@@ -373,6 +390,28 @@ Eigen::Vector3d NearestCandidate(const DslrPointMap& map, const Eigen::Vector2d&
   return map.point_dslr(best).cast<double>();
 }
 
+// The 3D point of a pixel from its candidates: the thesis's mapping takes the nearest point;
+// kProjective applies the surface estimate. (Keeping only the front-most layer of the candidates
+// was tried and lifted the simulator's true strand points worse: stray points lie in front.)
+Eigen::Vector3d Estimate(const LiftOptions& o, const DslrPointMap& map, const Eigen::Vector2d& pixel, std::vector<uint32_t>* cand) {
+  if (map.options().mapping == DslrMapping::kThesis640) return NearestCandidate(map, pixel, *cand);
+  if (o.layer_band_m > 0) {
+    const double anchor = NearestCandidate(map, pixel, *cand).z();
+    cand->erase(std::remove_if(cand->begin(), cand->end(), [&](uint32_t i) { return std::abs(map.point_dslr(i).z() - anchor) > o.layer_band_m; }),
+                cand->end());
+  }
+  switch (o.surface) {
+    case SurfaceEstimate::kPlane: return SurfaceOnRay(map, pixel, *cand, map.options().visibility_tolerance_m);
+    case SurfaceEstimate::kNearestPoint: return NearestCandidate(map, pixel, *cand);
+    case SurfaceEstimate::kMedianDepth: break;
+  }
+  std::vector<float> z;
+  for (uint32_t i : *cand) z.push_back(map.point_dslr(i).z());
+  std::nth_element(z.begin(), z.begin() + z.size() / 2, z.end());
+  const Eigen::Vector3d ray = map.Ray(pixel);
+  return ray * (double(z[z.size() / 2]) / ray.z());
+}
+
 }  // namespace
 
 Result<LiftResult> LiftStrands(const LiftOptions& o, const StationCalibration& station, const std::vector<Eigen::Vector3f>& cloud_rig,
@@ -395,7 +434,6 @@ Result<LiftResult> LiftStrands(const LiftOptions& o, const DslrPointMap& map, in
                                std::to_string(i) + ": not a finite pixel");
   const bool thesis = map.options().mapping == DslrMapping::kThesis640;
   const double window = o.surface_window_px > 0 ? o.surface_window_px : std::max(1.0, map.splat_radius_px());
-  const double tol = map.options().visibility_tolerance_m;
   LiftResult r;
   LiftSummary& sum = r.summary;
   sum.station_id = station_id;
@@ -417,7 +455,7 @@ Result<LiftResult> LiftStrands(const LiftOptions& o, const DslrPointMap& map, in
         map.VisibleNear(q.pixel, window, &cand);
       }
       if (cand.empty()) continue;
-      q.p_dslr = thesis ? NearestCandidate(map, q.pixel, cand) : SurfaceOnRay(map, q.pixel, cand, tol);
+      q.p_dslr = Estimate(o, map, q.pixel, &cand);
       q.lifted = true;
       ++sum.lifted_direct;
     }
@@ -435,8 +473,8 @@ Result<LiftResult> LiftStrands(const LiftOptions& o, const DslrPointMap& map, in
           behind = i;
           continue;
         }
-        // With no lift near it on the strand, the reference is the front-most surface within
-        // the whole radius: hair is in front of what shows through its holes.
+        // With no lift near it on the strand, the reference (if allowed) is the front-most
+        // surface within the whole radius: hair is in front of what shows through its holes.
         std::optional<double> ref;
         double best = o.reference_window_px;
         auto it = std::lower_bound(direct.begin(), direct.end(), i);
@@ -445,6 +483,7 @@ Result<LiftResult> LiftStrands(const LiftOptions& o, const DslrPointMap& map, in
           ref = samples[*it].p_dslr.z();
         }
         if (behind && q.arc - samples[*behind].arc <= best) ref = samples[*behind].p_dslr.z();
+        if (!ref && !o.fallback_without_reference) continue;
         if (!ref) {
           cand.clear();
           map.VisibleNear(q.pixel, o.fallback_radius_px, &cand);
@@ -464,7 +503,7 @@ Result<LiftResult> LiftStrands(const LiftOptions& o, const DslrPointMap& map, in
             for (uint32_t c : cand)
               if (std::abs(map.point_dslr(c).z() - zref) <= o.max_depth_jump_m) keep.push_back(c);
             if (!keep.empty()) {
-              q.p_dslr = thesis ? NearestCandidate(map, q.pixel, keep) : SurfaceOnRay(map, q.pixel, keep, tol);
+              q.p_dslr = Estimate(o, map, q.pixel, &keep);
               q.lifted = q.fallback = true;
               behind = i;
               ++sum.lifted_fallback;

@@ -131,8 +131,24 @@ Result<HairPointsResult> ExtractHairPoints(const HairPointsOptions& options, con
 
 // ---- Lifting 2D strands to 3D (§4.3.1, §6.2.1, Tables 4 and 6) ----
 
+// How a kProjective lift turns the points around a pixel into a 3D point.
+enum class SurfaceEstimate {
+  kPlane,         // the DSLR ray meets the plane fitted through them (least squares)
+  kMedianDepth,   // the DSLR ray at their median depth
+  kNearestPoint,  // the point nearest the pixel itself (what the thesis's mapping gives)
+};
+const char* SurfaceEstimateName(SurfaceEstimate e);
+Result<SurfaceEstimate> ParseSurfaceEstimate(const std::string& name);  // "plane", "median", "nearest"
+
 struct LiftOptions {
   DslrPointMapOptions map;
+  // kProjective: the surface estimate at a pixel. On the simulated sessions the median depth
+  // lifts true strand points closest (median 1.1-1.4 mm against 1.4-1.7 mm for the plane, whose
+  // fit through a few noisy hair points tilts, and 1.6-2.0 mm for the nearest point).
+  SurfaceEstimate surface = SurfaceEstimate::kMedianDepth;
+  // kProjective: only the candidates within this depth of the one nearest the pixel enter the
+  // estimate, metres along the DSLR axis (0 = all): at a depth edge a pixel keeps to one side.
+  double layer_band_m = 0.005;
   // Resample each 2D strand every this much arc length before lifting, DSLR px, 0 or 0.5..50
   // (0 = lift the given control points only).
   double sample_step_px = 3.0;
@@ -144,9 +160,14 @@ struct LiftOptions {
   double fallback_radius_px = 40;
   double ring_step_px = 4;
   // A fallback keeps only candidates within this depth of the strand's neighbouring direct
-  // points (or of the front-most candidate within the radius where the strand has none), metres along the
-  // DSLR axis (> 0): it must not jump onto the background or another layer.
+  // points (see fallback_without_reference where the strand has none), metres along the DSLR
+  // axis (> 0): it must not jump onto the background or another layer.
   double max_depth_jump_m = 0.015;
+  // A sample with no lift within reference_window_px along its strand takes the front-most
+  // surface within the radius when this is set, and is dropped otherwise: such a run is likely
+  // hidden from the Kinect, and the front-most surface near it is then the face or hair in front
+  // (front view of the simulated sessions: 22 % of the true visible points, p90 error 113 mm).
+  bool fallback_without_reference = false;
   // The neighbouring direct points the fallback's reference depth comes from lie within this
   // arc length along the strand, px (> 0).
   double reference_window_px = 60;

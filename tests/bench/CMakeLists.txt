@@ -39,3 +39,8 @@ hair_target_defaults(icp_bench)
 add_executable(fusion_bench fusion_bench.cc)
 target_link_libraries(fusion_bench PRIVATE hair::pipeline hair::fusion hair::io CLI11::CLI11)
 hair_target_defaults(fusion_bench)
+
+# Issue 13 stages 2, 3 and 5 on simulated sessions: hair points, skull error, lifting check.
+add_executable(hair_lift_bench hair_lift_bench.cc)
+target_link_libraries(hair_lift_bench PRIVATE hair::strands hair::eval hair::io hair::codec hair::sim CLI11::CLI11 nlohmann_json::nlohmann_json)
+hair_target_defaults(hair_lift_bench)

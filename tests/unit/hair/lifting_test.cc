@@ -97,8 +97,10 @@ TEST(LiftingTest, PixelLiftsToTheSurfaceOnItsRay) {
     EXPECT_EQ(r->fallback[0][0], 0);
     EXPECT_LT((P(r->strands[0].points[0]) - RayOnPlane(s, px, 0.0)).norm(), 2e-4);
   }
-  // The thesis's 640x480 mapping lifts to a cloud point itself: within one 2 mm spacing.
+  // The thesis's 640x480 mapping lifts to a cloud point itself: within one 2 mm spacing (its
+  // cell may hold none, and a lone pixel then needs the reference-free nearby search).
   o.map.mapping = DslrMapping::kThesis640;
+  o.fallback_without_reference = true;
   const Eigen::Vector2d px = PixelOf(s, {0.0013, 0.0017, 0});
   Result<LiftResult> r = LiftStrands(o, s, cloud, {Strand2d{{px}}});
   ASSERT_TRUE(r.ok());
@@ -120,6 +122,7 @@ TEST(LiftingTest, HoleIsFilledFromTheSurfaceAround) {
   LiftOptions o;
   o.sample_step_px = 0;
   o.min_points = 1;
+  o.fallback_without_reference = true;  // one pixel: no strand around it to take a depth from
   const Eigen::Vector2d px = PixelOf(s, {0, 0, 0});
   Result<LiftResult> r = LiftStrands(o, s, cloud, {Strand2d{{px}}});
   ASSERT_TRUE(r.ok());
@@ -163,9 +166,20 @@ TEST(LiftingTest, FallbackDoesNotJumpToTheBackground) {
   EXPECT_GT(fallback, 5u);
   EXPECT_GT(r->summary.dropped_no_surface, 0u);  // the samples near the background found no front surface
 
-  // A lone pixel next to the background edge, with no strand around it: the front-most surface
-  // within the radius wins, not the nearer background.
+  // A lone pixel next to the background edge, with no strand around it: by default it has no
+  // reference and is dropped; allowed to, it takes the front-most surface within the radius,
+  // not the nearer background.
+  {
+    LiftOptions d;
+    d.sample_step_px = 0;
+    d.min_points = 1;
+    d.fallback_radius_px = 110;
+    Result<LiftResult> none = LiftStrands(d, s, cloud, {Strand2d{{Eigen::Vector2d(back_edge_u - 20, PixelOf(s, {0, 0, 0.2}).y())}}});
+    ASSERT_TRUE(none.ok());
+    EXPECT_TRUE(none->strands.empty());
+  }
   o.sample_step_px = 0;
+  o.fallback_without_reference = true;
   o.fallback_radius_px = 110;  // the front edge lies 100 px away, the background 20
   const Eigen::Vector2d lone(back_edge_u - 20, PixelOf(s, {0, 0, 0.2}).y());
   r = LiftStrands(o, s, cloud, {Strand2d{{lone}}});
