@@ -52,3 +52,7 @@ add_executable(trace2d_bench trace2d_bench.cc)
 target_link_libraries(trace2d_bench PRIVATE hair::strands hair::eval hair::calib hair::export hair::io hair::codec CLI11::CLI11
   nlohmann_json::nlohmann_json)
 hair_target_defaults(trace2d_bench)
+# Issue 13 stages 2, 3 and 5 on simulated sessions: hair points, skull error, lifting check.
+add_executable(hair_lift_bench hair_lift_bench.cc)
+target_link_libraries(hair_lift_bench PRIVATE hair::strands hair::eval hair::io hair::codec hair::sim CLI11::CLI11 nlohmann_json::nlohmann_json)
+hair_target_defaults(hair_lift_bench)

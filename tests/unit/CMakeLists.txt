@@ -38,3 +38,4 @@ hair_test(service_loopback_test SOURCES service/capture_server_test.cc service/o
   LINK hair::service hair::operator_client hair::codec LABELS integration)
 hair_test(hair_trace_test SOURCES hair/orientation_test.cc hair/trace2d_test.cc eval/strand2d_metrics_test.cc
   LINK hair::strands hair::eval LABELS unit)
+hair_test(hair_lift_test SOURCES hair/lifting_test.cc hair/skull_test.cc LINK hair::strands hair::eval LABELS unit)
