@@ -1,6 +1,7 @@
 add_subdirectory(calib)
 add_subdirectory(eval)
 add_subdirectory(fusion)
+add_subdirectory(hair)
 add_subdirectory(export)
 add_subdirectory(pipeline)
 add_subdirectory(service)

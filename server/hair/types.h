@@ -43,4 +43,6 @@ struct Strand2d {
   std::vector<Eigen::Vector2d> points;
 };
 
+struct Sphere { Eigen::Vector3d centre = Eigen::Vector3d::Zero(); double radius = 0; };
+
 }  // namespace hair::strands

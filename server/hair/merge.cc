@@ -1,0 +1,239 @@
+#include "server/hair/merge.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+
+#include "common/core/stopwatch.h"
+#include "common/core/units.h"
+#include "common/geometry/nearest_points.h"
+#include "server/hair/smoothing.h"
+#include "server/hair/spline.h"
+
+namespace hair::strands {
+
+const char* DuplicateMergeName(DuplicateMerge m) { return m == DuplicateMerge::kAverage ? "average" : "keep-longer"; }
+
+Status MergeOptions::Validate() const {
+  auto bad = [](const std::string& m) { return InvalidArgument("merge options: " + m); };
+  if (!(sample_step_m > 0)) return bad("sample_step_m must be > 0");
+  if (!(overlap_distance_m > 0)) return bad("overlap_distance_m must be > 0");
+  if (!(overlap_angle_deg > 0 && overlap_angle_deg <= 90)) return bad("overlap_angle_deg must be in (0, 90]");
+  if (!(min_overlap_share > 0 && min_overlap_share <= 1)) return bad("min_overlap_share must be in (0, 1]");
+  if (!(root_attach_distance_m >= 0)) return bad("root_attach_distance_m must be >= 0");
+  if (!(root_on_scalp_m >= 0)) return bad("root_on_scalp_m must be >= 0");
+  return Status::Ok();
+}
+
+std::string MergeSummary::BriefReport() const {
+  char buf[320];
+  std::snprintf(buf, sizeof(buf),
+                "%zu views, %zu strands -> %zu (%zu duplicates absorbed into %zu, %zu dropped); roots: %zu on scalp, %zu extended, %zu "
+                "trimmed, %zu unattached; ",
+                views, strands_in, strands_out, duplicates_absorbed, strands_seen_twice, dropped, roots_on_scalp, roots_extended, roots_trimmed,
+                roots_unattached);
+  return buf + StageSummary::BriefReport();
+}
+
+namespace {
+
+std::vector<Eigen::Vector3d> Tangents(const std::vector<Eigen::Vector3d>& p) {
+  const size_t n = p.size();
+  std::vector<Eigen::Vector3d> t(n, Eigen::Vector3d::UnitY());
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d d = p[std::min(i + 1, n - 1)] - p[i == 0 ? 0 : i - 1];
+    if (d.norm() > 0) t[i] = d.normalized();
+  }
+  return t;
+}
+
+}  // namespace
+
+RootAttachment AttachRoot(const Sphere& skull, double attach_m, double on_scalp_m, std::vector<Eigen::Vector3d>* points) {
+  std::vector<Eigen::Vector3d>& p = *points;
+  if (p.size() < 2 || attach_m <= 0) return RootAttachment::kUnattached;
+  const Eigen::Vector3d rel = p[0] - skull.centre;
+  const double radial = rel.norm();
+  const double off = radial - skull.radius;
+  if (std::abs(off) <= on_scalp_m) return RootAttachment::kOnScalp;
+  if (std::abs(off) > attach_m) return RootAttachment::kUnattached;
+  if (off > 0) {
+    // Back along the root direction, measured over the first 3 mm (or the first segment).
+    size_t k = 1;
+    while (k + 1 < p.size() && (p[k] - p[0]).norm() < 0.003) ++k;
+    Eigen::Vector3d u = p[0] - p[k];
+    Eigen::Vector3d target;
+    bool hit = false;
+    if (u.norm() > 0) {
+      u.normalize();
+      const double b = u.dot(rel), c = rel.squaredNorm() - skull.radius * skull.radius;
+      const double disc = b * b - c;
+      if (disc >= 0) {
+        const double s = -b - std::sqrt(disc);
+        if (s > 0 && s <= 2 * attach_m) target = p[0] + s * u, hit = true;
+      }
+    }
+    if (!hit) target = radial > 0 ? Eigen::Vector3d(skull.centre + rel * (skull.radius / radial)) : p[0];
+    p.insert(p.begin(), target);
+    return RootAttachment::kExtended;
+  }
+  // Inside: cut where the strand first leaves the sphere.
+  for (size_t k = 1; k < p.size(); ++k) {
+    const double r1 = (p[k] - skull.centre).norm();
+    if (r1 < skull.radius) continue;
+    const double r0 = (p[k - 1] - skull.centre).norm();
+    // The crossing on the segment, by the radial distances (the sphere is locally flat here).
+    const double f = r1 > r0 ? (skull.radius - r0) / (r1 - r0) : 1.0;
+    const Eigen::Vector3d x = p[k - 1] + std::clamp(f, 0.0, 1.0) * (p[k] - p[k - 1]);
+    p.erase(p.begin(), p.begin() + long(k));
+    if ((p.front() - x).norm() > 1e-9) p.insert(p.begin(), x);
+    if (p.size() < 2) return RootAttachment::kUnattached;
+    return RootAttachment::kTrimmed;
+  }
+  return RootAttachment::kUnattached;
+}
+
+Result<MergeResult> MergeViews(const MergeOptions& o, const std::vector<std::vector<Strand>>& views, const std::optional<Sphere>& skull) {
+  Stopwatch watch;
+  HAIR_RETURN_IF_ERROR(o.Validate());
+  if (skull && !(skull->radius > 0)) return InvalidArgument("merge: the skull sphere's radius must be > 0");
+  MergeResult result;
+  MergeSummary& sum = result.summary;
+  sum.views = views.size();
+
+  struct Item {
+    StrandSource source;
+    std::vector<Eigen::Vector3d> points;  // as given
+    std::vector<Eigen::Vector3d> tangents;
+    double length_m = 0;
+    uint32_t first = 0, count = 0;  // its resampled points in the global arrays
+  };
+  std::vector<Item> items;
+  std::vector<Eigen::Vector3f> cloud;
+  std::vector<Eigen::Vector3f> cloud_tangent;
+  std::vector<int> owner;
+  for (size_t v = 0; v < views.size(); ++v)
+    for (size_t i = 0; i < views[v].size(); ++i) {
+      ++sum.strands_in;
+      const Strand& s = views[v][i];
+      for (const auto& q : s.points)
+        if (!std::isfinite(q[0]) || !std::isfinite(q[1]) || !std::isfinite(q[2]))
+          return InvalidArgument("merge: view " + std::to_string(v) + " strand " + std::to_string(i) + " has a non-finite point");
+      Item it;
+      it.source = {int(v), int(i)};
+      for (const auto& q : s.points) {
+        Eigen::Vector3d p(q[0], q[1], q[2]);
+        if (it.points.empty() || (p - it.points.back()).norm() > 1e-9) it.points.push_back(p);
+      }
+      it.length_m = PolylineLength(it.points);
+      if (it.points.size() < 2 || it.length_m <= 0) {
+        ++sum.dropped;
+        continue;
+      }
+      it.tangents = Tangents(it.points);
+      const auto resampled = ResampleByArcLength(it.points, std::max(2, int(std::ceil(it.length_m / o.sample_step_m)) + 1));
+      const auto tangents = Tangents(resampled);
+      it.first = uint32_t(cloud.size());
+      it.count = uint32_t(resampled.size());
+      for (size_t k = 0; k < resampled.size(); ++k) {
+        cloud.push_back(resampled[k].cast<float>());
+        cloud_tangent.push_back(tangents[k].cast<float>());
+        owner.push_back(int(items.size()));
+      }
+      items.push_back(std::move(it));
+    }
+  NearestPoints tree(cloud);
+  const float radius = float(o.overlap_distance_m);
+  const float min_cos = float(std::cos(DegToRad(o.overlap_angle_deg)));
+
+  std::vector<size_t> order(items.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return items[a].length_m > items[b].length_m; });
+  std::vector<bool> absorbed(items.size(), false), done(items.size(), false);
+  std::vector<int> stamp(items.size(), -1);
+  std::vector<uint32_t> found;
+  struct Output {
+    size_t item;
+    std::vector<Eigen::Vector3d> points;
+    std::vector<StrandSource> sources;
+  };
+  std::vector<Output> outputs;
+  auto comparable = [&](size_t a, size_t b) {
+    return a != b && !absorbed[b] && !done[b] && (o.within_view || items[a].source.view != items[b].source.view);
+  };
+  for (size_t s : order) {
+    if (absorbed[s]) continue;
+    done[s] = true;
+    const Item& is = items[s];
+    // Strands with any point near this one's (a candidate is shorter or as long: the longer ones are done).
+    std::vector<size_t> candidates;
+    for (uint32_t k = is.first; k < is.first + is.count; ++k) {
+      tree.WithinRadius(cloud[k], radius, &found);
+      for (uint32_t f : found) {
+        const size_t c = size_t(owner[f]);
+        if (stamp[c] == int(s) || !comparable(s, c)) continue;
+        if (std::abs(cloud_tangent[f].dot(cloud_tangent[k])) < min_cos) continue;
+        stamp[c] = int(s);
+        candidates.push_back(c);
+      }
+    }
+    Output out{s, is.points, {is.source}};
+    std::vector<Eigen::Vector3d> acc = is.points;
+    std::vector<int> acc_n(is.points.size(), 1);
+    for (size_t c : candidates) {
+      // The share of the candidate's points that overlap this strand.
+      const Item& ic = items[c];
+      uint32_t overlapping = 0;
+      for (uint32_t k = ic.first; k < ic.first + ic.count; ++k) {
+        tree.WithinRadius(cloud[k], radius, &found);
+        for (uint32_t f : found)
+          if (size_t(owner[f]) == s && std::abs(cloud_tangent[f].dot(cloud_tangent[k])) >= min_cos) {
+            ++overlapping;
+            break;
+          }
+      }
+      if (double(overlapping) < o.min_overlap_share * double(ic.count)) continue;
+      absorbed[c] = true;
+      ++sum.duplicates_absorbed;
+      out.sources.push_back(ic.source);
+      if (o.duplicates != DuplicateMerge::kAverage) continue;
+      for (size_t k = 0; k < is.points.size(); ++k) {
+        tree.WithinRadius(is.points[k].cast<float>(), radius, &found);
+        float best = radius * radius;
+        int best_f = -1;
+        for (uint32_t f : found) {
+          if (size_t(owner[f]) != c || std::abs(cloud_tangent[f].dot(is.tangents[k].cast<float>())) < min_cos) continue;
+          const float d2 = (cloud[f] - is.points[k].cast<float>()).squaredNorm();
+          if (d2 <= best) best = d2, best_f = int(f);
+        }
+        if (best_f >= 0) acc[k] += cloud[size_t(best_f)].cast<double>(), ++acc_n[k];
+      }
+    }
+    if (out.sources.size() > 1) {
+      ++sum.strands_seen_twice;
+      if (o.duplicates == DuplicateMerge::kAverage)
+        for (size_t k = 0; k < acc.size(); ++k) out.points[k] = acc[k] / double(acc_n[k]);
+    }
+    outputs.push_back(std::move(out));
+  }
+  std::sort(outputs.begin(), outputs.end(), [](const Output& a, const Output& b) { return a.item < b.item; });
+  for (Output& out : outputs) {
+    RootAttachment a = skull ? AttachRoot(*skull, o.root_attach_distance_m, o.root_on_scalp_m, &out.points) : RootAttachment::kUnattached;
+    switch (a) {
+      case RootAttachment::kOnScalp: ++sum.roots_on_scalp; break;
+      case RootAttachment::kExtended: ++sum.roots_extended; break;
+      case RootAttachment::kTrimmed: ++sum.roots_trimmed; break;
+      case RootAttachment::kUnattached: ++sum.roots_unattached; break;
+    }
+    result.strands.push_back(ToStrand(out.points));
+    result.sources.push_back(std::move(out.sources));
+  }
+  sum.strands_out = result.strands.size();
+  sum.termination = Termination::kConverged;
+  sum.message = "merged " + std::to_string(sum.strands_in) + " strands of " + std::to_string(sum.views) + " views";
+  sum.time_s = watch.ElapsedS();
+  return result;
+}
+
+}  // namespace hair::strands
