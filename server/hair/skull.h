@@ -11,13 +11,10 @@
 
 #include "common/core/status.h"
 #include "common/core/summary.h"
+#include "server/hair/types.h"
 
 namespace hair::strands {
 
-struct Sphere {
-  Eigen::Vector3d centre_m = Eigen::Vector3d::Zero();
-  double radius_m = 0;
-};
 
 // Axes along the rig's X, Y, Z.
 struct Ellipsoid {

@@ -43,4 +43,10 @@ struct Strand2d {
   std::vector<Eigen::Vector2d> points;
 };
 
+// A sphere in the rig frame, metres: the skull, and what roots attach to.
+struct Sphere {
+  Eigen::Vector3d centre_m = Eigen::Vector3d::Zero();
+  double radius_m = 0;
+};
+
 }  // namespace hair::strands

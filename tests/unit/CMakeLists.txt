@@ -39,3 +39,5 @@ hair_test(service_loopback_test SOURCES service/capture_server_test.cc service/o
 hair_test(hair_trace_test SOURCES hair/orientation_test.cc hair/trace2d_test.cc eval/strand2d_metrics_test.cc
   LINK hair::strands hair::eval LABELS unit)
 hair_test(hair_lift_test SOURCES hair/lifting_test.cc hair/skull_test.cc LINK hair::strands hair::eval LABELS unit)
+hair_test(hair_curves_test SOURCES hair/spline_test.cc hair/connection_test.cc hair/smoothing_test.cc hair/merge_test.cc
+  eval/connection_accuracy_test.cc LINK hair::strands hair::eval LABELS unit)
