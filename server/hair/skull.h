@@ -15,7 +15,6 @@
 
 namespace hair::strands {
 
-
 // Axes along the rig's X, Y, Z.
 struct Ellipsoid {
   Eigen::Vector3d centre_m = Eigen::Vector3d::Zero();

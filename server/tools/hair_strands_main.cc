@@ -3,6 +3,8 @@
 //                [--overlay OUT.png] [--face-cascade FILE] [--json]
 //   hair-strands trace --image PHOTO [--mask MASK.png | --whole-image] --out strands2d.json
 //                [--overlay OUT.png] [--scalp X,Y] [--station N] [--json]
+//   hair-strands run --session S --calibration RIG --fused DIR --out DIR [--annotations FILE]
+//                [--segmentation thesis|default] [--threads N] [--json]
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
@@ -21,6 +23,7 @@
 #include "server/hair/segmentation.h"
 #include "server/hair/trace2d.h"
 #include "server/pipeline/fuse_session.h"
+#include "server/pipeline/strand_session.h"
 #include "server/tools/tool_output.h"
 
 using nlohmann::json;
@@ -254,6 +257,49 @@ int Trace(const TraceArgs& a) {
   return ts.termination == hair::Termination::kFailed ? 2 : 0;
 }
 
+struct RunArgs {
+  std::string session, calibration, fused, out, annotations, segmentation = "default";
+  int threads = 2;
+};
+
+int Run(const RunArgs& a) {
+  hair::pipeline::StrandSessionOptions o;
+  auto method = hair::pipeline::ParseSegmentationMethod(a.segmentation);
+  if (!method.ok()) return Fail(method.status());
+  o.segmentation = *method;
+  o.annotations = a.annotations;
+  o.threads = a.threads;
+  auto r = hair::pipeline::RunStrandSession(o, a.session, a.calibration, a.fused, a.out);
+  if (!r.ok()) return Fail(r.status());
+  const auto& s = r->summary;
+  std::ostringstream text;
+  text << "strands of " << a.session << " (" << hair::pipeline::SegmentationMethodName(o.segmentation) << " segmentation, "
+       << (a.annotations.empty() ? "automatic" : "manual") << " 2D strands)\n";
+  text << "Table 3 (per view: hair pixels, hair points, cloud points) | Table 4 (2D strands/points -> 3D strands/points, fallback points)"
+          " | Table 5 (strands before -> after connection)\n";
+  for (const auto& v : s.views) {
+    text << "  station " << v.station_id << ": " << v.hair_pixels << " px, " << v.hair_points << " of " << v.cloud_points << " points | "
+         << v.strands_2d << "/" << v.points_2d << " -> " << v.strands_3d << "/" << v.points_3d << ", " << v.fallback_points << " fallback | "
+         << v.strands_before_connection << " -> " << v.strands_after_connection << "\n";
+    text << "    Table 6 (cloud 1/k: points, strands, strand points):";
+    for (const auto& row : v.table6) text << " 1/" << row[0] << ": " << row[1] << ", " << row[2] << ", " << row[3] << ";";
+    text << "\n";
+    for (const auto& n : v.notes) text << "    note: " << n << "\n";
+  }
+  for (const auto& k : s.skipped) text << "  skipped " << k << "\n";
+  const auto& sk = r->skull;
+  text << "skull: robust centre (" << sk.robust.centre_m.x() << ", " << sk.robust.centre_m.y() << ", " << sk.robust.centre_m.z() << ") m, radius "
+       << sk.robust.radius_m << " m; thesis (4.1)-(4.4) centre (" << sk.thesis.centre_m.x() << ", " << sk.thesis.centre_m.y() << ", "
+       << sk.thesis.centre_m.z() << "), radius " << sk.thesis.radius_m << " m\n";
+  text << "merge: " << s.merge.BriefReport() << "\n";
+  text << s.BriefReport() << "\nwrote " << a.out;
+  auto summary = json::parse(hair::pipeline::StrandSummaryJson(*r, o));
+  summary["ok"] = true;
+  summary["out"] = a.out;
+  hair::tools::PrintResult(g_json, summary, text.str());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -295,9 +341,23 @@ int main(int argc, char** argv) {
   tc->add_option("--min-length", tr.trace.min_length_px, "strands shorter than this are dropped, px")->check(CLI::Range(0.0, 1e5));
   tc->add_option("--max-strands", tr.trace.max_strands, "at most this many strands")->check(CLI::Range(1, 1000000));
 
+  RunArgs run;
+  auto* rn = app.add_subcommand("run", "stages 1-8 on a fused session: masks, skull, 2D and 3D strands, strands.json and strands.hair");
+  rn->add_option("--session", run.session, "the hair session folder")->required()->check(CLI::ExistingDirectory);
+  rn->add_option("--calibration", run.calibration, "the rig calibration (hair-calibrate rig, or hair-fuse's rig-fused.yaml)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  rn->add_option("--fused", run.fused, "hair-fuse's output folder (fused.ply, station-<n>.ply)")->required()->check(CLI::ExistingDirectory);
+  rn->add_option("--out", run.out, "the reconstruction folder to write")->required();
+  rn->add_option("--annotations", run.annotations, "the operator's strand annotation file (v1): manual 2D strands instead of automatic")
+      ->check(CLI::ExistingFile);
+  rn->add_option("--segmentation", run.segmentation, "default (rig-seeded GrabCut) or thesis (§4.1)")->check(CLI::IsMember({"default", "thesis"}));
+  rn->add_option("--threads", run.threads, "views processed at once")->check(CLI::Range(1, 16));
+
   CLI11_PARSE(app, argc, argv);
   hair::SetUpLogging("hair-strands", log_level);
   if (*sg) return Segment(seg);
+  if (*rn) return Run(run);
   if (*tc) {
     if (!tr.mask.empty() && tr.whole_image) return Fail(hair::InvalidArgument("give --mask or --whole-image, not both"));
     return Trace(tr);

@@ -1,0 +1,414 @@
+#include "server/pipeline/strand_session.h"
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+#include <nlohmann/json.hpp>
+
+#include "common/codec/image_codec.h"
+#include "common/core/parallel.h"
+#include "common/core/stopwatch.h"
+#include "common/io/file_util.h"
+#include "common/io/hair_format.h"
+#include "common/io/ply.h"
+#include "common/io/rig_calibration.h"
+#include "common/io/session_reader.h"
+#include "common/io/session_store.h"
+#include "common/io/strand_annotations.h"
+#include "common/io/strands_json.h"
+#include "server/calib/dslr_map.h"
+#include "server/export/overlay.h"
+
+namespace hair::pipeline {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+Result<SegmentationMethod> ParseSegmentationMethod(const std::string& name) {
+  if (name == "default") return SegmentationMethod::kDefault;
+  if (name == "thesis") return SegmentationMethod::kThesis;
+  return InvalidArgument("segmentation method '" + name + "': expected 'default' or 'thesis'");
+}
+
+const char* SegmentationMethodName(SegmentationMethod m) { return m == SegmentationMethod::kThesis ? "thesis" : "default"; }
+
+Status StrandSessionOptions::Validate() const {
+  HAIR_RETURN_IF_ERROR(segment.Validate().WithContext("segmentation"));
+  HAIR_RETURN_IF_ERROR(thesis_segment.Validate().WithContext("thesis segmentation"));
+  HAIR_RETURN_IF_ERROR(head_region.Validate().WithContext("head region"));
+  HAIR_RETURN_IF_ERROR(hair_points.Validate().WithContext("hair points"));
+  HAIR_RETURN_IF_ERROR(skull.Validate().WithContext("skull"));
+  HAIR_RETURN_IF_ERROR(orientation.Validate().WithContext("orientation"));
+  HAIR_RETURN_IF_ERROR(trace.Validate().WithContext("trace"));
+  HAIR_RETURN_IF_ERROR(lift.Validate().WithContext("lifting"));
+  HAIR_RETURN_IF_ERROR(connection.Validate().WithContext("connection"));
+  HAIR_RETURN_IF_ERROR(smoothing.Validate().WithContext("smoothing"));
+  HAIR_RETURN_IF_ERROR(merge.Validate().WithContext("merge"));
+  if (head_region_dilate_px < 0) return InvalidArgument("head_region_dilate_px must be >= 0, got " + std::to_string(head_region_dilate_px));
+  for (int k : table6_keep_one_in)
+    if (k < 1) return InvalidArgument("table6_keep_one_in: every entry must be >= 1, got " + std::to_string(k));
+  if (overlay_width_px < 64) return InvalidArgument("overlay_width_px must be >= 64, got " + std::to_string(overlay_width_px));
+  if (threads < 1 || threads > 16) return InvalidArgument("threads must be 1..16, got " + std::to_string(threads));
+  return Status::Ok();
+}
+
+std::string StrandSessionSummary::BriefReport() const {
+  std::string s = StageSummary::BriefReport() + ": " + std::to_string(views.size()) + " views, " + std::to_string(final_strands) + " strands of " +
+                  std::to_string(final_points) + " points";
+  if (!skipped.empty()) s += ", " + std::to_string(skipped.size()) + " stations skipped";
+  return s;
+}
+
+namespace {
+
+size_t CountPoints(const std::vector<Strand>& strands) {
+  size_t n = 0;
+  for (const Strand& s : strands) n += s.points.size();
+  return n;
+}
+
+// Everything one view carries from the first pass (segmentation, hair points) to the second.
+struct View {
+  int station_id = 0;
+  const StationCalibration* station = nullptr;
+  ColorImage photo;
+  std::vector<Eigen::Vector3f> cloud;  // fused/station-<n>.ply, rig frame
+  strands::SegmentationResult segmentation;
+  strands::HairPointsResult hair;
+  std::vector<strands::Strand2d> strands_2d;
+  strands::LiftResult lifted;
+  strands::ConnectionResult connected;
+  strands::SmoothingResult smoothed;
+  StrandViewReport report;
+};
+
+strands::PixelBox MaskBounds(const strands::Mask& m) {
+  int x0 = m.width, y0 = m.height, x1 = -1, y1 = -1;
+  for (int y = 0; y < m.height; ++y)
+    for (int x = 0; x < m.width; ++x)
+      if (m.at(x, y)) {
+        x0 = std::min(x0, x);
+        x1 = std::max(x1, x);
+        y0 = std::min(y0, y);
+        y1 = std::max(y1, y);
+      }
+  if (x1 < 0) return {};
+  return {x0, y0, x1 - x0 + 1, y1 - y0 + 1};
+}
+
+Status WriteMask(const fs::path& path, const strands::Mask& m) {
+  HAIR_ASSIGN_OR_RETURN(Bytes png, EncodeGrayPng(m.width, m.height, m.data));
+  return WriteFileAtomic(path, png);
+}
+
+Status WriteColor(const fs::path& path, const Result<ColorImage>& image) {
+  if (!image.ok()) return image.status();
+  HAIR_ASSIGN_OR_RETURN(Bytes png, EncodeColorPng(*image));
+  return WriteFileAtomic(path, png);
+}
+
+// Stage 1 and 2 of one view: the DSLR photo, its hair mask and its hair points.
+Status SegmentView(const StrandSessionOptions& o, const fs::path& session, const SessionManifest& manifest,
+                   const std::vector<Eigen::Vector3f>& head_points, const StrandAnnotations* annotations, View* v) {
+  Stopwatch sw;
+  HAIR_ASSIGN_OR_RETURN(StationFrames frames, LoadStationFrames(session, manifest, v->station_id));
+  if (frames.dslr_jpeg.empty())
+    return FailedPrecondition("station " + std::to_string(v->station_id) + ": the session has no dslr.jpg; the strand stage needs the DSLR photo");
+  HAIR_ASSIGN_OR_RETURN(v->photo, DecodeColor(frames.dslr_jpeg));
+  if (v->photo.width != v->station->dslr.width || v->photo.height != v->station->dslr.height)
+    return FailedPrecondition("station " + std::to_string(v->station_id) + ": dslr.jpg is " + std::to_string(v->photo.width) + "x" +
+                              std::to_string(v->photo.height) + " but the calibration's DSLR is " + std::to_string(v->station->dslr.width) + "x" +
+                              std::to_string(v->station->dslr.height));
+  strands::SegmentationPriors priors;
+  priors.head_region = strands::ProjectRegion(*v->station, head_points, o.head_region_dilate_px);
+  const AnnotationView* av = annotations ? annotations->View(v->station_id) : nullptr;
+  if (av && av->crop_box) priors.head_box = {(*av->crop_box)[0], (*av->crop_box)[1], (*av->crop_box)[2], (*av->crop_box)[3]};
+  if (o.segmentation == SegmentationMethod::kThesis) {
+    strands::PixelBox crop = priors.head_box.empty() ? MaskBounds(priors.head_region) : priors.head_box;
+    if (crop.empty()) crop = {0, 0, v->photo.width, v->photo.height};
+    HAIR_ASSIGN_OR_RETURN(v->segmentation, strands::SegmentHairThesis(o.thesis_segment, v->photo, crop));
+  } else {
+    HAIR_ASSIGN_OR_RETURN(v->segmentation, strands::SegmentHair(o.segment, v->photo, priors));
+  }
+  v->report.segment_s = sw.ElapsedS();
+  HAIR_ASSIGN_OR_RETURN(v->hair, strands::ExtractHairPoints(o.hair_points, *v->station, v->cloud, v->segmentation.mask));
+  v->report.cloud_points = v->cloud.size();
+  v->report.hair_pixels = v->hair.summary.hair_pixels;
+  v->report.hair_points = v->hair.summary.hair_points;
+  return Status::Ok();
+}
+
+// Stages 4-7 of one view: 2D strands, lifting (and Table 6), connection, smoothing.
+Status StrandView(const StrandSessionOptions& o, const strands::SkullResult& skull, const StrandAnnotations* annotations, View* v) {
+  StrandViewReport& r = v->report;
+  const AnnotationView* av = annotations ? annotations->View(v->station_id) : nullptr;
+  if (annotations) {
+    r.source_2d = "manual";
+    if (!av) r.notes.push_back("the annotation file has no strands for this station");
+    if (av)
+      for (const AnnotatedStrand& a : av->strands) {
+        strands::Strand2d s;
+        for (const auto& p : a.points_px) s.points.emplace_back(p[0], p[1]);
+        v->strands_2d.push_back(std::move(s));
+      }
+  } else {
+    r.source_2d = "auto";
+    Stopwatch sw;
+    HAIR_ASSIGN_OR_RETURN(strands::OrientationResult field, strands::ComputeOrientationField(o.orientation, v->photo, v->segmentation.mask));
+    r.orientation_s = sw.ElapsedS();
+    sw.Restart();
+    strands::TraceHints hints;
+    const Eigen::Vector3d centre_station = v->station->rig_from_station.Inverse() * skull.robust.centre_m;
+    if (auto px = calib::ProjectToDslr(*v->station, centre_station)) hints.scalp_centre_px = *px;
+    HAIR_ASSIGN_OR_RETURN(strands::TraceResult traced, strands::TraceStrands(o.trace, field.field, v->segmentation.mask, hints));
+    r.trace_s = sw.ElapsedS();
+    if (!traced.summary.converged()) r.notes.push_back("tracing: " + traced.summary.BriefReport());
+    v->strands_2d = std::move(traced.strands);
+  }
+  r.strands_2d = v->strands_2d.size();
+  for (const auto& s : v->strands_2d) r.points_2d += s.points.size();
+
+  Stopwatch sw;
+  HAIR_ASSIGN_OR_RETURN(strands::DslrPointMap map, strands::DslrPointMap::Build(o.lift.map, *v->station, v->cloud));
+  HAIR_ASSIGN_OR_RETURN(v->lifted, strands::LiftStrands(o.lift, map, v->station_id, v->strands_2d));
+  r.lift_s = sw.ElapsedS();
+  r.strands_3d = v->lifted.strands.size();
+  r.points_3d = CountPoints(v->lifted.strands);
+  r.fallback_points = v->lifted.summary.lifted_fallback;
+  for (int k : o.table6_keep_one_in) {
+    const std::vector<Eigen::Vector3f> thin = k == 1 ? v->cloud : strands::ThinCloud(v->cloud, k);
+    HAIR_ASSIGN_OR_RETURN(strands::LiftResult l, strands::LiftStrands(o.lift, *v->station, thin, v->strands_2d));
+    r.table6.push_back({size_t(k), thin.size(), l.strands.size(), CountPoints(l.strands)});
+  }
+
+  sw.Restart();
+  const std::optional<strands::Sphere> sphere = skull.robust;
+  HAIR_ASSIGN_OR_RETURN(v->connected, strands::ConnectPieces(o.connection, v->lifted.strands, sphere));
+  r.connect_s = sw.ElapsedS();
+  r.strands_before_connection = v->connected.summary.strands_before;
+  r.strands_after_connection = v->connected.summary.strands_after;
+  r.connections = v->connected.summary.connections;
+  sw.Restart();
+  HAIR_ASSIGN_OR_RETURN(v->smoothed, strands::SmoothStrands(o.smoothing, v->connected.strands));
+  r.smooth_s = sw.ElapsedS();
+  return Status::Ok();
+}
+
+json SphereJson(const strands::Sphere& s) { return {{"centre_m", {s.centre_m.x(), s.centre_m.y(), s.centre_m.z()}}, {"radius_m", s.radius_m}}; }
+
+json SkullJson(const strands::SkullResult& k) {
+  json j = {{"thesis", SphereJson(k.thesis)}, {"robust", SphereJson(k.robust)}, {"summary", k.summary.BriefReport()}};
+  j["hair_points"] = k.summary.hair_points;
+  j["surface_points"] = k.summary.surface_points;
+  j["sphere_inliers"] = k.summary.sphere_inliers;
+  j["sphere_rms_m"] = k.summary.sphere_rms_m;
+  if (k.ellipsoid)
+    j["ellipsoid"] = {{"centre_m", {k.ellipsoid->centre_m.x(), k.ellipsoid->centre_m.y(), k.ellipsoid->centre_m.z()}},
+                      {"semi_axes_m", {k.ellipsoid->semi_axes_m.x(), k.ellipsoid->semi_axes_m.y(), k.ellipsoid->semi_axes_m.z()}}};
+  return j;
+}
+
+std::vector<StrandRecord> Records(const std::vector<Strand>& strands, int view, const std::string& provenance) {
+  std::vector<StrandRecord> out;
+  out.reserve(strands.size());
+  for (size_t i = 0; i < strands.size(); ++i) out.push_back({int(i), view, provenance, strands[i]});
+  return out;
+}
+
+}  // namespace
+
+Result<StrandSessionResult> RunStrandSession(const StrandSessionOptions& o, const fs::path& session, const fs::path& calibration,
+                                             const fs::path& fused_dir, const fs::path& out_dir) {
+  HAIR_RETURN_IF_ERROR(o.Validate());
+  Stopwatch total;
+  HAIR_ASSIGN_OR_RETURN(SessionManifest manifest, ReadManifest(session));
+  if (manifest.IsCalibration()) return InvalidArgument(session.string() + ": a calibration session; the strand stage needs a hair session");
+  HAIR_ASSIGN_OR_RETURN(RigCalibration rig, ReadRigCalibration(calibration));
+  HAIR_ASSIGN_OR_RETURN(PlyData fused, ReadPly(fused_dir / "fused.ply"));
+  if (fused.cloud.points.empty()) return FailedPrecondition((fused_dir / "fused.ply").string() + ": no points; run hair-fuse first");
+  std::optional<StrandAnnotations> annotations;
+  if (!o.annotations.empty()) {
+    HAIR_ASSIGN_OR_RETURN(annotations, ReadStrandAnnotations(o.annotations));
+  }
+  const StrandAnnotations* ann = annotations ? &*annotations : nullptr;
+
+  StrandSessionResult result;
+  StrandSessionSummary& sum = result.summary;
+  std::vector<View> views;
+  for (const auto& s : manifest.stations) {
+    if (!s.present) {
+      sum.skipped.push_back("station " + std::to_string(s.station_id) + ": " + (s.missing_reason.empty() ? "missing" : s.missing_reason));
+      continue;
+    }
+    const StationCalibration* st = rig.Station(s.station_id);
+    if (!st) {
+      sum.skipped.push_back("station " + std::to_string(s.station_id) + ": not in the calibration " + calibration.string());
+      continue;
+    }
+    View v;
+    v.station_id = s.station_id;
+    v.station = st;
+    v.report.station_id = s.station_id;
+    const fs::path ply = fused_dir / ("station-" + std::to_string(s.station_id) + ".ply");
+    Result<PlyData> cloud = ReadPly(ply);
+    if (!cloud.ok()) return cloud.status().WithContext("station " + std::to_string(s.station_id) + "'s fused cloud (hair-fuse writes it)");
+    v.cloud = std::move(cloud->cloud.points);
+    views.push_back(std::move(v));
+  }
+  if (views.empty()) return FailedPrecondition(session.string() + ": no station has both a capture and a calibration");
+  HAIR_ASSIGN_OR_RETURN(const std::vector<Eigen::Vector3f> head_points, strands::HeadRegionPoints(o.head_region, fused.cloud.points));
+
+  std::vector<Status> status(views.size(), Status::Ok());
+  ParallelFor(views.size(), std::min<int>(o.threads, int(views.size())), [&](size_t i) {
+    status[i] = SegmentView(o, session, manifest, head_points, ann, &views[i]).WithContext("station " + std::to_string(views[i].station_id));
+  });
+  for (const Status& s : status) HAIR_RETURN_IF_ERROR(s);
+
+  // Stage 3, the skull: every view's hair points, and the bare head surface (the head region's
+  // points that no view saw as hair).
+  std::vector<Eigen::Vector3f> hair_points, surface;
+  float top_y = -1e9f;
+  Eigen::Vector2f axis = Eigen::Vector2f::Zero();
+  for (const auto& p : head_points) {
+    top_y = std::max(top_y, p.y());
+    axis += Eigen::Vector2f(p.x(), p.z());
+  }
+  axis /= float(std::max<size_t>(1, head_points.size()));
+  for (const View& v : views) {
+    hair_points.insert(hair_points.end(), v.hair.points_rig.begin(), v.hair.points_rig.end());
+    std::vector<uint8_t> is_hair(v.cloud.size(), 0);
+    for (uint32_t i : v.hair.indices) is_hair[i] = 1;
+    for (size_t i = 0; i < v.cloud.size(); ++i) {
+      const Eigen::Vector3f& p = v.cloud[i];
+      if (is_hair[i] || p.y() < top_y - float(o.head_region.depth_below_top_m)) continue;
+      if ((Eigen::Vector2f(p.x(), p.z()) - axis).norm() > float(o.head_region.max_radius_m)) continue;
+      surface.push_back(p);
+    }
+  }
+  HAIR_ASSIGN_OR_RETURN(result.skull, strands::EstimateSkull(o.skull, hair_points, surface));
+  sum.skull = result.skull.summary;
+
+  ParallelFor(views.size(), std::min<int>(o.threads, int(views.size())), [&](size_t i) {
+    status[i] = StrandView(o, result.skull, ann, &views[i]).WithContext("station " + std::to_string(views[i].station_id));
+  });
+  for (const Status& s : status) HAIR_RETURN_IF_ERROR(s);
+
+  // Stage 8: every view's strands into one set, duplicates merged, roots onto the scalp, then
+  // resampled to the control points the export takes.
+  std::vector<std::vector<Strand>> per_view;
+  for (const View& v : views) per_view.push_back(v.smoothed.strands);
+  HAIR_ASSIGN_OR_RETURN(strands::MergeResult merged, strands::MergeViews(o.merge, per_view, std::optional<strands::Sphere>(result.skull.robust)));
+  sum.merge = merged.summary;
+  for (const Strand& s : merged.strands) {
+    std::vector<Eigen::Vector3d> pts;
+    for (const auto& p : s.points) pts.emplace_back(p[0], p[1], p[2]);
+    Strand r;
+    for (const auto& p : strands::ResampleByArcLength(pts, o.smoothing.control_points))
+      r.points.push_back({float(p.x()), float(p.y()), float(p.z())});
+    result.final_strands.push_back(std::move(r));
+  }
+  sum.final_strands = result.final_strands.size();
+  sum.final_points = CountPoints(result.final_strands);
+
+  // Outputs.
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec) return IoError("cannot create " + out_dir.string() + ": " + ec.message());
+  StrandAnnotations out2d;
+  out2d.session = fs::weakly_canonical(session).filename().string();
+  StrandSet set;
+  json connections = json::array();
+  std::vector<StrandRecord> lifted, connected, smoothed, final_records;
+  PointCloud hair_cloud;
+  for (View& v : views) {
+    const std::string n = std::to_string(v.station_id);
+    HAIR_RETURN_IF_ERROR(WriteMask(out_dir / ("mask-" + n + ".png"), v.segmentation.mask));
+    HAIR_RETURN_IF_ERROR(WriteColor(out_dir / ("overlay-mask-" + n + ".png"), DrawMaskOverlay(v.photo, v.segmentation.mask, o.overlay_width_px)));
+    HAIR_RETURN_IF_ERROR(WriteColor(out_dir / ("overlay-strands-" + n + ".png"), DrawStrandsOverlay(v.photo, v.strands_2d, o.overlay_width_px)));
+    AnnotationView av;
+    av.station = v.station_id;
+    av.image = StationFolder(v.station_id) + "/dslr.jpg";
+    av.width = v.photo.width;
+    av.height = v.photo.height;
+    const strands::PixelBox& box = v.segmentation.summary.box;
+    if (!box.empty()) av.crop_box = std::array<int, 4>{box.x, box.y, box.width, box.height};
+    for (size_t i = 0; i < v.strands_2d.size(); ++i) {
+      AnnotatedStrand a;
+      a.id = int(i);
+      for (const auto& p : v.strands_2d[i].points)
+        a.points_px.push_back({std::clamp(p.x(), 0.0, double(v.photo.width - 1)), std::clamp(p.y(), 0.0, double(v.photo.height - 1))});
+      if (a.points_px.size() >= 2) av.strands.push_back(std::move(a));
+    }
+    out2d.views.push_back(std::move(av));
+    const std::string& src = v.report.source_2d;
+    for (auto& rec : Records(v.lifted.strands, v.station_id, src)) lifted.push_back(std::move(rec));
+    for (size_t i = 0; i < v.connected.strands.size(); ++i)
+      connected.push_back({int(i), v.station_id, v.connected.sources[i].size() > 1 ? src + "+connected" : src, v.connected.strands[i]});
+    for (auto& rec : Records(v.smoothed.strands, v.station_id, src + "+smoothed")) smoothed.push_back(std::move(rec));
+    json made = json::array();
+    for (const strands::Connection& c : v.connected.connections)
+      made.push_back({{"from", c.from}, {"to", c.to}, {"weight", c.weight}, {"gap_m", c.gap_m}, {"angle_deg", c.angle_deg}});
+    connections.push_back({{"station", v.station_id}, {"pieces", v.lifted.strands.size()}, {"connections", made}});
+    hair_cloud.points.insert(hair_cloud.points.end(), v.hair.points_rig.begin(), v.hair.points_rig.end());
+    sum.views.push_back(v.report);
+  }
+  for (size_t i = 0; i < result.final_strands.size(); ++i) {
+    std::string prov = "merged from";
+    for (const auto& s : merged.sources[i]) prov += " " + std::to_string(views[size_t(s.view)].station_id) + ":" + std::to_string(s.index);
+    final_records.push_back({int(i), 0, prov, result.final_strands[i]});
+  }
+  set.stages = {{"lifted", lifted}, {"connected", connected}, {"smoothed", smoothed}, {"final", final_records}};
+  HAIR_RETURN_IF_ERROR(WriteStrandAnnotations(out_dir / "strands2d.json", out2d));
+  HAIR_RETURN_IF_ERROR(WritePly(out_dir / "hair_cloud.ply", hair_cloud));
+  HAIR_RETURN_IF_ERROR(WriteFileAtomic(out_dir / "skull.json", SkullJson(result.skull).dump(2) + "\n"));
+  HAIR_RETURN_IF_ERROR(WriteStrandsJson(out_dir / "strands.json", set));
+  HAIR_RETURN_IF_ERROR(WriteFileAtomic(out_dir / "connections.json", json{{"stage", "lifted"}, {"views", connections}}.dump(1) + "\n"));
+  HAIR_RETURN_IF_ERROR(WriteHairFile(out_dir / "strands.hair", HairFile::FromStrands(result.final_strands, "hair-strands, metres, rig frame")));
+
+  sum.termination = result.final_strands.empty() ? Termination::kNoConvergence : Termination::kConverged;
+  sum.message = result.final_strands.empty() ? "no strand survived to the end" : "every view went through stages 1-8";
+  sum.time_s = total.ElapsedS();
+  HAIR_RETURN_IF_ERROR(WriteFileAtomic(out_dir / "strands_summary.json", StrandSummaryJson(result, o) + "\n"));
+  return result;
+}
+
+std::string StrandSummaryJson(const StrandSessionResult& r, const StrandSessionOptions& o) {
+  const StrandSessionSummary& s = r.summary;
+  json views = json::array();
+  for (const StrandViewReport& v : s.views) {
+    json t6 = json::array();
+    for (const auto& row : v.table6) t6.push_back({{"keep_one_in", row[0]}, {"cloud_points", row[1]}, {"strands", row[2]}, {"points", row[3]}});
+    views.push_back({{"station", v.station_id},
+                     {"table3", {{"cloud_points", v.cloud_points}, {"hair_pixels", v.hair_pixels}, {"hair_points", v.hair_points}}},
+                     {"table4",
+                      {{"strands_2d", v.strands_2d},
+                       {"points_2d", v.points_2d},
+                       {"strands_3d", v.strands_3d},
+                       {"points_3d", v.points_3d},
+                       {"fallback_points", v.fallback_points}}},
+                     {"table5", {{"before", v.strands_before_connection}, {"after", v.strands_after_connection}, {"connections", v.connections}}},
+                     {"table6", t6},
+                     {"source_2d", v.source_2d},
+                     {"times_s",
+                      {{"segment", v.segment_s},
+                       {"orientation", v.orientation_s},
+                       {"trace", v.trace_s},
+                       {"lift", v.lift_s},
+                       {"connect", v.connect_s},
+                       {"smooth", v.smooth_s}}},
+                     {"notes", v.notes}});
+  }
+  return json{{"termination", TerminationName(s.termination)},
+              {"message", s.message},
+              {"time_s", s.time_s},
+              {"segmentation", SegmentationMethodName(o.segmentation)},
+              {"annotations", o.annotations.string()},
+              {"views", views},
+              {"skipped", s.skipped},
+              {"skull", SkullJson(r.skull)},
+              {"merge", s.merge.BriefReport()},
+              {"final_strands", s.final_strands},
+              {"final_points", s.final_points}}
+      .dump(2);
+}
+
+}  // namespace hair::pipeline

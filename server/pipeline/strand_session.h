@@ -1,0 +1,104 @@
+// The strand stage's I/O (issue 13; thesis ch. 4, §5.1): a stored hair session, its rig
+// calibration and its fusion folder in; per view masks, overlays and 2D strands, the skull, and
+// strands.json / strands.hair out. The algorithms are server/hair's; this file only loads, chains
+// them view by view, and writes.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/core/status.h"
+#include "common/core/summary.h"
+#include "common/core/types.h"
+#include "server/hair/connection.h"
+#include "server/hair/lifting.h"
+#include "server/hair/merge.h"
+#include "server/hair/orientation.h"
+#include "server/hair/segmentation.h"
+#include "server/hair/skull.h"
+#include "server/hair/smoothing.h"
+#include "server/hair/trace2d.h"
+
+namespace hair::pipeline {
+
+enum class SegmentationMethod { kDefault, kThesis };
+Result<SegmentationMethod> ParseSegmentationMethod(const std::string& name);  // "default" | "thesis"
+const char* SegmentationMethodName(SegmentationMethod m);
+
+struct StrandSessionOptions {
+  // Which 2D hair segmentation makes the masks: the rig-seeded default or the thesis's §4.1.
+  SegmentationMethod segmentation = SegmentationMethod::kDefault;
+  // The operator's annotation file (common/io/strand_annotations.h); empty: automatic 2D strands.
+  std::filesystem::path annotations;
+  strands::SegmentationOptions segment;
+  strands::ThesisSegmentationOptions thesis_segment;
+  strands::HeadRegionOptions head_region;
+  // Dilation of the fused head region's projection into each DSLR (the segmentation's prior), px (>= 0).
+  int head_region_dilate_px = 25;
+  strands::HairPointsOptions hair_points;
+  strands::SkullOptions skull;
+  strands::OrientationOptions orientation;
+  strands::TraceOptions trace;
+  strands::LiftOptions lift;
+  strands::ConnectionOptions connection;
+  strands::SmoothingOptions smoothing;
+  strands::MergeOptions merge;
+  // The cloud fractions of the thesis's Table 6 (lifting from the cloud thinned to 1/k of its points).
+  std::vector<int> table6_keep_one_in{1, 2, 3, 4};
+  // Overlay PNGs are downscaled to at most this width, px (>= 64).
+  int overlay_width_px = 1600;
+  // Views processed at once (1..16).
+  int threads = 2;
+  Status Validate() const;
+};
+
+// One view's counts: the thesis's Tables 3-5 and what each stage reported.
+struct StrandViewReport {
+  int station_id = 0;
+  size_t cloud_points = 0;                                             // Table 3: the station's cloud (fused/station-N.ply)
+  size_t hair_pixels = 0;                                              // Table 3: DSLR pixels in the hair mask
+  size_t hair_points = 0;                                              // Table 3: cloud points that project into the mask
+  size_t strands_2d = 0, points_2d = 0;                                // Table 4
+  size_t strands_3d = 0, points_3d = 0;                                // Table 4: lifted pieces and their points
+  size_t fallback_points = 0;                                          // lifted through the nearby search (§6.2.1)
+  size_t strands_before_connection = 0, strands_after_connection = 0;  // Table 5
+  size_t connections = 0;
+  // Table 6: per table6_keep_one_in, the strands and points lifted from the thinned cloud.
+  std::vector<std::array<size_t, 4>> table6;  // keep_one_in, cloud points, strands, points
+  std::string source_2d;                      // "manual" or "auto"
+  double segment_s = 0, orientation_s = 0, trace_s = 0, lift_s = 0, connect_s = 0, smooth_s = 0;
+  std::vector<std::string> notes;  // what a person should know (a fallback taken, a stage not converged)
+};
+
+struct StrandSessionSummary : StageSummary {
+  std::vector<StrandViewReport> views;
+  std::vector<std::string> skipped;  // stations left out, and why
+  strands::SkullSummary skull;
+  strands::MergeSummary merge;
+  size_t final_strands = 0, final_points = 0;
+  std::string BriefReport() const;
+};
+
+struct StrandSessionResult {
+  strands::SkullResult skull;
+  std::vector<Strand> final_strands;  // rig frame, metres, root to tip
+  StrandSessionSummary summary;
+};
+
+// Runs stages 1-8 on every present station of a hair session, and writes into out_dir:
+// mask-<n>.png, overlay-mask-<n>.png, overlay-strands-<n>.png, strands2d.json (the 2D strands in the
+// annotation format), hair_cloud.ply, skull.json, strands.json (every stage, with provenance),
+// connections.json (per view, the connections made between its lifted pieces, by their index in
+// strands.json's "lifted" stage), strands.hair and the summary as strands_summary.json. `fused_dir` is hair-fuse's output
+// (station-<n>.ply, fused.ply). Missing inputs are errors that name the file.
+Result<StrandSessionResult> RunStrandSession(const StrandSessionOptions& options, const std::filesystem::path& session_dir,
+                                             const std::filesystem::path& calibration, const std::filesystem::path& fused_dir,
+                                             const std::filesystem::path& out_dir);
+
+// strands_summary.json: the options that matter, every view's tables and times, the skull, the merge.
+std::string StrandSummaryJson(const StrandSessionResult& result, const StrandSessionOptions& options);
+
+}  // namespace hair::pipeline
