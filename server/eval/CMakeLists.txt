@@ -1,4 +1,4 @@
 hair_library(eval
-  SOURCES calibration_error.cc dslr_mapping.cc surface_distance.cc strand_metrics.cc realism.cc
-  PUBLIC_LINK hair::core hair::geometry
-  PRIVATE_LINK hair::opencv)
+  SOURCES calibration_error.cc dslr_mapping.cc surface_distance.cc strand_metrics.cc realism.cc visible_strands.cc annotation_synth.cc
+  PUBLIC_LINK hair::core hair::geometry hair::io
+  PRIVATE_LINK hair::opencv hair::calib)

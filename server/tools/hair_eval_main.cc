@@ -1,6 +1,7 @@
 // hair-eval: every accuracy figure of DESIGN §7, measured against the simulator's truth/.
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -14,13 +15,17 @@
 #include "common/io/rig_calibration.h"
 #include "common/io/session_reader.h"
 #include "common/io/session_store.h"
+#include "common/io/strand_annotations.h"
+#include "common/io/strand_visibility.h"
 #include "common/io/strands_json.h"
 #include "server/calib/dslr_map.h"
+#include "server/eval/annotation_synth.h"
 #include "server/eval/calibration_error.h"
 #include "server/eval/dslr_mapping.h"
 #include "server/eval/realism.h"
 #include "server/eval/strand_metrics.h"
 #include "server/eval/surface_distance.h"
+#include "server/eval/visible_strands.h"
 #include "server/pipeline/calibration_inputs.h"
 #include "server/tools/tool_output.h"
 
@@ -138,30 +143,120 @@ int Cloud(const std::string& cloud_path, const std::string& truth_dir, const std
   return 0;
 }
 
-int Strands(const std::string& est_path, const std::string& truth_path, const std::string& stage, double est_scale, double truth_scale) {
+// One CompareStrands summary: its counts and scores.
+json StrandScoresJson(const hair::eval::StrandMetricsSummary& r) {
+  json scores = json::array();
+  for (const auto& s : r.scores)
+    scores.push_back({{"distance_mm", s.threshold.distance_m * 1e3},
+                      {"angle_deg", s.threshold.angle_deg},
+                      {"precision", s.precision},
+                      {"recall", s.recall},
+                      {"f1", s.f1}});
+  return {{"estimate_strands", r.estimate_strands},
+          {"truth_strands", r.truth_strands},
+          {"estimate_points", r.estimate_points},
+          {"truth_points", r.truth_points},
+          {"scores", scores}};
+}
+
+// The estimate against the true strands and, with `visible_dir` (truth/<session>), also against
+// the true points visible from at least one station (visibility.json): each strand's visible runs.
+int Strands(const std::string& est_path, std::string truth_path, const std::string& visible_dir, const std::string& stage, double est_scale,
+            double truth_scale) {
+  if (truth_path.empty() && visible_dir.empty()) return Fail(hair::InvalidArgument("strands needs --truth, --visible or both"));
+  if (truth_path.empty()) truth_path = (fs::path(visible_dir) / "strands.hair").string();
   auto est = LoadStrands(est_path, stage, est_scale);
   if (!est.ok()) return Fail(est.status());
   auto truth = LoadStrands(truth_path, "", truth_scale);
   if (!truth.ok()) return Fail(truth.status());
   auto r = hair::eval::CompareStrands({}, *est, *truth);
   if (!r.ok()) return Fail(r.status());
-  json scores = json::array();
-  for (const auto& s : r->scores)
-    scores.push_back({{"distance_mm", s.threshold.distance_m * 1e3},
-                      {"angle_deg", s.threshold.angle_deg},
-                      {"precision", s.precision},
-                      {"recall", s.recall},
-                      {"f1", s.f1}});
-  json j{{"ok", true},
-         {"metric", "strands"},
-         {"estimate", est_path},
-         {"truth", truth_path},
-         {"estimate_strands", r->estimate_strands},
-         {"truth_strands", r->truth_strands},
-         {"estimate_points", r->estimate_points},
-         {"truth_points", r->truth_points},
-         {"scores", scores}};
-  Print(j, r->BriefReport());
+  json j{{"ok", true}, {"metric", "strands"}, {"estimate", est_path}, {"truth", truth_path}};
+  j.update(StrandScoresJson(*r));
+  std::string brief = r->BriefReport();
+  if (!visible_dir.empty()) {
+    auto vis = hair::ReadStrandVisibility(fs::path(visible_dir) / "visibility.json");
+    if (!vis.ok()) return Fail(vis.status());
+    auto vt = hair::eval::VisibleTruthStrands(*truth, *vis);
+    if (!vt.ok()) return Fail(vt.status().WithContext(truth_path));
+    auto rv = hair::eval::CompareStrands({}, *est, vt->strands);
+    if (!rv.ok()) return Fail(rv.status().WithContext("the visible true strands"));
+    json visible = StrandScoresJson(*rv);
+    visible["truth"] = visible_dir;
+    visible["stations"] = vis->size();
+    visible["true_points"] = vt->truth_points;
+    visible["visible_points"] = vt->visible_points;
+    visible["lone_visible_points"] = vt->dropped_points;
+    j["all"] = StrandScoresJson(*r);
+    j["visible"] = visible;
+    char line[200];
+    std::snprintf(line, sizeof line, "visible from %zu stations: %zu of %zu true points (%.1f%%) in %zu runs\n", vis->size(), vt->visible_points,
+                  vt->truth_points, 100.0 * double(vt->visible_points) / double(std::max<size_t>(vt->truth_points, 1)), vt->strands.size());
+    brief = "all:     " + brief + "\n" + line + "visible: " + rv->BriefReport();
+  }
+  Print(j, brief);
+  return 0;
+}
+
+// Emulated manual annotations (thesis §4.3's manual path): per station ~30 true strands with long
+// visible runs, projected into the DSLR photo, clicked every spacing px with a hand's noise. The
+// file is the strand annotation file, with "truth" naming each annotation's true strand.
+int Annotate(const std::string& truth_dir, const std::string& calib_path, const std::string& out, const hair::eval::AnnotationSynthOptions& o) {
+  auto rig = hair::ReadRigCalibration(calib_path);
+  if (!rig.ok()) return Fail(rig.status());
+  auto strands = hair::ReadStrandFile(fs::path(truth_dir) / "strands.hair");
+  if (!strands.ok()) return Fail(strands.status());
+  auto vis = hair::ReadStrandVisibility(fs::path(truth_dir) / "visibility.json");
+  if (!vis.ok()) return Fail(vis.status());
+  std::vector<int> clump;
+  const fs::path meta = fs::path(truth_dir) / "strands_meta.json";
+  if (fs::exists(meta)) {
+    auto text = hair::ReadFileText(meta);
+    if (!text.ok()) return Fail(text.status());
+    const json mj = json::parse(*text, nullptr, false);
+    if (mj.is_object() && mj.contains("clump") && mj["clump"].is_array())
+      for (const auto& c : mj["clump"]) clump.push_back(c.is_number_integer() ? c.get<int>() : -1);
+    if (clump.size() != strands->size()) clump.clear();
+  }
+  fs::path td = fs::path(truth_dir);
+  if (td.filename().empty()) td = td.parent_path();
+  auto r = hair::eval::SynthesizeAnnotations(o, *rig, *strands, *vis, clump, td.filename().string());
+  if (!r.ok()) return Fail(r.status());
+  json sources = json::array();
+  for (const auto& s : r->sources)
+    sources.push_back(
+        {{"station", s.station}, {"id", s.id}, {"true_strand", s.true_strand}, {"first_point", s.first_point}, {"last_point", s.last_point}});
+  json file = json::parse(hair::StrandAnnotationsToJson(r->annotations));
+  file["truth"] = {{"generator", "hair-eval annotate"},
+                   {"truth", truth_dir},
+                   {"calibration", calib_path},
+                   {"per_view", o.per_view},
+                   {"noise_px", o.noise_px},
+                   {"spacing_px", o.spacing_px},
+                   {"min_length_px", o.min_length_px},
+                   {"seed", o.seed},
+                   {"clumps", !clump.empty()},
+                   {"strands", sources}};
+  if (auto w = hair::WriteFileAtomic(out, file.dump()); !w.ok()) return Fail(w);
+  if (auto back = hair::ReadStrandAnnotations(out); !back.ok()) return Fail(back.status().WithContext("reading back what was written"));
+  json views = json::array();
+  int total = 0;
+  for (const auto& v : r->summary.views) {
+    views.push_back({{"station", v.station},
+                     {"candidates", v.candidates},
+                     {"annotated", v.annotated},
+                     {"clumps", v.clumps},
+                     {"median_length_px", v.median_length_px},
+                     {"separation_px", v.separation_px}});
+    total += v.annotated;
+  }
+  Print(json{{"ok", true},
+             {"out", out},
+             {"termination", hair::TerminationName(r->summary.termination)},
+             {"message", r->summary.message},
+             {"strands", total},
+             {"views", views}},
+        r->summary.BriefReport() + "\nwrote " + out);
   return 0;
 }
 
@@ -425,7 +520,10 @@ int main(int argc, char** argv) {
   p->add_option("--calibration", calib, "rig calibration whose frame the cloud is in (default: the truth's frame)")->check(CLI::ExistingFile);
   auto* s = app.add_subcommand("strands", "oriented-point precision, recall and F1 at (2 mm, 20°), (3 mm, 30°), (4 mm, 40°)");
   s->add_option("--estimate", est, "strands to score: .hair, .data or strands.json")->required()->check(CLI::ExistingFile);
-  s->add_option("--truth", truth, "true strands: truth/<session>/strands.hair")->required()->check(CLI::ExistingFile);
+  std::string visible;
+  s->add_option("--truth", truth, "true strands: truth/<session>/strands.hair (default with --visible: its strands.hair)")->check(CLI::ExistingFile);
+  s->add_option("--visible", visible, "also score against the true points visible from a station: truth/<session> with visibility.json")
+      ->check(CLI::ExistingDirectory);
   s->add_option("--stage", stage, "strands.json stage to score (default: the last)");
   s->add_option("--estimate-scale", est_scale, "units of a .hair/.data estimate in metres (0.001 for mm)");
   s->add_option("--truth-scale", truth_scale, "units of a .hair/.data truth in metres");
@@ -467,6 +565,19 @@ int main(int argc, char** argv) {
   re->add_option("--style", re_style, "hair style whose targets to report (default: truth/<session>/scene.json's)")
       ->check(CLI::IsMember({"straight", "wavy", "curly"}));
   re->add_flag("--check", re_check, "exit 1 when a target is missed (on the median over stations)");
+  auto* an = app.add_subcommand("annotate", "emulated manual strand annotations on the DSLR photos, from the truth");
+  std::string an_out;
+  hair::eval::AnnotationSynthOptions an_o;
+  an->add_option("--truth", truth, "truth folder of a hair session (truth/<session>: strands.hair, visibility.json)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  an->add_option("--calibration", calib, "rig calibration to project with (the truth's truth/rig.yaml)")->required()->check(CLI::ExistingFile);
+  an->add_option("--out", an_out, "strand annotation file to write (JSON)")->required();
+  an->add_option("--per-view", an_o.per_view, "strands per station")->check(CLI::Range(1, 10000));
+  an->add_option("--noise-px", an_o.noise_px, "Gaussian noise on each control point, pixels")->check(CLI::Range(0.0, 100.0));
+  an->add_option("--spacing-px", an_o.spacing_px, "control-point spacing along the strand, pixels")->check(CLI::Range(1.0, 10000.0));
+  an->add_option("--min-length-px", an_o.min_length_px, "shortest visible run to annotate, pixels")->check(CLI::Range(0.0, 100000.0));
+  an->add_option("--seed", an_o.seed, "seed of the picks and the noise");
   CLI11_PARSE(app, argc, argv);
   hair::SetUpLogging("hair-eval", g_json ? "warn" : "info");
   if (*re) {
@@ -477,5 +588,6 @@ int main(int argc, char** argv) {
   if (*d) return DslrMap(sessions, est, truth, board, square, seed);
   if (*c) return Calibration(est, truth, reference);
   if (*p) return Cloud(cloud, truth, calib);
-  return Strands(est, truth, stage, est_scale, truth_scale);
+  if (*an) return Annotate(truth, calib, an_out, an_o);
+  return Strands(est, truth, visible, stage, est_scale, truth_scale);
 }

@@ -13,7 +13,7 @@ hair_test(sim_realdata_test SOURCES sim/head_realdata_test.cc LINK hair::sim LAB
 hair_test(sim_scene_test SOURCES sim/scene_test.cc LINK hair::sim LABELS unit)
 hair_test(sim_shading_test SOURCES sim/hair_shading_test.cc LINK hair::sim LABELS unit)
 hair_test(eval_test SOURCES eval/strand_metrics_test.cc eval/surface_distance_test.cc eval/calibration_error_test.cc eval/dslr_mapping_test.cc
-  eval/realism_test.cc LINK hair::eval LABELS unit)
+  eval/realism_test.cc eval/visible_strands_test.cc eval/annotation_synth_test.cc LINK hair::eval LABELS unit)
 hair_test(eval_realdata_test SOURCES eval/realism_realdata_test.cc LINK hair::eval hair::io LABELS realdata)
 hair_test(export_test SOURCES export/contact_sheet_test.cc LINK hair::export hair::sim hair::opencv LABELS unit)
 hair_test(pipeline_test SOURCES pipeline/calibration_inputs_test.cc pipeline/fuse_session_test.cc
