@@ -8,6 +8,8 @@
 #include <cmath>
 #include <sstream>
 
+#include <Eigen/Dense>
+
 #include "common/core/stopwatch.h"
 #include "common/geometry/camera.h"
 
@@ -126,9 +128,11 @@ void OrientedTexture(const cv::Mat& grey8, double gradient_sigma, double tensor_
   cv::Sobel(g, gx, CV_32F, 1, 0, 3, 1.0 / 8);
   cv::Sobel(g, gy, CV_32F, 0, 1, 3, 1.0 / 8);
   cv::Mat jxx = gx.mul(gx), jxy = gx.mul(gy), jyy = gy.mul(gy);
-  cv::GaussianBlur(jxx, jxx, cv::Size(), tensor_sigma);
-  cv::GaussianBlur(jxy, jxy, cv::Size(), tensor_sigma);
-  cv::GaussianBlur(jyy, jyy, cv::Size(), tensor_sigma);
+  // A box of the same standard deviation as the Gaussian (side sqrt(12) sigma): O(1) per pixel.
+  const int side = 2 * int(std::lround(tensor_sigma * std::sqrt(3.0))) + 1;
+  cv::blur(jxx, jxx, cv::Size(side, side));
+  cv::blur(jxy, jxy, cv::Size(side, side));
+  cv::blur(jyy, jyy, cv::Size(side, side));
   coherence->create(g.size(), CV_32F);
   energy->create(g.size(), CV_32F);
   for (int y = 0; y < g.rows; ++y) {
@@ -141,6 +145,76 @@ void OrientedTexture(const cv::Mat& grey8, double gradient_sigma, double tensor_
       en[x] = std::sqrt(std::max(trace, 0.f));
     }
   }
+}
+
+// One of GrabCut's colour models (OpenCV's layout: 5 weights, 5 means, 5 covariances, row-major)
+// as a log-likelihood.
+class ColourGmm {
+ public:
+  explicit ColourGmm(const cv::Mat& model) {
+    const double* w = model.ptr<double>(0);
+    const double* mean = w + kComponents;
+    const double* cov = mean + 3 * kComponents;
+    for (int k = 0; k < kComponents; ++k) {
+      Eigen::Matrix3d c;
+      for (int i = 0; i < 9; ++i) c(i / 3, i % 3) = cov[9 * k + i];
+      if (c.determinant() <= 1e-9) c += Eigen::Matrix3d::Identity() * 0.01;
+      inverse_[k] = c.inverse();
+      mean_[k] = Eigen::Vector3d(mean[3 * k], mean[3 * k + 1], mean[3 * k + 2]);
+      log_norm_[k] = w[k] > 0 ? std::log(w[k]) - 0.5 * std::log(c.determinant()) : -1e30;
+    }
+  }
+  double LogLikelihood(const cv::Vec3b& px) const {
+    double best = -1e30, sum = 0;
+    double terms[kComponents];
+    for (int k = 0; k < kComponents; ++k) {
+      const Eigen::Vector3d d = Eigen::Vector3d(px[0], px[1], px[2]) - mean_[k];
+      terms[k] = log_norm_[k] - 0.5 * d.dot(inverse_[k] * d);
+      best = std::max(best, terms[k]);
+    }
+    for (double t : terms) sum += std::exp(t - best);
+    return best + std::log(sum);
+  }
+
+ private:
+  static constexpr int kComponents = 5;
+  Eigen::Matrix3d inverse_[kComponents];
+  Eigen::Vector3d mean_[kComponents];
+  double log_norm_[kComponents];
+};
+
+// The working mask at the finer refinement scale: inside a band around its boundary each pixel
+// is hair when GrabCut's colour models, plus a prior that leans to the coarse mask, say so.
+cv::Mat RefineBoundary(const SegmentationOptions& o, const cv::Mat& hair, const cv::Mat& fine, const cv::Mat& fgd_model, const cv::Mat& bgd_model) {
+  const ColourGmm fg(fgd_model), bg(bgd_model);
+  cv::Mat soft, band;
+  hair.convertTo(soft, CV_32F, 1.0 / 255);
+  if (o.upsample_sigma_px > 0) cv::GaussianBlur(soft, soft, cv::Size(), o.upsample_sigma_px);
+  cv::resize(soft, soft, fine.size(), 0, 0, cv::INTER_LINEAR);
+  const cv::Mat k = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * o.band_px + 1, 2 * o.band_px + 1));
+  cv::Mat outer;
+  cv::dilate(hair, outer, k);
+  cv::resize(outer, band, fine.size(), 0, 0, cv::INTER_NEAREST);
+  cv::Mat out(fine.size(), CV_8UC1), ycrcb;
+  cv::cvtColor(fine, ycrcb, cv::COLOR_RGB2YCrCb);
+  for (int y = 0; y < fine.rows; ++y) {
+    const cv::Vec3b* px = fine.ptr<cv::Vec3b>(y);
+    const cv::Vec3b* yc = ycrcb.ptr<cv::Vec3b>(y);
+    const float* s = soft.ptr<float>(y);
+    const uint8_t* b = band.ptr<uint8_t>(y);
+    uint8_t* m = out.ptr<uint8_t>(y);
+    for (int x = 0; x < fine.cols; ++x) {
+      if (!b[x]) {
+        m[x] = s[x] > 0.5f ? 255 : 0;
+        continue;
+      }
+      const bool skin = yc[x][1] >= o.skin_min_cr && int(yc[x][1]) - int(yc[x][2]) >= o.skin_min_cr_minus_cb;
+      const double score = fg.LogLikelihood(px[x]) - bg.LogLikelihood(px[x]) + o.prior_weight * (2.0 * s[x] - 1.0);
+      m[x] = score > 0 && !(skin && o.skin_veto) ? 255 : 0;
+    }
+  }
+  cv::medianBlur(out, out, 3);
+  return out;
 }
 
 }  // namespace
@@ -231,6 +305,9 @@ Status SegmentationOptions::Validate() const {
   if (!(min_part_fraction >= 0 && min_part_fraction <= 1) || !(max_hole_fraction >= 0 && max_hole_fraction <= 1))
     return bad("min_part_fraction and max_hole_fraction must be in [0, 1]");
   if (!(upsample_sigma_px >= 0)) return bad("upsample_sigma_px must be >= 0");
+  if (!(refine_scale >= 0 && refine_scale <= 1)) return bad("refine_scale must be in [0, 1]");
+  if (band_px < 1) return bad("band_px must be >= 1");
+  if (!(prior_weight >= 0)) return bad("prior_weight must be >= 0");
   return Status::Ok();
 }
 
@@ -264,9 +341,19 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
   r.summary.box = head;
   const PixelBox part = Grow(head, o.box_margin, photo.width, photo.height);
   const double scale = std::min(1.0, double(o.work_width_px) / photo.width);
+  const double texture_scale = std::min(1.0, scale * o.texture_upscale);
+  const double refine_scale = std::max(o.refine_scale, texture_scale);
   r.summary.work_scale = scale;
-  cv::Mat work;
-  cv::resize(Wrap(photo)(ToRect(part)), work, cv::Size(), scale, scale, cv::INTER_AREA);
+  // A pyramid of the part: refinement, texture and working scales, each shrunk from the one above.
+  auto shrink = [](const cv::Mat& from, const PixelBox& p, double s) {
+    cv::Mat to;
+    const cv::Size size(std::max(1, int(std::lround(p.width * s))), std::max(1, int(std::lround(p.height * s))));
+    cv::resize(from, to, size, 0, 0, cv::INTER_AREA);
+    return to;
+  };
+  const cv::Mat fine = o.refine_scale > 0 ? shrink(Wrap(photo)(ToRect(part)), part, refine_scale) : cv::Mat();
+  const cv::Mat textured = shrink(fine.empty() ? Wrap(photo)(ToRect(part)) : fine, part, texture_scale);
+  const cv::Mat work = shrink(textured, part, scale);
   const cv::Size ws = work.size();
 
   // The prior region at the working scale: the projected head, else the head box.
@@ -286,11 +373,8 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
   // Oriented texture, measured finer than the working scale (strands are a few DSLR px wide).
   cv::Mat coherence, energy;
   {
-    const double ts = std::min(1.0, scale * o.texture_upscale);
-    cv::Mat fine, grey;
-    cv::resize(Wrap(photo)(ToRect(part)), fine, cv::Size(), ts, ts, cv::INTER_AREA);
-    cv::cvtColor(fine, grey, cv::COLOR_RGB2GRAY);
-    cv::Mat c, e;
+    cv::Mat grey, c, e;
+    cv::cvtColor(textured, grey, cv::COLOR_RGB2GRAY);
     OrientedTexture(grey, o.gradient_sigma_px, o.tensor_sigma_px, &c, &e);
     cv::resize(c, coherence, ws, 0, 0, cv::INTER_AREA);
     cv::resize(e, energy, ws, 0, 0, cv::INTER_AREA);
@@ -328,7 +412,7 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
     for (int y = 0; y < ws.height; ++y)
       for (int x = 0; x < ws.width; ++x) {
         const bool edge = x < ring || y < ring || x >= ws.width - ring || y >= ws.height - ring;
-        if (edge && gc.at<uint8_t>(y, x) == cv::GC_PR_BGD) gc.at<uint8_t>(y, x) = cv::GC_BGD, ++n_definite_bg;
+        if (edge && gc.at<uint8_t>(y, x) == cv::GC_PR_BGD) gc.at<uint8_t>(y, x) = cv::GC_BGD;
       }
   }
   for (int y = 0; y < ws.height; ++y)
@@ -347,9 +431,15 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
     return finish(Termination::kFailed, "too few seeds: " + std::to_string(n_hair) + " probable hair and " + std::to_string(n_bg) +
                                             " background working pixels, at least 16 of each needed");
   }
+  // GrabCut on the undecided pixels' bounding box and a ring of definite background around it
+  // (the background model's samples nearby; farther definite pixels would only cost time).
+  cv::Rect live = cv::boundingRect(gc != cv::GC_BGD);
+  const int ring = std::max(8, int(0.05 * std::max(live.width, live.height)));
+  live = cv::Rect(live.x - ring, live.y - ring, live.width + 2 * ring, live.height + 2 * ring) & cv::Rect(0, 0, ws.width, ws.height);
+  cv::Mat bgd_model, fgd_model;
   try {
-    cv::Mat bgd, fgd;
-    cv::grabCut(work, gc, cv::Rect(), bgd, fgd, o.grabcut_iterations, cv::GC_INIT_WITH_MASK);
+    cv::Mat gc_live = gc(live);
+    cv::grabCut(work(live), gc_live, cv::Rect(), bgd_model, fgd_model, o.grabcut_iterations, cv::GC_INIT_WITH_MASK);
   } catch (const cv::Exception& e) {
     return Internal(std::string("segmentation: GrabCut failed: ") + e.what());
   }
@@ -357,8 +447,16 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
   int largest = 0;
   hair = LargestParts(hair, o.min_part_fraction, &largest);
   FillSmallHoles(hair, o.max_hole_fraction * cv::countNonZero(hair));
-  r.mask = ToPhotoMask(hair, part, photo.width, photo.height, o.upsample_sigma_px * 1.0);
-  if (largest == 0) return finish(Termination::kFailed, "GrabCut kept no hair");
+  if (largest == 0) {
+    r.mask = Mask(photo.width, photo.height, 0);
+    return finish(Termination::kFailed, "GrabCut kept no hair");
+  }
+  if (fine.empty()) {
+    r.mask = ToPhotoMask(hair, part, photo.width, photo.height, o.upsample_sigma_px);
+  } else {
+    const cv::Mat refined = RefineBoundary(o, hair, fine, fgd_model, bgd_model);
+    r.mask = ToPhotoMask(refined, part, photo.width, photo.height, 0.5);
+  }
   std::ostringstream msg;
   msg << (has_region ? "head region" : "head box") << " prior, " << n_hair << " hair and " << n_bg << " background seeds at scale " << scale;
   return finish(Termination::kConverged, msg.str());

@@ -76,7 +76,7 @@ struct SegmentationOptions {
   // are definite background (>= 0).
   double region_dilate_fraction = 0.04;
   // Orientation: structure tensor of the grey image (Sobel after a Gaussian of gradient_sigma_px,
-  // tensor smoothed with tensor_sigma_px), at the working scale times texture_upscale (>= 1),
+  // tensor smoothed by a box of that standard deviation, tensor_sigma_px), at the working scale times texture_upscale (>= 1),
   // px at that scale (> 0).
   double texture_upscale = 2.0;
   double gradient_sigma_px = 1.0;
@@ -89,6 +89,8 @@ struct SegmentationOptions {
   // skin_min_cr_minus_cb is skin-coloured and never seeds hair.
   int skin_min_cr = 140;
   int skin_min_cr_minus_cb = 25;
+  // Skin-coloured pixels are never hair in the refined mask (hair over a face leaves gaps of skin).
+  bool skin_veto = true;
   // Backdrop: a pixel whose grey level is above this (0..255) and whose chroma (max - min of
   // R, G, B) is below backdrop_max_chroma is backdrop-like and never seeds hair; -1 disables.
   int backdrop_min_grey = 150;
@@ -102,6 +104,13 @@ struct SegmentationOptions {
   // The working mask is blurred by a Gaussian of this sigma, working px (>= 0, 0 = none), before
   // it is resized to the photo and thresholded at one half: smooth edges instead of blocks.
   double upsample_sigma_px = 0.8;
+  // Edge refinement at this scale of the photo ((0, 1], 0 = none; at least the texture's scale):
+  // within band_px working px (>= 1) of the working mask's boundary a pixel is hair when GrabCut's
+  // colour models' log-likelihood ratio plus prior_weight (>= 0) times the upsampled working
+  // mask's lean (-1 outside .. +1 inside) is positive.
+  double refine_scale = 0.5;
+  int band_px = 2;
+  double prior_weight = 2.0;
   Status Validate() const;
 };
 
@@ -146,7 +155,7 @@ Result<HeadBox> FindHeadBox(const HeadBoxOptions& options, const ColorImage& pho
 struct HeadRegionOptions {
   // Points within this far below the cloud's top are kept, metres (> 0): head and hair to the
   // shoulders.
-  double depth_below_top_m = 0.32;
+  double depth_below_top_m = 0.40;
   // The top is this upper percentile of heights, so that a few stray points do not set it (0..10).
   double top_percentile = 0.2;
   // Points farther than this from the kept points' vertical axis (their median x, z) are

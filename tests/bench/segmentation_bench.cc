@@ -56,6 +56,20 @@ void WriteOverlay(const fs::path& dir, const std::string& name, const hair::Colo
   (void)hair::WriteFileAtomic(dir / (name + ".png"), png);
 }
 
+// Where a mask is wrong: true positives grey, false positives red, false negatives blue.
+void WriteErrors(const fs::path& dir, const std::string& name, const strands::Mask& m, const strands::Mask& t) {
+  if (dir.empty()) return;
+  hair::ColorImage img(m.width, m.height);
+  for (size_t i = 0; i < m.data.size(); ++i) {
+    const bool a = m.data[i] != 0, b = t.data[i] != 0;
+    uint8_t* px = &img.rgb[3 * i];
+    px[0] = a && b ? 160 : (a ? 255 : 0);
+    px[1] = a && b ? 160 : 0;
+    px[2] = a && b ? 160 : (b ? 255 : 0);
+  }
+  WriteOverlay(dir, name, img, strands::Mask(m.width, m.height, 0));
+}
+
 struct Totals {
   double iou_default = 0, iou_thesis = 0, time_default = 0, time_thesis = 0, min_default = 1;
   int views = 0, default_better = 0;
@@ -93,9 +107,12 @@ void Dev(const fs::path& dev, const std::string& calibration, const fs::path& ov
       auto t = OrDie(strands::SegmentHairThesis({}, photo, d.summary.box), "thesis");
       const double tt = c2.ElapsedS();
       const std::string name = dev.filename().string() + "/station-" + std::to_string(st.station_id);
+      const auto cover = Score(priors.head_region, t_mask);
+      std::printf("  head region: recall of the true hair %.4f, precision %.4f\n", cover.recall, cover.precision);
       Row(name, Score(d.mask, t_mask), td, Score(t.mask, t_mask), tt, tot);
       WriteOverlay(overlays, dev.filename().string() + "-s" + std::to_string(st.station_id) + "-default", photo, d.mask);
       WriteOverlay(overlays, dev.filename().string() + "-s" + std::to_string(st.station_id) + "-thesis", photo, t.mask);
+      WriteErrors(overlays, dev.filename().string() + "-s" + std::to_string(st.station_id) + "-errors", d.mask, t_mask);
     }
   }
 }
@@ -122,6 +139,7 @@ void Photos(const fs::path& dir, const fs::path& overlays, Totals* tot) {
     Row(p.stem().string(), Score(d.mask, t_mask), td, Score(t.mask, t_mask), tt, tot);
     WriteOverlay(overlays, p.stem().string() + "-default", photo, d.mask);
     WriteOverlay(overlays, p.stem().string() + "-thesis", photo, t.mask);
+    WriteErrors(overlays, p.stem().string() + "-errors", d.mask, t_mask);
   }
 }
 
