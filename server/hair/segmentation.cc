@@ -185,7 +185,8 @@ class ColourGmm {
 
 // The working mask at the finer refinement scale: inside a band around its boundary each pixel
 // is hair when GrabCut's colour models, plus a prior that leans to the coarse mask, say so.
-cv::Mat RefineBoundary(const SegmentationOptions& o, const cv::Mat& hair, const cv::Mat& fine, const cv::Mat& fgd_model, const cv::Mat& bgd_model) {
+cv::Mat RefineBoundary(const SegmentationOptions& o, const cv::Mat& hair, const cv::Mat& fine, const cv::Mat& fgd_model, const cv::Mat& bgd_model,
+                       bool skin_veto) {
   const ColourGmm fg(fgd_model), bg(bgd_model);
   cv::Mat soft, band;
   hair.convertTo(soft, CV_32F, 1.0 / 255);
@@ -210,7 +211,7 @@ cv::Mat RefineBoundary(const SegmentationOptions& o, const cv::Mat& hair, const 
       }
       const bool skin = yc[x][1] >= o.skin_min_cr && int(yc[x][1]) - int(yc[x][2]) >= o.skin_min_cr_minus_cb;
       const double score = fg.LogLikelihood(px[x]) - bg.LogLikelihood(px[x]) + o.prior_weight * (2.0 * s[x] - 1.0);
-      m[x] = score > 0 && !(skin && o.skin_veto) ? 255 : 0;
+      m[x] = score > 0 && !(skin && skin_veto) ? 255 : 0;
     }
   }
   cv::medianBlur(out, out, 3);
@@ -383,6 +384,36 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
   cv::cvtColor(work, ycrcb, cv::COLOR_RGB2YCrCb);
   cv::cvtColor(work, grey, cv::COLOR_RGB2GRAY);
 
+  // Skin and backdrop tests veto hair seeds, unless the oriented pixels' own median colour passes
+  // them (blond or red hair is skin-coloured by these tests, light hair backdrop-like).
+  auto is_skin = [&](const cv::Vec3b& yc) { return yc[1] >= o.skin_min_cr && int(yc[1]) - int(yc[2]) >= o.skin_min_cr_minus_cb; };
+  auto is_backdrop = [&](const cv::Vec3b& px, uint8_t gr) {
+    const int chroma = std::max({px[0], px[1], px[2]}) - std::min({px[0], px[1], px[2]});
+    return o.backdrop_min_grey >= 0 && gr > o.backdrop_min_grey && chroma < o.backdrop_max_chroma;
+  };
+  cv::Mat oriented = (coherence > o.min_coherence) & (energy > o.min_energy) & region;
+  bool skin_test = true, backdrop_test = true;
+  if (cv::countNonZero(oriented) > 0) {
+    std::vector<uint8_t> channel[4];
+    for (int y = 0; y < ws.height; ++y)
+      for (int x = 0; x < ws.width; ++x)
+        if (oriented.at<uint8_t>(y, x)) {
+          const cv::Vec3b p = work.at<cv::Vec3b>(y, x), yc = ycrcb.at<cv::Vec3b>(y, x);
+          channel[0].push_back(p[0]), channel[1].push_back(p[1]), channel[2].push_back(p[2]);
+          channel[3].push_back(yc[0]);
+        }
+    auto median = [](std::vector<uint8_t>& v) {
+      std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
+      return v[v.size() / 2];
+    };
+    const cv::Vec3b m(median(channel[0]), median(channel[1]), median(channel[2]));
+    cv::Mat one(1, 1, CV_8UC3, cv::Scalar(m[0], m[1], m[2])), one_ycrcb;
+    cv::cvtColor(one, one_ycrcb, cv::COLOR_RGB2YCrCb);
+    skin_test = !is_skin(one_ycrcb.at<cv::Vec3b>(0, 0));
+    backdrop_test = !is_backdrop(m, median(channel[3]));
+  }
+  r.summary.skin_test = skin_test;
+  r.summary.backdrop_test = backdrop_test;
   cv::Mat gc(ws, CV_8UC1);
   int n_hair = 0, n_bg = 0, n_definite_bg = 0;
   for (int y = 0; y < ws.height; ++y) {
@@ -390,7 +421,7 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
     const cv::Vec3b* yc = ycrcb.ptr<cv::Vec3b>(y);
     const uint8_t* in = region.ptr<uint8_t>(y);
     const uint8_t* gr = grey.ptr<uint8_t>(y);
-    const float *co = coherence.ptr<float>(y), *en = energy.ptr<float>(y);
+    const uint8_t* ori = oriented.ptr<uint8_t>(y);
     uint8_t* g = gc.ptr<uint8_t>(y);
     for (int x = 0; x < ws.width; ++x) {
       if (!in[x]) {
@@ -398,11 +429,8 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
         ++n_definite_bg;
         continue;
       }
-      const bool oriented = co[x] > o.min_coherence && en[x] > o.min_energy;
-      const bool skin = yc[x][1] >= o.skin_min_cr && int(yc[x][1]) - int(yc[x][2]) >= o.skin_min_cr_minus_cb;
-      const int chroma = std::max({px[x][0], px[x][1], px[x][2]}) - std::min({px[x][0], px[x][1], px[x][2]});
-      const bool backdrop = o.backdrop_min_grey >= 0 && gr[x] > o.backdrop_min_grey && chroma < o.backdrop_max_chroma;
-      g[x] = oriented && !skin && !backdrop ? cv::GC_PR_FGD : cv::GC_PR_BGD;
+      const bool vetoed = (skin_test && is_skin(yc[x])) || (backdrop_test && is_backdrop(px[x], gr[x]));
+      g[x] = ori[x] && !vetoed ? cv::GC_PR_FGD : cv::GC_PR_BGD;
     }
   }
   // A region that covers the whole working part (a single photo whose box is all of it): its
@@ -454,7 +482,7 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
   if (fine.empty()) {
     r.mask = ToPhotoMask(hair, part, photo.width, photo.height, o.upsample_sigma_px);
   } else {
-    const cv::Mat refined = RefineBoundary(o, hair, fine, fgd_model, bgd_model);
+    const cv::Mat refined = RefineBoundary(o, hair, fine, fgd_model, bgd_model, o.skin_veto && skin_test);
     r.mask = ToPhotoMask(refined, part, photo.width, photo.height, 0.5);
   }
   std::ostringstream msg;
@@ -469,6 +497,8 @@ Status HeadBoxOptions::Validate() const {
   if (min_neighbours < 1) return bad("min_neighbours must be >= 1");
   if (!(min_face_fraction > 0 && min_face_fraction < 1)) return bad("min_face_fraction must be in (0, 1)");
   if (!(grow_sides >= 0) || !(grow_up >= 0) || !(grow_down >= 0)) return bad("grow_sides, grow_up and grow_down must be >= 0");
+  if (!(fallback_min_coherence >= 0 && fallback_min_coherence <= 1) || !(fallback_min_energy >= 0))
+    return bad("fallback_min_coherence must be in [0, 1] and fallback_min_energy >= 0");
   return Status::Ok();
 }
 
@@ -504,43 +534,24 @@ Result<HeadBox> FindHeadBox(const HeadBoxOptions& o, const ColorImage& photo, co
     out.message = "face " + BoxText(fc) + " (largest of " + std::to_string(faces.size()) + " detections) grown to " + BoxText(out.box);
     return out;
   }
-  // No face: the part that stands off the border's colour (a backdrop), Otsu on the Lab distance.
-  cv::Mat lab;
-  cv::cvtColor(small, lab, cv::COLOR_RGB2Lab);
-  const int ring = std::max(2, int(0.02 * std::min(lab.cols, lab.rows)));
-  std::vector<cv::Vec3b> border;
-  for (int y = 0; y < lab.rows; ++y)
-    for (int x = 0; x < lab.cols; ++x)
-      if (x < ring || y < ring || x >= lab.cols - ring || y >= lab.rows - ring) border.push_back(lab.at<cv::Vec3b>(y, x));
-  cv::Vec3f median;
-  for (int c = 0; c < 3; ++c) {
-    std::vector<uint8_t> v;
-    v.reserve(border.size());
-    for (const auto& b : border) v.push_back(b[c]);
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    median[c] = v[v.size() / 2];
-  }
-  cv::Mat distance(lab.size(), CV_8UC1);
-  for (int y = 0; y < lab.rows; ++y)
-    for (int x = 0; x < lab.cols; ++x) {
-      const cv::Vec3b p = lab.at<cv::Vec3b>(y, x);
-      const float d = std::sqrt(std::pow(p[0] - median[0], 2.f) + std::pow(p[1] - median[1], 2.f) + std::pow(p[2] - median[2], 2.f));
-      distance.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(d);
-    }
-  cv::Mat off;
-  cv::threshold(distance, off, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU);
-  cv::morphologyEx(off, off, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5)));
+  // No face (a back view): the box of the strongly oriented (or, for kinky hair, strong) texture,
+  // which in a photo of a head is the hair's; its parts are joined by a closing of 3% of the size.
+  cv::Mat coherence, energy;
+  OrientedTexture(grey, 1.0, 3.0, &coherence, &energy);
+  cv::Mat oriented = ((coherence > o.fallback_min_coherence) & (energy > o.fallback_min_energy)) | (energy > 2.5 * o.fallback_min_energy);
+  const int join = std::max(3, int(0.03 * std::max(grey.cols, grey.rows))) | 1;
+  cv::morphologyEx(oriented, oriented, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(join, join)));
   int largest = 0;
-  const cv::Mat parts = LargestParts(off, 1.0, &largest);
+  const cv::Mat parts = LargestParts(oriented, 0.2, &largest);
   const cv::Rect b = cv::boundingRect(parts);
-  if (largest < 0.01 * off.total() || b.area() == 0) {
+  if (largest < 0.02 * oriented.total() || b.area() == 0) {
     out.box = {0, 0, photo.width, photo.height};
-    out.message = "no face found (" + std::to_string(faces.size()) + " detections) and nothing stands off the border's colour: the whole photo";
+    out.message = "no face found (" + std::to_string(faces.size()) + " detections) and no oriented texture: the whole photo";
     return out;
   }
   out.box =
       Intersect({int(b.x / scale), int(b.y / scale), int(std::ceil(b.width / scale)), int(std::ceil(b.height / scale))}, photo.width, photo.height);
-  out.message = "no face found (a back view?): the box " + BoxText(out.box) + " is the largest part that stands off the border's colour";
+  out.message = "no face found (a back view?): the box " + BoxText(out.box) + " holds the photo's oriented texture";
   return out;
 }
 

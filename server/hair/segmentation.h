@@ -24,6 +24,8 @@ struct SegmentationSummary : StageSummary {
   double work_scale = 1;       // working image = photo scaled by this (<= 1)
   int seed_hair_px = 0;        // default: working pixels seeded as probable hair
   int seed_background_px = 0;  // default: working pixels seeded as (probable) background
+  bool skin_test = false;      // default: the skin test vetoed hair (off when the hair is skin-coloured)
+  bool backdrop_test = false;  // default: the backdrop test vetoed hair (off when the hair is backdrop-like)
 };
 
 struct SegmentationResult {
@@ -68,8 +70,9 @@ struct SegmentationPriors {
 // and an upsampling of the soft mask to the photo's resolution.
 struct SegmentationOptions {
   // The working copy: the photo's part around the head box, shrunk so that the photo would be at
-  // most this wide, px (>= 64). The DSLR's 4752 px shrink by ~4.75 at 1000.
-  int work_width_px = 1000;
+  // most this wide, px (>= 64). The DSLR's 4752 px shrink by ~7.4 at 640: GrabCut's cost; the
+  // refinement below recovers the boundary at a finer scale.
+  int work_width_px = 640;
   // The working part is the head box grown by this share of its size on every side (>= 0).
   double box_margin = 0.25;
   // The head region is dilated by this share of the head box's width before pixels outside it
@@ -90,13 +93,14 @@ struct SegmentationOptions {
   int skin_min_cr = 140;
   int skin_min_cr_minus_cb = 25;
   // Skin-coloured pixels are never hair in the refined mask (hair over a face leaves gaps of skin).
+  // Either test is left out where the oriented pixels' median colour passes it (blond hair).
   bool skin_veto = true;
   // Backdrop: a pixel whose grey level is above this (0..255) and whose chroma (max - min of
   // R, G, B) is below backdrop_max_chroma is backdrop-like and never seeds hair; -1 disables.
   int backdrop_min_grey = 150;
   int backdrop_max_chroma = 40;
   // GrabCut iterations (>= 1).
-  int grabcut_iterations = 4;
+  int grabcut_iterations = 2;
   // Hair parts smaller than this share of the largest are dropped (0..1); holes smaller than
   // max_hole_fraction of the hair area are filled (0..1).
   double min_part_fraction = 0.05;
@@ -109,7 +113,7 @@ struct SegmentationOptions {
   // colour models' log-likelihood ratio plus prior_weight (>= 0) times the upsampled working
   // mask's lean (-1 outside .. +1 inside) is positive.
   double refine_scale = 0.5;
-  int band_px = 2;
+  int band_px = 3;
   double prior_weight = 2.0;
   Status Validate() const;
 };
@@ -132,6 +136,11 @@ struct HeadBoxOptions {
   double grow_sides = 0.9;
   double grow_up = 0.8;
   double grow_down = 1.4;
+  // Without a face: pixels of the detection image whose structure-tensor coherence is above
+  // fallback_min_coherence (0..1) and gradient energy above fallback_min_energy grey levels per px
+  // (>= 0), or whose energy is 2.5 times that, are hair-like texture; the box holds them.
+  double fallback_min_coherence = 0.5;
+  double fallback_min_energy = 4.0;
   Status Validate() const;
 };
 
@@ -145,8 +154,8 @@ struct HeadBox {
 
 // The largest face the cascade (the XML text of an OpenCV cascade, e.g. Debian opencv-data's
 // haarcascade_frontalface_default.xml) finds, grown into a box for the hair. Without a face (a
-// back view) the box is the part of the photo that stands off its border's colour (the backdrop),
-// and the message says so; where nothing stands off, the whole photo. Errors: an empty photo, a
+// back view) the box holds the photo's strongly oriented texture (hair), and the message says so;
+// where there is none, the whole photo. Errors: an empty photo, a
 // cascade that does not parse.
 Result<HeadBox> FindHeadBox(const HeadBoxOptions& options, const ColorImage& photo, const std::string& face_cascade_xml_text);
 

@@ -8,6 +8,8 @@
 //   segmentation_bench --photos ../shared/data/photos
 #include <CLI/CLI.hpp>
 
+#include <ctime>
+
 #include <cstdio>
 #include <filesystem>
 
@@ -83,6 +85,8 @@ void Row(const std::string& name, const hair::eval::MaskScore& d, double td, con
   tot->default_better += d.iou > t.iou;
 }
 
+strands::SegmentationOptions g_options;
+
 void Dev(const fs::path& dev, const std::string& calibration, const fs::path& overlays, Totals* tot) {
   const fs::path truth = dev / "truth";
   const auto rig = OrDie(hair::ReadRigCalibration(calibration.empty() ? truth / "rig.yaml" : fs::path(calibration)), "rig");
@@ -101,8 +105,10 @@ void Dev(const fs::path& dev, const std::string& calibration, const fs::path& ov
       priors.head_region = strands::ProjectRegion(st, head, 12);
       const double t_prior = prior_clock.ElapsedS();
       hair::Stopwatch c1;
-      auto d = OrDie(strands::SegmentHair({}, photo, priors), "default");
+      const std::clock_t cpu0 = std::clock();
+      auto d = OrDie(strands::SegmentHair(g_options, photo, priors), "default");
       const double td = c1.ElapsedS() + t_prior;
+      std::printf("  default: %.3f s CPU (+ %.3f s wall for the prior)\n", double(std::clock() - cpu0) / CLOCKS_PER_SEC, t_prior);
       hair::Stopwatch c2;
       auto t = OrDie(strands::SegmentHairThesis({}, photo, d.summary.box), "thesis");
       const double tt = c2.ElapsedS();
@@ -130,7 +136,7 @@ void Photos(const fs::path& dir, const fs::path& overlays, Totals* tot) {
     const auto t_mask = ReadMask(mask_path);
     hair::Stopwatch c1;
     const auto box = OrDie(strands::FindHeadBox({}, photo, xml), "head box");
-    auto d = OrDie(strands::SegmentHair({}, photo, {box.box, {}}), "default");
+    auto d = OrDie(strands::SegmentHair(g_options, photo, {box.box, {}}), "default");
     const double td = c1.ElapsedS();
     hair::Stopwatch c2;
     auto t = OrDie(strands::SegmentHairThesis({}, photo, box.box), "thesis");
@@ -153,6 +159,13 @@ int main(int argc, char** argv) {
   app.add_option("--calibration", calibration, "rig calibration to project the head region through (default: truth/rig.yaml)");
   app.add_option("--photos", photos, "a folder of photos NAME.jpg with true masks NAME-mask.pbm");
   app.add_option("--overlays", overlays, "write each mask's overlay PNG here");
+  auto& o = g_options;
+  app.add_option("--work-width", o.work_width_px, "default: working width, px");
+  app.add_option("--refine-scale", o.refine_scale, "default: refinement scale (0 = none)");
+  app.add_option("--band", o.band_px, "default: refinement band, working px");
+  app.add_option("--prior-weight", o.prior_weight, "default: refinement prior weight");
+  app.add_option("--iterations", o.grabcut_iterations, "default: GrabCut iterations");
+  app.add_option("--min-coherence", o.min_coherence, "default: coherence of a hair seed");
   CLI11_PARSE(app, argc, argv);
   Totals tot;
   for (const auto& d : devs) Dev(d, calibration, overlays, &tot);
