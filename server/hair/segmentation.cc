@@ -292,6 +292,7 @@ Result<SegmentationResult> SegmentHairThesis(const ThesisSegmentationOptions& o,
 Status SegmentationOptions::Validate() const {
   auto bad = [](const std::string& m) { return InvalidArgument("segmentation: " + m); };
   if (work_width_px < 64) return bad("work_width_px must be >= 64, got " + std::to_string(work_width_px));
+  if (max_work_side_px < 64) return bad("max_work_side_px must be >= 64, got " + std::to_string(max_work_side_px));
   if (!(box_margin >= 0)) return bad("box_margin must be >= 0");
   if (!(region_dilate_fraction >= 0)) return bad("region_dilate_fraction must be >= 0");
   if (!(texture_upscale >= 1)) return bad("texture_upscale must be >= 1");
@@ -341,7 +342,7 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
   }
   r.summary.box = head;
   const PixelBox part = Grow(head, o.box_margin, photo.width, photo.height);
-  const double scale = std::min(1.0, double(o.work_width_px) / photo.width);
+  const double scale = std::min({1.0, double(o.work_width_px) / photo.width, double(o.max_work_side_px) / std::max(part.width, part.height)});
   const double texture_scale = std::min(1.0, scale * o.texture_upscale);
   const double refine_scale = std::max(o.refine_scale, texture_scale);
   r.summary.work_scale = scale;

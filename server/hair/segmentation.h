@@ -73,6 +73,9 @@ struct SegmentationOptions {
   // most this wide, px (>= 64). The DSLR's 4752 px shrink by ~7.4 at 640: GrabCut's cost; the
   // refinement below recovers the boundary at a finer scale.
   int work_width_px = 640;
+  // ... and so that the working part is at most this many px on its longer side (>= 64): a small
+  // photo's head fills it, and GrabCut's time goes with the working pixels.
+  int max_work_side_px = 360;
   // The working part is the head box grown by this share of its size on every side (>= 0).
   double box_margin = 0.25;
   // The head region is dilated by this share of the head box's width before pixels outside it

@@ -35,3 +35,5 @@ hair_test(service_test SOURCES service/station_registry_test.cc service/capture_
   service/operator_api_test.cc service/job_runner_test.cc LINK hair::service hair::codec LABELS unit)
 hair_test(service_loopback_test SOURCES service/capture_server_test.cc service/operator_client_test.cc  # sockets on 127.0.0.1
   LINK hair::service hair::operator_client hair::codec LABELS integration)
+hair_test(hair_segmentation_test SOURCES hair/segmentation_test.cc LINK hair::strands hair::eval hair::export LABELS unit)
+hair_test(hair_segmentation_realdata_test SOURCES hair/segmentation_realdata_test.cc LINK hair::strands hair::eval hair::codec hair::io LABELS realdata)
