@@ -8,6 +8,8 @@
 #include <cmath>
 #include <sstream>
 
+#include <Eigen/Dense>
+
 #include "common/core/stopwatch.h"
 #include "common/geometry/camera.h"
 
@@ -126,9 +128,11 @@ void OrientedTexture(const cv::Mat& grey8, double gradient_sigma, double tensor_
   cv::Sobel(g, gx, CV_32F, 1, 0, 3, 1.0 / 8);
   cv::Sobel(g, gy, CV_32F, 0, 1, 3, 1.0 / 8);
   cv::Mat jxx = gx.mul(gx), jxy = gx.mul(gy), jyy = gy.mul(gy);
-  cv::GaussianBlur(jxx, jxx, cv::Size(), tensor_sigma);
-  cv::GaussianBlur(jxy, jxy, cv::Size(), tensor_sigma);
-  cv::GaussianBlur(jyy, jyy, cv::Size(), tensor_sigma);
+  // A box of the same standard deviation as the Gaussian (side sqrt(12) sigma): O(1) per pixel.
+  const int side = 2 * int(std::lround(tensor_sigma * std::sqrt(3.0))) + 1;
+  cv::blur(jxx, jxx, cv::Size(side, side));
+  cv::blur(jxy, jxy, cv::Size(side, side));
+  cv::blur(jyy, jyy, cv::Size(side, side));
   coherence->create(g.size(), CV_32F);
   energy->create(g.size(), CV_32F);
   for (int y = 0; y < g.rows; ++y) {
@@ -141,6 +145,77 @@ void OrientedTexture(const cv::Mat& grey8, double gradient_sigma, double tensor_
       en[x] = std::sqrt(std::max(trace, 0.f));
     }
   }
+}
+
+// One of GrabCut's colour models (OpenCV's layout: 5 weights, 5 means, 5 covariances, row-major)
+// as a log-likelihood.
+class ColourGmm {
+ public:
+  explicit ColourGmm(const cv::Mat& model) {
+    const double* w = model.ptr<double>(0);
+    const double* mean = w + kComponents;
+    const double* cov = mean + 3 * kComponents;
+    for (int k = 0; k < kComponents; ++k) {
+      Eigen::Matrix3d c;
+      for (int i = 0; i < 9; ++i) c(i / 3, i % 3) = cov[9 * k + i];
+      if (c.determinant() <= 1e-9) c += Eigen::Matrix3d::Identity() * 0.01;
+      inverse_[k] = c.inverse();
+      mean_[k] = Eigen::Vector3d(mean[3 * k], mean[3 * k + 1], mean[3 * k + 2]);
+      log_norm_[k] = w[k] > 0 ? std::log(w[k]) - 0.5 * std::log(c.determinant()) : -1e30;
+    }
+  }
+  double LogLikelihood(const cv::Vec3b& px) const {
+    double best = -1e30, sum = 0;
+    double terms[kComponents];
+    for (int k = 0; k < kComponents; ++k) {
+      const Eigen::Vector3d d = Eigen::Vector3d(px[0], px[1], px[2]) - mean_[k];
+      terms[k] = log_norm_[k] - 0.5 * d.dot(inverse_[k] * d);
+      best = std::max(best, terms[k]);
+    }
+    for (double t : terms) sum += std::exp(t - best);
+    return best + std::log(sum);
+  }
+
+ private:
+  static constexpr int kComponents = 5;
+  Eigen::Matrix3d inverse_[kComponents];
+  Eigen::Vector3d mean_[kComponents];
+  double log_norm_[kComponents];
+};
+
+// The working mask at the finer refinement scale: inside a band around its boundary each pixel
+// is hair when GrabCut's colour models, plus a prior that leans to the coarse mask, say so.
+cv::Mat RefineBoundary(const SegmentationOptions& o, const cv::Mat& hair, const cv::Mat& fine, const cv::Mat& fgd_model, const cv::Mat& bgd_model,
+                       bool skin_veto) {
+  const ColourGmm fg(fgd_model), bg(bgd_model);
+  cv::Mat soft, band;
+  hair.convertTo(soft, CV_32F, 1.0 / 255);
+  if (o.upsample_sigma_px > 0) cv::GaussianBlur(soft, soft, cv::Size(), o.upsample_sigma_px);
+  cv::resize(soft, soft, fine.size(), 0, 0, cv::INTER_LINEAR);
+  const cv::Mat k = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * o.band_px + 1, 2 * o.band_px + 1));
+  cv::Mat outer;
+  cv::dilate(hair, outer, k);
+  cv::resize(outer, band, fine.size(), 0, 0, cv::INTER_NEAREST);
+  cv::Mat out(fine.size(), CV_8UC1), ycrcb;
+  cv::cvtColor(fine, ycrcb, cv::COLOR_RGB2YCrCb);
+  for (int y = 0; y < fine.rows; ++y) {
+    const cv::Vec3b* px = fine.ptr<cv::Vec3b>(y);
+    const cv::Vec3b* yc = ycrcb.ptr<cv::Vec3b>(y);
+    const float* s = soft.ptr<float>(y);
+    const uint8_t* b = band.ptr<uint8_t>(y);
+    uint8_t* m = out.ptr<uint8_t>(y);
+    for (int x = 0; x < fine.cols; ++x) {
+      if (!b[x]) {
+        m[x] = s[x] > 0.5f ? 255 : 0;
+        continue;
+      }
+      const bool skin = yc[x][1] >= o.skin_min_cr && int(yc[x][1]) - int(yc[x][2]) >= o.skin_min_cr_minus_cb;
+      const double score = fg.LogLikelihood(px[x]) - bg.LogLikelihood(px[x]) + o.prior_weight * (2.0 * s[x] - 1.0);
+      m[x] = score > 0 && !(skin && skin_veto) ? 255 : 0;
+    }
+  }
+  cv::medianBlur(out, out, 3);
+  return out;
 }
 
 }  // namespace
@@ -217,6 +292,7 @@ Result<SegmentationResult> SegmentHairThesis(const ThesisSegmentationOptions& o,
 Status SegmentationOptions::Validate() const {
   auto bad = [](const std::string& m) { return InvalidArgument("segmentation: " + m); };
   if (work_width_px < 64) return bad("work_width_px must be >= 64, got " + std::to_string(work_width_px));
+  if (max_work_side_px < 64) return bad("max_work_side_px must be >= 64, got " + std::to_string(max_work_side_px));
   if (!(box_margin >= 0)) return bad("box_margin must be >= 0");
   if (!(region_dilate_fraction >= 0)) return bad("region_dilate_fraction must be >= 0");
   if (!(texture_upscale >= 1)) return bad("texture_upscale must be >= 1");
@@ -231,6 +307,9 @@ Status SegmentationOptions::Validate() const {
   if (!(min_part_fraction >= 0 && min_part_fraction <= 1) || !(max_hole_fraction >= 0 && max_hole_fraction <= 1))
     return bad("min_part_fraction and max_hole_fraction must be in [0, 1]");
   if (!(upsample_sigma_px >= 0)) return bad("upsample_sigma_px must be >= 0");
+  if (!(refine_scale >= 0 && refine_scale <= 1)) return bad("refine_scale must be in [0, 1]");
+  if (band_px < 1) return bad("band_px must be >= 1");
+  if (!(prior_weight >= 0)) return bad("prior_weight must be >= 0");
   return Status::Ok();
 }
 
@@ -263,10 +342,20 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
   }
   r.summary.box = head;
   const PixelBox part = Grow(head, o.box_margin, photo.width, photo.height);
-  const double scale = std::min(1.0, double(o.work_width_px) / photo.width);
+  const double scale = std::min({1.0, double(o.work_width_px) / photo.width, double(o.max_work_side_px) / std::max(part.width, part.height)});
+  const double texture_scale = std::min(1.0, scale * o.texture_upscale);
+  const double refine_scale = std::max(o.refine_scale, texture_scale);
   r.summary.work_scale = scale;
-  cv::Mat work;
-  cv::resize(Wrap(photo)(ToRect(part)), work, cv::Size(), scale, scale, cv::INTER_AREA);
+  // A pyramid of the part: refinement, texture and working scales, each shrunk from the one above.
+  auto shrink = [](const cv::Mat& from, const PixelBox& p, double s) {
+    cv::Mat to;
+    const cv::Size size(std::max(1, int(std::lround(p.width * s))), std::max(1, int(std::lround(p.height * s))));
+    cv::resize(from, to, size, 0, 0, cv::INTER_AREA);
+    return to;
+  };
+  const cv::Mat fine = o.refine_scale > 0 ? shrink(Wrap(photo)(ToRect(part)), part, refine_scale) : cv::Mat();
+  const cv::Mat textured = shrink(fine.empty() ? Wrap(photo)(ToRect(part)) : fine, part, texture_scale);
+  const cv::Mat work = shrink(textured, part, scale);
   const cv::Size ws = work.size();
 
   // The prior region at the working scale: the projected head, else the head box.
@@ -286,11 +375,8 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
   // Oriented texture, measured finer than the working scale (strands are a few DSLR px wide).
   cv::Mat coherence, energy;
   {
-    const double ts = std::min(1.0, scale * o.texture_upscale);
-    cv::Mat fine, grey;
-    cv::resize(Wrap(photo)(ToRect(part)), fine, cv::Size(), ts, ts, cv::INTER_AREA);
-    cv::cvtColor(fine, grey, cv::COLOR_RGB2GRAY);
-    cv::Mat c, e;
+    cv::Mat grey, c, e;
+    cv::cvtColor(textured, grey, cv::COLOR_RGB2GRAY);
     OrientedTexture(grey, o.gradient_sigma_px, o.tensor_sigma_px, &c, &e);
     cv::resize(c, coherence, ws, 0, 0, cv::INTER_AREA);
     cv::resize(e, energy, ws, 0, 0, cv::INTER_AREA);
@@ -299,6 +385,36 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
   cv::cvtColor(work, ycrcb, cv::COLOR_RGB2YCrCb);
   cv::cvtColor(work, grey, cv::COLOR_RGB2GRAY);
 
+  // Skin and backdrop tests veto hair seeds, unless the oriented pixels' own median colour passes
+  // them (blond or red hair is skin-coloured by these tests, light hair backdrop-like).
+  auto is_skin = [&](const cv::Vec3b& yc) { return yc[1] >= o.skin_min_cr && int(yc[1]) - int(yc[2]) >= o.skin_min_cr_minus_cb; };
+  auto is_backdrop = [&](const cv::Vec3b& px, uint8_t gr) {
+    const int chroma = std::max({px[0], px[1], px[2]}) - std::min({px[0], px[1], px[2]});
+    return o.backdrop_min_grey >= 0 && gr > o.backdrop_min_grey && chroma < o.backdrop_max_chroma;
+  };
+  cv::Mat oriented = (coherence > o.min_coherence) & (energy > o.min_energy) & region;
+  bool skin_test = true, backdrop_test = true;
+  if (cv::countNonZero(oriented) > 0) {
+    std::vector<uint8_t> channel[4];
+    for (int y = 0; y < ws.height; ++y)
+      for (int x = 0; x < ws.width; ++x)
+        if (oriented.at<uint8_t>(y, x)) {
+          const cv::Vec3b p = work.at<cv::Vec3b>(y, x), yc = ycrcb.at<cv::Vec3b>(y, x);
+          channel[0].push_back(p[0]), channel[1].push_back(p[1]), channel[2].push_back(p[2]);
+          channel[3].push_back(yc[0]);
+        }
+    auto median = [](std::vector<uint8_t>& v) {
+      std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
+      return v[v.size() / 2];
+    };
+    const cv::Vec3b m(median(channel[0]), median(channel[1]), median(channel[2]));
+    cv::Mat one(1, 1, CV_8UC3, cv::Scalar(m[0], m[1], m[2])), one_ycrcb;
+    cv::cvtColor(one, one_ycrcb, cv::COLOR_RGB2YCrCb);
+    skin_test = !is_skin(one_ycrcb.at<cv::Vec3b>(0, 0));
+    backdrop_test = !is_backdrop(m, median(channel[3]));
+  }
+  r.summary.skin_test = skin_test;
+  r.summary.backdrop_test = backdrop_test;
   cv::Mat gc(ws, CV_8UC1);
   int n_hair = 0, n_bg = 0, n_definite_bg = 0;
   for (int y = 0; y < ws.height; ++y) {
@@ -306,7 +422,7 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
     const cv::Vec3b* yc = ycrcb.ptr<cv::Vec3b>(y);
     const uint8_t* in = region.ptr<uint8_t>(y);
     const uint8_t* gr = grey.ptr<uint8_t>(y);
-    const float *co = coherence.ptr<float>(y), *en = energy.ptr<float>(y);
+    const uint8_t* ori = oriented.ptr<uint8_t>(y);
     uint8_t* g = gc.ptr<uint8_t>(y);
     for (int x = 0; x < ws.width; ++x) {
       if (!in[x]) {
@@ -314,11 +430,8 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
         ++n_definite_bg;
         continue;
       }
-      const bool oriented = co[x] > o.min_coherence && en[x] > o.min_energy;
-      const bool skin = yc[x][1] >= o.skin_min_cr && int(yc[x][1]) - int(yc[x][2]) >= o.skin_min_cr_minus_cb;
-      const int chroma = std::max({px[x][0], px[x][1], px[x][2]}) - std::min({px[x][0], px[x][1], px[x][2]});
-      const bool backdrop = o.backdrop_min_grey >= 0 && gr[x] > o.backdrop_min_grey && chroma < o.backdrop_max_chroma;
-      g[x] = oriented && !skin && !backdrop ? cv::GC_PR_FGD : cv::GC_PR_BGD;
+      const bool vetoed = (skin_test && is_skin(yc[x])) || (backdrop_test && is_backdrop(px[x], gr[x]));
+      g[x] = ori[x] && !vetoed ? cv::GC_PR_FGD : cv::GC_PR_BGD;
     }
   }
   // A region that covers the whole working part (a single photo whose box is all of it): its
@@ -328,7 +441,7 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
     for (int y = 0; y < ws.height; ++y)
       for (int x = 0; x < ws.width; ++x) {
         const bool edge = x < ring || y < ring || x >= ws.width - ring || y >= ws.height - ring;
-        if (edge && gc.at<uint8_t>(y, x) == cv::GC_PR_BGD) gc.at<uint8_t>(y, x) = cv::GC_BGD, ++n_definite_bg;
+        if (edge && gc.at<uint8_t>(y, x) == cv::GC_PR_BGD) gc.at<uint8_t>(y, x) = cv::GC_BGD;
       }
   }
   for (int y = 0; y < ws.height; ++y)
@@ -347,9 +460,15 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
     return finish(Termination::kFailed, "too few seeds: " + std::to_string(n_hair) + " probable hair and " + std::to_string(n_bg) +
                                             " background working pixels, at least 16 of each needed");
   }
+  // GrabCut on the undecided pixels' bounding box and a ring of definite background around it
+  // (the background model's samples nearby; farther definite pixels would only cost time).
+  cv::Rect live = cv::boundingRect(gc != cv::GC_BGD);
+  const int ring = std::max(8, int(0.05 * std::max(live.width, live.height)));
+  live = cv::Rect(live.x - ring, live.y - ring, live.width + 2 * ring, live.height + 2 * ring) & cv::Rect(0, 0, ws.width, ws.height);
+  cv::Mat bgd_model, fgd_model;
   try {
-    cv::Mat bgd, fgd;
-    cv::grabCut(work, gc, cv::Rect(), bgd, fgd, o.grabcut_iterations, cv::GC_INIT_WITH_MASK);
+    cv::Mat gc_live = gc(live);
+    cv::grabCut(work(live), gc_live, cv::Rect(), bgd_model, fgd_model, o.grabcut_iterations, cv::GC_INIT_WITH_MASK);
   } catch (const cv::Exception& e) {
     return Internal(std::string("segmentation: GrabCut failed: ") + e.what());
   }
@@ -357,8 +476,16 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
   int largest = 0;
   hair = LargestParts(hair, o.min_part_fraction, &largest);
   FillSmallHoles(hair, o.max_hole_fraction * cv::countNonZero(hair));
-  r.mask = ToPhotoMask(hair, part, photo.width, photo.height, o.upsample_sigma_px * 1.0);
-  if (largest == 0) return finish(Termination::kFailed, "GrabCut kept no hair");
+  if (largest == 0) {
+    r.mask = Mask(photo.width, photo.height, 0);
+    return finish(Termination::kFailed, "GrabCut kept no hair");
+  }
+  if (fine.empty()) {
+    r.mask = ToPhotoMask(hair, part, photo.width, photo.height, o.upsample_sigma_px);
+  } else {
+    const cv::Mat refined = RefineBoundary(o, hair, fine, fgd_model, bgd_model, o.skin_veto && skin_test);
+    r.mask = ToPhotoMask(refined, part, photo.width, photo.height, 0.5);
+  }
   std::ostringstream msg;
   msg << (has_region ? "head region" : "head box") << " prior, " << n_hair << " hair and " << n_bg << " background seeds at scale " << scale;
   return finish(Termination::kConverged, msg.str());
@@ -371,6 +498,8 @@ Status HeadBoxOptions::Validate() const {
   if (min_neighbours < 1) return bad("min_neighbours must be >= 1");
   if (!(min_face_fraction > 0 && min_face_fraction < 1)) return bad("min_face_fraction must be in (0, 1)");
   if (!(grow_sides >= 0) || !(grow_up >= 0) || !(grow_down >= 0)) return bad("grow_sides, grow_up and grow_down must be >= 0");
+  if (!(fallback_min_coherence >= 0 && fallback_min_coherence <= 1) || !(fallback_min_energy >= 0))
+    return bad("fallback_min_coherence must be in [0, 1] and fallback_min_energy >= 0");
   return Status::Ok();
 }
 
@@ -406,43 +535,24 @@ Result<HeadBox> FindHeadBox(const HeadBoxOptions& o, const ColorImage& photo, co
     out.message = "face " + BoxText(fc) + " (largest of " + std::to_string(faces.size()) + " detections) grown to " + BoxText(out.box);
     return out;
   }
-  // No face: the part that stands off the border's colour (a backdrop), Otsu on the Lab distance.
-  cv::Mat lab;
-  cv::cvtColor(small, lab, cv::COLOR_RGB2Lab);
-  const int ring = std::max(2, int(0.02 * std::min(lab.cols, lab.rows)));
-  std::vector<cv::Vec3b> border;
-  for (int y = 0; y < lab.rows; ++y)
-    for (int x = 0; x < lab.cols; ++x)
-      if (x < ring || y < ring || x >= lab.cols - ring || y >= lab.rows - ring) border.push_back(lab.at<cv::Vec3b>(y, x));
-  cv::Vec3f median;
-  for (int c = 0; c < 3; ++c) {
-    std::vector<uint8_t> v;
-    v.reserve(border.size());
-    for (const auto& b : border) v.push_back(b[c]);
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    median[c] = v[v.size() / 2];
-  }
-  cv::Mat distance(lab.size(), CV_8UC1);
-  for (int y = 0; y < lab.rows; ++y)
-    for (int x = 0; x < lab.cols; ++x) {
-      const cv::Vec3b p = lab.at<cv::Vec3b>(y, x);
-      const float d = std::sqrt(std::pow(p[0] - median[0], 2.f) + std::pow(p[1] - median[1], 2.f) + std::pow(p[2] - median[2], 2.f));
-      distance.at<uint8_t>(y, x) = cv::saturate_cast<uint8_t>(d);
-    }
-  cv::Mat off;
-  cv::threshold(distance, off, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU);
-  cv::morphologyEx(off, off, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(5, 5)));
+  // No face (a back view): the box of the strongly oriented (or, for kinky hair, strong) texture,
+  // which in a photo of a head is the hair's; its parts are joined by a closing of 3% of the size.
+  cv::Mat coherence, energy;
+  OrientedTexture(grey, 1.0, 3.0, &coherence, &energy);
+  cv::Mat oriented = ((coherence > o.fallback_min_coherence) & (energy > o.fallback_min_energy)) | (energy > 2.5 * o.fallback_min_energy);
+  const int join = std::max(3, int(0.03 * std::max(grey.cols, grey.rows))) | 1;
+  cv::morphologyEx(oriented, oriented, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(join, join)));
   int largest = 0;
-  const cv::Mat parts = LargestParts(off, 1.0, &largest);
+  const cv::Mat parts = LargestParts(oriented, 0.2, &largest);
   const cv::Rect b = cv::boundingRect(parts);
-  if (largest < 0.01 * off.total() || b.area() == 0) {
+  if (largest < 0.02 * oriented.total() || b.area() == 0) {
     out.box = {0, 0, photo.width, photo.height};
-    out.message = "no face found (" + std::to_string(faces.size()) + " detections) and nothing stands off the border's colour: the whole photo";
+    out.message = "no face found (" + std::to_string(faces.size()) + " detections) and no oriented texture: the whole photo";
     return out;
   }
   out.box =
       Intersect({int(b.x / scale), int(b.y / scale), int(std::ceil(b.width / scale)), int(std::ceil(b.height / scale))}, photo.width, photo.height);
-  out.message = "no face found (a back view?): the box " + BoxText(out.box) + " is the largest part that stands off the border's colour";
+  out.message = "no face found (a back view?): the box " + BoxText(out.box) + " holds the photo's oriented texture";
   return out;
 }
 

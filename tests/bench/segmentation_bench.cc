@@ -8,6 +8,8 @@
 //   segmentation_bench --photos ../shared/data/photos
 #include <CLI/CLI.hpp>
 
+#include <ctime>
+
 #include <cstdio>
 #include <filesystem>
 
@@ -56,6 +58,20 @@ void WriteOverlay(const fs::path& dir, const std::string& name, const hair::Colo
   (void)hair::WriteFileAtomic(dir / (name + ".png"), png);
 }
 
+// Where a mask is wrong: true positives grey, false positives red, false negatives blue.
+void WriteErrors(const fs::path& dir, const std::string& name, const strands::Mask& m, const strands::Mask& t) {
+  if (dir.empty()) return;
+  hair::ColorImage img(m.width, m.height);
+  for (size_t i = 0; i < m.data.size(); ++i) {
+    const bool a = m.data[i] != 0, b = t.data[i] != 0;
+    uint8_t* px = &img.rgb[3 * i];
+    px[0] = a && b ? 160 : (a ? 255 : 0);
+    px[1] = a && b ? 160 : 0;
+    px[2] = a && b ? 160 : (b ? 255 : 0);
+  }
+  WriteOverlay(dir, name, img, strands::Mask(m.width, m.height, 0));
+}
+
 struct Totals {
   double iou_default = 0, iou_thesis = 0, time_default = 0, time_thesis = 0, min_default = 1;
   int views = 0, default_better = 0;
@@ -68,6 +84,8 @@ void Row(const std::string& name, const hair::eval::MaskScore& d, double td, con
   tot->min_default = std::min(tot->min_default, d.iou);
   tot->default_better += d.iou > t.iou;
 }
+
+strands::SegmentationOptions g_options;
 
 void Dev(const fs::path& dev, const std::string& calibration, const fs::path& overlays, Totals* tot) {
   const fs::path truth = dev / "truth";
@@ -87,15 +105,20 @@ void Dev(const fs::path& dev, const std::string& calibration, const fs::path& ov
       priors.head_region = strands::ProjectRegion(st, head, 12);
       const double t_prior = prior_clock.ElapsedS();
       hair::Stopwatch c1;
-      auto d = OrDie(strands::SegmentHair({}, photo, priors), "default");
+      const std::clock_t cpu0 = std::clock();
+      auto d = OrDie(strands::SegmentHair(g_options, photo, priors), "default");
       const double td = c1.ElapsedS() + t_prior;
+      std::printf("  default: %.3f s CPU (+ %.3f s wall for the prior)\n", double(std::clock() - cpu0) / CLOCKS_PER_SEC, t_prior);
       hair::Stopwatch c2;
       auto t = OrDie(strands::SegmentHairThesis({}, photo, d.summary.box), "thesis");
       const double tt = c2.ElapsedS();
       const std::string name = dev.filename().string() + "/station-" + std::to_string(st.station_id);
+      const auto cover = Score(priors.head_region, t_mask);
+      std::printf("  head region: recall of the true hair %.4f, precision %.4f\n", cover.recall, cover.precision);
       Row(name, Score(d.mask, t_mask), td, Score(t.mask, t_mask), tt, tot);
       WriteOverlay(overlays, dev.filename().string() + "-s" + std::to_string(st.station_id) + "-default", photo, d.mask);
       WriteOverlay(overlays, dev.filename().string() + "-s" + std::to_string(st.station_id) + "-thesis", photo, t.mask);
+      WriteErrors(overlays, dev.filename().string() + "-s" + std::to_string(st.station_id) + "-errors", d.mask, t_mask);
     }
   }
 }
@@ -113,7 +136,7 @@ void Photos(const fs::path& dir, const fs::path& overlays, Totals* tot) {
     const auto t_mask = ReadMask(mask_path);
     hair::Stopwatch c1;
     const auto box = OrDie(strands::FindHeadBox({}, photo, xml), "head box");
-    auto d = OrDie(strands::SegmentHair({}, photo, {box.box, {}}), "default");
+    auto d = OrDie(strands::SegmentHair(g_options, photo, {box.box, {}}), "default");
     const double td = c1.ElapsedS();
     hair::Stopwatch c2;
     auto t = OrDie(strands::SegmentHairThesis({}, photo, box.box), "thesis");
@@ -122,6 +145,7 @@ void Photos(const fs::path& dir, const fs::path& overlays, Totals* tot) {
     Row(p.stem().string(), Score(d.mask, t_mask), td, Score(t.mask, t_mask), tt, tot);
     WriteOverlay(overlays, p.stem().string() + "-default", photo, d.mask);
     WriteOverlay(overlays, p.stem().string() + "-thesis", photo, t.mask);
+    WriteErrors(overlays, p.stem().string() + "-errors", d.mask, t_mask);
   }
 }
 
@@ -135,6 +159,13 @@ int main(int argc, char** argv) {
   app.add_option("--calibration", calibration, "rig calibration to project the head region through (default: truth/rig.yaml)");
   app.add_option("--photos", photos, "a folder of photos NAME.jpg with true masks NAME-mask.pbm");
   app.add_option("--overlays", overlays, "write each mask's overlay PNG here");
+  auto& o = g_options;
+  app.add_option("--work-width", o.work_width_px, "default: working width, px");
+  app.add_option("--refine-scale", o.refine_scale, "default: refinement scale (0 = none)");
+  app.add_option("--band", o.band_px, "default: refinement band, working px");
+  app.add_option("--prior-weight", o.prior_weight, "default: refinement prior weight");
+  app.add_option("--iterations", o.grabcut_iterations, "default: GrabCut iterations");
+  app.add_option("--min-coherence", o.min_coherence, "default: coherence of a hair seed");
   CLI11_PARSE(app, argc, argv);
   Totals tot;
   for (const auto& d : devs) Dev(d, calibration, overlays, &tot);

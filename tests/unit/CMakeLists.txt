@@ -41,3 +41,5 @@ hair_test(hair_trace_test SOURCES hair/orientation_test.cc hair/trace2d_test.cc 
 hair_test(hair_lift_test SOURCES hair/lifting_test.cc hair/skull_test.cc LINK hair::strands hair::eval LABELS unit)
 hair_test(hair_curves_test SOURCES hair/spline_test.cc hair/connection_test.cc hair/smoothing_test.cc hair/merge_test.cc
   eval/connection_accuracy_test.cc LINK hair::strands hair::eval LABELS unit)
+hair_test(hair_segmentation_test SOURCES hair/segmentation_test.cc LINK hair::strands hair::eval hair::export LABELS unit)
+hair_test(hair_segmentation_realdata_test SOURCES hair/segmentation_realdata_test.cc LINK hair::strands hair::eval hair::codec hair::io LABELS realdata)
