@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -104,8 +105,10 @@ int main(int argc, char** argv) {
     if (auto c = project(Eigen::Vector3d::Zero())) hints.scalp_centre_px = *c;  // the rig's origin, near the head's centre
 
     auto run = [&](const strands::OrientationOptions& o, json* j, std::vector<strands::Strand2d>* kept) {
+      const std::clock_t cpu0 = std::clock();
       const auto field = OrDie(strands::ComputeOrientationField(o, photo, mask), "orientation");
       const auto traced = OrDie(strands::TraceStrands(to, field.field, mask, hints), "trace");
+      const double cpu_s = double(std::clock() - cpu0) / CLOCKS_PER_SEC;
       std::vector<hair::eval::Polyline2d> lines;
       for (const auto& s : traced.strands) lines.push_back(s.points);
       const auto score = OrDie(hair::eval::ScoreStrands2d({}, lines, truth2d), "score");
@@ -127,6 +130,7 @@ int main(int argc, char** argv) {
                 {"orientation_s", field.summary.time_s},
                 {"trace_s", traced.summary.time_s},
                 {"time_s", field.summary.time_s + traced.summary.time_s},
+                {"cpu_s", cpu_s},
                 {"stops",
                  {{"bend", traced.summary.stopped_bend},
                   {"mask", traced.summary.stopped_mask},
@@ -166,10 +170,11 @@ int main(int argc, char** argv) {
     }
     if (!as_json) {
       std::printf(
-          "%s %s: %d strands, mean %.0f px, P(5px,20deg) %.3f, R %.3f, P(2.5px,10deg) %.3f, median dist %.2f px, %.2f s (field %.2f + trace %.2f)",
+          "%s %s: %d strands, mean %.0f px, P(5px,20deg) %.3f, R %.3f, P(2.5px,10deg) %.3f, median dist %.2f px, %.2f s (field %.2f + trace %.2f; "
+          "CPU %.2f s)",
           name.c_str(), sd.c_str(), ours["strands"].get<int>(), ours["mean_length_px"].get<double>(), ours["precision_5px_20deg"].get<double>(),
           ours["recall_5px_20deg"].get<double>(), ours["precision_2.5px_10deg"].get<double>(), ours["median_distance_px"].get<double>(),
-          ours["time_s"].get<double>(), ours["orientation_s"].get<double>(), ours["trace_s"].get<double>());
+          ours["time_s"].get<double>(), ours["orientation_s"].get<double>(), ours["trace_s"].get<double>(), ours["cpu_s"].get<double>());
       if (peer) {
         const json& p = view["no_refinement"];
         std::printf("  | no refinement: %d strands, P %.3f, R %.3f, %.2f s", p["strands"].get<int>(), p["precision_5px_20deg"].get<double>(),
