@@ -6,6 +6,8 @@
 #include <numbers>
 #include <string>
 
+#include <opencv2/imgproc.hpp>
+
 #include "common/core/stopwatch.h"
 #include "common/core/units.h"
 
@@ -99,9 +101,12 @@ struct Tracer {
   double scale;  // field px per mask px
   double step, budget, max_length, cos_bend, cover_angle;
 
+  const Mask* inner;  // the mask shrunk by border_margin_px, at the field's level; null when the margin is 0
+
   bool InMask(const Vector2d& p) const {
     if (!field.Inside(p)) return false;
     if (!o.stop_at_mask_border) return true;
+    if (inner) return inner->at(int(std::lround(p.x())), int(std::lround(p.y()))) != 0;
     const int x = int(std::lround((p.x() + 0.5) / scale - 0.5)), y = int(std::lround((p.y() + 0.5) / scale - 0.5));
     if (x < 0 || y < 0 || x >= mask.width || y >= mask.height) return false;
     return mask.at(x, y) != 0;
@@ -212,6 +217,7 @@ Status TraceOptions::Validate() const {
   if (!(occlusion_budget_px >= 0)) return bad("occlusion_budget_px", ">= 0", occlusion_budget_px);
   if (!(min_length_px >= 0)) return bad("min_length_px", ">= 0", min_length_px);
   if (!(max_length_px > min_length_px)) return bad("max_length_px", "> min_length_px", max_length_px);
+  if (!(border_margin_px >= 0)) return bad("border_margin_px", ">= 0", border_margin_px);
   if (!(coverage_radius_px >= 0)) return bad("coverage_radius_px", ">= 0", coverage_radius_px);
   if (!(coverage_max_angle_deg >= 0 && coverage_max_angle_deg <= 90)) return bad("coverage_max_angle_deg", "in 0..90", coverage_max_angle_deg);
   if (max_covered_steps < 0) return bad("max_covered_steps", ">= 0", max_covered_steps);
@@ -253,16 +259,36 @@ Result<TraceResult> TraceStrands(const TraceOptions& o, const OrientationField& 
 
   const FieldSampler sampler(field);
   Coverage coverage(field.width, field.height);
-  const Tracer tracer{o,
-                      sampler,
-                      coverage,
-                      mask,
-                      scale,
-                      o.step_px * scale,
-                      o.occlusion_budget_px * scale,
-                      o.max_length_px * scale,
-                      std::cos(DegToRad(o.max_bend_deg)),
-                      DegToRad(o.coverage_max_angle_deg)};
+  Tracer tracer{o,
+                sampler,
+                coverage,
+                mask,
+                scale,
+                o.step_px * scale,
+                o.occlusion_budget_px * scale,
+                o.max_length_px * scale,
+                std::cos(DegToRad(o.max_bend_deg)),
+                DegToRad(o.coverage_max_angle_deg),
+                nullptr};
+  Mask inner;
+  if (o.stop_at_mask_border && o.border_margin_px > 0) {
+    inner = Mask(field.width, field.height);
+    for (int y = 0; y < field.height; ++y)
+      for (int x = 0; x < field.width; ++x) {
+        const int mx = std::clamp(int(std::lround((x + 0.5) / scale - 0.5)), 0, mask.width - 1);
+        const int my = std::clamp(int(std::lround((y + 0.5) / scale - 0.5)), 0, mask.height - 1);
+        inner.at(x, y) = mask.at(mx, my) ? 255 : 0;
+      }
+    try {
+      const int r = std::max(1, int(std::lround(o.border_margin_px * scale)));
+      cv::Mat m(inner.height, inner.width, CV_8U, inner.data.data());
+      cv::erode(m, m, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)), cv::Point(-1, -1), 1, cv::BORDER_CONSTANT,
+                cv::Scalar(0));
+    } catch (const cv::Exception& e) {
+      return Internal(std::string("TraceStrands: OpenCV: ") + e.what());
+    }
+    tracer.inner = &inner;
+  }
 
   // Seeds: the most confident ridge pixel of each cell.
   struct Seed {

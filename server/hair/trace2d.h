@@ -43,6 +43,9 @@ struct TraceOptions {
   double max_length_px = 4000.0;
   // A strand stops where it would leave the mask (true), or only at the field's border (false).
   bool stop_at_mask_border = true;
+  // ... this far inside it, px (>= 0): the filters answer to the mask's outline itself (hair
+  // against skin or backdrop), which is not a strand.
+  double border_margin_px = 0.0;
   // A kept strand covers the pixels within this distance of it, px (>= 0) ...
   double coverage_radius_px = 5.0;
   // ... and stops a later strand that runs onto them within this angle of its own heading for

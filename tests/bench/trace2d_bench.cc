@@ -69,8 +69,12 @@ int main(int argc, char** argv) {
   app.add_option("--high", to.high_confidence, "TraceOptions::high_confidence");
   app.add_option("--low", to.low_confidence, "TraceOptions::low_confidence");
   app.add_option("--min-length", to.min_length_px, "TraceOptions::min_length_px");
+  app.add_option("--border-margin", to.border_margin_px, "TraceOptions::border_margin_px");
   app.add_option("--coverage", to.coverage_radius_px, "TraceOptions::coverage_radius_px");
   app.add_flag("!--no-peer", peer, "leave out the run without refinement");
+  hair::eval::Strand2dMatchOptions match;
+  app.add_option("--match-px", match.max_distance_px, "Strand2dMatchOptions::max_distance_px of the main score");
+  app.add_option("--match-deg", match.max_angle_deg, "Strand2dMatchOptions::max_angle_deg of the main score");
   app.add_flag("--json", as_json, "one JSON object");
   CLI11_PARSE(app, argc, argv);
 
@@ -111,7 +115,7 @@ int main(int argc, char** argv) {
       const double cpu_s = double(std::clock() - cpu0) / CLOCKS_PER_SEC;
       std::vector<hair::eval::Polyline2d> lines;
       for (const auto& s : traced.strands) lines.push_back(s.points);
-      const auto score = OrDie(hair::eval::ScoreStrands2d({}, lines, truth2d), "score");
+      const auto score = OrDie(hair::eval::ScoreStrands2d(match, lines, truth2d), "score");
       hair::eval::Strand2dMatchOptions tight;
       tight.max_distance_px = 2.5;
       tight.max_angle_deg = 10;

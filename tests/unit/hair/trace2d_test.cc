@@ -162,6 +162,16 @@ TEST(TraceStrands, StaysInsideTheMaskAndDropsShortStrands) {
   }
   EXPECT_GE(r->summary.dropped_short, 1);
   EXPECT_GE(r->summary.stopped_mask, 2);
+  // With a margin the strands stop that far inside the border.
+  TraceOptions margin = o;
+  margin.border_margin_px = 10;
+  auto inner = TraceStrands(margin, f, mask, {});
+  ASSERT_TRUE(inner.ok());
+  ASSERT_EQ(inner->strands.size(), 2u);
+  for (const auto& s : inner->strands) {
+    for (const auto& p : s.points) EXPECT_LT(p.y(), 240.5) << "within 10 px of the mask's border";
+    EXPECT_GT(s.points.back().y(), 230);
+  }
   // With a lower minimum the short curve yields a strand too.
   o.min_length_px = 10;
   auto all = TraceStrands(o, f, mask, {});
