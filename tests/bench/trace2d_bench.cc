@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -68,8 +69,12 @@ int main(int argc, char** argv) {
   app.add_option("--high", to.high_confidence, "TraceOptions::high_confidence");
   app.add_option("--low", to.low_confidence, "TraceOptions::low_confidence");
   app.add_option("--min-length", to.min_length_px, "TraceOptions::min_length_px");
+  app.add_option("--border-margin", to.border_margin_px, "TraceOptions::border_margin_px");
   app.add_option("--coverage", to.coverage_radius_px, "TraceOptions::coverage_radius_px");
   app.add_flag("!--no-peer", peer, "leave out the run without refinement");
+  hair::eval::Strand2dMatchOptions match;
+  app.add_option("--match-px", match.max_distance_px, "Strand2dMatchOptions::max_distance_px of the main score");
+  app.add_option("--match-deg", match.max_angle_deg, "Strand2dMatchOptions::max_angle_deg of the main score");
   app.add_flag("--json", as_json, "one JSON object");
   CLI11_PARSE(app, argc, argv);
 
@@ -104,11 +109,13 @@ int main(int argc, char** argv) {
     if (auto c = project(Eigen::Vector3d::Zero())) hints.scalp_centre_px = *c;  // the rig's origin, near the head's centre
 
     auto run = [&](const strands::OrientationOptions& o, json* j, std::vector<strands::Strand2d>* kept) {
+      const std::clock_t cpu0 = std::clock();
       const auto field = OrDie(strands::ComputeOrientationField(o, photo, mask), "orientation");
       const auto traced = OrDie(strands::TraceStrands(to, field.field, mask, hints), "trace");
+      const double cpu_s = double(std::clock() - cpu0) / CLOCKS_PER_SEC;
       std::vector<hair::eval::Polyline2d> lines;
       for (const auto& s : traced.strands) lines.push_back(s.points);
-      const auto score = OrDie(hair::eval::ScoreStrands2d({}, lines, truth2d), "score");
+      const auto score = OrDie(hair::eval::ScoreStrands2d(match, lines, truth2d), "score");
       hair::eval::Strand2dMatchOptions tight;
       tight.max_distance_px = 2.5;
       tight.max_angle_deg = 10;
@@ -127,6 +134,7 @@ int main(int argc, char** argv) {
                 {"orientation_s", field.summary.time_s},
                 {"trace_s", traced.summary.time_s},
                 {"time_s", field.summary.time_s + traced.summary.time_s},
+                {"cpu_s", cpu_s},
                 {"stops",
                  {{"bend", traced.summary.stopped_bend},
                   {"mask", traced.summary.stopped_mask},
@@ -166,10 +174,11 @@ int main(int argc, char** argv) {
     }
     if (!as_json) {
       std::printf(
-          "%s %s: %d strands, mean %.0f px, P(5px,20deg) %.3f, R %.3f, P(2.5px,10deg) %.3f, median dist %.2f px, %.2f s (field %.2f + trace %.2f)",
+          "%s %s: %d strands, mean %.0f px, P(5px,20deg) %.3f, R %.3f, P(2.5px,10deg) %.3f, median dist %.2f px, %.2f s (field %.2f + trace %.2f; "
+          "CPU %.2f s)",
           name.c_str(), sd.c_str(), ours["strands"].get<int>(), ours["mean_length_px"].get<double>(), ours["precision_5px_20deg"].get<double>(),
           ours["recall_5px_20deg"].get<double>(), ours["precision_2.5px_10deg"].get<double>(), ours["median_distance_px"].get<double>(),
-          ours["time_s"].get<double>(), ours["orientation_s"].get<double>(), ours["trace_s"].get<double>());
+          ours["time_s"].get<double>(), ours["orientation_s"].get<double>(), ours["trace_s"].get<double>(), ours["cpu_s"].get<double>());
       if (peer) {
         const json& p = view["no_refinement"];
         std::printf("  | no refinement: %d strands, P %.3f, R %.3f, %.2f s", p["strands"].get<int>(), p["precision_5px_20deg"].get<double>(),
