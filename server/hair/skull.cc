@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <sstream>
 
 #include "common/core/stopwatch.h"
@@ -29,14 +30,15 @@ struct Model {
   }
 };
 
-// The same distance for Ceres; kSphere shares one radius for the three axes.
-template <bool kSphere>
+// The same distance for Ceres with kAxes free semi-axes: 1 = a sphere; 2 = x, and y shared with z;
+// 3 = all three.
+template <int kAxes>
 struct SkullCost {
   SkullCost(const Eigen::Vector3d& p, bool hair) : p_(p), hair_(hair) {}
   template <typename T>
   bool operator()(const T* c, const T* a, const T* t, T* r) const {
     const T dx = T(p_.x()) - c[0], dy = T(p_.y()) - c[1], dz = T(p_.z()) - c[2];
-    const T ax = a[0], ay = kSphere ? a[0] : a[1], az = kSphere ? a[0] : a[2];
+    const T ax = a[0], ay = kAxes == 1 ? a[0] : a[1], az = kAxes == 1 ? a[0] : (kAxes == 2 ? a[1] : a[2]);
     const T n = ceres::sqrt(dx * dx + dy * dy + dz * dz + T(1e-18));
     const T q = ceres::sqrt((dx / ax) * (dx / ax) + (dy / ay) * (dy / ay) + (dz / az) * (dz / az) + T(1e-18));
     r[0] = n - n / q - (hair_ ? t[0] : T(0));
@@ -57,12 +59,13 @@ double Elevation(const Eigen::Vector3d& d) { return std::asin(std::clamp(d.y() /
 
 // The hair's inner envelope seen from the model's centre: per direction bin above the minimum
 // elevation, the point at the percentile of distance, when it lies within the gate.
-std::vector<Eigen::Vector3d> InnerEnvelope(const SkullOptions& o, const Model& m, const std::vector<Eigen::Vector3f>& hair, double gate) {
+std::vector<Eigen::Vector3d> InnerEnvelope(const SkullOptions& o, const Model& m, const Eigen::Vector3d& view,
+                                           const std::vector<Eigen::Vector3f>& hair, double gate) {
   const double bin = o.envelope_bin_deg * kDeg;
   const int rows = std::max(1, int(std::ceil(M_PI / bin)));
   std::map<std::pair<int, int>, std::vector<std::pair<double, int>>> bins;
   for (size_t i = 0; i < hair.size(); ++i) {
-    const Eigen::Vector3d d = hair[i].cast<double>() - m.centre;
+    const Eigen::Vector3d d = hair[i].cast<double>() - view;
     const double el = Elevation(d);
     if (el < o.envelope_min_elevation_deg * kDeg) continue;
     const int row = std::clamp(int((el + M_PI / 2) / bin), 0, rows - 1);
@@ -82,26 +85,28 @@ std::vector<Eigen::Vector3d> InnerEnvelope(const SkullOptions& o, const Model& m
   return out;
 }
 
-std::vector<Eigen::Vector3d> BareSurface(const SkullOptions& o, const Model& m, const std::vector<Eigen::Vector3f>& surface, double gate) {
+std::vector<Eigen::Vector3d> BareSurface(const SkullOptions& o, const Model& m, const Eigen::Vector3d& view,
+                                         const std::vector<Eigen::Vector3f>& surface, double gate) {
   std::vector<Eigen::Vector3d> out;
   for (const auto& pf : surface) {
     const Eigen::Vector3d p = pf.cast<double>();
-    if (Elevation(p - m.centre) < o.surface_min_elevation_deg * kDeg) continue;
+    if (Elevation(p - view) < o.surface_min_elevation_deg * kDeg) continue;
     if (std::abs(m.Distance(p, false)) <= gate) out.push_back(p);
   }
   return out;
 }
 
 // One robust least-squares fit of the model to envelope and bare-surface points.
-template <bool kSphere>
+template <int kAxes>
 Model Fit(const SkullOptions& o, const Model& start, const std::vector<Eigen::Vector3d>& envelope, const std::vector<Eigen::Vector3d>& bare) {
   double c[3] = {start.centre.x(), start.centre.y(), start.centre.z()};
   double a[3] = {start.axes.x(), start.axes.y(), start.axes.z()};
-  if (kSphere) a[0] = start.axes.mean();
+  if (kAxes == 1) a[0] = start.axes.mean();
+  if (kAxes == 2) a[1] = 0.5 * (start.axes.y() + start.axes.z());
   double t[1] = {start.offset};
   ceres::Problem problem;
   auto add = [&](const Eigen::Vector3d& p, bool hair) {
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction < SkullCost<kSphere>, 1, 3, kSphere ? 1 : 3, 1 > (new SkullCost<kSphere>(p, hair)),
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<SkullCost<kAxes>, 1, 3, kAxes, 1>(new SkullCost<kAxes>(p, hair)),
                              new ceres::CauchyLoss(o.loss_scale_m), c, a, t);
   };
   for (const auto& p : envelope) add(p, true);
@@ -114,7 +119,7 @@ Model Fit(const SkullOptions& o, const Model& start, const std::vector<Eigen::Ve
     problem.SetParameterLowerBound(t, 0, 0.0);
     problem.SetParameterUpperBound(t, 0, 0.1);
   }
-  for (int i = 0; i < (kSphere ? 1 : 3); ++i) {
+  for (int i = 0; i < kAxes; ++i) {
     problem.SetParameterLowerBound(a, i, 0.5 * o.min_radius_m);
     problem.SetParameterUpperBound(a, i, 2 * o.max_radius_m);
   }
@@ -126,7 +131,7 @@ Model Fit(const SkullOptions& o, const Model& start, const std::vector<Eigen::Ve
   ceres::Solve(so, &problem, &summary);
   Model m;
   m.centre = Eigen::Vector3d(c[0], c[1], c[2]);
-  m.axes = kSphere ? Eigen::Vector3d::Constant(a[0]) : Eigen::Vector3d(a[0], a[1], a[2]);
+  m.axes = kAxes == 1 ? Eigen::Vector3d::Constant(a[0]) : (kAxes == 2 ? Eigen::Vector3d(a[0], a[1], a[1]) : Eigen::Vector3d(a[0], a[1], a[2]));
   m.offset = t[0];
   return m;
 }
@@ -146,15 +151,18 @@ void Score(const SkullOptions& o, const Model& m, const std::vector<Eigen::Vecto
   *rms = *inliers ? std::sqrt(ss / double(*inliers)) : 0;
 }
 
-template <bool kSphere>
+// Rounds of selection and fitting. Directions are taken from `view` when given (the ellipsoid
+// keeps the sphere's, so that its centre sliding down cannot let the hanging hair in), else from
+// the model's own centre.
+template <int kAxes>
 Model Refine(const SkullOptions& o, Model m, const std::vector<Eigen::Vector3f>& hair, const std::vector<Eigen::Vector3f>& surface,
-             std::vector<Eigen::Vector3d>* envelope, std::vector<Eigen::Vector3d>* bare) {
+             const std::optional<Eigen::Vector3d>& view, std::vector<Eigen::Vector3d>* envelope, std::vector<Eigen::Vector3d>* bare) {
   for (int round = 0; round < o.rounds; ++round) {
-    const double gate = round == 0 && kSphere ? 2 * o.gate_m : o.gate_m;  // the cap's first guess is rough
-    *envelope = InnerEnvelope(o, m, hair, gate);
-    *bare = BareSurface(o, m, surface, gate);
+    const double gate = round == 0 && kAxes == 1 ? 2 * o.gate_m : o.gate_m;  // the cap's first guess is rough
+    *envelope = InnerEnvelope(o, m, view ? *view : m.centre, hair, gate);
+    *bare = BareSurface(o, m, view ? *view : m.centre, surface, gate);
     if (int(envelope->size() + bare->size()) < o.min_points) break;
-    m = Fit<kSphere>(o, m, *envelope, *bare);
+    m = Fit<kAxes>(o, m, *envelope, *bare);
   }
   return m;
 }
@@ -234,7 +242,7 @@ Result<SkullResult> EstimateSkull(const SkullOptions& o, const std::vector<Eigen
     m.axes = Eigen::Vector3d::Constant(std::clamp(r.thesis.radius_m, o.min_radius_m, o.max_radius_m));
   }
   std::vector<Eigen::Vector3d> envelope, bare;
-  const Model sphere = Refine<true>(o, m, hair, surface, &envelope, &bare);
+  const Model sphere = Refine<1>(o, m, hair, surface, std::nullopt, &envelope, &bare);
   s.envelope_points = envelope.size();
   s.surface_points_used = bare.size();
   Score(o, sphere, envelope, bare, &s.sphere_inliers, &s.sphere_rms_m);
@@ -258,7 +266,9 @@ Result<SkullResult> EstimateSkull(const SkullOptions& o, const std::vector<Eigen
   }
   if (o.fit_ellipsoid) {
     std::vector<Eigen::Vector3d> env_e, bare_e;
-    const Model e = Refine<false>(o, sphere, hair, surface, &env_e, &bare_e);
+    const std::optional<Eigen::Vector3d> view = o.ellipsoid_own_directions ? std::nullopt : std::optional<Eigen::Vector3d>(sphere.centre);
+    const Model e =
+        o.ellipsoid_tie_yz ? Refine<2>(o, sphere, hair, surface, view, &env_e, &bare_e) : Refine<3>(o, sphere, hair, surface, view, &env_e, &bare_e);
     if ((e.axes.array() >= o.min_radius_m).all() && (e.axes.array() <= o.max_radius_m).all()) {
       r.ellipsoid = Ellipsoid{e.centre, e.axes};
       s.ellipsoid_fitted = true;

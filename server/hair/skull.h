@@ -41,8 +41,9 @@ struct SkullOptions {
   // the ears the hair lies on the scalp; below, it hangs free of it.
   double envelope_min_elevation_deg = 0;
   // Bare head surface counts at or above this elevation from the centre, degrees (-90..90): the
-  // forehead and temples are on the cranium; the face below the eyes and the neck are not.
-  double surface_min_elevation_deg = -10;
+  // forehead is on the cranium; the brow, eyes, face and neck below it are not (on the simulated
+  // sessions 20 put the ellipsoid's centre within 0.7-2.2 mm of the truth, 10 within 3.0-3.4 mm).
+  double surface_min_elevation_deg = 20;
   // Points farther than this from the current surface are left out of the next fit, metres (> 0).
   double gate_m = 0.03;
   // Cauchy loss scale of the fits, metres (> 0).
@@ -54,6 +55,13 @@ struct SkullOptions {
   bool fit_hair_offset = true;
   // Also fit the axis-aligned ellipsoid.
   bool fit_ellipsoid = true;
+  // The ellipsoid's Y (up) and Z (front-back) semi-axes are one: seen only above its centre, an
+  // ellipsoid trades its height against its centre's, and a head's cranium is about as high above
+  // the ears as it is long (the simulator's ICT head: 10.5 and 10.3 cm).
+  bool ellipsoid_tie_yz = true;
+  // The ellipsoid selects its envelope and bare surface by directions from its own centre, as the
+  // sphere does; false keeps the sphere's directions.
+  bool ellipsoid_own_directions = true;
   // Rounds of envelope selection and fitting (1..20).
   int rounds = 4;
   // Radii outside this range make the fit a failure, metres (0 < min < max).

@@ -175,6 +175,8 @@ int main(int argc, char** argv) {
   app.add_option("--envelope-min-elevation", skull_options.envelope_min_elevation_deg, "SkullOptions.envelope_min_elevation_deg");
   app.add_option("--envelope-percentile", skull_options.envelope_percentile, "SkullOptions.envelope_percentile");
   app.add_flag("--skip-lift", skip_lift, "only Table 3 and the skull");
+  app.add_option("--ellipsoid-tie-yz", skull_options.ellipsoid_tie_yz, "SkullOptions.ellipsoid_tie_yz");
+  app.add_option("--ellipsoid-own-directions", skull_options.ellipsoid_own_directions, "SkullOptions.ellipsoid_own_directions");
   app.add_option("--surface", surface, "LiftOptions.surface: plane, median, nearest");
   app.add_option("--window", window_px, "LiftOptions.surface_window_px");
   app.add_option("--layer-band", layer_band_m, "LiftOptions.layer_band_m");
