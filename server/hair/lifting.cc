@@ -284,6 +284,7 @@ Status LiftOptions::Validate() const {
     return InvalidArgument("LiftOptions.sample_step_px " + std::to_string(sample_step_px) + ": expected 0 or 0.5..50");
   if (!(surface_window_px >= 0)) return InvalidArgument("LiftOptions.surface_window_px must be >= 0 (0 = the splat radius)");
   if (!(fallback_radius_px >= 0)) return InvalidArgument("LiftOptions.fallback_radius_px must be >= 0 (0 = no nearby search)");
+  if (!(surface_window_factor >= 0.1 && surface_window_factor <= 4)) return InvalidArgument("LiftOptions.surface_window_factor: expected 0.1..4");
   if (!(ring_step_px > 0)) return InvalidArgument("LiftOptions.ring_step_px must be > 0");
   if (!(layer_band_m >= 0)) return InvalidArgument("LiftOptions.layer_band_m must be >= 0 (0 = every candidate)");
   if (!(max_depth_jump_m > 0)) return InvalidArgument("LiftOptions.max_depth_jump_m must be > 0");
@@ -433,7 +434,7 @@ Result<LiftResult> LiftStrands(const LiftOptions& o, const DslrPointMap& map, in
         return InvalidArgument("LiftStrands: station " + std::to_string(station_id) + ", strand " + std::to_string(s) + ", point " +
                                std::to_string(i) + ": not a finite pixel");
   const bool thesis = map.options().mapping == DslrMapping::kThesis640;
-  const double window = o.surface_window_px > 0 ? o.surface_window_px : std::max(1.0, map.splat_radius_px());
+  const double window = o.surface_window_px > 0 ? o.surface_window_px : std::max(1.0, o.surface_window_factor * map.splat_radius_px());
   LiftResult r;
   LiftSummary& sum = r.summary;
   sum.station_id = station_id;

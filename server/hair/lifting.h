@@ -153,8 +153,11 @@ struct LiftOptions {
   // (0 = lift the given control points only).
   double sample_step_px = 3.0;
   // kProjective: a pixel lifts directly when visible points lie within this of it, px (> 0);
-  // 0 = the map's splat radius.
+  // 0 = surface_window_factor times the map's splat radius (0.1..4). A small window keeps a
+  // direct lift local (hair's depth is rough at the DSLR's scale); the nearby search, which
+  // checks depth against the strand, lifts the rest.
   double surface_window_px = 0;
+  double surface_window_factor = 0.6;
   // The nearby search (§6.2.1) where a pixel has no direct surface: rings out to this radius,
   // DSLR px (0 = no fallback), growing by ring_step_px (> 0).
   double fallback_radius_px = 40;

@@ -167,6 +167,7 @@ int main(int argc, char** argv) {
   bool skip_lift = false;
   std::string surface = "median";
   bool without_reference = false;
+  double window_factor = LiftOptions().surface_window_factor;
   double window_px = 0, layer_band_m = LiftOptions().layer_band_m;
   app.add_option("--data", data, "a hair-sim output folder with fused/ (hair-fuse) beside sessions/ and truth/")->required();
   app.add_option("--rig", rig_path, "rig calibration (default: DATA/truth/rig.yaml)");
@@ -179,6 +180,7 @@ int main(int argc, char** argv) {
   app.add_option("--ellipsoid-own-directions", skull_options.ellipsoid_own_directions, "SkullOptions.ellipsoid_own_directions");
   app.add_option("--surface", surface, "LiftOptions.surface: plane, median, nearest");
   app.add_option("--window", window_px, "LiftOptions.surface_window_px");
+  app.add_option("--window-factor", window_factor, "LiftOptions.surface_window_factor");
   app.add_option("--layer-band", layer_band_m, "LiftOptions.layer_band_m");
   app.add_flag("--fallback-without-reference", without_reference, "LiftOptions.fallback_without_reference");
   CLI11_PARSE(app, argc, argv);
@@ -286,6 +288,7 @@ int main(int argc, char** argv) {
             o.map.mapping = mapping;
             o.surface = OrDie(ParseSurfaceEstimate(surface), "--surface");
             o.surface_window_px = window_px;
+            o.surface_window_factor = window_factor;
             o.layer_band_m = layer_band_m;
             o.fallback_without_reference = without_reference;
             const std::vector<Eigen::Vector3f> cloud = ThinCloud(source == 0 ? clouds[si] : hair_clouds[si], k);
