@@ -16,6 +16,7 @@ const char* PieceClassificationName(PieceClassification c) {
     case PieceClassification::kAuto: return "auto";
     case PieceClassification::kSkull: return "skull";
     case PieceClassification::kHeight: return "height";
+    case PieceClassification::kNone: return "none";
   }
   return "?";
 }
@@ -154,8 +155,12 @@ Result<ConnectionResult> ConnectPieces(const ConnectionOptions& o, const std::ve
   for (size_t i = 0; i < n; ++i) {
     if (!seg[i].valid) continue;
     const Eigen::Vector3d& root = seg[i].shape.root.point;
-    result.reference[i] =
-        cls == PieceClassification::kHeight ? root.y() > boundary_y : std::abs((root - skull->centre).norm() - skull->radius) <= o.scalp_distance_m;
+    if (cls == PieceClassification::kNone)
+      result.reference[i] = false;
+    else if (cls == PieceClassification::kHeight)
+      result.reference[i] = root.y() > boundary_y;  // (4.5)
+    else
+      result.reference[i] = std::abs((root - skull->centre).norm() - skull->radius) <= o.scalp_distance_m;
     ++(result.reference[i] ? sum.references : sum.pieces);
   }
 
@@ -193,9 +198,12 @@ Result<ConnectionResult> ConnectPieces(const ConnectionOptions& o, const std::ve
   }
 
   // Two-way selection, in rounds.
+  // Without classes every tip is a chain's tail from the start; head_of keeps chains from closing into loops.
   std::vector<bool> in_chain(result.reference), tail_free(n, true), piece_free(n, false);
+  if (cls == PieceClassification::kNone) in_chain.assign(n, true);
   for (size_t j = 0; j < n; ++j) piece_free[j] = seg[j].valid && !result.reference[j];
-  std::vector<int> next(n, -1), prev(n, -1);
+  std::vector<int> next(n, -1), prev(n, -1), head_of(n);
+  for (size_t i = 0; i < n; ++i) head_of[i] = int(i);
   std::vector<int> best_piece(n, -1);
   std::vector<const Edge*> best_edge(n, nullptr);
   for (int round = 1; round <= o.max_rounds; ++round) {
@@ -204,7 +212,7 @@ Result<ConnectionResult> ConnectPieces(const ConnectionOptions& o, const std::ve
       if (!piece_free[j]) continue;
       const Edge* pick = nullptr;
       for (const Edge& e : edges[j])
-        if (in_chain[e.from] && tail_free[e.from] && (!pick || e.weight > pick->weight)) pick = &e;
+        if (in_chain[e.from] && tail_free[e.from] && head_of[e.from] != int(j) && (!pick || e.weight > pick->weight)) pick = &e;
       if (!pick) continue;
       const int i = pick->from;
       if (best_piece[i] < 0) picked_tails.push_back(i);
@@ -215,14 +223,16 @@ Result<ConnectionResult> ConnectPieces(const ConnectionOptions& o, const std::ve
     for (int i : picked_tails) {
       const int j = best_piece[i];
       const Edge& e = *best_edge[i];
+      best_piece[i] = -1;
+      best_edge[i] = nullptr;
+      if (head_of[i] == j) continue;  // an earlier link of this round made j the start of i's chain
+      for (int k = j; k >= 0; k = next[k]) head_of[k] = head_of[i];
       tail_free[i] = false;
       piece_free[j] = false;
       in_chain[j] = true;
       next[i] = j;
       prev[j] = i;
       result.connections.push_back({i, j, e.weight, e.gap_m, e.angle_deg, round});
-      best_piece[i] = -1;
-      best_edge[i] = nullptr;
     }
   }
   sum.connections = result.connections.size();

@@ -19,6 +19,7 @@ enum class PieceClassification {
   kAuto,    // kSkull when a skull is given, else kHeight
   kSkull,   // a reference's root lies on the scalp (within scalp_distance_m of the skull sphere)
   kHeight,  // (4.5): a reference's root is higher than the mean root height minus height_delta_m
+  kNone,    // no classes: any strand's root may join any other strand's tip (never in a loop)
 };
 const char* PieceClassificationName(PieceClassification c);
 

@@ -147,11 +147,44 @@ Result<MergeResult> MergeViews(const MergeOptions& o, const std::vector<std::vec
   const float radius = float(o.overlap_distance_m);
   const float min_cos = float(std::cos(DegToRad(o.overlap_angle_deg)));
 
+  // One pass over every resampled point: for each strand a, how many of its points lie near each
+  // other strand c (within the distance, tangents within the angle), as (c, a, count) rows.
+  struct Near {
+    uint32_t target, source, count;
+  };
+  std::vector<Near> near;
+  {
+    std::vector<uint64_t> pairs;  // target << 32 | source, one per source point and target strand
+    std::vector<int> stamp(items.size(), -1);
+    std::vector<uint32_t> found;
+    for (uint32_t k = 0; k < cloud.size(); ++k) {
+      const int a = owner[k];
+      tree.WithinRadius(cloud[k], radius, &found);
+      for (uint32_t f : found) {
+        const int c = owner[f];
+        if (c == a || stamp[size_t(c)] == int(k)) continue;
+        if (!o.within_view && items[size_t(c)].source.view == items[size_t(a)].source.view) continue;
+        if (std::abs(cloud_tangent[f].dot(cloud_tangent[k])) < min_cos) continue;
+        stamp[size_t(c)] = int(k);
+        pairs.push_back(uint64_t(c) << 32 | uint32_t(a));
+      }
+    }
+    std::sort(pairs.begin(), pairs.end());
+    for (size_t i = 0; i < pairs.size();) {
+      size_t j = i;
+      while (j < pairs.size() && pairs[j] == pairs[i]) ++j;
+      near.push_back({uint32_t(pairs[i] >> 32), uint32_t(pairs[i] & 0xffffffffu), uint32_t(j - i)});
+      i = j;
+    }
+  }
+  std::vector<size_t> near_begin(items.size() + 1, 0);  // rows of target t: [near_begin[t], near_begin[t + 1])
+  for (const Near& n : near) ++near_begin[n.target + 1];
+  for (size_t t = 0; t < items.size(); ++t) near_begin[t + 1] += near_begin[t];
+
   std::vector<size_t> order(items.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return items[a].length_m > items[b].length_m; });
   std::vector<bool> absorbed(items.size(), false), done(items.size(), false);
-  std::vector<int> stamp(items.size(), -1);
   std::vector<uint32_t> found;
   struct Output {
     size_t item;
@@ -159,41 +192,21 @@ Result<MergeResult> MergeViews(const MergeOptions& o, const std::vector<std::vec
     std::vector<StrandSource> sources;
   };
   std::vector<Output> outputs;
-  auto comparable = [&](size_t a, size_t b) {
-    return a != b && !absorbed[b] && !done[b] && (o.within_view || items[a].source.view != items[b].source.view);
-  };
   for (size_t s : order) {
     if (absorbed[s]) continue;
     done[s] = true;
     const Item& is = items[s];
-    // Strands with any point near this one's (a candidate is shorter or as long: the longer ones are done).
+    // Its duplicates: strands not yet taken (so no longer than it) with enough of their points near it.
     std::vector<size_t> candidates;
-    for (uint32_t k = is.first; k < is.first + is.count; ++k) {
-      tree.WithinRadius(cloud[k], radius, &found);
-      for (uint32_t f : found) {
-        const size_t c = size_t(owner[f]);
-        if (stamp[c] == int(s) || !comparable(s, c)) continue;
-        if (std::abs(cloud_tangent[f].dot(cloud_tangent[k])) < min_cos) continue;
-        stamp[c] = int(s);
-        candidates.push_back(c);
-      }
+    for (size_t r = near_begin[s]; r < near_begin[s + 1]; ++r) {
+      const size_t c = near[r].source;
+      if (!absorbed[c] && !done[c] && double(near[r].count) >= o.min_overlap_share * double(items[c].count)) candidates.push_back(c);
     }
     Output out{s, is.points, {is.source}};
     std::vector<Eigen::Vector3d> acc = is.points;
     std::vector<int> acc_n(is.points.size(), 1);
     for (size_t c : candidates) {
-      // The share of the candidate's points that overlap this strand.
       const Item& ic = items[c];
-      uint32_t overlapping = 0;
-      for (uint32_t k = ic.first; k < ic.first + ic.count; ++k) {
-        tree.WithinRadius(cloud[k], radius, &found);
-        for (uint32_t f : found)
-          if (size_t(owner[f]) == s && std::abs(cloud_tangent[f].dot(cloud_tangent[k])) >= min_cos) {
-            ++overlapping;
-            break;
-          }
-      }
-      if (double(overlapping) < o.min_overlap_share * double(ic.count)) continue;
       absorbed[c] = true;
       ++sum.duplicates_absorbed;
       out.sources.push_back(ic.source);

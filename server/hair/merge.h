@@ -22,7 +22,7 @@ const char* DuplicateMergeName(DuplicateMerge m);
 
 struct MergeOptions {
   // Overlap is measured on the strands resampled to this spacing, metres (> 0).
-  double sample_step_m = 0.001;
+  double sample_step_m = 0.002;
   // A point overlaps another strand when one of that strand's points lies within this, metres (> 0) ...
   double overlap_distance_m = 0.003;
   // ... with a tangent within this angle (unsigned: a strand traced the other way still matches), degrees (0, 90].

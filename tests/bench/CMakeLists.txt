@@ -39,3 +39,9 @@ hair_target_defaults(icp_bench)
 add_executable(fusion_bench fusion_bench.cc)
 target_link_libraries(fusion_bench PRIVATE hair::pipeline hair::fusion hair::io CLI11::CLI11)
 hair_target_defaults(fusion_bench)
+
+# Connection accuracy and the time of connection analysis, smoothing and the merge, on synthetic
+# occlusions cut into a simulator truth's strands.
+add_executable(strand_curves_bench strand_curves_bench.cc)
+target_link_libraries(strand_curves_bench PRIVATE hair::strands hair::eval hair::io CLI11::CLI11)
+hair_target_defaults(strand_curves_bench)
