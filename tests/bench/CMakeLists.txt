@@ -56,3 +56,8 @@ hair_target_defaults(trace2d_bench)
 add_executable(hair_lift_bench hair_lift_bench.cc)
 target_link_libraries(hair_lift_bench PRIVATE hair::strands hair::eval hair::io hair::codec hair::sim CLI11::CLI11 nlohmann_json::nlohmann_json)
 hair_target_defaults(hair_lift_bench)
+# Connection accuracy and the time of connection analysis, smoothing and the merge, on synthetic
+# occlusions cut into a simulator truth's strands.
+add_executable(strand_curves_bench strand_curves_bench.cc)
+target_link_libraries(strand_curves_bench PRIVATE hair::strands hair::eval hair::io CLI11::CLI11)
+hair_target_defaults(strand_curves_bench)
