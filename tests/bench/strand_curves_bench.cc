@@ -102,8 +102,8 @@ hs::Sphere RootSphere(const std::vector<Strand>& truth) {
   }
   const Eigen::Vector4d x = a.colPivHouseholderQr().solve(b);
   hs::Sphere s;
-  s.centre = x.head<3>();
-  s.radius = std::sqrt(std::max(0.0, x[3] + s.centre.squaredNorm()));
+  s.centre_m = x.head<3>();
+  s.radius_m = std::sqrt(std::max(0.0, x[3] + s.centre_m.squaredNorm()));
   return s;
 }
 
