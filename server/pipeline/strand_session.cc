@@ -157,7 +157,7 @@ Status StrandView(const StrandSessionOptions& o, const strands::SkullResult& sku
     r.orientation_s = sw.ElapsedS();
     sw.Restart();
     strands::TraceHints hints;
-    const Eigen::Vector3d centre_station = v->station->rig_from_station.Inverse() * skull.robust.centre_m;
+    const Eigen::Vector3d centre_station = v->station->rig_from_station.Inverse() * ScalpSphere(skull).centre_m;
     if (auto px = calib::ProjectToDslr(*v->station, centre_station)) hints.scalp_centre_px = *px;
     HAIR_ASSIGN_OR_RETURN(strands::TraceResult traced, strands::TraceStrands(o.trace, field.field, v->segmentation.mask, hints));
     r.trace_s = sw.ElapsedS();
@@ -181,7 +181,7 @@ Status StrandView(const StrandSessionOptions& o, const strands::SkullResult& sku
   }
 
   sw.Restart();
-  const std::optional<strands::Sphere> sphere = skull.robust;
+  const std::optional<strands::Sphere> sphere = ScalpSphere(skull);
   HAIR_ASSIGN_OR_RETURN(v->connected, strands::ConnectPieces(o.connection, v->lifted.strands, sphere));
   r.connect_s = sw.ElapsedS();
   r.strands_before_connection = v->connected.summary.strands_before;
@@ -193,10 +193,22 @@ Status StrandView(const StrandSessionOptions& o, const strands::SkullResult& sku
   return Status::Ok();
 }
 
+}  // namespace
+
+strands::Sphere ScalpSphere(const strands::SkullResult& skull) {
+  if (!skull.ellipsoid) return skull.robust;
+  return {skull.ellipsoid->centre_m, skull.ellipsoid->semi_axes_m.mean()};
+}
+
+namespace {
+
 json SphereJson(const strands::Sphere& s) { return {{"centre_m", {s.centre_m.x(), s.centre_m.y(), s.centre_m.z()}}, {"radius_m", s.radius_m}}; }
 
 json SkullJson(const strands::SkullResult& k) {
-  json j = {{"thesis", SphereJson(k.thesis)}, {"robust", SphereJson(k.robust)}, {"summary", k.summary.BriefReport()}};
+  json j = {{"thesis", SphereJson(k.thesis)},
+            {"robust", SphereJson(k.robust)},
+            {"scalp", SphereJson(ScalpSphere(k))},
+            {"summary", k.summary.BriefReport()}};
   j["hair_points"] = k.summary.hair_points;
   j["surface_points"] = k.summary.surface_points;
   j["sphere_inliers"] = k.summary.sphere_inliers;
@@ -296,7 +308,8 @@ Result<StrandSessionResult> RunStrandSession(const StrandSessionOptions& o, cons
   // resampled to the control points the export takes.
   std::vector<std::vector<Strand>> per_view;
   for (const View& v : views) per_view.push_back(v.smoothed.strands);
-  HAIR_ASSIGN_OR_RETURN(strands::MergeResult merged, strands::MergeViews(o.merge, per_view, std::optional<strands::Sphere>(result.skull.robust)));
+  HAIR_ASSIGN_OR_RETURN(strands::MergeResult merged,
+                        strands::MergeViews(o.merge, per_view, std::optional<strands::Sphere>(ScalpSphere(result.skull))));
   sum.merge = merged.summary;
   for (const Strand& s : merged.strands) {
     std::vector<Eigen::Vector3d> pts;

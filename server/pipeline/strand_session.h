@@ -88,6 +88,11 @@ struct StrandSessionResult {
   StrandSessionSummary summary;
 };
 
+// The sphere roots attach to and tracing takes its root hint from: the robust ellipsoid's centre
+// and mean semi-axis when it was fitted (its centre is the better estimate: a sphere fitted to the
+// top of a head sits high), else the robust sphere.
+strands::Sphere ScalpSphere(const strands::SkullResult& skull);
+
 // Runs stages 1-8 on every present station of a hair session, and writes into out_dir:
 // mask-<n>.png, overlay-mask-<n>.png, overlay-strands-<n>.png, strands2d.json (the 2D strands in the
 // annotation format), hair_cloud.ply, skull.json, strands.json (every stage, with provenance),

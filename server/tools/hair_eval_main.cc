@@ -21,9 +21,11 @@
 #include "server/calib/dslr_map.h"
 #include "server/eval/annotation_synth.h"
 #include "server/eval/calibration_error.h"
+#include "server/eval/connection_accuracy.h"
 #include "server/eval/dslr_mapping.h"
 #include "server/eval/mask_metrics.h"
 #include "server/eval/realism.h"
+#include "server/eval/skull_error.h"
 #include "server/eval/strand_metrics.h"
 #include "server/eval/surface_distance.h"
 #include "server/eval/visible_strands.h"
@@ -535,6 +537,116 @@ int MaskScoreCommand(const std::string& mask_path, const std::string& truth_path
   return 0;
 }
 
+hair::Result<json> ReadJsonFile(const fs::path& path) {
+  HAIR_ASSIGN_OR_RETURN(std::string text, hair::ReadFileText(path));
+  json j = json::parse(text, nullptr, false);
+  if (j.is_discarded()) return hair::InvalidArgument(path.string() + ": not JSON");
+  return j;
+}
+
+hair::Result<Eigen::Vector3d> Vec3(const json& j, const std::string& what) {
+  if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
+    return hair::InvalidArgument(what + ": expected an array of 3 numbers");
+  return Eigen::Vector3d(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
+}
+
+// hair-eval skull: hair-strands' skull.json against the truth's head (scene.json's head ellipsoid).
+int Skull(const std::string& skull_path, const std::string& truth_dir) {
+  auto sk = ReadJsonFile(skull_path);
+  if (!sk.ok()) return Fail(sk.status());
+  auto scene = ReadJsonFile(fs::path(truth_dir) / "scene.json");
+  if (!scene.ok()) return Fail(scene.status());
+  if (!scene->contains("head_centre_m") || !scene->contains("head_semi_axes_m"))
+    return Fail(
+        hair::FailedPrecondition(truth_dir + "/scene.json has no head_centre_m and head_semi_axes_m (a hair-sim that writes them is needed)"));
+  hair::eval::TruthHead truth;
+  auto c = Vec3((*scene)["head_centre_m"], "scene.json head_centre_m");
+  auto a = Vec3((*scene)["head_semi_axes_m"], "scene.json head_semi_axes_m");
+  if (!c.ok()) return Fail(c.status());
+  if (!a.ok()) return Fail(a.status());
+  truth.centre_m = *c;
+  truth.semi_axes_m = *a;
+  json out{{"ok", true}, {"metric", "skull"}, {"skull", skull_path}, {"truth", truth_dir}, {"truth_radius_m", truth.radius_m()}};
+  std::string brief = "skull against the true head (centre error, radius error, mm):";
+  for (const char* fit : {"thesis", "robust", "scalp"}) {
+    if (!sk->contains(fit)) continue;
+    auto centre = Vec3((*sk)[fit]["centre_m"], std::string("skull.json ") + fit + ".centre_m");
+    if (!centre.ok()) return Fail(centre.status());
+    const auto e = hair::eval::CompareSkullSphere(*centre, (*sk)[fit].value("radius_m", 0.0), truth);
+    out[fit] = {{"centre_error_mm", e.centre_error_m * 1e3}, {"radius_error_mm", e.radius_error_m * 1e3}};
+    brief += std::string(" ") + fit + " " + std::to_string(e.centre_error_m * 1e3).substr(0, 5) + " / " +
+             std::to_string(e.radius_error_m * 1e3).substr(0, 5) + ";";
+  }
+  if (sk->contains("ellipsoid")) {
+    auto centre = Vec3((*sk)["ellipsoid"]["centre_m"], "skull.json ellipsoid.centre_m");
+    auto axes = Vec3((*sk)["ellipsoid"]["semi_axes_m"], "skull.json ellipsoid.semi_axes_m");
+    if (!centre.ok()) return Fail(centre.status());
+    if (!axes.ok()) return Fail(axes.status());
+    const auto e = hair::eval::CompareSkullEllipsoid(*centre, *axes, truth);
+    out["ellipsoid"] = {{"centre_error_mm", e.centre_error_m * 1e3},
+                        {"radius_error_mm", e.radius_error_m * 1e3},
+                        {"axes_error_mm", {e.axes_error_m.x() * 1e3, e.axes_error_m.y() * 1e3, e.axes_error_m.z() * 1e3}}};
+    brief += " ellipsoid " + std::to_string(e.centre_error_m * 1e3).substr(0, 5) + " / " + std::to_string(e.radius_error_m * 1e3).substr(0, 5) + ";";
+  }
+  Print(out, brief);
+  return 0;
+}
+
+// hair-eval connections: the connection analysis of a reconstruction (strands.json's "lifted"
+// pieces and connections.json) against the true strands.
+int Connections(const std::string& recon_dir, const std::string& truth_dir) {
+  auto set = hair::ReadStrandsJson(fs::path(recon_dir) / "strands.json");
+  if (!set.ok()) return Fail(set.status());
+  const auto* lifted = set->Stage("lifted");
+  if (!lifted) return Fail(hair::InvalidArgument(recon_dir + "/strands.json has no \"lifted\" stage"));
+  auto cj = ReadJsonFile(fs::path(recon_dir) / "connections.json");
+  if (!cj.ok()) return Fail(cj.status());
+  auto truth = hair::ReadStrandFile(fs::path(truth_dir) / "strands.hair");
+  if (!truth.ok()) return Fail(truth.status());
+  json views = json::array();
+  size_t made = 0, right = 0, should = 0, missed = 0;
+  std::string brief;
+  for (const json& v : (*cj)["views"]) {
+    const int station = v.value("station", 0);
+    std::vector<hair::Strand> pieces;
+    for (const auto& r : *lifted)
+      if (r.view == station) pieces.push_back(r.strand);
+    std::vector<std::pair<int, int>> pairs;
+    for (const json& c : v["connections"]) pairs.emplace_back(c.value("from", -1), c.value("to", -1));
+    auto acc = hair::eval::MeasureConnectionAccuracy(hair::eval::ConnectionAccuracyOptions{}, pieces, pairs, *truth);
+    if (!acc.ok()) return Fail(acc.status().WithContext("station " + std::to_string(station)));
+    made += acc->made;
+    right += acc->right;
+    should += acc->should;
+    missed += acc->missed;
+    views.push_back({{"station", station},
+                     {"pieces", acc->pieces},
+                     {"pieces_assigned", acc->pieces_assigned},
+                     {"made", acc->made},
+                     {"right", acc->right},
+                     {"should", acc->should},
+                     {"missed", acc->missed},
+                     {"right_share", acc->right_share},
+                     {"missed_share", acc->missed_share}});
+    brief += "station " + std::to_string(station) + ": " + acc->BriefReport() + "\n";
+  }
+  const double right_share = made ? double(right) / double(made) : 0, missed_share = should ? double(missed) / double(should) : 0;
+  char tail[200];
+  std::snprintf(tail, sizeof tail, "all views: %zu connections made, %.3f right; %zu should be made, %.3f missed", made, right_share, should,
+                missed_share);
+  Print(json{{"ok", true},
+             {"metric", "connections"},
+             {"views", views},
+             {"made", made},
+             {"right", right},
+             {"should", should},
+             {"missed", missed},
+             {"right_share", right_share},
+             {"missed_share", missed_share}},
+        brief + tail);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -619,9 +731,19 @@ int main(int argc, char** argv) {
   an->add_option("--spacing-px", an_o.spacing_px, "control-point spacing along the strand, pixels")->check(CLI::Range(1.0, 10000.0));
   an->add_option("--min-length-px", an_o.min_length_px, "shortest visible run to annotate, pixels")->check(CLI::Range(0.0, 100000.0));
   an->add_option("--seed", an_o.seed, "seed of the picks and the noise");
+  auto* sk = app.add_subcommand("skull", "hair-strands' skull.json (thesis, robust, scalp, ellipsoid) against the true head");
+  std::string sk_path;
+  sk->add_option("--skull", sk_path, "skull.json of a reconstruction")->required()->check(CLI::ExistingFile);
+  sk->add_option("--truth", truth, "truth folder of the session (truth/<session>, with scene.json)")->required()->check(CLI::ExistingDirectory);
+  auto* co = app.add_subcommand("connections", "the connection analysis' right and missed shares against the true strands");
+  std::string co_dir;
+  co->add_option("--reconstruction", co_dir, "hair-strands run's output (strands.json, connections.json)")->required()->check(CLI::ExistingDirectory);
+  co->add_option("--truth", truth, "truth folder of the session (truth/<session>, with strands.hair)")->required()->check(CLI::ExistingDirectory);
   CLI11_PARSE(app, argc, argv);
   hair::SetUpLogging("hair-eval", g_json ? "warn" : "info");
   if (*ma) return MaskScoreCommand(ma_mask, ma_truth);
+  if (*sk) return Skull(sk_path, truth);
+  if (*co) return Connections(co_dir, truth);
   if (*re) {
     if (re_session.empty() && re_image.empty()) return Fail(hair::InvalidArgument("realism needs --session and --truth, or --image and --mask"));
     return Realism(re_session, truth, re_image, re_mask, re_style, re_check);

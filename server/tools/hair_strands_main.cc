@@ -288,9 +288,11 @@ int Run(const RunArgs& a) {
   }
   for (const auto& k : s.skipped) text << "  skipped " << k << "\n";
   const auto& sk = r->skull;
-  text << "skull: robust centre (" << sk.robust.centre_m.x() << ", " << sk.robust.centre_m.y() << ", " << sk.robust.centre_m.z() << ") m, radius "
-       << sk.robust.radius_m << " m; thesis (4.1)-(4.4) centre (" << sk.thesis.centre_m.x() << ", " << sk.thesis.centre_m.y() << ", "
-       << sk.thesis.centre_m.z() << "), radius " << sk.thesis.radius_m << " m\n";
+  const auto scalp = hair::pipeline::ScalpSphere(sk);
+  text << "skull: " << (sk.ellipsoid ? "robust ellipsoid" : "robust sphere") << " centre (" << scalp.centre_m.x() << ", " << scalp.centre_m.y()
+       << ", " << scalp.centre_m.z() << ") m, mean radius " << scalp.radius_m << " m; robust sphere centre (" << sk.robust.centre_m.x() << ", "
+       << sk.robust.centre_m.y() << ", " << sk.robust.centre_m.z() << "), radius " << sk.robust.radius_m << " m; thesis (4.1)-(4.4) centre ("
+       << sk.thesis.centre_m.x() << ", " << sk.thesis.centre_m.y() << ", " << sk.thesis.centre_m.z() << "), radius " << sk.thesis.radius_m << " m\n";
   text << "merge: " << s.merge.BriefReport() << "\n";
   text << s.BriefReport() << "\nwrote " << a.out;
   auto summary = json::parse(hair::pipeline::StrandSummaryJson(*r, o));
