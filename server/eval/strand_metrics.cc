@@ -75,23 +75,65 @@ OrientedPoints Orient(const std::vector<Strand>& strands, double step) {
   return o;
 }
 
-// Fraction of `from` points with a point of `to` within d whose tangent is within the angle.
-double MatchedFraction(const OrientedPoints& from, const OrientedPoints& to, const NearestPoints& to_tree, const StrandThreshold& th) {
-  if (from.points.empty()) return 0;
-  if (to.points.empty()) return 0;
-  const float cos_max = float(std::cos(DegToRad(th.angle_deg)));
-  size_t matched = 0;
-  std::vector<uint32_t> idx;
+// Per threshold, the fraction of `from` points with a point of `to` closer than d whose tangent is
+// within the angle. Each point looks at its nearest point, then its kNearest nearest, which settle
+// it unless all of them are closer than d and none is aligned; only then does it search the whole
+// radius (in dense hair a 4 mm ball holds hundreds of points, and searching it for every point and
+// threshold took minutes on a full head).
+std::vector<double> MatchedFractions(const OrientedPoints& from, const OrientedPoints& to, const NearestPoints& to_tree,
+                                     const std::vector<StrandThreshold>& thresholds) {
+  constexpr size_t kNearest = 8;
+  std::vector<double> out(thresholds.size(), 0.0);
+  if (from.points.empty() || to.points.empty()) return out;
+  std::vector<float> cos_max, d2_max;
+  for (const auto& th : thresholds) {
+    cos_max.push_back(float(std::cos(DegToRad(th.angle_deg))));
+    d2_max.push_back(float(th.distance_m * th.distance_m));
+  }
+  std::vector<size_t> matched(thresholds.size(), 0);
+  std::vector<uint32_t> near, ball;
+  std::vector<float> near_d2;
+  std::vector<int> state(thresholds.size());  // per threshold: 1 matched, 0 unmatched, -1 undecided
   for (size_t i = 0; i < from.points.size(); ++i) {
-    to_tree.WithinRadius(from.points[i], float(th.distance_m), &idx);
-    for (uint32_t j : idx) {
-      if (std::abs(from.tangents[i].dot(to.tangents[size_t(j)])) >= cos_max) {
-        ++matched;
-        break;
+    const Eigen::Vector3f& q = from.points[i];
+    const Eigen::Vector3f& tangent = from.tangents[i];
+    std::fill(state.begin(), state.end(), -1);
+    size_t undecided = thresholds.size();
+    // The nearest point, then the kNearest nearest, then the whole ball, until every threshold is decided.
+    for (size_t k : {size_t(1), kNearest}) {
+      to_tree.KNearest(q, k, &near);
+      near_d2.clear();
+      for (uint32_t j : near) near_d2.push_back((to.points[j] - q).squaredNorm());
+      for (size_t t = 0; t < thresholds.size(); ++t) {
+        if (state[t] >= 0) continue;
+        bool all_inside = near.size() == k;
+        for (size_t n = 0; n < near.size() && state[t] < 0; ++n) {
+          if (near_d2[n] >= d2_max[t]) {
+            all_inside = false;
+          } else if (std::abs(tangent.dot(to.tangents[near[n]])) >= cos_max[t]) {
+            state[t] = 1;
+          }
+        }
+        if (state[t] < 0 && !all_inside) state[t] = 0;  // every point within d is among these, none aligned
+        if (state[t] >= 0) --undecided;
       }
+      if (undecided == 0) break;
+    }
+    for (size_t t = 0; t < thresholds.size(); ++t) {
+      if (state[t] < 0) {
+        state[t] = 0;
+        to_tree.WithinRadius(q, float(thresholds[t].distance_m), &ball);
+        for (uint32_t j : ball)
+          if (std::abs(tangent.dot(to.tangents[j])) >= cos_max[t]) {
+            state[t] = 1;
+            break;
+          }
+      }
+      matched[t] += size_t(state[t]);
     }
   }
-  return double(matched) / double(from.points.size());
+  for (size_t t = 0; t < thresholds.size(); ++t) out[t] = double(matched[t]) / double(from.points.size());
+  return out;
 }
 
 }  // namespace
@@ -107,11 +149,12 @@ Result<StrandMetricsSummary> CompareStrands(const StrandMetricsOptions& o, const
   s.estimate_strands = est.size();
   s.truth_strands = truth.size();
   const NearestPoints t_tree(t.points), e_tree(e.points);
-  for (const auto& th : o.thresholds) {
+  const std::vector<double> precision = MatchedFractions(e, t, t_tree, o.thresholds), recall = MatchedFractions(t, e, e_tree, o.thresholds);
+  for (size_t k = 0; k < o.thresholds.size(); ++k) {
     StrandScore sc;
-    sc.threshold = th;
-    sc.precision = MatchedFraction(e, t, t_tree, th);
-    sc.recall = e.points.empty() ? 0 : MatchedFraction(t, e, e_tree, th);
+    sc.threshold = o.thresholds[k];
+    sc.precision = precision[k];
+    sc.recall = recall[k];
     sc.f1 = sc.precision + sc.recall > 0 ? 2 * sc.precision * sc.recall / (sc.precision + sc.recall) : 0;
     s.scores.push_back(sc);
   }

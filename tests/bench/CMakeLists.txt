@@ -39,3 +39,8 @@ hair_target_defaults(icp_bench)
 add_executable(fusion_bench fusion_bench.cc)
 target_link_libraries(fusion_bench PRIVATE hair::pipeline hair::fusion hair::io CLI11::CLI11)
 hair_target_defaults(fusion_bench)
+
+# CompareStrands on a full head (30,000 true strands against 5,000), beside the radius-only search it replaced.
+add_executable(strand_metrics_bench strand_metrics_bench.cc)
+target_link_libraries(strand_metrics_bench PRIVATE hair::eval hair::geometry hair::io CLI11::CLI11)
+hair_target_defaults(strand_metrics_bench)

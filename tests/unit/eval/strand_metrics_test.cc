@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
+#include <cmath>
+
 namespace hair::eval {
 namespace {
 
@@ -77,6 +80,74 @@ TEST(StrandMetrics, ResamplingKeepsLengthAndSpacing) {
   ASSERT_EQ(r.points.size(), 12u);  // 0, 1, ..., 10 mm and the end at 10.5 mm
   EXPECT_NEAR(r.points[10][0], 0.010, 1e-6);
   EXPECT_NEAR(r.points.back()[0], 0.0105, 1e-6);
+}
+
+namespace brute {
+
+// CompareStrands's definition computed the slow way: every pair of resampled points.
+struct Oriented {
+  std::vector<Eigen::Vector3f> p, t;
+};
+Oriented Orient(const std::vector<Strand>& strands) {
+  Oriented o;
+  for (const Strand& raw : strands) {
+    const Strand s = ResampleStrand(raw, 0.001);
+    const size_t n = s.points.size();
+    if (n < 2) continue;
+    for (size_t i = 0; i < n; ++i) {
+      const auto& a = s.points[i == 0 ? 0 : i - 1];
+      const auto& b = s.points[i + 1 == n ? n - 1 : i + 1];
+      const Eigen::Vector3f t(b[0] - a[0], b[1] - a[1], b[2] - a[2]);
+      o.p.emplace_back(s.points[i][0], s.points[i][1], s.points[i][2]);
+      o.t.push_back(t.norm() > 0 ? t.normalized() : Eigen::Vector3f::UnitX());
+    }
+  }
+  return o;
+}
+double Matched(const Oriented& from, const Oriented& to, const StrandThreshold& th) {
+  const float d2 = float(th.distance_m * th.distance_m), c = float(std::cos(th.angle_deg * M_PI / 180));
+  size_t m = 0;
+  for (size_t i = 0; i < from.p.size(); ++i)
+    for (size_t j = 0; j < to.p.size(); ++j)
+      if ((from.p[i] - to.p[j]).squaredNorm() < d2 && std::abs(from.t[i].dot(to.t[j])) >= c) {
+        ++m;
+        break;
+      }
+  return double(m) / double(from.p.size());
+}
+
+}  // namespace brute
+
+// Dense, tangled strands (hundreds of points within 4 mm, every direction): the nearest-first
+// search gives exactly the scores of checking every pair.
+TEST(StrandMetrics, DenseTangleMatchesTheExhaustiveDefinition) {
+  uint32_t state = 12345;
+  auto uniform = [&] {
+    state = state * 1664525u + 1013904223u;
+    return float(state >> 8) / float(1 << 24);
+  };
+  auto tangle = [&](int n) {
+    std::vector<Strand> out;
+    for (int s = 0; s < n; ++s) {
+      Strand st;
+      Eigen::Vector3f p(0.01f * uniform(), 0.01f * uniform(), 0.01f * uniform());
+      const Eigen::Vector3f d = Eigen::Vector3f(uniform() - 0.5f, uniform() - 0.5f, uniform() - 0.5f).normalized();
+      for (int k = 0; k < 12; ++k, p += 0.001f * d) st.points.push_back({p.x(), p.y(), p.z()});
+      out.push_back(st);
+    }
+    return out;
+  };
+  const auto est = tangle(300), truth = tangle(300);
+  auto r = CompareStrands({}, est, truth);
+  ASSERT_TRUE(r.ok());
+  const brute::Oriented e = brute::Orient(est), t = brute::Orient(truth);
+  ASSERT_EQ(r->estimate_points, e.p.size());
+  for (const auto& s : r->scores) {
+    EXPECT_DOUBLE_EQ(s.precision, brute::Matched(e, t, s.threshold)) << s.threshold.distance_m;
+    EXPECT_DOUBLE_EQ(s.recall, brute::Matched(t, e, s.threshold)) << s.threshold.distance_m;
+    EXPECT_GT(s.precision, 0.05);  // neither trivially 0 nor 1
+    EXPECT_LT(s.precision, 0.999);
+  }
 }
 
 }  // namespace
