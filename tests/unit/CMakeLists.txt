@@ -4,7 +4,7 @@ hair_test(geometry_test SOURCES geometry/camera_test.cc geometry/depth_test.cc g
 hair_test(geometry_realdata_test SOURCES geometry/depth_realdata_test.cc LINK hair::geometry hair::opencv hair::pcl LABELS realdata)
 hair_test(io_test SOURCES io/session_store_test.cc io/rig_calibration_test.cc io/ply_test.cc io/hair_format_test.cc
   io/strands_json_test.cc LINK hair::io LABELS unit)
-hair_test(io_annotations_test SOURCES io/strand_annotations_test.cc LINK hair::io LABELS unit)
+hair_test(io_annotations_test SOURCES io/strand_annotations_test.cc io/strand_visibility_test.cc LINK hair::io LABELS unit)
 hair_test(io_realdata_test SOURCES io/hair_format_realdata_test.cc io/ply_realdata_test.cc LINK hair::io LABELS realdata)
 hair_test(sim_test SOURCES sim/rig_test.cc sim/hair_growth_test.cc sim/sensors_test.cc sim/board_test.cc
   LINK hair::sim LABELS unit)
