@@ -61,3 +61,7 @@ hair_target_defaults(hair_lift_bench)
 add_executable(strand_curves_bench strand_curves_bench.cc)
 target_link_libraries(strand_curves_bench PRIVATE hair::strands hair::eval hair::io CLI11::CLI11)
 hair_target_defaults(strand_curves_bench)
+# CompareStrands on a full head (30,000 true strands against 5,000), beside the radius-only search it replaced.
+add_executable(strand_metrics_bench strand_metrics_bench.cc)
+target_link_libraries(strand_metrics_bench PRIVATE hair::eval hair::geometry hair::io CLI11::CLI11)
+hair_target_defaults(strand_metrics_bench)
