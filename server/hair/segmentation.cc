@@ -307,6 +307,7 @@ Status SegmentationOptions::Validate() const {
   if (!(min_part_fraction >= 0 && min_part_fraction <= 1) || !(max_hole_fraction >= 0 && max_hole_fraction <= 1))
     return bad("min_part_fraction and max_hole_fraction must be in [0, 1]");
   if (!(upsample_sigma_px >= 0)) return bad("upsample_sigma_px must be >= 0");
+  if (open_px < 0) return bad("open_px must be >= 0");
   if (!(refine_scale >= 0 && refine_scale <= 1)) return bad("refine_scale must be in [0, 1]");
   if (band_px < 1) return bad("band_px must be >= 1");
   if (!(prior_weight >= 0)) return bad("prior_weight must be >= 0");
@@ -473,6 +474,8 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
     return Internal(std::string("segmentation: GrabCut failed: ") + e.what());
   }
   cv::Mat hair = (gc == cv::GC_FGD) | (gc == cv::GC_PR_FGD);
+  if (o.open_px > 0)
+    cv::morphologyEx(hair, hair, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * o.open_px + 1, 2 * o.open_px + 1)));
   int largest = 0;
   hair = LargestParts(hair, o.min_part_fraction, &largest);
   FillSmallHoles(hair, o.max_hole_fraction * cv::countNonZero(hair));

@@ -165,6 +165,8 @@ int main(int argc, char** argv) {
   app.add_option("--band", o.band_px, "default: refinement band, working px");
   app.add_option("--prior-weight", o.prior_weight, "default: refinement prior weight");
   app.add_option("--iterations", o.grabcut_iterations, "default: GrabCut iterations");
+  app.add_option("--open", o.open_px, "default: opening radius");
+  app.add_option("--min-part", o.min_part_fraction, "default: smallest part kept");
   app.add_option("--min-coherence", o.min_coherence, "default: coherence of a hair seed");
   CLI11_PARSE(app, argc, argv);
   Totals tot;
