@@ -308,6 +308,7 @@ Status SegmentationOptions::Validate() const {
     return bad("min_part_fraction and max_hole_fraction must be in [0, 1]");
   if (!(upsample_sigma_px >= 0)) return bad("upsample_sigma_px must be >= 0");
   if (open_px < 0) return bad("open_px must be >= 0");
+  if (!(smooth_energy >= 0)) return bad("smooth_energy must be >= 0");
   if (!(refine_scale >= 0 && refine_scale <= 1)) return bad("refine_scale must be in [0, 1]");
   if (band_px < 1) return bad("band_px must be >= 1");
   if (!(prior_weight >= 0)) return bad("prior_weight must be >= 0");
@@ -424,9 +425,11 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
     const uint8_t* in = region.ptr<uint8_t>(y);
     const uint8_t* gr = grey.ptr<uint8_t>(y);
     const uint8_t* ori = oriented.ptr<uint8_t>(y);
+    const float* en = energy.ptr<float>(y);
     uint8_t* g = gc.ptr<uint8_t>(y);
     for (int x = 0; x < ws.width; ++x) {
-      if (!in[x]) {
+      // Without a head region the box is loose: its smooth pixels are surely not hair.
+      if (!in[x] || (!has_region && en[x] < o.smooth_energy)) {
         g[x] = cv::GC_BGD;
         ++n_definite_bg;
         continue;

@@ -91,6 +91,9 @@ struct SegmentationOptions {
   // gradient energy sqrt(l1 + l2) above min_energy grey levels per px (>= 0).
   double min_coherence = 0.5;
   double min_energy = 2.0;
+  // With a head box only (no head region), pixels whose gradient energy is below this are
+  // definite background, grey levels per px (>= 0; 0 = none): smooth skin, cloth and walls.
+  double smooth_energy = 1.0;
   // Skin: a pixel whose Cr (YCrCb, 0..255) is at least skin_min_cr and whose Cr - Cb is at least
   // skin_min_cr_minus_cb is skin-coloured and never seeds hair.
   int skin_min_cr = 140;
