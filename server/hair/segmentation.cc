@@ -477,8 +477,12 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
     return Internal(std::string("segmentation: GrabCut failed: ") + e.what());
   }
   cv::Mat hair = (gc == cv::GC_FGD) | (gc == cv::GC_PR_FGD);
-  if (o.open_px > 0)
-    cv::morphologyEx(hair, hair, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * o.open_px + 1, 2 * o.open_px + 1)));
+  if (o.open_px > 0) {
+    // Closed first, so hair that GrabCut labelled stripe by stripe is not opened away.
+    const cv::Mat disc = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * o.open_px + 1, 2 * o.open_px + 1));
+    cv::morphologyEx(hair, hair, cv::MORPH_CLOSE, disc);
+    cv::morphologyEx(hair, hair, cv::MORPH_OPEN, disc);
+  }
   int largest = 0;
   hair = LargestParts(hair, o.min_part_fraction, &largest);
   FillSmallHoles(hair, o.max_hole_fraction * cv::countNonZero(hair));

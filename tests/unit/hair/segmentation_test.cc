@@ -44,9 +44,10 @@ Scene MakeScene(bool back_view = false, uint64_t seed = 7) {
       if (in_shirt) r = 50, g = 60, b = 100;
       if (in_face || in_neck) r = 225, g = 180, b = 150;
       if (hair) {
-        const double theta = kPi / 2 + 0.4 * std::sin(y / 60.0) + 0.3 * (x - 400) / 150.0;  // mostly vertical strands
-        const double phase = 2 * kPi * (x * std::cos(theta + kPi / 2) + y * std::sin(theta + kPi / 2)) / 6.0;
-        const double stripe = 35 * std::sin(phase);
+        // Wavy, mostly vertical strands: the level lines of u, |grad u| within 8% of 1, so the
+        // stripes are 6 px apart everywhere.
+        const double u = (x - 400) + 25 * std::sin(y / 60.0);
+        const double stripe = 35 * std::sin(2 * kPi * u / 6.0);
         r = 95 + stripe, g = 72 + stripe, b = 52 + stripe * 0.8;
         s.truth.at(x, y) = 255;
       }
