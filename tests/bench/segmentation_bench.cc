@@ -87,6 +87,16 @@ void Row(const std::string& name, const hair::eval::MaskScore& d, double td, con
 
 strands::SegmentationOptions g_options;
 
+strands::PixelBox TruthBox(const strands::Mask& t) {
+  int x0 = t.width, y0 = t.height, x1 = -1, y1 = -1;
+  for (int y = 0; y < t.height; ++y)
+    for (int x = 0; x < t.width; ++x)
+      if (t.at(x, y)) x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+  if (x1 < 0) return {};
+  const int gx = (x1 - x0) / 20, gy = (y1 - y0) / 20;
+  return {x0 - gx, y0 - gy, x1 - x0 + 1 + 2 * gx, y1 - y0 + 1 + 2 * gy};
+}
+
 void Dev(const fs::path& dev, const std::string& calibration, const fs::path& overlays, Totals* tot) {
   const fs::path truth = dev / "truth";
   const auto rig = OrDie(hair::ReadRigCalibration(calibration.empty() ? truth / "rig.yaml" : fs::path(calibration)), "rig");
@@ -110,8 +120,15 @@ void Dev(const fs::path& dev, const std::string& calibration, const fs::path& ov
       const double td = c1.ElapsedS() + t_prior;
       std::printf("  default: %.3f s CPU (+ %.3f s wall for the prior)\n", double(std::clock() - cpu0) / CLOCKS_PER_SEC, t_prior);
       hair::Stopwatch c2;
+      const std::clock_t cpu1 = std::clock();
       auto t = OrDie(strands::SegmentHairThesis({}, photo, d.summary.box), "thesis");
       const double tt = c2.ElapsedS();
+      std::printf("  thesis: %.3f s CPU\n", double(std::clock() - cpu1) / CLOCKS_PER_SEC);
+      // The thesis's operator rectangle: the true hair's bounding box, grown by 5%.
+      if (const strands::PixelBox tb = TruthBox(t_mask); !tb.empty()) {
+        const auto sc = Score(OrDie(strands::SegmentHairThesis({}, photo, tb), "thesis, operator box").mask, t_mask);
+        std::printf("  thesis in the operator's box (true hair's box + 5%%): IoU %.4f P %.4f R %.4f\n", sc.iou, sc.precision, sc.recall);
+      }
       const std::string name = dev.filename().string() + "/station-" + std::to_string(st.station_id);
       const auto cover = Score(priors.head_region, t_mask);
       std::printf("  head region: recall of the true hair %.4f, precision %.4f\n", cover.recall, cover.precision);
