@@ -263,16 +263,16 @@ Result<SegmentationResult> SegmentHairThesis(const ThesisSegmentationOptions& o,
   int largest = 0, kernel = o.dilation_px;
   const double needed = o.min_closed_fraction * binary.total();
   for (int rep = 0; rep < o.max_repetitions; ++rep, kernel += o.dilation_step_px) {
-    // Dilation closes the contour; the flood fill from outside leaves what it closes; the second
-    // Sobel's contour is that region's outline, so the region itself is the hair area (§4.1.3).
+    // Dilation closes the contour; the flood fill from outside leaves the closed areas, the
+    // background pixels it cannot reach; the hair area is the largest of them (§4.1.2).
     cv::Mat closed;
     cv::dilate(edges, closed, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(kernel, kernel)));
-    area = LargestParts(FillFromOutside(closed), 1.0, &largest);
+    area = LargestParts(FillFromOutside(closed) & ~closed, 1.0, &largest);
     if (largest >= needed) break;
   }
-  // Departs from the thesis: the dilation grew the area outward by half the kernel; an erosion
-  // by the same kernel takes it back, so the mask is not a band wider than the hair.
-  if (largest > 0) cv::erode(area, area, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(kernel, kernel)));
+  // The area with the dilated contour around it and the short edges inside it (§4.1.3: the
+  // second contour is the hair's outline): a dilation by the same kernel.
+  if (largest > 0) cv::dilate(area, area, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(kernel, kernel)));
   r.mask = ToPhotoMask(area, box, photo.width, photo.height, 0.0);
   r.summary.hair_pixels = CountNonZero(r.mask);
   std::ostringstream msg;
