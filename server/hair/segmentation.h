@@ -107,8 +107,8 @@ struct SegmentationOptions {
   int backdrop_max_chroma = 40;
   // GrabCut iterations (>= 1).
   int grabcut_iterations = 2;
-  // GrabCut's hair is closed, then opened, by a disc of this radius, working px (>= 0): thin dark things (a
-  // light stand's pole) go; the refinement brings back the hair's fine edge.
+  // GrabCut's hair is closed, then opened, by a disc of this radius, working px (>= 0): thin dark
+  // things (a light stand's pole) go; the refinement brings back the hair's fine edge.
   int open_px = 2;
   // Hair parts smaller than this share of the largest are dropped (0..1); holes smaller than
   // max_hole_fraction of the hair area are filled (0..1).
