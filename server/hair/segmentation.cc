@@ -263,16 +263,16 @@ Result<SegmentationResult> SegmentHairThesis(const ThesisSegmentationOptions& o,
   int largest = 0, kernel = o.dilation_px;
   const double needed = o.min_closed_fraction * binary.total();
   for (int rep = 0; rep < o.max_repetitions; ++rep, kernel += o.dilation_step_px) {
-    // Dilation closes the contour; the flood fill from outside leaves what it closes; the second
-    // Sobel's contour is that region's outline, so the region itself is the hair area (§4.1.3).
+    // Dilation closes the contour; the flood fill from outside leaves the closed areas, the
+    // background pixels it cannot reach; the hair area is the largest of them (§4.1.2).
     cv::Mat closed;
     cv::dilate(edges, closed, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(kernel, kernel)));
-    area = LargestParts(FillFromOutside(closed), 1.0, &largest);
+    area = LargestParts(FillFromOutside(closed) & ~closed, 1.0, &largest);
     if (largest >= needed) break;
   }
-  // Departs from the thesis: the dilation grew the area outward by half the kernel; an erosion
-  // by the same kernel takes it back, so the mask is not a band wider than the hair.
-  if (largest > 0) cv::erode(area, area, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(kernel, kernel)));
+  // The area with the dilated contour around it and the short edges inside it (§4.1.3: the
+  // second contour is the hair's outline): a dilation by the same kernel.
+  if (largest > 0) cv::dilate(area, area, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(kernel, kernel)));
   r.mask = ToPhotoMask(area, box, photo.width, photo.height, 0.0);
   r.summary.hair_pixels = CountNonZero(r.mask);
   std::ostringstream msg;
@@ -307,6 +307,8 @@ Status SegmentationOptions::Validate() const {
   if (!(min_part_fraction >= 0 && min_part_fraction <= 1) || !(max_hole_fraction >= 0 && max_hole_fraction <= 1))
     return bad("min_part_fraction and max_hole_fraction must be in [0, 1]");
   if (!(upsample_sigma_px >= 0)) return bad("upsample_sigma_px must be >= 0");
+  if (open_px < 0) return bad("open_px must be >= 0");
+  if (!(smooth_energy >= 0)) return bad("smooth_energy must be >= 0");
   if (!(refine_scale >= 0 && refine_scale <= 1)) return bad("refine_scale must be in [0, 1]");
   if (band_px < 1) return bad("band_px must be >= 1");
   if (!(prior_weight >= 0)) return bad("prior_weight must be >= 0");
@@ -423,9 +425,11 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
     const uint8_t* in = region.ptr<uint8_t>(y);
     const uint8_t* gr = grey.ptr<uint8_t>(y);
     const uint8_t* ori = oriented.ptr<uint8_t>(y);
+    const float* en = energy.ptr<float>(y);
     uint8_t* g = gc.ptr<uint8_t>(y);
     for (int x = 0; x < ws.width; ++x) {
-      if (!in[x]) {
+      // Without a head region the box is loose: its smooth pixels are surely not hair.
+      if (!in[x] || (!has_region && en[x] < o.smooth_energy)) {
         g[x] = cv::GC_BGD;
         ++n_definite_bg;
         continue;
@@ -473,6 +477,12 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
     return Internal(std::string("segmentation: GrabCut failed: ") + e.what());
   }
   cv::Mat hair = (gc == cv::GC_FGD) | (gc == cv::GC_PR_FGD);
+  if (o.open_px > 0) {
+    // Closed first, so hair that GrabCut labelled stripe by stripe is not opened away.
+    const cv::Mat disc = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * o.open_px + 1, 2 * o.open_px + 1));
+    cv::morphologyEx(hair, hair, cv::MORPH_CLOSE, disc);
+    cv::morphologyEx(hair, hair, cv::MORPH_OPEN, disc);
+  }
   int largest = 0;
   hair = LargestParts(hair, o.min_part_fraction, &largest);
   FillSmallHoles(hair, o.max_hole_fraction * cv::countNonZero(hair));

@@ -91,6 +91,9 @@ struct SegmentationOptions {
   // gradient energy sqrt(l1 + l2) above min_energy grey levels per px (>= 0).
   double min_coherence = 0.5;
   double min_energy = 2.0;
+  // With a head box only (no head region), pixels whose gradient energy is below this are
+  // definite background, grey levels per px (>= 0; 0 = none): smooth skin, cloth and walls.
+  double smooth_energy = 1.0;
   // Skin: a pixel whose Cr (YCrCb, 0..255) is at least skin_min_cr and whose Cr - Cb is at least
   // skin_min_cr_minus_cb is skin-coloured and never seeds hair.
   int skin_min_cr = 140;
@@ -104,6 +107,9 @@ struct SegmentationOptions {
   int backdrop_max_chroma = 40;
   // GrabCut iterations (>= 1).
   int grabcut_iterations = 2;
+  // GrabCut's hair is closed, then opened, by a disc of this radius, working px (>= 0): thin dark
+  // things (a light stand's pole) go; the refinement brings back the hair's fine edge.
+  int open_px = 2;
   // Hair parts smaller than this share of the largest are dropped (0..1); holes smaller than
   // max_hole_fraction of the hair area are filled (0..1).
   double min_part_fraction = 0.05;
