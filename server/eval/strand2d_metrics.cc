@@ -30,9 +30,10 @@ Oriented WithTangents(const std::vector<Polyline2d>& lines) {
 
 // How many of `from` have a point of `to` within radius whose tangent is within the angle.
 size_t CountMatched(const Oriented& from, const Oriented& to, const NearestPoints& tree, float radius, double min_abs_cos,
-                    std::vector<float>* nearest) {
+                    std::vector<float>* nearest, std::vector<uint8_t>* flags = nullptr) {
   size_t matched = 0;
   std::vector<uint32_t> idx;
+  if (flags) flags->assign(from.points.size(), 0);
   for (size_t i = 0; i < from.points.size(); ++i) {
     if (nearest) {
       uint32_t j;
@@ -43,6 +44,7 @@ size_t CountMatched(const Oriented& from, const Oriented& to, const NearestPoint
     for (uint32_t j : idx)
       if (std::abs(from.tangents[i].dot(to.tangents[j])) >= min_abs_cos) {
         ++matched;
+        if (flags) (*flags)[i] = 1;
         break;
       }
   }
@@ -77,7 +79,8 @@ Status Strand2dMatchOptions::Validate() const {
   return Status::Ok();
 }
 
-Result<Strand2dScore> ScoreStrands2d(const Strand2dMatchOptions& o, const std::vector<Polyline2d>& traced, const std::vector<Polyline2d>& truth) {
+Result<Strand2dScore> ScoreStrands2d(const Strand2dMatchOptions& o, const std::vector<Polyline2d>& traced, const std::vector<Polyline2d>& truth,
+                                     std::vector<uint8_t>* traced_matched) {
   HAIR_RETURN_IF_ERROR(o.Validate());
   const Oriented t = WithTangents(traced), g = WithTangents(Densify(truth, o.truth_spacing_px));
   if (g.points.empty()) return InvalidArgument("ScoreStrands2d: no true point to score against (the truth has no polyline of 2 or more points)");
@@ -88,7 +91,7 @@ Result<Strand2dScore> ScoreStrands2d(const Strand2dMatchOptions& o, const std::v
   const float r = float(o.max_distance_px);
   const NearestPoints truth_tree(g.points);
   std::vector<float> nearest;
-  s.matched = CountMatched(t, g, truth_tree, r, min_cos, &nearest);
+  s.matched = CountMatched(t, g, truth_tree, r, min_cos, &nearest, traced_matched);
   if (!t.points.empty()) {
     const NearestPoints traced_tree(t.points);
     s.truth_matched = CountMatched(g, t, traced_tree, r, min_cos, nullptr);

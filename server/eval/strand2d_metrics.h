@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
@@ -40,9 +41,10 @@ struct Strand2dScore {
 
 // Both sets are polylines in one image, px; tangents are central differences along each (the
 // truth's after densifying).
-// Errors: bad options, or no true point (nothing to score against).
-Result<Strand2dScore> ScoreStrands2d(const Strand2dMatchOptions& options, const std::vector<Polyline2d>& traced,
-                                     const std::vector<Polyline2d>& truth);
+// With traced_matched, 1 or 0 per traced point with a tangent, in order (polylines of fewer than 2
+// points and repeated points are skipped), for drawing. Errors: bad options, or no true point.
+Result<Strand2dScore> ScoreStrands2d(const Strand2dMatchOptions& options, const std::vector<Polyline2d>& traced, const std::vector<Polyline2d>& truth,
+                                     std::vector<uint8_t>* traced_matched = nullptr);
 
 // The runs of visible points of true strands, projected: visible[i] holds one '0' or '1' per point
 // of strands[i] (the simulator's visibility.json); `project` takes a point of the strands' frame to

@@ -50,5 +50,5 @@ hair_target_defaults(segmentation_bench)
 # beside the same run without the orientation field's refinement pass.
 add_executable(trace2d_bench trace2d_bench.cc)
 target_link_libraries(trace2d_bench PRIVATE hair::strands hair::eval hair::calib hair::export hair::io hair::codec CLI11::CLI11
-  nlohmann_json::nlohmann_json)
+  nlohmann_json::nlohmann_json hair::opencv)
 hair_target_defaults(trace2d_bench)

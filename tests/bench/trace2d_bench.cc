@@ -11,6 +11,8 @@
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "common/codec/image_codec.h"
 #include "common/io/file_util.h"
@@ -115,7 +117,30 @@ int main(int argc, char** argv) {
       const double cpu_s = double(std::clock() - cpu0) / CLOCKS_PER_SEC;
       std::vector<hair::eval::Polyline2d> lines;
       for (const auto& s : traced.strands) lines.push_back(s.points);
-      const auto score = OrDie(hair::eval::ScoreStrands2d(match, lines, truth2d), "score");
+      std::vector<uint8_t> flags;
+      const auto score = OrDie(hair::eval::ScoreStrands2d(match, lines, truth2d, &flags), "score");
+      if (kept && !overlay_dir.empty()) {  // truth green, matched traced points blue, the others red, on the photo at full size
+        cv::Mat img(photo.height, photo.width, CV_8UC3, const_cast<uint8_t*>(photo.rgb.data()));
+        cv::Mat canvas = img.clone() * 0.6;
+        for (const auto& l : truth2d)
+          for (size_t i = 1; i < l.size(); ++i)
+            cv::line(canvas, cv::Point2d(l[i - 1].x(), l[i - 1].y()), cv::Point2d(l[i].x(), l[i].y()), cv::Scalar(0, 200, 0), 1, cv::LINE_AA);
+        size_t k = 0;
+        for (const auto& l : lines) {
+          if (l.size() < 2) continue;
+          for (size_t i = 0; i < l.size(); ++i) {
+            const Eigen::Vector2d t = l[std::min(i + 1, l.size() - 1)] - l[i == 0 ? 0 : i - 1];
+            if (t.norm() <= 0) continue;
+            const bool ok = flags[k++];
+            cv::circle(canvas, cv::Point2d(l[i].x(), l[i].y()), 2, ok ? cv::Scalar(60, 60, 255) : cv::Scalar(255, 40, 40), cv::FILLED);
+          }
+        }
+        cv::Mat m(mask.height, mask.width, CV_8U, const_cast<uint8_t*>(mask.data.data()));
+        cv::Mat crop = canvas(cv::boundingRect(m)), bgr;
+        cv::cvtColor(crop, bgr, cv::COLOR_RGB2BGR);
+        fs::create_directories(overlay_dir);
+        cv::imwrite((fs::path(overlay_dir) / (sd + "-match.png")).string(), bgr);
+      }
       hair::eval::Strand2dMatchOptions tight;
       tight.max_distance_px = 2.5;
       tight.max_angle_deg = 10;
