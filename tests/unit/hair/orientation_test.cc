@@ -97,7 +97,7 @@ TEST(ComputeOrientationField, FindsTheAngleOfStraightStripesAndNotOfFlatNoise) {
 }
 
 // Concentric circles of period 8 px at full resolution, filtered at half: the stripes there are
-// 4 px apart as the filters expect, and the field is on the half-resolution grid.
+// 4 px apart, near the filters' wavelength, and the field is on the half-resolution grid.
 TEST(ComputeOrientationField, FollowsCurvedStripesOnAHalfLevel) {
   const int w = 400, h = 400;
   const Eigen::Vector2d c(200, 200);
