@@ -139,9 +139,6 @@ CheckFigures Check(const LiftOptions& o, const StationCalibration& s, const std:
       d.push_back((Eigen::Vector3f(p[0], p[1], p[2]) - t).norm() * 1e3);
       fb += r.fallback[k][i];
       (r.fallback[k][i] ? df : dd).push_back(d.back());
-      if (std::getenv("LIFT_DEBUG") && r.fallback[k][i] && d.back() > 30 && (pts % 50) == 0)
-        std::printf("  far fallback: truth (%.0f, %.0f, %.0f) mm lifted (%.0f, %.0f, %.0f) mm\n", t.x() * 1e3, t.y() * 1e3, t.z() * 1e3, p[0] * 1e3,
-                    p[1] * 1e3, p[2] * 1e3);
       ++pts;
     }
   f.median_mm = Pct(d, 0.5);
@@ -271,7 +268,7 @@ int main(int argc, char** argv) {
 
     if (skip_lift) continue;
     // Stage 5: the lifting check, Tables 4 and 6.
-    std::printf("\nLifting check: true visible strand points projected into each DSLR and lifted back (every %d-th strand, no resampling)\n", stride);
+    std::printf("\nLifting check: true visible strand points projected into each DSLR and lifted back (every %d strand(s), no resampling)\n", stride);
     std::printf("%-9s %-10s %-8s %15s %15s %7s %8s %7s %8s %15s %15s %6s %6s\n", "view", "mapping", "cloud", "2D str/pts", "3D str/pts", "lifted",
                 "median", "p90 mm", "fallback", "direct med/p90", "fallbk med/p90", "map s", "lift s");
     for (size_t si = 0; si < rig.stations.size(); ++si) {
