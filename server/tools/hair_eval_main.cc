@@ -97,6 +97,28 @@ int Calibration(const std::string& est_path, const std::string& truth_path, int 
   return 0;
 }
 
+// The rigid move from a calibration's rig frame into the truth's (truth/rig.yaml beside the
+// session's truth folder), through station 1.
+hair::Result<hair::RigidTransform> TruthFromEstimate(const std::string& calib_path, fs::path session_truth) {
+  auto est = hair::ReadRigCalibration(calib_path);
+  if (!est.ok()) return est.status();
+  if (session_truth.filename().empty()) session_truth = session_truth.parent_path();  // "truth/<session>/"
+  auto truth = hair::ReadRigCalibration(session_truth.parent_path() / "rig.yaml");
+  if (!truth.ok()) return truth.status();
+  const auto* e1 = est->Station(1);
+  const auto* t1 = truth->Station(1);
+  if (!e1 || !t1) return hair::InvalidArgument("both calibrations need station 1 to align their frames");
+  return t1->rig_from_station * e1->rig_from_station.Inverse();
+}
+
+void MoveStrands(const hair::RigidTransform& t, std::vector<hair::Strand>* strands) {
+  for (auto& s : *strands)
+    for (auto& p : s.points) {
+      const Eigen::Vector3d q = t * Eigen::Vector3d(p[0], p[1], p[2]);
+      p = {float(q.x()), float(q.y()), float(q.z())};
+    }
+}
+
 int Cloud(const std::string& cloud_path, const std::string& truth_dir, const std::string& calib_path) {
   auto ply = hair::ReadPly(cloud_path);
   if (!ply.ok()) return Fail(ply.status());
@@ -123,17 +145,9 @@ int Cloud(const std::string& cloud_path, const std::string& truth_dir, const std
   hair::PointCloud cloud = ply->cloud;
   if (!calib_path.empty()) {
     // The cloud is in the calibration's rig frame; move it into the truth's through station 1.
-    auto est = hair::ReadRigCalibration(calib_path);
-    if (!est.ok()) return Fail(est.status());
-    fs::path session_truth = fs::path(truth_dir);
-    if (session_truth.filename().empty()) session_truth = session_truth.parent_path();  // "truth/<session>/"
-    auto truth = hair::ReadRigCalibration(session_truth.parent_path() / "rig.yaml");
-    if (!truth.ok()) return Fail(truth.status());
-    const auto* e1 = est->Station(1);
-    const auto* t1 = truth->Station(1);
-    if (!e1 || !t1) return Fail(hair::InvalidArgument("both calibrations need station 1 to align their frames"));
-    hair::RigidTransform truth_from_est = t1->rig_from_station * e1->rig_from_station.Inverse();
-    for (auto& p : cloud.points) p = (truth_from_est * p.cast<double>()).cast<float>();
+    auto truth_from_est = TruthFromEstimate(calib_path, truth_dir);
+    if (!truth_from_est.ok()) return Fail(truth_from_est.status());
+    for (auto& p : cloud.points) p = (*truth_from_est * p.cast<double>()).cast<float>();
   }
   auto r = hair::eval::DistanceToSurface({}, cloud, surface);
   if (!r.ok()) return Fail(r.status());
@@ -165,11 +179,16 @@ json StrandScoresJson(const hair::eval::StrandMetricsSummary& r) {
 // The estimate against the true strands and, with `visible_dir` (truth/<session>), also against
 // the true points visible from at least one station (visibility.json): each strand's visible runs.
 int Strands(const std::string& est_path, std::string truth_path, const std::string& visible_dir, const std::string& stage, double est_scale,
-            double truth_scale) {
+            double truth_scale, const std::string& calib_path) {
   if (truth_path.empty() && visible_dir.empty()) return Fail(hair::InvalidArgument("strands needs --truth, --visible or both"));
   if (truth_path.empty()) truth_path = (fs::path(visible_dir) / "strands.hair").string();
   auto est = LoadStrands(est_path, stage, est_scale);
   if (!est.ok()) return Fail(est.status());
+  if (!calib_path.empty()) {
+    auto t = TruthFromEstimate(calib_path, fs::path(truth_path).parent_path());
+    if (!t.ok()) return Fail(t.status());
+    MoveStrands(*t, &*est);
+  }
   auto truth = LoadStrands(truth_path, "", truth_scale);
   if (!truth.ok()) return Fail(truth.status());
   auto r = hair::eval::CompareStrands({}, *est, *truth);
@@ -551,7 +570,7 @@ hair::Result<Eigen::Vector3d> Vec3(const json& j, const std::string& what) {
 }
 
 // hair-eval skull: hair-strands' skull.json against the truth's head (scene.json's head ellipsoid).
-int Skull(const std::string& skull_path, const std::string& truth_dir) {
+int Skull(const std::string& skull_path, const std::string& truth_dir, const std::string& calib_path) {
   auto sk = ReadJsonFile(skull_path);
   if (!sk.ok()) return Fail(sk.status());
   auto scene = ReadJsonFile(fs::path(truth_dir) / "scene.json");
@@ -566,13 +585,19 @@ int Skull(const std::string& skull_path, const std::string& truth_dir) {
   if (!a.ok()) return Fail(a.status());
   truth.centre_m = *c;
   truth.semi_axes_m = *a;
+  hair::RigidTransform truth_from_est;
+  if (!calib_path.empty()) {
+    auto t = TruthFromEstimate(calib_path, truth_dir);
+    if (!t.ok()) return Fail(t.status());
+    truth_from_est = *t;
+  }
   json out{{"ok", true}, {"metric", "skull"}, {"skull", skull_path}, {"truth", truth_dir}, {"truth_radius_m", truth.radius_m()}};
   std::string brief = "skull against the true head (centre error, radius error, mm):";
   for (const char* fit : {"thesis", "robust", "scalp"}) {
     if (!sk->contains(fit)) continue;
     auto centre = Vec3((*sk)[fit]["centre_m"], std::string("skull.json ") + fit + ".centre_m");
     if (!centre.ok()) return Fail(centre.status());
-    const auto e = hair::eval::CompareSkullSphere(*centre, (*sk)[fit].value("radius_m", 0.0), truth);
+    const auto e = hair::eval::CompareSkullSphere(truth_from_est * *centre, (*sk)[fit].value("radius_m", 0.0), truth);
     out[fit] = {{"centre_error_mm", e.centre_error_m * 1e3}, {"radius_error_mm", e.radius_error_m * 1e3}};
     brief += std::string(" ") + fit + " " + std::to_string(e.centre_error_m * 1e3).substr(0, 5) + " / " +
              std::to_string(e.radius_error_m * 1e3).substr(0, 5) + ";";
@@ -582,7 +607,7 @@ int Skull(const std::string& skull_path, const std::string& truth_dir) {
     auto axes = Vec3((*sk)["ellipsoid"]["semi_axes_m"], "skull.json ellipsoid.semi_axes_m");
     if (!centre.ok()) return Fail(centre.status());
     if (!axes.ok()) return Fail(axes.status());
-    const auto e = hair::eval::CompareSkullEllipsoid(*centre, *axes, truth);
+    const auto e = hair::eval::CompareSkullEllipsoid(truth_from_est * *centre, *axes, truth);
     out["ellipsoid"] = {{"centre_error_mm", e.centre_error_m * 1e3},
                         {"radius_error_mm", e.radius_error_m * 1e3},
                         {"axes_error_mm", {e.axes_error_m.x() * 1e3, e.axes_error_m.y() * 1e3, e.axes_error_m.z() * 1e3}}};
@@ -594,7 +619,7 @@ int Skull(const std::string& skull_path, const std::string& truth_dir) {
 
 // hair-eval connections: the connection analysis of a reconstruction (strands.json's "lifted"
 // pieces and connections.json) against the true strands.
-int Connections(const std::string& recon_dir, const std::string& truth_dir) {
+int Connections(const std::string& recon_dir, const std::string& truth_dir, const std::string& calib_path) {
   auto set = hair::ReadStrandsJson(fs::path(recon_dir) / "strands.json");
   if (!set.ok()) return Fail(set.status());
   const auto* lifted = set->Stage("lifted");
@@ -603,6 +628,12 @@ int Connections(const std::string& recon_dir, const std::string& truth_dir) {
   if (!cj.ok()) return Fail(cj.status());
   auto truth = hair::ReadStrandFile(fs::path(truth_dir) / "strands.hair");
   if (!truth.ok()) return Fail(truth.status());
+  hair::RigidTransform truth_from_est;
+  if (!calib_path.empty()) {
+    auto t = TruthFromEstimate(calib_path, truth_dir);
+    if (!t.ok()) return Fail(t.status());
+    truth_from_est = *t;
+  }
   json views = json::array();
   size_t made = 0, right = 0, should = 0, missed = 0;
   std::string brief;
@@ -611,6 +642,7 @@ int Connections(const std::string& recon_dir, const std::string& truth_dir) {
     std::vector<hair::Strand> pieces;
     for (const auto& r : *lifted)
       if (r.view == station) pieces.push_back(r.strand);
+    MoveStrands(truth_from_est, &pieces);
     std::vector<std::pair<int, int>> pairs;
     for (const json& c : v["connections"]) pairs.emplace_back(c.value("from", -1), c.value("to", -1));
     auto acc = hair::eval::MeasureConnectionAccuracy(hair::eval::ConnectionAccuracyOptions{}, pieces, pairs, *truth);
@@ -739,11 +771,13 @@ int main(int argc, char** argv) {
   std::string co_dir;
   co->add_option("--reconstruction", co_dir, "hair-strands run's output (strands.json, connections.json)")->required()->check(CLI::ExistingDirectory);
   co->add_option("--truth", truth, "truth folder of the session (truth/<session>, with strands.hair)")->required()->check(CLI::ExistingDirectory);
+  for (CLI::App* cmd : {sk, co, s})
+    cmd->add_option("--calibration", calib, "rig calibration whose frame the estimate is in (default: the truth's frame)")->check(CLI::ExistingFile);
   CLI11_PARSE(app, argc, argv);
   hair::SetUpLogging("hair-eval", g_json ? "warn" : "info");
   if (*ma) return MaskScoreCommand(ma_mask, ma_truth);
-  if (*sk) return Skull(sk_path, truth);
-  if (*co) return Connections(co_dir, truth);
+  if (*sk) return Skull(sk_path, truth, calib);
+  if (*co) return Connections(co_dir, truth, calib);
   if (*re) {
     if (re_session.empty() && re_image.empty()) return Fail(hair::InvalidArgument("realism needs --session and --truth, or --image and --mask"));
     return Realism(re_session, truth, re_image, re_mask, re_style, re_check);
@@ -753,5 +787,5 @@ int main(int argc, char** argv) {
   if (*c) return Calibration(est, truth, reference);
   if (*p) return Cloud(cloud, truth, calib);
   if (*an) return Annotate(truth, calib, an_out, an_o);
-  return Strands(est, truth, visible, stage, est_scale, truth_scale);
+  return Strands(est, truth, visible, stage, est_scale, truth_scale, calib);
 }

@@ -65,3 +65,8 @@ hair_target_defaults(strand_curves_bench)
 add_executable(strand_metrics_bench strand_metrics_bench.cc)
 target_link_libraries(strand_metrics_bench PRIVATE hair::eval hair::geometry hair::io CLI11::CLI11)
 hair_target_defaults(strand_metrics_bench)
+
+# Issue 13's speed target: the whole strand stage on a fused session, default and thesis segmentation.
+add_executable(strands_bench strands_bench.cc)
+target_link_libraries(strands_bench PRIVATE hair::pipeline CLI11::CLI11)
+hair_target_defaults(strands_bench)
