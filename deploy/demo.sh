@@ -7,12 +7,14 @@
 #     a calibration capture set (the simulated board moved in front of each adjacent station pair
 #     in turn, as a person would move it) and then a hair capture, into the server's session store;
 #  3. hair-fuse fuses the simulated capture and the live one into 360-degree clouds, and hair-eval
-#     measures the first against the true surface.
+#     measures the first against the true surface;
+#  4. hair-strands turns the simulated one into 3D strands (masks, skull, automatic 2D strands,
+#     lifting, connection analysis, smoothing, merge), and hair-eval scores them against the truth.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # Only the programs the demo runs and the OpenNI2 plugin they read the simulated stations through;
 # deploy/run-tests.sh builds the rest (the tests and benchmarks).
-bash deploy/build.sh hair-sim hair-session hair-keys hair-server hair-node hairctl hair-fuse hair-eval HairSimDriver
+bash deploy/build.sh hair-sim hair-session hair-keys hair-server hair-node hairctl hair-fuse hair-eval hair-strands HairSimDriver
 out="${HAIR_DEMO_OUT:-demo-out}"
 rm -rf "$out"
 mkdir -p "$out"
@@ -77,9 +79,19 @@ $bin/hair-eval cloud --cloud "$out/reconstruction/fused.ply" --truth "$out/truth
   --calibration "$out/reconstruction/rig-fused.yaml"
 live=$(ls -d "$out"/rig-sessions/*-demo-live | head -n 1)
 $bin/hair-fuse session --session "$live" --calibration "$out/truth/rig.yaml" --out "$out/reconstruction-live"
+
+echo "== 4. strands: hair masks, skull, automatic 2D strands, lifting, connection analysis, smoothing, merge"
+truth_dir="$out/truth/$(basename "$session")"
+$bin/hair-strands run --session "$session" --calibration "$out/reconstruction/rig-fused.yaml" --fused "$out/reconstruction" \
+  --out "$out/reconstruction/strands"
+$bin/hair-eval strands --estimate "$out/reconstruction/strands/strands.hair" --visible "$truth_dir" \
+  --calibration "$out/reconstruction/rig-fused.yaml"
+$bin/hair-eval skull --skull "$out/reconstruction/strands/skull.json" --truth "$truth_dir" --calibration "$out/reconstruction/rig-fused.yaml"
+$bin/hair-eval mask --mask "$out/reconstruction/strands/mask-3.png" --truth "$truth_dir/station-3/hair_mask_dslr.png"
 echo
 echo "simulated session: $session"
 echo "ground truth:      $out/truth/"
 echo "contact sheet:     $out/contact_sheet.png"
 echo "live sessions:     $out/rig-sessions/ (logs: $out/hair-server.log, $out/hair-node-*.log)"
 echo "fused clouds:      $out/reconstruction/fused.ply, $out/reconstruction-live/fused.ply (fusion.json: every step's counts)"
+echo "strands:           $out/reconstruction/strands/ (strands.hair, strands.json, skull.json, mask and strand overlays per view)"
