@@ -43,6 +43,7 @@ Status StrandSessionOptions::Validate() const {
   HAIR_RETURN_IF_ERROR(connection.Validate().WithContext("connection"));
   HAIR_RETURN_IF_ERROR(smoothing.Validate().WithContext("smoothing"));
   HAIR_RETURN_IF_ERROR(merge.Validate().WithContext("merge"));
+  if (!(bare_surface_reach_m > 0)) return InvalidArgument("bare_surface_reach_m must be > 0, got " + std::to_string(bare_surface_reach_m));
   if (head_region_dilate_px < 0) return InvalidArgument("head_region_dilate_px must be >= 0, got " + std::to_string(head_region_dilate_px));
   for (int k : table6_keep_one_in)
     if (k < 1) return InvalidArgument("table6_keep_one_in: every entry must be >= 1, got " + std::to_string(k));
@@ -275,27 +276,26 @@ Result<StrandSessionResult> RunStrandSession(const StrandSessionOptions& o, cons
   });
   for (const Status& s : status) HAIR_RETURN_IF_ERROR(s);
 
-  // Stage 3, the skull: every view's hair points, and the bare head surface (the head region's
-  // points that no view saw as hair).
+  // Stage 3, the skull: every view's hair points, and the bare head surface: the fused points some
+  // DSLR sees that lie outside every view's hair mask, within reach of the hair-only fit's centre.
   std::vector<Eigen::Vector3f> hair_points, surface;
-  float top_y = -1e9f;
-  Eigen::Vector2f axis = Eigen::Vector2f::Zero();
-  for (const auto& p : head_points) {
-    top_y = std::max(top_y, p.y());
-    axis += Eigen::Vector2f(p.x(), p.z());
-  }
-  axis /= float(std::max<size_t>(1, head_points.size()));
+  for (const View& v : views) hair_points.insert(hair_points.end(), v.hair.points_rig.begin(), v.hair.points_rig.end());
+  std::vector<uint8_t> in_hair(fused.cloud.size(), 0), seen(fused.cloud.size(), 0);
   for (const View& v : views) {
-    hair_points.insert(hair_points.end(), v.hair.points_rig.begin(), v.hair.points_rig.end());
-    std::vector<uint8_t> is_hair(v.cloud.size(), 0);
-    for (uint32_t i : v.hair.indices) is_hair[i] = 1;
-    for (size_t i = 0; i < v.cloud.size(); ++i) {
-      const Eigen::Vector3f& p = v.cloud[i];
-      if (is_hair[i] || p.y() < top_y - float(o.head_region.depth_below_top_m)) continue;
-      if ((Eigen::Vector2f(p.x(), p.z()) - axis).norm() > float(o.head_region.max_radius_m)) continue;
-      surface.push_back(p);
+    HAIR_ASSIGN_OR_RETURN(strands::DslrPointMap map, strands::DslrPointMap::Build(o.hair_points.map, *v.station, fused.cloud.points));
+    const strands::Mask& mask = v.segmentation.mask;
+    for (size_t i = 0; i < fused.cloud.size(); ++i) {
+      if (!map.visible(i)) continue;
+      seen[i] = 1;
+      const Eigen::Vector2f& px = map.pixel(i);
+      const int x = std::clamp(int(std::lround(px.x())), 0, mask.width - 1), y = std::clamp(int(std::lround(px.y())), 0, mask.height - 1);
+      if (mask.at(x, y)) in_hair[i] = 1;
     }
   }
+  HAIR_ASSIGN_OR_RETURN(const strands::SkullResult hair_only, strands::EstimateSkull(o.skull, hair_points, {}));
+  for (size_t i = 0; i < fused.cloud.size(); ++i)
+    if (seen[i] && !in_hair[i] && (fused.cloud.points[i].cast<double>() - hair_only.thesis.centre_m).norm() < o.bare_surface_reach_m)
+      surface.push_back(fused.cloud.points[i]);
   HAIR_ASSIGN_OR_RETURN(result.skull, strands::EstimateSkull(o.skull, hair_points, surface));
   sum.skull = result.skull.summary;
 

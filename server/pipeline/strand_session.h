@@ -40,6 +40,9 @@ struct StrandSessionOptions {
   int head_region_dilate_px = 25;
   strands::HairPointsOptions hair_points;
   strands::SkullOptions skull;
+  // The skull's bare head surface: fused points no view's mask calls hair, within this of the
+  // thesis's sphere centre, metres (> 0).
+  double bare_surface_reach_m = 0.25;
   strands::OrientationOptions orientation;
   strands::TraceOptions trace;
   strands::LiftOptions lift;
