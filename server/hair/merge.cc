@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <numeric>
 
 #include "common/core/stopwatch.h"
@@ -18,6 +19,7 @@ const char* DuplicateMergeName(DuplicateMerge m) { return m == DuplicateMerge::k
 Status MergeOptions::Validate() const {
   auto bad = [](const std::string& m) { return InvalidArgument("merge options: " + m); };
   if (!(sample_step_m > 0)) return bad("sample_step_m must be > 0");
+  if (query_stride < 1) return bad("query_stride must be >= 1");
   if (!(overlap_distance_m > 0)) return bad("overlap_distance_m must be > 0");
   if (!(overlap_angle_deg > 0 && overlap_angle_deg <= 90)) return bad("overlap_angle_deg must be in (0, 90]");
   if (!(min_overlap_share > 0 && min_overlap_share <= 1)) return bad("min_overlap_share must be in (0, 1]");
@@ -108,6 +110,7 @@ Result<MergeResult> MergeViews(const MergeOptions& o, const std::vector<std::vec
     std::vector<Eigen::Vector3d> tangents;
     double length_m = 0;
     uint32_t first = 0, count = 0;  // its resampled points in the global arrays
+    uint32_t queried = 0;           // of which every query_stride-th, from the first, asks for neighbours
   };
   std::vector<Item> items;
   std::vector<Eigen::Vector3f> cloud;
@@ -136,6 +139,7 @@ Result<MergeResult> MergeViews(const MergeOptions& o, const std::vector<std::vec
       const auto tangents = Tangents(resampled);
       it.first = uint32_t(cloud.size());
       it.count = uint32_t(resampled.size());
+      it.queried = (it.count + uint32_t(o.query_stride) - 1) / uint32_t(o.query_stride);
       for (size_t k = 0; k < resampled.size(); ++k) {
         cloud.push_back(resampled[k].cast<float>());
         cloud_tangent.push_back(tangents[k].cast<float>());
@@ -143,7 +147,22 @@ Result<MergeResult> MergeViews(const MergeOptions& o, const std::vector<std::vec
       }
       items.push_back(std::move(it));
     }
-  NearestPoints tree(cloud);
+  // A kd-tree per view: a query searches the other views' trees only, so its own strand's points
+  // and its own view's dense crown never come back.
+  std::vector<size_t> view_first(views.size() + 1, cloud.size());
+  for (size_t i = items.size(); i-- > 0;) view_first[size_t(items[i].source.view)] = items[i].first;
+  for (size_t v = views.size(); v-- > 0;) view_first[v] = std::min(view_first[v], view_first[v + 1]);
+  std::vector<std::vector<Eigen::Vector3f>> view_cloud(views.size());
+  std::vector<std::unique_ptr<NearestPoints>> view_tree(views.size());
+  for (size_t v = 0; v < views.size(); ++v) {
+    view_cloud[v].assign(cloud.begin() + long(view_first[v]), cloud.begin() + long(view_first[v + 1]));
+    view_tree[v] = std::make_unique<NearestPoints>(view_cloud[v]);
+  }
+  // The points of view v's strands within radius_m of q (global indices).
+  auto near_in_view = [&](size_t v, const Eigen::Vector3f& q, float radius_m, std::vector<uint32_t>* out) {
+    view_tree[v]->WithinRadius(q, radius_m, out);
+    for (uint32_t& l : *out) l += uint32_t(view_first[v]);
+  };
   const float radius = float(o.overlap_distance_m);
   const float min_cos = float(std::cos(DegToRad(o.overlap_angle_deg)));
 
@@ -159,14 +178,18 @@ Result<MergeResult> MergeViews(const MergeOptions& o, const std::vector<std::vec
     std::vector<uint32_t> found;
     for (uint32_t k = 0; k < cloud.size(); ++k) {
       const int a = owner[k];
-      tree.WithinRadius(cloud[k], radius, &found);
-      for (uint32_t f : found) {
-        const int c = owner[f];
-        if (c == a || stamp[size_t(c)] == int(k)) continue;
-        if (!o.within_view && items[size_t(c)].source.view == items[size_t(a)].source.view) continue;
-        if (std::abs(cloud_tangent[f].dot(cloud_tangent[k])) < min_cos) continue;
-        stamp[size_t(c)] = int(k);
-        pairs.push_back(uint64_t(c) << 32 | uint32_t(a));
+      if ((k - items[size_t(a)].first) % uint32_t(o.query_stride) != 0) continue;
+      const size_t own_view = size_t(items[size_t(a)].source.view);
+      for (size_t v = 0; v < views.size(); ++v) {
+        if (v == own_view && !o.within_view) continue;
+        near_in_view(v, cloud[k], radius, &found);
+        for (uint32_t f : found) {
+          const int c = owner[f];
+          if (c == a || stamp[size_t(c)] == int(k)) continue;
+          if (std::abs(cloud_tangent[f].dot(cloud_tangent[k])) < min_cos) continue;
+          stamp[size_t(c)] = int(k);
+          pairs.push_back(uint64_t(c) << 32 | uint32_t(a));
+        }
       }
     }
     std::sort(pairs.begin(), pairs.end());
@@ -200,7 +223,7 @@ Result<MergeResult> MergeViews(const MergeOptions& o, const std::vector<std::vec
     std::vector<size_t> candidates;
     for (size_t r = near_begin[s]; r < near_begin[s + 1]; ++r) {
       const size_t c = near[r].source;
-      if (!absorbed[c] && !done[c] && double(near[r].count) >= o.min_overlap_share * double(items[c].count)) candidates.push_back(c);
+      if (!absorbed[c] && !done[c] && double(near[r].count) >= o.min_overlap_share * double(items[c].queried)) candidates.push_back(c);
     }
     Output out{s, is.points, {is.source}};
     std::vector<Eigen::Vector3d> acc = is.points;
@@ -212,7 +235,7 @@ Result<MergeResult> MergeViews(const MergeOptions& o, const std::vector<std::vec
       out.sources.push_back(ic.source);
       if (o.duplicates != DuplicateMerge::kAverage) continue;
       for (size_t k = 0; k < is.points.size(); ++k) {
-        tree.WithinRadius(is.points[k].cast<float>(), radius, &found);
+        near_in_view(size_t(ic.source.view), is.points[k].cast<float>(), radius, &found);
         float best = radius * radius;
         int best_f = -1;
         for (uint32_t f : found) {

@@ -21,8 +21,11 @@ enum class DuplicateMerge {
 const char* DuplicateMergeName(DuplicateMerge m);
 
 struct MergeOptions {
-  // Overlap is measured on the strands resampled to this spacing, metres (> 0).
-  double sample_step_m = 0.002;
+  // Strands are resampled to this spacing for the overlap search, metres (> 0) ...
+  double sample_step_m = 0.0015;
+  // ... and every query_stride-th of those points asks for its neighbours (>= 1): the share of
+  // overlapping points is measured on these, the neighbours found among all.
+  int query_stride = 4;
   // A point overlaps another strand when one of that strand's points lies within this, metres (> 0) ...
   double overlap_distance_m = 0.003;
   // ... with a tangent within this angle (unsigned: a strand traced the other way still matches), degrees (0, 90].

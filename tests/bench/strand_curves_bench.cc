@@ -148,7 +148,7 @@ int main(int argc, char** argv) {
   double cut_share = 0.5, gap_min_mm = 5, gap_max_mm = 30, noise_mm = 1;
   int max_gaps = 2;
   unsigned seed = 1;
-  bool sweep = true;
+  bool sweep = true, variants = true;
   app.add_option("--truth", truth_path, "true strands, .hair in the rig frame (metres)")->required()->check(CLI::ExistingFile);
   app.add_option("--strands", strands, "true strands drawn at random");
   app.add_option("--cut-share", cut_share, "share of them cut");
@@ -158,6 +158,7 @@ int main(int argc, char** argv) {
   app.add_option("--noise-mm", noise_mm, "Gaussian noise per coordinate, mm (sigma)");
   app.add_option("--seed", seed, "random seed");
   app.add_flag("!--no-sweep", sweep, "skip the gate sweep");
+  app.add_flag("!--only-time", variants, "time the stages only");
   CLI11_PARSE(app, argc, argv);
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   auto truth_all = hair::ReadStrandFile(truth_path);
@@ -171,20 +172,21 @@ int main(int argc, char** argv) {
               skull.centre.y() * 1e3, skull.centre.z() * 1e3, skull.radius * 1e3);
   std::printf("%-44s %6s %6s %6s %7s %6s %6s %7s %8s %8s\n", "variant", "after", "made", "right", "right%", "should", "missed", "missed%", "unconn",
               "time s");
-  {
+  if (!variants) sweep = false;
+  if (variants) {
     auto acc = hair::eval::MeasureConnectionAccuracy(hair::eval::ConnectionAccuracyOptions(), occ.pieces, occ.truth_pairs, occ.truth);
     std::printf("%-44s %6s %6zu %6zu %7.3f %6zu %6zu %7.3f\n", "oracle (the cuts' own pairs)", "", acc->made, acc->right, acc->right_share,
                 acc->should, acc->missed, acc->missed_share);
   }
   const hs::ConnectionOptions defaults;
-  Print("defaults, skull classification", Run(defaults, occ, skull));
-  Print("defaults, (4.5) height classification", Run(defaults, occ, std::nullopt));
-  {
+  if (variants) Print("defaults, skull classification", Run(defaults, occ, skull));
+  if (variants) {
+    Print("defaults, (4.5) height classification", Run(defaults, occ, std::nullopt));
     hs::ConnectionOptions o;
     o.classification = hs::PieceClassification::kNone;
     Print("defaults, no classification", Run(o, occ, skull));
   }
-  {
+  if (variants) {
     hs::ConnectionOptions thesis;
     thesis.max_gap_m = 0.2;
     thesis.max_angle_deg = thesis.max_offset_deg = 180;
