@@ -1,7 +1,9 @@
 #include "server/eval/connection_accuracy.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <limits>
 #include <set>
 #include <unordered_map>
 
@@ -57,22 +59,46 @@ Result<ConnectionAccuracySummary> MeasureConnectionAccuracy(const ConnectionAccu
   const float max_d2 = float(o.assign_distance_m * o.assign_distance_m);
   sum.assignment.assign(pieces.size(), -1);
   std::vector<float> position(pieces.size(), 0);
+  std::vector<size_t> first(truth.size() + 1, points.size());  // truth t's points: [first[t], first[t + 1])
+  for (size_t k = points.size(); k-- > 0;) first[size_t(owner[k])] = k;
+  for (size_t t = truth.size(); t-- > 0;) first[t] = std::min(first[t], first[t + 1]);
+  std::vector<uint32_t> knn;
   for (size_t i = 0; i < pieces.size(); ++i) {
-    std::unordered_map<int, std::vector<float>> votes;
+    // Candidates: the strands of the few true points nearest any of the piece's points.
+    std::vector<int> candidates;
     for (const auto& q : pieces[i].points) {
-      uint32_t idx;
-      float d2;
-      if (tree.Nearest(Eigen::Vector3f(q[0], q[1], q[2]), &idx, &d2) && d2 <= max_d2) votes[owner[idx]].push_back(arc[idx]);
+      const Eigen::Vector3f p(q[0], q[1], q[2]);
+      tree.KNearest(p, 8, &knn);
+      for (uint32_t k : knn)
+        if ((points[k] - p).squaredNorm() <= max_d2) candidates.push_back(owner[k]);
     }
+    std::sort(candidates.begin(), candidates.end());
+    candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
+    // The one nearest on average over all the piece's points.
     int best = -1;
-    size_t best_n = 0;
-    for (const auto& [t, v] : votes)
-      if (v.size() > best_n || (v.size() == best_n && t < best)) best = t, best_n = v.size();
-    if (best < 0 || double(best_n) < o.min_assigned_share * double(pieces[i].points.size())) continue;
-    std::vector<float>& v = votes[best];
-    std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
+    double best_mean = 0;
+    std::vector<float> best_arcs;
+    for (int t : candidates) {
+      double sum_d = 0;
+      size_t within = 0;
+      std::vector<float> arcs;
+      for (const auto& q : pieces[i].points) {
+        const Eigen::Vector3f p(q[0], q[1], q[2]);
+        float d2 = std::numeric_limits<float>::max();
+        size_t at = first[size_t(t)];
+        for (size_t k = first[size_t(t)]; k < first[size_t(t) + 1]; ++k)
+          if (const float e = (points[k] - p).squaredNorm(); e < d2) d2 = e, at = k;
+        sum_d += std::sqrt(double(d2));
+        if (d2 <= max_d2) ++within, arcs.push_back(arc[at]);
+      }
+      const double mean = sum_d / double(pieces[i].points.size());
+      if (double(within) < o.min_assigned_share * double(pieces[i].points.size())) continue;
+      if (best < 0 || mean < best_mean) best = t, best_mean = mean, best_arcs = std::move(arcs);
+    }
+    if (best < 0) continue;
+    std::nth_element(best_arcs.begin(), best_arcs.begin() + long(best_arcs.size() / 2), best_arcs.end());
     sum.assignment[i] = best;
-    position[i] = v[v.size() / 2];
+    position[i] = best_arcs[best_arcs.size() / 2];
     ++sum.pieces_assigned;
   }
   std::set<std::pair<int, int>> joined;

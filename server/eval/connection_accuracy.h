@@ -14,11 +14,9 @@
 namespace hair::eval {
 
 struct ConnectionAccuracyOptions {
-  // A piece point belongs to the true strand whose resampled points lie nearest it, when that
-  // point is within this, metres (> 0).
+  // A piece point is near a true strand when one of its resampled points lies within this, metres (> 0).
   double assign_distance_m = 0.003;
-  // A piece belongs to the true strand most of its points belong to, when those are at least this
-  // share of its points, (0, 1]; otherwise it belongs to none.
+  // A piece can belong only to a true strand that at least this share of its points are near, (0, 1].
   double min_assigned_share = 0.5;
   // The true strands are resampled to this spacing first, metres (> 0).
   double resample_step_m = 0.001;
@@ -26,8 +24,11 @@ struct ConnectionAccuracyOptions {
 };
 
 // Definitions.
-// - Assignment: every piece goes to one true strand (above) or to none. Its position along that
-//   strand is the median arc length of its points' nearest true points.
+// - Assignment: every piece goes to the true strand its points are nearest on average (the mean,
+//   over all its points, of the distance to that strand's nearest resampled point), among the
+//   strands near at least min_assigned_share of its points; or to none. The mean, not a vote per
+//   point, is what tells apart strands of one clump a millimetre apart under a millimetre of noise.
+//   Its position along that strand is the median arc length of its points' nearest true points.
 // - A connection made (a, b) is right when a and b are assigned to the same true strand; a piece
 //   assigned to none makes every connection it is in wrong.
 // - The joins that should be made are the pairs of pieces assigned to one true strand that are

@@ -24,16 +24,20 @@ enum class PieceClassification {
 const char* PieceClassificationName(PieceClassification c);
 
 struct ConnectionOptions {
-  // How references (strands grown from the scalp) are told from pieces (segments below an occlusion).
-  PieceClassification classification = PieceClassification::kAuto;
+  // How references (strands grown from the scalp) are told from pieces (segments below an
+  // occlusion). kNone by default: on cut truth strands (strand_curves_bench) it made more right
+  // connections and missed fewer than (4.5) or the skull, which take pieces of hair lying on the
+  // head, or hanging high, for references that can never be joined.
+  PieceClassification classification = PieceClassification::kNone;
   // (4.5)'s floating parameter delta, metres (>= 0).
   double height_delta_m = 0.03;
   // kSkull: a root this close to the skull sphere's surface (either side) is on the scalp, metres (> 0).
   double scalp_distance_m = 0.015;
   // (4.12)'s coefficients on the slope, distance and curvature terms (>= 0, not all 0); units
-  // rad, m and 1/m, so that each term is dimensionless.
-  double alpha_rad = 0.1;
-  double beta_m = 0.005;
+  // rad, m and 1/m, so that each term is dimensionless. The distance term leads: on noisy ends
+  // (1 mm) slope and curvature say less than where the ends are (strand_curves_bench).
+  double alpha_rad = 0.01;
+  double beta_m = 0.02;
   double gamma_per_m = 1.0;
   // Added to (4.12)'s three denominators so that equal slopes, touching ends or equal curvatures
   // give a finite weight (the thesis divides by them bare): rad, m, 1/m (> 0).

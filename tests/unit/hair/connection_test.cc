@@ -51,7 +51,9 @@ TEST(ConnectionOptionsTest, ValidateNamesTheField) {
 // mm) and the joined strand turns by less than 25 deg between neighbouring segments.
 TEST(ConnectPiecesTest, TwoPiecesOfOneCurveConnectSmoothly) {
   const std::vector<Strand> pieces{ToStrand(WavyPart(0.08, -0.02)), ToStrand(WavyPart(-0.035, -0.12))};
-  auto r = ConnectPieces(ConnectionOptions(), pieces, std::nullopt);
+  ConnectionOptions o;
+  o.classification = PieceClassification::kHeight;  // (4.5)
+  auto r = ConnectPieces(o, pieces, std::nullopt);
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   EXPECT_EQ(r->summary.references, 1u);
   EXPECT_EQ(r->summary.pieces, 1u);
@@ -99,7 +101,9 @@ TEST(ConnectPiecesTest, ThesisInterpolationPutsDCEInTheGap) {
 
 TEST(ConnectPiecesTest, FarApartPiecesDoNotConnect) {
   const std::vector<Strand> pieces{ToStrand(WavyPart(0.08, -0.02)), ToStrand(WavyPart(-0.07, -0.12))};  // 50 mm apart
-  auto r = ConnectPieces(ConnectionOptions(), pieces, std::nullopt);
+  ConnectionOptions o;
+  o.classification = PieceClassification::kHeight;
+  auto r = ConnectPieces(o, pieces, std::nullopt);
   ASSERT_TRUE(r.ok());
   EXPECT_TRUE(r->connections.empty());
   EXPECT_EQ(r->strands.size(), 2u);
@@ -148,11 +152,36 @@ TEST(ConnectPiecesTest, TwoWaySelectionPairsEachPieceWithItsOwn) {
 TEST(ConnectPiecesTest, StrandSplitTwiceComesBackWhole) {
   const std::vector<Strand> pieces{ToStrand(WavyPart(-0.07, -0.12)), ToStrand(WavyPart(0.08, 0.0)), ToStrand(WavyPart(-0.01, -0.06))};
   // By (4.5) the middle piece's root would pass for a reference's; the skull tells them apart.
-  auto r = ConnectPieces(ConnectionOptions(), pieces, Sphere{Eigen::Vector3d(0, 0.05, 0), 0.03});
+  ConnectionOptions o;
+  o.classification = PieceClassification::kSkull;
+  auto r = ConnectPieces(o, pieces, Sphere{Eigen::Vector3d(0, 0.05, 0), 0.03});
   ASSERT_TRUE(r.ok());
   ASSERT_EQ(r->strands.size(), 1u);
   EXPECT_EQ(r->sources[0], (std::vector<int>{1, 2, 0}));
   EXPECT_EQ(r->summary.rounds, 2);
+  // Without classes (the default) both gaps close in the first round.
+  auto n = ConnectPieces(ConnectionOptions(), pieces, std::nullopt);
+  ASSERT_TRUE(n.ok());
+  ASSERT_EQ(n->strands.size(), 1u);
+  EXPECT_EQ(n->sources[0], (std::vector<int>{1, 2, 0}));
+  EXPECT_EQ(n->summary.rounds, 1);
+}
+
+// Without classes two pieces whose tips each reach the other's root must not close into a loop.
+TEST(ConnectPiecesTest, NoClassesNeverMakeALoop) {
+  std::vector<Eigen::Vector3d> a, b;
+  for (int k = 0; k <= 20; ++k) {
+    const double phi = std::numbers::pi * (0.05 + 0.9 * k / 20);  // two halves of a 2 cm circle
+    a.emplace_back(0.02 * std::cos(phi), 0.02 * std::sin(phi), 0);
+    b.emplace_back(0.02 * std::cos(phi + std::numbers::pi), 0.02 * std::sin(phi + std::numbers::pi), 0);
+  }
+  ConnectionOptions o;
+  o.max_angle_deg = o.max_offset_deg = 90;
+  auto r = ConnectPieces(o, {ToStrand(a), ToStrand(b)}, std::nullopt);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->connections.size(), 1u);
+  ASSERT_EQ(r->strands.size(), 1u);
+  EXPECT_EQ(r->sources[0].size(), 2u);
 }
 
 TEST(ConnectPiecesTest, SkullClassification) {
