@@ -50,12 +50,13 @@ struct ConnectionOptions {
   // Distance gate: a tip and a root farther apart than this are never joined, metres (> 0).
   double max_gap_m = 0.035;
   // Angle gate: the tip's direction and the root's (continued) direction differ by at most this,
-  // degrees (0, 180].
-  double max_angle_deg = 35;
+  // degrees (0, 180]. Wavy hair turns 25-40 deg across a 15 mm gap and 1 mm of noise adds ~20
+  // deg to each end: 50 deg missed fewest right joins for the fewest wrong (strand_curves_bench).
+  double max_angle_deg = 50;
   // Angle gate on the gap: the chord from tip to root differs from either end's direction by at
   // most this, degrees (0, 180]; checked only for gaps of at least min_chord_m (metres, >= 0),
   // whose direction the noise on the points does not swamp.
-  double max_offset_deg = 35;
+  double max_offset_deg = 50;
   double min_chord_m = 0.004;
   // End directions and curvatures are measured over this much of each end, metres (> 0).
   double end_window_m = 0.006;
@@ -86,7 +87,7 @@ struct ConnectionSummary : StageSummary {
   size_t candidate_pairs = 0;       // tip-root pairs that passed both gates
   size_t rejected_by_distance = 0;  // pieces with no tip within max_gap_m
   size_t rejected_by_angle = 0;     // pieces whose tips in reach all failed an angle gate
-  size_t pieces_unconnected = 0;    // pieces left alone at the end (gated out or outbid)
+  size_t pieces_unconnected = 0;    // pieces (kNone: strands) in no connection at the end
   int rounds = 0;
   std::string BriefReport() const;
 };
@@ -103,9 +104,11 @@ struct ConnectionResult {
 
 // The selection (§4.3.3 steps 1-4): every free piece picks the available chain tail it has the
 // highest weight with; a tail picked by several keeps the highest; those links are confirmed. We
-// depart from the thesis in two places: only pairs inside both gates are candidates, so a piece
-// may stay unconnected; and a piece once joined continues its reference, so its own tip can take
-// a further piece in a later round (a strand split twice comes back whole).
+// depart from the thesis in three places: only pairs inside both gates are candidates, so a piece
+// may stay unconnected; a piece once joined continues its reference, so its own tip can take a
+// further piece in a later round (a strand split twice comes back whole); and by default there are
+// no classes (kNone): every tip is a tail and every root a piece's head, and a link that would
+// close a loop is never made. Rounds repeat until no piece can pick.
 // Errors: invalid options, a non-finite point, or kSkull without a skull.
 Result<ConnectionResult> ConnectPieces(const ConnectionOptions& options, const std::vector<Strand>& pieces, const std::optional<Sphere>& skull);
 

@@ -179,12 +179,13 @@ int main(int argc, char** argv) {
                 acc->should, acc->missed, acc->missed_share);
   }
   const hs::ConnectionOptions defaults;
-  if (variants) Print("defaults, skull classification", Run(defaults, occ, skull));
+  if (variants) Print("defaults (no classification)", Run(defaults, occ, skull));
   if (variants) {
-    Print("defaults, (4.5) height classification", Run(defaults, occ, std::nullopt));
     hs::ConnectionOptions o;
-    o.classification = hs::PieceClassification::kNone;
-    Print("defaults, no classification", Run(o, occ, skull));
+    o.classification = hs::PieceClassification::kSkull;
+    Print("defaults but skull classification", Run(o, occ, skull));
+    o.classification = hs::PieceClassification::kHeight;
+    Print("defaults but (4.5) height classification", Run(o, occ, std::nullopt));
   }
   if (variants) {
     hs::ConnectionOptions thesis;
@@ -214,7 +215,7 @@ int main(int argc, char** argv) {
       hs::ConnectionOptions o;
       o.max_offset_deg = angle;
       char label[80];
-      std::snprintf(label, sizeof(label), "max_offset %.0f deg (angle 35)", angle);
+      std::snprintf(label, sizeof(label), "max_offset %.0f deg (angle 50)", angle);
       Print(label, Run(o, occ, skull));
     }
     {
