@@ -58,8 +58,9 @@ struct ConnectionOptions {
   // whose direction the noise on the points does not swamp.
   double max_offset_deg = 50;
   double min_chord_m = 0.004;
-  // End directions and curvatures are measured over this much of each end, metres (> 0).
-  double end_window_m = 0.006;
+  // End directions and curvatures are measured over this much of each end, metres (> 0): 10 mm
+  // beat 4, 6 and 15 mm on 1 mm noise (strand_curves_bench).
+  double end_window_m = 0.010;
   // After D, C, E, the gap is filled with points this far apart from a spline through the joined
   // ends and D, C, E, metres (0 = D, C, E only, as the thesis; >= 0).
   double fill_step_m = 0.002;

@@ -218,6 +218,13 @@ int main(int argc, char** argv) {
       std::snprintf(label, sizeof(label), "max_offset %.0f deg (angle 50)", angle);
       Print(label, Run(o, occ, skull));
     }
+    for (double window : {0.004, 0.006, 0.010, 0.015}) {
+      hs::ConnectionOptions o;
+      o.end_window_m = window;
+      char label[80];
+      std::snprintf(label, sizeof(label), "end_window %.0f mm", window * 1e3);
+      Print(label, Run(o, occ, skull));
+    }
     {
       hs::ConnectionOptions o;
       o.plane_weight = true;
