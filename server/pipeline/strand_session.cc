@@ -196,6 +196,37 @@ Status StrandView(const StrandSessionOptions& o, const strands::SkullResult& sku
 
 }  // namespace
 
+RigidTransform SubjectFromRig(const RigCalibration& rig) {
+  if (rig.stations.empty()) return {};
+  // Up: the stations' cameras stand upright, so the mean of their up directions (-y in OpenCV
+  // axes) is the vertical; their tilts toward the subject cancel around the ring.
+  Eigen::Vector3d up = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  for (const StationCalibration& st : rig.stations) {
+    const Eigen::Matrix3d r = st.rig_from_station.R();
+    up += -r.col(1);
+    const Eigen::Vector3d d = r.col(2).normalized(), c = st.rig_from_station.translation;
+    const Eigen::Matrix3d q = Eigen::Matrix3d::Identity() - d * d.transpose();
+    a += q;
+    b += q * c;
+  }
+  up.normalize();
+  // Origin: the point nearest every station's optical axis (least squares), the capture centre.
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  if (rig.stations.size() >= 2 && std::abs(a.determinant()) > 1e-9) centre = a.ldlt().solve(b);
+  // +Z: toward the first station, in the horizontal plane.
+  Eigen::Vector3d z = rig.stations.front().rig_from_station.translation - centre;
+  z -= z.dot(up) * up;
+  if (z.norm() < 1e-9) z = Eigen::Vector3d::UnitZ() - Eigen::Vector3d::UnitZ().dot(up) * up;
+  z.normalize();
+  Eigen::Matrix3d rig_from_subject_r;
+  rig_from_subject_r.col(0) = up.cross(z);
+  rig_from_subject_r.col(1) = up;
+  rig_from_subject_r.col(2) = z;
+  return RigidTransform(rig_from_subject_r, centre).Inverse();
+}
+
 strands::Sphere ScalpSphere(const strands::SkullResult& skull) {
   if (!skull.ellipsoid) return skull.robust;
   return {skull.ellipsoid->centre_m, skull.ellipsoid->semi_axes_m.mean()};
@@ -205,11 +236,15 @@ namespace {
 
 json SphereJson(const strands::Sphere& s) { return {{"centre_m", {s.centre_m.x(), s.centre_m.y(), s.centre_m.z()}}, {"radius_m", s.radius_m}}; }
 
-json SkullJson(const strands::SkullResult& k) {
+json SkullJson(const strands::SkullResult& k, const RigidTransform& subject_from_rig) {
   json j = {{"thesis", SphereJson(k.thesis)},
             {"robust", SphereJson(k.robust)},
             {"scalp", SphereJson(ScalpSphere(k))},
             {"summary", k.summary.BriefReport()}};
+  const Eigen::Matrix4d m = subject_from_rig.Matrix();
+  json rows = json::array();
+  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
+  j["subject_from_rig"] = rows;  // the frame the stages worked in: +Y up, origin at the capture centre
   j["hair_points"] = k.summary.hair_points;
   j["surface_points"] = k.summary.surface_points;
   j["sphere_inliers"] = k.summary.sphere_inliers;
@@ -236,7 +271,23 @@ Result<StrandSessionResult> RunStrandSession(const StrandSessionOptions& o, cons
   HAIR_ASSIGN_OR_RETURN(SessionManifest manifest, ReadManifest(session));
   if (manifest.IsCalibration()) return InvalidArgument(session.string() + ": a calibration session; the strand stage needs a hair session");
   HAIR_ASSIGN_OR_RETURN(RigCalibration rig, ReadRigCalibration(calibration));
+  // Every stage works in the subject frame (+Y up, origin at the capture centre), whatever frame
+  // the calibration chose; the outputs go back into the calibration's rig frame.
+  const RigidTransform subject_from_rig = SubjectFromRig(rig), rig_from_subject = subject_from_rig.Inverse();
+  for (StationCalibration& st : rig.stations) st.rig_from_station = subject_from_rig * st.rig_from_station;
+  auto to_subject = [&](std::vector<Eigen::Vector3f>* pts) {
+    for (auto& p : *pts) p = (subject_from_rig * p.cast<double>()).cast<float>();
+  };
+  auto to_rig = [&](std::vector<Strand> strands) {
+    for (Strand& st : strands)
+      for (auto& p : st.points) {
+        const Eigen::Vector3d q = rig_from_subject * Eigen::Vector3d(p[0], p[1], p[2]);
+        p = {float(q.x()), float(q.y()), float(q.z())};
+      }
+    return strands;
+  };
   HAIR_ASSIGN_OR_RETURN(PlyData fused, ReadPly(fused_dir / "fused.ply"));
+  to_subject(&fused.cloud.points);
   if (fused.cloud.points.empty()) return FailedPrecondition((fused_dir / "fused.ply").string() + ": no points; run hair-fuse first");
   std::optional<StrandAnnotations> annotations;
   if (!o.annotations.empty()) {
@@ -265,6 +316,7 @@ Result<StrandSessionResult> RunStrandSession(const StrandSessionOptions& o, cons
     Result<PlyData> cloud = ReadPly(ply);
     if (!cloud.ok()) return cloud.status().WithContext("station " + std::to_string(s.station_id) + "'s fused cloud (hair-fuse writes it)");
     v.cloud = std::move(cloud->cloud.points);
+    to_subject(&v.cloud);
     views.push_back(std::move(v));
   }
   if (views.empty()) return FailedPrecondition(session.string() + ": no station has both a capture and a calibration");
@@ -319,6 +371,7 @@ Result<StrandSessionResult> RunStrandSession(const StrandSessionOptions& o, cons
       r.points.push_back({float(p.x()), float(p.y()), float(p.z())});
     result.final_strands.push_back(std::move(r));
   }
+  result.final_strands = to_rig(std::move(result.final_strands));
   sum.final_strands = result.final_strands.size();
   sum.final_points = CountPoints(result.final_strands);
 
@@ -353,15 +406,16 @@ Result<StrandSessionResult> RunStrandSession(const StrandSessionOptions& o, cons
     }
     out2d.views.push_back(std::move(av));
     const std::string& src = v.report.source_2d;
-    for (auto& rec : Records(v.lifted.strands, v.station_id, src)) lifted.push_back(std::move(rec));
+    for (auto& rec : Records(to_rig(v.lifted.strands), v.station_id, src)) lifted.push_back(std::move(rec));
+    const std::vector<Strand> connected_rig = to_rig(v.connected.strands);
     for (size_t i = 0; i < v.connected.strands.size(); ++i)
-      connected.push_back({int(i), v.station_id, v.connected.sources[i].size() > 1 ? src + "+connected" : src, v.connected.strands[i]});
-    for (auto& rec : Records(v.smoothed.strands, v.station_id, src + "+smoothed")) smoothed.push_back(std::move(rec));
+      connected.push_back({int(i), v.station_id, v.connected.sources[i].size() > 1 ? src + "+connected" : src, connected_rig[i]});
+    for (auto& rec : Records(to_rig(v.smoothed.strands), v.station_id, src + "+smoothed")) smoothed.push_back(std::move(rec));
     json made = json::array();
     for (const strands::Connection& c : v.connected.connections)
       made.push_back({{"from", c.from}, {"to", c.to}, {"weight", c.weight}, {"gap_m", c.gap_m}, {"angle_deg", c.angle_deg}});
     connections.push_back({{"station", v.station_id}, {"pieces", v.lifted.strands.size()}, {"connections", made}});
-    hair_cloud.points.insert(hair_cloud.points.end(), v.hair.points_rig.begin(), v.hair.points_rig.end());
+    for (const auto& p : v.hair.points_rig) hair_cloud.points.push_back((rig_from_subject * p.cast<double>()).cast<float>());
     sum.views.push_back(v.report);
   }
   for (size_t i = 0; i < result.final_strands.size(); ++i) {
@@ -372,7 +426,11 @@ Result<StrandSessionResult> RunStrandSession(const StrandSessionOptions& o, cons
   set.stages = {{"lifted", lifted}, {"connected", connected}, {"smoothed", smoothed}, {"final", final_records}};
   HAIR_RETURN_IF_ERROR(WriteStrandAnnotations(out_dir / "strands2d.json", out2d));
   HAIR_RETURN_IF_ERROR(WritePly(out_dir / "hair_cloud.ply", hair_cloud));
-  HAIR_RETURN_IF_ERROR(WriteFileAtomic(out_dir / "skull.json", SkullJson(result.skull).dump(2) + "\n"));
+  // The skull into the rig frame (an ellipsoid's semi-axes stay along the subject frame's axes).
+  result.subject_from_rig = subject_from_rig;
+  for (strands::Sphere* sp : {&result.skull.thesis, &result.skull.robust}) sp->centre_m = rig_from_subject * sp->centre_m;
+  if (result.skull.ellipsoid) result.skull.ellipsoid->centre_m = rig_from_subject * result.skull.ellipsoid->centre_m;
+  HAIR_RETURN_IF_ERROR(WriteFileAtomic(out_dir / "skull.json", SkullJson(result.skull, subject_from_rig).dump(2) + "\n"));
   HAIR_RETURN_IF_ERROR(WriteStrandsJson(out_dir / "strands.json", set));
   HAIR_RETURN_IF_ERROR(WriteFileAtomic(out_dir / "connections.json", json{{"stage", "lifted"}, {"views", connections}}.dump(1) + "\n"));
   HAIR_RETURN_IF_ERROR(WriteHairFile(out_dir / "strands.hair", HairFile::FromStrands(result.final_strands, "hair-strands, metres, rig frame")));
@@ -417,7 +475,7 @@ std::string StrandSummaryJson(const StrandSessionResult& r, const StrandSessionO
               {"annotations", o.annotations.string()},
               {"views", views},
               {"skipped", s.skipped},
-              {"skull", SkullJson(r.skull)},
+              {"skull", SkullJson(r.skull, r.subject_from_rig)},
               {"merge", s.merge.BriefReport()},
               {"final_strands", s.final_strands},
               {"final_points", s.final_points}}

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "common/core/rig_calibration.h"
 #include "common/core/status.h"
 #include "common/core/summary.h"
 #include "common/core/types.h"
@@ -86,10 +87,16 @@ struct StrandSessionSummary : StageSummary {
 };
 
 struct StrandSessionResult {
-  strands::SkullResult skull;
+  strands::SkullResult skull;  // centres in the calibration's rig frame; an ellipsoid's axes along the subject frame's
+  RigidTransform subject_from_rig;
   std::vector<Strand> final_strands;  // rig frame, metres, root to tip
   StrandSessionSummary summary;
 };
+
+// The frame every stage works in: +Y up (the mean of the stations' camera up directions), origin
+// at the point nearest every station's optical axis, +Z toward the first station. A calibration's
+// rig frame may be anything (hair-calibrate's is station 1's camera frame, y down).
+RigidTransform SubjectFromRig(const RigCalibration& rig);
 
 // The sphere roots attach to and tracing takes its root hint from: the robust ellipsoid's centre
 // and mean semi-axis when it was fitted (its centre is the better estimate: a sphere fitted to the
