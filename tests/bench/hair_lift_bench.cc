@@ -5,7 +5,7 @@
 // are (median and p90 distance, fallback share, Tables 4 and 6), projective beside the thesis's
 // 640x480 mapping, with timings.
 //
-//   hair_lift_bench --data /work/dev13/wavy [--data ...] [--rig RIG.yaml] [--strand-stride N]
+//   hair_lift_bench --data DIR [--data ...] [--rig RIG.yaml] [--strand-stride N]
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdio>

@@ -4,7 +4,7 @@
 // calibration; the thesis's crop box is that region's bounding box (the operator's rectangle).
 // Photos without a rig (--photos, e.g. ../shared/data/photos) use FindHeadBox instead.
 //
-//   segmentation_bench --dev /work/dev13/wavy [--dev ...] [--calibration rig.yaml] [--overlays DIR]
+//   segmentation_bench --dev DIR [--dev ...] [--calibration rig.yaml] [--overlays DIR]
 //   segmentation_bench --photos ../shared/data/photos
 #include <CLI/CLI.hpp>
 

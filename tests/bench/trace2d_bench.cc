@@ -3,7 +3,7 @@
 // of the traced points against the true visible strands projected through the true rig. The
 // figures beside them are the same run with no refinement pass (the plain Gabor field), the peer
 // the refinement is judged against.
-//   trace2d_bench --data /work/dev13/wavy [--stations 1,2,3,4] [--overlay-dir DIR] [--json]
+//   trace2d_bench --data DIR [--stations 1,2,3,4] [--overlay-dir DIR] [--json]
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
