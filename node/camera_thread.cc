@@ -73,6 +73,28 @@ Result<IrFrame> CameraThread::CaptureIr(std::chrono::milliseconds timeout) {
   return f.get();
 }
 
+Result<int> CameraThread::IntProperty(int id, std::chrono::milliseconds timeout) {
+  auto p = std::make_shared<std::promise<Result<int>>>();
+  auto f = p->get_future();
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!thread_.joinable() || stop_) return Status(StatusCode::kUnavailable, "the camera thread is not running");
+    property_requests_.emplace_back(id, p);
+  }
+  if (f.wait_for(timeout) != std::future_status::ready)
+    return Status(StatusCode::kUnavailable, fmt::format("the camera thread read no device property within {:g} s", timeout.count() * 1e-3));
+  return f.get();
+}
+
+void CameraThread::ServePropertyRequests() {
+  std::deque<std::pair<int, std::shared_ptr<std::promise<Result<int>>>>> requests;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    requests.swap(property_requests_);
+  }
+  for (auto& [id, promise] : requests) promise->set_value(camera_->IntProperty(id));
+}
+
 void CameraThread::ServeIrRequest(int* last_index) {
   std::shared_ptr<std::promise<Result<IrFrame>>> request;
   {
@@ -107,6 +129,7 @@ void CameraThread::Loop() {
   ColorFrame color;
   while (!stop_) {
     ServeIrRequest(&last_index);
+    ServePropertyRequests();
     auto d = camera_->ReadDepthKeepingColor(&color, options_.read_timeout_ms);
     if (!d.ok()) {
       std::lock_guard<std::mutex> lock(mu_);

@@ -59,19 +59,25 @@ class CameraThread {
   CameraStatus status() const;
   // Asks the thread for one IR frame and waits for it up to timeout.
   Result<IrFrame> CaptureIr(std::chrono::milliseconds timeout);
+  // Reads an integer device property on the camera thread (between two frames) and waits for it up
+  // to timeout. OpenNI2 is not safe to call on one device from two threads: a property read from a
+  // capture job while the camera thread waited on the streams crashed inside libOpenNI2.
+  Result<int> IntProperty(int id, std::chrono::milliseconds timeout);
 
  private:
   void Loop();
   void ServeIrRequest(int* last_index);
+  void ServePropertyRequests();
 
   CameraThreadOptions options_;
   std::unique_ptr<OpenNiCamera> camera_;
   FrameRing ring_;
   std::atomic<uint64_t> dropped_{0};
   std::atomic<bool> stop_{false};
-  mutable std::mutex mu_;  // guards last_error_ and ir_requests_
+  mutable std::mutex mu_;  // guards last_error_, ir_requests_ and property_requests_
   std::string last_error_;
   std::deque<std::shared_ptr<std::promise<Result<IrFrame>>>> ir_requests_;
+  std::deque<std::pair<int, std::shared_ptr<std::promise<Result<int>>>>> property_requests_;
   bool recording_ = false;
   std::thread thread_;
 };

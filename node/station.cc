@@ -157,7 +157,7 @@ StationParts WireParts(const StationOptions& o, const SimStationScene* sim, std:
   parts.capture_ir = [&camera_thread] { return camera_thread.CaptureIr(kIrTimeout); };
   parts.still = std::move(still);
   if (sim && !sim->uri.world.empty()) {
-    ChangingWorld world{sim->uri.world, [&camera] { return camera.IntProperty(kSimWorldGenerationProperty); }, {}};
+    ChangingWorld world{sim->uri.world, [&camera_thread] { return camera_thread.IntProperty(kSimWorldGenerationProperty, kIrTimeout); }, {}};
     if (sim_dslr) world.still_ready = [sim_dslr](int64_t generation) { return sim_dslr->ViewReadyFor(generation); };
     parts.world = std::move(world);
   }
