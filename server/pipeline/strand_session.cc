@@ -234,6 +234,49 @@ strands::Sphere ScalpSphere(const strands::SkullResult& skull) {
 
 namespace {
 
+// Stage 3, the skull: every view's hair points, and the bare head surface: the fused points some
+// DSLR sees that lie outside every view's hair mask, within reach of the hair-only fit's centre.
+Result<strands::SkullResult> EstimateSessionSkull(const StrandSessionOptions& o, const std::vector<View>& views,
+                                                  const std::vector<Eigen::Vector3f>& fused) {
+  std::vector<Eigen::Vector3f> hair_points, surface;
+  for (const View& v : views) hair_points.insert(hair_points.end(), v.hair.points_rig.begin(), v.hair.points_rig.end());
+  std::vector<uint8_t> in_hair(fused.size(), 0), seen(fused.size(), 0);
+  for (const View& v : views) {
+    HAIR_ASSIGN_OR_RETURN(strands::DslrPointMap map, strands::DslrPointMap::Build(o.hair_points.map, *v.station, fused));
+    const strands::Mask& mask = v.segmentation.mask;
+    for (size_t i = 0; i < fused.size(); ++i) {
+      if (!map.visible(i)) continue;
+      seen[i] = 1;
+      const Eigen::Vector2f& px = map.pixel(i);
+      const int x = std::clamp(int(std::lround(px.x())), 0, mask.width - 1), y = std::clamp(int(std::lround(px.y())), 0, mask.height - 1);
+      if (mask.at(x, y)) in_hair[i] = 1;
+    }
+  }
+  HAIR_ASSIGN_OR_RETURN(const strands::SkullResult hair_only, strands::EstimateSkull(o.skull, hair_points, {}));
+  for (size_t i = 0; i < fused.size(); ++i)
+    if (seen[i] && !in_hair[i] && (fused[i].cast<double>() - hair_only.thesis.centre_m).norm() < o.bare_surface_reach_m) surface.push_back(fused[i]);
+  return strands::EstimateSkull(o.skull, hair_points, surface);
+}
+
+// A view's 2D strands as an annotation-file view (strands2d.json).
+AnnotationView AnnotationViewOf(const View& v) {
+  AnnotationView av;
+  av.station = v.station_id;
+  av.image = StationFolder(v.station_id) + "/dslr.jpg";
+  av.width = v.photo.width;
+  av.height = v.photo.height;
+  const strands::PixelBox& box = v.segmentation.summary.box;
+  if (!box.empty()) av.crop_box = std::array<int, 4>{box.x, box.y, box.width, box.height};
+  for (size_t i = 0; i < v.strands_2d.size(); ++i) {
+    AnnotatedStrand a;
+    a.id = int(i);
+    for (const auto& p : v.strands_2d[i].points)
+      a.points_px.push_back({std::clamp(p.x(), 0.0, double(v.photo.width - 1)), std::clamp(p.y(), 0.0, double(v.photo.height - 1))});
+    if (a.points_px.size() >= 2) av.strands.push_back(std::move(a));
+  }
+  return av;
+}
+
 json SphereJson(const strands::Sphere& s) { return {{"centre_m", {s.centre_m.x(), s.centre_m.y(), s.centre_m.z()}}, {"radius_m", s.radius_m}}; }
 
 json SkullJson(const strands::SkullResult& k, const RigidTransform& subject_from_rig) {
@@ -328,27 +371,7 @@ Result<StrandSessionResult> RunStrandSession(const StrandSessionOptions& o, cons
   });
   for (const Status& s : status) HAIR_RETURN_IF_ERROR(s);
 
-  // Stage 3, the skull: every view's hair points, and the bare head surface: the fused points some
-  // DSLR sees that lie outside every view's hair mask, within reach of the hair-only fit's centre.
-  std::vector<Eigen::Vector3f> hair_points, surface;
-  for (const View& v : views) hair_points.insert(hair_points.end(), v.hair.points_rig.begin(), v.hair.points_rig.end());
-  std::vector<uint8_t> in_hair(fused.cloud.size(), 0), seen(fused.cloud.size(), 0);
-  for (const View& v : views) {
-    HAIR_ASSIGN_OR_RETURN(strands::DslrPointMap map, strands::DslrPointMap::Build(o.hair_points.map, *v.station, fused.cloud.points));
-    const strands::Mask& mask = v.segmentation.mask;
-    for (size_t i = 0; i < fused.cloud.size(); ++i) {
-      if (!map.visible(i)) continue;
-      seen[i] = 1;
-      const Eigen::Vector2f& px = map.pixel(i);
-      const int x = std::clamp(int(std::lround(px.x())), 0, mask.width - 1), y = std::clamp(int(std::lround(px.y())), 0, mask.height - 1);
-      if (mask.at(x, y)) in_hair[i] = 1;
-    }
-  }
-  HAIR_ASSIGN_OR_RETURN(const strands::SkullResult hair_only, strands::EstimateSkull(o.skull, hair_points, {}));
-  for (size_t i = 0; i < fused.cloud.size(); ++i)
-    if (seen[i] && !in_hair[i] && (fused.cloud.points[i].cast<double>() - hair_only.thesis.centre_m).norm() < o.bare_surface_reach_m)
-      surface.push_back(fused.cloud.points[i]);
-  HAIR_ASSIGN_OR_RETURN(result.skull, strands::EstimateSkull(o.skull, hair_points, surface));
+  HAIR_ASSIGN_OR_RETURN(result.skull, EstimateSessionSkull(o, views, fused.cloud.points));
   sum.skull = result.skull.summary;
 
   ParallelFor(views.size(), std::min<int>(o.threads, int(views.size())), [&](size_t i) {
@@ -390,21 +413,7 @@ Result<StrandSessionResult> RunStrandSession(const StrandSessionOptions& o, cons
     HAIR_RETURN_IF_ERROR(WriteMask(out_dir / ("mask-" + n + ".png"), v.segmentation.mask));
     HAIR_RETURN_IF_ERROR(WriteColor(out_dir / ("overlay-mask-" + n + ".png"), DrawMaskOverlay(v.photo, v.segmentation.mask, o.overlay_width_px)));
     HAIR_RETURN_IF_ERROR(WriteColor(out_dir / ("overlay-strands-" + n + ".png"), DrawStrandsOverlay(v.photo, v.strands_2d, o.overlay_width_px)));
-    AnnotationView av;
-    av.station = v.station_id;
-    av.image = StationFolder(v.station_id) + "/dslr.jpg";
-    av.width = v.photo.width;
-    av.height = v.photo.height;
-    const strands::PixelBox& box = v.segmentation.summary.box;
-    if (!box.empty()) av.crop_box = std::array<int, 4>{box.x, box.y, box.width, box.height};
-    for (size_t i = 0; i < v.strands_2d.size(); ++i) {
-      AnnotatedStrand a;
-      a.id = int(i);
-      for (const auto& p : v.strands_2d[i].points)
-        a.points_px.push_back({std::clamp(p.x(), 0.0, double(v.photo.width - 1)), std::clamp(p.y(), 0.0, double(v.photo.height - 1))});
-      if (a.points_px.size() >= 2) av.strands.push_back(std::move(a));
-    }
-    out2d.views.push_back(std::move(av));
+    out2d.views.push_back(AnnotationViewOf(v));
     const std::string& src = v.report.source_2d;
     for (auto& rec : Records(to_rig(v.lifted.strands), v.station_id, src)) lifted.push_back(std::move(rec));
     const std::vector<Strand> connected_rig = to_rig(v.connected.strands);
