@@ -213,8 +213,10 @@ Result<StereoResult> CalibrateStereo(const std::vector<BoardView>& left, const s
     r.summary.time_s = watch.ElapsedS();
     return r;
   };
-  if (objs.size() < 3)
-    return finish(Termination::kFailed, "only " + std::to_string(objs.size()) + " board views seen by both cameras, at least 3 needed (" +
+  // The intrinsics are fixed, so one board seen by both cameras determines the extrinsic (each
+  // camera's pose of it); more boards average the corner noise down.
+  if (objs.size() < 1)
+    return finish(Termination::kFailed, "no board view seen by both cameras, at least 1 needed (" +
                                             std::to_string(left.size()) + " left views, " + std::to_string(right.size()) + " right views)");
   cv::Mat K1 = CameraMatrix(lk), D1 = Distortion(lk), K2 = CameraMatrix(rk), D2 = Distortion(rk), R, T, E, F;
   r.summary.rms_px = cv::stereoCalibrate(objs, li, ri, K1, D1, K2, D2, cv::Size(lk.width, lk.height), R, T, E, F, cv::CALIB_FIX_INTRINSIC,

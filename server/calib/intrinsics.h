@@ -62,7 +62,8 @@ Result<IntrinsicsResult> CalibrateIntrinsics(const IntrinsicsOptions& options, c
 // The board's pose in one camera from its corners (PnP, OpenCV's iterative solver).
 Result<RigidTransform> BoardPose(const std::vector<Eigen::Vector2d>& corners, const Intrinsics& k, const BoardSpec& board);
 
-// termination: kConverged, kNoConvergence (RMS over 2 px), kFailed (fewer than 3 view pairs).
+// termination: kConverged, kNoConvergence (RMS over 2 px), kFailed (no view pair: the intrinsics are
+// fixed, so one board seen by both cameras determines the extrinsic).
 struct StereoSummary : StageSummary {
   StereoSummary() { message = "CalibrateStereo was not called."; }
   double rms_px = 0;

@@ -115,11 +115,26 @@ Result<RigCalibrationResult> CalibrateRig(const RigCalibrationOptions& o, const 
     for (const auto& [cam, what] : {std::pair{"ir", " IR camera"}, {"kinect_rgb", " Kinect RGB camera"}}) {
       const std::string where = "station " + std::to_string(id) + what;
       const Result<IntrinsicsResult>& kr = k.at(cam);
-      if (!kr.ok()) return kr.status().WithContext(where);
-      if (!kr->summary.converged()) return finish(kr->summary.termination, where + ": " + kr->summary.message);
+      const bool ir = std::string(cam) == "ir";
+      const std::map<int, Intrinsics>& factory = ir ? obs.factory_depth : obs.factory_rgb;
+      if (kr.ok() && kr->summary.converged()) {
+        (ir ? sc.ir : sc.rgb) = kr->intrinsics;
+        continue;
+      }
+      const std::string why = kr.ok() ? kr->summary.message : kr.status().message();
+      if (!o.factory_intrinsics_fallback || !factory.count(id)) {
+        if (!kr.ok()) return kr.status().WithContext(where);
+        return finish(kr->summary.termination, where + ": " + kr->summary.message);
+      }
+      // Too few boards for Zhang's method: the factory intrinsics stand in, and the report says so.
+      (ir ? sc.ir : sc.rgb) = factory.at(id);
+      if (ir) sc.ir.cx += o.ir_to_depth_offset_x_px, sc.ir.cy += o.ir_to_depth_offset_y_px;  // depth -> IR
+      auto cam_report = std::find_if(rep.cameras.begin(), rep.cameras.end(),
+                                     [&](const RigCalibrationReport::Camera& c) { return c.station_id == id && c.camera == cam; });
+      cam_report->note = why + "; NOT CALIBRATED: the factory intrinsics stand in";
+      out.rig.residuals["station_" + std::to_string(id) + "_" + cam + "_calibrated"] = 0;
+      rep.steps.push_back(where + ": factory intrinsics (" + why.substr(0, why.find(';')) + ")");
     }
-    sc.ir = k.at("ir")->intrinsics;
-    sc.rgb = k.at("kinect_rgb")->intrinsics;
     sc.ir_to_depth_offset_px = Eigen::Vector2d(o.ir_to_depth_offset_x_px, o.ir_to_depth_offset_y_px);
     sc.depth = sc.ir;
     sc.depth.cx = sc.ir.cx - o.ir_to_depth_offset_x_px;
@@ -131,22 +146,33 @@ Result<RigCalibrationResult> CalibrateRig(const RigCalibrationOptions& o, const 
       return finish(ir_rgb->summary.termination, "station " + std::to_string(id) + " IR to RGB: " + ir_rgb->summary.message);
     sc.rgb_from_depth = ir_rgb->right_from_left;
     out.rig.residuals["station_" + std::to_string(id) + "_rgb_from_depth_rms_px"] = ir_rgb->summary.rms_px;
-    if (k.at("dslr").ok() && k.at("dslr")->summary.converged()) {
+    // The DSLR: Zhang's intrinsics where it saw enough boards, else (with the fallback) the factory
+    // intrinsics; then RGB->DSLR stereo with the intrinsics fixed, from every board both saw.
+    const bool dslr_calibrated = k.at("dslr").ok() && k.at("dslr")->summary.converged();
+    auto dslr_report = std::find_if(rep.cameras.begin(), rep.cameras.end(),
+                                    [&](const RigCalibrationReport::Camera& c) { return c.station_id == id && c.camera == std::string("dslr"); });
+    if (dslr_calibrated) {
       sc.dslr = k.at("dslr")->intrinsics;
+    } else if (obs.factory_dslr.count(id)) {
+      sc.dslr = obs.factory_dslr.at(id);
+      dslr_report->note = (Views(obs, id, "dslr").empty() ? std::string("no DSLR images in the sessions") : dslr_report->note) +
+                          "; NOT CALIBRATED: the factory intrinsics stand in";
+      out.rig.residuals["station_" + std::to_string(id) + "_dslr_calibrated"] = 0;
+    }
+    const bool try_stereo = dslr_calibrated || (o.factory_intrinsics_fallback && obs.factory_dslr.count(id) && !Views(obs, id, "dslr").empty());
+    bool dslr_extrinsic = false;
+    if (try_stereo) {
       auto rgb_dslr = CalibrateStereo(Views(obs, id, "kinect_rgb"), Views(obs, id, "dslr"), sc.rgb, sc.dslr, o.board);
       if (rgb_dslr.ok() && rgb_dslr->summary.converged()) {
         sc.dslr_from_rgb = rgb_dslr->right_from_left;
         out.rig.residuals["station_" + std::to_string(id) + "_dslr_from_rgb_rms_px"] = rgb_dslr->summary.rms_px;
+        dslr_extrinsic = true;
       } else {
-        rep.cameras.back().note = "DSLR extrinsic not calibrated: " + (rgb_dslr.ok() ? rgb_dslr->summary.message : rgb_dslr.status().message());
+        dslr_report->note += std::string(dslr_report->note.empty() ? "" : "; ") +
+                             "DSLR extrinsic not calibrated: " + (rgb_dslr.ok() ? rgb_dslr->summary.message : rgb_dslr.status().message());
       }
-    } else {
-      // No usable DSLR views: the factory intrinsics stand in, and the report says so.
-      if (obs.factory_dslr.count(id)) sc.dslr = obs.factory_dslr.at(id);
-      rep.cameras.back().note = (Views(obs, id, "dslr").empty() ? std::string("no DSLR images in the sessions") : rep.cameras.back().note) +
-                                "; NOT CALIBRATED: the factory intrinsics stand in and dslr_from_rgb is the identity";
-      out.rig.residuals["station_" + std::to_string(id) + "_dslr_calibrated"] = 0;
     }
+    if (!dslr_extrinsic) dslr_report->note += std::string(dslr_report->note.empty() ? "" : "; ") + "dslr_from_rgb is the identity";
     out.rig.stations.push_back(sc);
   }
   rep.steps.push_back("per-station intrinsics (Zhang), IR->RGB and RGB->DSLR stereo with fixed intrinsics" + Took(start));

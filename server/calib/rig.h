@@ -28,6 +28,11 @@ namespace hair::calib {
 struct RigCalibrationOptions {
   BoardSpec board;
   IntrinsicsOptions intrinsics;
+  // A Kinect IR or RGB camera with too few usable board views for Zhang's method keeps its factory
+  // intrinsics (RigObservations::factory_depth / factory_rgb) instead of failing the calibration; the
+  // report marks it NOT CALIBRATED. A real Kinect's factory intrinsics are within about 1 %; a
+  // rig calibrated from pair captures alone (no single-station intrinsic poses) needs this.
+  bool factory_intrinsics_fallback = true;
   // Depth pixel (u, v) sees IR pixel (u + x, v + y): the Kinect v1's offset (§3.1.2), used
   // until it is estimated from depth edges.
   double ir_to_depth_offset_x_px = 5, ir_to_depth_offset_y_px = 4;
@@ -76,6 +81,9 @@ struct RigObservations {
   std::map<int, std::map<std::string, std::vector<BoardView>>> views;
   // Per station, the DSLR's factory intrinsics (device.json), to stand in when it has no views.
   std::map<int, Intrinsics> factory_dslr;
+  // Per station, the Kinect's factory depth and RGB intrinsics (device.json), to stand in where too
+  // few boards were seen (the IR camera's are the depth camera's with the IR-to-depth offset undone).
+  std::map<int, Intrinsics> factory_depth, factory_rgb;
   // Per station, by session name: the depth image around each board its IR camera saw.
   std::map<int, std::map<std::string, DepthPatch>> depth;
   std::vector<std::string> sessions;

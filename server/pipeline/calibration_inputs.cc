@@ -129,6 +129,13 @@ Result<calib::RigObservations> LoadRigObservations(const std::vector<fs::path>& 
           if (auto d = StationDevicesFromJson(*text, (sd / "device.json").string()); d.ok())
             if (const DeviceInfo* dslr = d->Find("dslr")) obs.factory_dslr[st.station_id] = dslr->factory_intrinsics;
       }
+      if (!obs.factory_depth.count(st.station_id)) {
+        if (auto text = ReadFileText(sd / "device.json"); text.ok())
+          if (auto d = StationDevicesFromJson(*text, (sd / "device.json").string()); d.ok()) {
+            if (const DeviceInfo* rgb = d->Find("kinect_rgb")) obs.factory_rgb[st.station_id] = rgb->factory_intrinsics;
+            if (const DeviceInfo* depth = d->Find("depth")) obs.factory_depth[st.station_id] = depth->factory_intrinsics;
+          }
+      }
       for (const auto& [camera, file] : {std::pair{"ir", "ir.png"}, {"kinect_rgb", "kinect_rgb.png"}, {"dslr", "dslr.jpg"}}) {
         if (!fs::exists(sd / file)) continue;
         Task t;

@@ -117,6 +117,31 @@ TEST(CalibrateRig, TooFewViewsIsAFailedTerminationNamingTheCamera) {
   EXPECT_NE(r->report.BriefReport().find("failed"), std::string::npos) << r->report.BriefReport();
 }
 
+// With the Kinect's factory intrinsics known (device.json), a camera that saw too few boards keeps
+// them, the rig still calibrates, and the report says which camera was NOT CALIBRATED.
+TEST(CalibrateRig, TooFewViewsWithFactoryIntrinsicsKeepsThemAndSaysSo) {
+  TwoStations t = MakeTwoStations(0);
+  auto& ir = t.obs.views[1]["ir"];
+  for (size_t i = 2; i < ir.size(); ++i) ir[i].found = false, ir[i].problem = "covered";
+  Intrinsics depth = t.truth[0].ir;  // the depth camera: the IR camera moved by the IR-to-depth offset
+  depth.cx -= 5, depth.cy -= 4;
+  depth.fx *= 1.01;  // a factory value, 1 % off the truth
+  t.obs.factory_depth[1] = depth;
+  t.obs.factory_rgb[1] = t.truth[0].rgb;
+  auto r = CalibrateRig({}, t.obs);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  ASSERT_TRUE(r->report.converged()) << r->report.BriefReport();
+  EXPECT_NEAR(r->rig.stations[0].ir.fx, depth.fx, 1e-9);
+  EXPECT_NEAR(r->rig.stations[0].ir.cx, t.truth[0].ir.cx, 1e-9);  // the offset undone
+  EXPECT_EQ(r->rig.residuals.at("station_1_ir_calibrated"), 0);
+  EXPECT_NE(r->report.BriefReport().find("NOT CALIBRATED: the factory intrinsics stand in"), std::string::npos) << r->report.BriefReport();
+  RigCalibrationOptions strict;
+  strict.factory_intrinsics_fallback = false;
+  auto s = CalibrateRig(strict, t.obs);
+  ASSERT_TRUE(s.ok());
+  EXPECT_EQ(s->report.termination, Termination::kFailed);
+}
+
 // Without refinement the result is the PnP chain; exact corners give the truth to well under a
 // millimetre and a hundredth of a degree (a wrong frame or a swapped transform is centimetres off).
 TEST(CalibrateRig, ExactCornersGiveTheTrueRigAndNoWallClock) {
