@@ -53,7 +53,17 @@ bool FindCorners(const cv::Mat& search, const BoardSpec& board, DetectorOrder or
     return cv::findChessboardCorners(search, pattern, *c, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK);
   };
   auto sector = [&] { return cv::findChessboardCornersSB(search, pattern, *c, cv::CALIB_CB_NORMALIZE_IMAGE); };
-  return order == DetectorOrder::kClassicFirst ? (classic() || sector()) : (sector() || classic());
+  if (order == DetectorOrder::kClassicFirst ? (classic() || sector()) : (sector() || classic())) return true;
+  // The pattern test saw a board that neither detector found: in a 640x480 IR image a small,
+  // oblique board of dim, blurred squares (the sessions of one pair-pose set lost 6 of 16 such
+  // views). The classic detector with its quad filter, then on the image doubled, finds them.
+  if (cv::findChessboardCorners(search, pattern, *c, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_FILTER_QUADS)) return true;
+  if (std::max(search.cols, search.rows) > 800) return false;
+  cv::Mat doubled;
+  cv::resize(search, doubled, cv::Size(), 2, 2, cv::INTER_CUBIC);
+  if (!cv::findChessboardCorners(doubled, pattern, *c, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) return false;
+  for (auto& p : *c) p = (p + cv::Point2f(0.5f, 0.5f)) * 0.5f - cv::Point2f(0.5f, 0.5f);  // pixel centres back to `search`
+  return true;
 }
 
 // Corners found at `scale` of the full image's size, refined in `img`, which is the full image's
