@@ -1,4 +1,5 @@
 hair_library(export
-  SOURCES contact_sheet.cc point_cloud_file.cc overlay.cc
+  SOURCES contact_sheet.cc point_cloud_file.cc overlay.cc strand_obj.cc blender_scene.cc render_images.cc
   PUBLIC_LINK hair::core hair::io hair::strands
-  PRIVATE_LINK hair::opencv hair::pcl)
+  PRIVATE_LINK hair::opencv hair::pcl nlohmann_json::nlohmann_json)
+install(FILES blender/hair_scene.py DESTINATION share/hair-rig/blender)

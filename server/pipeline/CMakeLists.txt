@@ -1,5 +1,7 @@
 # Batch stages' I/O around the pure algorithm folders.
 hair_library(pipeline
-  SOURCES calibration_inputs.cc fuse_session.cc strand_session.cc
+  SOURCES calibration_inputs.cc fuse_session.cc strand_session.cc export_session.cc
   PUBLIC_LINK hair::calib hair::fusion hair::strands hair::io
-  PRIVATE_LINK hair::codec hair::export nlohmann_json::nlohmann_json)
+  PRIVATE_LINK hair::codec hair::export hair::eval nlohmann_json::nlohmann_json)
+# The Blender script in the source tree, found when the installed one is not (FindBlenderScript).
+target_compile_definitions(hair_pipeline PRIVATE HAIR_BLENDER_SCRIPT_SOURCE="${PROJECT_SOURCE_DIR}/server/export/blender/hair_scene.py")

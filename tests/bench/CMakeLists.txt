@@ -70,3 +70,8 @@ hair_target_defaults(strand_metrics_bench)
 add_executable(strands_bench strands_bench.cc)
 target_link_libraries(strands_bench PRIVATE hair::pipeline CLI11::CLI11)
 hair_target_defaults(strands_bench)
+
+# Issue 14's render target: the export and render stages (real Blender) on one reconstruction folder.
+add_executable(render_bench render_bench.cc)
+target_link_libraries(render_bench PRIVATE hair::pipeline hair::core CLI11::CLI11)
+hair_target_defaults(render_bench)
