@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <regex>
 
@@ -215,7 +217,9 @@ Result<fs::path> FindBlenderScript() {
   return NotFound("the Blender script hair_scene.py is not installed (looked in " + where + "); set HAIR_BLENDER_SCRIPT");
 }
 
-Status CheckBlender(const std::string& executable) {
+namespace {
+
+Status CheckBlenderOnce(const std::string& executable) {
   char tmpl[] = "/tmp/hair-blender-version-XXXXXX";
   const int fd = mkstemp(tmpl);
   if (fd < 0) return IoError("cannot make a temporary file for 'blender --version'");
@@ -239,6 +243,18 @@ Status CheckBlender(const std::string& executable) {
   return Status::Ok();
 }
 
+}  // namespace
+
+Status CheckBlender(const std::string& executable) {
+  // Blender takes seconds to start; a process checks each executable once.
+  static std::mutex mu;
+  static std::map<std::string, Status> checked;
+  std::lock_guard<std::mutex> lock(mu);
+  auto it = checked.find(executable);
+  if (it == checked.end()) it = checked.emplace(executable, CheckBlenderOnce(executable)).first;
+  return it->second;
+}
+
 namespace {
 
 struct Defaults {
@@ -248,7 +264,7 @@ struct Defaults {
 
 Defaults ByQuality(const RenderSessionOptions& o) {
   const bool full = o.quality == RenderQuality::kFull;
-  Defaults d{full ? 1188 : 594, full ? 128 : 16, full ? 350 : 4, full ? 0.00012 : 0.0008};
+  Defaults d{full ? 1188 : 594, full ? 128 : 16, full ? 350 : 10, full ? 0.00012 : 0.0015};
   if (o.render_width_px) d.width_px = o.render_width_px;
   if (o.samples) d.samples = o.samples;
   if (o.children_per_guide >= 0) d.children = o.children_per_guide;
@@ -442,15 +458,15 @@ Result<RenderSessionResult> RunRenderSession(const RenderSessionOptions& o, cons
   spec.sim_dir = tmp / "simulation";
   Result<std::string> spec_json = BlenderSceneSpecJson(spec);
   if (!spec_json.ok()) return fail(spec_json.status());
-  if (Status st = WriteFileAtomic(tmp / "scene.json", *spec_json); !st.ok()) return fail(st);
+  if (Status st = WriteFileAtomic(tmp / "blender_scene.json", *spec_json); !st.ok()) return fail(st);
 
   // Blender. Its progress lines ("hair_scene: ...") move the bar from 0.1 to 0.9.
   const double expected = 3.0 + 2.0 * cams.size() + (o.simulate ? 2.0 : 0.0);
   double seen = 0;
   const fs::path log = dir / "blender.log";
   Result<ChildRun> run = RunChildProcess(
-      o.blender_executable, {"-b", "--factory-startup", "-noaudio", "-P", script.string(), "--", "--spec", (tmp / "scene.json").string()}, log,
-      [&](const std::string& line) {
+      o.blender_executable, {"-b", "--factory-startup", "-noaudio", "-P", script.string(), "--", "--spec", (tmp / "blender_scene.json").string()},
+      log, [&](const std::string& line) {
         if (line.rfind("hair_scene: ", 0) != 0) return true;
         seen += 1;
         return ReportProgress(progress, 0.1 + 0.8 * std::min(1.0, seen / expected), "blender: " + line.substr(12));
@@ -460,6 +476,17 @@ Result<RenderSessionResult> RunRenderSession(const RenderSessionOptions& o, cons
   if (run->exit_code != 0)
     return fail(Internal("Blender failed (exit " + std::to_string(run->exit_code) + "; the whole log is " + log.string() + "); its last lines:\n" +
                          LastLines(log, 15)));
+  if (Result<std::string> text = ReadFileText(spec.result_json); text.ok()) {
+    const json r = json::parse(*text, nullptr, false);
+    if (r.is_object()) {
+      sum.roots_moved = r.value("roots_moved", size_t(0));
+      sum.roots_grown = r.value("roots_extended", size_t(0));
+    }
+  }
+  if (sum.roots_grown)
+    sum.notes.push_back(std::to_string(sum.roots_grown) + " of " + std::to_string(sum.guides) +
+                        " guides start more than 1 cm from the emitter (the reconstruction lost their upper part); Blender grows them from the "
+                        "scalp's nearest point");
 
   // Silhouettes against the masks; the DSLR's lens distortion onto the pinhole renders.
   HAIR_RETURN_IF_ERROR(CheckCancel(progress, 0.9, "scoring the renders against the masks").WithContext("render"));
@@ -481,7 +508,7 @@ Result<RenderSessionResult> RunRenderSession(const RenderSessionOptions& o, cons
 
   // Into DIR. Everything is complete in tmp; each rename is atomic.
   HAIR_RETURN_IF_ERROR(CheckCancel(progress, 0.95, "moving the outputs into place").WithContext("render"));
-  std::vector<std::string> names{"scene.blend", "render.png"};
+  std::vector<std::string> names{"scene.blend", "render.png", "blender_scene.json"};
   for (size_t i = 0; i < cams.size(); ++i) {
     names.push_back(spec.camera_outputs[i].filename().string());
     names.push_back(spec.silhouette_outputs[i].filename().string());
@@ -556,6 +583,8 @@ std::string RenderSummaryJson(const RenderSessionResult& r) {
               {"keys_per_guide", s.keys_per_guide},
               {"children_per_guide", s.children_per_guide},
               {"hair_rgb", {s.hair_rgb[0], s.hair_rgb[1], s.hair_rgb[2]}},
+              {"roots_moved", s.roots_moved},
+              {"roots_grown", s.roots_grown},
               {"stations", stations},
               {"files", s.files},
               {"notes", s.notes},

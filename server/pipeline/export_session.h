@@ -63,14 +63,14 @@ struct RenderSessionOptions {
   int render_width_px = 0;
   // Cycles samples per pixel (0: by quality, preview 16, full 128; else 1..4096).
   int samples = 0;
-  // Rendered SIMPLE children per guide (-1: by quality, preview 4, full 350; else 0..1000).
+  // Rendered SIMPLE children per guide (-1: by quality, preview 10, full 350; else 0..1000).
   int children_per_guide = -1;
   // A head mesh (.obj or .ply, metres, in the calibration's rig frame) as the emitter; empty: the
   // skull stage's ellipsoid (or sphere) from skull.json, shaped toward a head (§5.2.1).
   std::filesystem::path head_mesh;
   // Guide key count (the thesis's 25 control points; 2..100).
   int keys_per_guide = 25;
-  // Strand diameter at the root, metres (0: by quality, preview 0.8 mm, full 0.12 mm; else > 0).
+  // Strand diameter at the root, metres (0: by quality, preview 1.5 mm, full 0.12 mm; else > 0).
   double strand_diameter_m = 0;
   // The children's radius about their guide (the thesis's 0.4), in units of 2 cm (> 0).
   double child_radius = 0.4;
@@ -95,6 +95,8 @@ struct RenderSessionSummary : StageSummary {
   size_t guides = 0;
   int keys_per_guide = 0, children_per_guide = 0;
   std::array<double, 3> hair_rgb{};  // mean sRGB of the DSLR hair pixels, 0..255
+  size_t roots_moved = 0;            // guides whose root was within 1 cm of the emitter, moved onto it
+  size_t roots_grown = 0;            // guides that start farther out, grown from the emitter's nearest point
   double blender_s = 0;              // wall time of the Blender process
   int width_px = 0, height_px = 0, samples = 0;
   std::string quality;

@@ -27,6 +27,28 @@ import bpy
 import mathutils
 
 
+STATS = {}
+
+
+def resample(pts, count):
+    """The polyline at `count` points evenly spaced along its length (first and last kept)."""
+    acc = [0.0]
+    for a, b in zip(pts, pts[1:]):
+        acc.append(acc[-1] + (b - a).length)
+    total = acc[-1]
+    if total <= 0:
+        return [pts[0].copy() for _ in range(count)]
+    out, j = [], 0
+    for i in range(count):
+        s = total * i / (count - 1)
+        while j < len(pts) - 2 and acc[j + 1] < s:
+            j += 1
+        seg = acc[j + 1] - acc[j]
+        t = 0.0 if seg <= 0 else min(1.0, max(0.0, (s - acc[j]) / seg))
+        out.append(pts[j].lerp(pts[j + 1], t))
+    return out
+
+
 def log(msg):
     print("hair_scene: " + msg, flush=True)
 
@@ -124,7 +146,7 @@ def hair_material(spec):
     hb.parametrization = "COLOR"
     rgb = [srgb_to_linear(c) for c in spec["hair_rgb"]]
     hb.inputs["Color"].default_value = rgb + [1.0]
-    hb.inputs["Roughness"].default_value = spec.get("hair_roughness", 0.3)
+    hb.inputs["Roughness"].default_value = spec.get("hair_roughness", 0.4)
     hb.inputs["Radial Roughness"].default_value = spec.get("hair_radial_roughness", 0.3)
     m.node_tree.links.new(hb.outputs[0], out.inputs["Surface"])
     return m
@@ -147,6 +169,7 @@ def silhouette_material(name):
 
 
 def add_hair(emitter, spec):
+    t0 = time.time()
     guides = spec["guides"]
     keys = spec["keys_per_guide"]
     r = spec["render"]
@@ -190,6 +213,7 @@ def add_hair(emitter, spec):
     te.use_preserve_root = False
     te.use_preserve_length = False
     bpy.ops.object.mode_set(mode="OBJECT")
+    log("particle edit toggled in %.2f s" % (time.time() - t0))
 
     depsgraph = bpy.context.evaluated_depsgraph_get()
     eval_obj = emitter.evaluated_get(depsgraph)
@@ -199,7 +223,8 @@ def add_hair(emitter, spec):
     if len(particles) != len(guides):
         raise RuntimeError("the particle system made %d particles for %d guides" % (len(particles), len(guides)))
     inv = emitter.matrix_world.inverted()
-    moved = 0.0
+    attach_m = spec.get("root_attach_m", 0.01)
+    moved = extended = 0
     for p, g in zip(particles, guides):
         if len(p.hair_keys) != keys:
             raise RuntimeError("a particle has %d keys, expected %d" % (len(p.hair_keys), keys))
@@ -208,13 +233,23 @@ def add_hair(emitter, spec):
             ok, loc, _, _ = emitter.closest_point_on_mesh(pts[0])
             if ok:
                 d = loc - pts[0]
-                moved = max(moved, d.length)
-                pts = [q + d for q in pts]
+                if d.length <= attach_m:
+                    # Near the scalp: moved onto it whole, as Blender's "connect hair" does.
+                    pts = [q + d for q in pts]
+                    moved += 1
+                else:
+                    # A piece that starts away from the scalp (the reconstruction lost its upper
+                    # part): grown from the scalp's nearest point to its root, then resampled.
+                    pts = resample([loc] + pts, keys)
+                    extended += 1
         for k, co in zip(p.hair_keys, pts):
             k.co_object_set(eval_obj, eval_mod, p, co)
+    STATS["roots_moved"] = moved
+    STATS["roots_extended"] = extended
     bpy.ops.object.mode_set(mode="PARTICLE_EDIT")
     bpy.ops.object.mode_set(mode="OBJECT")
-    log("%d guides of %d keys set; roots moved onto the emitter by at most %.4f m" % (len(guides), keys, moved))
+    log("%d guides of %d keys set; %d roots moved onto the emitter, %d strands grown from it (roots more than %.3f m away)" %
+        (len(guides), keys, moved, extended, attach_m))
     return psys
 
 
@@ -269,6 +304,10 @@ def setup_render(spec, width, height, samples):
         if hasattr(vl, "cycles") and hasattr(vl.cycles, "use_denoising"):
             vl.cycles.use_denoising = False
     sc.cycles.max_bounces = spec["render"].get("max_bounces", 4)
+    # Few samples and thin glossy curves make fireflies; clamp them and blur glossy paths.
+    sc.cycles.sample_clamp_direct = spec["render"].get("clamp_direct", 2.0)
+    sc.cycles.sample_clamp_indirect = spec["render"].get("clamp_indirect", 1.0)
+    sc.cycles.blur_glossy = spec["render"].get("filter_glossy", 1.0)
     sc.render.threads_mode = "FIXED"
     sc.render.threads = spec["render"].get("threads", 2)
     sc.render.resolution_x = width
@@ -408,7 +447,8 @@ def build(spec):
         bpy.ops.wm.save_as_mainfile(filepath=out["blend"], compress=True, copy=True)
     if out.get("result"):
         with open(out["result"], "w") as f:
-            json.dump({"render_s": times, "total_s": time.time() - t0, "blender_version": bpy.app.version_string}, f)
+            json.dump(dict(STATS, render_s=times, total_s=time.time() - t0, blender_version=bpy.app.version_string,
+                           alembic_supported=bool(bpy.app.alembic.supported)), f)
 
 
 def query(path):
