@@ -21,3 +21,6 @@ add_dependencies(fuse_test hair-sim hair-fuse hair-eval)
 hair_test(sim_realism_test SOURCES sim_realism_test.cc LINK hair::sim hair::eval hair::codec LABELS integration)
 hair_test(strands_test SOURCES strands_test.cc LINK hair::io nlohmann_json::nlohmann_json LABELS integration)
 add_dependencies(strands_test hair-sim hair-fuse hair-eval hair-strands)
+# The export and render stages with the real Blender (skipped where it is missing).
+hair_test(blender_test SOURCES blender_test.cc
+  LINK hair::pipeline hair::export hair::io hair::codec hair::geometry hair::opencv nlohmann_json::nlohmann_json LABELS integration)
