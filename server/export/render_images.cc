@@ -78,6 +78,34 @@ Status DistortRenderFile(const fs::path& png, const Intrinsics& k) {
   return WritePngAtomic(png, out);
 }
 
+Result<MaskedColorSum> SumColorInMask(const fs::path& photo, const fs::path& mask_png, int reduce) {
+  int flag = cv::IMREAD_COLOR;
+  if (reduce == 2) flag = cv::IMREAD_REDUCED_COLOR_2;
+  if (reduce == 4) flag = cv::IMREAD_REDUCED_COLOR_4;
+  if (reduce == 8) flag = cv::IMREAD_REDUCED_COLOR_8;
+  if (reduce != 1 && reduce != 2 && reduce != 4 && reduce != 8) return InvalidArgument("reduce must be 1, 2, 4 or 8, got " + std::to_string(reduce));
+  const cv::Mat im = cv::imread(photo.string(), flag);
+  if (im.empty()) return IoError("cannot read the photo " + photo.string());
+  const cv::Mat full = cv::imread(mask_png.string(), cv::IMREAD_GRAYSCALE);
+  if (full.empty()) return IoError("cannot read the mask " + mask_png.string());
+  if (std::abs(full.cols - im.cols * reduce) >= reduce || std::abs(full.rows - im.rows * reduce) >= reduce)
+    return InvalidArgument(mask_png.string() + " is " + std::to_string(full.cols) + "x" + std::to_string(full.rows) + " but the photo " +
+                           photo.string() + " is about " + std::to_string(im.cols * reduce) + "x" + std::to_string(im.rows * reduce));
+  cv::Mat mask;
+  cv::resize(full, mask, im.size(), 0, 0, cv::INTER_NEAREST);
+  MaskedColorSum s;
+  for (int y = 0; y < im.rows; ++y)
+    for (int x = 0; x < im.cols; ++x)
+      if (mask.at<uint8_t>(y, x)) {
+        const cv::Vec3b& p = im.at<cv::Vec3b>(y, x);  // BGR
+        s.rgb[0] += p[2];
+        s.rgb[1] += p[1];
+        s.rgb[2] += p[0];
+        ++s.pixels;
+      }
+  return s;
+}
+
 Status WriteSideBySide(const std::vector<fs::path>& pngs, const fs::path& out, int gap_px) {
   if (pngs.empty()) return InvalidArgument("no image to put side by side for " + out.string());
   std::vector<cv::Mat> images;

@@ -3,6 +3,7 @@
 // over its photo, a mask brought to the render's size, and the renders side by side.
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -29,6 +30,15 @@ Result<GrayMask> ReadMaskResized(const std::filesystem::path& png, int width, in
 // OpenCV's 5-parameter model) would have seen it: out(u) = in(undistort(u)). Nothing to do when
 // k has no distortion. The file is rewritten atomically.
 Status DistortRenderFile(const std::filesystem::path& png, const Intrinsics& k);
+
+// The sums of the photo's R, G, B over the mask's pixels (the mask brought to the photo's size
+// by nearest neighbour), and how many pixels that is. The photo (JPEG or PNG) is decoded at
+// 1/reduce of its size (1, 2, 4 or 8: JPEG decodes that much faster). Errors: unreadable files.
+struct MaskedColorSum {
+  std::array<double, 3> rgb{0, 0, 0};
+  size_t pixels = 0;
+};
+Result<MaskedColorSum> SumColorInMask(const std::filesystem::path& photo, const std::filesystem::path& mask_png, int reduce = 4);
 
 // The images left to right, each scaled to the first one's height, gap_px of white between.
 Status WriteSideBySide(const std::vector<std::filesystem::path>& pngs, const std::filesystem::path& out, int gap_px = 8);

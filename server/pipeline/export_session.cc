@@ -399,19 +399,9 @@ Result<RenderSessionResult> RunRenderSession(const RenderSessionOptions& o, cons
     const std::string n = std::to_string(cams[i].station_id);
     HAIR_RETURN_IF_ERROR(CheckCancel(progress, 0.02 + 0.08 * double(i) / cams.size(), "hair colour from station " + n + "'s photo"));
     const fs::path jpg = session / StationFolder(cams[i].station_id) / "dslr.jpg";
-    HAIR_ASSIGN_OR_RETURN(const std::vector<uint8_t> jpeg, ReadFileBytes(jpg));
-    HAIR_ASSIGN_OR_RETURN(const ColorImage photo, DecodeColor(jpeg));
-    HAIR_ASSIGN_OR_RETURN(const std::vector<uint8_t> png, ReadFileBytes(dir / ("mask-" + n + ".png")));
-    int mw = 0, mh = 0;
-    HAIR_ASSIGN_OR_RETURN(const std::vector<uint8_t> mask, DecodeGrayPng(png, &mw, &mh));
-    if (mw != photo.width || mh != photo.height)
-      return FailedPrecondition("mask-" + n + ".png is " + std::to_string(mw) + "x" + std::to_string(mh) + " but " + jpg.string() + " is " +
-                                std::to_string(photo.width) + "x" + std::to_string(photo.height));
-    for (size_t p = 0; p < mask.size(); ++p)
-      if (mask[p]) {
-        for (int c = 0; c < 3; ++c) rgb_sum[c] += photo.rgb[p * 3 + c];
-        ++hair_pixels;
-      }
+    HAIR_ASSIGN_OR_RETURN(const MaskedColorSum cs, SumColorInMask(jpg, dir / ("mask-" + n + ".png")));
+    for (int c = 0; c < 3; ++c) rgb_sum[c] += cs.rgb[c];
+    hair_pixels += cs.pixels;
   }
   if (hair_pixels == 0) return FailedPrecondition("the hair masks in " + dir.string() + " are empty; there is no hair colour to render");
   for (int c = 0; c < 3; ++c) {

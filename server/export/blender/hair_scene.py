@@ -375,7 +375,7 @@ def simulate(spec, cams, emitter, psys):
     sc.frame_end = frames
     psys.use_hair_dynamics = True
     cloth = psys.cloth.settings
-    cloth.quality = s.get("quality", 4)
+    cloth.quality = s.get("quality", 2)
     cloth.mass = 0.3
     cloth.bending_stiffness = s.get("bending_stiffness", 0.5)
     cloth.pin_stiffness = s.get("pin_stiffness", 1.0)
@@ -402,8 +402,20 @@ def simulate(spec, cams, emitter, psys):
     log("simulation of %d frames baked in %.2f s" % (frames, time.time() - t))
     # Frames, small, through the first camera.
     c, cam = cams[0]
-    sc.render.resolution_x = s["width_px"]
-    sc.render.resolution_y = s["height_px"]
+    # Cropped to the head and its hair (their bounds through the camera, with a margin), so
+    # the small frames show the hair rather than the room.
+    from bpy_extras.object_utils import world_to_camera_view
+    pts = [emitter.matrix_world @ mathutils.Vector(b) for b in emitter.bound_box] + [mathutils.Vector(p) for g in spec["guides"] for p in g[::6]]
+    uv = [world_to_camera_view(sc, cam, p) for p in pts]
+    x0, x1 = max(0.0, min(q.x for q in uv) - 0.03), min(1.0, max(q.x for q in uv) + 0.03)
+    y0, y1 = max(0.0, min(q.y for q in uv) - 0.03), min(1.0, max(q.y for q in uv) + 0.03)
+    scale = 1.0 / max(1e-3, max(x1 - x0, y1 - y0))
+    sc.render.resolution_x = int(s["width_px"] * scale)
+    sc.render.resolution_y = int(s["height_px"] * scale)
+    sc.render.use_border = True
+    sc.render.use_crop_to_border = True
+    sc.render.border_min_x, sc.render.border_max_x = x0, x1
+    sc.render.border_min_y, sc.render.border_max_y = y0, y1
     sc.cycles.samples = s.get("samples", 8)
     sc.camera = cam
     sc.render.pixel_aspect_x = c.get("pixel_aspect_x", 1.0)
