@@ -252,6 +252,33 @@ TEST_F(BlenderTest, RendersTheStrandsWhereTheyProjectAndSavesTheParticleSystem) 
   }
 }
 
+TEST_F(BlenderTest, AHeadMeshIsTheEmitter) {
+  // A UV sphere of the skull's size in the rig frame, as a PLY mesh.
+  TriangleMesh mesh;
+  const int rings = 12, segments = 16;
+  for (int r = 0; r <= rings; ++r)
+    for (int k = 0; k < segments; ++k) {
+      const double th = M_PI * r / rings, ph = 2 * M_PI * k / segments;
+      mesh.vertices.push_back(
+          (kHead + kRadius * Eigen::Vector3d(std::sin(th) * std::cos(ph), std::cos(th), std::sin(th) * std::sin(ph))).cast<float>());
+    }
+  for (int r = 0; r < rings; ++r)
+    for (int k = 0; k < segments; ++k) {
+      const int a = r * segments + k, b = r * segments + (k + 1) % segments;
+      mesh.triangles.push_back({a, a + segments, b});
+      mesh.triangles.push_back({b, a + segments, b + segments});
+    }
+  const fs::path head = root_ / "head.ply";
+  ASSERT_TRUE(WritePlyMesh(head, mesh).ok());
+  pipeline::RenderSessionOptions o = Tiny();
+  o.head_mesh = head;
+  auto r = pipeline::RunRenderSession(o, session_, calibration_, dir_);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  ASSERT_EQ(r->summary.stations.size(), 1u);
+  EXPECT_GT(r->summary.stations[0].iou, 0.3);
+  EXPECT_EQ(r->summary.roots_grown, 0u);  // every root lies on this head
+}
+
 TEST_F(BlenderTest, CancelStopsBlenderAndLeavesNothingHalfWritten) {
   bool blender_started = false;
   auto r = pipeline::RunRenderSession(Tiny(), session_, calibration_, dir_, [&](double, const std::string& step) {
