@@ -29,7 +29,9 @@
 #include "server/eval/strand_metrics.h"
 #include "server/eval/surface_distance.h"
 #include "server/eval/visible_strands.h"
+#include "server/pipeline/accuracy_session.h"
 #include "server/pipeline/calibration_inputs.h"
+#include "server/pipeline/truth_scores.h"
 #include "server/tools/tool_output.h"
 
 namespace fs = std::filesystem;
@@ -98,82 +100,30 @@ int Calibration(const std::string& est_path, const std::string& truth_path, int 
 }
 
 // The rigid move from a calibration's rig frame into the truth's (truth/rig.yaml beside the
-// session's truth folder), through station 1.
-hair::Result<hair::RigidTransform> TruthFromEstimate(const std::string& calib_path, fs::path session_truth) {
-  auto est = hair::ReadRigCalibration(calib_path);
-  if (!est.ok()) return est.status();
-  if (session_truth.filename().empty()) session_truth = session_truth.parent_path();  // "truth/<session>/"
-  auto truth = hair::ReadRigCalibration(session_truth.parent_path() / "rig.yaml");
-  if (!truth.ok()) return truth.status();
-  const auto* e1 = est->Station(1);
-  const auto* t1 = truth->Station(1);
-  if (!e1 || !t1) return hair::InvalidArgument("both calibrations need station 1 to align their frames");
-  return t1->rig_from_station * e1->rig_from_station.Inverse();
-}
-
-void MoveStrands(const hair::RigidTransform& t, std::vector<hair::Strand>* strands) {
-  for (auto& s : *strands)
-    for (auto& p : s.points) {
-      const Eigen::Vector3d q = t * Eigen::Vector3d(p[0], p[1], p[2]);
-      p = {float(q.x()), float(q.y()), float(q.z())};
-    }
+// session's truth folder), through station 1; identity without a calibration.
+hair::Result<hair::RigidTransform> TruthFromEstimate(const std::string& calib_path, const fs::path& session_truth) {
+  if (calib_path.empty()) return hair::RigidTransform{};
+  return hair::pipeline::TruthFromEstimate(calib_path, hair::pipeline::TruthRigOf(session_truth));
 }
 
 int Cloud(const std::string& cloud_path, const std::string& truth_dir, const std::string& calib_path) {
   auto ply = hair::ReadPly(cloud_path);
   if (!ply.ok()) return Fail(ply.status());
-  hair::eval::TrueSurface surface;
   // The true solid surfaces: the head, and the body (or a wig's stand) where the truth has one.
-  json surfaces = json::array();
-  for (const char* part : {"head", "body"}) {
-    fs::path path = fs::path(truth_dir) / (std::string(part) + ".ply");
-    if (!fs::exists(path)) continue;
-    auto mesh = hair::ReadPly(path);
-    if (!mesh.ok()) return Fail(mesh.status());
-    const int base = int(surface.mesh.vertices.size());
-    surface.mesh.vertices.insert(surface.mesh.vertices.end(), mesh->cloud.points.begin(), mesh->cloud.points.end());
-    for (const auto& t : mesh->triangles) surface.mesh.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
-    surfaces.push_back(part);
-  }
-  fs::path strands = fs::path(truth_dir) / "strands.hair";
-  if (fs::exists(strands)) {
-    auto s = hair::ReadStrandFile(strands);
-    if (!s.ok()) return Fail(s.status());
-    surface.strands = std::move(s).value();
-    surfaces.push_back("hair");
-  }
+  auto scene = hair::pipeline::LoadTrueScene(truth_dir);
+  if (!scene.ok()) return Fail(scene.status());
   hair::PointCloud cloud = ply->cloud;
-  if (!calib_path.empty()) {
-    // The cloud is in the calibration's rig frame; move it into the truth's through station 1.
-    auto truth_from_est = TruthFromEstimate(calib_path, truth_dir);
-    if (!truth_from_est.ok()) return Fail(truth_from_est.status());
-    for (auto& p : cloud.points) p = (*truth_from_est * p.cast<double>()).cast<float>();
-  }
-  auto r = hair::eval::DistanceToSurface({}, cloud, surface);
+  // The cloud is in the calibration's rig frame; move it into the truth's through station 1.
+  auto truth_from_est = TruthFromEstimate(calib_path, truth_dir);
+  if (!truth_from_est.ok()) return Fail(truth_from_est.status());
+  hair::pipeline::MoveCloud(*truth_from_est, &cloud);
+  auto r = hair::eval::DistanceToSurface({}, cloud, scene->surface);
   if (!r.ok()) return Fail(r.status());
-  const auto& s = r->summary;
-  json j{{"ok", true},         {"metric", "cloud_to_surface"}, {"cloud", cloud_path},   {"truth", truth_dir},
-         {"points", s.points}, {"mean_mm", s.mean_mm},         {"rms_mm", s.rms_mm},    {"median_mm", s.p50_mm},
-         {"p95_mm", s.p95_mm}, {"max_mm", s.max_mm},           {"outliers", s.outliers}};
-  j["surfaces"] = surfaces;
-  Print(j, s.BriefReport());
+  json j{{"ok", true}, {"metric", "cloud_to_surface"}, {"cloud", cloud_path}, {"truth", truth_dir}};
+  j.update(hair::pipeline::CloudScoreJson(r->summary));
+  j["surfaces"] = scene->parts;
+  Print(j, r->summary.BriefReport());
   return 0;
-}
-
-// One CompareStrands summary: its counts and scores.
-json StrandScoresJson(const hair::eval::StrandMetricsSummary& r) {
-  json scores = json::array();
-  for (const auto& s : r.scores)
-    scores.push_back({{"distance_mm", s.threshold.distance_m * 1e3},
-                      {"angle_deg", s.threshold.angle_deg},
-                      {"precision", s.precision},
-                      {"recall", s.recall},
-                      {"f1", s.f1}});
-  return {{"estimate_strands", r.estimate_strands},
-          {"truth_strands", r.truth_strands},
-          {"estimate_points", r.estimate_points},
-          {"truth_points", r.truth_points},
-          {"scores", scores}};
 }
 
 // The estimate against the true strands and, with `visible_dir` (truth/<session>), also against
@@ -184,39 +134,26 @@ int Strands(const std::string& est_path, std::string truth_path, const std::stri
   if (truth_path.empty()) truth_path = (fs::path(visible_dir) / "strands.hair").string();
   auto est = LoadStrands(est_path, stage, est_scale);
   if (!est.ok()) return Fail(est.status());
-  if (!calib_path.empty()) {
-    auto t = TruthFromEstimate(calib_path, fs::path(truth_path).parent_path());
-    if (!t.ok()) return Fail(t.status());
-    MoveStrands(*t, &*est);
-  }
+  auto t = TruthFromEstimate(calib_path, fs::path(truth_path).parent_path());
+  if (!t.ok()) return Fail(t.status());
+  hair::pipeline::MoveStrands(*t, &*est);
   auto truth = LoadStrands(truth_path, "", truth_scale);
   if (!truth.ok()) return Fail(truth.status());
-  auto r = hair::eval::CompareStrands({}, *est, *truth);
+  auto r = hair::pipeline::ScoreStrands(*est, *truth, visible_dir.empty() ? fs::path() : fs::path(visible_dir) / "visibility.json");
   if (!r.ok()) return Fail(r.status());
   json j{{"ok", true}, {"metric", "strands"}, {"estimate", est_path}, {"truth", truth_path}};
-  j.update(StrandScoresJson(*r));
-  std::string brief = r->BriefReport();
-  if (!visible_dir.empty()) {
-    auto vis = hair::ReadStrandVisibility(fs::path(visible_dir) / "visibility.json");
-    if (!vis.ok()) return Fail(vis.status());
-    auto vt = hair::eval::VisibleTruthStrands(*truth, *vis);
-    if (!vt.ok()) return Fail(vt.status().WithContext(truth_path));
-    auto rv = hair::eval::CompareStrands({}, *est, vt->strands);
-    if (!rv.ok()) return Fail(rv.status().WithContext("the visible true strands"));
-    json visible = StrandScoresJson(*rv);
+  j.update(hair::pipeline::StrandMetricsJson(r->all));
+  if (r->visible) {
+    json visible = hair::pipeline::StrandMetricsJson(*r->visible);
     visible["truth"] = visible_dir;
-    visible["stations"] = vis->size();
-    visible["true_points"] = vt->truth_points;
-    visible["visible_points"] = vt->visible_points;
-    visible["lone_visible_points"] = vt->dropped_points;
-    j["all"] = StrandScoresJson(*r);
+    visible["stations"] = r->stations;
+    visible["true_points"] = r->truth_points;
+    visible["visible_points"] = r->visible_points;
+    visible["lone_visible_points"] = r->lone_visible_points;
+    j["all"] = hair::pipeline::StrandMetricsJson(r->all);
     j["visible"] = visible;
-    char line[200];
-    std::snprintf(line, sizeof line, "visible from %zu stations: %zu of %zu true points (%.1f%%) in %zu runs\n", vis->size(), vt->visible_points,
-                  vt->truth_points, 100.0 * double(vt->visible_points) / double(std::max<size_t>(vt->truth_points, 1)), vt->strands.size());
-    brief = "all:     " + brief + "\n" + line + "visible: " + rv->BriefReport();
   }
-  Print(j, brief);
+  Print(j, r->BriefReport());
   return 0;
 }
 
@@ -524,31 +461,11 @@ int Realism(const std::string& session_dir, const std::string& truth_dir, const 
 
 // IoU, precision and recall of a mask (PNG or PBM, non-zero = inside) against a true mask.
 int MaskScoreCommand(const std::string& mask_path, const std::string& truth_path) {
-  auto read = [](const std::string& path, int* w, int* h) -> hair::Result<std::vector<uint8_t>> {
-    HAIR_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, hair::ReadFileBytes(path));
-    auto gray = hair::DecodeGray(bytes, w, h);
-    if (!gray.ok()) return gray.status().WithContext(path);
-    return gray;
-  };
-  int mw = 0, mh = 0, tw = 0, th = 0;
-  auto mask = read(mask_path, &mw, &mh);
-  if (!mask.ok()) return Fail(mask.status());
-  auto truth = read(truth_path, &tw, &th);
-  if (!truth.ok()) return Fail(truth.status());
-  auto s = hair::eval::ScoreMask(*mask, mw, mh, *truth, tw, th);
-  if (!s.ok()) return Fail(s.status().WithContext(mask_path + " against " + truth_path));
-  json j{{"ok", true},
-         {"metric", "mask"},
-         {"mask", mask_path},
-         {"truth", truth_path},
-         {"width", mw},
-         {"height", mh},
-         {"iou", s->iou},
-         {"precision", s->precision},
-         {"recall", s->recall},
-         {"mask_pixels", s->mask_pixels},
-         {"truth_pixels", s->truth_pixels},
-         {"true_positive", s->true_positive}};
+  int mw = 0, mh = 0;
+  auto s = hair::pipeline::ScoreMaskFiles(mask_path, truth_path, &mw, &mh);
+  if (!s.ok()) return Fail(s.status());
+  json j{{"ok", true}, {"metric", "mask"}, {"mask", mask_path}, {"truth", truth_path}, {"width", mw}, {"height", mh}};
+  j.update(hair::pipeline::MaskScoreJson(*s));
   char brief[200];
   std::snprintf(brief, sizeof brief, "mask %dx%d: IoU %.4f, precision %.4f, recall %.4f (%zu mask, %zu true pixels)", mw, mh, s->iou, s->precision,
                 s->recall, s->mask_pixels, s->truth_pixels);
@@ -556,62 +473,21 @@ int MaskScoreCommand(const std::string& mask_path, const std::string& truth_path
   return 0;
 }
 
-hair::Result<json> ReadJsonFile(const fs::path& path) {
-  HAIR_ASSIGN_OR_RETURN(std::string text, hair::ReadFileText(path));
-  json j = json::parse(text, nullptr, false);
-  if (j.is_discarded()) return hair::InvalidArgument(path.string() + ": not JSON");
-  return j;
-}
-
-hair::Result<Eigen::Vector3d> Vec3(const json& j, const std::string& what) {
-  if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
-    return hair::InvalidArgument(what + ": expected an array of 3 numbers");
-  return Eigen::Vector3d(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
-}
-
 // hair-eval skull: hair-strands' skull.json against the truth's head (scene.json's head ellipsoid).
 int Skull(const std::string& skull_path, const std::string& truth_dir, const std::string& calib_path) {
-  auto sk = ReadJsonFile(skull_path);
-  if (!sk.ok()) return Fail(sk.status());
-  auto scene = ReadJsonFile(fs::path(truth_dir) / "scene.json");
-  if (!scene.ok()) return Fail(scene.status());
-  if (!scene->contains("head_centre_m") || !scene->contains("head_semi_axes_m"))
-    return Fail(
-        hair::FailedPrecondition(truth_dir + "/scene.json has no head_centre_m and head_semi_axes_m (a hair-sim that writes them is needed)"));
-  hair::eval::TruthHead truth;
-  auto c = Vec3((*scene)["head_centre_m"], "scene.json head_centre_m");
-  auto a = Vec3((*scene)["head_semi_axes_m"], "scene.json head_semi_axes_m");
-  if (!c.ok()) return Fail(c.status());
-  if (!a.ok()) return Fail(a.status());
-  truth.centre_m = *c;
-  truth.semi_axes_m = *a;
-  hair::RigidTransform truth_from_est;
-  if (!calib_path.empty()) {
-    auto t = TruthFromEstimate(calib_path, truth_dir);
-    if (!t.ok()) return Fail(t.status());
-    truth_from_est = *t;
-  }
-  json out{{"ok", true}, {"metric", "skull"}, {"skull", skull_path}, {"truth", truth_dir}, {"truth_radius_m", truth.radius_m()}};
+  auto truth = hair::pipeline::LoadTruthHead(truth_dir);
+  if (!truth.ok()) return Fail(truth.status());
+  auto truth_from_est = TruthFromEstimate(calib_path, truth_dir);
+  if (!truth_from_est.ok()) return Fail(truth_from_est.status());
+  auto scores = hair::pipeline::ScoreSkullFile(skull_path, *truth, *truth_from_est);
+  if (!scores.ok()) return Fail(scores.status());
+  json out{{"ok", true}, {"metric", "skull"}, {"skull", skull_path}, {"truth", truth_dir}};
+  out.update(hair::pipeline::SkullScoresJson(*scores, *truth));
   std::string brief = "skull against the true head (centre error, radius error, mm):";
-  for (const char* fit : {"thesis", "robust", "scalp"}) {
-    if (!sk->contains(fit)) continue;
-    auto centre = Vec3((*sk)[fit]["centre_m"], std::string("skull.json ") + fit + ".centre_m");
-    if (!centre.ok()) return Fail(centre.status());
-    const auto e = hair::eval::CompareSkullSphere(truth_from_est * *centre, (*sk)[fit].value("radius_m", 0.0), truth);
-    out[fit] = {{"centre_error_mm", e.centre_error_m * 1e3}, {"radius_error_mm", e.radius_error_m * 1e3}};
-    brief += std::string(" ") + fit + " " + std::to_string(e.centre_error_m * 1e3).substr(0, 5) + " / " +
-             std::to_string(e.radius_error_m * 1e3).substr(0, 5) + ";";
-  }
-  if (sk->contains("ellipsoid")) {
-    auto centre = Vec3((*sk)["ellipsoid"]["centre_m"], "skull.json ellipsoid.centre_m");
-    auto axes = Vec3((*sk)["ellipsoid"]["semi_axes_m"], "skull.json ellipsoid.semi_axes_m");
-    if (!centre.ok()) return Fail(centre.status());
-    if (!axes.ok()) return Fail(axes.status());
-    const auto e = hair::eval::CompareSkullEllipsoid(truth_from_est * *centre, *axes, truth);
-    out["ellipsoid"] = {{"centre_error_mm", e.centre_error_m * 1e3},
-                        {"radius_error_mm", e.radius_error_m * 1e3},
-                        {"axes_error_mm", {e.axes_error_m.x() * 1e3, e.axes_error_m.y() * 1e3, e.axes_error_m.z() * 1e3}}};
-    brief += " ellipsoid " + std::to_string(e.centre_error_m * 1e3).substr(0, 5) + " / " + std::to_string(e.radius_error_m * 1e3).substr(0, 5) + ";";
+  char part[120];
+  for (const auto& s : *scores) {
+    std::snprintf(part, sizeof part, " %s %.2f / %.2f;", s.fit.c_str(), s.error.centre_error_m * 1e3, s.error.radius_error_m * 1e3);
+    brief += part;
   }
   Print(out, brief);
   return 0;
@@ -620,62 +496,31 @@ int Skull(const std::string& skull_path, const std::string& truth_dir, const std
 // hair-eval connections: the connection analysis of a reconstruction (strands.json's "lifted"
 // pieces and connections.json) against the true strands.
 int Connections(const std::string& recon_dir, const std::string& truth_dir, const std::string& calib_path) {
-  auto set = hair::ReadStrandsJson(fs::path(recon_dir) / "strands.json");
-  if (!set.ok()) return Fail(set.status());
-  const auto* lifted = set->Stage("lifted");
-  if (!lifted) return Fail(hair::InvalidArgument(recon_dir + "/strands.json has no \"lifted\" stage"));
-  auto cj = ReadJsonFile(fs::path(recon_dir) / "connections.json");
-  if (!cj.ok()) return Fail(cj.status());
   auto truth = hair::ReadStrandFile(fs::path(truth_dir) / "strands.hair");
   if (!truth.ok()) return Fail(truth.status());
-  hair::RigidTransform truth_from_est;
-  if (!calib_path.empty()) {
-    auto t = TruthFromEstimate(calib_path, truth_dir);
-    if (!t.ok()) return Fail(t.status());
-    truth_from_est = *t;
-  }
-  json views = json::array();
-  size_t made = 0, right = 0, should = 0, missed = 0;
-  std::string brief;
-  for (const json& v : (*cj)["views"]) {
-    const int station = v.value("station", 0);
-    std::vector<hair::Strand> pieces;
-    for (const auto& r : *lifted)
-      if (r.view == station) pieces.push_back(r.strand);
-    MoveStrands(truth_from_est, &pieces);
-    std::vector<std::pair<int, int>> pairs;
-    for (const json& c : v["connections"]) pairs.emplace_back(c.value("from", -1), c.value("to", -1));
-    auto acc = hair::eval::MeasureConnectionAccuracy(hair::eval::ConnectionAccuracyOptions{}, pieces, pairs, *truth);
-    if (!acc.ok()) return Fail(acc.status().WithContext("station " + std::to_string(station)));
-    made += acc->made;
-    right += acc->right;
-    should += acc->should;
-    missed += acc->missed;
-    views.push_back({{"station", station},
-                     {"pieces", acc->pieces},
-                     {"pieces_assigned", acc->pieces_assigned},
-                     {"made", acc->made},
-                     {"right", acc->right},
-                     {"should", acc->should},
-                     {"missed", acc->missed},
-                     {"right_share", acc->right_share},
-                     {"missed_share", acc->missed_share}});
-    brief += "station " + std::to_string(station) + ": " + acc->BriefReport() + "\n";
-  }
-  const double right_share = made ? double(right) / double(made) : 0, missed_share = should ? double(missed) / double(should) : 0;
-  char tail[200];
-  std::snprintf(tail, sizeof tail, "all views: %zu connections made, %.3f right; %zu should be made, %.3f missed", made, right_share, should,
-                missed_share);
-  Print(json{{"ok", true},
-             {"metric", "connections"},
-             {"views", views},
-             {"made", made},
-             {"right", right},
-             {"should", should},
-             {"missed", missed},
-             {"right_share", right_share},
-             {"missed_share", missed_share}},
-        brief + tail);
+  auto truth_from_est = TruthFromEstimate(calib_path, truth_dir);
+  if (!truth_from_est.ok()) return Fail(truth_from_est.status());
+  auto r = hair::pipeline::ScoreConnections(recon_dir, *truth, *truth_from_est);
+  if (!r.ok()) return Fail(r.status());
+  json j{{"ok", true}, {"metric", "connections"}};
+  j.update(hair::pipeline::ConnectionScoresJson(*r));
+  Print(j, r->BriefReport());
+  return 0;
+}
+
+// hair-eval accuracy: every figure at once (the accuracy stage), into DIR/accuracy.json.
+int Accuracy(const std::string& recon_dir, const std::string& truth_dir, std::string calib_path, const std::string& truth_rig, bool no_cloud) {
+  hair::pipeline::AccuracyOptions o;
+  o.truth_dir = truth_dir;
+  o.truth_rig = truth_rig;
+  o.cloud = !no_cloud;
+  if (calib_path.empty()) calib_path = (fs::path(recon_dir) / "rig-fused.yaml").string();
+  auto r = hair::pipeline::RunAccuracySession(o, calib_path, recon_dir);
+  if (!r.ok()) return Fail(r.status());
+  json j = json::parse(hair::pipeline::AccuracySummaryJson(*r));
+  j["ok"] = true;
+  j["out"] = (fs::path(recon_dir) / "accuracy.json").string();
+  Print(j, r->summary.BriefReport() + "\nwrote " + j["out"].get<std::string>());
   return 0;
 }
 
@@ -771,11 +616,23 @@ int main(int argc, char** argv) {
   std::string co_dir;
   co->add_option("--reconstruction", co_dir, "hair-strands run's output (strands.json, connections.json)")->required()->check(CLI::ExistingDirectory);
   co->add_option("--truth", truth, "truth folder of the session (truth/<session>, with strands.hair)")->required()->check(CLI::ExistingDirectory);
+  auto* ac = app.add_subcommand("accuracy", "every figure of a reconstruction folder against the truth, into DIR/accuracy.json");
+  std::string ac_dir, ac_truth_rig;
+  bool ac_no_cloud = false;
+  ac->add_option("--reconstruction", ac_dir, "reconstruction folder (fused.ply, strands.hair, strands.json, mask-N.png, render_station-N.png, ...)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  ac->add_option("--truth", truth, "truth folder of the session (truth/<session>)")->required()->check(CLI::ExistingDirectory);
+  ac->add_option("--truth-rig", ac_truth_rig, "the truth's rig calibration (default: truth/rig.yaml beside the truth folder)")
+      ->check(CLI::ExistingFile);
+  ac->add_flag("--no-cloud", ac_no_cloud, "skip the fused cloud's distance to the true surface (the slowest figure)");
+  ac->add_option("--calibration", calib, "rig calibration the reconstruction is in (default: DIR/rig-fused.yaml)")->check(CLI::ExistingFile);
   for (CLI::App* cmd : {sk, co, s})
     cmd->add_option("--calibration", calib, "rig calibration whose frame the estimate is in (default: the truth's frame)")->check(CLI::ExistingFile);
   CLI11_PARSE(app, argc, argv);
   hair::SetUpLogging("hair-eval", g_json ? "warn" : "info");
   if (*ma) return MaskScoreCommand(ma_mask, ma_truth);
+  if (*ac) return Accuracy(ac_dir, truth, calib, ac_truth_rig, ac_no_cloud);
   if (*sk) return Skull(sk_path, truth, calib);
   if (*co) return Connections(co_dir, truth, calib);
   if (*re) {
