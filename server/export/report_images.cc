@@ -1,13 +1,11 @@
 #include "server/export/report_images.h"
 
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
-
-#include "common/io/file_util.h"
 
 namespace hair {
 
@@ -22,30 +20,13 @@ ColorImage ShrinkImage(const ColorImage& image, int max_width_px) {
   return result;
 }
 
-Result<std::vector<uint8_t>> ReadRenderSilhouette(const std::filesystem::path& png, int width, int height, int threshold) {
-  if (width <= 0 || height <= 0) return InvalidArgument("ReadRenderSilhouette: the mask size must be positive");
-  HAIR_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, ReadFileBytes(png));
-  cv::Mat img;
-  try {
-    img = cv::imdecode(cv::Mat(1, int(bytes.size()), CV_8UC1, bytes.data()), cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {
-    return DataLoss(png.string() + ": " + e.what());
-  }
-  if (img.empty()) return DataLoss(png.string() + ": not a PNG or JPEG image");
-  if (img.depth() == CV_16U) img.convertTo(img, CV_8U, 1.0 / 257.0);
-  cv::Mat key;
-  if (img.channels() == 4) {
-    cv::extractChannel(img, key, 3);
-  } else if (img.channels() == 3) {
-    std::vector<cv::Mat> ch;
-    cv::split(img, ch);
-    key = cv::max(cv::max(ch[0], ch[1]), ch[2]);
-  } else {
-    key = img;
-  }
-  cv::Mat mask = key > threshold, sized;
-  cv::resize(mask, sized, cv::Size(width, height), 0, 0, cv::INTER_NEAREST);
-  return std::vector<uint8_t>(sized.data, sized.data + size_t(width) * height);
+ColorImage CropImage(const ColorImage& image, int x, int y, int width, int height) {
+  const int x0 = std::clamp(x, 0, image.width), y0 = std::clamp(y, 0, image.height);
+  const int x1 = std::clamp(x + width, x0, image.width), y1 = std::clamp(y + height, y0, image.height);
+  ColorImage out(x1 - x0, y1 - y0);
+  for (int r = y0; r < y1; ++r)
+    std::copy_n(image.rgb.begin() + (size_t(r) * image.width + x0) * 3, size_t(x1 - x0) * 3, out.rgb.begin() + size_t(r - y0) * out.width * 3);
+  return out;
 }
 
 Result<ColorImage> DrawCloudView(const PointCloud& cloud, const Eigen::Matrix3d& view_from_cloud, int width_px, int height_px) {

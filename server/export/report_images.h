@@ -1,5 +1,4 @@
-// The pictures of report.html and the render figures of the accuracy stage (issue 14): photos
-// shrunk for a page, a render's hair silhouette, and a cloud drawn from one side.
+// The pictures of report.html (issue 14 item 4): photos shrunk for a page and a cloud drawn from one side.
 #pragma once
 
 #include <Eigen/Core>
@@ -15,10 +14,8 @@ namespace hair {
 // The image shrunk (area filter) to at most max_width_px wide; unchanged when it is narrower or max_width_px <= 0.
 ColorImage ShrinkImage(const ColorImage& image, int max_width_px);
 
-// A render's hair pixels as a width x height mask (255 = hair), the render resized to that size
-// (nearest): where its alpha exceeds threshold, or, for a render without alpha, where its
-// brightest channel does. Error: an unreadable or undecodable file, named.
-Result<std::vector<uint8_t>> ReadRenderSilhouette(const std::filesystem::path& png, int width, int height, int threshold = 0);
+// The part of the image in [x, x + width) x [y, y + height), clipped to the image (empty when nothing is left).
+ColorImage CropImage(const ColorImage& image, int x, int y, int width, int height);
 
 // The points seen along view_from_cloud's +Z (orthographic, x right, y down in the image), each a
 // 2x2 px splat in its colour (grey without colours), nearer points over farther ones, on a dark

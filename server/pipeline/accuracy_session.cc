@@ -10,7 +10,7 @@
 #include "common/io/hair_format.h"
 #include "common/io/ply.h"
 #include "common/io/strands_json.h"
-#include "server/export/report_images.h"
+#include "server/export/render_images.h"
 
 namespace hair::pipeline {
 namespace fs = std::filesystem;
@@ -18,8 +18,8 @@ using nlohmann::json;
 
 Status AccuracyOptions::Validate() const {
   if (truth_dir.empty()) return InvalidArgument("AccuracyOptions.truth_dir is empty; expected hair-sim's truth/<session> folder");
-  if (render_threshold < 0 || render_threshold > 254)
-    return InvalidArgument("AccuracyOptions.render_threshold is " + std::to_string(render_threshold) + "; expected 0..254");
+  if (render_alpha_threshold < 1 || render_alpha_threshold > 255)
+    return InvalidArgument("AccuracyOptions.render_alpha_threshold is " + std::to_string(render_alpha_threshold) + "; expected 1..255");
   return Status::Ok();
 }
 
@@ -192,10 +192,16 @@ Result<AccuracyResult> Score(const AccuracyOptions& o, const fs::path& calibrati
     } else {
       s.missing.push_back("mask-" + n + ".png");
     }
-    const fs::path render = dir / ("render_station-" + n + ".png");
+    // The render's hair: its silhouette pass (render_silhouette-N.png), else the beauty render's
+    // alpha; scored at the render's size against the true mask brought to it, as the render stage
+    // scores it against mask-N.png.
+    fs::path render = dir / ("render_silhouette-" + n + ".png");
+    if (!fs::exists(render)) render = dir / ("render_station-" + n + ".png");
     if (fs::exists(render)) {
-      HAIR_ASSIGN_OR_RETURN(std::vector<uint8_t> sil, ReadRenderSilhouette(render, tw, th, o.render_threshold));
-      auto score = eval::ScoreMask(sil, *tmask, tw, th);
+      auto sil = ReadAlphaMask(render, o.render_alpha_threshold);
+      if (!sil.ok()) return sil.status().WithContext("the render of station " + n);
+      HAIR_ASSIGN_OR_RETURN(GrayMask t, ReadMaskResized(true_mask, sil->width, sil->height));
+      auto score = eval::ScoreMask(sil->data, t.data, sil->width, sil->height);
       if (!score.ok()) return score.status().WithContext(render.string() + " against " + true_mask.string());
       s.renders.push_back({id, *score});
     } else {

@@ -28,8 +28,8 @@ struct AccuracyOptions {
   bool visible = true;
   // Score the fused cloud's distance to the true surface (DIR/fused.ply; the slowest figure, ~10 s at 30,000 strands).
   bool cloud = true;
-  // A render pixel is hair when its alpha (or, without alpha, its brightest channel) exceeds this, 0..254.
-  int render_threshold = 0;
+  // A render pixel is hair when its alpha is at least this (render_silhouette-N.png, else render_station-N.png), 1..255.
+  int render_alpha_threshold = 128;
   Status Validate() const;
 };
 
@@ -47,7 +47,7 @@ struct AccuracySummary : StageSummary {
   std::optional<StrandScores> strands;          // against all (and visible) true points
   std::string strands_source;                   // "strands.hair" or "strands.json:<stage>"
   std::vector<ViewMaskScore> masks;             // mask-N.png against station-N/hair_mask_dslr.png
-  std::vector<ViewMaskScore> renders;           // render_station-N.png's silhouette, where it exists
+  std::vector<ViewMaskScore> renders;           // the render's silhouette (render_silhouette-N.png), where it exists
   std::optional<ConnectionScores> connections;  // the connection analysis
   std::vector<std::string> missing;             // inputs not found, so not scored (a person reads them)
   std::string BriefReport() const;

@@ -1,9 +1,11 @@
 #include "server/pipeline/report_session.h"
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <tuple>
 
 #include "common/codec/image_codec.h"
 #include "common/core/stopwatch.h"
@@ -15,9 +17,11 @@
 #include "common/io/strands_json.h"
 #include "server/calib/dslr_map.h"
 #include "server/export/overlay.h"
+#include "server/export/render_images.h"
 #include "server/export/report_html.h"
 #include "server/export/report_images.h"
 #include "server/pipeline/strand_session.h"
+#include "server/pipeline/truth_scores.h"
 
 namespace hair::pipeline {
 namespace fs = std::filesystem;
@@ -105,6 +109,36 @@ std::vector<strands::Strand2d> ProjectStrands(const StationCalibration& station,
   return out;
 }
 
+// The mask's bounding box grown by a quarter of its size on each side (at least a fifth of the
+// photo wide), as fractions of the photo: x0, y0, x1, y1. The whole photo for an empty mask.
+std::array<double, 4> HairCloseUp(const std::vector<uint8_t>& mask, int width, int height) {
+  int x0 = width, y0 = height, x1 = -1, y1 = -1;
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x)
+      if (mask[size_t(y) * width + x]) x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+  if (x1 < 0) return {0, 0, 1, 1};
+  double w = std::max(x1 - x0 + 1, width / 5), h = std::max(y1 - y0 + 1, height / 5);
+  const double cx = 0.5 * (x0 + x1), cy = 0.5 * (y0 + y1);
+  w *= 1.5, h *= 1.5;
+  return {std::max(0.0, (cx - w / 2) / width), std::max(0.0, (cy - h / 2) / height), std::min(1.0, (cx + w / 2) / width),
+          std::min(1.0, (cy + h / 2) / height)};
+}
+
+ColorImage CloseUp(const ColorImage& image, const std::array<double, 4>& f) {
+  const int x0 = int(f[0] * image.width), y0 = int(f[1] * image.height);
+  return CropImage(image, x0, y0, int(f[2] * image.width) - x0, int(f[3] * image.height) - y0);
+}
+
+// A small mask brought to width x height (nearest).
+strands::Mask Upscaled(const GrayMask& m, int width, int height) {
+  strands::Mask out(width, height);
+  for (int y = 0; y < height; ++y) {
+    const int sy = std::min(m.height - 1, int((y + 0.5) * m.height / height));
+    for (int x = 0; x < width; ++x) out.at(x, y) = m.data[size_t(sy) * m.width + std::min(m.width - 1, int((x + 0.5) * m.width / width))];
+  }
+  return out;
+}
+
 struct Inputs {
   json strand_summary, fusion, summary, accuracy, render, export_json;
   StrandSet strands;
@@ -158,17 +192,61 @@ Result<ReportSection> StationsSection(const ReportOptions& o, const fs::path& se
     HAIR_ASSIGN_OR_RETURN(Bytes photo_bytes, ReadFileBytes(photo_path));
     auto photo = DecodeColor(photo_bytes);
     if (!photo.ok()) return photo.status().WithContext(photo_path.string());
+    // The hair's close-up: the mask's bounding box with a margin, as fractions of the photo.
+    std::array<double, 4> close = {0, 0, 1, 1};  // x0, y0, x1, y1
+    const fs::path mask_path = dir / ("mask-" + n + ".png");
+    if (fs::exists(mask_path)) {
+      HAIR_ASSIGN_OR_RETURN(Bytes mbytes, ReadFileBytes(mask_path));
+      int mw = 0, mh = 0;
+      auto m = DecodeGray(mbytes, &mw, &mh);
+      if (!m.ok()) return m.status().WithContext(mask_path.string());
+      close = HairCloseUp(*m, mw, mh);
+    }
+    const std::string close_note = close == std::array<double, 4>{0, 0, 1, 1} ? "" : " (close-up of the hair)";
     HAIR_ASSIGN_OR_RETURN(ReportImage photo_im,
                           JpegOf(*photo, o, "DSLR photo, " + std::to_string(photo->width) + "x" + std::to_string(photo->height)));
     g.images.push_back(std::move(photo_im));
-    for (const auto& [file, caption] : std::vector<std::pair<std::string, std::string>>{
-             {"overlay-mask-" + n + ".png", "hair mask (magenta, yellow outline)"}, {"overlay-strands-" + n + ".png", "2D strands"}}) {
+
+    // The render beside the photo, then its silhouette tinted on the photo.
+    fs::path render = dir / ("render_station-" + n + ".png");
+    if (fs::exists(render)) {
+      any_render = true;
+      std::string iou;
+      if (auto r = render_views.find(id); r != render_views.end() && r->second.contains("iou"))
+        iou += "silhouette IoU " + Cell(r->second["iou"]) + " against mask-" + n + ".png";
+      if (auto r = accuracy_renders.find(id); r != accuracy_renders.end())
+        iou += (iou.empty() ? "IoU " : ", ") + Cell(r->second["iou"]) + " against the true mask";
+      HAIR_ASSIGN_OR_RETURN(ReportImage im,
+                            JpegOfFile(render, o, "Blender render from station " + n + "'s camera" + (iou.empty() ? "" : "; " + iou)));
+      g.images.push_back(std::move(im));
+      fs::path sil_path = dir / ("render_silhouette-" + n + ".png");
+      if (!fs::exists(sil_path)) sil_path = render;
+      auto sil = ReadAlphaMask(sil_path);
+      if (sil.ok()) {
+        HAIR_ASSIGN_OR_RETURN(ColorImage on_photo, DrawMaskOverlay(*photo, Upscaled(*sil, photo->width, photo->height), o.overlay_width_px));
+        HAIR_ASSIGN_OR_RETURN(ReportImage over,
+                              JpegOf(CloseUp(on_photo, close), o, "the render's hair silhouette (magenta) on the photo" + close_note));
+        g.images.push_back(std::move(over));
+      } else {
+        g.notes.push_back("the render has no alpha silhouette: " + sil.status().message());
+      }
+    } else {
+      g.notes.push_back("no render (render_station-" + n + ".png): the render stage did not run");
+      missing->push_back("render_station-" + n + ".png");
+    }
+
+    for (const auto& [file, caption, crop] :
+         std::vector<std::tuple<std::string, std::string, bool>>{{"overlay-mask-" + n + ".png", "hair mask (magenta, yellow outline)", false},
+                                                                 {"overlay-strands-" + n + ".png", "2D strands" + close_note, true}}) {
       if (!fs::exists(dir / file)) {
         g.notes.push_back(file + " is missing");
         missing->push_back(file);
         continue;
       }
-      HAIR_ASSIGN_OR_RETURN(ReportImage im, JpegOfFile(dir / file, o, caption));
+      HAIR_ASSIGN_OR_RETURN(Bytes bytes, ReadFileBytes(dir / file));
+      auto image = DecodeColor(bytes);
+      if (!image.ok()) return image.status().WithContext((dir / file).string());
+      HAIR_ASSIGN_OR_RETURN(ReportImage im, JpegOf(crop ? CloseUp(*image, close) : *image, o, caption));
       g.images.push_back(std::move(im));
     }
     if (station) {
@@ -181,26 +259,14 @@ Result<ReportSection> StationsSection(const ReportOptions& o, const fs::path& se
       HAIR_ASSIGN_OR_RETURN(ColorImage overlay, DrawStrandsOverlay(*photo, projected, o.overlay_width_px));
       HAIR_ASSIGN_OR_RETURN(Bytes png, EncodeColorPng(overlay));
       HAIR_RETURN_IF_ERROR(WriteFileAtomic(dir / ("overlay-lifted-" + n + ".png"), png));
-      HAIR_ASSIGN_OR_RETURN(ReportImage im, JpegOf(overlay, o,
-                                                   std::string(lifted ? "lifted" : "final") + " strands reprojected: " + std::to_string(mine.size()) +
-                                                       " strands, " + std::to_string(projected.size()) + " visible pieces"));
+      HAIR_ASSIGN_OR_RETURN(ReportImage im, JpegOf(CloseUp(overlay, close), o,
+                                                   std::string(lifted ? "lifted" : "final") +
+                                                       " 3D strands reprojected through the DSLR model: " + std::to_string(mine.size()) +
+                                                       " strands, " + std::to_string(projected.size()) + " pieces in the photo" + close_note));
       g.images.push_back(std::move(im));
     } else {
       g.notes.push_back("the calibration has no station " + n + ": no reprojection");
       missing->push_back("station " + n + " in the calibration");
-    }
-    const fs::path render = dir / ("render_station-" + n + ".png");
-    if (fs::exists(render)) {
-      any_render = true;
-      std::string caption = "Blender render from station " + n + "'s camera";
-      if (auto r = render_views.find(id); r != render_views.end() && r->second.contains("iou"))
-        caption += "; silhouette IoU vs mask-" + n + ".png " + Cell(r->second["iou"]);
-      if (auto r = accuracy_renders.find(id); r != accuracy_renders.end()) caption += "; vs the true mask " + Cell(r->second["iou"]);
-      HAIR_ASSIGN_OR_RETURN(ReportImage im, JpegOfFile(render, o, caption));
-      g.images.push_back(std::move(im));
-    } else {
-      g.notes.push_back("no render (render_station-" + n + ".png): the render stage did not run");
-      missing->push_back("render_station-" + n + ".png");
     }
     *images += g.images.size();
     sec.groups.push_back(std::move(g));
@@ -213,16 +279,15 @@ Result<ReportSection> CloudSection(const ReportOptions& o, const fs::path& dir, 
   ReportSection sec{"cloud", "Fused cloud", {}, {}, {}, {}, true, {}};
   HAIR_ASSIGN_OR_RETURN(PlyData ply, ReadPly(dir / "fused.ply"));
   const RigidTransform subject_from_rig = SubjectFromRig(in.rig);
-  PointCloud shown;
-  const size_t n = ply.cloud.points.size(), keep = std::min(n, size_t(o.cloud_points));
-  const bool coloured = ply.cloud.colors.size() == n;
+  PointCloud all = ply.cloud;
+  MoveCloud(subject_from_rig, &all);
+  const size_t n = all.points.size(), keep = std::min(n, size_t(o.cloud_points));
+  const bool coloured = all.colors.size() == n;
   for (size_t k = 0; k < keep; ++k) {
     const size_t i = keep == n ? k : size_t(double(k) * double(n) / double(keep));
-    shown.points.push_back((subject_from_rig * ply.cloud.points[i].cast<double>()).cast<float>());
-    if (coloured) shown.colors.push_back(ply.cloud.colors[i]);
+    page->cloud_points.push_back(all.points[i]);
+    if (coloured) page->cloud_colors.push_back(all.colors[i]);
   }
-  page->cloud_points = shown.points;
-  page->cloud_colors = shown.colors;
   std::string line = "fused.ply: " + std::to_string(n) + " points, " + std::to_string(keep) + " of them in the viewer (subject frame, +Y up).";
   if (in.fusion.is_object()) line += " Fusion: " + Cell(in.fusion.value("decision", json("")));
   sec.paragraphs.push_back(line);
@@ -232,8 +297,8 @@ Result<ReportSection> CloudSection(const ReportOptions& o, const fs::path& dir, 
   side << 0, 0, -1, 0, -1, 0, -1, 0, 0;
   for (const auto& [view, caption] :
        std::vector<std::pair<Eigen::Matrix3d, std::string>>{{front, "from the front (+Z)"}, {side, "from the side (+X)"}}) {
-    HAIR_ASSIGN_OR_RETURN(ColorImage im, DrawCloudView(shown, view, 800, 640));
-    HAIR_ASSIGN_OR_RETURN(ReportImage r, JpegOf(im, o, "fused cloud " + caption));
+    HAIR_ASSIGN_OR_RETURN(ColorImage im, DrawCloudView(all, view, 800, 640));
+    HAIR_ASSIGN_OR_RETURN(ReportImage r, JpegOf(im, o, "fused cloud, all " + std::to_string(n) + " points, " + caption));
     sec.images.push_back(std::move(r));
   }
   *images += sec.images.size();

@@ -14,8 +14,6 @@ namespace hair::pipeline {
 using StageProgress = std::function<bool(double fraction, const std::string& step)>;
 
 // Reports to progress when there is one; true (go on) when there is none.
-inline bool ReportProgress(const StageProgress& progress, double fraction, const std::string& step) {
-  return !progress || progress(fraction, step);
-}
+inline bool ReportProgress(const StageProgress& progress, double fraction, const std::string& step) { return !progress || progress(fraction, step); }
 
 }  // namespace hair::pipeline
