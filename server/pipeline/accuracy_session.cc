@@ -18,8 +18,8 @@ using nlohmann::json;
 
 Status AccuracyOptions::Validate() const {
   if (truth_dir.empty()) return InvalidArgument("AccuracyOptions.truth_dir is empty; expected hair-sim's truth/<session> folder");
-  if (render_alpha_threshold < 1 || render_alpha_threshold > 255)
-    return InvalidArgument("AccuracyOptions.render_alpha_threshold is " + std::to_string(render_alpha_threshold) + "; expected 1..255");
+  if (render_threshold < 1 || render_threshold > 255)
+    return InvalidArgument("AccuracyOptions.render_threshold is " + std::to_string(render_threshold) + "; expected 1..255");
   return Status::Ok();
 }
 
@@ -118,10 +118,16 @@ Result<AccuracyResult> Score(const AccuracyOptions& o, const fs::path& calibrati
   HAIR_RETURN_IF_ERROR(Step(progress, 0.0, "aligning the calibration with the truth"));
   HAIR_ASSIGN_OR_RETURN(RigidTransform truth_from_est, TruthFromEstimate(calibration, truth_rig));
 
+  Stopwatch sw;
+  auto lap = [&](const char* what) {
+    s.times_s.emplace_back(what, sw.ElapsedS());
+    sw.Restart();
+  };
   HAIR_RETURN_IF_ERROR(Step(progress, 0.05, "loading the truth"));
   auto scene = LoadTrueScene(o.truth_dir);
   if (!scene.ok()) return scene.status().WithContext("the truth folder " + o.truth_dir.string());
   const std::vector<Strand>& truth = scene->surface.strands;
+  lap("truth");
 
   if (o.cloud && fs::exists(dir / "fused.ply")) {
     HAIR_RETURN_IF_ERROR(Step(progress, 0.15, "the fused cloud against the true surface"));
@@ -130,6 +136,7 @@ Result<AccuracyResult> Score(const AccuracyOptions& o, const fs::path& calibrati
     HAIR_ASSIGN_OR_RETURN(eval::SurfaceDistanceResult d, eval::DistanceToSurface({}, ply.cloud, scene->surface));
     s.cloud = d.summary;
     s.cloud_surfaces = scene->parts;
+    lap("cloud");
   } else if (o.cloud) {
     s.missing.push_back("fused.ply (no cloud-to-surface distance)");
   }
@@ -142,6 +149,7 @@ Result<AccuracyResult> Score(const AccuracyOptions& o, const fs::path& calibrati
   } else {
     s.missing.push_back("skull.json (no skull error)");
   }
+  lap("skull");
 
   HAIR_RETURN_IF_ERROR(Step(progress, 0.5, "the strands against the true strands"));
   {
@@ -158,6 +166,7 @@ Result<AccuracyResult> Score(const AccuracyOptions& o, const fs::path& calibrati
     }
     HAIR_ASSIGN_OR_RETURN(s.strands, ScoreStrands(*est, truth, vis));
   }
+  lap("strands");
 
   HAIR_RETURN_IF_ERROR(Step(progress, 0.75, "the connection analysis"));
   if (fs::exists(dir / "strands.json") && fs::exists(dir / "connections.json")) {
@@ -165,6 +174,7 @@ Result<AccuracyResult> Score(const AccuracyOptions& o, const fs::path& calibrati
   } else {
     s.missing.push_back("strands.json or connections.json (no connection accuracy)");
   }
+  lap("connections");
 
   const std::vector<int> stations = TruthStations(o.truth_dir);
   for (size_t i = 0; i < stations.size(); ++i) {
@@ -198,7 +208,7 @@ Result<AccuracyResult> Score(const AccuracyOptions& o, const fs::path& calibrati
     fs::path render = dir / ("render_silhouette-" + n + ".png");
     if (!fs::exists(render)) render = dir / ("render_station-" + n + ".png");
     if (fs::exists(render)) {
-      auto sil = ReadAlphaMask(render, o.render_alpha_threshold);
+      auto sil = ReadAlphaMask(render, o.render_threshold);
       if (!sil.ok()) return sil.status().WithContext("the render of station " + n);
       HAIR_ASSIGN_OR_RETURN(GrayMask t, ReadMaskResized(true_mask, sil->width, sil->height));
       auto score = eval::ScoreMask(sil->data, t.data, sil->width, sil->height);
@@ -209,6 +219,7 @@ Result<AccuracyResult> Score(const AccuracyOptions& o, const fs::path& calibrati
     }
   }
   if (stations.empty()) s.missing.push_back("station-N folders in the truth (no mask scores)");
+  lap("masks");
   return result;
 }
 
@@ -272,6 +283,9 @@ std::string AccuracySummaryJson(const AccuracyResult& result) {
   j["renders"] = ViewScoresJson(s.renders);
   if (s.connections) j["connections"] = ConnectionScoresJson(*s.connections);
   j["missing"] = s.missing;
+  json times = json::object();
+  for (const auto& [what, t] : s.times_s) times[what] = t;
+  j["times_s"] = times;
   return j.dump(2);
 }
 

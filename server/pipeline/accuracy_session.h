@@ -29,7 +29,7 @@ struct AccuracyOptions {
   // Score the fused cloud's distance to the true surface (DIR/fused.ply; the slowest figure, ~10 s at 30,000 strands).
   bool cloud = true;
   // A render pixel is hair when its alpha is at least this (render_silhouette-N.png, else render_station-N.png), 1..255.
-  int render_alpha_threshold = 128;
+  int render_threshold = 128;
   Status Validate() const;
 };
 
@@ -44,12 +44,13 @@ struct AccuracySummary : StageSummary {
   std::vector<std::string> cloud_surfaces;            // the true parts it was measured against
   std::vector<SkullScore> skull;                      // per fit: thesis, robust, scalp, ellipsoid
   double truth_radius_m = 0;
-  std::optional<StrandScores> strands;          // against all (and visible) true points
-  std::string strands_source;                   // "strands.hair" or "strands.json:<stage>"
-  std::vector<ViewMaskScore> masks;             // mask-N.png against station-N/hair_mask_dslr.png
-  std::vector<ViewMaskScore> renders;           // the render's silhouette (render_silhouette-N.png), where it exists
-  std::optional<ConnectionScores> connections;  // the connection analysis
-  std::vector<std::string> missing;             // inputs not found, so not scored (a person reads them)
+  std::optional<StrandScores> strands;                  // against all (and visible) true points
+  std::string strands_source;                           // "strands.hair" or "strands.json:<stage>"
+  std::vector<ViewMaskScore> masks;                     // mask-N.png against station-N/hair_mask_dslr.png
+  std::vector<ViewMaskScore> renders;                   // the render's silhouette (render_silhouette-N.png), where it exists
+  std::optional<ConnectionScores> connections;          // the connection analysis
+  std::vector<std::string> missing;                     // inputs not found, so not scored (a person reads them)
+  std::vector<std::pair<std::string, double>> times_s;  // wall time per figure ("truth", "cloud", "strands", ...), seconds
   std::string BriefReport() const;
 };
 

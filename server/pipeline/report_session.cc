@@ -475,8 +475,10 @@ Result<ReportResult> WriteReportHtml(const ReportOptions& options, const fs::pat
   ReportSummary& s = result.summary;
   ReportPage page;
   page.title = "Hair reconstruction: " + in.session_name;
-  page.lead.push_back("Session " + in.session_name + ", " + std::to_string(in.manifest.stations.size()) + " stations; reconstruction folder " +
-                      recon_dir.filename().string() + "; calibration " + calibration.filename().string() + ".");
+  page.lead.push_back("Session " + in.session_name + ", " + std::to_string(in.manifest.stations.size()) + " stations, " +
+                      (in.manifest.source == "simulator" ? "simulated" : "captured on the rig") +
+                      (in.manifest.created_utc.empty() ? "" : " at " + in.manifest.created_utc) + "; calibration " +
+                      (in.rig.source.empty() ? calibration.filename().string() : in.rig.source) + ".");
   page.lead.push_back(Cell(in.strand_summary.value("final_strands", json(0))) + " final strands of " +
                       Cell(in.strand_summary.value("final_points", json(0))) +
                       " points; strand stage: " + Cell(in.strand_summary.value("message", json(""))) + ".");
