@@ -16,8 +16,6 @@ hair_test(eval_test SOURCES eval/strand_metrics_test.cc eval/surface_distance_te
   eval/realism_test.cc eval/visible_strands_test.cc eval/annotation_synth_test.cc LINK hair::eval LABELS unit)
 hair_test(eval_realdata_test SOURCES eval/realism_realdata_test.cc LINK hair::eval hair::io LABELS realdata)
 hair_test(export_test SOURCES export/contact_sheet_test.cc LINK hair::export hair::sim hair::opencv LABELS unit)
-hair_test(report_test SOURCES pipeline/report_session_test.cc
-  LINK hair::pipeline hair::export hair::codec hair::io hair::opencv OpenSSL::Crypto nlohmann_json::nlohmann_json LABELS unit)
 hair_test(pipeline_test SOURCES pipeline/calibration_inputs_test.cc pipeline/fuse_session_test.cc
   LINK hair::pipeline hair::sim nlohmann_json::nlohmann_json LABELS unit)
 hair_test(net_test SOURCES net/clock_sync_test.cc net/wire_test.cc net/convert_test.cc LINK hair::net hair::proto LABELS unit)
@@ -45,3 +43,6 @@ hair_test(hair_curves_test SOURCES hair/spline_test.cc hair/connection_test.cc h
   eval/connection_accuracy_test.cc LINK hair::strands hair::eval LABELS unit)
 hair_test(hair_segmentation_test SOURCES hair/segmentation_test.cc LINK hair::strands hair::eval hair::export LABELS unit)
 hair_test(hair_segmentation_realdata_test SOURCES hair/segmentation_realdata_test.cc LINK hair::strands hair::eval hair::codec hair::io LABELS realdata)
+# The accuracy and report stages on a tiny synthetic reconstruction folder (issue 14 item 4).
+hair_test(report_test SOURCES pipeline/report_session_test.cc
+  LINK hair::pipeline hair::export hair::codec hair::io hair::opencv OpenSSL::Crypto nlohmann_json::nlohmann_json LABELS unit)
