@@ -20,6 +20,18 @@ ColorImage ShrinkImage(const ColorImage& image, int max_width_px) {
   return result;
 }
 
+Result<ColorImage> TintMask(const ColorImage& image, const std::vector<uint8_t>& mask, int mask_width, int mask_height,
+                            const std::array<uint8_t, 3>& rgb) {
+  if (mask_width != image.width || mask_height != image.height || mask.size() != size_t(image.width) * image.height)
+    return InvalidArgument("TintMask: the mask is " + std::to_string(mask_width) + "x" + std::to_string(mask_height) + " but the image " +
+                           std::to_string(image.width) + "x" + std::to_string(image.height));
+  ColorImage out = image;
+  for (size_t i = 0; i < mask.size(); ++i)
+    if (mask[i])
+      for (int c = 0; c < 3; ++c) out.rgb[3 * i + c] = uint8_t((int(out.rgb[3 * i + c]) + int(rgb[c])) / 2);
+  return out;
+}
+
 ColorImage CropImage(const ColorImage& image, int x, int y, int width, int height) {
   const int x0 = std::clamp(x, 0, image.width), y0 = std::clamp(y, 0, image.height);
   const int x1 = std::clamp(x + width, x0, image.width), y1 = std::clamp(y + height, y0, image.height);

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <filesystem>
 #include <vector>
 
@@ -13,6 +14,11 @@ namespace hair {
 
 // The image shrunk (area filter) to at most max_width_px wide; unchanged when it is narrower or max_width_px <= 0.
 ColorImage ShrinkImage(const ColorImage& image, int max_width_px);
+
+// The image with the pixels of a mask of its size (non-zero = inside) blended half-way toward rgb,
+// no outline (a render's silhouette on its photo). Error: a mask not of the image's size.
+Result<ColorImage> TintMask(const ColorImage& image, const std::vector<uint8_t>& mask, int mask_width, int mask_height,
+                            const std::array<uint8_t, 3>& rgb);
 
 // The part of the image in [x, x + width) x [y, y + height), clipped to the image (empty when nothing is left).
 ColorImage CropImage(const ColorImage& image, int x, int y, int width, int height);

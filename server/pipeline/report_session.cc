@@ -223,9 +223,9 @@ Result<ReportSection> StationsSection(const ReportOptions& o, const fs::path& se
       if (!fs::exists(sil_path)) sil_path = render;
       auto sil = ReadAlphaMask(sil_path);
       if (sil.ok()) {
-        HAIR_ASSIGN_OR_RETURN(ColorImage on_photo, DrawMaskOverlay(*photo, Upscaled(*sil, photo->width, photo->height), o.overlay_width_px));
-        HAIR_ASSIGN_OR_RETURN(ReportImage over,
-                              JpegOf(CloseUp(on_photo, close), o, "the render's hair silhouette (magenta) on the photo" + close_note));
+        const strands::Mask big = Upscaled(*sil, photo->width, photo->height);
+        HAIR_ASSIGN_OR_RETURN(ColorImage on_photo, TintMask(*photo, big.data, big.width, big.height, {40, 220, 255}));
+        HAIR_ASSIGN_OR_RETURN(ReportImage over, JpegOf(CloseUp(on_photo, close), o, "the render's hair silhouette (cyan) on the photo" + close_note));
         g.images.push_back(std::move(over));
       } else {
         g.notes.push_back("the render has no alpha silhouette: " + sil.status().message());
