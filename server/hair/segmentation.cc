@@ -12,91 +12,29 @@
 
 #include "common/core/stopwatch.h"
 #include "common/geometry/camera.h"
+#include "server/hair/segmentation_internal.h"
 
 namespace hair::strands {
 namespace {
 
-std::string BoxText(const PixelBox& b) {
-  std::ostringstream s;
-  s << "(" << b.x << ", " << b.y << ") " << b.width << "x" << b.height;
-  return s.str();
-}
-
-bool PhotoOk(const ColorImage& photo) { return photo.width > 0 && photo.height > 0 && photo.rgb.size() == size_t(photo.width) * photo.height * 3; }
-
-Status CheckPhoto(const char* who, const ColorImage& photo) {
-  if (PhotoOk(photo)) return Status::Ok();
-  return InvalidArgument(std::string(who) + ": the photo is empty or its pixels do not match its " + std::to_string(photo.width) + "x" +
-                         std::to_string(photo.height) + " size (expected width * height * 3 bytes of RGB)");
-}
-
-cv::Mat Wrap(const ColorImage& photo) { return cv::Mat(photo.height, photo.width, CV_8UC3, const_cast<uint8_t*>(photo.rgb.data())); }
-
-PixelBox Intersect(const PixelBox& b, int w, int h) {
-  const int x0 = std::max(b.x, 0), y0 = std::max(b.y, 0);
-  const int x1 = std::min(b.x + b.width, w), y1 = std::min(b.y + b.height, h);
-  return {x0, y0, std::max(0, x1 - x0), std::max(0, y1 - y0)};
-}
+using internal::BoxText;
+using internal::CheckPhoto;
+using internal::CountNonZero;
+using internal::Intersect;
+using internal::LargestParts;
+using internal::ToPhotoMask;
+using internal::ToRect;
+using internal::Wrap;
 
 PixelBox Grow(const PixelBox& b, double share, int w, int h) {
   const int dx = int(std::lround(b.width * share)), dy = int(std::lround(b.height * share));
   return Intersect({b.x - dx, b.y - dy, b.width + 2 * dx, b.height + 2 * dy}, w, h);
 }
 
-cv::Rect ToRect(const PixelBox& b) { return {b.x, b.y, b.width, b.height}; }
-
 PixelBox BoundingBox(const Mask& m) {
   cv::Mat view(m.height, m.width, CV_8UC1, const_cast<uint8_t*>(m.data.data()));
   const cv::Rect r = cv::boundingRect(view);
   return {r.x, r.y, r.width, r.height};
-}
-
-// The working-resolution mask `small` (0/255) of the part `part` of a photo, back at the photo's
-// size: blurred by sigma, resized linearly and thresholded at one half.
-Mask ToPhotoMask(const cv::Mat& small, const PixelBox& part, int width, int height, double sigma_px) {
-  Mask out(width, height, 0);
-  cv::Mat soft;
-  small.convertTo(soft, CV_32F, 1.0 / 255);
-  if (sigma_px > 0) cv::GaussianBlur(soft, soft, cv::Size(), sigma_px);
-  cv::Mat big;
-  cv::resize(soft, big, cv::Size(part.width, part.height), 0, 0, cv::INTER_LINEAR);
-  cv::Mat full(height, width, CV_8UC1, out.data.data());
-  cv::Mat roi = full(ToRect(part));
-  cv::compare(big, 0.5, roi, cv::CMP_GT);
-  return out;
-}
-
-size_t CountNonZero(const Mask& m) {
-  return size_t(std::count_if(m.data.begin(), m.data.end(), [](uint8_t v) { return v != 0; }));
-}
-
-// The non-zero pixels of `binary` not reachable from outside through zero pixels: padded by one
-// zero pixel on every side, flood-filled from the corner.
-cv::Mat FillFromOutside(const cv::Mat& binary) {
-  cv::Mat padded;
-  cv::copyMakeBorder(binary, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, 0);
-  cv::floodFill(padded, cv::Point(0, 0), 128);
-  cv::Mat inside = padded != 128;
-  return inside(cv::Rect(1, 1, binary.cols, binary.rows)).clone();
-}
-
-// The largest 8-connected part of a 0/255 image, and parts at least min_share of it.
-cv::Mat LargestParts(const cv::Mat& binary, double min_share, int* largest_area) {
-  cv::Mat labels, stats, centroids;
-  const int n = cv::connectedComponentsWithStats(binary, labels, stats, centroids, 8, CV_32S);
-  int largest = 0;
-  for (int i = 1; i < n; ++i) largest = std::max(largest, stats.at<int>(i, cv::CC_STAT_AREA));
-  if (largest_area) *largest_area = largest;
-  cv::Mat keep = cv::Mat::zeros(binary.size(), CV_8UC1);
-  if (largest == 0) return keep;
-  std::vector<uint8_t> take(size_t(n), 0);
-  for (int i = 1; i < n; ++i) take[size_t(i)] = stats.at<int>(i, cv::CC_STAT_AREA) >= std::max(1.0, min_share * largest) ? 255 : 0;
-  for (int y = 0; y < binary.rows; ++y) {
-    const int* l = labels.ptr<int>(y);
-    uint8_t* k = keep.ptr<uint8_t>(y);
-    for (int x = 0; x < binary.cols; ++x) k[x] = take[size_t(l[x])];
-  }
-  return keep;
 }
 
 // Fills the holes of a 0/255 image (parts of its complement not touching the border) smaller
@@ -218,76 +156,181 @@ cv::Mat RefineBoundary(const SegmentationOptions& o, const cv::Mat& hair, const 
   return out;
 }
 
-}  // namespace
+// The photo's part around the head as the default works on it: a pyramid of the part (the
+// refinement, texture and working scales), the prior region and the texture and colour measures
+// at the working scale.
+struct Workspace {
+  bool has_region = false;  // the prior is the projected head region (else the head box)
+  PixelBox head, part;      // photo px: the head box, and the part around it worked on
+  double scale = 1, texture_scale = 1, refine_scale = 1;
+  cv::Mat fine, textured, work;   // RGB; fine is empty without refinement
+  cv::Mat region;                 // working scale, 255 = the (dilated) prior region
+  cv::Mat coherence, energy;      // working scale, CV_32F: the oriented texture
+  cv::Mat ycrcb, grey, oriented;  // working scale; oriented = coherent, energetic and in the region
+  bool skin_test = true, backdrop_test = true;
+};
 
-Status ThesisSegmentationOptions::Validate() const {
-  if (work_width_px < 32) return InvalidArgument("thesis segmentation: work_width_px must be >= 32, got " + std::to_string(work_width_px));
-  if (threshold < -1 || threshold > 255) return InvalidArgument("thesis segmentation: threshold must be -1 (Otsu) or 0..255");
-  if (dilation_px < 1 || dilation_px % 2 == 0) return InvalidArgument("thesis segmentation: dilation_px must be odd and >= 1");
-  if (dilation_step_px < 0 || dilation_step_px % 2 != 0) return InvalidArgument("thesis segmentation: dilation_step_px must be even and >= 0");
-  if (!(min_closed_fraction >= 0 && min_closed_fraction <= 1)) return InvalidArgument("thesis segmentation: min_closed_fraction must be in [0, 1]");
-  if (max_repetitions < 1) return InvalidArgument("thesis segmentation: max_repetitions must be >= 1");
+cv::Mat Shrink(const cv::Mat& from, const PixelBox& p, double s) {
+  cv::Mat to;
+  const cv::Size size(std::max(1, int(std::lround(p.width * s))), std::max(1, int(std::lround(p.height * s))));
+  cv::resize(from, to, size, 0, 0, cv::INTER_AREA);
+  return to;
+}
+
+// The pyramid of the part, each scale shrunk from the one above, and the prior region at the
+// working scale: the projected head, else the head box, dilated.
+Workspace MakeWorkspace(const SegmentationOptions& o, const ColorImage& photo, const SegmentationPriors& priors, const PixelBox& head) {
+  Workspace w;
+  w.has_region = !priors.head_region.empty();
+  w.head = head;
+  w.part = Grow(head, o.box_margin, photo.width, photo.height);
+  w.scale = std::min({1.0, double(o.work_width_px) / photo.width, double(o.max_work_side_px) / std::max(w.part.width, w.part.height)});
+  w.texture_scale = std::min(1.0, w.scale * o.texture_upscale);
+  w.refine_scale = std::max(o.refine_scale, w.texture_scale);
+  const cv::Mat part = Wrap(photo)(ToRect(w.part));
+  if (o.refine_scale > 0) w.fine = Shrink(part, w.part, w.refine_scale);
+  w.textured = Shrink(w.fine.empty() ? part : w.fine, w.part, w.texture_scale);
+  w.work = Shrink(w.textured, w.part, w.scale);
+  const cv::Size ws = w.work.size();
+  w.region = cv::Mat::zeros(ws, CV_8UC1);
+  if (w.has_region) {
+    cv::Mat full(photo.height, photo.width, CV_8UC1, const_cast<uint8_t*>(priors.head_region.data.data()));
+    cv::resize(full(ToRect(w.part)), w.region, ws, 0, 0, cv::INTER_AREA);
+    w.region = w.region > 0;
+  } else {
+    const double s = w.scale;
+    const cv::Rect hb(int(std::floor((head.x - w.part.x) * s)), int(std::floor((head.y - w.part.y) * s)), int(std::ceil(head.width * s)),
+                      int(std::ceil(head.height * s)));
+    w.region(hb & cv::Rect(0, 0, ws.width, ws.height)).setTo(255);
+  }
+  const int grow_px = int(std::lround(o.region_dilate_fraction * head.width * w.scale));
+  if (grow_px > 0) cv::dilate(w.region, w.region, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * grow_px + 1, 2 * grow_px + 1)));
+  return w;
+}
+
+bool IsSkin(const SegmentationOptions& o, const cv::Vec3b& ycrcb) {
+  return ycrcb[1] >= o.skin_min_cr && int(ycrcb[1]) - int(ycrcb[2]) >= o.skin_min_cr_minus_cb;
+}
+
+bool IsBackdrop(const SegmentationOptions& o, const cv::Vec3b& rgb, uint8_t grey) {
+  const int chroma = std::max({rgb[0], rgb[1], rgb[2]}) - std::min({rgb[0], rgb[1], rgb[2]});
+  return o.backdrop_min_grey >= 0 && grey > o.backdrop_min_grey && chroma < o.backdrop_max_chroma;
+}
+
+// Oriented texture, measured finer than the working scale (strands are a few DSLR px wide), and
+// the colour tests: skin and backdrop veto hair seeds, unless the oriented pixels' own median
+// colour passes them (blond or red hair is skin-coloured by these tests, light hair backdrop-like).
+void MeasureTextureAndColour(const SegmentationOptions& o, Workspace* w) {
+  const cv::Size ws = w->work.size();
+  cv::Mat grey_fine, c, e;
+  cv::cvtColor(w->textured, grey_fine, cv::COLOR_RGB2GRAY);
+  OrientedTexture(grey_fine, o.gradient_sigma_px, o.tensor_sigma_px, &c, &e);
+  cv::resize(c, w->coherence, ws, 0, 0, cv::INTER_AREA);
+  cv::resize(e, w->energy, ws, 0, 0, cv::INTER_AREA);
+  cv::cvtColor(w->work, w->ycrcb, cv::COLOR_RGB2YCrCb);
+  cv::cvtColor(w->work, w->grey, cv::COLOR_RGB2GRAY);
+  w->oriented = (w->coherence > o.min_coherence) & (w->energy > o.min_energy) & w->region;
+  if (cv::countNonZero(w->oriented) == 0) return;
+  std::vector<uint8_t> channel[4];
+  for (int y = 0; y < ws.height; ++y)
+    for (int x = 0; x < ws.width; ++x)
+      if (w->oriented.at<uint8_t>(y, x)) {
+        const cv::Vec3b p = w->work.at<cv::Vec3b>(y, x);
+        channel[0].push_back(p[0]), channel[1].push_back(p[1]), channel[2].push_back(p[2]);
+        channel[3].push_back(w->ycrcb.at<cv::Vec3b>(y, x)[0]);
+      }
+  auto median = [](std::vector<uint8_t>& v) {
+    std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  const cv::Vec3b m(median(channel[0]), median(channel[1]), median(channel[2]));
+  cv::Mat one(1, 1, CV_8UC3, cv::Scalar(m[0], m[1], m[2])), one_ycrcb;
+  cv::cvtColor(one, one_ycrcb, cv::COLOR_RGB2YCrCb);
+  w->skin_test = !IsSkin(o, one_ycrcb.at<cv::Vec3b>(0, 0));
+  w->backdrop_test = !IsBackdrop(o, m, median(channel[3]));
+}
+
+// GrabCut's seed mask: definite background outside the region (and, with a head box only, where
+// the texture is smooth), probable hair where it is oriented and not vetoed, probable background
+// elsewhere. Counts the probable-hair and the other seeds.
+cv::Mat SeedGrabCut(const SegmentationOptions& o, const Workspace& w, int* n_hair, int* n_bg) {
+  const cv::Size ws = w.work.size();
+  cv::Mat gc(ws, CV_8UC1);
+  int n_definite_bg = 0;
+  for (int y = 0; y < ws.height; ++y) {
+    const cv::Vec3b* px = w.work.ptr<cv::Vec3b>(y);
+    const cv::Vec3b* yc = w.ycrcb.ptr<cv::Vec3b>(y);
+    const uint8_t *in = w.region.ptr<uint8_t>(y), *gr = w.grey.ptr<uint8_t>(y), *ori = w.oriented.ptr<uint8_t>(y);
+    const float* en = w.energy.ptr<float>(y);
+    uint8_t* g = gc.ptr<uint8_t>(y);
+    for (int x = 0; x < ws.width; ++x) {
+      // Without a head region the box is loose: its smooth pixels are surely not hair.
+      if (!in[x] || (!w.has_region && en[x] < o.smooth_energy)) {
+        g[x] = cv::GC_BGD;
+        ++n_definite_bg;
+        continue;
+      }
+      const bool vetoed = (w.skin_test && IsSkin(o, yc[x])) || (w.backdrop_test && IsBackdrop(o, px[x], gr[x]));
+      g[x] = ori[x] && !vetoed ? cv::GC_PR_FGD : cv::GC_PR_BGD;
+    }
+  }
+  // A region that covers the whole working part (a single photo whose box is all of it): its
+  // outer ring's unoriented pixels are the backdrop.
+  if (n_definite_bg == 0) {
+    const int ring = std::max(2, int(0.03 * std::min(ws.width, ws.height)));
+    for (int y = 0; y < ws.height; ++y)
+      for (int x = 0; x < ws.width; ++x) {
+        const bool edge = x < ring || y < ring || x >= ws.width - ring || y >= ws.height - ring;
+        if (edge && gc.at<uint8_t>(y, x) == cv::GC_PR_BGD) gc.at<uint8_t>(y, x) = cv::GC_BGD;
+      }
+  }
+  *n_hair = cv::countNonZero(gc == cv::GC_PR_FGD);
+  *n_bg = int(gc.total()) - *n_hair;
+  return gc;
+}
+
+// GrabCut on the undecided pixels' bounding box and a ring of definite background around it
+// (the background model's samples nearby; farther definite pixels would only cost time). gc is
+// the seed mask in, GrabCut's labels out.
+Status RunGrabCut(const SegmentationOptions& o, const cv::Mat& work, cv::Mat& gc, cv::Mat* fgd_model, cv::Mat* bgd_model) {
+  cv::Rect live = cv::boundingRect(gc != cv::GC_BGD);
+  const int ring = std::max(8, int(0.05 * std::max(live.width, live.height)));
+  live = cv::Rect(live.x - ring, live.y - ring, live.width + 2 * ring, live.height + 2 * ring) & cv::Rect(0, 0, work.cols, work.rows);
+  try {
+    cv::Mat gc_live = gc(live);
+    cv::grabCut(work(live), gc_live, cv::Rect(), *bgd_model, *fgd_model, o.grabcut_iterations, cv::GC_INIT_WITH_MASK);
+  } catch (const cv::Exception& e) {
+    return Internal(std::string("segmentation: GrabCut failed: ") + e.what());
+  }
   return Status::Ok();
 }
 
-Result<SegmentationResult> SegmentHairThesis(const ThesisSegmentationOptions& o, const ColorImage& photo, const PixelBox& crop) {
-  HAIR_RETURN_IF_ERROR(o.Validate());
-  HAIR_RETURN_IF_ERROR(CheckPhoto("thesis segmentation", photo));
-  const Stopwatch clock;
-  SegmentationResult r;
-  r.summary.method = "thesis";
-  const PixelBox box = crop.empty() ? PixelBox{0, 0, photo.width, photo.height} : Intersect(crop, photo.width, photo.height);
-  if (box.empty())
-    return InvalidArgument("thesis segmentation: the crop box " + BoxText(crop) + " does not overlap the " + std::to_string(photo.width) + "x" +
-                           std::to_string(photo.height) + " photo");
-  r.summary.box = box;
-  const double scale = std::min(1.0, double(o.work_width_px) / box.width);
-  r.summary.work_scale = scale;
-  cv::Mat part, grey, binary;
-  cv::resize(Wrap(photo)(ToRect(box)), part, cv::Size(), scale, scale, cv::INTER_AREA);
-  cv::cvtColor(part, grey, cv::COLOR_RGB2GRAY);
-  // §4.1.2: the binary image, hair (dark) = 255.
-  if (o.threshold < 0)
-    cv::threshold(grey, binary, 0, 255, cv::THRESH_BINARY_INV | cv::THRESH_OTSU);
-  else
-    cv::threshold(grey, binary, o.threshold - 0.5, 255, cv::THRESH_BINARY_INV);
-  // The first Sobel contour. The box's edge closes hair the box cuts (the binary is padded with
-  // non-hair), as the operator's rectangle does in the thesis's Figure 4.1.
-  cv::Mat padded, gx, gy, edges;
-  cv::copyMakeBorder(binary, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, 0);
-  cv::Sobel(padded, gx, CV_16S, 1, 0);
-  cv::Sobel(padded, gy, CV_16S, 0, 1);
-  cv::Mat magnitude = cv::abs(gx) + cv::abs(gy);
-  edges = (magnitude > 0)(cv::Rect(1, 1, binary.cols, binary.rows));
-  cv::Mat area;
-  int largest = 0, kernel = o.dilation_px;
-  const double needed = o.min_closed_fraction * binary.total();
-  for (int rep = 0; rep < o.max_repetitions; ++rep, kernel += o.dilation_step_px) {
-    // Dilation closes the contour; the flood fill from outside leaves the closed areas, the
-    // background pixels it cannot reach; the hair area is the largest of them (§4.1.2).
-    cv::Mat closed;
-    cv::dilate(edges, closed, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(kernel, kernel)));
-    area = LargestParts(FillFromOutside(closed) & ~closed, 1.0, &largest);
-    if (largest >= needed) break;
+// GrabCut's hair, closed and opened, its largest parts, small holes filled (0/255). *largest is
+// the largest part's area (0: no hair).
+cv::Mat CleanHair(const SegmentationOptions& o, const cv::Mat& gc, int* largest) {
+  cv::Mat hair = (gc == cv::GC_FGD) | (gc == cv::GC_PR_FGD);
+  if (o.open_px > 0) {
+    // Closed first, so hair that GrabCut labelled stripe by stripe is not opened away.
+    const cv::Mat disc = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * o.open_px + 1, 2 * o.open_px + 1));
+    cv::morphologyEx(hair, hair, cv::MORPH_CLOSE, disc);
+    cv::morphologyEx(hair, hair, cv::MORPH_OPEN, disc);
   }
-  // The area with the dilated contour around it and the short edges inside it (§4.1.3: the
-  // second contour is the hair's outline): a dilation by the same kernel.
-  if (largest > 0) cv::dilate(area, area, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(kernel, kernel)));
-  r.mask = ToPhotoMask(area, box, photo.width, photo.height, 0.0);
-  r.summary.hair_pixels = CountNonZero(r.mask);
-  std::ostringstream msg;
-  msg << "threshold " << (o.threshold < 0 ? "Otsu" : std::to_string(o.threshold)) << ", dilation " << kernel << " px";
-  if (largest == 0 || r.summary.hair_pixels == 0) {
-    r.summary.termination = Termination::kFailed;
-    msg << ": no closed area in the crop box";
-  } else {
-    r.summary.termination = largest >= needed ? Termination::kConverged : Termination::kNoConvergence;
-    if (largest < needed) msg << ": the largest closed area is below min_closed_fraction of the box";
-  }
-  r.summary.message = msg.str();
-  r.summary.time_s = clock.ElapsedS();
-  return r;
+  hair = LargestParts(hair, o.min_part_fraction, largest);
+  FillSmallHoles(hair, o.max_hole_fraction * cv::countNonZero(hair));
+  return hair;
 }
+
+// The head box the default works around: the priors' box, else the head region's bounding box,
+// else the whole photo; clipped to the photo (empty when nothing of it is in the photo).
+PixelBox HeadBoxOf(const ColorImage& photo, const SegmentationPriors& priors, PixelBox* asked) {
+  PixelBox box = priors.head_box;
+  if (box.empty() && !priors.head_region.empty()) box = BoundingBox(priors.head_region);
+  if (box.empty() && priors.head_region.empty()) box = {0, 0, photo.width, photo.height};
+  *asked = box;
+  return Intersect(box, photo.width, photo.height);
+}
+
+}  // namespace
 
 Status SegmentationOptions::Validate() const {
   auto bad = [](const std::string& m) { return InvalidArgument("segmentation: " + m); };
@@ -327,177 +370,48 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
                            std::to_string(photo.height) + "; expected one size");
   SegmentationResult r;
   r.summary.method = "default";
-  PixelBox box = priors.head_box;
-  if (box.empty() && has_region) box = BoundingBox(priors.head_region);
-  if (box.empty() && !has_region) box = {0, 0, photo.width, photo.height};
-  const PixelBox head = Intersect(box, photo.width, photo.height);
-  if (head.empty()) {
-    if (has_region && priors.head_box.empty()) {
-      r.mask = Mask(photo.width, photo.height, 0);
-      r.summary.termination = Termination::kFailed;
-      r.summary.message = "the head region is empty: nothing of the head projects into this photo";
-      r.summary.time_s = clock.ElapsedS();
-      return r;
-    }
-    return InvalidArgument("segmentation: the head box " + BoxText(box) + " does not overlap the " + std::to_string(photo.width) + "x" +
-                           std::to_string(photo.height) + " photo");
-  }
-  r.summary.box = head;
-  const PixelBox part = Grow(head, o.box_margin, photo.width, photo.height);
-  const double scale = std::min({1.0, double(o.work_width_px) / photo.width, double(o.max_work_side_px) / std::max(part.width, part.height)});
-  const double texture_scale = std::min(1.0, scale * o.texture_upscale);
-  const double refine_scale = std::max(o.refine_scale, texture_scale);
-  r.summary.work_scale = scale;
-  // A pyramid of the part: refinement, texture and working scales, each shrunk from the one above.
-  auto shrink = [](const cv::Mat& from, const PixelBox& p, double s) {
-    cv::Mat to;
-    const cv::Size size(std::max(1, int(std::lround(p.width * s))), std::max(1, int(std::lround(p.height * s))));
-    cv::resize(from, to, size, 0, 0, cv::INTER_AREA);
-    return to;
-  };
-  const cv::Mat fine = o.refine_scale > 0 ? shrink(Wrap(photo)(ToRect(part)), part, refine_scale) : cv::Mat();
-  const cv::Mat textured = shrink(fine.empty() ? Wrap(photo)(ToRect(part)) : fine, part, texture_scale);
-  const cv::Mat work = shrink(textured, part, scale);
-  const cv::Size ws = work.size();
-
-  // The prior region at the working scale: the projected head, else the head box.
-  cv::Mat region = cv::Mat::zeros(ws, CV_8UC1);
-  if (has_region) {
-    cv::Mat full(photo.height, photo.width, CV_8UC1, const_cast<uint8_t*>(priors.head_region.data.data()));
-    cv::resize(full(ToRect(part)), region, ws, 0, 0, cv::INTER_AREA);
-    region = region > 0;
-  } else {
-    const cv::Rect hb(int(std::floor((head.x - part.x) * scale)), int(std::floor((head.y - part.y) * scale)), int(std::ceil(head.width * scale)),
-                      int(std::ceil(head.height * scale)));
-    region(hb & cv::Rect(0, 0, ws.width, ws.height)).setTo(255);
-  }
-  const int grow_px = int(std::lround(o.region_dilate_fraction * head.width * scale));
-  if (grow_px > 0) cv::dilate(region, region, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * grow_px + 1, 2 * grow_px + 1)));
-
-  // Oriented texture, measured finer than the working scale (strands are a few DSLR px wide).
-  cv::Mat coherence, energy;
-  {
-    cv::Mat grey, c, e;
-    cv::cvtColor(textured, grey, cv::COLOR_RGB2GRAY);
-    OrientedTexture(grey, o.gradient_sigma_px, o.tensor_sigma_px, &c, &e);
-    cv::resize(c, coherence, ws, 0, 0, cv::INTER_AREA);
-    cv::resize(e, energy, ws, 0, 0, cv::INTER_AREA);
-  }
-  cv::Mat ycrcb, grey;
-  cv::cvtColor(work, ycrcb, cv::COLOR_RGB2YCrCb);
-  cv::cvtColor(work, grey, cv::COLOR_RGB2GRAY);
-
-  // Skin and backdrop tests veto hair seeds, unless the oriented pixels' own median colour passes
-  // them (blond or red hair is skin-coloured by these tests, light hair backdrop-like).
-  auto is_skin = [&](const cv::Vec3b& yc) { return yc[1] >= o.skin_min_cr && int(yc[1]) - int(yc[2]) >= o.skin_min_cr_minus_cb; };
-  auto is_backdrop = [&](const cv::Vec3b& px, uint8_t gr) {
-    const int chroma = std::max({px[0], px[1], px[2]}) - std::min({px[0], px[1], px[2]});
-    return o.backdrop_min_grey >= 0 && gr > o.backdrop_min_grey && chroma < o.backdrop_max_chroma;
-  };
-  cv::Mat oriented = (coherence > o.min_coherence) & (energy > o.min_energy) & region;
-  bool skin_test = true, backdrop_test = true;
-  if (cv::countNonZero(oriented) > 0) {
-    std::vector<uint8_t> channel[4];
-    for (int y = 0; y < ws.height; ++y)
-      for (int x = 0; x < ws.width; ++x)
-        if (oriented.at<uint8_t>(y, x)) {
-          const cv::Vec3b p = work.at<cv::Vec3b>(y, x), yc = ycrcb.at<cv::Vec3b>(y, x);
-          channel[0].push_back(p[0]), channel[1].push_back(p[1]), channel[2].push_back(p[2]);
-          channel[3].push_back(yc[0]);
-        }
-    auto median = [](std::vector<uint8_t>& v) {
-      std::nth_element(v.begin(), v.begin() + long(v.size() / 2), v.end());
-      return v[v.size() / 2];
-    };
-    const cv::Vec3b m(median(channel[0]), median(channel[1]), median(channel[2]));
-    cv::Mat one(1, 1, CV_8UC3, cv::Scalar(m[0], m[1], m[2])), one_ycrcb;
-    cv::cvtColor(one, one_ycrcb, cv::COLOR_RGB2YCrCb);
-    skin_test = !is_skin(one_ycrcb.at<cv::Vec3b>(0, 0));
-    backdrop_test = !is_backdrop(m, median(channel[3]));
-  }
-  r.summary.skin_test = skin_test;
-  r.summary.backdrop_test = backdrop_test;
-  cv::Mat gc(ws, CV_8UC1);
-  int n_hair = 0, n_bg = 0, n_definite_bg = 0;
-  for (int y = 0; y < ws.height; ++y) {
-    const cv::Vec3b* px = work.ptr<cv::Vec3b>(y);
-    const cv::Vec3b* yc = ycrcb.ptr<cv::Vec3b>(y);
-    const uint8_t* in = region.ptr<uint8_t>(y);
-    const uint8_t* gr = grey.ptr<uint8_t>(y);
-    const uint8_t* ori = oriented.ptr<uint8_t>(y);
-    const float* en = energy.ptr<float>(y);
-    uint8_t* g = gc.ptr<uint8_t>(y);
-    for (int x = 0; x < ws.width; ++x) {
-      // Without a head region the box is loose: its smooth pixels are surely not hair.
-      if (!in[x] || (!has_region && en[x] < o.smooth_energy)) {
-        g[x] = cv::GC_BGD;
-        ++n_definite_bg;
-        continue;
-      }
-      const bool vetoed = (skin_test && is_skin(yc[x])) || (backdrop_test && is_backdrop(px[x], gr[x]));
-      g[x] = ori[x] && !vetoed ? cv::GC_PR_FGD : cv::GC_PR_BGD;
-    }
-  }
-  // A region that covers the whole working part (a single photo whose box is all of it): its
-  // outer ring's unoriented pixels are the backdrop.
-  if (n_definite_bg == 0) {
-    const int ring = std::max(2, int(0.03 * std::min(ws.width, ws.height)));
-    for (int y = 0; y < ws.height; ++y)
-      for (int x = 0; x < ws.width; ++x) {
-        const bool edge = x < ring || y < ring || x >= ws.width - ring || y >= ws.height - ring;
-        if (edge && gc.at<uint8_t>(y, x) == cv::GC_PR_BGD) gc.at<uint8_t>(y, x) = cv::GC_BGD;
-      }
-  }
-  for (int y = 0; y < ws.height; ++y)
-    for (int x = 0; x < ws.width; ++x) (gc.at<uint8_t>(y, x) == cv::GC_PR_FGD ? n_hair : n_bg) += 1;
-  r.summary.seed_hair_px = n_hair;
-  r.summary.seed_background_px = n_bg;
   auto finish = [&](Termination t, const std::string& message) {
+    if (r.mask.empty()) r.mask = Mask(photo.width, photo.height, 0);
     r.summary.termination = t;
     r.summary.message = message;
     r.summary.hair_pixels = CountNonZero(r.mask);
     r.summary.time_s = clock.ElapsedS();
     return r;
   };
-  if (n_hair < 16 || n_bg < 16) {
-    r.mask = Mask(photo.width, photo.height, 0);
+  PixelBox asked;
+  const PixelBox head = HeadBoxOf(photo, priors, &asked);
+  if (head.empty()) {
+    if (has_region && priors.head_box.empty())
+      return finish(Termination::kFailed, "the head region is empty: nothing of the head projects into this photo");
+    return InvalidArgument("segmentation: the head box " + BoxText(asked) + " does not overlap the " + std::to_string(photo.width) + "x" +
+                           std::to_string(photo.height) + " photo");
+  }
+  r.summary.box = head;
+  Workspace w = MakeWorkspace(o, photo, priors, head);
+  r.summary.work_scale = w.scale;
+  MeasureTextureAndColour(o, &w);
+  r.summary.skin_test = w.skin_test;
+  r.summary.backdrop_test = w.backdrop_test;
+  int n_hair = 0, n_bg = 0;
+  cv::Mat gc = SeedGrabCut(o, w, &n_hair, &n_bg);
+  r.summary.seed_hair_px = n_hair;
+  r.summary.seed_background_px = n_bg;
+  if (n_hair < 16 || n_bg < 16)
     return finish(Termination::kFailed, "too few seeds: " + std::to_string(n_hair) + " probable hair and " + std::to_string(n_bg) +
                                             " background working pixels, at least 16 of each needed");
-  }
-  // GrabCut on the undecided pixels' bounding box and a ring of definite background around it
-  // (the background model's samples nearby; farther definite pixels would only cost time).
-  cv::Rect live = cv::boundingRect(gc != cv::GC_BGD);
-  const int ring = std::max(8, int(0.05 * std::max(live.width, live.height)));
-  live = cv::Rect(live.x - ring, live.y - ring, live.width + 2 * ring, live.height + 2 * ring) & cv::Rect(0, 0, ws.width, ws.height);
-  cv::Mat bgd_model, fgd_model;
-  try {
-    cv::Mat gc_live = gc(live);
-    cv::grabCut(work(live), gc_live, cv::Rect(), bgd_model, fgd_model, o.grabcut_iterations, cv::GC_INIT_WITH_MASK);
-  } catch (const cv::Exception& e) {
-    return Internal(std::string("segmentation: GrabCut failed: ") + e.what());
-  }
-  cv::Mat hair = (gc == cv::GC_FGD) | (gc == cv::GC_PR_FGD);
-  if (o.open_px > 0) {
-    // Closed first, so hair that GrabCut labelled stripe by stripe is not opened away.
-    const cv::Mat disc = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * o.open_px + 1, 2 * o.open_px + 1));
-    cv::morphologyEx(hair, hair, cv::MORPH_CLOSE, disc);
-    cv::morphologyEx(hair, hair, cv::MORPH_OPEN, disc);
-  }
+  cv::Mat fgd_model, bgd_model;
+  HAIR_RETURN_IF_ERROR(RunGrabCut(o, w.work, gc, &fgd_model, &bgd_model));
   int largest = 0;
-  hair = LargestParts(hair, o.min_part_fraction, &largest);
-  FillSmallHoles(hair, o.max_hole_fraction * cv::countNonZero(hair));
-  if (largest == 0) {
-    r.mask = Mask(photo.width, photo.height, 0);
-    return finish(Termination::kFailed, "GrabCut kept no hair");
-  }
-  if (fine.empty()) {
-    r.mask = ToPhotoMask(hair, part, photo.width, photo.height, o.upsample_sigma_px);
+  const cv::Mat hair = CleanHair(o, gc, &largest);
+  if (largest == 0) return finish(Termination::kFailed, "GrabCut kept no hair");
+  if (w.fine.empty()) {
+    r.mask = ToPhotoMask(hair, w.part, photo.width, photo.height, o.upsample_sigma_px);
   } else {
-    const cv::Mat refined = RefineBoundary(o, hair, fine, fgd_model, bgd_model, o.skin_veto && skin_test);
-    r.mask = ToPhotoMask(refined, part, photo.width, photo.height, 0.5);
+    const cv::Mat refined = RefineBoundary(o, hair, w.fine, fgd_model, bgd_model, o.skin_veto && w.skin_test);
+    r.mask = ToPhotoMask(refined, w.part, photo.width, photo.height, 0.5);
   }
   std::ostringstream msg;
-  msg << (has_region ? "head region" : "head box") << " prior, " << n_hair << " hair and " << n_bg << " background seeds at scale " << scale;
+  msg << (has_region ? "head region" : "head box") << " prior, " << n_hair << " hair and " << n_bg << " background seeds at scale " << w.scale;
   return finish(Termination::kConverged, msg.str());
 }
 

@@ -1,8 +1,8 @@
-// 2D hair segmentation of a DSLR photo (thesis §4.1): the thesis's threshold / Sobel / dilation /
-// flood-fill method, kept for comparison, and the default, a GrabCut seeded by what the rig
+// 2D hair segmentation of a DSLR photo (thesis §4.1): the default, a GrabCut seeded by what the rig
 // knows (the fused head's projection, the studio backdrop, hair colour against skin, and the
 // oriented texture of hair). Also the priors those need: a head box from a face detection, and
-// the fused cloud's head region projected into a DSLR.
+// the fused cloud's head region projected into a DSLR. The thesis's method, kept for comparison,
+// is in segmentation_thesis.h (included here).
 #pragma once
 
 #include <Eigen/Core>
@@ -13,47 +13,10 @@
 #include "common/core/status.h"
 #include "common/core/summary.h"
 #include "common/core/types.h"
+#include "server/hair/segmentation_thesis.h"
 #include "server/hair/types.h"
 
 namespace hair::strands {
-
-struct SegmentationSummary : StageSummary {
-  std::string method;          // "thesis" or "default"
-  size_t hair_pixels = 0;      // non-zero pixels of the mask, at the photo's resolution
-  PixelBox box;                // the box the method worked in, photo pixels
-  double work_scale = 1;       // working image = photo scaled by this (<= 1)
-  int seed_hair_px = 0;        // default: working pixels seeded as probable hair
-  int seed_background_px = 0;  // default: working pixels seeded as (probable) background
-  bool skin_test = false;      // default: the skin test vetoed hair (off when the hair is skin-coloured)
-  bool backdrop_test = false;  // default: the backdrop test vetoed hair (off when the hair is backdrop-like)
-};
-
-struct SegmentationResult {
-  Mask mask;  // the photo's size, 255 = hair, 0 = not
-  SegmentationSummary summary;
-};
-
-// The thesis's method (§4.1.2-4.1.3) inside a crop box (the operator's rectangle in the thesis).
-struct ThesisSegmentationOptions {
-  // The photo is shrunk (area interpolation) so that the crop box is at most this wide, px (>= 32).
-  int work_width_px = 1000;
-  // Grey level below which a pixel is hair in the binary image (hair is darker than skin and
-  // backdrop), 0..255; -1 = Otsu's threshold over the crop box.
-  int threshold = -1;
-  // Side of the square dilation that closes the first Sobel contour, working px (odd, >= 1);
-  // each repetition grows it by dilation_step_px.
-  int dilation_px = 3;
-  int dilation_step_px = 2;
-  // Sobel, dilation and flood fill are repeated until the largest closed area holds at least this
-  // share of the crop box (0..1), at most max_repetitions times (>= 1).
-  double min_closed_fraction = 0.05;
-  int max_repetitions = 4;
-  Status Validate() const;
-};
-
-// Errors: an empty photo, or a crop box that does not overlap it (an empty box means the whole
-// photo). No closed area is a result with termination kFailed and an empty mask.
-Result<SegmentationResult> SegmentHairThesis(const ThesisSegmentationOptions& options, const ColorImage& photo, const PixelBox& crop);
 
 // What the rig knows about where the head is in this photo. Both may be empty.
 struct SegmentationPriors {

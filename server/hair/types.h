@@ -5,7 +5,10 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <string>
 #include <vector>
+
+#include "common/core/summary.h"
 
 namespace hair::strands {
 
@@ -25,6 +28,24 @@ struct Mask {
 struct PixelBox {
   int x = 0, y = 0, width = 0, height = 0;
   bool empty() const { return width <= 0 || height <= 0; }
+};
+
+// What a 2D hair segmentation (segmentation.h's default, segmentation_thesis.h's thesis method)
+// did with one photo.
+struct SegmentationSummary : StageSummary {
+  std::string method;          // "thesis" or "default"
+  size_t hair_pixels = 0;      // non-zero pixels of the mask, at the photo's resolution
+  PixelBox box;                // the box the method worked in, photo pixels
+  double work_scale = 1;       // working image = photo scaled by this (<= 1)
+  int seed_hair_px = 0;        // default: working pixels seeded as probable hair
+  int seed_background_px = 0;  // default: working pixels seeded as (probable) background
+  bool skin_test = false;      // default: the skin test vetoed hair (off when the hair is skin-coloured)
+  bool backdrop_test = false;  // default: the backdrop test vetoed hair (off when the hair is backdrop-like)
+};
+
+struct SegmentationResult {
+  Mask mask;  // the photo's size, 255 = hair, 0 = not
+  SegmentationSummary summary;
 };
 
 // Per pixel the undirected orientation of the image's fine texture, radians in [0, pi) measured
