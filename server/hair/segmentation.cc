@@ -121,41 +121,6 @@ class ColourGmm {
   double log_norm_[kComponents];
 };
 
-// The working mask at the finer refinement scale: inside a band around its boundary each pixel
-// is hair when GrabCut's colour models, plus a prior that leans to the coarse mask, say so.
-cv::Mat RefineBoundary(const SegmentationOptions& o, const cv::Mat& hair, const cv::Mat& fine, const cv::Mat& fgd_model, const cv::Mat& bgd_model,
-                       bool skin_veto) {
-  const ColourGmm fg(fgd_model), bg(bgd_model);
-  cv::Mat soft, band;
-  hair.convertTo(soft, CV_32F, 1.0 / 255);
-  if (o.upsample_sigma_px > 0) cv::GaussianBlur(soft, soft, cv::Size(), o.upsample_sigma_px);
-  cv::resize(soft, soft, fine.size(), 0, 0, cv::INTER_LINEAR);
-  const cv::Mat k = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * o.band_px + 1, 2 * o.band_px + 1));
-  cv::Mat outer;
-  cv::dilate(hair, outer, k);
-  cv::resize(outer, band, fine.size(), 0, 0, cv::INTER_NEAREST);
-  cv::Mat out(fine.size(), CV_8UC1), ycrcb;
-  cv::cvtColor(fine, ycrcb, cv::COLOR_RGB2YCrCb);
-  for (int y = 0; y < fine.rows; ++y) {
-    const cv::Vec3b* px = fine.ptr<cv::Vec3b>(y);
-    const cv::Vec3b* yc = ycrcb.ptr<cv::Vec3b>(y);
-    const float* s = soft.ptr<float>(y);
-    const uint8_t* b = band.ptr<uint8_t>(y);
-    uint8_t* m = out.ptr<uint8_t>(y);
-    for (int x = 0; x < fine.cols; ++x) {
-      if (!b[x]) {
-        m[x] = s[x] > 0.5f ? 255 : 0;
-        continue;
-      }
-      const bool skin = yc[x][1] >= o.skin_min_cr && int(yc[x][1]) - int(yc[x][2]) >= o.skin_min_cr_minus_cb;
-      const double score = fg.LogLikelihood(px[x]) - bg.LogLikelihood(px[x]) + o.prior_weight * (2.0 * s[x] - 1.0);
-      m[x] = score > 0 && !(skin && skin_veto) ? 255 : 0;
-    }
-  }
-  cv::medianBlur(out, out, 3);
-  return out;
-}
-
 // The photo's part around the head as the default works on it: a pyramid of the part (the
 // refinement, texture and working scales), the prior region and the texture and colour measures
 // at the working scale.
@@ -305,6 +270,80 @@ Status RunGrabCut(const SegmentationOptions& o, const cv::Mat& work, cv::Mat& gc
   return Status::Ok();
 }
 
+// The 8-connected parts of `candidates` (0/255) that touch `seed` (0/255).
+cv::Mat ConnectedTo(const cv::Mat& candidates, const cv::Mat& seed) {
+  cv::Mat near, labels;
+  cv::dilate(seed, near, cv::Mat());
+  const int n = cv::connectedComponents(candidates, labels, 8, CV_32S);
+  std::vector<uint8_t> touch(size_t(n), 0);
+  for (int y = 0; y < labels.rows; ++y) {
+    const int* l = labels.ptr<int>(y);
+    const uint8_t* s = near.ptr<uint8_t>(y);
+    for (int x = 0; x < labels.cols; ++x)
+      if (s[x] && l[x] > 0) touch[size_t(l[x])] = 255;
+  }
+  cv::Mat out(candidates.size(), CV_8UC1);
+  for (int y = 0; y < labels.rows; ++y) {
+    const int* l = labels.ptr<int>(y);
+    uint8_t* o = out.ptr<uint8_t>(y);
+    for (int x = 0; x < labels.cols; ++x) o[x] = touch[size_t(l[x])];
+  }
+  return out;
+}
+
+// The working mask at the refinement scale. Inside a band around its boundary each pixel is hair
+// when GrabCut's colour models' log-likelihood ratio plus a prior that leans to the coarse mask
+// say so; beyond the band, oriented (at this finer scale) hair-coloured pixels of the prior region join the mask where they connect to it (thin
+// strands at the silhouette, strand tips over the shoulders).
+cv::Mat RefineBoundary(const SegmentationOptions& o, const Workspace& w, const cv::Mat& hair, const cv::Mat& fgd_model, const cv::Mat& bgd_model,
+                       bool skin_veto) {
+  const cv::Mat& fine = w.fine;
+  const ColourGmm fg(fgd_model), bg(bgd_model);
+  cv::Mat soft, band, reach, region;
+  hair.convertTo(soft, CV_32F, 1.0 / 255);
+  if (o.upsample_sigma_px > 0) cv::GaussianBlur(soft, soft, cv::Size(), o.upsample_sigma_px);
+  cv::resize(soft, soft, fine.size(), 0, 0, cv::INTER_LINEAR);
+  const cv::Mat k = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * o.band_px + 1, 2 * o.band_px + 1));
+  cv::Mat outer;
+  cv::dilate(hair, outer, k);
+  cv::resize(outer, band, fine.size(), 0, 0, cv::INTER_NEAREST);
+  cv::resize(w.region, region, fine.size(), 0, 0, cv::INTER_NEAREST);
+  const int reach_px = int(std::lround(o.strand_reach_fraction * w.head.width * w.refine_scale));
+  if (reach_px > 0) {
+    cv::dilate(soft > 0.5f, reach, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * reach_px + 1, 2 * reach_px + 1)));
+    reach &= region & ~band;
+  } else {
+    reach = cv::Mat::zeros(fine.size(), CV_8UC1);
+  }
+  cv::Mat grey, coherence, energy, ycrcb;
+  cv::cvtColor(fine, grey, cv::COLOR_RGB2GRAY);
+  OrientedTexture(grey, o.gradient_sigma_px, o.tensor_sigma_px, &coherence, &energy);
+  cv::cvtColor(fine, ycrcb, cv::COLOR_RGB2YCrCb);
+  cv::Mat out(fine.size(), CV_8UC1), strands = cv::Mat::zeros(fine.size(), CV_8UC1);
+  for (int y = 0; y < fine.rows; ++y) {
+    const cv::Vec3b* px = fine.ptr<cv::Vec3b>(y);
+    const cv::Vec3b* yc = ycrcb.ptr<cv::Vec3b>(y);
+    const float *s = soft.ptr<float>(y), *co = coherence.ptr<float>(y), *en = energy.ptr<float>(y);
+    const uint8_t *b = band.ptr<uint8_t>(y), *re = reach.ptr<uint8_t>(y);
+    uint8_t *m = out.ptr<uint8_t>(y), *st = strands.ptr<uint8_t>(y);
+    for (int x = 0; x < fine.cols; ++x) {
+      m[x] = s[x] > 0.5f ? 255 : 0;
+      if (!b[x] && !re[x]) continue;
+      const bool vetoed = skin_veto && IsSkin(o, yc[x]);
+      const double llr = fg.LogLikelihood(px[x]) - bg.LogLikelihood(px[x]);
+      if (re[x]) {
+        st[x] = co[x] > o.min_coherence && en[x] > o.min_energy && !vetoed && llr > 0 ? 255 : 0;
+        continue;
+      }
+      const double score = llr + o.prior_weight * (2.0 * s[x] - 1.0);
+      m[x] = score > 0 && !vetoed ? 255 : 0;
+    }
+  }
+  cv::medianBlur(out, out, 3);
+  if (reach_px > 0) out |= ConnectedTo(strands, out);
+  return out;
+}
+
 // GrabCut's hair, closed and opened, its largest parts, small holes filled (0/255). *largest is
 // the largest part's area (0: no hair).
 cv::Mat CleanHair(const SegmentationOptions& o, const cv::Mat& gc, int* largest) {
@@ -355,6 +394,7 @@ Status SegmentationOptions::Validate() const {
   if (!(refine_scale >= 0 && refine_scale <= 1)) return bad("refine_scale must be in [0, 1]");
   if (band_px < 1) return bad("band_px must be >= 1");
   if (!(prior_weight >= 0)) return bad("prior_weight must be >= 0");
+  if (!(strand_reach_fraction >= 0)) return bad("strand_reach_fraction must be >= 0");
   return Status::Ok();
 }
 
@@ -407,7 +447,7 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
   if (w.fine.empty()) {
     r.mask = ToPhotoMask(hair, w.part, photo.width, photo.height, o.upsample_sigma_px);
   } else {
-    const cv::Mat refined = RefineBoundary(o, hair, w.fine, fgd_model, bgd_model, o.skin_veto && w.skin_test);
+    const cv::Mat refined = RefineBoundary(o, w, hair, fgd_model, bgd_model, o.skin_veto && w.skin_test);
     r.mask = ToPhotoMask(refined, w.part, photo.width, photo.height, 0.5);
   }
   std::ostringstream msg;

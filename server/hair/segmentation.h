@@ -87,6 +87,11 @@ struct SegmentationOptions {
   double refine_scale = 0.5;
   int band_px = 3;
   double prior_weight = 2.0;
+  // Beyond the band, up to this share of the head box's width (>= 0, 0 = none) outside the mask,
+  // pixels of the prior region that are oriented at the refinement scale (min_coherence,
+  // min_energy) and that the colour models call hair join the mask where they touch it: thin
+  // strands at the silhouette, strand tips over the shoulders.
+  double strand_reach_fraction = 0.06;
   Status Validate() const;
 };
 

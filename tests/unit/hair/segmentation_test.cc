@@ -123,6 +123,48 @@ TEST(SegmentationTest, BothMethodsFindStripedHairAndTheDefaultIsBetter) {
   std::cout << "IoU: thesis " << iou_thesis << ", default with a box " << iou_box << ", with a head region " << iou_region << "\n";
 }
 
+// Strand tips hanging from the hair's lower edge: 3 px wide strands, 14 px apart, 26 px long,
+// the hair's brown. The head region holds them (the fused head's
+// projection does: hair over the shoulders is part of the head's cloud). GrabCut at its working
+// scale takes few of them; the strand reach, the refinement's oriented hair-coloured pixels that
+// touch the mask, brings them back. Measured: tip recall 0.64 with the reach, 0.09 without.
+TEST(SegmentationTest, StrandReachTakesThinStrandTipsOverTheShirt) {
+  Scene s = MakeScene();
+  Mask tips(s.photo.width, s.photo.height);
+  for (int x0 = 270; x0 <= 520; x0 += 14) {
+    if (std::abs(x0 - 400) < 60) continue;  // under the neck: no hair above to hang from
+    int bottom = 0;                         // the hair's lowest row above the strand
+    for (int y = 0; y < s.photo.height; ++y)
+      if (s.truth.at(x0, y)) bottom = y;
+    for (int y = bottom + 1; y < bottom + 27; ++y)
+      for (int x = x0; x < x0 + 3; ++x) {
+        if (s.truth.at(x, y)) continue;
+        uint8_t* px = &s.photo.rgb[3 * (size_t(y) * s.photo.width + x)];
+        px[0] = 95, px[1] = 72, px[2] = 52;
+        s.truth.at(x, y) = 255, tips.at(x, y) = 255;
+        for (int dy = -12; dy <= 12; ++dy)
+          for (int dx = -12; dx <= 12; ++dx) s.head_region.at(x + dx, y + dy) = 255;
+      }
+  }
+  auto tip_recall = [&](const Mask& m) {
+    size_t hit = 0, all = 0;
+    for (size_t i = 0; i < m.data.size(); ++i)
+      if (tips.data[i]) all += 1, hit += m.data[i] != 0;
+    return double(hit) / double(all);
+  };
+  SegmentationOptions without;
+  without.strand_reach_fraction = 0;
+  auto with_reach = SegmentHair({}, s.photo, {{}, s.head_region});
+  auto no_reach = SegmentHair(without, s.photo, {{}, s.head_region});
+  ASSERT_TRUE(with_reach.ok() && no_reach.ok());
+  const double r_with = tip_recall(with_reach->mask), r_without = tip_recall(no_reach->mask);
+  std::cout << "tip recall: with the reach " << r_with << ", without " << r_without << "; IoU " << Iou(with_reach->mask, s.truth) << " / "
+            << Iou(no_reach->mask, s.truth) << "\n";
+  EXPECT_GT(r_with, 0.55);
+  EXPECT_GT(r_with, r_without + 0.15);
+  EXPECT_GE(Iou(with_reach->mask, s.truth), Iou(no_reach->mask, s.truth));
+}
+
 // A smooth image has no oriented texture: nothing seeds hair, and the default says so.
 TEST(SegmentationTest, NoTextureIsAFailedResultNotAnError) {
   ColorImage flat(200, 150);
