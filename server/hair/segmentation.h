@@ -91,7 +91,7 @@ struct SegmentationOptions {
   // pixels of the prior region that are oriented at the refinement scale (min_coherence,
   // min_energy) and that the colour models call hair join the mask where they touch it: thin
   // strands at the silhouette, strand tips over the shoulders.
-  double strand_reach_fraction = 0.06;
+  double strand_reach_fraction = 0.12;
   Status Validate() const;
 };
 

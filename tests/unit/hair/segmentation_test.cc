@@ -127,7 +127,7 @@ TEST(SegmentationTest, BothMethodsFindStripedHairAndTheDefaultIsBetter) {
 // the hair's brown. The head region holds them (the fused head's
 // projection does: hair over the shoulders is part of the head's cloud). GrabCut at its working
 // scale takes few of them; the strand reach, the refinement's oriented hair-coloured pixels that
-// touch the mask, brings them back. Measured: tip recall 0.64 with the reach, 0.09 without.
+// touch the mask, brings them back. Measured: tip recall 0.67 with the reach, 0.09 without.
 TEST(SegmentationTest, StrandReachTakesThinStrandTipsOverTheShirt) {
   Scene s = MakeScene();
   Mask tips(s.photo.width, s.photo.height);
