@@ -20,8 +20,9 @@ const char* const kPhotos[] = {"figaro_00001", "figaro_00004", "figaro_00152", "
 
 // Measured when written (2026-12-16): IoU 0.99, 0.60, 0.74, 0.89, 0.91, 0.00, 0.00 (00304: the
 // cascade takes a patch of shoulder for a face; 00451: a close-up of kinky hair filling the
-// photo, no backdrop to seed from). The bounds ask for that much, less a margin: at least 4 of the
-// 7 photos at IoU >= 0.6, and a mean of 0.45; the thesis's method on the same boxes means 0.6.
+// photo, no backdrop to seed from); with the strand reach 0.98, 0.62, 0.96, 0.89, 0.92, 0, 0.
+// The bounds ask for that much, less a margin: at least 4 of the 7 photos at IoU >= 0.6, and a
+// mean of 0.45; the thesis's method on the same boxes means 0.6.
 TEST(SegmentationRealdataTest, DefaultWithFindHeadBoxOnFigaroPhotos) {
   const auto first = testing::TestDataFile(std::string("photos/") + kPhotos[0] + ".jpg");
   if (first.empty()) GTEST_SKIP() << testing::TestDataMissing(std::string("photos/") + kPhotos[0] + ".jpg");
