@@ -201,8 +201,7 @@ void Fill(v1::Envelope& e, const ReconstructRequest& m) {
 }
 void Fill(v1::Envelope& e, const JobStarted& m) { e.mutable_job_started()->set_job_id(m.job_id); }
 void Fill(v1::Envelope& e, const JobStatusRequest& m) { e.mutable_job_status()->set_job_id(m.job_id); }
-void Fill(v1::Envelope& e, const JobProgress& m) {
-  v1::JobProgress* p = e.mutable_job_progress();
+void FillJob(v1::JobProgress* p, const JobProgress& m) {
   p->set_job_id(m.job_id);
   p->set_state(v1::JobState(m.state));
   p->set_stage(m.stage);
@@ -210,9 +209,19 @@ void Fill(v1::Envelope& e, const JobProgress& m) {
   p->set_message(m.message);
   p->set_result_path(m.result_path);
 }
+void Fill(v1::Envelope& e, const JobProgress& m) { FillJob(e.mutable_job_progress(), m); }
+void Fill(v1::Envelope& e, const ListJobsRequest&) { e.mutable_list_jobs(); }
+void Fill(v1::Envelope& e, const ListJobsReply& m) {
+  v1::ListJobsReply* p = e.mutable_jobs();  // no jobs is still an answer
+  for (const auto& j : m.jobs) FillJob(p->add_jobs(), j);
+}
 void Fill(v1::Envelope& e, const CancelJobRequest& m) { e.mutable_cancel_job()->set_job_id(m.job_id); }
 void Fill(v1::Envelope& e, const WatchRequest&) { e.mutable_watch(); }
 void Fill(v1::Envelope& e, const ErrorReply& m) { e.mutable_error()->set_message(m.message); }
+
+JobProgress JobFromProto(const v1::JobProgress& p) {
+  return JobProgress{p.job_id(), EnumFromProto(p.state(), JobState::kCancelled), p.stage(), p.fraction(), p.message(), p.result_path()};
+}
 
 Result<Payload> PayloadFromProto(const v1::Envelope& e) {
   using E = v1::Envelope;
@@ -324,13 +333,16 @@ Result<Payload> PayloadFromProto(const v1::Envelope& e) {
     case E::kReconstruct: return Payload(ReconstructRequest{e.reconstruct().session(), e.reconstruct().calibration()});
     case E::kJobStarted: return Payload(JobStarted{e.job_started().job_id()});
     case E::kJobStatus: return Payload(JobStatusRequest{e.job_status().job_id()});
-    case E::kJobProgress: {
-      const auto& p = e.job_progress();
-      return Payload(JobProgress{p.job_id(), EnumFromProto(p.state(), JobState::kCancelled), p.stage(), p.fraction(), p.message(), p.result_path()});
-    }
+    case E::kJobProgress: return Payload(JobFromProto(e.job_progress()));
     case E::kCancelJob: return Payload(CancelJobRequest{e.cancel_job().job_id()});
     case E::kWatch: return Payload(WatchRequest{});
     case E::kError: return Payload(ErrorReply{e.error().message()});
+    case E::kListJobs: return Payload(ListJobsRequest{});
+    case E::kJobs: {
+      ListJobsReply m;
+      for (const auto& j : e.jobs().jobs()) m.jobs.push_back(JobFromProto(j));
+      return Payload(std::move(m));
+    }
     case E::PAYLOAD_NOT_SET: break;
   }
   return DataLoss("envelope carries no payload this build knows (payload field " + std::to_string(int(e.payload_case())) + ")");

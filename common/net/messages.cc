@@ -46,7 +46,8 @@ const char* PayloadName(const Payload& payload) {
   static constexpr std::array<const char*, std::variant_size_v<Payload>> kNames = {
       "none",           "hello",       "welcome",       "reject",     "heartbeat",    "clock_ping",    "clock_pong",    "capture_command",
       "capture_result", "preview",     "list_stations", "stations",   "capture",      "capture_reply", "list_sessions", "sessions",
-      "calibrate",      "reconstruct", "job_started",   "job_status", "job_progress", "cancel_job",    "watch",         "error"};
+      "calibrate",      "reconstruct", "job_started",   "job_status", "job_progress", "cancel_job",    "watch",         "error",
+      "list_jobs",      "jobs"};
   return kNames[payload.index()];
 }
 

@@ -271,11 +271,21 @@ struct ErrorReply {
   bool operator==(const ErrorReply&) const = default;
 };
 
+struct ListJobsRequest {
+  bool operator==(const ListJobsRequest&) const = default;
+};
+
+// Every job of the server, in the order they were started.
+struct ListJobsReply {
+  std::vector<JobProgress> jobs;
+  bool operator==(const ListJobsReply&) const = default;
+};
+
 // The payload of one envelope; monostate only for a message that carries none.
 using Payload =
     std::variant<std::monostate, Hello, Welcome, Reject, Heartbeat, ClockPing, ClockPong, CaptureCommand, CaptureResult, Preview, ListStationsRequest,
                  ListStationsReply, CaptureRequest, CaptureReply, ListSessionsRequest, ListSessionsReply, CalibrateRequest, ReconstructRequest,
-                 JobStarted, JobStatusRequest, JobProgress, CancelJobRequest, WatchRequest, ErrorReply>;
+                 JobStarted, JobStatusRequest, JobProgress, CancelJobRequest, WatchRequest, ErrorReply, ListJobsRequest, ListJobsReply>;
 
 // One message on the wire, without its blobs. The protocol version is set and checked by the wire.
 struct Message {

@@ -38,6 +38,10 @@ JobRunnerOptions CaptureServerOptions::jobs() const {
   JobRunnerOptions j;
   j.session_root = session_root;
   j.calibration_root = calibration_root;
+  j.reconstruction_root = reconstruction_root;
+  j.reconstruct_executable = reconstruct_executable;
+  j.reconstruct_args = reconstruct_args;
+  j.cancel_grace_s = cancel_grace_s;
   return j;
 }
 

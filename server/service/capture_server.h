@@ -26,6 +26,14 @@ struct CaptureServerOptions {
   std::filesystem::path session_root = "sessions";
   // The calibration store: calibrate jobs write <name>.yaml here, never over an existing file.
   std::filesystem::path calibration_root = "calibrations";
+  // Reconstruct jobs write <reconstruction_root>/<session>/ and its .log.
+  std::filesystem::path reconstruction_root = "reconstructions";
+  // The hair-reconstruct reconstruct jobs run; empty: beside this executable, else on PATH.
+  std::filesystem::path reconstruct_executable;
+  // Arguments reconstruct jobs add to hair-reconstruct's (e.g. --quality preview --no-render).
+  std::vector<std::string> reconstruct_args;
+  // How long a cancelled reconstruct has between SIGTERM and SIGKILL, s (0.1..600).
+  double cancel_grace_s = 5;
   // A station silent for longer than this is marked lost, ms (100 or more).
   int heartbeat_timeout_ms = 3000;
   // How long a capture waits for each station's result, ms (500 or more).

@@ -1,7 +1,10 @@
 // Background jobs of hair-server (DESIGN §1): a calibrate job runs the rig calibration over
-// sessions of the store on its own thread, reports its stage and progress, can be cancelled,
-// and writes its rig file into the calibration store atomically and never over an existing one.
-// The serving thread starts jobs and reads their progress; only the job's thread runs the work.
+// sessions of the store and writes its rig file into the calibration store atomically and never
+// over an existing one; a reconstruct job runs hair-reconstruct on a hair session as a child
+// process (reconstruct_job.h). Jobs report their stage and progress and can be cancelled. They
+// queue: one worker thread runs one job at a time (the rig's server has two cores), in the order
+// they were started. The serving thread starts jobs and reads their progress; only the worker
+// runs the work.
 #pragma once
 
 #include <cstdint>
@@ -25,6 +28,14 @@ struct JobRunnerOptions {
   std::filesystem::path calibration_root = "calibrations";
   // Threads a calibrate job searches the images for boards with (1..64).
   int board_search_threads = 2;
+  // Where reconstruct jobs write: <reconstruction_root>/<session>/, the child's stderr in <session>.log beside it.
+  std::filesystem::path reconstruction_root = "reconstructions";
+  // The hair-reconstruct reconstruct jobs run; empty: the one beside this executable, else on PATH.
+  std::filesystem::path reconstruct_executable;
+  // Arguments added after the job's own (e.g. --quality preview --no-render).
+  std::vector<std::string> reconstruct_args;
+  // How long a cancelled reconstruct has between SIGTERM and SIGKILL, s (0.1..600).
+  double cancel_grace_s = 5;
   Status Validate() const;
 };
 
@@ -58,19 +69,34 @@ class JobRunner {
   JobRunner& operator=(const JobRunner&) = delete;
 
   // Checks the request against the store at once (sessions by name, calibration sessions only,
-  // the output name free), then starts the job. One calibrate job runs at a time.
+  // the output name free and not that of a job still to finish), then queues the job.
   // wall_ns names the rig when the request gives no output name.
   Result<net::JobStarted> StartCalibration(const net::CalibrateRequest& request, int64_t wall_ns);
+  // Checks the request at once (a hair session of the store; a rig of the calibration store by
+  // name, or the newest there; a hair-reconstruct to run), then queues the job: hair-reconstruct
+  // <session> --calibration <rig> --out <reconstruction_root>/<session> --json.
+  Result<net::JobStarted> StartReconstruction(const net::ReconstructRequest& request);
   Result<net::JobProgress> Progress(const std::string& job_id) const;
-  // Asks the job to stop; returns its progress at that moment.
+  // Every job, in the order they were started.
+  net::ListJobsReply List() const;
+  // Asks the job to stop (a queued job leaves the queue, cancelled); returns its progress then.
   Result<net::JobProgress> Cancel(const std::string& job_id);
 
  private:
   struct Job;
+  Result<net::JobStarted> Enqueue(std::unique_ptr<Job> job);
+  void Work();
   JobRunnerOptions options_;
   CalibrateRigFn calibrate_;
   std::map<std::string, std::unique_ptr<Job>> jobs_;
+  std::vector<Job*> order_;
   uint64_t counter_ = 0;
+  struct Queue;
+  std::unique_ptr<Queue> queue_;
 };
+
+// The rig file a reconstruct job uses: <calibration_root>/<name>.yaml (".yaml" may be given), or
+// with an empty name the newest rig there. None is an error that says how to make one.
+Result<std::filesystem::path> RigInStore(const std::filesystem::path& calibration_root, const std::string& name);
 
 }  // namespace hair::service

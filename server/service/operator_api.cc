@@ -40,7 +40,9 @@ OperatorOutcome OperatorApi::Handle(const std::string& peer, const net::Message&
   if (std::holds_alternative<net::ListSessionsRequest>(p)) return {OnListSessions(), {}};
   if (auto* c = std::get_if<net::CaptureRequest>(&p)) return OnCapture(peer, m.message_id, *c, now_ns, wall_ns);
   if (auto* c = std::get_if<net::CalibrateRequest>(&p)) return {OnCalibrate(*c, wall_ns), {}};
+  if (auto* r = std::get_if<net::ReconstructRequest>(&p)) return {OnReconstruct(*r), {}};
   if (auto* j = std::get_if<net::JobStatusRequest>(&p)) return {OnJobStatus(*j), {}};
+  if (std::holds_alternative<net::ListJobsRequest>(p)) return {OnListJobs(), {}};
   if (auto* j = std::get_if<net::CancelJobRequest>(&p)) return {OnCancelJob(*j), {}};
   return {OnUnsupported(p), {}};
 }
@@ -63,13 +65,17 @@ net::Payload OperatorApi::OnCalibrate(const net::CalibrateRequest& request, int6
   return ReplyOrError(jobs_.StartCalibration(request, wall_ns));
 }
 
+net::Payload OperatorApi::OnReconstruct(const net::ReconstructRequest& request) { return ReplyOrError(jobs_.StartReconstruction(request)); }
+
+net::ListJobsReply OperatorApi::OnListJobs() const { return jobs_.List(); }
+
 net::Payload OperatorApi::OnJobStatus(const net::JobStatusRequest& request) const { return ReplyOrError(jobs_.Progress(request.job_id)); }
 
 net::Payload OperatorApi::OnCancelJob(const net::CancelJobRequest& request) { return ReplyOrError(jobs_.Cancel(request.job_id)); }
 
 net::ErrorReply OperatorApi::OnUnsupported(const net::Payload& request) const {
   return {std::string("this server build does not run '") + net::PayloadName(request) +
-          "' requests yet; it serves list_stations, capture, list_sessions, calibrate, job_status and cancel_job"};
+          "' requests yet; it serves list_stations, capture, list_sessions, calibrate, reconstruct, job_status, list_jobs and cancel_job"};
 }
 
 }  // namespace hair::service

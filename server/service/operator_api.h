@@ -38,7 +38,9 @@ class OperatorApi {
   net::ListSessionsReply OnListSessions() const;
   OperatorOutcome OnCapture(const std::string& peer, uint64_t message_id, const net::CaptureRequest& request, int64_t now_ns, int64_t wall_ns);
   net::Payload OnCalibrate(const net::CalibrateRequest& request, int64_t wall_ns);
+  net::Payload OnReconstruct(const net::ReconstructRequest& request);
   net::Payload OnJobStatus(const net::JobStatusRequest& request) const;
+  net::ListJobsReply OnListJobs() const;
   net::Payload OnCancelJob(const net::CancelJobRequest& request);
   // Anything else: what this server serves.
   net::ErrorReply OnUnsupported(const net::Payload& request) const;

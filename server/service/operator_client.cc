@@ -74,6 +74,12 @@ Result<net::CaptureReply> OperatorClient::Capture(const net::CaptureRequest& req
 Result<net::JobStarted> OperatorClient::Calibrate(const net::CalibrateRequest& request) const {
   return As<net::JobStarted>(Ask(request, options_.timeout_ms), "calibrate");
 }
+Result<net::JobStarted> OperatorClient::Reconstruct(const net::ReconstructRequest& request) const {
+  return As<net::JobStarted>(Ask(request, options_.timeout_ms), "reconstruct");
+}
+Result<net::ListJobsReply> OperatorClient::ListJobs() const {
+  return As<net::ListJobsReply>(Ask(net::ListJobsRequest{}, options_.timeout_ms), "list_jobs");
+}
 Result<net::JobProgress> OperatorClient::JobStatus(const std::string& job_id) const {
   return As<net::JobProgress>(Ask(net::JobStatusRequest{job_id}, options_.timeout_ms), "job_status");
 }
@@ -85,6 +91,7 @@ Result<RigLook> LookAtRig(const OperatorClient& client) {
   RigLook look;
   HAIR_ASSIGN_OR_RETURN(look.stations, client.ListStations());
   HAIR_ASSIGN_OR_RETURN(look.sessions, client.ListSessions());
+  HAIR_ASSIGN_OR_RETURN(look.jobs, client.ListJobs());
   return look;
 }
 
@@ -102,12 +109,14 @@ std::vector<WatchEvent> RigWatch::Update(const Result<RigLook>& look) {
   reachable_ = true;
   StationEvents(look->stations, events);
   SessionEvents(look->sessions, events);
+  JobEvents(look->jobs, events);
   if (first_)
-    events.push_back(
-        {"watching",
-         {{"text", "watching " + endpoint_ + ": " + std::to_string(state_.size()) + " stations, " + std::to_string(sessions_.size()) + " sessions"},
-          {"stations", state_.size()},
-          {"sessions", sessions_.size()}}});
+    events.push_back({"watching",
+                      {{"text", "watching " + endpoint_ + ": " + std::to_string(state_.size()) + " stations, " + std::to_string(sessions_.size()) +
+                                    " sessions, " + std::to_string(jobs_.size()) + " jobs"},
+                       {"stations", state_.size()},
+                       {"sessions", sessions_.size()},
+                       {"jobs", jobs_.size()}}});
   first_ = false;
   return events;
 }
@@ -152,9 +161,40 @@ void RigWatch::SessionEvents(const net::ListSessionsReply& sessions, std::vector
   }
 }
 
+void RigWatch::JobEvents(const net::ListJobsReply& jobs, std::vector<WatchEvent>& events) {
+  for (const auto& p : jobs.jobs) {
+    auto it = jobs_.find(p.job_id);
+    const bool known = it != jobs_.end();
+    if (first_ && net::IsFinished(p.state)) {
+      jobs_[p.job_id] = p;
+      continue;
+    }
+    if (known) {
+      const net::JobProgress& was = it->second;
+      const bool news = was.state != p.state || was.stage != p.stage || p.fraction >= was.fraction + 0.1;
+      if (!news) continue;
+    }
+    char pct[16];
+    std::snprintf(pct, sizeof pct, "%3.0f%%", 100 * p.fraction);
+    std::string text = "job " + p.job_id + " " + net::JobStateName(p.state) + " " + pct + " " + p.stage;
+    if (p.state == net::JobState::kRunning && !p.message.empty()) text += ": " + p.message.substr(0, p.message.find('\n'));
+    if (p.state == net::JobState::kFailed || p.state == net::JobState::kCancelled) text += ": " + p.message.substr(0, p.message.find('\n'));
+    if (p.state == net::JobState::kSucceeded) text += ": " + p.result_path;
+    events.push_back({"job",
+                      {{"text", text},
+                       {"job_id", p.job_id},
+                       {"state", net::JobStateName(p.state)},
+                       {"stage", p.stage},
+                       {"fraction", p.fraction},
+                       {"message", p.message},
+                       {"result", p.result_path}}});
+    jobs_[p.job_id] = p;
+  }
+}
+
 bool JobProgressLines::Shows(const net::JobProgress& p) {
   const bool done = net::IsFinished(p.state);
-  if (p.stage == last_stage_ && !done && follow_) return false;
+  if (p.stage == last_stage_ && !done && follow_ && p.fraction < last_fraction_ + 0.1) return false;
   const std::string kind = p.stage.substr(0, p.stage.find(" ("));
   const bool shows = kind != last_stage_.substr(0, last_stage_.find(" (")) || p.fraction >= last_fraction_ + 0.1 || done || !follow_;
   if (shows) last_fraction_ = p.fraction;

@@ -43,6 +43,8 @@ class OperatorClient {
   Result<net::ListSessionsReply> ListSessions() const;
   Result<net::CaptureReply> Capture(const net::CaptureRequest& request) const;
   Result<net::JobStarted> Calibrate(const net::CalibrateRequest& request) const;
+  Result<net::JobStarted> Reconstruct(const net::ReconstructRequest& request) const;
+  Result<net::ListJobsReply> ListJobs() const;
   Result<net::JobProgress> JobStatus(const std::string& job_id) const;
   Result<net::JobProgress> CancelJob(const std::string& job_id) const;
   const OperatorClientOptions& options() const { return options_; }
@@ -51,14 +53,15 @@ class OperatorClient {
   OperatorClientOptions options_;
 };
 
-// One look at the rig: its stations and its sessions.
+// One look at the rig: its stations, its sessions and the server's jobs.
 struct RigLook {
   net::ListStationsReply stations;
   net::ListSessionsReply sessions;
+  net::ListJobsReply jobs;
 };
 Result<RigLook> LookAtRig(const OperatorClient& client);
 
-// One change hairctl watch reports: its name ("station", "session", "watching",
+// One change hairctl watch reports: its name ("station", "session", "job", "watching",
 // "server_unreachable", "server_back") and its fields, fields["text"] being the line a person reads.
 struct WatchEvent {
   std::string name;
@@ -66,7 +69,9 @@ struct WatchEvent {
 };
 
 // What changed between looks: stations joining, changing state, leaving; new sessions (those
-// there at the first look are not news); the server going away and coming back.
+// there at the first look are not news); jobs queued, moving to a new stage or a tenth further,
+// and ending (jobs finished before the first look are not news); the server going away and
+// coming back.
 class RigWatch {
  public:
   explicit RigWatch(std::string endpoint);
@@ -75,14 +80,16 @@ class RigWatch {
  private:
   void StationEvents(const net::ListStationsReply& stations, std::vector<WatchEvent>& events);
   void SessionEvents(const net::ListSessionsReply& sessions, std::vector<WatchEvent>& events);
+  void JobEvents(const net::ListJobsReply& jobs, std::vector<WatchEvent>& events);
   std::string endpoint_;
-  std::map<int, std::string> state_;  // station -> state name
-  std::set<std::string> sessions_;    // paths
+  std::map<std::string, net::JobProgress> jobs_;  // job id -> its last progress shown
+  std::map<int, std::string> state_;              // station -> state name
+  std::set<std::string> sessions_;                // paths
   bool first_ = true, reachable_ = true;
 };
 
 // Which progress of a job a person sees: a line per stage, not per image (image counts change
-// fast) unless the fraction moved by a tenth, and always the last one. Not following (one look),
+// fast), and one when the fraction moved by a tenth, and always the last one. Not following (one look),
 // every progress is shown.
 class JobProgressLines {
  public:

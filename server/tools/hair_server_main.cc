@@ -1,8 +1,9 @@
 // hair-server: registers the stations, syncs their clocks, runs synchronised captures and writes
-// every capture to the session store.
+// every capture to the session store; runs calibrate and reconstruct jobs one at a time.
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 #include <csignal>
+#include <sstream>
 
 #include "common/core/logging.h"
 #include "server/service/capture_server.h"
@@ -21,6 +22,15 @@ int main(int argc, char** argv) {
   app.add_option("--sessions", root, "session store folder");
   std::string calibrations;
   app.add_option("--calibrations", calibrations, "calibration store folder (default: 'calibrations' beside the session store)");
+  std::string reconstructions, reconstruct_args;
+  app.add_option("--reconstructions", reconstructions,
+                 "where reconstruct jobs write <session>/ (default: 'reconstructions' beside the session store)");
+  app.add_option("--reconstruct-exe", o.reconstruct_executable,
+                 "the hair-reconstruct reconstruct jobs run (default: beside hair-server, else on PATH)");
+  app.add_option("--reconstruct-args", reconstruct_args,
+                 "extra arguments for every hair-reconstruct, one string (e.g. \"--quality preview --no-render\")");
+  app.add_option("--cancel-grace-s", o.cancel_grace_s, "how long a cancelled reconstruct has between SIGTERM and SIGKILL")
+      ->check(CLI::Range(0.1, 600.0));
   app.add_option("--expect", o.expected_stations, "stations a full capture must have (default: those connected)");
   app.add_option("--heartbeat-timeout-ms", o.heartbeat_timeout_ms, "silence after which a station is lost");
   app.add_option("--capture-timeout-ms", o.capture_timeout_ms, "how long a capture waits for each station");
@@ -33,6 +43,10 @@ int main(int argc, char** argv) {
   hair::SetUpLogging("hair-server", log_level);
   o.session_root = root;
   o.calibration_root = calibrations.empty() ? std::filesystem::absolute(root).parent_path() / "calibrations" : std::filesystem::path(calibrations);
+  o.reconstruction_root =
+      reconstructions.empty() ? std::filesystem::absolute(root).parent_path() / "reconstructions" : std::filesystem::path(reconstructions);
+  std::istringstream words(reconstruct_args);
+  for (std::string w; words >> w;) o.reconstruct_args.push_back(w);
   o.keys_dir = keys;
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <functional>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -39,6 +40,20 @@ void PrintEvent(const service::WatchEvent& e) {
   }
 }
 
+void PrintJobs(const net::ListJobsReply& r) {
+  json js = json::array();
+  for (const auto& p : r.jobs)
+    js.push_back(
+        {{"job_id", p.job_id}, {"state", net::JobStateName(p.state)}, {"stage", p.stage}, {"fraction", p.fraction}, {"result", p.result_path}});
+  if (g_json) {
+    hair::tools::PrintJson({{"ok", true}, {"jobs", js}});
+    return;
+  }
+  for (const auto& p : r.jobs)
+    std::printf("%-16s %-10s %4.0f%%  %-22s %s\n", p.job_id.c_str(), net::JobStateName(p.state), 100 * p.fraction, p.stage.c_str(),
+                p.result_path.c_str());
+}
+
 // hairctl watch: polls the server and prints what changed, until interrupted or for_s has passed.
 int Watch(const service::OperatorClient& client, int interval_ms, double for_s) {
   std::signal(SIGINT, [](int) { g_stop = true; });
@@ -55,6 +70,7 @@ int Watch(const service::OperatorClient& client, int interval_ms, double for_s) 
 }
 
 void PrintProgress(const net::JobProgress& p, bool last) {
+  const bool running = p.state == net::JobState::kRunning && !p.message.empty();
   if (g_json && last)
     hair::tools::PrintJson({{"ok", p.state != net::JobState::kFailed},
                             {"job_id", p.job_id},
@@ -64,19 +80,25 @@ void PrintProgress(const net::JobProgress& p, bool last) {
                             {"message", p.message},
                             {"result", p.result_path}});
   else if (g_json)
-    hair::tools::PrintJson({{"event", "progress"}, {"job_id", p.job_id}, {"stage", p.stage}, {"fraction", p.fraction}}, -1);
+    hair::tools::PrintJson({{"event", "progress"},
+                            {"job_id", p.job_id},
+                            {"state", net::JobStateName(p.state)},
+                            {"stage", p.stage},
+                            {"fraction", p.fraction},
+                            {"message", p.message}},
+                           -1);
   else
-    std::printf("%3.0f%%  %-10s %s\n", 100 * p.fraction, net::JobStateName(p.state), p.stage.c_str());
+    std::printf("%3.0f%%  %-10s %s%s\n", 100 * p.fraction, net::JobStateName(p.state), p.stage.c_str(), running ? (": " + p.message).c_str() : "");
   std::fflush(stdout);
 }
 
-// calibrate (start a job and follow it), job (one look) and cancel. Following prints a line per
-// stage change; the exit code is 0 only for a job that succeeded.
-int Job(const service::OperatorClient& client, const std::vector<std::string>& sessions, const std::string& name, std::string id, bool cancel,
-        bool no_wait) {
-  const bool follow = !sessions.empty();
-  if (follow) {
-    auto started = client.Calibrate({sessions, name});
+// calibrate and reconstruct (start a job and follow it), job (one look, or following with
+// --follow) and cancel. Following prints a line per stage change; the exit code is 0 only for a
+// job that succeeded.
+int Job(const service::OperatorClient& client, const std::function<hair::Result<net::JobStarted>()>& start, std::string id, bool cancel, bool no_wait,
+        bool follow) {
+  if (start) {
+    auto started = start();
     if (!started.ok()) return Fail(started.status());
     id = started->job_id;
     if (!g_json) std::printf("job %s started\n", id.c_str());
@@ -84,13 +106,19 @@ int Job(const service::OperatorClient& client, const std::vector<std::string>& s
       if (g_json) hair::tools::PrintJson({{"ok", true}, {"job_id", id}}, -1);
       return 0;
     }
+    follow = true;
   }
+  std::signal(SIGINT, [](int) { g_stop = true; });
   service::JobProgressLines lines(follow);
-  auto last = service::FollowJob(client, id, cancel, follow, [&](const net::JobProgress& p) {
-    if (lines.Shows(p)) PrintProgress(p, net::IsFinished(p.state) || !follow);
-  });
+  auto last = service::FollowJob(
+      client, id, cancel, follow,
+      [&](const net::JobProgress& p) {
+        if (lines.Shows(p)) PrintProgress(p, net::IsFinished(p.state) || !follow || g_stop);
+      },
+      300, [] { return g_stop.load(); });
   if (!last.ok()) return Fail(last.status());
-  if (!g_json && !last->message.empty()) std::printf("%s", last->message.c_str());
+  if (!g_json && !last->message.empty() && last->state != net::JobState::kRunning)
+    std::printf("%s%s", last->message.c_str(), last->message.ends_with('\n') ? "" : "\n");
   if (!g_json && last->state == net::JobState::kSucceeded) std::printf("wrote %s\n", last->result_path.c_str());
   return last->state == net::JobState::kFailed || last->state == net::JobState::kCancelled ? 1 : 0;
 }
@@ -178,7 +206,7 @@ int main(int argc, char** argv) {
   capture->add_flag("--calibration", calibration, "a calibration capture (board in view)");
   capture->add_flag("--no-dslr", no_dslr, "skip the DSLR stills");
   auto* sessions = app.add_subcommand("sessions", "list the sessions in the server's store");
-  auto* watch = app.add_subcommand("watch", "print station and session changes as they happen, until Ctrl-C");
+  auto* watch = app.add_subcommand("watch", "print station, session and job changes as they happen, until Ctrl-C");
   int interval_ms = 1000;
   double for_s = 0;
   watch->add_option("--interval-ms", interval_ms, "how often to ask the server")->check(CLI::Range(100, 60000));
@@ -190,8 +218,17 @@ int main(int argc, char** argv) {
   calibrate->add_option("sessions", calib_sessions, "calibration sessions by name (hairctl sessions lists them)")->required()->expected(1, -1);
   calibrate->add_option("--name", calib_name, "name of the rig file in the server's calibration store (default rig-<UTC>)");
   calibrate->add_flag("--no-wait", no_wait, "print the job id and return");
+  auto* reconstruct =
+      app.add_subcommand("reconstruct", "reconstruct a stored hair session with hair-reconstruct, as a server job; prints its progress");
+  std::string recon_session, recon_rig;
+  reconstruct->add_option("session", recon_session, "the hair session by name (hairctl sessions lists them)")->required();
+  reconstruct->add_option("--calibration", recon_rig, "the rig's name in the server's calibration store (default: the newest there)");
+  reconstruct->add_flag("--no-wait", no_wait, "print the job id and return");
   auto* job = app.add_subcommand("job", "a job's state and progress");
   job->add_option("id", job_id, "job id")->required();
+  bool follow = false;
+  job->add_flag("--follow", follow, "print its progress until it ends");
+  auto* jobs = app.add_subcommand("jobs", "every job of the server: queued, running and finished");
   auto* cancel = app.add_subcommand("cancel", "cancel a running job");
   cancel->add_option("id", job_id, "job id")->required();
   CLI11_PARSE(app, argc, argv);
@@ -199,8 +236,27 @@ int main(int argc, char** argv) {
   const service::OperatorClient client(o);
 
   if (*watch) return Watch(client, interval_ms, for_s);
-  if (*calibrate || *job || *cancel)
-    return Job(client, *calibrate ? calib_sessions : std::vector<std::string>{}, calib_name, job_id, bool(*cancel), no_wait);
+  if (*calibrate)
+    return Job(
+        client,
+        [&] {
+          return client.Calibrate({calib_sessions, calib_name});
+        },
+        "", false, no_wait, true);
+  if (*reconstruct)
+    return Job(
+        client,
+        [&] {
+          return client.Reconstruct({recon_session, recon_rig});
+        },
+        "", false, no_wait, true);
+  if (*job || *cancel) return Job(client, {}, job_id, bool(*cancel), false, follow);
+  if (*jobs) {
+    auto r = client.ListJobs();
+    if (!r.ok()) return Fail(r.status());
+    PrintJobs(*r);
+    return 0;
+  }
   if (*status) {
     auto r = client.ListStations();
     if (!r.ok()) return Fail(r.status());

@@ -56,6 +56,9 @@ std::vector<Message> EveryPayload() {
       CancelJobRequest{"calibrate-3"},
       WatchRequest{},
       ErrorReply{"no such job"},
+      ListJobsRequest{},
+      ListJobsReply{{JobProgress{"calibrate-3", JobState::kSucceeded, "done", 1, "m", "/r"},
+                     JobProgress{"reconstruct-4", JobState::kQueued, "", 0, "", "/srv/reconstructions/x"}}},
   };
   std::vector<Message> out;
   uint64_t id = 1;

@@ -1,6 +1,7 @@
 // The job runner with a stand-in for the calibration: requests checked at once, progress, cancel,
 // failures as job states, and the rig written into the store atomically and never over a file.
 #include "server/service/job_runner.h"
+#include "server/service/reconstruct_job.h"
 
 #include <gtest/gtest.h>
 
@@ -48,6 +49,12 @@ net::JobProgress WaitFinished(const JobRunner& jobs, const std::string& id) {
   }
   ADD_FAILURE() << "job " << id << " did not finish within 5 s";
   return {};
+}
+
+// Waits for a job to leave the queue.
+void WaitRunning(const JobRunner& jobs, const std::string& id) {
+  for (int i = 0; i < 500 && jobs.Progress(id)->state == net::JobState::kQueued; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_NE(jobs.Progress(id)->state, net::JobState::kQueued);
 }
 
 class JobRunnerTest : public ::testing::Test {
@@ -103,8 +110,15 @@ TEST_F(JobRunnerTest, AJobReportsItsProgressAndWritesTheRig) {
   EXPECT_EQ(p.stage, "finding the boards (1 of 2 images)");
   EXPECT_DOUBLE_EQ(p.fraction, 0.4);
   auto second = jobs.StartCalibration(Request("other"), kWall);
-  EXPECT_NE(second.status().message().find("is still running; wait for it or cancel it"), std::string::npos);
+  ASSERT_TRUE(second.ok()) << second.status().ToString();
+  EXPECT_EQ(jobs.Progress(second->job_id)->state, net::JobState::kQueued) << "one job runs at a time; the next waits";
+  EXPECT_EQ(jobs.Progress(second->job_id)->stage, "queued behind 1 job");
+  EXPECT_NE(jobs.StartCalibration(Request("other"), kWall).status().message().find("is to write"), std::string::npos)
+      << "a name a queued job is to write is taken";
   release = true;
+  EXPECT_EQ(WaitFinished(jobs, second->job_id).state, net::JobState::kSucceeded);
+  ASSERT_EQ(jobs.List().jobs.size(), 2u);
+  EXPECT_EQ(jobs.List().jobs[0].job_id, started->job_id);
   p = WaitFinished(jobs, started->job_id);
   EXPECT_EQ(p.state, net::JobState::kSucceeded);
   EXPECT_EQ(p.stage, "done");
@@ -118,7 +132,7 @@ TEST_F(JobRunnerTest, AJobReportsItsProgressAndWritesTheRig) {
   auto rig = ReadRigCalibration(dest);
   ASSERT_TRUE(rig.ok()) << rig.status().ToString();
   EXPECT_EQ(rig->source, "job_runner_test");
-  EXPECT_EQ(std::distance(fs::directory_iterator(options_.calibration_root), fs::directory_iterator()), 1) << "no temporary is left beside the rig";
+  EXPECT_EQ(std::distance(fs::directory_iterator(options_.calibration_root), fs::directory_iterator()), 2) << "no temporary is left beside the rigs";
 }
 
 TEST_F(JobRunnerTest, ACancelledJobEndsCancelledAndWritesNothing) {
@@ -128,6 +142,7 @@ TEST_F(JobRunnerTest, ACancelledJobEndsCancelledAndWritesNothing) {
   });
   auto started = jobs.StartCalibration(Request("cancelled-rig"), kWall);
   ASSERT_TRUE(started.ok());
+  WaitRunning(jobs, started->job_id);
   auto at_cancel = jobs.Cancel(started->job_id);
   ASSERT_TRUE(at_cancel.ok());
   EXPECT_EQ(at_cancel->job_id, started->job_id);
@@ -137,6 +152,59 @@ TEST_F(JobRunnerTest, ACancelledJobEndsCancelledAndWritesNothing) {
   EXPECT_NE(p.message.find("stopped while finding the boards"), std::string::npos);
   EXPECT_FALSE(fs::exists(options_.calibration_root / "cancelled-rig.yaml"));
   EXPECT_TRUE(jobs.StartCalibration(Request("next"), kWall).ok()) << "a finished job does not block the next";
+}
+
+TEST_F(JobRunnerTest, ACancelledQueuedJobLeavesTheQueueAndNeverRuns) {
+  std::atomic<bool> release{false};
+  std::atomic<int> runs{0};
+  JobRunner jobs(options_, [&](const std::vector<fs::path>&, const JobReporter& report) -> Result<RigCalibrationOutput> {
+    ++runs;
+    while (!release && report("finding the boards", 0.1)) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    return RigCalibrationOutput{OneStationRig(), "done"};
+  });
+  auto first = jobs.StartCalibration(Request("first"), kWall);
+  auto second = jobs.StartCalibration(Request("second"), kWall);
+  ASSERT_TRUE(first.ok() && second.ok());
+  auto at_cancel = jobs.Cancel(second->job_id);
+  ASSERT_TRUE(at_cancel.ok());
+  EXPECT_EQ(at_cancel->state, net::JobState::kCancelled) << "a queued job is cancelled at once";
+  release = true;
+  EXPECT_EQ(WaitFinished(jobs, first->job_id).state, net::JobState::kSucceeded);
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_EQ(runs, 1);
+  EXPECT_FALSE(fs::exists(options_.calibration_root / "second.yaml"));
+}
+
+TEST_F(JobRunnerTest, AReconstructRequestIsCheckedAtOnce) {
+  options_.reconstruct_executable = "/bin/true";
+  JobRunner jobs(options_);
+  auto message = [&](const net::ReconstructRequest& r) { return jobs.StartReconstruction(r).status().message(); };
+  EXPECT_NE(message({"", ""}).find("needs a hair session"), std::string::npos);
+  EXPECT_NE(message({"../x", ""}).find("not a path"), std::string::npos);
+  EXPECT_NE(message({"20261211T000000Z-nothing", ""}).find("is not in the store"), std::string::npos);
+  EXPECT_NE(message({"20261211T100000Z-board-1", ""}).find("is a calibration session, not a hair session"), std::string::npos);
+  EXPECT_NE(message({"20261211T100200Z-head", ""}).find("no rig in the calibration store"), std::string::npos);
+  ASSERT_TRUE(WriteRigIntoStore(options_.calibration_root / "rig-a.yaml", OneStationRig()).ok());
+  EXPECT_NE(message({"20261211T100200Z-head", "rig-b"}).find("rig 'rig-b' is not in the calibration store"), std::string::npos);
+  EXPECT_NE(message({"20261211T100200Z-head", "rig-b"}).find("(it holds rig-a)"), std::string::npos);
+  EXPECT_NE(message({"20261211T100200Z-head", "../rig-a"}).find("not a path"), std::string::npos);
+  JobRunnerOptions no_exe = options_;
+  no_exe.reconstruct_executable = options_.session_root / "no-such-exe";
+  JobRunner without(no_exe);
+  EXPECT_NE(without.StartReconstruction({"20261211T100200Z-head", ""}).status().message().find("is not an executable"), std::string::npos);
+  EXPECT_TRUE(jobs.List().jobs.empty());
+}
+
+TEST(RigInStore, TakesTheNamedRigOrTheNewest) {
+  testing::ScopedTempDir dir("hair-rig-in-store");
+  ASSERT_TRUE(WriteRigIntoStore(dir.path() / "rig-old.yaml", OneStationRig()).ok());
+  ASSERT_TRUE(WriteRigIntoStore(dir.path() / "rig-new.yaml", OneStationRig()).ok());
+  fs::last_write_time(dir.path() / "rig-old.yaml", fs::last_write_time(dir.path() / "rig-new.yaml") - std::chrono::hours(1));
+  ASSERT_TRUE(WriteFileAtomic(dir.path() / ".rig-x.partial.yaml", "half\n").ok());
+  EXPECT_EQ(*RigInStore(dir.path(), ""), dir.path() / "rig-new.yaml");
+  EXPECT_EQ(*RigInStore(dir.path(), "rig-old"), dir.path() / "rig-old.yaml");
+  EXPECT_EQ(*RigInStore(dir.path(), "rig-old.yaml"), dir.path() / "rig-old.yaml");
+  EXPECT_FALSE(RigInStore(dir.path(), "rig-x.partial").ok()) << "a hidden temporary is not a rig";
 }
 
 TEST_F(JobRunnerTest, AFailedCalibrationIsAFailedJobThatSaysWhy) {
@@ -181,7 +249,9 @@ TEST_F(JobRunnerTest, DestroyingTheRunnerCancelsAndJoinsARunningJob) {
       stopped = true;
       return Cancelled("cancelled");
     });
-    ASSERT_TRUE(jobs.StartCalibration(Request("never"), kWall).ok());
+    auto started = jobs.StartCalibration(Request("never"), kWall);
+    ASSERT_TRUE(started.ok());
+    WaitRunning(jobs, started->job_id);
   }
   EXPECT_TRUE(stopped);
 }

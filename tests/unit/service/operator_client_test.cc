@@ -95,7 +95,7 @@ TEST(RigWatch, ReportsEachChangeOnce) {
   EXPECT_EQ(first[0].name, "station");
   EXPECT_EQ(first[0].fields["state"], "streaming");
   EXPECT_EQ(first[1].name, "watching");
-  EXPECT_EQ(first[1].fields["text"], "watching tcp://rig:5771: 1 stations, 1 sessions");
+  EXPECT_EQ(first[1].fields["text"], "watching tcp://rig:5771: 1 stations, 1 sessions, 0 jobs");
   EXPECT_TRUE(watch.Update(Look({{1, net::StationState::kStreaming}}, {"old"})).empty()) << "nothing changed";
 
   auto lost = watch.Update(Look({{1, net::StationState::kLost}, {2, net::StationState::kStarting}}, {"old", "new-partial"}));
@@ -127,6 +127,34 @@ net::JobProgress Progress(const std::string& stage, double fraction, net::JobSta
   return p;
 }
 
+TEST(RigWatch, ReportsJobsQueuedMovingAndEnding) {
+  RigWatch watch("tcp://rig:5771");
+  auto job = [](const std::string& id, net::JobState state, const std::string& stage, double fraction, const std::string& message = "") {
+    return net::JobProgress{id, state, stage, fraction, message, "/r/" + id};
+  };
+  RigLook look = Look({}, {});
+  look.jobs.jobs = {job("calibrate-1", net::JobState::kSucceeded, "done", 1), job("reconstruct-2", net::JobState::kRunning, "fuse", 0.1)};
+  auto first = watch.Update(look);
+  ASSERT_EQ(Texts(first),
+            (std::vector<std::string>{"job reconstruct-2 running  10% fuse", "watching tcp://rig:5771: 0 stations, 0 sessions, 2 jobs"}))
+      << "a job that ended before the first look is not news";
+  look.jobs.jobs.push_back(job("reconstruct-3", net::JobState::kQueued, "queued behind 1 job", 0));
+  look.jobs.jobs[1].fraction = 0.15;
+  EXPECT_EQ(Texts(watch.Update(look)), std::vector<std::string>{"job reconstruct-3 queued   0% queued behind 1 job"})
+      << "half a tenth further is not news";
+  look.jobs.jobs[1] = job("reconstruct-2", net::JobState::kRunning, "strands", 0.4, "view 2 of 4");
+  EXPECT_EQ(Texts(watch.Update(look)), std::vector<std::string>{"job reconstruct-2 running  40% strands: view 2 of 4"});
+  look.jobs.jobs[1] = job("reconstruct-2", net::JobState::kFailed, "strands", 0.4, "no hair pixels in station 2");
+  look.jobs.jobs[2] = job("reconstruct-3", net::JobState::kRunning, "fuse", 0);
+  auto ended = watch.Update(look);
+  ASSERT_EQ(ended.size(), 2u);
+  EXPECT_EQ(ended[0].fields["text"], "job reconstruct-2 failed  40% strands: no hair pixels in station 2");
+  EXPECT_EQ(ended[0].fields["state"], "failed");
+  EXPECT_EQ(ended[1].fields["stage"], "fuse");
+  look.jobs.jobs[2] = job("reconstruct-3", net::JobState::kSucceeded, "done", 1);
+  EXPECT_EQ(Texts(watch.Update(look)), std::vector<std::string>{"job reconstruct-3 succeeded 100% done: /r/reconstruct-3"});
+}
+
 TEST(JobProgressLines, FollowingShowsALinePerStageNotPerImage) {
   JobProgressLines lines(true);
   EXPECT_TRUE(lines.Shows(Progress("finding the boards", 0)));
@@ -136,6 +164,13 @@ TEST(JobProgressLines, FollowingShowsALinePerStageNotPerImage) {
   EXPECT_TRUE(lines.Shows(Progress("finding the boards (6 of 40 images)", 0.12))) << "a tenth further on";
   EXPECT_TRUE(lines.Shows(Progress("intrinsics", 0.84)));
   EXPECT_TRUE(lines.Shows(Progress("intrinsics", 0.84, net::JobState::kSucceeded))) << "the end is always shown";
+}
+
+TEST(JobProgressLines, FollowingShowsATenthFurtherWithinOneStage) {
+  JobProgressLines lines(true);
+  EXPECT_TRUE(lines.Shows(Progress("strands", 0.2)));
+  EXPECT_FALSE(lines.Shows(Progress("strands", 0.25)));
+  EXPECT_TRUE(lines.Shows(Progress("strands", 0.31)));
 }
 
 TEST(JobProgressLines, OneLookShowsEverything) {
