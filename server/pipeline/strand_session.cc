@@ -365,19 +365,51 @@ Result<StrandSessionResult> RunStrandSession(const StrandSessionOptions& o, cons
   if (views.empty()) return FailedPrecondition(session.string() + ": no station has both a capture and a calibration");
   HAIR_ASSIGN_OR_RETURN(const std::vector<Eigen::Vector3f> head_points, strands::HeadRegionPoints(o.head_region, fused.cloud.points));
 
+  // Progress: the first pass (segmentation) is 0.05..0.4, the skull 0.45, the second pass
+  // (strands) 0.5..0.9, merging and writing the rest. Calls are serialised for the caller.
+  std::mutex progress_mutex;
+  bool cancelled = false;
+  size_t views_done = 0;
+  auto report = [&](double fraction, const std::string& step) {
+    std::lock_guard<std::mutex> lock(progress_mutex);
+    if (!cancelled && !ReportProgress(o.progress, fraction, step)) cancelled = true;
+    return !cancelled;
+  };
+  auto stopped = [&] {
+    std::lock_guard<std::mutex> lock(progress_mutex);
+    return cancelled;
+  };
+  auto view_done = [&](double from, double to, const std::string& what) {
+    std::lock_guard<std::mutex> lock(progress_mutex);
+    ++views_done;
+    const std::string step = what + " view " + std::to_string(views_done) + " of " + std::to_string(views.size());
+    if (!cancelled && !ReportProgress(o.progress, from + (to - from) * double(views_done) / double(views.size()), step)) cancelled = true;
+  };
+  const Status cancelled_status = Cancelled("the strand stage was cancelled");
+  if (!report(0.05, "segmenting " + std::to_string(views.size()) + " views")) return cancelled_status;
   std::vector<Status> status(views.size(), Status::Ok());
   ParallelFor(views.size(), std::min<int>(o.threads, int(views.size())), [&](size_t i) {
+    if (stopped()) return;
     status[i] = SegmentView(o, session, manifest, head_points, ann, &views[i]).WithContext("station " + std::to_string(views[i].station_id));
+    view_done(0.05, 0.4, "segmented");
   });
+  if (cancelled) return cancelled_status;
   for (const Status& s : status) HAIR_RETURN_IF_ERROR(s);
 
+  if (!report(0.45, "fitting the skull")) return cancelled_status;
   HAIR_ASSIGN_OR_RETURN(result.skull, EstimateSessionSkull(o, views, fused.cloud.points));
   sum.skull = result.skull.summary;
 
+  views_done = 0;
+  if (!report(0.5, "tracing and lifting strands")) return cancelled_status;
   ParallelFor(views.size(), std::min<int>(o.threads, int(views.size())), [&](size_t i) {
+    if (stopped()) return;
     status[i] = StrandView(o, result.skull, ann, &views[i]).WithContext("station " + std::to_string(views[i].station_id));
+    view_done(0.5, 0.9, "strands of");
   });
+  if (cancelled) return cancelled_status;
   for (const Status& s : status) HAIR_RETURN_IF_ERROR(s);
+  if (!report(0.92, "merging the views")) return cancelled_status;
 
   // Stage 8: every view's strands into one set, duplicates merged, roots onto the scalp, then
   // resampled to the control points the export takes.
@@ -399,6 +431,7 @@ Result<StrandSessionResult> RunStrandSession(const StrandSessionOptions& o, cons
   sum.final_points = CountPoints(result.final_strands);
 
   // Outputs.
+  if (!report(0.95, "writing the outputs")) return cancelled_status;
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (ec) return IoError("cannot create " + out_dir.string() + ": " + ec.message());

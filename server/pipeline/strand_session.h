@@ -22,6 +22,7 @@
 #include "server/hair/skull.h"
 #include "server/hair/smoothing.h"
 #include "server/hair/trace2d.h"
+#include "server/pipeline/stage_progress.h"
 
 namespace hair::pipeline {
 
@@ -56,6 +57,9 @@ struct StrandSessionOptions {
   int overlay_width_px = 1600;
   // Views processed at once (1..16).
   int threads = 2;
+  // Told per view how far the stage is; returning false cancels it (a kCancelled status, nothing
+  // written). May be called from the view threads, one call at a time. Empty: no reports.
+  StageProgress progress;
   Status Validate() const;
 };
 

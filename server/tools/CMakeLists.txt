@@ -21,3 +21,5 @@ install(TARGETS hair-fuse RUNTIME DESTINATION bin)
 hair_tool(hair-strands SOURCES hair_strands_main.cc
   LINK hair::strands hair::pipeline hair::export hair::codec hair::io hair::tool_output CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 install(TARGETS hair-strands RUNTIME DESTINATION bin)
+hair_tool(hair-reconstruct SOURCES hair_reconstruct_main.cc LINK hair::pipeline hair::core CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
+install(TARGETS hair-reconstruct RUNTIME DESTINATION bin)
