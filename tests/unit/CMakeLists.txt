@@ -16,7 +16,7 @@ hair_test(eval_test SOURCES eval/strand_metrics_test.cc eval/surface_distance_te
   eval/realism_test.cc eval/visible_strands_test.cc eval/annotation_synth_test.cc LINK hair::eval LABELS unit)
 hair_test(eval_realdata_test SOURCES eval/realism_realdata_test.cc LINK hair::eval hair::io LABELS realdata)
 hair_test(export_test SOURCES export/contact_sheet_test.cc LINK hair::export hair::sim hair::opencv LABELS unit)
-hair_test(pipeline_test SOURCES pipeline/calibration_inputs_test.cc pipeline/fuse_session_test.cc
+hair_test(pipeline_test SOURCES pipeline/calibration_inputs_test.cc pipeline/fuse_session_test.cc pipeline/reconstruct_test.cc
   LINK hair::pipeline hair::sim nlohmann_json::nlohmann_json LABELS unit)
 hair_test(net_test SOURCES net/clock_sync_test.cc net/wire_test.cc net/convert_test.cc LINK hair::net hair::proto LABELS unit)
 hair_test(codec_test SOURCES codec/depth_codec_test.cc codec/jpeg_region_test.cc codec/image_codec_test.cc LINK hair::codec LABELS unit)
