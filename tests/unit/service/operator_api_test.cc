@@ -87,12 +87,16 @@ TEST_F(OperatorApiTest, JobRequestsAnswerWithTheJobRunnersErrors) {
   EXPECT_NE(ErrorOf(Ask(net::CalibrateRequest{})).find("at least one calibration session"), std::string::npos);
   EXPECT_NE(ErrorOf(Ask(net::JobStatusRequest{"calibrate-4"})).find("no job 'calibrate-4'"), std::string::npos);
   EXPECT_NE(ErrorOf(Ask(net::CancelJobRequest{"calibrate-4"})).find("no job 'calibrate-4'"), std::string::npos);
+  EXPECT_NE(ErrorOf(Ask(net::ReconstructRequest{"s", "r"})).find("session 's' is not in the store"), std::string::npos);
+  auto jobs = api_.Handle("op", net::Message{1, 0, net::ListJobsRequest{}}, 0, 0).reply;
+  ASSERT_TRUE(jobs && std::holds_alternative<net::ListJobsReply>(*jobs));
+  EXPECT_TRUE(std::get<net::ListJobsReply>(*jobs).jobs.empty()) << "no jobs is still an answer";
 }
 
 TEST_F(OperatorApiTest, OtherRequestsSayWhatThisServerServes) {
-  EXPECT_EQ(ErrorOf(Ask(net::ReconstructRequest{"s", "r"})),
-            "this server build does not run 'reconstruct' requests yet; it serves list_stations, capture, list_sessions, calibrate, job_status and "
-            "cancel_job");
+  EXPECT_EQ(ErrorOf(Ask(net::WatchRequest{})),
+            "this server build does not run 'watch' requests yet; it serves list_stations, capture, list_sessions, calibrate, reconstruct, "
+            "job_status, list_jobs and cancel_job");
   EXPECT_NE(ErrorOf(Ask(net::Hello{})).find("'hello'"), std::string::npos);
 }
 
