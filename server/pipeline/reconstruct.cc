@@ -91,7 +91,7 @@ std::optional<FileStamp> Stamp(const fs::path& p) {
 
 bool IsControllerEntry(const fs::path& name) {
   const std::string n = name.filename().string();
-  return n == ".cache" || n.rfind(".staging-", 0) == 0 || n == "summary.json" || n.rfind("summary.json.", 0) == 0;
+  return n == ".cache" || n.rfind(".staging-", 0) == 0 || n.rfind(".failed-", 0) == 0 || n == "summary.json" || n.rfind("summary.json.", 0) == 0;
 }
 
 // Fills the staging folder with copies of the folder's top-level files, for a stage that reads
@@ -188,8 +188,12 @@ json ReconstructSummaryJson(const ReconstructOptions& o, const ReconstructSummar
           {"outputs", outputs}};
 }
 
-Result<ReconstructResult> Reconstruct(const ReconstructOptions& options, const ReconstructObserver& observer) {
+Result<ReconstructResult> Reconstruct(const ReconstructOptions& given, const ReconstructObserver& observer) {
   Stopwatch total;
+  // Absolute paths: Blender and the stages' logs name files wherever they run from.
+  ReconstructOptions options = given;
+  for (fs::path* p : {&options.session, &options.calibration, &options.out_dir, &options.annotations, &options.truth_dir, &options.face_cascade})
+    if (!p->empty()) *p = fs::absolute(*p).lexically_normal();
   if (Status v = options.Validate(); !v.ok()) return StageError(kValidateStage, v);
   auto inputs = ValidateReconstructInputs(options);
   if (!inputs.ok()) return StageError(kValidateStage, inputs.status());
@@ -330,6 +334,16 @@ Result<ReconstructResult> Reconstruct(const ReconstructOptions& options, const R
       const std::vector<std::string> written = WrittenFiles(staging, before);
       st = Commit(out, staging, entry, written, stale);
       rep.outputs = written;
+    }
+    // A failed stage's staging folder stays as DIR/.failed-<stage> for its logs (the next run of
+    // the stage removes it); nothing of it reaches the folder itself.
+    const fs::path failed = out / (".failed-" + spec.name);
+    fs::remove_all(failed, ec);
+    if (!st.ok() && st.code() != StatusCode::kCancelled && fs::exists(staging, ec)) {
+      fs::rename(staging, failed, ec);
+      std::string m = st.message();
+      for (size_t at; (at = m.find(staging.string())) != std::string::npos;) m.replace(at, staging.string().size(), failed.string());
+      st = Status(st.code(), m);
     }
     fs::remove_all(staging, ec);
     rep.time_s = rep.run_time_s = sw.ElapsedS();

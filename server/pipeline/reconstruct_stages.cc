@@ -10,6 +10,7 @@
 #include "common/io/rig_calibration.h"
 #include "common/io/session_reader.h"
 #include "common/io/strand_annotations.h"
+#include "server/pipeline/export_session.h"
 #include "server/pipeline/fuse_session.h"
 #include "server/pipeline/stage_cache.h"
 #include "server/pipeline/strand_session.h"
@@ -145,6 +146,11 @@ Result<ReconstructInputs> ValidateReconstructInputs(const ReconstructOptions& o)
     const std::string& x = in.face_cascade_xml;
     in.face_cascade_sha256 = Sha256Hex(std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(x.data()), x.size()));
   }
+  if (o.render) {
+    HAIR_RETURN_IF_ERROR(CheckBlender(o.blender_executable).WithContext("the render stage (run without it: --no-render)"));
+    HAIR_ASSIGN_OR_RETURN(const fs::path script, FindBlenderScript());
+    HAIR_ASSIGN_OR_RETURN(in.blender_script_sha256, Sha256File(script));
+  }
   if (!o.truth_dir.empty()) {
     if (!fs::exists(o.truth_dir / "strands.hair", ec))
       return NotFound("truth " + o.truth_dir.string() + " has no strands.hair; expected the simulator's truth/<session> folder");
@@ -262,12 +268,78 @@ StageSpec StrandsStage(const ReconstructOptions& o) {
   return s;
 }
 
+// The strand files and clouds for other tools: strands.obj, strands.hair read back, export.json.
+StageSpec ExportStage(const ReconstructOptions&) {
+  StageSpec s;
+  s.name = "export";
+  s.weight = 0.3;
+  s.reads_folder = true;
+  const ExportFilesOptions eo;
+  s.options = {{"stage", eo.stage}, {"readback_tolerance_m", eo.readback_tolerance_m}};
+  s.inputs = [](const ReconstructInputs&) -> Result<json> { return json::object(); };
+  s.run = [](const ReconstructInputs&, const fs::path& staging, const StageProgress& progress) -> Result<StageOutcome> {
+    HAIR_ASSIGN_OR_RETURN(ExportFilesResult r, RunExportFiles(ExportFilesOptions{}, staging, progress));
+    StageOutcome out;
+    out.summary = json::parse(ExportFilesSummaryJson(r));
+    out.termination = r.summary.termination;
+    out.message = r.summary.BriefReport();
+    return out;
+  };
+  return s;
+}
+
+RenderSessionOptions RenderOptionsOf(const ReconstructOptions& o) {
+  RenderSessionOptions r;
+  r.quality = o.quality == "full" ? RenderQuality::kFull : RenderQuality::kPreview;
+  r.simulate = o.simulate;
+  r.blender_executable = o.blender_executable;
+  r.render_width_px = o.render_width_px;
+  r.samples = o.samples;
+  r.threads = std::clamp(o.fusion.threads, 1, 64);
+  return r;
+}
+
+// The Blender particle-hair scene and its renders, on the fused rig.
+StageSpec RenderStage(const ReconstructOptions& o) {
+  StageSpec s;
+  s.name = "render";
+  s.weight = 3;
+  s.reads_folder = true;
+  const RenderSessionOptions r = RenderOptionsOf(o);
+  s.options = {{"quality", RenderQualityName(r.quality)},
+               {"simulate", r.simulate},
+               {"blender", r.blender_executable},
+               {"render_width_px", r.render_width_px},
+               {"samples", r.samples},
+               {"children_per_guide", r.children_per_guide},
+               {"keys_per_guide", r.keys_per_guide},
+               {"child_radius", r.child_radius},
+               {"strand_diameter_m", r.strand_diameter_m},
+               {"sim_frames", r.sim_frames},
+               {"sim_turn_deg", r.sim_turn_deg},
+               {"sim_width_px", r.sim_width_px}};
+  s.inputs = [](const ReconstructInputs& in) -> Result<json> {
+    return json{{"manifest_sha256", in.manifest_sha256}, {"blender_script_sha256", in.blender_script_sha256}};
+  };
+  s.run = [&o](const ReconstructInputs&, const fs::path& staging, const StageProgress& progress) -> Result<StageOutcome> {
+    HAIR_ASSIGN_OR_RETURN(RenderSessionResult r, RunRenderSession(RenderOptionsOf(o), o.session, o.out_dir / "rig-fused.yaml", staging, progress));
+    StageOutcome out;
+    out.summary = json::parse(RenderSummaryJson(r));
+    out.termination = r.summary.termination;
+    out.message = r.summary.BriefReport();
+    return out;
+  };
+  return s;
+}
+
 }  // namespace
 
 std::vector<StageSpec> ReconstructStages(const ReconstructOptions& o) {
   std::vector<StageSpec> stages;
   stages.push_back(FuseStage(o));
   stages.push_back(StrandsStage(o));
+  stages.push_back(ExportStage(o));
+  if (o.render) stages.push_back(RenderStage(o));
   return stages;
 }
 

@@ -26,6 +26,7 @@ struct ReconstructInputs {
   std::string calibration_sha256;  // the calibration file's bytes
   std::string annotations_sha256;  // empty without annotations
   std::string face_cascade_xml, face_cascade_sha256;
+  std::string blender_script_sha256;  // the shipped Blender script, with the render stage
   nlohmann::json truth_files;         // {relative path: sha256} of truth_dir; null without it
   std::vector<int> stations;          // the stations the run uses: present in the session and in the rig
   std::vector<std::string> left_out;  // "station 4: <why>" under allow_missing_stations
