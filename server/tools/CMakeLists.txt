@@ -23,3 +23,5 @@ hair_tool(hair-strands SOURCES hair_strands_main.cc
 install(TARGETS hair-strands RUNTIME DESTINATION bin)
 hair_tool(hair-reconstruct SOURCES hair_reconstruct_main.cc LINK hair::pipeline hair::core CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 install(TARGETS hair-reconstruct RUNTIME DESTINATION bin)
+hair_tool(hair-report SOURCES hair_report_main.cc LINK hair::pipeline hair::tool_output CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
+install(TARGETS hair-report RUNTIME DESTINATION bin)

@@ -23,3 +23,5 @@ hair_test(strands_test SOURCES strands_test.cc LINK hair::io nlohmann_json::nloh
 add_dependencies(strands_test hair-sim hair-fuse hair-eval hair-strands)
 hair_test(reconstruct_job_test SOURCES reconstruct_job_test.cc LINK hair::io nlohmann_json::nlohmann_json LABELS integration SERIAL)
 add_dependencies(reconstruct_job_test hair-sim hair-server hairctl hair-reconstruct)
+hair_test(reconstruct_test SOURCES reconstruct_test.cc LINK hair::pipeline hair::io nlohmann_json::nlohmann_json LABELS integration)
+add_dependencies(reconstruct_test hair-sim hair-reconstruct)
