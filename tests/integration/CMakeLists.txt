@@ -25,3 +25,6 @@ hair_test(reconstruct_job_test SOURCES reconstruct_job_test.cc LINK hair::io nlo
 add_dependencies(reconstruct_job_test hair-sim hair-server hairctl hair-reconstruct)
 hair_test(reconstruct_test SOURCES reconstruct_test.cc LINK hair::pipeline hair::io nlohmann_json::nlohmann_json LABELS integration)
 add_dependencies(reconstruct_test hair-sim hair-reconstruct)
+hair_test(scaleout_test SOURCES scaleout_test.cc LINK hair::io nlohmann_json::nlohmann_json LABELS integration SERIAL)
+target_compile_definitions(scaleout_test PRIVATE HAIR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(scaleout_test hair-sim hair-reconstruct)
