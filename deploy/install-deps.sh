@@ -20,6 +20,8 @@ packages=(
   libopen3d-dev
   # rendering and the LAN test hosts
   blender iproute2
+  # scale-out of batch reconstruction (deploy/slurm, deploy/parallel, tests/integration/scaleout_test)
+  slurmctld slurmd slurm-client munge parallel
 )
 
 if [[ $(id -u) -ne 0 ]]; then
