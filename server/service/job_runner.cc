@@ -280,7 +280,7 @@ Result<net::JobStarted> JobRunner::StartReconstruction(const net::ReconstructReq
         po, j.cancel,
         [&](const ReconstructEvent& e) {
           shown = ApplyReconstructEvent(shown, e);
-          if (e.kind == ReconstructEvent::Kind::kStage || e.kind == ReconstructEvent::Kind::kProgress)
+          if (e.kind == ReconstructEventKind::kStage || e.kind == ReconstructEventKind::kProgress)
             j.Set(net::JobState::kRunning, shown.stage, shown.fraction, shown.message);
         },
         [&j](const std::string& line, const Status& why) {

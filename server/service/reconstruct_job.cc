@@ -12,7 +12,6 @@
 #include <chrono>
 #include <cstring>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <thread>
 
 extern char** environ;
@@ -20,21 +19,7 @@ extern char** environ;
 namespace hair::service {
 namespace {
 
-using nlohmann::json;
 using Clock = std::chrono::steady_clock;
-
-// A field of the line: absent gives fallback; present with another type is an error.
-template <typename T>
-Status Field(const json& j, const char* name, T& to) {
-  auto it = j.find(name);
-  if (it == j.end() || it->is_null()) return Status::Ok();
-  try {
-    to = it->get<T>();
-  } catch (const json::exception&) {
-    return InvalidArgument(std::string("field '") + name + "' has the wrong type (" + it->type_name() + ")");
-  }
-  return Status::Ok();
-}
 
 // The last line of the child's log that says something, for a child that died without an error line.
 std::string LastLogLine(const std::filesystem::path& log) {
@@ -53,44 +38,8 @@ std::string ExitText(int status) {
 
 }  // namespace
 
-Result<ReconstructEvent> ParseReconstructLine(std::string_view line) {
-  json j = json::parse(line.begin(), line.end(), nullptr, false);
-  if (j.is_discarded()) return InvalidArgument("not JSON");
-  if (!j.is_object()) return InvalidArgument("not a JSON object");
-  std::string name;
-  HAIR_RETURN_IF_ERROR(Field(j, "event", name));
-  ReconstructEvent e;
-  if (name == "stage")
-    e.kind = ReconstructEvent::Kind::kStage;
-  else if (name == "progress")
-    e.kind = ReconstructEvent::Kind::kProgress;
-  else if (name == "done")
-    e.kind = ReconstructEvent::Kind::kDone;
-  else if (name == "error")
-    e.kind = ReconstructEvent::Kind::kError;
-  else if (name == "cancelled")
-    e.kind = ReconstructEvent::Kind::kCancelled;
-  else if (name.empty())
-    return InvalidArgument("no \"event\" field");
-  else
-    return InvalidArgument("unknown event '" + name + "' (expected stage, progress, done, error or cancelled)");
-  HAIR_RETURN_IF_ERROR(Field(j, "stage", e.stage));
-  HAIR_RETURN_IF_ERROR(Field(j, "state", e.state));
-  HAIR_RETURN_IF_ERROR(Field(j, "index", e.index));
-  HAIR_RETURN_IF_ERROR(Field(j, "count", e.count));
-  HAIR_RETURN_IF_ERROR(Field(j, "overall", e.overall));
-  HAIR_RETURN_IF_ERROR(Field(j, "step", e.step));
-  HAIR_RETURN_IF_ERROR(Field(j, "message", e.message));
-  HAIR_RETURN_IF_ERROR(Field(j, "out", e.out));
-  HAIR_RETURN_IF_ERROR(Field(j, "reused", e.reused));
-  HAIR_RETURN_IF_ERROR(Field(j, "time_s", e.time_s));
-  if (e.kind == ReconstructEvent::Kind::kStage && e.stage.empty()) return InvalidArgument("a stage event without its stage");
-  if (e.overall > 1 || (e.overall < 0 && e.overall != -1)) return InvalidArgument("overall " + std::to_string(e.overall) + " is outside 0..1");
-  return e;
-}
-
 ReconstructProgress ApplyReconstructEvent(ReconstructProgress p, const ReconstructEvent& e) {
-  using K = ReconstructEvent::Kind;
+  using K = ReconstructEventKind;
   if (!e.stage.empty()) p.stage = e.stage;
   switch (e.kind) {
     case K::kStage:
@@ -103,7 +52,7 @@ ReconstructProgress ApplyReconstructEvent(ReconstructProgress p, const Reconstru
       }
       break;
     case K::kProgress:
-      if (e.overall >= 0) p.fraction = std::max(p.fraction, e.overall);
+      p.fraction = std::max(p.fraction, std::clamp(e.overall, 0.0, 1.0));
       p.message = e.step;
       break;
     case K::kDone:
@@ -165,13 +114,13 @@ Result<ReconstructOutcome> RunReconstructProcess(const ReconstructProcessOptions
   int status = 0;
   auto handle_line = [&](const std::string& line) {
     if (line.find_first_not_of(" \t\r") == std::string::npos) return;
-    auto e = ParseReconstructLine(line);
+    auto e = pipeline::ParseReconstructEventLine(line);
     if (!e.ok()) {
       if (on_bad_line) on_bad_line(line, e.status());
       return;
     }
     if (!e->stage.empty()) last_stage = e->stage;
-    using K = ReconstructEvent::Kind;
+    using K = ReconstructEventKind;
     if (e->kind == K::kDone || e->kind == K::kError || e->kind == K::kCancelled) end_event = *e, last_end = &end_event;
     if (on_event) on_event(*e);
   };
@@ -212,7 +161,7 @@ Result<ReconstructOutcome> RunReconstructProcess(const ReconstructProcessOptions
   out.time_s = std::chrono::duration<double>(Clock::now() - start).count();
   out.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : WIFSIGNALED(status) ? 128 + WTERMSIG(status) : -1;
   out.stage = last_stage;
-  using K = ReconstructEvent::Kind;
+  using K = ReconstructEventKind;
   if (last_end && last_end->kind == K::kDone && out.exit_code == 0) {
     out.end = ReconstructOutcome::End::kDone;
     out.out = last_end->out;

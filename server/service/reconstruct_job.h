@@ -7,33 +7,17 @@
 #include <filesystem>
 #include <functional>
 #include <string>
-#include <string_view>
 #include <vector>
 
 #include "common/core/status.h"
+#include "server/pipeline/reconstruct_events.h"
 
 namespace hair::service {
 
-// One line hair-reconstruct --json prints.
-struct ReconstructEvent {
-  enum class Kind { kStage, kProgress, kDone, kError, kCancelled };
-  Kind kind = Kind::kProgress;
-  std::string stage;                // fuse, strands, export, render, accuracy, report (empty when the line has none)
-  std::string state;                // a stage line's: running, reused, done
-  int index = 0;                    // a stage line's place, 1..count
-  int count = 0;                    // how many stages the run has
-  double overall = -1;              // a progress line's fraction of the whole run, 0..1 (-1: not given)
-  std::string step;                 // a progress line's step ("view 2 of 4")
-  std::string message;              // an error line's message
-  std::string out;                  // a done line's output folder
-  std::vector<std::string> reused;  // a done line's stages taken from the cache
-  double time_s = -1;               // the line's time, s (-1: not given)
-};
-
-// Reads one line of hair-reconstruct --json. A line that is not one of its JSON objects (not
-// JSON, no "event", an unknown event, a field of the wrong type) is an error that says what
-// was wrong; the caller logs it and carries on.
-Result<ReconstructEvent> ParseReconstructLine(std::string_view line);
+// One line of hair-reconstruct --json, read with pipeline::ParseReconstructEventLine: a line that
+// is not the protocol is an error that quotes it, which the job logs and ignores.
+using pipeline::ReconstructEvent;
+using pipeline::ReconstructEventKind;
 
 // What a job shows of the run so far: the stage, the fraction of the whole (0..1) and the step.
 struct ReconstructProgress {

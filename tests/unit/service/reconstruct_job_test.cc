@@ -17,68 +17,66 @@ namespace hair::service {
 namespace {
 
 namespace fs = std::filesystem;
-using K = ReconstructEvent::Kind;
+using K = ReconstructEventKind;
 
-TEST(ParseReconstructLine, ReadsEveryEventOfTheProtocol) {
-  auto stage = ParseReconstructLine(R"({"event":"stage","stage":"fuse","index":1,"count":6,"state":"running","time_s":1.2})");
+// The job reads the child's lines with the protocol's own parser (server/pipeline/reconstruct_events.h).
+Result<ReconstructEvent> Parse(const std::string& line) { return pipeline::ParseReconstructEventLine(line); }
+
+TEST(ParseReconstructEventLine, ReadsEveryEventTheJobActsOn) {
+  auto stage = Parse(R"({"event":"stage","stage":"fuse","index":1,"count":6,"state":"running","time_s":1.2})");
   ASSERT_TRUE(stage.ok()) << stage.status().ToString();
   EXPECT_EQ(stage->kind, K::kStage);
   EXPECT_EQ(stage->stage, "fuse");
   EXPECT_EQ(stage->index, 1);
   EXPECT_EQ(stage->count, 6);
   EXPECT_EQ(stage->state, "running");
-  EXPECT_DOUBLE_EQ(stage->time_s, 1.2);
-  auto progress = ParseReconstructLine(R"({"event":"progress","stage":"strands","fraction":0.5,"overall":0.42,"step":"view 2 of 4"})");
+  auto progress = Parse(R"({"event":"progress","stage":"strands","fraction":0.5,"overall":0.42,"step":"view 2 of 4"})");
   ASSERT_TRUE(progress.ok());
   EXPECT_EQ(progress->kind, K::kProgress);
   EXPECT_DOUBLE_EQ(progress->overall, 0.42);
   EXPECT_EQ(progress->step, "view 2 of 4");
-  auto done = ParseReconstructLine(R"({"event":"done","out":"/r/s","summary":"/r/s/summary.json","reused":["fuse","strands"],"time_s":3})");
+  auto done = Parse(R"({"event":"done","out":"/r/s","summary":"/r/s/summary.json","reused":["fuse","strands"],"time_s":3})");
   ASSERT_TRUE(done.ok());
   EXPECT_EQ(done->kind, K::kDone);
   EXPECT_EQ(done->out, "/r/s");
   EXPECT_EQ(done->reused, (std::vector<std::string>{"fuse", "strands"}));
-  auto error = ParseReconstructLine(R"({"event":"error","stage":"strands","message":"station 3: no hair pixels"})");
+  auto error = Parse(R"({"event":"error","stage":"strands","message":"station 3: no hair pixels"})");
   ASSERT_TRUE(error.ok());
   EXPECT_EQ(error->kind, K::kError);
   EXPECT_EQ(error->message, "station 3: no hair pixels");
-  auto cancelled = ParseReconstructLine(R"({"event":"cancelled","stage":"render"})");
+  auto cancelled = Parse(R"({"event":"cancelled","stage":"render"})");
   ASSERT_TRUE(cancelled.ok());
   EXPECT_EQ(cancelled->kind, K::kCancelled);
   EXPECT_EQ(cancelled->stage, "render");
-  EXPECT_TRUE(ParseReconstructLine(R"({"event":"progress","extra":{"new":"field"}})").ok()) << "fields it does not know are ignored";
 }
 
-TEST(ParseReconstructLine, ABadLineIsAnErrorThatSaysWhat) {
-  auto why = [](std::string_view line) { return ParseReconstructLine(line).status().message(); };
-  EXPECT_EQ(why("Segmentation fault"), "not JSON");
-  EXPECT_EQ(why(R"({"event":"stage","stage":"fuse")"), "not JSON") << "a cut line";
-  EXPECT_EQ(why("[1,2]"), "not a JSON object");
-  EXPECT_EQ(why(R"({"stage":"fuse"})"), "no \"event\" field");
-  EXPECT_EQ(why(R"({"event":"exploded"})"), "unknown event 'exploded' (expected stage, progress, done, error or cancelled)");
-  EXPECT_EQ(why(R"({"event":7})"), "field 'event' has the wrong type (number)");
-  EXPECT_EQ(why(R"({"event":"progress","overall":"half"})"), "field 'overall' has the wrong type (string)");
-  EXPECT_EQ(why(R"({"event":"done","reused":"fuse"})"), "field 'reused' has the wrong type (string)");
-  EXPECT_EQ(why(R"({"event":"stage","index":1})"), "a stage event without its stage");
-  EXPECT_NE(why(R"({"event":"progress","overall":3})").find("outside 0..1"), std::string::npos);
-  EXPECT_EQ(why(std::string("\xff\xfe{\"event\"", 10)), "not JSON");
+TEST(ParseReconstructEventLine, ABadLineIsAnErrorNotACrash) {
+  for (const char* line :
+       {"Segmentation fault", R"({"event":"stage","stage":"fuse")", "[1,2]", R"({"stage":"fuse"})", R"({"event":"exploded"})", R"({"event":7})",
+        R"({"event":"progress","stage":"s","fraction":0.1,"overall":"half"})", R"({"event":"done","out":"/r","summary":"/r/s.json","reused":"fuse"})",
+        R"({"event":"stage","index":1})", "\xff\xfe{\"event\"", ""}) {
+    auto r = Parse(line);
+    ASSERT_FALSE(r.ok()) << line;
+    EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument) << line;
+    EXPECT_NE(r.status().message().find("expected one JSON object"), std::string::npos) << r.status().message();
+  }
 }
 
 TEST(ApplyReconstructEvent, StagesAndProgressMoveTheFractionForwardOnly) {
   ReconstructProgress p;
-  p = ApplyReconstructEvent(p, *ParseReconstructLine(R"({"event":"stage","stage":"fuse","index":1,"count":4,"state":"reused"})"));
+  p = ApplyReconstructEvent(p, *Parse(R"({"event":"stage","stage":"fuse","index":1,"count":4,"state":"reused"})"));
   EXPECT_EQ(p.stage, "fuse");
   EXPECT_DOUBLE_EQ(p.fraction, 0.25);
   EXPECT_EQ(p.message, "stage 1 of 4, reused");
-  p = ApplyReconstructEvent(p, *ParseReconstructLine(R"({"event":"stage","stage":"strands","index":2,"count":4,"state":"running"})"));
+  p = ApplyReconstructEvent(p, *Parse(R"({"event":"stage","stage":"strands","index":2,"count":4,"state":"running"})"));
   EXPECT_EQ(p.stage, "strands");
   EXPECT_DOUBLE_EQ(p.fraction, 0.25);
-  p = ApplyReconstructEvent(p, *ParseReconstructLine(R"({"event":"progress","stage":"strands","overall":0.4,"step":"view 2 of 4"})"));
+  p = ApplyReconstructEvent(p, *Parse(R"({"event":"progress","stage":"strands","fraction":0.2,"overall":0.4,"step":"view 2 of 4"})"));
   EXPECT_DOUBLE_EQ(p.fraction, 0.4);
   EXPECT_EQ(p.message, "view 2 of 4");
-  p = ApplyReconstructEvent(p, *ParseReconstructLine(R"({"event":"progress","stage":"strands","overall":0.3,"step":"view 3 of 4"})"));
+  p = ApplyReconstructEvent(p, *Parse(R"({"event":"progress","stage":"strands","fraction":0.6,"overall":0.3,"step":"view 3 of 4"})"));
   EXPECT_DOUBLE_EQ(p.fraction, 0.4) << "never backwards";
-  p = ApplyReconstructEvent(p, *ParseReconstructLine(R"({"event":"done","out":"/r"})"));
+  p = ApplyReconstructEvent(p, *Parse(R"({"event":"done","out":"/r","summary":"/r/summary.json","reused":[]})"));
   EXPECT_EQ(p.stage, "done");
   EXPECT_DOUBLE_EQ(p.fraction, 1);
 }
@@ -125,11 +123,11 @@ TEST_F(ReconstructProcessTest, ARunThatEndsDoneGivesItsOutputAndEveryLineOnTheWa
   auto o = Script(R"(echo "args: $*" >&2
 echo '{"event":"stage","stage":"fuse","index":1,"count":2,"state":"running"}'
 echo 'a line that is not JSON'
-echo '{"event":"progress","stage":"fuse","overall":0.3,"step":"station 2 of 4"}'
+echo '{"event":"progress","stage":"fuse","fraction":0.6,"overall":0.3,"step":"station 2 of 4"}'
 printf '{"event":"stage","stage":"strands","ind'
 sleep 0.2
 echo 'ex":2,"count":2,"state":"reused"}'
-echo '{"event":"done","out":"/r/s","reused":["strands"],"time_s":0.3}'
+echo '{"event":"done","out":"/r/s","summary":"/r/s/summary.json","reused":["strands"],"time_s":0.3}'
 )");
   auto r = Run(o);
   ASSERT_TRUE(r.ok()) << r.status().ToString();
@@ -141,7 +139,7 @@ echo '{"event":"done","out":"/r/s","reused":["strands"],"time_s":0.3}'
   EXPECT_EQ(events_[2].stage, "strands");
   EXPECT_EQ(events_[2].index, 2);
   ASSERT_EQ(bad_.size(), 1u);
-  EXPECT_EQ(bad_[0], "a line that is not JSON | not JSON");
+  EXPECT_EQ(bad_[0].rfind("a line that is not JSON | progress line 'a line that is not JSON': not a JSON object", 0), 0u) << bad_[0];
   EXPECT_EQ(*ReadFileText(o.log_path), "args: SESSION --json\n") << "stderr goes to the log";
 }
 
