@@ -195,6 +195,76 @@ TEST_F(JobRunnerTest, AReconstructRequestIsCheckedAtOnce) {
   EXPECT_TRUE(jobs.List().jobs.empty());
 }
 
+// hair-reconstruct stood in for by a shell script that prints the protocol.
+fs::path StandIn(const fs::path& dir, const std::string& body) {
+  const fs::path exe = dir / "hair-reconstruct";
+  EXPECT_TRUE(WriteFileAtomic(exe, "#!/bin/sh\n" + body).ok());
+  fs::permissions(exe, fs::perms::owner_all);
+  return exe;
+}
+
+TEST_F(JobRunnerTest, CalibrateAndReconstructJobsShareOneQueue) {
+  const fs::path release = dir_.path() / "release";
+  options_.reconstruct_executable = StandIn(
+      dir_.path(),
+      "echo \"$*\" >&2\n"
+      "echo '{\"event\":\"stage\",\"stage\":\"fuse\",\"index\":1,\"count\":2,\"state\":\"running\"}'\n"
+      "while [ ! -e " +
+          release.string() +
+          " ]; do sleep 0.01; done\n"
+          "echo \"{\\\"event\\\":\\\"done\\\",\\\"out\\\":\\\"$5\\\",\\\"summary\\\":\\\"$5/summary.json\\\",\\\"reused\\\":[\\\"fuse\\\"]}\"\n");
+  options_.reconstruction_root = dir_.path() / "reconstructions";
+  options_.reconstruct_args = {"--no-render"};
+  ASSERT_TRUE(WriteRigIntoStore(options_.calibration_root / "rig-a.yaml", OneStationRig()).ok());
+  std::atomic<int> calibrations{0};
+  JobRunner jobs(options_, [&](const std::vector<fs::path>&, const JobReporter&) -> Result<RigCalibrationOutput> {
+    ++calibrations;
+    return RigCalibrationOutput{OneStationRig(), "done"};
+  });
+  auto recon = jobs.StartReconstruction({"20261211T100200Z-head", ""});
+  ASSERT_TRUE(recon.ok()) << recon.status().ToString();
+  EXPECT_EQ(recon->job_id.rfind("reconstruct-", 0), 0u);
+  net::JobProgress p;
+  for (int i = 0; i < 500 && p.stage != "fuse"; ++i, std::this_thread::sleep_for(std::chrono::milliseconds(10))) p = *jobs.Progress(recon->job_id);
+  EXPECT_EQ(p.state, net::JobState::kRunning);
+  EXPECT_EQ(p.stage, "fuse");
+  EXPECT_EQ(p.message, "stage 1 of 2, running");
+  auto calib = jobs.StartCalibration(Request("after"), kWall);
+  ASSERT_TRUE(calib.ok());
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_EQ(jobs.Progress(calib->job_id)->state, net::JobState::kQueued) << "the calibration waits for the reconstruction";
+  EXPECT_EQ(calibrations, 0);
+  ASSERT_TRUE(WriteFileAtomic(release, "").ok());
+  p = WaitFinished(jobs, recon->job_id);
+  EXPECT_EQ(p.state, net::JobState::kSucceeded) << p.message;
+  const fs::path out = fs::absolute(options_.reconstruction_root / "20261211T100200Z-head");
+  EXPECT_EQ(p.result_path, out.string());
+  EXPECT_NE(p.message.find("reused fuse; summary " + (out / "summary.json").string()), std::string::npos) << p.message;
+  EXPECT_EQ(WaitFinished(jobs, calib->job_id).state, net::JobState::kSucceeded);
+  EXPECT_EQ(calibrations, 1);
+  // The child's arguments, in its log beside the output: the session, the newest rig, the output, --json, the extra ones.
+  EXPECT_EQ(*ReadFileText(out.string() + ".log"), fs::absolute(options_.session_root / "20261211T100200Z-head").string() + " --calibration " +
+                                                      fs::absolute(options_.calibration_root / "rig-a.yaml").string() + " --out " + out.string() +
+                                                      " --json --no-render\n");
+}
+
+TEST_F(JobRunnerTest, AReconstructionThatFailsSaysItsStageAndWhy) {
+  options_.reconstruct_executable =
+      StandIn(dir_.path(),
+              "echo '{\"event\":\"stage\",\"stage\":\"strands\",\"index\":2,\"count\":2,\"state\":\"running\"}'\n"
+              "echo 'not the protocol'\n"
+              "echo '{\"event\":\"error\",\"stage\":\"strands\",\"message\":\"station 2: the mask has no pixel set\"}'\nexit 1\n");
+  options_.reconstruction_root = dir_.path() / "reconstructions";
+  ASSERT_TRUE(WriteRigIntoStore(options_.calibration_root / "rig-a.yaml", OneStationRig()).ok());
+  JobRunner jobs(options_);
+  auto started = jobs.StartReconstruction({"20261211T100200Z-head", "rig-a"});
+  ASSERT_TRUE(started.ok());
+  net::JobProgress p = WaitFinished(jobs, started->job_id);
+  EXPECT_EQ(p.state, net::JobState::kFailed);
+  EXPECT_EQ(p.stage, "strands");
+  EXPECT_EQ(p.message, "station 2: the mask has no pixel set");
+}
+
 TEST(RigInStore, TakesTheNamedRigOrTheNewest) {
   testing::ScopedTempDir dir("hair-rig-in-store");
   ASSERT_TRUE(WriteRigIntoStore(dir.path() / "rig-old.yaml", OneStationRig()).ok());
