@@ -124,6 +124,19 @@ Result<ReconstructOutcome> RunReconstructProcess(const ReconstructProcessOptions
     if (e->kind == K::kDone || e->kind == K::kError || e->kind == K::kCancelled) end_event = *e, last_end = &end_event;
     if (on_event) on_event(*e);
   };
+  // One read from the pipe, its whole lines handled; false at its end (or nothing there, non-blocking).
+  auto read_some = [&] {
+    char chunk[4096];
+    const ssize_t n = read(fds[0], chunk, sizeof chunk);
+    if (n <= 0) return n < 0 && errno == EINTR;
+    buffer.append(chunk, size_t(n));
+    for (size_t nl; (nl = buffer.find('\n')) != std::string::npos; buffer.erase(0, nl + 1)) handle_line(buffer.substr(0, nl));
+    if (buffer.size() > (1u << 20)) {  // a line longer than any the tool prints is not its JSON
+      if (on_bad_line) on_bad_line(buffer.substr(0, 200), InvalidArgument("a line of more than 1 MiB"));
+      buffer.clear();
+    }
+    return true;
+  };
   for (;;) {
     if (cancel && !term_sent) {
       kill(pid, SIGTERM);
@@ -137,18 +150,13 @@ Result<ReconstructOutcome> RunReconstructProcess(const ReconstructProcessOptions
     if (!eof) {
       pollfd pfd{fds[0], POLLIN, 0};
       if (poll(&pfd, 1, 100) > 0) {
-        char chunk[4096];
-        const ssize_t n = read(fds[0], chunk, sizeof chunk);
-        if (n > 0) {
-          buffer.append(chunk, size_t(n));
-          for (size_t nl; (nl = buffer.find('\n')) != std::string::npos; buffer.erase(0, nl + 1)) handle_line(buffer.substr(0, nl));
-          if (buffer.size() > (1u << 20)) {  // a line longer than any the tool prints is not its JSON
-            if (on_bad_line) on_bad_line(buffer.substr(0, 200), InvalidArgument("a line of more than 1 MiB"));
-            buffer.clear();
-          }
-        } else if (n == 0 || (errno != EINTR && errno != EAGAIN)) {
-          eof = true;
+        eof = !read_some();
+      } else if (waitpid(pid, &status, WNOHANG) == pid) {
+        // Exited while something it started still holds the pipe open: take what is there and stop.
+        fcntl(fds[0], F_SETFL, O_NONBLOCK);
+        while (read_some()) {
         }
+        break;
       }
       continue;
     }

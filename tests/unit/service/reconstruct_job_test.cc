@@ -220,6 +220,16 @@ TEST_F(ReconstructProcessTest, AChildThatIgnoresSigtermIsKilledWithItsChildrenAf
   EXPECT_FALSE(alive()) << "the child's own children are killed with it";
 }
 
+TEST_F(ReconstructProcessTest, AChildThatExitsWhileItsOwnChildHoldsThePipeStillEnds) {
+  const fs::path pid_file = dir_.path() / "left-behind.pid";
+  auto r = Run(Script("sleep 600 &\necho $! > " + pid_file.string() +
+                      "\necho '{\"event\":\"done\",\"out\":\"/r\",\"summary\":\"/r/summary.json\",\"reused\":[]}'\nexit 0\n"));
+  kill(std::stoi(*ReadFileText(pid_file)), SIGKILL);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->end, ReconstructOutcome::End::kDone);
+  EXPECT_LT(r->time_s, 300) << "the run ends with the child, not with the sleep it left holding the pipe";
+}
+
 TEST_F(ReconstructProcessTest, AnExecutableThatCannotStartIsAnError) {
   ReconstructProcessOptions o;
   o.executable = dir_.path() / "missing";
