@@ -180,7 +180,11 @@ TEST_F(ReconstructJob, ACancelledJobEndsCancelledAndItsChildIsGone) {
   EXPECT_EQ(end.value("state", ""), "cancelled") << end.dump();
   EXPECT_TRUE(ReconstructProcessesFor(out).empty()) << "the cancelled hair-reconstruct is gone";
   std::printf("cancelled in stage %s within %.2f s: %s\n", end.value("stage", "").c_str(), took_s, end.value("message", "").c_str());
-  EXPECT_FALSE(fs::exists(fs::path(out) / "summary.json"));
+  // Nothing of the stage it was cancelled in; a summary, if any, says the run did not finish.
+  EXPECT_FALSE(fs::exists(fs::path(out) / "fused.ply"));
+  if (auto summary = ReadFileText(fs::path(out) / "summary.json"); summary.ok()) {
+    EXPECT_FALSE(json::parse(*summary, nullptr, false).value("ok", true)) << *summary;
+  }
 }
 
 TEST_F(ReconstructJob, AFailureNamesItsStageAndTheMistakesAreClearErrors) {
