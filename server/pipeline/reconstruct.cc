@@ -116,7 +116,9 @@ std::vector<std::string> WrittenFiles(const fs::path& staging, const std::map<st
   std::error_code ec;
   for (fs::recursive_directory_iterator it(staging, ec), end; !ec && it != end; it.increment(ec)) {
     if (!it->is_regular_file()) continue;
-    const std::string rel = fs::relative(it->path(), staging).generic_string();
+    const fs::path relative = fs::relative(it->path(), staging);
+    if (IsControllerEntry(*relative.begin())) continue;
+    const std::string rel = relative.generic_string();
     if (rel.size() > 4 && rel.compare(rel.size() - 4, 4, ".tmp") == 0) continue;
     auto b = before.find(rel);
     if (b != before.end() && Stamp(it->path()) == b->second) continue;
@@ -185,6 +187,7 @@ json ReconstructSummaryJson(const ReconstructOptions& o, const ReconstructSummar
           {"stages", stages},
           {"reused", s.reused},
           {"total_time_s", s.time_s},
+          {"time_s", s.time_s},
           {"outputs", outputs}};
 }
 
@@ -215,7 +218,7 @@ Result<ReconstructResult> Reconstruct(const ReconstructOptions& given, const Rec
   ReconstructSummary& sum = result.summary;
   Status failure = Status::Ok();
   std::string upstream_key;
-  bool rerun_rest = options.force;
+  bool rerun_rest = options.force, dropped_absent = false;
   const int count = int(stages.size());
   for (size_t i = 0; i < stages.size(); ++i) {
     const StageSpec& spec = stages[i];
@@ -309,6 +312,12 @@ Result<ReconstructResult> Reconstruct(const ReconstructOptions& given, const Rec
       else
         st = b.status();
     }
+    if (st.ok() && spec.reads_summary) {
+      ReconstructSummary so_far = sum;
+      so_far.time_s = total.ElapsedS();
+      so_far.message = "stage " + spec.name + " is running";
+      st = WriteFileAtomic(staging / "summary.json", ReconstructSummaryJson(options, so_far).dump(2) + "\n");
+    }
     StageOutcome outcome;
     if (st.ok() && !progress(0, "starting")) st = Cancelled("cancelled before it started");
     if (st.ok()) {
@@ -334,6 +343,18 @@ Result<ReconstructResult> Reconstruct(const ReconstructOptions& given, const Rec
       const std::vector<std::string> written = WrittenFiles(staging, before);
       st = Commit(out, staging, entry, written, stale);
       rep.outputs = written;
+      // The first stage to rerun makes the outputs of stages this run leaves out (render under
+      // --no-render, accuracy without --truth) stale: they go, with their cache entries.
+      if (st.ok() && !dropped_absent) {
+        dropped_absent = true;
+        for (const std::string& name : AllReconstructStageNames()) {
+          if (std::any_of(stages.begin(), stages.end(), [&](const StageSpec& x) { return x.name == name; })) continue;
+          auto old = ReadStageCache(out, name);
+          if (!old.ok()) continue;
+          for (const CachedOutput& f : old->outputs) fs::remove(out / f.path, ec);
+          fs::remove(StageCachePath(out, name), ec);
+        }
+      }
     }
     // A failed stage's staging folder stays as DIR/.failed-<stage> for its logs (the next run of
     // the stage removes it); nothing of it reaches the folder itself.

@@ -10,8 +10,10 @@
 #include "common/io/rig_calibration.h"
 #include "common/io/session_reader.h"
 #include "common/io/strand_annotations.h"
+#include "server/pipeline/accuracy_session.h"
 #include "server/pipeline/export_session.h"
 #include "server/pipeline/fuse_session.h"
+#include "server/pipeline/report_session.h"
 #include "server/pipeline/stage_cache.h"
 #include "server/pipeline/strand_session.h"
 
@@ -155,6 +157,9 @@ Result<ReconstructInputs> ValidateReconstructInputs(const ReconstructOptions& o)
     if (!fs::exists(o.truth_dir / "strands.hair", ec))
       return NotFound("truth " + o.truth_dir.string() + " has no strands.hair; expected the simulator's truth/<session> folder");
     HAIR_ASSIGN_OR_RETURN(in.truth_files, HashFolder(o.truth_dir));
+    if (const fs::path rig = o.truth_dir.parent_path() / "rig.yaml"; fs::exists(rig, ec)) {
+      HAIR_ASSIGN_OR_RETURN(in.truth_rig_sha256, Sha256File(rig));
+    }
   }
   return in;
 }
@@ -332,7 +337,61 @@ StageSpec RenderStage(const ReconstructOptions& o) {
   return s;
 }
 
+// The reconstruction against the simulator's truth: accuracy.json.
+StageSpec AccuracyStage(const ReconstructOptions& o) {
+  StageSpec s;
+  s.name = "accuracy";
+  s.weight = 1;
+  s.reads_folder = true;
+  const AccuracyOptions a;
+  s.options = {{"strands_stage", a.strands_stage}, {"visible", a.visible}, {"cloud", a.cloud}, {"render_threshold", a.render_threshold}};
+  s.inputs = [](const ReconstructInputs& in) -> Result<json> {
+    return json{{"truth_files", in.truth_files}, {"truth_rig_sha256", in.truth_rig_sha256}};
+  };
+  s.run = [&o](const ReconstructInputs&, const fs::path& staging, const StageProgress& progress) -> Result<StageOutcome> {
+    AccuracyOptions a;
+    a.truth_dir = o.truth_dir;
+    HAIR_ASSIGN_OR_RETURN(AccuracyResult r, RunAccuracySession(a, o.out_dir / "rig-fused.yaml", staging, progress));
+    StageOutcome out;
+    out.summary = json::parse(AccuracySummaryJson(r));
+    out.termination = r.summary.termination;
+    out.message = r.summary.BriefReport();
+    return out;
+  };
+  return s;
+}
+
+// report.html, from every output in the folder and the summary of the stages so far.
+StageSpec ReportStage(const ReconstructOptions& o) {
+  StageSpec s;
+  s.name = "report";
+  s.weight = 0.5;
+  s.reads_folder = true;
+  s.reads_summary = true;
+  const ReportOptions r;
+  s.options = {{"image_width_px", r.image_width_px},
+               {"cloud_points", r.cloud_points},
+               {"jpeg_quality", r.jpeg_quality},
+               {"overlay_width_px", r.overlay_width_px},
+               {"render", o.render}};
+  s.inputs = [](const ReconstructInputs& in) -> Result<json> { return json{{"manifest_sha256", in.manifest_sha256}}; };
+  s.run = [&o](const ReconstructInputs&, const fs::path& staging, const StageProgress& progress) -> Result<StageOutcome> {
+    HAIR_ASSIGN_OR_RETURN(ReportResult r, WriteReportHtml(ReportOptions{}, o.session, o.out_dir / "rig-fused.yaml", staging, progress));
+    StageOutcome out;
+    out.summary = json::parse(ReportSummaryJson(r));
+    out.termination = r.summary.termination;
+    out.message = r.summary.BriefReport();
+    return out;
+  };
+  return s;
+}
+
 }  // namespace
+
+const std::vector<std::string>& AllReconstructStageNames() {
+  static const std::vector<std::string> names = {"fuse", "strands", "export", "render", "accuracy", "report"};
+  return names;
+}
 
 std::vector<StageSpec> ReconstructStages(const ReconstructOptions& o) {
   std::vector<StageSpec> stages;
@@ -340,6 +399,8 @@ std::vector<StageSpec> ReconstructStages(const ReconstructOptions& o) {
   stages.push_back(StrandsStage(o));
   stages.push_back(ExportStage(o));
   if (o.render) stages.push_back(RenderStage(o));
+  if (!o.truth_dir.empty()) stages.push_back(AccuracyStage(o));
+  stages.push_back(ReportStage(o));
   return stages;
 }
 

@@ -27,6 +27,7 @@ struct ReconstructInputs {
   std::string annotations_sha256;  // empty without annotations
   std::string face_cascade_xml, face_cascade_sha256;
   std::string blender_script_sha256;  // the shipped Blender script, with the render stage
+  std::string truth_rig_sha256;       // truth_dir/../rig.yaml, the truth's rig, when it exists
   nlohmann::json truth_files;         // {relative path: sha256} of truth_dir; null without it
   std::vector<int> stations;          // the stations the run uses: present in the session and in the rig
   std::vector<std::string> left_out;  // "station 4: <why>" under allow_missing_stations
@@ -41,9 +42,10 @@ struct StageOutcome {
 
 struct StageSpec {
   std::string name;
-  double weight = 1;          // its share of the overall progress, by how long it usually takes
-  bool reads_folder = false;  // it reads and writes the folder: the staging folder starts as a copy of it
-  nlohmann::json options;     // the stage's options that its key covers
+  double weight = 1;           // its share of the overall progress, by how long it usually takes
+  bool reads_folder = false;   // it reads and writes the folder: the staging folder starts as a copy of it
+  bool reads_summary = false;  // the staging folder also gets summary.json of the stages so far (not an output)
+  nlohmann::json options;      // the stage's options that its key covers
   // The sha256 of the inputs no upstream key covers.
   std::function<Result<nlohmann::json>(const ReconstructInputs&)> inputs;
   // Runs the stage, writing only into `staging`.
@@ -55,6 +57,9 @@ Result<ReconstructInputs> ValidateReconstructInputs(const ReconstructOptions& op
 
 // The stages of this run, in order. The functions refer to `options`, which must outlive them.
 std::vector<StageSpec> ReconstructStages(const ReconstructOptions& options);
+
+// Every stage any run may have, in order.
+const std::vector<std::string>& AllReconstructStageNames();
 
 // The controller's options as summary.json records them.
 nlohmann::json ControllerOptionsJson(const ReconstructOptions& options);

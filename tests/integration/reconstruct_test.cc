@@ -169,7 +169,9 @@ TEST_F(Reconstruct, OneCommandWritesEveryOutputAndSummary) {
   EXPECT_EQ(s["session"], session_.string());
   EXPECT_GT(s["total_time_s"].get<double>(), 0.0);
   EXPECT_GT(s["stages"][1]["summary"]["final_strands"].get<int>(), 50);
-  if (blender_) EXPECT_EQ(s["stages"][3]["summary"]["stations"].size(), 4u);
+  if (blender_) {
+    EXPECT_EQ(s["stages"][3]["summary"]["stations"].size(), 4u);
+  }
 }
 
 TEST_F(Reconstruct, ARerunReusesEveryStage) {
@@ -218,21 +220,27 @@ TEST_F(Reconstruct, AChangedStrandOptionRerunsFromTheStrandStage) {
   EXPECT_EQ(s["stages"][1]["summary"]["segmentation"], "thesis");
   EXPECT_FALSE(s["stages"][2]["reused"].get<bool>());
   EXPECT_EQ(s["stages"][2]["why_rerun"], "a stage before it ran");
-  // An output altered behind the cache's back reruns its stage too.
+  // An output altered behind the cache's back reruns its stage, and the stages after it.
   {
-    std::fstream f(out / "fusion.json", std::ios::in | std::ios::out);
+    std::fstream f(out / "strands.obj", std::ios::in | std::ios::out);
     f.seekp(0);
-    f.put(' ');
+    f.put('#');
   }
   r = RunTool("server/tools/hair-reconstruct",
               session_.string() + " --calibration " + rig_.string() + " --out " + out.string() + " --json --no-render --segmentation thesis");
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_TRUE(Events(r.out).back().reused.empty()) << r.out;
-  EXPECT_NE(ReadJson(out / "summary.json")["stages"][0]["why_rerun"].get<std::string>().find("fusion.json"), std::string::npos);
+  EXPECT_EQ(Events(r.out).back().reused, (std::vector<std::string>{"fuse", "strands"})) << r.out;
+  EXPECT_NE(ReadJson(out / "summary.json")["stages"][2]["why_rerun"].get<std::string>().find("strands.obj"), std::string::npos);
 }
 
+// Also the allowed missing station: the session lacks station 4, and fusion goes on without it.
 TEST_F(Reconstruct, SigtermCancelsTheRunningStageAndLeavesItsFilesOut) {
-  ASSERT_EQ(first_.exit_code, 0) << first_.out;
+  ASSERT_FALSE(session_.empty());
+  const fs::path copy = CopySession("cancel-missing-4");
+  json m = ReadJson(copy / "manifest.json");
+  m["stations"][3]["present"] = false;
+  m["stations"][3]["missing_reason"] = "no heartbeat for 10 s";
+  std::ofstream(copy / "manifest.json") << m.dump(2);
   const fs::path out = root_ / "recon-cancel";
   const fs::path log = root_ / "cancel.log";
   const std::string tool = testing::BuiltTool("server/tools/hair-reconstruct").string();
@@ -270,8 +278,10 @@ TEST_F(Reconstruct, SigtermCancelsTheRunningStageAndLeavesItsFilesOut) {
   ASSERT_FALSE(events.empty());
   EXPECT_EQ(events.back().kind, ReconstructEventKind::kCancelled);
   EXPECT_EQ(events.back().stage, "strands");
-  // fuse finished and is in the folder; nothing of the cancelled strand stage is.
+  // fuse finished, on stations 1-3, and is in the folder; nothing of the cancelled strand stage is.
   EXPECT_TRUE(fs::exists(out / "fused.ply"));
+  EXPECT_TRUE(fs::exists(out / "station-3.ply"));
+  EXPECT_FALSE(fs::exists(out / "station-4.ply"));
   EXPECT_FALSE(fs::exists(out / "strands.json"));
   EXPECT_FALSE(fs::exists(out / "mask-1.png"));
   EXPECT_FALSE(fs::exists(out / ".staging-strands"));
@@ -281,7 +291,7 @@ TEST_F(Reconstruct, SigtermCancelsTheRunningStageAndLeavesItsFilesOut) {
   EXPECT_EQ(s["failed_stage"], "strands");
 }
 
-TEST_F(Reconstruct, AMissingStationIsAnErrorUnlessAllowed) {
+TEST_F(Reconstruct, AMissingStationIsAnError) {
   const fs::path copy = CopySession("missing-4");
   json m = ReadJson(copy / "manifest.json");
   m["stations"][3]["present"] = false;
