@@ -136,9 +136,9 @@ TEST_F(Reconstruct, OneCommandWritesEveryOutputAndSummary) {
   EXPECT_GT(overall, 0.9);
 
   // DESIGN §5's reconstruction folder, flat.
-  std::vector<std::string> files = {"fused.ply",    "station-1.ply",      "fusion.json",           "rig-fused.yaml", "hair_cloud.ply",
-                                    "mask-1.png",   "overlay-mask-4.png", "overlay-strands-2.png", "skull.json",     "strands.json",
-                                    "strands.hair", "strands.obj",        "export.json",           "summary.json"};
+  std::vector<std::string> files = {"fused.ply",          "station-1.ply",         "fusion.json",   "rig-fused.yaml", "hair_cloud.ply", "mask-1.png",
+                                    "overlay-mask-4.png", "overlay-strands-2.png", "skull.json",    "strands.json",   "strands.hair",   "strands.obj",
+                                    "export.json",        "summary.json",          "accuracy.json", "report.html"};
   if (blender_)
     for (const char* f : {"scene.blend", "render.png", "render_station-1.png", "render_station-4.png", "render.json"}) files.push_back(f);
   for (const std::string& f : files) EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
@@ -152,9 +152,10 @@ TEST_F(Reconstruct, OneCommandWritesEveryOutputAndSummary) {
   ASSERT_TRUE(s.value("ok", false)) << s.dump(1);
   std::vector<std::string> expected = {"fuse", "strands", "export"};
   if (blender_) expected.push_back("render");
+  expected.push_back("accuracy");
+  expected.push_back("report");
   const std::vector<std::string> names = StageNames(s);
-  ASSERT_GE(names.size(), expected.size());
-  for (size_t i = 0; i < expected.size(); ++i) EXPECT_EQ(names[i], expected[i]);
+  EXPECT_EQ(names, expected);
   EXPECT_EQ(stage_done, int(names.size()));
   for (const json& st : s["stages"]) {
     SCOPED_TRACE(st["name"].get<std::string>());
