@@ -23,3 +23,6 @@ hair_test(strands_test SOURCES strands_test.cc LINK hair::io nlohmann_json::nloh
 add_dependencies(strands_test hair-sim hair-fuse hair-eval hair-strands)
 hair_test(reconstruct_test SOURCES reconstruct_test.cc LINK hair::pipeline hair::io nlohmann_json::nlohmann_json LABELS integration)
 add_dependencies(reconstruct_test hair-sim hair-reconstruct)
+# The export and render stages with the real Blender (skipped where it is missing).
+hair_test(blender_test SOURCES blender_test.cc
+  LINK hair::pipeline hair::export hair::io hair::codec hair::geometry hair::opencv nlohmann_json::nlohmann_json LABELS integration)
