@@ -40,7 +40,7 @@ class Bars {
     std::snprintf(t, sizeof t, "%.1f s", e.time_s);
     if (e.state == "running") {
       current_ = head;
-      Draw(0, "starting");
+      Draw(0, "");
     } else if (e.state == "reused") {
       std::cout << "\r\x1b[2K" << head << "reused from the cache (checked in " << t << ")" << std::endl;
     } else {

@@ -224,8 +224,9 @@ TEST_F(Reconstruct, AChangedStrandOptionRerunsFromTheStrandStage) {
   // An output altered behind the cache's back reruns its stage, and the stages after it.
   {
     std::fstream f(out / "strands.obj", std::ios::in | std::ios::out);
+    const char c = char(f.get());
     f.seekp(0);
-    f.put('#');
+    f.put(c == '#' ? '%' : '#');
   }
   r = RunTool("server/tools/hair-reconstruct",
               session_.string() + " --calibration " + rig_.string() + " --out " + out.string() + " --json --no-render --segmentation thesis");
@@ -245,7 +246,8 @@ TEST_F(Reconstruct, SigtermCancelsTheRunningStageAndLeavesItsFilesOut) {
   const fs::path out = root_ / "recon-cancel";
   const fs::path log = root_ / "cancel.log";
   const std::string tool = testing::BuiltTool("server/tools/hair-reconstruct").string();
-  const std::vector<std::string> args = {tool, session_.string(), "--calibration", rig_.string(), "--out", out.string(), "--json", "--no-render"};
+  const std::vector<std::string> args = {tool,     copy.string(), "--calibration",           rig_.string(), "--out", out.string(),
+                                         "--json", "--no-render", "--allow-missing-stations"};
   const pid_t pid = fork();
   if (pid == 0) {
     const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
