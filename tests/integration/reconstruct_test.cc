@@ -136,9 +136,9 @@ TEST_F(Reconstruct, OneCommandWritesEveryOutputAndSummary) {
   EXPECT_GT(overall, 0.9);
 
   // DESIGN §5's reconstruction folder, flat.
-  std::vector<std::string> files = {"fused.ply",    "station-1.ply",      "fusion.json",           "rig-fused.yaml", "hair_cloud.ply",
-                                    "mask-1.png",   "overlay-mask-4.png", "overlay-strands-2.png", "skull.json",     "strands.json",
-                                    "strands.hair", "strands.obj",        "export.json",           "summary.json"};
+  std::vector<std::string> files = {"fused.ply",          "station-1.ply",         "fusion.json",   "rig-fused.yaml", "hair_cloud.ply", "mask-1.png",
+                                    "overlay-mask-4.png", "overlay-strands-2.png", "skull.json",    "strands.json",   "strands.hair",   "strands.obj",
+                                    "export.json",        "summary.json",          "accuracy.json", "report.html"};
   if (blender_)
     for (const char* f : {"scene.blend", "render.png", "render_station-1.png", "render_station-4.png", "render.json"}) files.push_back(f);
   for (const std::string& f : files) EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
@@ -152,9 +152,10 @@ TEST_F(Reconstruct, OneCommandWritesEveryOutputAndSummary) {
   ASSERT_TRUE(s.value("ok", false)) << s.dump(1);
   std::vector<std::string> expected = {"fuse", "strands", "export"};
   if (blender_) expected.push_back("render");
+  expected.push_back("accuracy");
+  expected.push_back("report");
   const std::vector<std::string> names = StageNames(s);
-  ASSERT_GE(names.size(), expected.size());
-  for (size_t i = 0; i < expected.size(); ++i) EXPECT_EQ(names[i], expected[i]);
+  EXPECT_EQ(names, expected);
   EXPECT_EQ(stage_done, int(names.size()));
   for (const json& st : s["stages"]) {
     SCOPED_TRACE(st["name"].get<std::string>());
@@ -169,7 +170,9 @@ TEST_F(Reconstruct, OneCommandWritesEveryOutputAndSummary) {
   EXPECT_EQ(s["session"], session_.string());
   EXPECT_GT(s["total_time_s"].get<double>(), 0.0);
   EXPECT_GT(s["stages"][1]["summary"]["final_strands"].get<int>(), 50);
-  if (blender_) EXPECT_EQ(s["stages"][3]["summary"]["stations"].size(), 4u);
+  if (blender_) {
+    EXPECT_EQ(s["stages"][3]["summary"]["stations"].size(), 4u);
+  }
 }
 
 TEST_F(Reconstruct, ARerunReusesEveryStage) {
@@ -218,25 +221,33 @@ TEST_F(Reconstruct, AChangedStrandOptionRerunsFromTheStrandStage) {
   EXPECT_EQ(s["stages"][1]["summary"]["segmentation"], "thesis");
   EXPECT_FALSE(s["stages"][2]["reused"].get<bool>());
   EXPECT_EQ(s["stages"][2]["why_rerun"], "a stage before it ran");
-  // An output altered behind the cache's back reruns its stage too.
+  // An output altered behind the cache's back reruns its stage, and the stages after it.
   {
-    std::fstream f(out / "fusion.json", std::ios::in | std::ios::out);
+    std::fstream f(out / "strands.obj", std::ios::in | std::ios::out);
+    const char c = char(f.get());
     f.seekp(0);
-    f.put(' ');
+    f.put(c == '#' ? '%' : '#');
   }
   r = RunTool("server/tools/hair-reconstruct",
               session_.string() + " --calibration " + rig_.string() + " --out " + out.string() + " --json --no-render --segmentation thesis");
   ASSERT_EQ(r.exit_code, 0) << r.out;
-  EXPECT_TRUE(Events(r.out).back().reused.empty()) << r.out;
-  EXPECT_NE(ReadJson(out / "summary.json")["stages"][0]["why_rerun"].get<std::string>().find("fusion.json"), std::string::npos);
+  EXPECT_EQ(Events(r.out).back().reused, (std::vector<std::string>{"fuse", "strands"})) << r.out;
+  EXPECT_NE(ReadJson(out / "summary.json")["stages"][2]["why_rerun"].get<std::string>().find("strands.obj"), std::string::npos);
 }
 
+// Also the allowed missing station: the session lacks station 4, and fusion goes on without it.
 TEST_F(Reconstruct, SigtermCancelsTheRunningStageAndLeavesItsFilesOut) {
-  ASSERT_EQ(first_.exit_code, 0) << first_.out;
+  ASSERT_FALSE(session_.empty());
+  const fs::path copy = CopySession("cancel-missing-4");
+  json m = ReadJson(copy / "manifest.json");
+  m["stations"][3]["present"] = false;
+  m["stations"][3]["missing_reason"] = "no heartbeat for 10 s";
+  std::ofstream(copy / "manifest.json") << m.dump(2);
   const fs::path out = root_ / "recon-cancel";
   const fs::path log = root_ / "cancel.log";
   const std::string tool = testing::BuiltTool("server/tools/hair-reconstruct").string();
-  const std::vector<std::string> args = {tool, session_.string(), "--calibration", rig_.string(), "--out", out.string(), "--json", "--no-render"};
+  const std::vector<std::string> args = {tool,     copy.string(), "--calibration",           rig_.string(), "--out", out.string(),
+                                         "--json", "--no-render", "--allow-missing-stations"};
   const pid_t pid = fork();
   if (pid == 0) {
     const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -270,8 +281,10 @@ TEST_F(Reconstruct, SigtermCancelsTheRunningStageAndLeavesItsFilesOut) {
   ASSERT_FALSE(events.empty());
   EXPECT_EQ(events.back().kind, ReconstructEventKind::kCancelled);
   EXPECT_EQ(events.back().stage, "strands");
-  // fuse finished and is in the folder; nothing of the cancelled strand stage is.
+  // fuse finished, on stations 1-3, and is in the folder; nothing of the cancelled strand stage is.
   EXPECT_TRUE(fs::exists(out / "fused.ply"));
+  EXPECT_TRUE(fs::exists(out / "station-3.ply"));
+  EXPECT_FALSE(fs::exists(out / "station-4.ply"));
   EXPECT_FALSE(fs::exists(out / "strands.json"));
   EXPECT_FALSE(fs::exists(out / "mask-1.png"));
   EXPECT_FALSE(fs::exists(out / ".staging-strands"));
@@ -281,7 +294,7 @@ TEST_F(Reconstruct, SigtermCancelsTheRunningStageAndLeavesItsFilesOut) {
   EXPECT_EQ(s["failed_stage"], "strands");
 }
 
-TEST_F(Reconstruct, AMissingStationIsAnErrorUnlessAllowed) {
+TEST_F(Reconstruct, AMissingStationIsAnError) {
   const fs::path copy = CopySession("missing-4");
   json m = ReadJson(copy / "manifest.json");
   m["stations"][3]["present"] = false;
