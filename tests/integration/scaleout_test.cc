@@ -222,9 +222,12 @@ TEST_F(ScaleOut, ASlurmJobArrayReconstructsEverySessionOfAFolder) {
       auto text = ReadFileText(e.path());
       ASSERT_TRUE(text.ok());
       EXPECT_NE(text->find("hair-reconstruct exited 0"), std::string::npos) << *text;
+      const size_t at = text->find("hair-reconstruct exited");
+      if (at != std::string::npos) std::printf("%s: %s\n", e.path().filename().c_str(), text->substr(at, text->find(';', at) - at).c_str());
     }
   EXPECT_EQ(tasks, 3);
-  std::printf("Slurm up in %.1f s; the array of 3 tasks (1 core each) done in %.1f s wall: %s", up_s, wall_s, r.out.c_str());
+  // sbatch --wait polls the job with growing intervals: its wall time is an upper bound.
+  std::printf("Slurm up in %.1f s; sbatch --wait returned after %.1f s: %s", up_s, wall_s, r.out.c_str());
 }
 
 }  // namespace
