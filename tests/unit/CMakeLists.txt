@@ -17,7 +17,7 @@ hair_test(eval_test SOURCES eval/strand_metrics_test.cc eval/surface_distance_te
 hair_test(eval_realdata_test SOURCES eval/realism_realdata_test.cc LINK hair::eval hair::io LABELS realdata)
 hair_test(export_test SOURCES export/contact_sheet_test.cc export/strand_obj_test.cc export/blender_scene_test.cc
   LINK hair::export hair::sim hair::geometry hair::opencv nlohmann_json::nlohmann_json LABELS unit)
-hair_test(pipeline_test SOURCES pipeline/calibration_inputs_test.cc pipeline/fuse_session_test.cc
+hair_test(pipeline_test SOURCES pipeline/calibration_inputs_test.cc pipeline/fuse_session_test.cc pipeline/reconstruct_test.cc
   LINK hair::pipeline hair::sim nlohmann_json::nlohmann_json LABELS unit)
 hair_test(net_test SOURCES net/clock_sync_test.cc net/wire_test.cc net/convert_test.cc LINK hair::net hair::proto LABELS unit)
 hair_test(codec_test SOURCES codec/depth_codec_test.cc codec/jpeg_region_test.cc codec/image_codec_test.cc LINK hair::codec LABELS unit)
@@ -34,7 +34,7 @@ hair_test(fusion_test SOURCES fusion/icp_test.cc fusion/pose_graph_test.cc fusio
 hair_test(fusion_realdata_test SOURCES fusion/bunny_realdata_test.cc fusion/face_box_realdata_test.cc
   LINK hair::fusion hair::export hair::pipeline hair::opencv LABELS realdata)
 hair_test(service_test SOURCES service/station_registry_test.cc service/capture_coordinator_test.cc service/capture_session_test.cc
-  service/operator_api_test.cc service/job_runner_test.cc LINK hair::service hair::codec LABELS unit)
+  service/operator_api_test.cc service/job_runner_test.cc service/reconstruct_job_test.cc LINK hair::service hair::codec LABELS unit)
 hair_test(service_loopback_test SOURCES service/capture_server_test.cc service/operator_client_test.cc  # sockets on 127.0.0.1
   LINK hair::service hair::operator_client hair::codec LABELS integration)
 hair_test(hair_trace_test SOURCES hair/orientation_test.cc hair/trace2d_test.cc eval/strand2d_metrics_test.cc
