@@ -47,12 +47,16 @@ struct ConnectionOptions {
   // true: the thesis's plane measures in (4.12), the slope angle and curvature (4.6) of the X-Y
   // projection; false: the 3D angle between the ends' directions and the 3D curvature (4.7).
   bool plane_weight = false;
-  // Distance gate: a tip and a root farther apart than this are never joined, metres (> 0).
-  double max_gap_m = 0.035;
+  // Distance gate: a tip and a root farther apart than this are never joined, metres (> 0). 10 mm:
+  // on the simulated sessions' automatic strands, under 3 % (curly) to 21 % (wavy) of the joins
+  // made at 35 mm and 50 deg were right, and each wrong join lays a bridge of fill points where no
+  // hair is; a long gap's join is a guess the ends' directions cannot support.
+  double max_gap_m = 0.010;
   // Angle gate: the tip's direction and the root's (continued) direction differ by at most this,
   // degrees (0, 180]. Wavy hair turns 25-40 deg across a 15 mm gap and 1 mm of noise adds ~20
-  // deg to each end: 50 deg missed fewest right joins for the fewest wrong (strand_curves_bench).
-  double max_angle_deg = 50;
+  // deg to each end: 50 deg missed fewest right joins for the fewest wrong on cut truth strands
+  // (strand_curves_bench), but on traced strands the wrong joins dominate (see max_gap_m): 30 deg.
+  double max_angle_deg = 30;
   // Angle gate on the gap: the chord from tip to root differs from either end's direction by at
   // most this, degrees (0, 180]; checked only for gaps of at least min_chord_m (metres, >= 0),
   // whose direction the noise on the points does not swamp.

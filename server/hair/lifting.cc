@@ -1,5 +1,6 @@
 #include "server/hair/lifting.h"
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
@@ -290,6 +291,9 @@ Status LiftOptions::Validate() const {
   if (!(max_depth_jump_m > 0)) return InvalidArgument("LiftOptions.max_depth_jump_m must be > 0");
   if (!(reference_window_px > 0)) return InvalidArgument("LiftOptions.reference_window_px must be > 0");
   if (!(split_depth_jump_m > 0)) return InvalidArgument("LiftOptions.split_depth_jump_m must be > 0");
+  if (!(depth_fit_half_window_m == 0 || (depth_fit_half_window_m >= 0.0005 && depth_fit_half_window_m <= 0.05)))
+    return InvalidArgument("LiftOptions.depth_fit_half_window_m " + std::to_string(depth_fit_half_window_m) + ": expected 0 or 0.0005..0.05 m");
+  if (!(fallback_fit_weight >= 0 && fallback_fit_weight <= 1)) return InvalidArgument("LiftOptions.fallback_fit_weight: expected 0..1");
   if (!(max_gap_px >= 0)) return InvalidArgument("LiftOptions.max_gap_px must be >= 0");
   if (min_points < 1) return InvalidArgument("LiftOptions.min_points must be >= 1");
   return Status::Ok();
@@ -411,6 +415,66 @@ Eigen::Vector3d Estimate(const LiftOptions& o, const DslrPointMap& map, const Ei
   std::nth_element(z.begin(), z.begin() + z.size() / 2, z.end());
   const Eigen::Vector3d ray = map.Ray(pixel);
   return ray * (double(z[z.size() / 2]) / ray.z());
+}
+
+// The depths z (DSLR frame) of one piece's samples, at arc lengths s (metres), regularised as
+// LiftOptions.depth_fit_half_window_m says: per sample a weighted least-squares quadratic in the arc
+// length over the samples within h of it (tricube weights times the prior weights w), twice
+// reweighted by Tukey's bisquare on the residuals of the previous pass (scale: 1.4826 times their
+// median absolute value over the piece, at least 0.3 mm). Pieces of fewer than 3 samples are left.
+std::vector<double> FitDepthAlongPiece(const std::vector<double>& s, const std::vector<double>& z, const std::vector<double>& w, double h) {
+  const size_t n = z.size();
+  if (n < 3 || h <= 0) return z;
+  std::vector<double> fit = z, robust(n, 1.0), resid(n);
+  for (int pass = 0; pass < 3; ++pass) {
+    if (pass > 0) {
+      for (size_t i = 0; i < n; ++i) resid[i] = std::abs(z[i] - fit[i]);
+      std::vector<double> r = resid;
+      std::nth_element(r.begin(), r.begin() + n / 2, r.end());
+      const double scale = std::max(1.4826 * r[n / 2], 0.0003), c = 4.685 * scale;
+      for (size_t i = 0; i < n; ++i) {
+        const double u = resid[i] / c;
+        robust[i] = u < 1 ? (1 - u * u) * (1 - u * u) : 0;
+      }
+    }
+    std::vector<double> next(n);
+    size_t lo = 0, hi = 0;
+    for (size_t i = 0; i < n; ++i) {
+      while (s[i] - s[lo] > h) ++lo;
+      while (hi + 1 < n && s[hi + 1] - s[i] <= h) ++hi;
+      // Normal equations of z ~ a + b t + c t^2, t = (s_j - s_i) / h.
+      Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
+      Eigen::Vector3d atz = Eigen::Vector3d::Zero();
+      double wsum = 0, wz = 0;
+      int used = 0;
+      for (size_t j = lo; j <= hi; ++j) {
+        const double t = (s[j] - s[i]) / h, a = 1 - std::abs(t * t * t);
+        const double wj = a * a * a * w[j] * robust[j];
+        if (wj <= 0) continue;
+        const Eigen::Vector3d row(1, t, t * t);
+        ata += wj * row * row.transpose();
+        atz += wj * z[j] * row;
+        wsum += wj;
+        wz += wj * z[j];
+        ++used;
+      }
+      if (wsum <= 0) {
+        next[i] = fit[i];
+        continue;
+      }
+      next[i] = wz / wsum;
+      if (used >= 3) {
+        Eigen::LDLT<Eigen::Matrix3d> ldlt(ata);
+        if (ldlt.info() == Eigen::Success && ldlt.isPositive() && std::abs(ldlt.vectorD().minCoeff()) > 1e-9 * wsum) {
+          const Eigen::Vector3d coef = ldlt.solve(atz);
+          // A quadratic is trusted only near the window's weighted mean depth (1 cm).
+          if (coef.allFinite() && std::abs(coef(0) - next[i]) < 0.01) next[i] = coef(0);
+        }
+      }
+    }
+    fit = std::move(next);
+  }
+  return fit;
 }
 
 }  // namespace
@@ -536,6 +600,32 @@ Result<LiftResult> LiftStrands(const LiftOptions& o, const DslrPointMap& map, in
       index.clear();
       fallback.clear();
     };
+    // The samples of the current piece; its depths are regularised (depth_fit_half_window_m) when it ends.
+    std::vector<const Sample*> run;
+    auto end_run = [&]() {
+      if (run.empty()) return;
+      std::vector<double> depth_z, weight, arc_m;
+      for (size_t k = 0; k < run.size(); ++k) {
+        // Arc length across the ray, metres: the pixel arc times the depth over the focal length.
+        const double m_per_px = run[k]->p_dslr.z() / map.dslr().fx;
+        arc_m.push_back(k == 0 ? 0.0 : arc_m.back() + (run[k]->arc - run[k - 1]->arc) * m_per_px);
+        depth_z.push_back(run[k]->p_dslr.z());
+        weight.push_back(run[k]->fallback ? o.fallback_fit_weight : 1.0);
+      }
+      const std::vector<double> fitted =
+          o.depth_fit_half_window_m > 0 && !thesis ? FitDepthAlongPiece(arc_m, depth_z, weight, o.depth_fit_half_window_m) : depth_z;
+      for (size_t k = 0; k < run.size(); ++k) {
+        const Sample& q = *run[k];
+        const Eigen::Vector3d ray = map.Ray(q.pixel);
+        const Eigen::Vector3d p_dslr = fitted[k] > 0 && fitted[k] != depth_z[k] ? Eigen::Vector3d(ray * (fitted[k] / ray.z())) : q.p_dslr;
+        const Eigen::Vector3d p = map.rig_from_dslr() * p_dslr;
+        piece.points.push_back({float(p.x()), float(p.y()), float(p.z())});
+        index.push_back(q.index);
+        fallback.push_back(q.fallback ? 1 : 0);
+      }
+      run.clear();
+      flush();
+    };
     const Sample* prev = nullptr;
     bool dropped_since = false;
     for (const Sample& q : samples) {
@@ -544,15 +634,13 @@ Result<LiftResult> LiftStrands(const LiftOptions& o, const DslrPointMap& map, in
         dropped_since = true;
         continue;
       }
-      if (prev && ((dropped_since && q.arc - prev->arc > o.max_gap_px) || std::abs(q.p_dslr.z() - prev->p_dslr.z()) > o.split_depth_jump_m)) flush();
-      const Eigen::Vector3d p = map.rig_from_dslr() * q.p_dslr;
-      piece.points.push_back({float(p.x()), float(p.y()), float(p.z())});
-      index.push_back(q.index);
-      fallback.push_back(q.fallback ? 1 : 0);
+      if (prev && ((dropped_since && q.arc - prev->arc > o.max_gap_px) || std::abs(q.p_dslr.z() - prev->p_dslr.z()) > o.split_depth_jump_m))
+        end_run();
+      run.push_back(&q);
       prev = &q;
       dropped_since = false;
     }
-    flush();
+    end_run();
     if (pieces == 0) ++sum.strands_lost;
     if (pieces > 1) ++sum.strands_split;
   }

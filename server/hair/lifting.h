@@ -176,6 +176,18 @@ struct LiftOptions {
   double reference_window_px = 60;
   // Consecutive lifted points farther apart than this along the DSLR axis split the strand, metres (> 0).
   double split_depth_jump_m = 0.015;
+  // The depth along each piece is regularised: the DSLR fixes a lifted point across its ray to a
+  // fraction of a millimetre, but the depth comes from the Kinect cloud, whose noise (millimetres,
+  // independent from one sample to the next) zigzags the strand along the ray and turns its
+  // tangents. Each point's depth becomes a robust local quadratic fit (tricube weights, two
+  // bisquare reweightings) of the piece's depths within this arc length either side, metres
+  // (0 = off, else 0.0005..0.05); its pixel stays where the 2D strand put it. 8 mm: on the
+  // simulated sessions the lifted pieces' P(2 mm, 20°) went from 0.39 to 0.61 (curly, 4 mm: 0.54,
+  // 12 mm: 0.62, while a window much longer than a curl's half period would flatten it).
+  double depth_fit_half_window_m = 0.008;
+  // In that fit a point the nearby search lifted counts this much against a direct one (0..1):
+  // its depth comes from a surface beside the pixel, not at it.
+  double fallback_fit_weight = 0.25;
   // A run of dropped samples longer than this arc length splits the strand instead of being
   // bridged, px (>= 0).
   double max_gap_px = 20;

@@ -76,7 +76,10 @@ RootAttachment AttachRoot(const Sphere& skull, double attach_m, double on_scalp_
         if (s > 0 && s <= 2 * attach_m) target = p[0] + s * u, hit = true;
       }
     }
-    if (!hit) target = radial > 0 ? Eigen::Vector3d(skull.centre_m + rel * (skull.radius_m / radial)) : p[0];
+    // A root whose own direction misses the scalp is left: a hair does not turn a corner to reach
+    // it, and the jump to the nearest scalp point (a segment across the hair's direction) was
+    // wrong points wherever a piece merely ended near the head.
+    if (!hit) return RootAttachment::kUnattached;
     p.insert(p.begin(), target);
     return RootAttachment::kExtended;
   }

@@ -36,9 +36,9 @@ struct MergeOptions {
   // Compare strands of the same view too (false: duplicates are looked for across views only).
   bool within_view = false;
   // A root within this of the skull sphere's surface is attached to it: outside, the strand is
-  // extended back along its root direction onto the sphere (or to the nearest sphere point when
-  // that direction misses it); inside, the strand is cut where it leaves the sphere. Metres (>= 0;
-  // 0 = no attachment).
+  // extended back along its root direction onto the sphere (left unattached when that direction
+  // misses the sphere within twice this); inside, the strand is cut where it leaves the sphere.
+  // Metres (>= 0; 0 = no attachment).
   double root_attach_distance_m = 0.01;
   // A root closer to the surface than this already is on the scalp and is not moved, metres (>= 0).
   double root_on_scalp_m = 1e-4;

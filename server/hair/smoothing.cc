@@ -14,6 +14,8 @@ Status SmoothingOptions::Validate() const {
   if (samples < 3) return bad("samples must be >= 3, got " + std::to_string(samples));
   if (median_window < 1 || median_window % 2 == 0) return bad("median_window must be odd and >= 1, got " + std::to_string(median_window));
   if (average_window < 1 || average_window % 2 == 0) return bad("average_window must be odd and >= 1, got " + std::to_string(average_window));
+  if (!(max_sample_spacing_m == 0 || (max_sample_spacing_m >= 0.0005 && max_sample_spacing_m <= 0.05)))
+    return bad("max_sample_spacing_m must be 0 or 0.0005..0.05 m, got " + std::to_string(max_sample_spacing_m));
   if (control_points < 2) return bad("control_points must be >= 2, got " + std::to_string(control_points));
   return Status::Ok();
 }
@@ -95,7 +97,9 @@ Result<SmoothingResult> SmoothStrands(const SmoothingOptions& o, const std::vect
       ++sum.dropped;
       continue;
     }
-    const std::vector<Eigen::Vector3d> samples = spline->SampleByArcLength(o.samples);
+    int count = o.samples;
+    if (o.max_sample_spacing_m > 0) count = std::max(count, int(std::ceil(spline->Length() / o.max_sample_spacing_m)) + 1);
+    const std::vector<Eigen::Vector3d> samples = spline->SampleByArcLength(count);
     const std::vector<Eigen::Vector3d> smooth = MovingAverage(MedianFilter(samples, o.median_window), o.average_window);
     double sq = 0;
     for (size_t k = 0; k < samples.size(); ++k) sq += (smooth[k] - samples[k]).squaredNorm();

@@ -16,6 +16,11 @@ namespace hair::strands {
 struct SmoothingOptions {
   // Points sampled along each strand's spline, evenly by arc length, before filtering (>= 3).
   int samples = 30;
+  // A longer strand takes more samples, so that they lie at most this far apart, metres (0 = always
+  // `samples`; else 0.0005..0.05): the filter windows then span a length, not a share of the strand,
+  // and a long curly strand keeps its curls (the thesis's 30 samples put the median's 9 points
+  // over 35 mm of a 110 mm strand, a whole curl period).
+  double max_sample_spacing_m = 0.0015;
   // Median filter window, points (odd, >= 1): the thesis's point and its eight neighbours.
   int median_window = 9;
   // Moving average window (4.18), points (odd, >= 1).

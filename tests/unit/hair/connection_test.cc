@@ -26,6 +26,15 @@ double DistanceToWavy(const Eigen::Vector3d& q) {
   return best;
 }
 
+// The gates these tests were written against (the defaults before the traced strands' wrong joins
+// made them stricter): a 35 mm gap, 50 deg; the tests' pieces are 15 mm apart.
+ConnectionOptions WideGates() {
+  ConnectionOptions o;
+  o.max_gap_m = 0.035;
+  o.max_angle_deg = 50;
+  return o;
+}
+
 TEST(ConnectionOptionsTest, DefaultsAreValid) { EXPECT_TRUE(ConnectionOptions().Validate().ok()); }
 
 TEST(ConnectionOptionsTest, ValidateNamesTheField) {
@@ -51,7 +60,7 @@ TEST(ConnectionOptionsTest, ValidateNamesTheField) {
 // mm) and the joined strand turns by less than 25 deg between neighbouring segments.
 TEST(ConnectPiecesTest, TwoPiecesOfOneCurveConnectSmoothly) {
   const std::vector<Strand> pieces{ToStrand(WavyPart(0.08, -0.02)), ToStrand(WavyPart(-0.035, -0.12))};
-  ConnectionOptions o;
+  ConnectionOptions o = WideGates();
   o.classification = PieceClassification::kHeight;  // (4.5)
   auto r = ConnectPieces(o, pieces, std::nullopt);
   ASSERT_TRUE(r.ok()) << r.status().ToString();
@@ -80,7 +89,7 @@ TEST(ConnectPiecesTest, TwoPiecesOfOneCurveConnectSmoothly) {
 
 // The thesis's D, C, E alone (fill_step_m = 0): three points, in order, inside the gap.
 TEST(ConnectPiecesTest, ThesisInterpolationPutsDCEInTheGap) {
-  ConnectionOptions o;
+  ConnectionOptions o = WideGates();
   o.fill_step_m = 0;
   const std::vector<Strand> pieces{ToStrand(WavyPart(0.08, -0.02)), ToStrand(WavyPart(-0.035, -0.12))};
   auto r = ConnectPieces(o, pieces, std::nullopt);
@@ -101,7 +110,7 @@ TEST(ConnectPiecesTest, ThesisInterpolationPutsDCEInTheGap) {
 
 TEST(ConnectPiecesTest, FarApartPiecesDoNotConnect) {
   const std::vector<Strand> pieces{ToStrand(WavyPart(0.08, -0.02)), ToStrand(WavyPart(-0.07, -0.12))};  // 50 mm apart
-  ConnectionOptions o;
+  ConnectionOptions o = WideGates();
   o.classification = PieceClassification::kHeight;
   auto r = ConnectPieces(o, pieces, std::nullopt);
   ASSERT_TRUE(r.ok());
@@ -116,7 +125,7 @@ TEST(ConnectPiecesTest, PieceAtNinetyDegreesDoesNotConnect) {
   const Eigen::Vector3d start = Wavy(-0.02) + Eigen::Vector3d(0, -0.01, 0);
   for (int k = 0; k < 30; ++k) sideways.push_back(start + Eigen::Vector3d(0.0025 * k, -0.0001 * k, 0));  // runs along +x
   const std::vector<Strand> pieces{ToStrand(WavyPart(0.08, -0.02)), ToStrand(sideways)};
-  auto r = ConnectPieces(ConnectionOptions(), pieces, std::nullopt);
+  auto r = ConnectPieces(WideGates(), pieces, std::nullopt);
   ASSERT_TRUE(r.ok());
   EXPECT_TRUE(r->connections.empty());
   EXPECT_EQ(r->summary.rejected_by_angle, 1u);
@@ -126,7 +135,7 @@ TEST(ConnectPiecesTest, PieceAtNinetyDegreesDoesNotConnect) {
 // agree, the gap's direction does not.
 TEST(ConnectPiecesTest, ParallelNeighbourDoesNotConnect) {
   const std::vector<Strand> pieces{ToStrand(WavyPart(0.08, -0.02)), ToStrand(WavyPart(-0.0225, -0.12, Eigen::Vector3d(0, 0, 0.008)))};
-  auto r = ConnectPieces(ConnectionOptions(), pieces, std::nullopt);
+  auto r = ConnectPieces(WideGates(), pieces, std::nullopt);
   ASSERT_TRUE(r.ok());
   EXPECT_TRUE(r->connections.empty());
   EXPECT_EQ(r->summary.rejected_by_angle, 1u);
@@ -138,7 +147,7 @@ TEST(ConnectPiecesTest, TwoWaySelectionPairsEachPieceWithItsOwn) {
   const Eigen::Vector3d side(0, 0, 0.012);
   const std::vector<Strand> pieces{ToStrand(WavyPart(-0.04, -0.12)), ToStrand(WavyPart(0.08, -0.025)), ToStrand(WavyPart(0.08, -0.025, side)),
                                    ToStrand(WavyPart(-0.04, -0.12, side))};
-  ConnectionOptions o;
+  ConnectionOptions o = WideGates();
   o.max_offset_deg = 180;  // let only the weight decide
   auto r = ConnectPieces(o, pieces, std::nullopt);
   ASSERT_TRUE(r.ok());
@@ -152,7 +161,7 @@ TEST(ConnectPiecesTest, TwoWaySelectionPairsEachPieceWithItsOwn) {
 TEST(ConnectPiecesTest, StrandSplitTwiceComesBackWhole) {
   const std::vector<Strand> pieces{ToStrand(WavyPart(-0.07, -0.12)), ToStrand(WavyPart(0.08, 0.0)), ToStrand(WavyPart(-0.01, -0.06))};
   // By (4.5) the middle piece's root would pass for a reference's; the skull tells them apart.
-  ConnectionOptions o;
+  ConnectionOptions o = WideGates();
   o.classification = PieceClassification::kSkull;
   auto r = ConnectPieces(o, pieces, Sphere{Eigen::Vector3d(0, 0.05, 0), 0.03});
   ASSERT_TRUE(r.ok());
@@ -160,7 +169,7 @@ TEST(ConnectPiecesTest, StrandSplitTwiceComesBackWhole) {
   EXPECT_EQ(r->sources[0], (std::vector<int>{1, 2, 0}));
   EXPECT_EQ(r->summary.rounds, 2);
   // Without classes (the default) both gaps close in the first round.
-  auto n = ConnectPieces(ConnectionOptions(), pieces, std::nullopt);
+  auto n = ConnectPieces(WideGates(), pieces, std::nullopt);
   ASSERT_TRUE(n.ok());
   ASSERT_EQ(n->strands.size(), 1u);
   EXPECT_EQ(n->sources[0], (std::vector<int>{1, 2, 0}));
@@ -175,7 +184,7 @@ TEST(ConnectPiecesTest, NoClassesNeverMakeALoop) {
     a.emplace_back(0.02 * std::cos(phi), 0.02 * std::sin(phi), 0);
     b.emplace_back(0.02 * std::cos(phi + std::numbers::pi), 0.02 * std::sin(phi + std::numbers::pi), 0);
   }
-  ConnectionOptions o;
+  ConnectionOptions o = WideGates();
   o.max_angle_deg = o.max_offset_deg = 90;
   auto r = ConnectPieces(o, {ToStrand(a), ToStrand(b)}, std::nullopt);
   ASSERT_TRUE(r.ok());
@@ -187,7 +196,7 @@ TEST(ConnectPiecesTest, NoClassesNeverMakeALoop) {
 TEST(ConnectPiecesTest, SkullClassification) {
   const Sphere skull{Eigen::Vector3d(0, 0, 0), 0.07};
   const std::vector<Strand> pieces{ToStrand(WavyPart(0.075, -0.02)), ToStrand(WavyPart(-0.035, -0.12))};
-  ConnectionOptions o;
+  ConnectionOptions o = WideGates();
   o.classification = PieceClassification::kSkull;
   auto r = ConnectPieces(o, pieces, skull);
   ASSERT_TRUE(r.ok());
@@ -205,7 +214,7 @@ TEST(ConnectPiecesTest, DivisionGuards) {
   Strand zero = ToStrand({{0, -0.05, 0}, {0, -0.05, 0}, {0, -0.05, 0}});
   Strand single = ToStrand({{0.01, -0.05, 0}});
   const std::vector<Strand> pieces{ToStrand(top), ToStrand(bottom), zero, single, Strand{}};
-  ConnectionOptions o;
+  ConnectionOptions o = WideGates();
   o.height_delta_m = 0.01;  // (4.5): mean root height 0.055 m, so the bottom's root at 0.03 m is a piece
   auto r = ConnectPieces(o, pieces, std::nullopt);
   ASSERT_TRUE(r.ok()) << r.status().ToString();
@@ -221,12 +230,24 @@ TEST(ConnectPiecesTest, DivisionGuards) {
 }
 
 TEST(ConnectPiecesTest, PlaneWeightConnectsToo) {
-  ConnectionOptions o;
+  ConnectionOptions o = WideGates();
   o.plane_weight = true;
   const std::vector<Strand> pieces{ToStrand(WavyPart(0.08, -0.02)), ToStrand(WavyPart(-0.035, -0.12))};
   auto r = ConnectPieces(o, pieces, std::nullopt);
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r->connections.size(), 1u);
+}
+
+// The default gates join only short gaps: a 15 mm gap between two pieces of one wavy strand stays
+// open (no connection is an outcome), while the wider gates join it.
+TEST(ConnectPiecesTest, DefaultGatesLeaveAWideGapOpen) {
+  const std::vector<Strand> pieces{ToStrand(WavyPart(0.08, -0.02)), ToStrand(WavyPart(-0.035, -0.12))};
+  auto strict = ConnectPieces(ConnectionOptions(), pieces, std::nullopt);
+  auto wide = ConnectPieces(WideGates(), pieces, std::nullopt);
+  ASSERT_TRUE(strict.ok() && wide.ok());
+  EXPECT_EQ(strict->connections.size(), 0u);
+  EXPECT_EQ(strict->strands.size(), 2u);
+  EXPECT_EQ(wide->connections.size(), 1u);
 }
 
 TEST(ConnectPiecesTest, RejectsNonFinitePoints) {

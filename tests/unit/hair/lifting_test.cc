@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <random>
 
 #include "common/geometry/camera.h"
 
@@ -297,6 +298,77 @@ TEST(LiftingTest, ThinnedCloudsStillLift) {
     EXPECT_EQ(r->summary.dropped_no_surface, 0u);
     for (const auto& p : r->strands[0].points) EXPECT_NEAR(p[2], 0.0, 5e-4);
   }
+}
+
+// Kinect-like depth noise (2 mm along the view, independent per point) on a flat surface: each
+// sample's depth alone zigzags the lifted strand along the DSLR ray; the fit along the piece
+// (depth_fit_half_window_m) takes most of it out and leaves the pixels where they were.
+TEST(LiftingTest, DepthFitAlongThePieceRemovesDepthNoise) {
+  const StationCalibration s = TestStation();
+  std::mt19937 rng(5);
+  std::normal_distribution<float> noise(0.f, 0.002f);
+  std::vector<Eigen::Vector3f> cloud = PlanePoints(0.0, -0.05, 0.05, -0.05, 0.05, 0.002);
+  for (auto& p : cloud) p.z() += noise(rng);
+  const Strand2d st = StrandThrough(s, {{-0.02, -0.01, 0}, {0.0, 0.0, 0}, {0.02, 0.01, 0}});
+  auto rms_and_tangents = [&](const LiftOptions& o, double* rms, double* aligned) {
+    Result<LiftResult> r = LiftStrands(o, s, cloud, {st});
+    ASSERT_TRUE(r.ok()) << r.status().ToString();
+    ASSERT_EQ(r->strands.size(), 1u);
+    const auto& pts = r->strands[0].points;
+    ASSERT_GT(pts.size(), 20u);
+    double sq = 0;
+    size_t ok = 0;
+    const Eigen::Vector3d dir = (RayOnPlane(s, st.points.back(), 0) - RayOnPlane(s, st.points.front(), 0)).normalized();
+    for (size_t k = 0; k < pts.size(); ++k) {
+      sq += P(pts[k]).z() * P(pts[k]).z();  // the true surface is rig z = 0
+      if (k + 1 < pts.size()) ok += std::abs((P(pts[k + 1]) - P(pts[k])).normalized().dot(dir)) > std::cos(20 * M_PI / 180);
+      // The pixel stays: the point projects back onto the 2D strand's line within a pixel.
+      const Eigen::Vector2d px = PixelOf(s, P(pts[k])), a = st.points.front(), b = st.points.back();
+      const Eigen::Vector2d u = (b - a).normalized();
+      EXPECT_LT(std::abs((px - a).x() * u.y() - (px - a).y() * u.x()), 2.0);
+    }
+    *rms = std::sqrt(sq / double(pts.size()));
+    *aligned = double(ok) / double(pts.size() - 1);
+  };
+  LiftOptions off;
+  off.depth_fit_half_window_m = 0;
+  double rms_off = 0, rms_on = 0, aligned_off = 0, aligned_on = 0;
+  rms_and_tangents(off, &rms_off, &aligned_off);
+  rms_and_tangents(LiftOptions(), &rms_on, &aligned_on);
+  EXPECT_LT(rms_on, 0.9 * rms_off) << rms_on << " vs " << rms_off;
+  // Consecutive points (0.8 mm apart) within 20 deg of the strand: 0.57 without the fit, 0.72 with.
+  EXPECT_GT(aligned_on, aligned_off + 0.1) << aligned_on << " vs " << aligned_off;
+}
+
+// The fit is a local quadratic: on a surface that curves (a cylinder of 4 cm radius seen side on,
+// like a curl's outside) it follows the curve and does not flatten it.
+TEST(LiftingTest, DepthFitFollowsACurvedSurface) {
+  const StationCalibration s = TestStation();
+  std::vector<Eigen::Vector3f> cloud;
+  const double radius = 0.04;
+  for (double y = -0.05; y <= 0.05; y += 0.001)
+    for (double a = -1.2; a <= 1.2; a += 0.001 / radius)
+      cloud.emplace_back(float(radius * std::sin(a)), float(y), float(radius * std::cos(a) - radius));
+  std::vector<Eigen::Vector3d> on;
+  for (double a = -0.9; a <= 0.9 + 1e-9; a += 0.1) on.emplace_back(radius * std::sin(a), 0.005, radius * std::cos(a) - radius);
+  Result<LiftResult> r = LiftStrands(LiftOptions(), s, cloud, {StrandThrough(s, on)});
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  ASSERT_EQ(r->strands.size(), 1u);
+  double worst = 0;
+  for (const auto& p : r->strands[0].points) {
+    const Eigen::Vector3d q = P(p);
+    worst = std::max(worst, std::abs(Eigen::Vector2d(q.x(), q.z() + radius).norm() - radius));
+  }
+  EXPECT_LT(worst, 0.0008) << "farthest lifted point from the cylinder";
+}
+
+TEST(LiftingTest, DepthFitOptionsAreChecked) {
+  LiftOptions o;
+  o.depth_fit_half_window_m = 0.0001;
+  EXPECT_NE(o.Validate().message().find("depth_fit_half_window_m"), std::string::npos);
+  o = LiftOptions();
+  o.fallback_fit_weight = 1.5;
+  EXPECT_NE(o.Validate().message().find("fallback_fit_weight"), std::string::npos);
 }
 
 TEST(LiftingTest, NonFinitePixelIsAnErrorNamingIt) {

@@ -147,6 +147,20 @@ TEST(MergeViewsTest, AttachesRootsToTheSkull) {
   EXPECT_EQ(none->summary.roots_unattached, 1u);
 }
 
+// A piece that ends near the head but runs along it (its root direction tangent to the scalp, as
+// hair lying on the head) is not extended: reaching the scalp would take a turn no hair makes.
+TEST(MergeViewsTest, RootAlongTheScalpIsNotBent) {
+  const Sphere skull{Eigen::Vector3d(0, 0, 0), 0.07};
+  std::vector<Eigen::Vector3d> p;
+  for (int k = 0; k <= 30; ++k) p.emplace_back(0.002 * k, 0.075, 0.0);  // 5 mm above the top, level
+  auto r = MergeViews(MergeOptions(), {{ToStrand(p)}}, skull);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->summary.roots_unattached, 1u);
+  EXPECT_EQ(r->summary.roots_extended, 0u);
+  ASSERT_EQ(r->strands[0].points.size(), p.size());
+  EXPECT_LT((ToPoints(r->strands[0]).front() - p.front()).norm(), 1e-6);
+}
+
 TEST(MergeViewsTest, DropsDegenerateAndRejectsNonFinite) {
   auto r = MergeViews(MergeOptions(), {{ToStrand({{0, 0, 0}, {0, 0, 0}}), Strand{}}}, std::nullopt);
   ASSERT_TRUE(r.ok());

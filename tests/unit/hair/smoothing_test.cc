@@ -28,6 +28,9 @@ TEST(SmoothingOptionsTest, Validate) {
   o.average_window = 0;
   EXPECT_FALSE(o.Validate().ok());
   o = SmoothingOptions();
+  o.max_sample_spacing_m = 0.1;
+  EXPECT_NE(o.Validate().message().find("max_sample_spacing_m"), std::string::npos);
+  o = SmoothingOptions();
   o.control_points = 1;
   EXPECT_FALSE(o.Validate().ok());
   o = SmoothingOptions();
@@ -83,6 +86,33 @@ TEST(SmoothingTest, ReducesNoise) {
   EXPECT_GT(r->summary.mean_rms_shift_m, 0);
 }
 
+// A long curly strand (a coil of 6 mm radius and 35 mm period, 110 mm long): the thesis's 30
+// samples put the median's 9 points over a whole period and flatten the coil onto its axis;
+// samples at most max_sample_spacing_m apart keep the filter windows short and the coil.
+TEST(SmoothingTest, LongCoilKeepsItsCurls) {
+  const double radius = 0.006, period = 0.035, pitch = 0.02;  // pitch: axial advance per turn
+  const double turn_length = std::hypot(2 * std::numbers::pi * radius, pitch);
+  auto coil = [&](double s) {
+    const double a = 2 * std::numbers::pi * s / turn_length * (period / period);
+    return Eigen::Vector3d(radius * std::cos(a), -pitch * a / (2 * std::numbers::pi), radius * std::sin(a));
+  };
+  std::vector<Eigen::Vector3d> pts;
+  for (double s = 0; s <= 0.11 + 1e-9; s += 0.001) pts.push_back(coil(s));
+  auto off_axis = [&](const Strand& st) {  // mean distance of the control points from the coil's axis
+    double d = 0;
+    for (const auto& q : ToPoints(st)) d += std::hypot(q.x(), q.z()) / double(st.points.size());
+    return d;
+  };
+  SmoothingOptions thesis;
+  thesis.max_sample_spacing_m = 0;
+  auto flat = SmoothStrands(thesis, {ToStrand(pts)});
+  auto kept = SmoothStrands(SmoothingOptions(), {ToStrand(pts)});
+  ASSERT_TRUE(flat.ok() && kept.ok());
+  EXPECT_LT(off_axis(flat->strands[0]), 0.5 * radius);
+  EXPECT_GT(off_axis(kept->strands[0]), 0.8 * radius);
+  EXPECT_EQ(kept->strands[0].points.size(), 25u);
+}
+
 TEST(SmoothingTest, ResampleGives25PointsEvenlyByArcLength) {
   std::vector<Eigen::Vector3d> p{{0, 0, 0}, {0.001, 0, 0}, {0.05, 0, 0}, {0.05, -0.07, 0}, {0.06, -0.07, 0}};  // uneven steps
   const auto q = ResampleByArcLength(p, 25);
@@ -104,7 +134,9 @@ TEST(SmoothingTest, ResampleGives25PointsEvenlyByArcLength) {
   ASSERT_EQ(out.size(), 25u);
   double lo = 1e9, hi = 0;
   for (size_t i = 1; i < out.size(); ++i) lo = std::min(lo, (out[i] - out[i - 1]).norm()), hi = std::max(hi, (out[i] - out[i - 1]).norm());
-  EXPECT_LT(hi / lo, 1.02);  // chords of equal arcs on a smooth curve
+  // Chords of equal arcs on a smooth curve: equal up to the curve's change of curvature, which the
+  // filters keep more of since their windows span a length (max_sample_spacing_m), not 1/30 of it.
+  EXPECT_LT(hi / lo, 1.05);
 }
 
 TEST(SmoothingTest, DropsDegenerateStrands) {
