@@ -159,8 +159,11 @@ struct LiftOptions {
   double surface_window_px = 0;
   double surface_window_factor = 0.6;
   // The nearby search (§6.2.1) where a pixel has no direct surface: rings out to this radius,
-  // DSLR px (0 = no fallback), growing by ring_step_px (> 0).
-  double fallback_radius_px = 40;
+  // DSLR px (0 = no fallback), growing by ring_step_px (> 0). 12 px (about 3.5 mm at 1.2 m): a
+  // small hole takes the depth of the hair around it, but farther out the surface beside a pixel
+  // is another curl or layer; on curly-2 40 px gave P(2 mm, 20°) 0.52, 12 px 0.54, none 0.57,
+  // at a recall of 0.70, 0.70 and 0.69.
+  double fallback_radius_px = 12;
   double ring_step_px = 4;
   // A fallback keeps only candidates within this depth of the strand's neighbouring direct
   // points (see fallback_without_reference where the strand has none), metres along the DSLR

@@ -124,6 +124,7 @@ TEST(LiftingTest, HoleIsFilledFromTheSurfaceAround) {
   o.sample_step_px = 0;
   o.min_points = 1;
   o.fallback_without_reference = true;  // one pixel: no strand around it to take a depth from
+  o.fallback_radius_px = 40;            // the hole's centre is 6 mm (about 21 px) from its edge
   const Eigen::Vector2d px = PixelOf(s, {0, 0, 0});
   Result<LiftResult> r = LiftStrands(o, s, cloud, {Strand2d{{px}}});
   ASSERT_TRUE(r.ok());
@@ -155,6 +156,7 @@ TEST(LiftingTest, FallbackDoesNotJumpToTheBackground) {
   for (double u = front_edge_u - 200; u < back_edge_u - 20; u += 10) st.points.push_back({u, PixelOf(s, {0, 0, 0.2}).y()});
   LiftOptions o;
   o.min_points = 1;
+  o.fallback_radius_px = 40;  // the thesis's wider search, which reaches the background
   Result<LiftResult> r = LiftStrands(o, s, cloud, {st});
   ASSERT_TRUE(r.ok());
   ASSERT_GE(r->strands.size(), 1u);
@@ -206,7 +208,7 @@ TEST(LiftingTest, StrandOverAWideHoleSplits) {
   EXPECT_EQ(r->source_strand[1], 0);
   EXPECT_EQ(r->summary.strands_split, 1u);
   EXPECT_EQ(r->summary.strands_3d, 2u);
-  // Each side's nearby search reaches 40 px (11 mm) into the strip; its middle stays empty.
+  // Each side's nearby search reaches fallback_radius_px (12 px, 3.5 mm) into the strip; its middle stays empty.
   EXPECT_LT(r->strands[0].points.back()[0], -0.003);
   EXPECT_GT(r->strands[1].points.front()[0], 0.003);
   EXPECT_LT(r->source_index[0].back(), r->source_index[1].front());
