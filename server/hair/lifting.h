@@ -159,8 +159,11 @@ struct LiftOptions {
   double surface_window_px = 0;
   double surface_window_factor = 0.6;
   // The nearby search (§6.2.1) where a pixel has no direct surface: rings out to this radius,
-  // DSLR px (0 = no fallback), growing by ring_step_px (> 0).
-  double fallback_radius_px = 40;
+  // DSLR px (0 = no fallback), growing by ring_step_px (> 0). 12 px (about 3.5 mm at 1.2 m): a
+  // small hole takes the depth of the hair around it, but farther out the surface beside a pixel
+  // is another curl or layer; on curly-2 40 px gave P(2 mm, 20°) 0.52, 12 px 0.54, none 0.57,
+  // at a recall of 0.70, 0.70 and 0.69.
+  double fallback_radius_px = 12;
   double ring_step_px = 4;
   // A fallback keeps only candidates within this depth of the strand's neighbouring direct
   // points (see fallback_without_reference where the strand has none), metres along the DSLR
@@ -176,6 +179,18 @@ struct LiftOptions {
   double reference_window_px = 60;
   // Consecutive lifted points farther apart than this along the DSLR axis split the strand, metres (> 0).
   double split_depth_jump_m = 0.015;
+  // The depth along each piece is regularised: the DSLR fixes a lifted point across its ray to a
+  // fraction of a millimetre, but the depth comes from the Kinect cloud, whose noise (millimetres,
+  // independent from one sample to the next) zigzags the strand along the ray and turns its
+  // tangents. Each point's depth becomes a robust local quadratic fit (tricube weights, two
+  // bisquare reweightings) of the piece's depths within this arc length either side, metres
+  // (0 = off, else 0.0005..0.05); its pixel stays where the 2D strand put it. 8 mm: on the
+  // simulated sessions the lifted pieces' P(2 mm, 20°) went from 0.39 to 0.61 (curly, 4 mm: 0.54,
+  // 12 mm: 0.62, while a window much longer than a curl's half period would flatten it).
+  double depth_fit_half_window_m = 0.008;
+  // In that fit a point the nearby search lifted counts this much against a direct one (0..1):
+  // its depth comes from a surface beside the pixel, not at it.
+  double fallback_fit_weight = 0.25;
   // A run of dropped samples longer than this arc length splits the strand instead of being
   // bridged, px (>= 0).
   double max_gap_px = 20;
