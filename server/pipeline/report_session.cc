@@ -223,9 +223,9 @@ Result<ReportSection> StationsSection(const ReportOptions& o, const fs::path& se
       if (!fs::exists(sil_path)) sil_path = render;
       auto sil = ReadAlphaMask(sil_path);
       if (sil.ok()) {
-        HAIR_ASSIGN_OR_RETURN(ColorImage on_photo, DrawMaskOverlay(*photo, Upscaled(*sil, photo->width, photo->height), o.overlay_width_px));
-        HAIR_ASSIGN_OR_RETURN(ReportImage over,
-                              JpegOf(CloseUp(on_photo, close), o, "the render's hair silhouette (magenta) on the photo" + close_note));
+        const strands::Mask big = Upscaled(*sil, photo->width, photo->height);
+        HAIR_ASSIGN_OR_RETURN(ColorImage on_photo, TintMask(*photo, big.data, big.width, big.height, {40, 220, 255}));
+        HAIR_ASSIGN_OR_RETURN(ReportImage over, JpegOf(CloseUp(on_photo, close), o, "the render's hair silhouette (cyan) on the photo" + close_note));
         g.images.push_back(std::move(over));
       } else {
         g.notes.push_back("the render has no alpha silhouette: " + sil.status().message());
@@ -475,8 +475,10 @@ Result<ReportResult> WriteReportHtml(const ReportOptions& options, const fs::pat
   ReportSummary& s = result.summary;
   ReportPage page;
   page.title = "Hair reconstruction: " + in.session_name;
-  page.lead.push_back("Session " + in.session_name + ", " + std::to_string(in.manifest.stations.size()) + " stations; reconstruction folder " +
-                      recon_dir.filename().string() + "; calibration " + calibration.filename().string() + ".");
+  page.lead.push_back("Session " + in.session_name + ", " + std::to_string(in.manifest.stations.size()) + " stations, " +
+                      (in.manifest.source == "simulator" ? "simulated" : "captured on the rig") +
+                      (in.manifest.created_utc.empty() ? "" : " at " + in.manifest.created_utc) + "; calibration " +
+                      (in.rig.source.empty() ? calibration.filename().string() : in.rig.source) + ".");
   page.lead.push_back(Cell(in.strand_summary.value("final_strands", json(0))) + " final strands of " +
                       Cell(in.strand_summary.value("final_points", json(0))) +
                       " points; strand stage: " + Cell(in.strand_summary.value("message", json(""))) + ".");
