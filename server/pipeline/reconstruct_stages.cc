@@ -344,7 +344,7 @@ StageSpec AccuracyStage(const ReconstructOptions& o) {
   s.weight = 1;
   s.reads_folder = true;
   const AccuracyOptions a;
-  s.options = {{"strands_stage", a.strands_stage}, {"visible", a.visible}, {"cloud", a.cloud}, {"render_alpha_threshold", a.render_alpha_threshold}};
+  s.options = {{"strands_stage", a.strands_stage}, {"visible", a.visible}, {"cloud", a.cloud}, {"render_threshold", a.render_threshold}};
   s.inputs = [](const ReconstructInputs& in) -> Result<json> {
     return json{{"truth_files", in.truth_files}, {"truth_rig_sha256", in.truth_rig_sha256}};
   };
