@@ -151,6 +151,11 @@ Status StrandView(const StrandSessionOptions& o, const strands::SkullResult& sku
         for (const auto& p : a.points_px) s.points.emplace_back(p[0], p[1]);
         v->strands_2d.push_back(std::move(s));
       }
+  } else if (r.hair_pixels == 0) {
+    // A view whose mask holds no hair (a station that sees only the face, or a segmentation that
+    // found nothing) gives no 2D strands; the other views go on.
+    r.source_2d = "auto";
+    r.notes.push_back("the hair mask is empty: no automatic 2D strands from this view");
   } else {
     r.source_2d = "auto";
     Stopwatch sw;

@@ -188,6 +188,9 @@ int main(int argc, char** argv) {
     for (const auto& n : s.reused) reused += (reused.empty() ? "" : ", ") + n;
     char t[32];
     std::snprintf(t, sizeof t, "%.1f s", s.time_s);
+    // What each stage found, in a person's words (its summary's message), reused ones included.
+    for (const auto& st : s.stages)
+      std::cout << "  " << st.name << (st.reused ? " (reused)" : "") << ": " << st.message << "\n";
     std::cout << "done in " << t << (reused.empty() ? "" : "; reused " + reused) << "\n"
               << "wrote " << r->out_dir.string() << " (summary " << r->summary_path.string() << ")\n";
   }
