@@ -166,6 +166,17 @@ Result<ReconstructInputs> ValidateReconstructInputs(const ReconstructOptions& o)
 
 namespace {
 
+// A stage's outcome from its summary: how it ended, its brief report (each summary type's own, so a
+// template: BriefReport is not virtual), and its summary JSON.
+template <class Summary>
+StageOutcome OutcomeOf(const Summary& summary, const std::string& summary_json) {
+  StageOutcome out;
+  out.summary = json::parse(summary_json);
+  out.termination = summary.termination;
+  out.message = summary.BriefReport();
+  return out;
+}
+
 json FusionKeyJson(const fusion::FusionOptions& f) {
   const fusion::IcpOptions& i = f.icp;
   return {{"background", fusion::BackgroundMethodName(f.background)},
@@ -240,10 +251,7 @@ StageSpec FuseStage(const ReconstructOptions& o) {
     HAIR_ASSIGN_OR_RETURN(fusion::FusionResult fused, fusion::FuseStations(fo, in.rig, inputs.stations));
     if (!ReportProgress(progress, 0.9, "writing fused.ply and the station clouds")) return Cancelled("cancelled");
     HAIR_RETURN_IF_ERROR(WriteFusionOutputs(staging, fused, inputs));
-    StageOutcome out;
-    out.summary = json::parse(FusionSummaryJson(fused, inputs));
-    out.termination = fused.summary.termination;
-    out.message = fused.summary.BriefReport();
+    StageOutcome out = OutcomeOf(fused.summary, FusionSummaryJson(fused, inputs));
     for (const std::string& d : fused.summary.drift_warnings) out.message += "; " + d;
     return out;
   };
@@ -264,11 +272,7 @@ StageSpec StrandsStage(const ReconstructOptions& o) {
     so.annotations = o.annotations;
     so.progress = progress;
     HAIR_ASSIGN_OR_RETURN(StrandSessionResult r, RunStrandSession(so, o.session, o.out_dir / "rig-fused.yaml", o.out_dir, staging));
-    StageOutcome out;
-    out.summary = json::parse(StrandSummaryJson(r, so));
-    out.termination = r.summary.termination;
-    out.message = r.summary.BriefReport();
-    return out;
+    return OutcomeOf(r.summary, StrandSummaryJson(r, so));
   };
   return s;
 }
@@ -284,11 +288,7 @@ StageSpec ExportStage(const ReconstructOptions&) {
   s.inputs = [](const ReconstructInputs&) -> Result<json> { return json::object(); };
   s.run = [](const ReconstructInputs&, const fs::path& staging, const StageProgress& progress) -> Result<StageOutcome> {
     HAIR_ASSIGN_OR_RETURN(ExportFilesResult r, RunExportFiles(ExportFilesOptions{}, staging, progress));
-    StageOutcome out;
-    out.summary = json::parse(ExportFilesSummaryJson(r));
-    out.termination = r.summary.termination;
-    out.message = r.summary.BriefReport();
-    return out;
+    return OutcomeOf(r.summary, ExportFilesSummaryJson(r));
   };
   return s;
 }
@@ -328,11 +328,7 @@ StageSpec RenderStage(const ReconstructOptions& o) {
   };
   s.run = [&o](const ReconstructInputs&, const fs::path& staging, const StageProgress& progress) -> Result<StageOutcome> {
     HAIR_ASSIGN_OR_RETURN(RenderSessionResult r, RunRenderSession(RenderOptionsOf(o), o.session, o.out_dir / "rig-fused.yaml", staging, progress));
-    StageOutcome out;
-    out.summary = json::parse(RenderSummaryJson(r));
-    out.termination = r.summary.termination;
-    out.message = r.summary.BriefReport();
-    return out;
+    return OutcomeOf(r.summary, RenderSummaryJson(r));
   };
   return s;
 }
@@ -352,11 +348,7 @@ StageSpec AccuracyStage(const ReconstructOptions& o) {
     AccuracyOptions a;
     a.truth_dir = o.truth_dir;
     HAIR_ASSIGN_OR_RETURN(AccuracyResult r, RunAccuracySession(a, o.out_dir / "rig-fused.yaml", staging, progress));
-    StageOutcome out;
-    out.summary = json::parse(AccuracySummaryJson(r));
-    out.termination = r.summary.termination;
-    out.message = r.summary.BriefReport();
-    return out;
+    return OutcomeOf(r.summary, AccuracySummaryJson(r));
   };
   return s;
 }
@@ -377,11 +369,7 @@ StageSpec ReportStage(const ReconstructOptions& o) {
   s.inputs = [](const ReconstructInputs& in) -> Result<json> { return json{{"manifest_sha256", in.manifest_sha256}}; };
   s.run = [&o](const ReconstructInputs&, const fs::path& staging, const StageProgress& progress) -> Result<StageOutcome> {
     HAIR_ASSIGN_OR_RETURN(ReportResult r, WriteReportHtml(ReportOptions{}, o.session, o.out_dir / "rig-fused.yaml", staging, progress));
-    StageOutcome out;
-    out.summary = json::parse(ReportSummaryJson(r));
-    out.termination = r.summary.termination;
-    out.message = r.summary.BriefReport();
-    return out;
+    return OutcomeOf(r.summary, ReportSummaryJson(r));
   };
   return s;
 }
