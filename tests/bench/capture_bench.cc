@@ -24,6 +24,7 @@
 #include "common/io/session_store.h"
 #include "tests/integration/child_process.h"
 #include "tests/integration/run_tool.h"
+#include "tests/support/free_port.h"
 
 namespace {
 
@@ -86,7 +87,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "capture_bench: hair-keys failed\n");
     return 1;
   }
-  const int base = 32000 + int(getpid() % 5000) * 3;
+  const int base = hair::testing::FreeTcpPorts(3);
   const std::string stations = "tcp://127.0.0.1:" + std::to_string(base), operators = "tcp://127.0.0.1:" + std::to_string(base + 1);
   ChildProcess server(hair::testing::BuiltTool("server/tools/hair-server").string(),
                       {"--keys", keys, "--stations", stations, "--operators", operators, "--sessions", (tmp.path() / "sessions").string(),

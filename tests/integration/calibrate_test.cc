@@ -19,6 +19,7 @@
 #include "common/io/rig_calibration.h"
 #include "tests/integration/child_process.h"
 #include "tests/integration/run_tool.h"
+#include "tests/support/free_port.h"
 
 namespace hair {
 namespace {
@@ -196,7 +197,7 @@ void TheWholeRigChainsAroundTheRingAndReportsItsLoop() {
 // the end, the rig file in the server's calibration store; then the mistakes an operator makes.
 void CalibrateAsAServerJob() {
   const fs::path store = Calibrate::dir_->path() / "sessions";
-  int base = 33000 + int(getpid() % 10000) * 2;
+  int base = hair::testing::FreeTcpPorts(2);
   const std::string operators = "tcp://127.0.0.1:" + std::to_string(base + 1);
   testing::ChildProcess server(
       testing::BuiltTool("server/tools/hair-server").string(),

@@ -12,6 +12,7 @@
 #include "common/io/session_store.h"
 #include "tests/integration/child_process.h"
 #include "tests/integration/run_tool.h"
+#include "tests/support/free_port.h"
 
 namespace hair {
 namespace {
@@ -38,7 +39,7 @@ TEST(CalibrationCapture, TheBoardMovesAndEveryStationThatSeesItSavesItsViews) {
   json placed = json::parse(place.out);
   EXPECT_EQ(placed["placed_for_stations"], json::array({1, 2})) << place.out;
 
-  int base = 31000 + int(getpid() % 10000) * 2;
+  int base = hair::testing::FreeTcpPorts(2);
   const std::string stations = "tcp://127.0.0.1:" + std::to_string(base), operators = "tcp://127.0.0.1:" + std::to_string(base + 1);
   ChildProcess server(testing::BuiltTool("server/tools/hair-server").string(),
                       {"--insecure", "--stations", stations, "--operators", operators, "--sessions", (tmp.path() / "sessions").string(),

@@ -11,6 +11,7 @@
 #include "common/io/session_store.h"
 #include "tests/integration/child_process.h"
 #include "tests/integration/run_tool.h"
+#include "tests/support/free_port.h"
 
 namespace hair {
 namespace {
@@ -25,7 +26,7 @@ class CaptureNetwork : public ::testing::Test {
     keys_ = (tmp_.path() / "keys").string();
     auto k = RunTool("server/tools/hair-keys", "rig --out " + keys_ + " --stations 4 --operators 1");
     ASSERT_EQ(k.exit_code, 0) << k.out;
-    int base = 30000 + int(getpid() % 10000) * 2;
+    int base = hair::testing::FreeTcpPorts(2);
     stations_ = "tcp://127.0.0.1:" + std::to_string(base);
     operators_ = "tcp://127.0.0.1:" + std::to_string(base + 1);
     server_ = std::make_unique<ChildProcess>(

@@ -18,6 +18,7 @@
 #include "common/io/session_store.h"
 #include "tests/integration/child_process.h"
 #include "tests/integration/run_tool.h"
+#include "tests/support/free_port.h"
 
 namespace hair {
 namespace {
@@ -72,7 +73,7 @@ class ReconstructJob : public ::testing::Test {
 
  protected:
   void SetUp() override {
-    const int base = 52000 + int(getpid() % 6000) * 2;
+    const int base = hair::testing::FreeTcpPorts(2);
     operators_ = "tcp://127.0.0.1:" + std::to_string(base + 1);
     server_ = std::make_unique<testing::ChildProcess>(
         testing::BuiltTool("server/tools/hair-server").string(),

@@ -19,6 +19,7 @@
 #include "common/io/file_util.h"
 #include "tests/integration/child_process.h"
 #include "tests/integration/run_tool.h"
+#include "tests/support/free_port.h"
 
 namespace hair {
 namespace {
@@ -153,7 +154,7 @@ class SlurmCluster {
     for (int i = 0; i < 100 && !fs::exists(m + "/munge.sock"); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
     if (!fs::exists(m + "/munge.sock")) return "munged did not start: " + LastLine(m + "/munged.out");
 
-    const int port = 47000 + int(getpid() % 900) * 2;
+    const int port = hair::testing::FreeTcpPorts(2);
     const passwd* me = getpwuid(getuid());
     long mem_mb = sysconf(_SC_PHYS_PAGES) / 1024 * sysconf(_SC_PAGE_SIZE) / 1024;
     std::ostringstream conf;
