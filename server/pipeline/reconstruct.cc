@@ -220,6 +220,18 @@ Result<ReconstructResult> Reconstruct(const ReconstructOptions& given, const Rec
   std::string upstream_key;
   bool rerun_rest = options.force, dropped_absent = false;
   const int count = int(stages.size());
+  // A stage's start, reuse or end, to the observer.
+  auto tell_stage = [&](const std::string& stage, int index, const char* state, double time_s) {
+    if (!observer.on_stage) return;
+    ReconstructEvent e;
+    e.kind = ReconstructEventKind::kStage;
+    e.stage = stage;
+    e.index = index;
+    e.count = count;
+    e.state = state;
+    e.time_s = time_s;
+    observer.on_stage(e);
+  };
   for (size_t i = 0; i < stages.size(); ++i) {
     const StageSpec& spec = stages[i];
     ReconstructStageReport rep;
@@ -258,30 +270,13 @@ Result<ReconstructResult> Reconstruct(const ReconstructOptions& given, const Rec
       for (const CachedOutput& o : cached->outputs) rep.outputs.push_back(o.path);
       rep.time_s = sw.ElapsedS();
       sum.reused.push_back(spec.name);
-      if (observer.on_stage) {
-        ReconstructEvent e;
-        e.kind = ReconstructEventKind::kStage;
-        e.stage = spec.name;
-        e.index = rep.index;
-        e.count = count;
-        e.state = "reused";
-        e.time_s = rep.time_s;
-        observer.on_stage(e);
-      }
+      tell_stage(spec.name, rep.index, "reused", rep.time_s);
       sum.stages.push_back(std::move(rep));
       continue;
     }
     rerun_rest = true;
 
-    if (observer.on_stage) {
-      ReconstructEvent e;
-      e.kind = ReconstructEventKind::kStage;
-      e.stage = spec.name;
-      e.index = rep.index;
-      e.count = count;
-      e.state = "running";
-      observer.on_stage(e);
-    }
+    tell_stage(spec.name, rep.index, "running", 0);
     std::mutex progress_mutex;
     bool cancelled = false;
     const StageProgress progress = [&](double fraction, const std::string& step) {
@@ -381,16 +376,7 @@ Result<ReconstructResult> Reconstruct(const ReconstructOptions& given, const Rec
     rep.termination = outcome.termination;
     rep.message = outcome.message;
     rep.summary = outcome.summary;
-    if (observer.on_stage) {
-      ReconstructEvent e;
-      e.kind = ReconstructEventKind::kStage;
-      e.stage = spec.name;
-      e.index = rep.index;
-      e.count = count;
-      e.state = "done";
-      e.time_s = rep.time_s;
-      observer.on_stage(e);
-    }
+    tell_stage(spec.name, rep.index, "done", rep.time_s);
     sum.stages.push_back(std::move(rep));
   }
   // The stages after a failure, listed as not run.
