@@ -208,4 +208,20 @@ std::vector<fs::path> ListSessions(const fs::path& root) {
   return out;
 }
 
+Result<std::vector<std::string>> RemoveUnfinishedSessionWrites(const fs::path& root) {
+  std::vector<std::string> removed;
+  std::error_code ec;
+  if (!fs::is_directory(root, ec)) return removed;
+  for (const auto& e : fs::directory_iterator(root, ec)) {
+    const std::string n = e.path().filename().string();
+    if (!e.is_directory() || n.size() < 6 || n[0] != '.' || !n.ends_with(".tmp")) continue;
+    fs::remove_all(e.path(), ec);
+    if (ec) return IoError("cannot remove the unfinished session write " + e.path().string() + ": " + ec.message());
+    removed.push_back(n.substr(1, n.size() - 5));
+  }
+  if (ec) return IoError("cannot list the session store " + root.string() + ": " + ec.message());
+  std::sort(removed.begin(), removed.end());
+  return removed;
+}
+
 }  // namespace hair

@@ -94,4 +94,10 @@ Result<VerifyReport> VerifySession(const fs::path& session_dir);
 // Session folders under root (skipping temporaries), sorted by name.
 std::vector<fs::path> ListSessions(const fs::path& root);
 
+// Removes the "<root>/.<name>.tmp" folders a writer left when its process died before Commit
+// (a server killed while writing). Such a write can never be finished: its frames are gone.
+// Returns the names of the sessions whose writes were removed; a folder that cannot be removed
+// is an error naming it.
+Result<std::vector<std::string>> RemoveUnfinishedSessionWrites(const fs::path& root);
+
 }  // namespace hair

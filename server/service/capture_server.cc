@@ -6,6 +6,7 @@
 #include <set>
 
 #include "common/core/clock.h"
+#include "common/io/session_store.h"
 #include "common/net/curve.h"
 #include "server/service/capture_session.h"
 #include "server/service/operator_api.h"
@@ -87,6 +88,10 @@ class CaptureServer::Actor {
 
 Status CaptureServer::Actor::Bind() {
   HAIR_RETURN_IF_ERROR(o_.Validate());
+  // A server killed while writing a session leaves its temporary folder; nothing can finish it.
+  HAIR_ASSIGN_OR_RETURN(std::vector<std::string> unfinished, RemoveUnfinishedSessionWrites(o_.session_root));
+  for (const auto& name : unfinished)
+    spdlog::warn("removed the unfinished write of session {} in {}: the server stopped before it was complete", name, o_.session_root.string());
   try {
     for (zmq::socket_t* s : {&stations_, &operators_}) {
       s->set(zmq::sockopt::linger, 0);

@@ -31,3 +31,6 @@ hair_test(blender_test SOURCES blender_test.cc
 hair_test(scaleout_test SOURCES scaleout_test.cc LINK hair::io nlohmann_json::nlohmann_json LABELS integration SERIAL)
 target_compile_definitions(scaleout_test PRIVATE HAIR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(scaleout_test hair-sim hair-reconstruct)
+# Issue 18's faults: a node or the server killed with SIGKILL mid-capture, a full session store.
+hair_test(faults_test SOURCES faults_test.cc LINK hair::io nlohmann_json::nlohmann_json LABELS integration SERIAL)
+add_dependencies(faults_test hair-server hair-node hairctl hair-keys HairSimDriver)

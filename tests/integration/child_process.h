@@ -1,4 +1,5 @@
-// A daemon started as a real child process for a test, stopped with SIGTERM (then SIGKILL).
+// A daemon started as a real child process for a test, stopped with SIGTERM (then SIGKILL), or
+// killed outright.
 #pragma once
 
 #include <fcntl.h>
@@ -44,6 +45,14 @@ class ChildProcess {
     kill(pid_, SIGTERM);
     for (int i = 0; i < 60 && Running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(50));
     if (Running()) kill(pid_, SIGKILL);
+    int status;
+    waitpid(pid_, &status, 0);
+    pid_ = -1;
+  }
+  // kill -9, as a crash or a power cut would stop it: no signal handler runs.
+  void Kill() {
+    if (pid_ <= 0) return;
+    kill(pid_, SIGKILL);
     int status;
     waitpid(pid_, &status, 0);
     pid_ = -1;

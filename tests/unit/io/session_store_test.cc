@@ -78,6 +78,28 @@ TEST(SessionStore, AbandonedWriterLeavesNothing) {
   EXPECT_TRUE(fs::is_empty(tmp.path()));
 }
 
+TEST(SessionStore, TheWriteOfAKilledProcessIsRemovedAndFinishedSessionsAreKept) {
+  testing::ScopedTempDir tmp;
+  fs::path kept = WriteSample(tmp.path(), "kept");
+  // What a writer leaves when its process dies before Commit: no destructor ran.
+  fs::create_directories(tmp.path() / ".20260101T000000Z-killed.tmp" / "station-1");
+  std::ofstream(tmp.path() / ".20260101T000000Z-killed.tmp" / "station-1" / "depth.png") << "half";
+  std::ofstream(tmp.path() / ".hidden-note") << "not a session write";
+  auto removed = RemoveUnfinishedSessionWrites(tmp.path());
+  ASSERT_TRUE(removed.ok()) << removed.status().ToString();
+  ASSERT_EQ(removed->size(), 1u);
+  EXPECT_EQ((*removed)[0], "20260101T000000Z-killed");
+  EXPECT_FALSE(fs::exists(tmp.path() / ".20260101T000000Z-killed.tmp"));
+  EXPECT_TRUE(fs::exists(tmp.path() / ".hidden-note"));
+  auto v = VerifySession(kept);
+  ASSERT_TRUE(v.ok());
+  EXPECT_TRUE(v->ok()) << v->BriefReport();
+  // A store that does not exist yet has nothing to remove.
+  auto none = RemoveUnfinishedSessionWrites(tmp.path() / "not-yet");
+  ASSERT_TRUE(none.ok());
+  EXPECT_TRUE(none->empty());
+}
+
 TEST(SessionStore, RefusesToOverwriteAndBadPaths) {
   testing::ScopedTempDir tmp;
   fs::path dir = WriteSample(tmp.path(), "wig-c");
