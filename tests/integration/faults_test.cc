@@ -1,6 +1,6 @@
 // Faults a rig meets in a sitting, each injected for real: a node killed with SIGKILL in the
 // middle of a capture, the server killed with SIGKILL while it writes a session, and a session
-// store that runs out of space. Real hair-server and hair-node processes over ZeroMQ TCP on
+// store that runs out of space, and a job whose process dies. Real hair-server and hair-node processes over ZeroMQ TCP on
 // loopback, simulated stations through the real OpenNI2 runtime, hairctl as the operator.
 #include <gtest/gtest.h>
 #include <sys/mount.h>
@@ -178,6 +178,59 @@ TEST_F(Faults, TheServerKilledWhileWritingASessionLeavesNoHalfSessionAfterAResta
   ASSERT_EQ(code, 0) << after.dump() << Logs();
   EXPECT_EQ(ListSessions(sessions_).size(), 2u);
   ExpectEverySessionVerifies();
+}
+
+// A reconstruct job whose process is killed: the job fails with the reason, and the server runs
+// the next one. The job's executable stands in for hair-reconstruct: a script that reports its
+// first stage and then dies of SIGKILL the first time, and finishes the second time.
+TEST_F(Faults, AJobWhoseProcessDiesFailsWithTheReasonAndTheNextJobRuns) {
+  const fs::path script = tmp_.path() / "dies-once.sh";
+  const fs::path marker = tmp_.path() / "died-once";
+  {
+    std::ofstream f(script);
+    f << "#!/bin/sh\n"
+      << "echo '{\"event\":\"stage\",\"stage\":\"fuse\",\"index\":1,\"count\":6,\"state\":\"running\",\"time_s\":0}'\n"
+      << "if [ ! -f " << marker << " ]; then touch " << marker << "; kill -9 $$; fi\n"
+      << "echo '{\"event\":\"done\",\"out\":\"/r\",\"summary\":\"/r/summary.json\",\"reused\":[],\"time_s\":0.1}'\n";
+  }
+  fs::permissions(script, fs::perms::owner_all);
+  // A hair session and a rig in the stores, as a capture and a calibration would have left them.
+  auto w = SessionWriter::Begin(sessions_, "20261216T000000Z-hair");
+  ASSERT_TRUE(w.ok()) << w.status().ToString();
+  SessionManifest m;
+  m.label = "hair";
+  ASSERT_TRUE(w->Commit(m).ok());
+  fs::create_directories(tmp_.path() / "calibrations");
+  std::ofstream(tmp_.path() / "calibrations" / "rig-a.yaml") << "stations: []\n";
+  server_ = std::make_unique<ChildProcess>(
+      testing::BuiltTool("server/tools/hair-server").string(),
+      std::vector<std::string>{"--keys", keys_, "--stations", stations_, "--operators", operators_, "--sessions", sessions_.string(),
+                               "--calibrations", (tmp_.path() / "calibrations").string(), "--reconstruct-exe", script.string()},
+      (tmp_.path() / "server-jobs.log").string());
+  auto start = [&] {
+    int code = -1;
+    json r = Ctl("--timeout-ms 5000 reconstruct --no-wait 20261216T000000Z-hair", &code);
+    EXPECT_EQ(code, 0) << r.dump();
+    return r.value("job_id", std::string());
+  };
+  const std::string first = start(), second = start();
+  ASSERT_FALSE(first.empty() || second.empty());
+  auto ended = [&](const std::string& id) {
+    json j;
+    for (int i = 0; i < 100; ++i) {
+      j = Ctl("job " + id);
+      const std::string state = j.value("state", "");
+      if (state == "failed" || state == "succeeded" || state == "cancelled") break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    return j;
+  };
+  json died = ended(first);
+  EXPECT_EQ(died.value("state", ""), "failed") << died.dump();
+  EXPECT_EQ(died.value("stage", ""), "fuse") << "the stage it died in: " << died.dump();
+  EXPECT_NE(died.dump().find("was killed by signal 9"), std::string::npos) << died.dump();
+  json next = ended(second);
+  EXPECT_EQ(next.value("state", ""), "succeeded") << next.dump() << server_->Log();
 }
 
 // A tmpfs of 48 MB as the session store; a filler file takes the space, as other data would.
