@@ -7,6 +7,7 @@
 #   deploy/netns-lan.sh up              make the namespaces, the bridge and the links
 #   deploy/netns-lan.sh start           keys, hair-server on the server host, hair-node on each station
 #   deploy/netns-lan.sh ctl ARGS...     hairctl on the server host, e.g. `ctl capture --label x`
+#   deploy/netns-lan.sh link N down|up  cut or restore station N's cable (its veth on the bridge)
 #   deploy/netns-lan.sh stop            stop the daemons
 #   deploy/netns-lan.sh down            stop the daemons and remove everything `up` made
 #
@@ -102,6 +103,15 @@ ctl() {
     --key "$state/keys/operators/operator-1.key" --server-key "$state/keys/server.pub" "$@"
 }
 
+# Station N's cable: the bridge end of its veth goes down (cut) or up (plugged back in).
+link() {
+  local i=${1:-} state=${2:-}
+  [[ " ${stations[*]} " == *" $i "* ]] || die "link: no station '$i'; expected one of ${stations[*]}"
+  [[ $state == up || $state == down ]] || die "link: expected 'up' or 'down', got '$state'"
+  ip -n "$lan" link set "v-st$i" "$state"
+  echo "netns-lan: station $i's link is $state"
+}
+
 stop() {
   local f
   for f in "$state"/*.pid; do
@@ -129,6 +139,7 @@ case "${1:-}" in
   up) up ;;
   start) start ;;
   ctl) shift; ctl "$@" ;;
+  link) shift; link "$@" ;;
   stop) stop ;;
   down) down ;;
   *) sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'; exit 2 ;;

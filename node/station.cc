@@ -1,3 +1,4 @@
+#include <algorithm>
 #include "node/station.h"
 
 #include <spdlog/spdlog.h>
@@ -80,6 +81,14 @@ std::unique_ptr<UsbHotplugMonitor> WatchUsb(int station_id, UsbEvents* events) {
 Result<zmq::socket_t> ConnectToServer(const StationOptions& o, zmq::context_t& ctx) {
   zmq::socket_t sock(ctx, zmq::socket_type::dealer);
   sock.set(zmq::sockopt::linger, 0);
+  // A cut cable leaves the TCP connection open with nothing flowing, and TCP's retransmission
+  // backoff would take tens of seconds to notice a restored one. ZMTP heartbeats drop a
+  // connection whose peer has not answered for 10 s (generous, so a loaded server is not cut
+  // off), and a bounded connect retries every 2 s, so the station is back within seconds of
+  // its link.
+  sock.set(zmq::sockopt::heartbeat_ivl, o.heartbeat_ms);
+  sock.set(zmq::sockopt::heartbeat_timeout, std::max(10'000, 3 * o.heartbeat_ms));
+  sock.set(zmq::sockopt::connect_timeout, 2000);
   if (!o.insecure) {
     HAIR_ASSIGN_OR_RETURN(net::CurveKeyPair mine, net::ReadCurveKeyFile(o.key_file));
     HAIR_ASSIGN_OR_RETURN(net::CurveKeyPair server, net::ReadCurveKeyFile(o.server_key_file));

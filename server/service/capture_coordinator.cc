@@ -36,7 +36,10 @@ Result<StartedCapture> CaptureCoordinator::Start(const net::CaptureRequest& requ
   c.wall_ns = wall_ns;
   c.operator_peer = operator_peer;
   c.operator_message = operator_message;
-  for (int id : options_.expected_stations)
+  // A station that registered and was then lost is still part of the rig: without it the
+  // session is partial, and the manifest says why.
+  const std::vector<int> expected = options_.expected_stations.empty() ? registry.Registered() : options_.expected_stations;
+  for (int id : expected)
     if (std::string why = registry.AbsenceReason(id); !why.empty()) c.missing[id] = why;
   StartedCapture started;
   started.capture_id = c.id;

@@ -26,7 +26,8 @@ struct CaptureOptions {
   int trigger_margin_ms = 300;
   // Depth frames averaged when the request asks for 0 (1..64).
   uint32_t default_depth_frames = 8;
-  // Stations a full capture must have; missing ones make a partial session. Empty: those registered.
+  // Stations a full capture must have; missing ones make a partial session. Empty: every station
+  // that registered since the server started, lost ones included.
   std::vector<int> expected_stations;
   Status Validate() const;
 };

@@ -73,6 +73,12 @@ std::vector<int> StationRegistry::Live() const {
   return live;
 }
 
+std::vector<int> StationRegistry::Registered() const {
+  std::vector<int> ids;
+  for (const auto& [id, s] : stations_) ids.push_back(id);
+  return ids;
+}
+
 std::string StationRegistry::AbsenceReason(int station_id) const {
   const RegisteredStation* s = Find(station_id);
   if (!s) return "never connected";

@@ -54,6 +54,8 @@ class StationRegistry {
   const RegisteredStation* Find(int station_id) const;
   // Stations not lost, by id.
   std::vector<int> Live() const;
+  // Every station that registered since the server started, lost or not, by id.
+  std::vector<int> Registered() const;
   // Why a station is not live: "lost (no heartbeat)" or "never connected"; empty when live.
   std::string AbsenceReason(int station_id) const;
   // The status table, ages measured at now_ns. An empty registry is still an answer.

@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
                  "extra arguments for every hair-reconstruct, one string (e.g. \"--quality preview --no-render\")");
   app.add_option("--cancel-grace-s", o.cancel_grace_s, "how long a cancelled reconstruct has between SIGTERM and SIGKILL")
       ->check(CLI::Range(0.1, 600.0));
-  app.add_option("--expect", o.expected_stations, "stations a full capture must have (default: those connected)");
+  app.add_option("--expect", o.expected_stations, "stations a full capture must have (default: every station that registered since the server started)");
   app.add_option("--heartbeat-timeout-ms", o.heartbeat_timeout_ms, "silence after which a station is lost");
   app.add_option("--capture-timeout-ms", o.capture_timeout_ms, "how long a capture waits for each station");
   app.add_option("--trigger-margin-ms", o.trigger_margin_ms, "trigger time T = now + this");

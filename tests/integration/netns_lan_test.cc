@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cstdlib>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -89,6 +90,49 @@ TEST_F(NetnsLan, FourStationHostsCaptureThroughTheServerHost) {
   // The server host is reachable only over the LAN: from this (root) namespace there is no route.
   auto outside = testing::RunTool("server/tools/hairctl", "--server tcp://10.77.0.1:5771 --insecure --timeout-ms 1500 --json status");
   EXPECT_EQ(outside.exit_code, 2) << outside.out;
+}
+
+// Issue 18: one station's cable is cut. The server marks it lost, a capture meanwhile is partial
+// and names it, and the station streams again and captures whole once the cable is back.
+TEST_F(NetnsLan, AStationWhoseLinkIsCutIsLostThenResumes) {
+  auto states = [&] {
+    std::map<int, std::string> out;
+    json s = json::parse(Ctl("status").out, nullptr, false);
+    if (s.is_object() && s.value("ok", false))
+      for (const auto& st : s["stations"]) out[st["station"].get<int>()] = st["state"].get<std::string>();
+    return out;
+  };
+  auto wait_for = [&](int station, const std::string& state, int seconds) {
+    for (int i = 0; i < seconds * 2; ++i) {
+      if (states()[station] == state) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    }
+    return false;
+  };
+  for (int st = 1; st <= 4; ++st) ASSERT_TRUE(wait_for(st, "streaming", 45)) << "station " << st;
+
+  Shell cut = Sh(env_ + " bash " + script_ + " link 3 down");
+  ASSERT_EQ(cut.exit_code, 0) << cut.out;
+  EXPECT_TRUE(wait_for(3, "LOST", 15)) << "the server marks the cut station lost";
+  Shell partial = Ctl("capture --label cut-link --frames 4 --no-dslr");
+  ASSERT_EQ(partial.exit_code, 0) << partial.out;
+  json p = json::parse(partial.out, nullptr, false);
+  ASSERT_TRUE(p.is_object()) << partial.out;
+  EXPECT_TRUE(p["partial"].get<bool>()) << partial.out;
+  auto m = ReadManifest(p["session"].get<std::string>());
+  ASSERT_TRUE(m.ok()) << m.status().ToString();
+  ASSERT_NE(m->Station(3), nullptr);
+  EXPECT_FALSE(m->Station(3)->present);
+  EXPECT_TRUE(m->Station(1)->present && m->Station(2)->present && m->Station(4)->present);
+
+  Shell back = Sh(env_ + " bash " + script_ + " link 3 up");
+  ASSERT_EQ(back.exit_code, 0) << back.out;
+  EXPECT_TRUE(wait_for(3, "streaming", 45)) << "the station resumes when its link returns";
+  Shell whole = Ctl("capture --label link-back --frames 4 --no-dslr");
+  ASSERT_EQ(whole.exit_code, 0) << whole.out;
+  json w = json::parse(whole.out, nullptr, false);
+  ASSERT_TRUE(w.is_object()) << whole.out;
+  EXPECT_FALSE(w["partial"].get<bool>()) << whole.out;
 }
 
 TEST(NetnsLanScript, SaysClearlyWhenNamespacesAreUnavailable) {

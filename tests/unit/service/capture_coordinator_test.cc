@@ -141,6 +141,21 @@ TEST(CaptureCoordinator, ExpectedStationsThatAreAbsentAreMissingWithTheReason) {
   EXPECT_EQ(due[0].missing.at(3), "never connected");
 }
 
+TEST(CaptureCoordinator, WithoutExpectedStationsALostStationThatRegisteredIsMissing) {
+  StationRegistry reg = TwoStations();
+  ASSERT_EQ(reg.MarkSilentLost(10'000 * kMs).size(), 2u);
+  ASSERT_NE(reg.Touch("peer-1", 10'000 * kMs), nullptr);
+  CaptureCoordinator c(CaptureOptions{});
+  auto s = c.Start({"head"}, reg, "op", 7, 10'000 * kMs, kWall);
+  ASSERT_TRUE(s.ok());
+  ASSERT_EQ(s->commands.size(), 1u);
+  ASSERT_TRUE(c.AddResult(1, OkResult(s->capture_id, 1, 0), {}, 10).ok());
+  auto due = c.TakeDue(10'000 * kMs);
+  ASSERT_EQ(due.size(), 1u);
+  ASSERT_EQ(due[0].missing.count(2), 1u) << "a lost station of the rig makes the session partial";
+  EXPECT_EQ(due[0].missing.at(2), "lost (no heartbeat)");
+}
+
 TEST(CaptureCoordinator, AResultForAnUnknownCaptureIsAnErrorToLog) {
   CaptureCoordinator c;
   Status st = c.AddResult(3, OkResult("cap-nope", 3, 0), {}, 0);
