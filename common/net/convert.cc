@@ -198,6 +198,7 @@ void Fill(v1::Envelope& e, const CalibrateRequest& m) {
 void Fill(v1::Envelope& e, const ReconstructRequest& m) {
   e.mutable_reconstruct()->set_session(m.session);
   e.mutable_reconstruct()->set_calibration(m.calibration);
+  e.mutable_reconstruct()->set_with_annotations(m.with_annotations);
 }
 void Fill(v1::Envelope& e, const JobStarted& m) { e.mutable_job_started()->set_job_id(m.job_id); }
 void Fill(v1::Envelope& e, const JobStatusRequest& m) { e.mutable_job_status()->set_job_id(m.job_id); }
@@ -330,7 +331,7 @@ Result<Payload> PayloadFromProto(const v1::Envelope& e) {
     }
     case E::kCalibrate:
       return Payload(CalibrateRequest{{e.calibrate().sessions().begin(), e.calibrate().sessions().end()}, e.calibrate().output_name()});
-    case E::kReconstruct: return Payload(ReconstructRequest{e.reconstruct().session(), e.reconstruct().calibration()});
+    case E::kReconstruct: return Payload(ReconstructRequest{e.reconstruct().session(), e.reconstruct().calibration(), e.reconstruct().with_annotations()});
     case E::kJobStarted: return Payload(JobStarted{e.job_started().job_id()});
     case E::kJobStatus: return Payload(JobStatusRequest{e.job_status().job_id()});
     case E::kJobProgress: return Payload(JobFromProto(e.job_progress()));

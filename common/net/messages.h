@@ -234,6 +234,9 @@ struct CalibrateRequest {
 struct ReconstructRequest {
   std::string session;
   std::string calibration;
+  // Reconstruct from the operator's strand annotations of the session (the server's annotation
+  // store, <annotation_root>/<session>.json) instead of the automatic 2D strands.
+  bool with_annotations = false;
   bool operator==(const ReconstructRequest&) const = default;
 };
 

@@ -8,6 +8,7 @@
 #include "common/core/clock.h"
 #include "common/net/curve.h"
 #include "server/service/capture_session.h"
+#include "server/service/local_operator.h"
 #include "server/service/operator_api.h"
 
 namespace hair::service {
@@ -39,6 +40,7 @@ JobRunnerOptions CaptureServerOptions::jobs() const {
   j.session_root = session_root;
   j.calibration_root = calibration_root;
   j.reconstruction_root = reconstruction_root;
+  j.annotation_root = annotation_root;
   j.reconstruct_executable = reconstruct_executable;
   j.reconstruct_args = reconstruct_args;
   j.cancel_grace_s = cancel_grace_s;
@@ -60,6 +62,11 @@ class CaptureServer::Actor {
     net::Message m{next_id_++, reply_to, std::move(payload)};
     if (Status st = net::Send(s, peer, m); !st.ok()) spdlog::warn("reply failed: {}", st.ToString());
   }
+  // Answers an operator: over the operator socket, or to a front end inside this process.
+  void ReplyToOperator(const std::string& peer, uint64_t reply_to, net::Payload payload) {
+    if (LocalOperatorQueue::IsLocalPeer(peer)) return local_.Answer(peer, std::move(payload));
+    Send(operators_, peer, reply_to, std::move(payload));
+  }
   void Reject(zmq::socket_t& s, const std::string& peer, uint64_t reply_to, net::RejectReason reason, const std::string& why) {
     Send(s, peer, reply_to, net::Reject{reason, why});
   }
@@ -69,7 +76,9 @@ class CaptureServer::Actor {
   void OnHeartbeat(const RegisteredStation& s, const net::Heartbeat& beat);
   void OnClockPing(const net::WireMessage& m, const net::ClockPing& ping, int64_t now_ns);
   void OnCaptureResult(const RegisteredStation& s, net::WireMessage& m, const net::CaptureResult& result);
-  void OnOperatorMessage(const net::WireMessage& m);
+  void OnPreview(const RegisteredStation& s, const net::WireMessage& m, const net::Preview& preview, int64_t now_ns);
+  void OnOperatorRequest(const std::string& peer, const net::Message& m);
+  void ServeLocalOperators();
   void FinishCapture(const PendingCapture& c);
   void Tick();
 
@@ -83,6 +92,10 @@ class CaptureServer::Actor {
   CaptureCoordinator captures_;
   JobRunner jobs_;
   OperatorApi api_;
+
+ public:
+  LocalOperatorQueue local_;
+  PreviewStore previews_;
 };
 
 Status CaptureServer::Actor::Bind() {
@@ -123,6 +136,7 @@ void CaptureServer::Actor::OnStationMessage(net::WireMessage& m) {
   if (auto* beat = std::get_if<net::Heartbeat>(&p)) return OnHeartbeat(*s, *beat);
   if (auto* ping = std::get_if<net::ClockPing>(&p)) return OnClockPing(m, *ping, now);
   if (auto* result = std::get_if<net::CaptureResult>(&p)) return OnCaptureResult(*s, m, *result);
+  if (auto* preview = std::get_if<net::Preview>(&p)) return OnPreview(*s, m, *preview, now);
   spdlog::warn("station {} sent an unexpected message; ignored", s->id);
 }
 
@@ -154,10 +168,21 @@ void CaptureServer::Actor::OnCaptureResult(const RegisteredStation& s, net::Wire
   if (Status st = captures_.AddResult(s.id, result, std::move(blobs), m.envelope_bytes); !st.ok()) spdlog::warn("{}", st.message());
 }
 
-void CaptureServer::Actor::OnOperatorMessage(const net::WireMessage& m) {
-  OperatorOutcome out = api_.Handle(m.peer, m.message, MonotonicNs(), WallClockNs());
+void CaptureServer::Actor::OnPreview(const RegisteredStation& s, const net::WireMessage& m, const net::Preview& preview, int64_t now_ns) {
+  if (m.blobs.size() != 1 || preview.station_id != s.id) return spdlog::debug("station {}: a preview without its one image; ignored", s.id);
+  StationPreview p{preview, std::string(static_cast<const char*>(m.blobs[0].data()), m.blobs[0].size())};
+  p.info.server_time_ns = now_ns;
+  previews_.Put(std::move(p));
+}
+
+void CaptureServer::Actor::OnOperatorRequest(const std::string& peer, const net::Message& m) {
+  OperatorOutcome out = api_.Handle(peer, m, MonotonicNs(), WallClockNs());
   for (auto& c : out.commands) Send(stations_, c.peer, 0, std::move(c.command));
-  if (out.reply) Send(operators_, m.peer, m.message.message_id, std::move(*out.reply));
+  if (out.reply) ReplyToOperator(peer, m.message_id, std::move(*out.reply));
+}
+
+void CaptureServer::Actor::ServeLocalOperators() {
+  for (auto& r : local_.Take()) OnOperatorRequest(r.peer, net::Message{r.message_id, 0, std::move(r.payload)});
 }
 
 // Writes the session of a capture that is complete or timed out, and answers the operator.
@@ -166,14 +191,14 @@ void CaptureServer::Actor::FinishCapture(const PendingCapture& c) {
   auto written = WriteCaptureSession(o_.session_root, c, registry_);
   if (!written.ok()) {
     spdlog::error("capture {}: {}", c.id, written.status().ToString());
-    return Send(operators_, c.operator_peer, c.operator_message,
-                net::ErrorReply{"capture " + c.id + " could not be saved: " + written.status().ToString()});
+    return ReplyToOperator(c.operator_peer, c.operator_message,
+                           net::ErrorReply{"capture " + c.id + " could not be saved: " + written.status().ToString()});
   }
   for (const auto& w : written->warnings) spdlog::warn("{}", w);
   written->reply.trigger_to_disk_s = (MonotonicNs() - c.trigger_ns) * 1e-9;
   spdlog::info("capture {} saved to {}{}: last result {:.3f} s after T, written in {:.3f} s", c.id, written->dir.string(),
                written->reply.partial ? " (partial)" : "", (finish_start - c.trigger_ns) * 1e-9, (MonotonicNs() - finish_start) * 1e-9);
-  Send(operators_, c.operator_peer, c.operator_message, std::move(written->reply));
+  ReplyToOperator(c.operator_peer, c.operator_message, std::move(written->reply));
 }
 
 void CaptureServer::Actor::Tick() {
@@ -204,8 +229,9 @@ void CaptureServer::Actor::Run(const std::atomic<bool>& stop) {
       if (k == 0)
         OnStationMessage(m);
       else
-        OnOperatorMessage(m);
+        OnOperatorRequest(m.peer, m.message);
     }
+    ServeLocalOperators();
     Tick();
   }
 }
@@ -216,5 +242,7 @@ Status CaptureServer::Bind() { return actor_->Bind(); }
 std::string CaptureServer::bound_station_endpoint() const { return actor_->Endpoint(true); }
 std::string CaptureServer::bound_operator_endpoint() const { return actor_->Endpoint(false); }
 void CaptureServer::Run(const std::atomic<bool>& stop) { actor_->Run(stop); }
+const PreviewStore& CaptureServer::previews() const { return actor_->previews_; }
+Result<net::Payload> CaptureServer::AskLocal(net::Payload request, int timeout_ms) { return actor_->local_.Ask(std::move(request), timeout_ms); }
 
 }  // namespace hair::service

@@ -14,6 +14,7 @@
 #include "common/net/wire.h"
 #include "server/service/capture_coordinator.h"
 #include "server/service/job_runner.h"
+#include "server/service/preview_store.h"
 #include "server/service/station_registry.h"
 
 namespace hair::service {
@@ -28,6 +29,8 @@ struct CaptureServerOptions {
   std::filesystem::path calibration_root = "calibrations";
   // Reconstruct jobs write <reconstruction_root>/<session>/ and its .log.
   std::filesystem::path reconstruction_root = "reconstructions";
+  // The annotation store: reconstruct jobs with annotations read <annotation_root>/<session>.json.
+  std::filesystem::path annotation_root = "annotations";
   // The hair-reconstruct reconstruct jobs run; empty: beside this executable, else on PATH.
   std::filesystem::path reconstruct_executable;
   // Arguments reconstruct jobs add to hair-reconstruct's (e.g. --quality preview --no-render).
@@ -66,6 +69,11 @@ class CaptureServer {
   std::string bound_operator_endpoint() const;
   // Serves until stop is set.
   void Run(const std::atomic<bool>& stop);
+  // Any thread, while Run serves: one operator request handled by the same operator API as the
+  // operator socket's (local_operator.h), and its reply within timeout_ms.
+  Result<net::Payload> AskLocal(net::Payload request, int timeout_ms);
+  // The stations' latest previews; any thread.
+  const PreviewStore& previews() const;
 
  private:
   class Actor;

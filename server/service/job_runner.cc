@@ -266,6 +266,14 @@ Result<net::JobStarted> JobRunner::StartReconstruction(const net::ReconstructReq
   po.log_path = out.string() + ".log";
   po.cancel_grace_s = options_.cancel_grace_s;
   po.args = {session.string(), "--calibration", fs::absolute(rig).string(), "--out", out.string(), "--json"};
+  if (req.with_annotations) {
+    const fs::path annotations = fs::absolute(options_.annotation_root / (req.session + ".json"));
+    std::error_code ec;
+    if (!fs::exists(annotations, ec))
+      return NotFound("session '" + req.session + "' has no annotations in " + options_.annotation_root.string() +
+                      " (draw and save them in the web console's annotation tool)");
+    po.args.insert(po.args.end(), {"--annotations", annotations.string()});
+  }
   po.args.insert(po.args.end(), options_.reconstruct_args.begin(), options_.reconstruct_args.end());
   HAIR_RETURN_IF_ERROR(po.Validate());
   auto job = std::make_unique<Job>();

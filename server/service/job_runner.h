@@ -36,6 +36,9 @@ struct JobRunnerOptions {
   std::vector<std::string> reconstruct_args;
   // How long a cancelled reconstruct has between SIGTERM and SIGKILL, s (0.1..600).
   double cancel_grace_s = 5;
+  // The annotation store: <annotation_root>/<session>.json, the operator's strands of a session
+  // (beside the session store; the web console writes them).
+  std::filesystem::path annotation_root = "annotations";
   Status Validate() const;
 };
 

@@ -27,9 +27,17 @@ Status OperatorClientOptions::Validate() const {
   return Status::Ok();
 }
 
-OperatorClient::OperatorClient(OperatorClientOptions options) : options_(std::move(options)) {}
+OperatorClient::OperatorClient(OperatorClientOptions options, OperatorTransport transport)
+    : options_(std::move(options)), transport_(std::move(transport)) {}
 
 Result<net::Payload> OperatorClient::Ask(net::Payload request, int timeout_ms) const {
+  HAIR_ASSIGN_OR_RETURN(net::Payload reply, transport_ ? transport_(std::move(request), timeout_ms) : AskSocket(std::move(request), timeout_ms));
+  if (auto* e = std::get_if<net::ErrorReply>(&reply)) return FailedPrecondition("the server says: " + e->message);
+  if (auto* e = std::get_if<net::Reject>(&reply)) return FailedPrecondition("the server refused: " + e->message);
+  return reply;
+}
+
+Result<net::Payload> OperatorClient::AskSocket(net::Payload request, int timeout_ms) const {
   const auto& o = options_;
   zmq::context_t ctx(1);
   zmq::socket_t sock(ctx, zmq::socket_type::dealer);
@@ -56,10 +64,7 @@ Result<net::Payload> OperatorClient::Ask(net::Payload request, int timeout_ms) c
                                                 " s; is hair-server running there, and is this operator's key in its authorized_keys/operators?");
   auto r = net::Receive(sock, false, {});
   if (auto* err = std::get_if<net::WireError>(&r)) return DataLoss("bad reply from the server: " + err->status.ToString());
-  net::Payload reply = std::move(std::get<net::WireMessage>(r).message.payload);
-  if (auto* e = std::get_if<net::ErrorReply>(&reply)) return FailedPrecondition("the server says: " + e->message);
-  if (auto* e = std::get_if<net::Reject>(&reply)) return FailedPrecondition("the server refused: " + e->message);
-  return reply;
+  return std::move(std::get<net::WireMessage>(r).message.payload);
 }
 
 Result<net::ListStationsReply> OperatorClient::ListStations() const {

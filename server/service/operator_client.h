@@ -30,9 +30,15 @@ struct OperatorClientOptions {
   Status Validate() const;
 };
 
+// How a request reaches a server and its reply comes back within timeout_ms: hair-server's own
+// front ends (the web console) hand it to the server's operator API in-process
+// (CaptureServer::AskLocal). An error is a transport failure; the reply may be an ErrorReply.
+using OperatorTransport = std::function<Result<net::Payload>(net::Payload request, int timeout_ms)>;
+
 class OperatorClient {
  public:
-  explicit OperatorClient(OperatorClientOptions options);
+  // transport empty: a ZeroMQ DEALER socket (CURVE unless insecure) to options.endpoint.
+  explicit OperatorClient(OperatorClientOptions options, OperatorTransport transport = {});
 
   // One request on a fresh socket, and its reply within timeout_ms. No reply, a malformed one,
   // an ErrorReply ("the server says: ...") or a Reject ("the server refused: ...") is an error
@@ -50,7 +56,9 @@ class OperatorClient {
   const OperatorClientOptions& options() const { return options_; }
 
  private:
+  Result<net::Payload> AskSocket(net::Payload request, int timeout_ms) const;
   OperatorClientOptions options_;
+  OperatorTransport transport_;
 };
 
 // One look at the rig: its stations, its sessions and the server's jobs.

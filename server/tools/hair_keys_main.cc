@@ -2,9 +2,38 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include <openssl/rand.h>
+
+#include <cstdio>
+
+#include "common/io/file_util.h"
 #include "common/net/curve.h"
 
 namespace fs = std::filesystem;
+
+namespace {
+
+// OUT/console.token: the web console's operator token (hair-server --http), 32 random bytes in
+// hex, mode 600; an existing one is replaced.
+hair::Status WriteConsoleToken(const fs::path& dir) {
+  unsigned char bytes[32];
+  if (RAND_bytes(bytes, sizeof bytes) != 1) return hair::Internal("OpenSSL could not draw random bytes for the console token");
+  std::string hex;
+  char two[3];
+  for (unsigned char b : bytes) {
+    std::snprintf(two, sizeof two, "%02x", b);
+    hex += two;
+  }
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  const fs::path file = dir / "console.token";
+  HAIR_RETURN_IF_ERROR(hair::WriteFileAtomic(file, hex + "\n"));
+  fs::permissions(file, fs::perms::owner_read | fs::perms::owner_write, ec);
+  if (ec) return hair::IoError("cannot make " + file.string() + " private: " + ec.message());
+  return hair::Status::Ok();
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"hair-keys: make the CURVE keys of a hair-rig"};
@@ -18,6 +47,8 @@ int main(int argc, char** argv) {
   rig->add_option("--out", out, "folder")->required();
   rig->add_option("--stations", stations, "station keys to make")->check(CLI::Range(1, 64));
   rig->add_option("--operators", operators, "operator keys to make")->check(CLI::Range(1, 64));
+  auto* token = app.add_subcommand("console-token", "a new web console token: OUT/console.token (mode 600), replacing the old one");
+  token->add_option("--out", out, "the server's keys folder")->required();
   CLI11_PARSE(app, argc, argv);
   auto make = [](const fs::path& dir, const std::string& n) -> hair::Result<hair::net::CurveKeyPair> {
     HAIR_ASSIGN_OR_RETURN(hair::net::CurveKeyPair k, hair::net::GenerateCurveKeyPair());
@@ -28,6 +59,11 @@ int main(int argc, char** argv) {
     std::cerr << "hair-keys: " << s.ToString() << "\n";
     return 1;
   };
+  if (*token) {
+    if (hair::Status s = WriteConsoleToken(out); !s.ok()) return fail(s);
+    std::cout << (fs::path(out) / "console.token").string() << "\n";
+    return 0;
+  }
   if (*gen) {
     auto k = make(out, name);
     if (!k.ok()) return fail(k.status());
@@ -50,7 +86,9 @@ int main(int argc, char** argv) {
     fs::create_directories(root / "authorized_keys" / "operators");
     fs::copy_file(root / "operators" / (n + ".pub"), root / "authorized_keys" / "operators" / (n + ".pub"), fs::copy_options::overwrite_existing);
   }
+  if (hair::Status s = WriteConsoleToken(root); !s.ok()) return fail(s);
   std::cout << "server: " << (root / "server.key").string() << " (copy server.pub to every station and operator)\n"
-            << "stations: " << (root / "stations").string() << ", operators: " << (root / "operators").string() << "\n";
+            << "stations: " << (root / "stations").string() << ", operators: " << (root / "operators").string() << "\n"
+            << "web console token: " << (root / "console.token").string() << "\n";
   return 0;
 }

@@ -1,5 +1,6 @@
 // hair-server: registers the stations, syncs their clocks, runs synchronised captures and writes
-// every capture to the session store; runs calibrate and reconstruct jobs one at a time.
+// every capture to the session store; runs calibrate and reconstruct jobs one at a time; with
+// --http serves the operator web console (server/web).
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 #include <csignal>
@@ -7,6 +8,7 @@
 
 #include "common/core/logging.h"
 #include "server/service/capture_server.h"
+#include "server/web/web_console.h"
 
 namespace {
 std::atomic<bool> g_stop{false};
@@ -38,6 +40,12 @@ int main(int argc, char** argv) {
   std::string keys;
   app.add_option("--keys", keys, "CURVE keys folder: server.key, authorized_keys/stations/*.pub, authorized_keys/operators/*.pub");
   app.add_flag("--insecure", o.insecure, "plaintext sockets, any peer accepted (closed test bench only)");
+  std::string http, token_file, web_root, annotations;
+  app.add_option("--http", http, "serve the web console on HOST:PORT (e.g. 127.0.0.1:8470; localhost unless a host is given)");
+  app.add_option("--http-token-file", token_file, "the console's operator token (default: KEYS/console.token)");
+  app.add_option("--web-root", web_root, "the console's files (default: share/hair-rig/web beside hair-server, else the source tree's)");
+  app.add_option("--annotations", annotations,
+                 "annotation store: the console saves <session>.json here (default: 'annotations' beside the session store)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error");
   CLI11_PARSE(app, argc, argv);
   hair::SetUpLogging("hair-server", log_level);
@@ -47,6 +55,7 @@ int main(int argc, char** argv) {
       reconstructions.empty() ? std::filesystem::absolute(root).parent_path() / "reconstructions" : std::filesystem::path(reconstructions);
   std::istringstream words(reconstruct_args);
   for (std::string w; words >> w;) o.reconstruct_args.push_back(w);
+  o.annotation_root = annotations.empty() ? std::filesystem::absolute(root).parent_path() / "annotations" : std::filesystem::path(annotations);
   o.keys_dir = keys;
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
@@ -56,6 +65,39 @@ int main(int argc, char** argv) {
     return 1;
   }
   spdlog::info("stations on {}, operators on {}, sessions in {}", server.bound_station_endpoint(), server.bound_operator_endpoint(), root);
+  std::unique_ptr<hair::web::WebConsole> console;
+  if (!http.empty()) {
+    hair::web::WebConsoleOptions w;
+    w.listen = http.find(':') == std::string::npos ? "127.0.0.1:" + http : http;
+    if (token_file.empty() && !keys.empty()) token_file = (std::filesystem::path(keys) / "console.token").string();
+    if (token_file.empty()) {
+      spdlog::error("--http needs the console's token: give --http-token-file FILE or --keys KEYS (KEYS/console.token; hair-keys rig writes it)");
+      return 1;
+    }
+    auto token = hair::web::ReadConsoleToken(token_file);
+    if (!token.ok()) {
+      spdlog::error("console token: {}", token.status().ToString());
+      return 1;
+    }
+    w.token = *token;
+    w.static_root = web_root.empty() ? hair::web::DefaultConsoleRoot() : std::filesystem::path(web_root);
+    w.session_root = o.session_root;
+    w.annotation_root = o.annotation_root;
+    w.reconstruction_root = o.reconstruction_root;
+    hair::service::OperatorClientOptions co;
+    co.timeout_ms = 5000;
+    co.capture_extra_ms = o.capture_timeout_ms + o.trigger_margin_ms + 10000;
+    hair::service::OperatorClient in_process(
+        co, [&server](hair::net::Payload request, int timeout_ms) { return server.AskLocal(std::move(request), timeout_ms); });
+    console = std::make_unique<hair::web::WebConsole>(w, in_process, &server.previews());
+    if (hair::Status s = console->Start(); !s.ok()) {
+      spdlog::error("web console: {}", s.ToString());
+      return 1;
+    }
+    const std::string host = w.listen.substr(0, w.listen.rfind(':'));
+    spdlog::info("web console on http://{}:{}/ (files from {})", host, console->port(), w.static_root.string());
+  }
   server.Run(g_stop);
+  if (console) console->Stop();
   return 0;
 }

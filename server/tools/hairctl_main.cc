@@ -12,6 +12,7 @@
 
 #include "common/core/clock.h"
 #include "server/service/operator_client.h"
+#include "server/service/operator_json.h"
 #include "server/tools/tool_output.h"
 
 using nlohmann::json;
@@ -41,10 +42,7 @@ void PrintEvent(const service::WatchEvent& e) {
 }
 
 void PrintJobs(const net::ListJobsReply& r) {
-  json js = json::array();
-  for (const auto& p : r.jobs)
-    js.push_back(
-        {{"job_id", p.job_id}, {"state", net::JobStateName(p.state)}, {"stage", p.stage}, {"fraction", p.fraction}, {"result", p.result_path}});
+  const json js = service::JobsJson(r);
   if (g_json) {
     hair::tools::PrintJson({{"ok", true}, {"jobs", js}});
     return;
@@ -124,20 +122,7 @@ int Job(const service::OperatorClient& client, const std::function<hair::Result<
 }
 
 void PrintStations(const net::ListStationsReply& r) {
-  json st = json::array();
-  for (const auto& s : r.stations) {
-    json devs = json::array();
-    for (const auto& d : s.devices) devs.push_back(d.model);
-    st.push_back({{"station", s.station_id},
-                  {"host", s.host},
-                  {"state", net::StationStateName(s.state)},
-                  {"devices", devs},
-                  {"fps", s.fps},
-                  {"clock_offset_ms", s.clock_offset_ms},
-                  {"clock_drift_ppm", s.clock_drift_ppm},
-                  {"last_heartbeat_ago_ms", s.last_heartbeat_age_ms},
-                  {"frames_dropped", s.frames_dropped}});
-  }
+  const json st = service::StationsJson(r);
   if (g_json) {
     hair::tools::PrintJson({{"ok", true}, {"stations", st}});
     return;
@@ -153,16 +138,10 @@ void PrintStations(const net::ListStationsReply& r) {
 }
 
 void PrintCapture(const net::CaptureReply& c) {
-  json sk = json::array();
-  for (const auto& s : c.skews) sk.push_back({{"station", s.station_id}, {"present", s.present}, {"max_skew_ms", s.max_skew_ms}, {"error", s.error}});
   if (g_json) {
-    hair::tools::PrintJson({{"ok", true},
-                            {"capture_id", c.capture_id},
-                            {"session", c.session_path},
-                            {"partial", c.partial},
-                            {"skews", sk},
-                            {"wire_bytes", c.wire_bytes},
-                            {"trigger_to_disk_s", c.trigger_to_disk_s}});
+    json j = service::CaptureJson(c);
+    j["ok"] = true;
+    hair::tools::PrintJson(j);
     return;
   }
   std::printf("session %s%s\n", c.session_path.c_str(), c.partial ? "  (PARTIAL)" : "");
@@ -172,9 +151,7 @@ void PrintCapture(const net::CaptureReply& c) {
 }
 
 void PrintSessions(const net::ListSessionsReply& r) {
-  json ss = json::array();
-  for (const auto& s : r.sessions)
-    ss.push_back({{"name", s.name}, {"path", s.path}, {"calibration", s.kind == net::CaptureKind::kCalibration}, {"partial", s.partial}});
+  const json ss = service::SessionsJson(r);
   if (g_json)
     hair::tools::PrintJson({{"ok", true}, {"sessions", ss}});
   else
@@ -224,6 +201,9 @@ int main(int argc, char** argv) {
   reconstruct->add_option("session", recon_session, "the hair session by name (hairctl sessions lists them)")->required();
   reconstruct->add_option("--calibration", recon_rig, "the rig's name in the server's calibration store (default: the newest there)");
   reconstruct->add_flag("--no-wait", no_wait, "print the job id and return");
+  bool with_annotations = false;
+  reconstruct->add_flag("--annotations", with_annotations,
+                        "use the operator's strand annotations of the session (saved in the web console's annotation tool)");
   auto* job = app.add_subcommand("job", "a job's state and progress");
   job->add_option("id", job_id, "job id")->required();
   bool follow = false;
@@ -247,7 +227,7 @@ int main(int argc, char** argv) {
     return Job(
         client,
         [&] {
-          return client.Reconstruct({recon_session, recon_rig});
+          return client.Reconstruct({recon_session, recon_rig, with_annotations});
         },
         "", false, no_wait, true);
   if (*job || *cancel) return Job(client, {}, job_id, bool(*cancel), false, follow);
