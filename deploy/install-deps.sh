@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs, with apt, every Debian package hair-rig needs to build, test and run
-# (DESIGN §3). Idempotent: running it again installs nothing new. Run as root.
+# (DESIGN §3), then the browser tests' one npm package (playwright-core, pinned by
+# tests/browser/package-lock.json) with `npm ci`. Idempotent: running it again installs nothing
+# new. Run as root.
 set -euo pipefail
 
 packages=(
@@ -14,6 +16,8 @@ packages=(
   libopencv-dev opencv-data libpcl-dev libnanoflann-dev libceres-dev libjpeg62-turbo-dev libeigen3-dev libzstd-dev libssl-dev
   # command line, logging, config, JSON
   libcli11-dev libspdlog-dev libfmt-dev libyaml-cpp-dev nlohmann-json3-dev
+  # hair-server's web console (server/web) and its browser tests (tests/browser)
+  libcpp-httplib-dev chromium nodejs
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
   # the ICP benchmark's peer (tests/bench/icp); the build leaves it out where it is missing
@@ -34,12 +38,26 @@ for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 
+# Debian's nodejs comes without npm; a NodeSource nodejs has it built in.
+command -v npm >/dev/null 2>&1 || missing+=(npm)
+
 if [[ ${#missing[@]} -eq 0 ]]; then
   echo "install-deps.sh: all ${#packages[@]} packages already installed"
-  exit 0
+else
+  echo "install-deps.sh: installing ${#missing[@]} packages: ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -q
+  apt-get install -y -q --no-install-recommends "${missing[@]}"
 fi
 
-echo "install-deps.sh: installing ${#missing[@]} packages: ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-apt-get update -q
-apt-get install -y -q --no-install-recommends "${missing[@]}"
+# playwright-core for the browser tests, exactly as the lock file has it (no browser download:
+# the tests drive /usr/bin/chromium). Owned by whoever owns the checkout.
+browser_tests="$(cd "$(dirname "$0")/.." && pwd)/tests/browser"
+locked=$(node -p "require('$browser_tests/package-lock.json').packages['node_modules/playwright-core'].version")
+installed=$(node -p "require('$browser_tests/node_modules/playwright-core/package.json').version" 2>/dev/null || true)
+if [[ "$installed" == "$locked" ]]; then
+  echo "install-deps.sh: playwright-core $locked already installed in $browser_tests"
+else
+  owner=$(stat -c %U "$browser_tests")
+  PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 runuser -u "$owner" -- npm ci --prefix "$browser_tests" --no-audit --no-fund
+fi

@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   app.add_option("--dslr", o.dslr, "auto (sim for a simulated station, else none), sim, none, gphoto2[:PORT] or v4l2[:/dev/videoN]");
   app.add_option("--ring-frames", o.ring_frames, "frames kept in the ring buffer");
   app.add_option("--heartbeat-ms", o.heartbeat_ms, "heartbeat interval");
+  app.add_option("--preview-ms", o.preview_ms, "live preview interval for the web console (0: no previews)");
   app.add_option("--record", o.record_path, "also record the camera to this .oni file (plays back through OpenNI2's file driver)");
   app.add_option("--hostname", o.hostname, "name reported to the server (default: this host's)");
   app.add_option("--key", o.key_file, "this station's CURVE key pair (.key)");

@@ -102,6 +102,7 @@ StationActorOptions ActorOptions(const StationOptions& o) {
   a.station_id = o.station_id;
   a.heartbeat_ms = o.heartbeat_ms;
   a.clock_ping_ms = o.clock_ping_ms;
+  a.preview_ms = o.preview_ms;
   a.limits = o.limits;
   return a;
 }
@@ -114,6 +115,7 @@ Status StationOptions::Validate() const {
     return InvalidArgument("dslr must be auto, sim, none, gphoto2[:PORT] or v4l2[:/dev/videoN], got '" + dslr + "'");
   if (ring_frames < 8) return InvalidArgument("ring_frames must be at least 8");
   if (heartbeat_ms < 50 || clock_ping_ms < 20) return InvalidArgument("heartbeat_ms must be >= 50 and clock_ping_ms >= 20");
+  if (preview_ms != 0 && preview_ms < 100) return InvalidArgument("--preview-ms must be 0 (no previews) or 100 or more");
   if (!insecure && (key_file.empty() || server_key_file.empty()))
     return InvalidArgument("no keys: give --key STATION.key and --server-key SERVER.pub (hair-keys makes them), or --insecure on a test bench");
   return Status::Ok();

@@ -27,6 +27,8 @@ struct StationOptions {
   int ring_frames = 90;
   int heartbeat_ms = 1000;
   int clock_ping_ms = 500;
+  // Live previews for the operator's web console, ms between them (0: none, else 100 or more).
+  int preview_ms = 1000;
   std::string hostname;
   // Also record the camera's streams to this .oni file (openni::Recorder); empty for none.
   std::string record_path;

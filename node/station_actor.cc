@@ -2,8 +2,10 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <variant>
 
+#include "common/codec/image_codec.h"
 #include "common/core/clock.h"
 #include "common/sim/rig.h"
 
@@ -60,12 +62,42 @@ net::Heartbeat MakeHeartbeat(const HeartbeatInputs& in) {
   return b;
 }
 
+ColorImage ColorPreview(const ColorImage& c, int width_px) {
+  const int k = std::max(1, c.width / std::max(1, width_px));
+  ColorImage p(c.width / k, c.height / k);
+  for (int v = 0; v < p.height; ++v)
+    for (int u = 0; u < p.width; ++u)
+      for (int ch = 0; ch < 3; ++ch) p.rgb[(size_t(v) * p.width + u) * 3 + ch] = c.rgb[(size_t(v * k) * c.width + u * k) * 3 + ch];
+  return p;
+}
+
+ColorImage DepthPreview(const DepthImage& d, int width_px) {
+  const int k = std::max(1, d.width / std::max(1, width_px));
+  ColorImage p(d.width / k, d.height / k);
+  uint16_t lo = 0xffff, hi = 0;
+  for (uint16_t z : d.data)
+    if (z) lo = std::min(lo, z), hi = std::max(hi, z);
+  for (int v = 0; v < p.height; ++v)
+    for (int u = 0; u < p.width; ++u) {
+      const uint16_t z = d.at(u * k, v * k);
+      if (!z) continue;
+      const double t = hi > lo ? double(hi - z) / double(hi - lo) : 1.0;  // 1 near, 0 far
+      uint8_t* px = &p.rgb[(size_t(v) * p.width + u) * 3];
+      px[0] = uint8_t(60 + 195 * t);
+      px[1] = uint8_t(40 + 160 * t * t);
+      px[2] = uint8_t(120 * (1 - t));
+    }
+  return p;
+}
+
 Status StationActorOptions::Validate() const {
   if (station_id < 1 || station_id > 64) return InvalidArgument("station id must be 1..64, got " + std::to_string(station_id));
   if (heartbeat_ms < 50 || clock_ping_ms < 20) return InvalidArgument("heartbeat_ms must be >= 50 and clock_ping_ms >= 20");
   if (first_pings < 0 || first_ping_ms < 20) return InvalidArgument("first_pings must be >= 0 and first_ping_ms >= 20");
   if (hello_ms < 20 || duplicate_retry_ms < hello_ms) return InvalidArgument("hello_ms must be >= 20 and duplicate_retry_ms >= hello_ms");
   if (poll_ms <= 0) return InvalidArgument("poll_ms must be positive");
+  if (preview_ms != 0 && preview_ms < 100) return InvalidArgument("preview_ms must be 0 (no previews) or 100 or more");
+  if (preview_width_px < 16 || preview_width_px > 640) return InvalidArgument("preview_width_px must be 16..640");
   return capture.Validate();
 }
 
@@ -173,6 +205,26 @@ void StationActor::SendDue(int64_t now) {
     Send(MakeHeartbeat(in));
     last_beat_ = now;
   }
+  if (welcomed_ && options_.preview_ms > 0 && jobs_.empty() && now - last_preview_ > int64_t(options_.preview_ms) * kMsNs) {
+    SendPreviews();
+    last_preview_ = now;
+  }
+}
+
+void StationActor::SendPreviews() {
+  const auto newest = parts_.ring->NewestTimeNs();
+  if (!newest) return;
+  const auto frames = parts_.ring->Between(*newest, *newest);
+  if (frames.empty()) return;
+  const RingFrame& f = frames.back();
+  auto send = [&](net::DeviceKind kind, const ColorImage& img) {
+    auto jpeg = EncodeColorJpeg(img, 80);
+    if (!jpeg.ok()) return spdlog::debug("station {}: preview not encoded: {}", options_.station_id, jpeg.status().ToString());
+    const std::string_view bytes(reinterpret_cast<const char*>(jpeg->data()), jpeg->size());
+    Send(net::Preview{options_.station_id, kind, uint32_t(img.width), uint32_t(img.height), 0}, 0, {bytes});
+  };
+  if (f.depth.width > 0) send(net::DeviceKind::kDepth, DepthPreview(f.depth, options_.preview_width_px));
+  if (f.color.width > 0) send(net::DeviceKind::kKinectRgb, ColorPreview(f.color, options_.preview_width_px));
 }
 
 void StationActor::SendFinishedJobs() {

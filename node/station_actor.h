@@ -59,6 +59,11 @@ struct HeartbeatInputs {
 // The state is capturing while a job runs, else starting while settling, else streaming.
 net::Heartbeat MakeHeartbeat(const HeartbeatInputs& in);
 
+// Small previews of a frame, about width_px wide (every k-th pixel): the colour image as it is;
+// depth near-bright over its valid range, black where it has none.
+ColorImage ColorPreview(const ColorImage& color, int width_px);
+ColorImage DepthPreview(const DepthImage& depth, int width_px);
+
 struct StationActorOptions {
   // 1-based station number.
   int station_id = 1;
@@ -75,6 +80,10 @@ struct StationActorOptions {
   int duplicate_retry_ms = 2000;
   // How long one turn waits for a message, ms (> 0).
   int poll_ms = 10;
+  // Live previews (the newest depth and RGB frame, small JPEGs) for the operator's console: how
+  // often, ms (0: none, else 100 or more), and how wide, pixels (16..640).
+  int preview_ms = 1000;
+  int preview_width_px = 160;
   net::WireLimits limits;
   CaptureJobOptions capture;
   Status Validate() const;
@@ -130,6 +139,7 @@ class StationActor {
   void OnMessage(const net::Message& message);
   void SendDue(int64_t now);
   void SendFinishedJobs();
+  void SendPreviews();
   void Send(net::Payload payload, uint64_t reply_to = 0, const std::vector<std::string_view>& blobs = {});
 
   StationActorOptions options_;
@@ -140,7 +150,7 @@ class StationActor {
   bool welcomed_ = false;
   std::optional<Status> refused_;
   uint64_t next_id_ = 1, ping_seq_ = 0;
-  int64_t last_hello_ = 0, last_beat_ = 0, last_ping_ = 0;
+  int64_t last_hello_ = 0, last_beat_ = 0, last_ping_ = 0, last_preview_ = 0;
   int pings_sent_ = 0;
 };
 
