@@ -331,7 +331,8 @@ Result<Payload> PayloadFromProto(const v1::Envelope& e) {
     }
     case E::kCalibrate:
       return Payload(CalibrateRequest{{e.calibrate().sessions().begin(), e.calibrate().sessions().end()}, e.calibrate().output_name()});
-    case E::kReconstruct: return Payload(ReconstructRequest{e.reconstruct().session(), e.reconstruct().calibration(), e.reconstruct().with_annotations()});
+    case E::kReconstruct:
+      return Payload(ReconstructRequest{e.reconstruct().session(), e.reconstruct().calibration(), e.reconstruct().with_annotations()});
     case E::kJobStarted: return Payload(JobStarted{e.job_started().job_id()});
     case E::kJobStatus: return Payload(JobStatusRequest{e.job_status().job_id()});
     case E::kJobProgress: return Payload(JobFromProto(e.job_progress()));

@@ -279,7 +279,8 @@ Result<net::JobStarted> JobRunner::StartReconstruction(const net::ReconstructReq
   auto job = std::make_unique<Job>();
   job->id = "reconstruct-" + std::to_string(++counter_);
   job->progress.result_path = out.string();
-  spdlog::info("job {}: reconstructing {} with {} into {}", job->id, req.session, rig.string(), out.string());
+  spdlog::info("job {}: reconstructing {} with {}{} into {}", job->id, req.session, rig.string(),
+               req.with_annotations ? " and the operator's annotations" : "", out.string());
   job->work = [po, out](Job& j) {
     std::error_code ec;
     fs::create_directories(out.parent_path(), ec);

@@ -2,8 +2,8 @@
 // hair-node stations on loopback, its console opened in Debian's chromium driven by
 // playwright-core. It signs in with the operator token, sees the four stations stream with
 // previews, captures a session and sees it listed, draws a crop box and a three-point strand on
-// a DSLR photo and checks the file the server stored, starts a reconstruction and sees its
-// progress move, cancels it, and checks that the API refuses a request without the token. A
+// a DSLR photo and checks the file the server stored, moves, inserts and deletes points, starts a
+// reconstruction with the annotations and sees its progress move, cancels it, and checks that the API refuses a request without the token. A
 // screenshot of each page goes to the artifacts folder.
 //
 //   node tests/browser/console_test.mjs --build BUILD_DIR --artifacts DIR [--chromium /usr/bin/chromium]
@@ -108,7 +108,7 @@ async function main() {
   for (let s = 1; s <= 4; ++s)
     startChild(`hair-node-${s}`, tool('node/hair-node'), [
       '--station', String(s), '--server', stations, '--key', path.join(keys, `stations/station-${s}.key`),
-      '--server-key', path.join(keys, 'server.pub'), '--camera', `hairsim://station/${s}?strands=300`, '--preview-ms', '500',
+      '--server-key', path.join(keys, 'server.pub'), '--camera', `hairsim://station/${s}?strands=300&fps=10`, '--preview-ms', '500',
     ]);
   log(`server ${url}, stations ${stations}, keys ${keys}`);
   let rigReady = null;
@@ -235,15 +235,30 @@ async function main() {
     check(bad.status === 400 && /at least 2/.test(badReply.error), `a one-point strand is refused by the pipeline's reader: ${bad.status} ${badReply.error}`);
     check(JSON.parse(fs.readFileSync(stored, 'utf8')).views[0].strands[0].points.length === 3, 'and the stored file is unchanged');
 
-    // Jobs: reconstruct the session; its progress moves; cancel it.
+    // Edit: select the middle point and drag it, insert a point after it, delete the tip, save.
+    await page.click('[data-tool="edit"]');
+    await page.mouse.move(...at(500, 300));
+    await page.mouse.down();
+    await page.mouse.move(...at(520, 310), { steps: 4 });
+    await page.mouse.up();
+    await page.click('#insert-point');
+    await page.mouse.click(...at(540, 420));
+    await page.click('#delete-point');
+    await page.$eval('#annotate-saved', (n) => n.removeAttribute('data-path'));
+    await page.click('#save-annotations');
+    await page.waitForSelector('#annotate-saved[data-path]', { timeout: 10000 });
+    const edited = JSON.parse(fs.readFileSync(stored, 'utf8')).views[0].strands[0].points;
+    const moved = edited[1];
+    check(
+      edited.length === 3 && moved[0] > pts[1][0] + 50 && Math.abs(edited[0][0] - pts[0][0]) < 1e-6 && edited[2][1] < pts[2][1],
+      `moved the middle point, inserted one after it and deleted the tip: ${JSON.stringify(edited)}`,
+    );
+
+    // Jobs: reconstruct with these annotations from the tool; its progress moves; cancel it.
     check((await rigReady) === 0, 'hair-sim wrote the true rig for the reconstruct job');
     fs.mkdirSync(calibrations, { recursive: true });
     fs.copyFileSync(path.join(tmp, 'sim/truth/rig.yaml'), path.join(calibrations, 'rig-test.yaml'));
-    await page.click('#nav a[data-page="jobs"]');
-    await page.waitForSelector(`#job-session option[value="${session}"]`, { state: 'attached' });
-    await page.selectOption('#job-session', session);
-    await page.fill('#job-calibration', 'rig-test');
-    await page.click('#reconstruct-form button[type="submit"]');
+    await page.click('#reconstruct-annotated');
     await page.waitForSelector('.job[data-state="running"]', { timeout: 20000 });
     const seen = async () => page.$eval('.job', (n) => `${n.querySelector('progress').value.toFixed(3)} ${n.querySelector('.stage').textContent}`);
     const first = await seen();
@@ -255,9 +270,13 @@ async function main() {
       first,
       { timeout: 60000, polling: 100 },
     );
-    const moved = await seen();
+    const movedTo = await seen();
     const stateNow = await page.getAttribute('.job', 'data-state');
-    check(stateNow === 'running' && moved !== first, `the job's progress moved: '${first}' -> '${moved}' (${stateNow})`);
+    check(stateNow === 'running' && movedTo !== first, `the job's progress moved: '${first}' -> '${movedTo}' (${stateNow})`);
+    check(
+      /reconstructing \S+ with \S+rig-test.yaml and the operator's annotations/.test(fs.readFileSync(path.join(artifacts, 'hair-server.log'), 'utf8')),
+      'the job runs hair-reconstruct with the saved annotations',
+    );
     await shot('jobs');
     await page.click('.job button.cancel');
     await page.waitForSelector('.job[data-state="cancelled"]', { timeout: 30000 });

@@ -44,10 +44,9 @@ function manifestView(s) {
 function row(s) {
   const actions = el('div', { class: 'actions' });
   if (!s.calibration) {
-    actions.append(
-      el('button', { type: 'button', class: 'reconstruct', onclick: () => startReconstruct(s.name, false) }, 'Reconstruct'),
-      s.annotated ? el('button', { type: 'button', class: 'reconstruct-annotated', onclick: () => startReconstruct(s.name, true) }, 'Reconstruct with annotations') : null,
-    );
+    actions.append(el('button', { type: 'button', class: 'reconstruct', onclick: () => startReconstruct(s.name, false) }, 'Reconstruct'));
+    if (s.annotated)
+      actions.append(el('button', { type: 'button', class: 'reconstruct-annotated', onclick: () => startReconstruct(s.name, true) }, 'Reconstruct with annotations'));
   }
   return el(
     'section',

@@ -43,6 +43,23 @@ Intrinsics K(int width) {
   return k;
 }
 
+TEST(Previews, AreAboutTheWidthAskedNearDepthBrightAndNoDepthBlack) {
+  DepthImage d(640, 480);
+  d.at(0, 0) = 800;   // near
+  d.at(4, 0) = 2000;  // far
+  // (8, 0) has no depth
+  ColorImage p = DepthPreview(d, 160);
+  ASSERT_EQ(p.width, 160);
+  ASSERT_EQ(p.height, 120);
+  EXPECT_GT(p.rgb[0], p.rgb[3]);  // the near pixel is brighter than the far one
+  EXPECT_EQ(p.rgb[6] + p.rgb[7] + p.rgb[8], 0);
+  ColorImage c(640, 480);
+  c.rgb[3 * 4 + 1] = 200;  // green at (4, 0), the preview's (1, 0)
+  ColorImage q = ColorPreview(c, 160);
+  EXPECT_EQ(q.width, 160);
+  EXPECT_EQ(q.rgb[3 + 1], 200);
+}
+
 TEST(MakeHello, ASimulatedStationNamesItsFourDevicesWithTheirFactoryIntrinsics) {
   StationDeviceInfo d;
   d.camera_uri = "hairsim://station/2";

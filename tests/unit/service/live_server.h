@@ -34,6 +34,7 @@ class LiveServer {
   std::string stations() const { return server_->bound_station_endpoint(); }
   std::string operators() const { return server_->bound_operator_endpoint(); }
   std::filesystem::path session_root() const { return dir_.path() / "sessions"; }
+  CaptureServer& server() { return *server_; }
 
  private:
   testing::ScopedTempDir dir_{"hair-live-server"};

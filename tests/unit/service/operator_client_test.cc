@@ -1,6 +1,7 @@
 // hairctl's client against a real in-process server on loopback, and its reply handling (watch
 // events, job progress lines) on made-up replies.
 #include "server/service/operator_client.h"
+#include "server/service/local_operator.h"
 
 #include <gtest/gtest.h>
 
@@ -41,6 +42,46 @@ TEST(OperatorClient, AnErrorReplyIsTheServersOwnWords) {
   EXPECT_EQ(j.status().message(), "the server says: no job 'calibrate-7' on this server (jobs do not outlive a server restart)");
   auto cal = ClientOf(server.operators()).Calibrate({{"../etc"}, ""});
   EXPECT_NE(cal.status().message().find("not a path"), std::string::npos) << cal.status().message();
+}
+
+// The web console's client: the same OperatorClient, its requests handed to the server's
+// operator API in-process; the answers are those the socket gets.
+TEST(OperatorClient, InProcessTheServerAnswersAsOverItsSocket) {
+  LiveServer server;
+  ASSERT_TRUE(server.bound().ok());
+  OperatorClient local({}, [&server](net::Payload p, int timeout_ms) { return server.server().AskLocal(std::move(p), timeout_ms); });
+  auto r = local.ListStations();
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_TRUE(r->stations.empty());
+  auto c = local.Capture({"head"});
+  EXPECT_EQ(c.status().message(), ClientOf(server.operators()).Capture({"head"}).status().message());
+  EXPECT_EQ(c.status().message(), "the server says: no station is connected; start hair-node on the station PCs");
+}
+
+TEST(OperatorClient, InProcessAStationsPreviewIsKeptForTheConsole) {
+  LiveServer server;
+  ASSERT_TRUE(server.bound().ok());
+  HandStation station(server.stations());
+  ASSERT_TRUE(station.Register(2, "left"));
+  station.Send(net::Preview{2, net::DeviceKind::kDepth, 160, 120, 0}, {std::string_view("JPEGBYTES")});
+  std::optional<StationPreview> p;
+  for (int i = 0; i < 100 && !p; ++i, std::this_thread::sleep_for(std::chrono::milliseconds(20)))
+    p = server.server().previews().Latest(2, net::DeviceKind::kDepth);
+  ASSERT_TRUE(p.has_value());
+  EXPECT_EQ(p->jpeg, "JPEGBYTES");
+  EXPECT_EQ(p->info.width, 160u);
+  EXPECT_FALSE(server.server().previews().Latest(2, net::DeviceKind::kKinectRgb).has_value());
+}
+
+TEST(LocalOperatorQueue, NobodyServingIsUnavailableAndALateAnswerIsDropped) {
+  LocalOperatorQueue q;
+  auto r = q.Ask(net::ListStationsRequest{}, 20);
+  EXPECT_EQ(r.status().code(), StatusCode::kUnavailable);
+  auto taken = q.Take();
+  ASSERT_EQ(taken.size(), 1u);
+  EXPECT_TRUE(LocalOperatorQueue::IsLocalPeer(taken[0].peer));
+  q.Answer(taken[0].peer, net::ListStationsReply{});  // nobody waits any more: no effect
+  EXPECT_TRUE(q.Take().empty());
 }
 
 TEST(OperatorClient, NoServerWithinTheTimeoutNamesTheEndpointAndWhatToCheck) {
