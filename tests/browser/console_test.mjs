@@ -145,6 +145,7 @@ async function main() {
     await page.fill('#token', 'not-the-token-at-all');
     await page.click('#sign-in button');
     await page.waitForSelector('#sign-in .error:has-text("refused")');
+    check(await page.isHidden('#nav'), 'the refused page shows no console, only the token form');
     await shot('sign-in-refused');
     await page.fill('#token', token);
     await page.click('#sign-in button');
