@@ -1,6 +1,6 @@
 # The operator web console of hair-server: the HTTP layer (Debian's cpp-httplib) and the
 # console's static files (console/), installed to share/hair-rig/web.
-pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET GLOBAL cpp-httplib)
 hair_library(web SOURCES web_console.cc
   PUBLIC_LINK hair::operator_client hair::core
   PRIVATE_LINK PkgConfig::HTTPLIB hair::io hair::opencv OpenSSL::Crypto spdlog::spdlog nlohmann_json::nlohmann_json)

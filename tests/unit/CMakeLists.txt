@@ -47,3 +47,5 @@ hair_test(hair_segmentation_realdata_test SOURCES hair/segmentation_realdata_tes
 # The accuracy and report stages on a tiny synthetic reconstruction folder (issue 14 item 4).
 hair_test(report_test SOURCES pipeline/report_session_test.cc
   LINK hair::pipeline hair::export hair::codec hair::io hair::opencv OpenSSL::Crypto nlohmann_json::nlohmann_json LABELS unit)
+hair_test(web_console_test SOURCES web/web_console_test.cc  # HTTP and sockets on 127.0.0.1
+  LINK hair::web hair::service hair::io PkgConfig::HTTPLIB nlohmann_json::nlohmann_json LABELS integration)

@@ -188,6 +188,10 @@ TEST_F(JobRunnerTest, AReconstructRequestIsCheckedAtOnce) {
   EXPECT_NE(message({"20261211T100200Z-head", "rig-b"}).find("rig 'rig-b' is not in the calibration store"), std::string::npos);
   EXPECT_NE(message({"20261211T100200Z-head", "rig-b"}).find("(it holds rig-a)"), std::string::npos);
   EXPECT_NE(message({"20261211T100200Z-head", "../rig-a"}).find("not a path"), std::string::npos);
+  options_.annotation_root = options_.session_root.parent_path() / "annotations";
+  JobRunner annotated(options_);
+  EXPECT_NE(annotated.StartReconstruction({"20261211T100200Z-head", "rig-a", true}).status().message().find("has no annotations in"),
+            std::string::npos);
   JobRunnerOptions no_exe = options_;
   no_exe.reconstruct_executable = options_.session_root / "no-such-exe";
   JobRunner without(no_exe);

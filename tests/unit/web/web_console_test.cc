@@ -1,0 +1,160 @@
+// The web console's HTTP layer against a real CaptureServer on loopback, through cpp-httplib's
+// client: the token is checked on every API call, the operator actions reach the server's
+// operator API, and annotations are validated by the pipeline's reader and saved beside the store.
+#include "server/web/web_console.h"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "common/io/file_util.h"
+#include "common/io/session_store.h"
+#include "common/io/strand_annotations.h"
+#include "tests/unit/service/live_server.h"
+
+// After Eigen (through live_server.h): httplib.h brings <resolv.h>, whose _res macro breaks
+// Eigen's headers when they come later.
+#include <httplib.h>
+
+namespace hair::web {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+constexpr const char* kToken = "0123456789abcdef0123456789abcdef";
+
+TEST(WebConsoleOptions, DefaultsAreValidOnceATokenIsGiven) {
+  WebConsoleOptions o;
+  o.static_root = DefaultConsoleRoot();
+  EXPECT_NE(o.Validate().message().find("token is missing"), std::string::npos) << o.Validate().message();
+  o.token = kToken;
+  EXPECT_TRUE(o.Validate().ok()) << o.Validate().message();
+  o.listen = "8470";
+  EXPECT_NE(o.Validate().message().find("expected HOST:PORT"), std::string::npos);
+  o.listen = "127.0.0.1:8470";
+  o.static_root = "/nonexistent";
+  EXPECT_EQ(o.Validate().code(), StatusCode::kNotFound);
+}
+
+class WebConsoleTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_TRUE(live_.bound().ok());
+    WebConsoleOptions o;
+    o.listen = "127.0.0.1:0";
+    o.token = kToken;
+    o.static_root = DefaultConsoleRoot();
+    o.session_root = live_.session_root();
+    o.annotation_root = tmp_.path() / "annotations";
+    o.reconstruction_root = tmp_.path() / "reconstructions";
+    service::OperatorClient in_process({}, [this](net::Payload p, int timeout_ms) { return live_.server().AskLocal(std::move(p), timeout_ms); });
+    console_ = std::make_unique<WebConsole>(o, in_process, &live_.server().previews());
+    ASSERT_TRUE(console_->Start().ok());
+    client_ = std::make_unique<httplib::Client>("127.0.0.1", console_->port());
+    client_->set_bearer_token_auth(kToken);
+  }
+  // A session of the store with one station's DSLR photo.
+  std::string MakeSession() {
+    auto w = SessionWriter::Begin(live_.session_root(), "20261216T120000Z-head");
+    EXPECT_TRUE(w.ok());
+    EXPECT_TRUE(w->AddFile("station-1/dslr.jpg", std::string("not really a jpeg")).ok());
+    SessionManifest m;
+    m.label = "head";
+    ManifestStation s1;
+    s1.station_id = 1;
+    s1.present = true;
+    m.stations.push_back(s1);
+    EXPECT_TRUE(w->Commit(m).ok());
+    return "20261216T120000Z-head";
+  }
+  static std::string Annotation(const std::string& session, int points) {
+    json pts = json::array();
+    for (int i = 0; i < points; ++i) pts.push_back({100.0 + i, 200.0 + 10 * i});
+    return json{{"format", "hair-rig strand annotations"},
+                {"version", 1},
+                {"session", session},
+                {"image_space", "dslr"},
+                {"views",
+                 {{{"station", 1},
+                   {"image", "station-1/dslr.jpg"},
+                   {"width", 4752},
+                   {"height", 3168},
+                   {"crop_box", {50, 60, 700, 800}},
+                   {"strands", {{{"id", 0}, {"points", pts}}}}}}}}
+        .dump();
+  }
+
+  service::LiveServer live_;
+  testing::ScopedTempDir tmp_{"hair-web"};
+  std::unique_ptr<WebConsole> console_;
+  std::unique_ptr<httplib::Client> client_;
+};
+
+TEST_F(WebConsoleTest, EveryApiCallNeedsTheToken) {
+  httplib::Client bare("127.0.0.1", console_->port());
+  auto none = bare.Get("/api/stations");
+  ASSERT_TRUE(none);
+  EXPECT_EQ(none->status, 401);
+  EXPECT_NE(none->body.find("operator token"), std::string::npos);
+  bare.set_bearer_token_auth("0123456789abcdef0123456789abcdeX");
+  EXPECT_EQ(bare.Get("/api/sessions")->status, 401);
+  EXPECT_EQ(bare.Post("/api/capture", "{}", "application/json")->status, 401);
+  auto page = bare.Get("/");  // the page itself asks for the token
+  ASSERT_TRUE(page);
+  EXPECT_EQ(page->status, 200);
+  EXPECT_NE(page->body.find("app.js"), std::string::npos);
+  auto query = httplib::Client("127.0.0.1", console_->port()).Get(std::string("/api/stations?token=") + kToken);
+  EXPECT_EQ(query->status, 200);
+}
+
+TEST_F(WebConsoleTest, OperatorActionsGetTheOperatorApisAnswers) {
+  auto st = client_->Get("/api/stations");
+  ASSERT_TRUE(st);
+  EXPECT_EQ(st->status, 200);
+  EXPECT_EQ(json::parse(st->body), (json{{"ok", true}, {"stations", json::array()}}));
+  auto cap = client_->Post("/api/capture", R"({"label": "head", "frames": 4})", "application/json");
+  EXPECT_EQ(cap->status, 409);
+  EXPECT_EQ(json::parse(cap->body)["error"], "the server says: no station is connected; start hair-node on the station PCs");
+  auto bad = client_->Post("/api/capture", R"({"label": "head", "kind": "wig"})", "application/json");
+  EXPECT_EQ(bad->status, 400);
+  auto job = client_->Get("/api/jobs/reconstruct-9");
+  EXPECT_EQ(json::parse(job->body)["error"], "the server says: no job 'reconstruct-9' on this server (jobs do not outlive a server restart)");
+  auto rec = client_->Post("/api/reconstruct", R"({"session": "nope", "annotations": true})", "application/json");
+  EXPECT_NE(json::parse(rec->body)["error"].get<std::string>().find("not in the store"), std::string::npos) << rec->body;
+}
+
+TEST_F(WebConsoleTest, AnnotationsAreValidatedAndSavedBesideTheStore) {
+  const std::string session = MakeSession();
+  auto listed = json::parse(client_->Get("/api/sessions")->body);
+  ASSERT_EQ(listed["sessions"].size(), 1u);
+  EXPECT_EQ(listed["sessions"][0]["stations"][0]["dslr"], true);
+  EXPECT_EQ(listed["sessions"][0]["annotated"], false);
+  EXPECT_EQ(client_->Get("/api/annotations/" + session)->status, 404);
+
+  auto saved = client_->Put("/api/annotations/" + session, Annotation(session, 3), "application/json");
+  ASSERT_EQ(saved->status, 200) << saved->body;
+  const fs::path file = tmp_.path() / "annotations" / (session + ".json");
+  EXPECT_EQ(json::parse(saved->body)["path"], fs::absolute(file).string());
+  auto back = ReadStrandAnnotations(file);
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  ASSERT_EQ(back->views.size(), 1u);
+  EXPECT_EQ(back->views[0].strands[0].points_px.size(), 3u);
+  EXPECT_EQ(back->views[0].crop_box, (std::array<int, 4>{50, 60, 700, 800}));
+
+  auto refused = client_->Put("/api/annotations/" + session, Annotation(session, 1), "application/json");
+  EXPECT_EQ(refused->status, 400);
+  EXPECT_NE(json::parse(refused->body)["error"].get<std::string>().find("expected at least 2 (root to tip)"), std::string::npos) << refused->body;
+  EXPECT_EQ(ReadStrandAnnotations(file)->views[0].strands[0].points_px.size(), 3u);
+  EXPECT_EQ(client_->Put("/api/annotations/" + session, Annotation("other", 3), "application/json")->status, 400);
+  EXPECT_EQ(client_->Put("/api/annotations/..", Annotation(session, 3), "application/json")->status, 400);
+  EXPECT_EQ(client_->Put("/api/annotations/20261216T120000Z-none", Annotation("20261216T120000Z-none", 3), "application/json")->status, 404);
+
+  auto v = VerifySession(live_.session_root() / session);  // nothing was written into the session
+  ASSERT_TRUE(v.ok());
+  EXPECT_TRUE(v->ok()) << v->BriefReport();
+  EXPECT_EQ(json::parse(client_->Get("/api/sessions")->body)["sessions"][0]["annotated"], true);
+}
+
+}  // namespace
+}  // namespace hair::web
