@@ -266,12 +266,21 @@ Result<net::JobStarted> JobRunner::StartReconstruction(const net::ReconstructReq
   po.log_path = out.string() + ".log";
   po.cancel_grace_s = options_.cancel_grace_s;
   po.args = {session.string(), "--calibration", fs::absolute(rig).string(), "--out", out.string(), "--json"};
+  if (req.with_annotations) {
+    const fs::path annotations = fs::absolute(options_.annotation_root / (req.session + ".json"));
+    std::error_code ec;
+    if (!fs::exists(annotations, ec))
+      return NotFound("session '" + req.session + "' has no annotations in " + options_.annotation_root.string() +
+                      " (draw and save them in the web console's annotation tool)");
+    po.args.insert(po.args.end(), {"--annotations", annotations.string()});
+  }
   po.args.insert(po.args.end(), options_.reconstruct_args.begin(), options_.reconstruct_args.end());
   HAIR_RETURN_IF_ERROR(po.Validate());
   auto job = std::make_unique<Job>();
   job->id = "reconstruct-" + std::to_string(++counter_);
   job->progress.result_path = out.string();
-  spdlog::info("job {}: reconstructing {} with {} into {}", job->id, req.session, rig.string(), out.string());
+  spdlog::info("job {}: reconstructing {} with {}{} into {}", job->id, req.session, rig.string(),
+               req.with_annotations ? " and the operator's annotations" : "", out.string());
   job->work = [po, out](Job& j) {
     std::error_code ec;
     fs::create_directories(out.parent_path(), ec);
