@@ -22,6 +22,11 @@ target_include_directories(hair_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(hair_test_support PRIVATE HAIR_DEFAULT_TEST_DATA="${HAIR_DEFAULT_TEST_DATA}"
   HAIR_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HAIR_BINARY_DIR="${PROJECT_BINARY_DIR}")
 target_link_libraries(hair_test_support PUBLIC hair::core)
+# Real scans for registration tests and icp_bench: a Kinect depth frame, split halves, the bunny's truth.
+add_library(hair_test_scans STATIC support/split_scan.cc)
+target_include_directories(hair_test_scans PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(hair_test_scans PUBLIC hair::core PRIVATE hair::opencv)
+hair_target_defaults(hair_test_scans)
 
 add_subdirectory(unit)
 add_subdirectory(integration)
