@@ -1,7 +1,7 @@
 // hair-fuse: the fusion stage on its own (thesis §3.2, §3.3.2).
 //   hair-fuse session --session DIR --calibration rig.yaml --out DIR [--background auto|face|volume|none]
 //             [--drift-warn-deg 0.5 --drift-warn-mm 5] [--determined-ratio 0.05] [--json]
-//   hair-fuse align --source A.pcd --target B.ply [--init T] [--json]
+//   hair-fuse align --source A.pcd --target B.ply [--init T] [--global | --no-global] [--json]
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
@@ -9,12 +9,14 @@
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "common/core/logging.h"
 #include "common/io/rig_calibration.h"
 #include "server/export/point_cloud_file.h"
 #include "server/fusion/fuse.h"
+#include "server/fusion/global_registration.h"
 #include "server/pipeline/fuse_session.h"
 #include "server/tools/tool_output.h"
 
@@ -60,55 +62,127 @@ hair::Result<hair::RigidTransform> ParseInit(const std::string& arg) {
   return hair::RigidTransform(Eigen::Matrix3d(rot), Eigen::Vector3d(m.topRightCorner<3, 1>()));
 }
 
-int Align(const std::string& source_path, const std::string& target_path, const std::string& init_arg, const fusion::IcpOptions& icp, int normal_k) {
-  auto source = hair::ReadPointCloudFile(source_path);
-  if (!source.ok()) return Fail(source.status());
-  auto target = hair::ReadPointCloudFile(target_path);
-  if (!target.ok()) return Fail(target.status());
-  hair::RigidTransform init;
+// Normals from the file where it has them, else from the k nearest points.
+hair::Result<hair::PointCloud> ReadWithNormals(const std::string& path, int normal_k) {
+  auto c = hair::ReadPointCloudFile(path);
+  if (!c.ok()) return c.status();
+  bool has = c->normals.size() == c->size();
+  for (size_t i = 0; has && i < c->normals.size(); ++i) has = c->normals[i].allFinite() && c->normals[i].squaredNorm() >= 0.5f;
+  return has ? *c : fusion::WithNormals(*c, normal_k);
+}
+
+// What produced the pose hair-fuse align prints, and how well it fits.
+struct AlignOutcome {
+  std::string pose_from;  // "global+icp", "icp from init" or "icp from identity"
+  bool global_ran = false;
+  fusion::GlobalRegistrationSummary global;
+  hair::RigidTransform target_from_source;
+  fusion::IcpSummary icp;
+  fusion::OverlapScore score;
+  double time_s = 0;  // both steps
+};
+
+// The global step first where asked (and ICP from its pose); ICP from --init or the identity
+// otherwise, or when the global step found no pose.
+hair::Result<AlignOutcome> RunAlign(const fusion::GlobalRegistrationOptions& g, bool use_global, const hair::PointCloud& src,
+                                    const hair::PointCloud& tgt, const std::optional<hair::RigidTransform>& init) {
+  AlignOutcome out;
+  if (use_global) {
+    auto r = fusion::RegisterGlobally(g, src, tgt);
+    if (!r.ok()) return r.status();
+    out.global_ran = true;
+    out.global = r->summary;
+    if (r->summary.termination != hair::Termination::kFailed) {
+      out.pose_from = "global+icp";
+      out.target_from_source = r->target_from_source;
+      out.icp = r->summary.icp;
+      out.score = {r->summary.fitness, r->summary.rmse_m, 0};
+      out.time_s = r->summary.time_s;
+      return out;
+    }
+    spdlog::warn("global registration found no pose ({}); ICP from {}", r->summary.message, init ? "--init" : "the identity");
+  }
+  auto r = fusion::AlignPointToPlane(g.icp, src, tgt, init.value_or(hair::RigidTransform()));
+  if (!r.ok()) return r.status();
+  out.pose_from = init ? "icp from init" : "icp from identity";
+  out.target_from_source = r->target_from_source;
+  out.icp = r->summary;
+  out.score = fusion::EvaluateOverlap(src, tgt, r->target_from_source, g.icp.max_correspondence_m);
+  out.time_s = out.global.time_s + r->summary.time_s;
+  return out;
+}
+
+json GlobalJson(const AlignOutcome& o) {
+  if (!o.global_ran) return nullptr;
+  const auto& s = o.global;
+  return json{{"termination", hair::TerminationName(s.termination)},
+              {"message", s.message},
+              {"voxel_mm", s.voxel_m * 1e3},
+              {"source_points", s.source_points_coarse},
+              {"target_points", s.target_points_coarse},
+              {"inliers", s.coarse_inliers},
+              {"inlier_share", s.coarse_inlier_share},
+              {"fitness", s.coarse_fitness},
+              {"features_time_s", s.features_time_s},
+              {"consensus_time_s", s.coarse_time_s},
+              {"time_s", s.time_s}};
+}
+
+void PrintAlign(const AlignOutcome& o, const std::string& source_path, const std::string& target_path, size_t source_points, size_t target_points,
+                double max_distance_m) {
+  const auto& s = o.icp;
+  if (g_json) {
+    hair::tools::PrintJson(json{{"ok", s.termination != hair::Termination::kFailed},
+                                {"source", source_path},
+                                {"target", target_path},
+                                {"source_points", source_points},
+                                {"target_points", target_points},
+                                {"pose_from", o.pose_from},
+                                {"global", GlobalJson(o)},
+                                {"target_from_source", MatrixJson(o.target_from_source.Matrix())},
+                                {"rotation_deg", o.target_from_source.RotationAngleDeg()},
+                                {"fitness", o.score.fitness},
+                                {"rmse_mm", o.score.rmse_m * 1e3},
+                                {"max_correspondence_m", max_distance_m},
+                                {"termination", hair::TerminationName(s.termination)},
+                                {"message", s.message},
+                                {"iterations", s.iterations},
+                                {"point_to_plane_rmse_mm", s.rmse_m * 1e3},
+                                {"icp_time_s", s.time_s},
+                                {"time_s", o.time_s}});
+    return;
+  }
+  std::cout << "target_from_source:\n" << o.target_from_source.Matrix() << "\n";
+  std::cout << "pose from " << o.pose_from << "\n";
+  if (o.global_ran) {
+    const auto& g = o.global;
+    std::cout << "global step: " << hair::TerminationName(g.termination) << ", voxel " << g.voxel_m * 1e3 << " mm, " << g.source_points_coarse
+              << " -> " << g.target_points_coarse << " points, inliers " << g.coarse_inliers << " (" << g.coarse_inlier_share * 100 << "%), fitness "
+              << g.coarse_fitness << ", " << g.features_time_s << " s features + " << g.coarse_time_s << " s consensus";
+    if (g.termination == hair::Termination::kFailed) std::cout << " (" << g.message << ")";
+    std::cout << "\n";
+  }
+  std::cout << "rotation " << o.target_from_source.RotationAngleDeg() << " deg; fitness " << o.score.fitness << ", RMSE " << o.score.rmse_m * 1e3
+            << " mm within " << max_distance_m * 1e3 << " mm\n"
+            << s.BriefReport() << "\n";
+}
+
+int Align(const std::string& source_path, const std::string& target_path, const std::string& init_arg, const fusion::GlobalRegistrationOptions& g,
+          bool use_global, int normal_k) {
+  std::optional<hair::RigidTransform> init;
   if (!init_arg.empty()) {
     auto t = ParseInit(init_arg);
     if (!t.ok()) return Fail(t.status());
     init = *t;
   }
-  // Normals from the file where it has them, else from the k nearest points.
-  auto has_normals = [](const hair::PointCloud& c) {
-    if (c.normals.size() != c.size()) return false;
-    for (const auto& n : c.normals)
-      if (!n.allFinite() || n.squaredNorm() < 0.5f) return false;
-    return true;
-  };
-  hair::PointCloud src = has_normals(*source) ? *source : fusion::WithNormals(*source, normal_k);
-  hair::PointCloud tgt = has_normals(*target) ? *target : fusion::WithNormals(*target, normal_k);
-  auto r = fusion::AlignPointToPlane(icp, src, tgt, init);
-  if (!r.ok()) return Fail(r.status());
-  const auto score = fusion::EvaluateOverlap(src, tgt, r->target_from_source, icp.max_correspondence_m);
-  const auto& s = r->summary;
-  if (g_json) {
-    hair::tools::PrintJson(json{{"ok", s.termination != hair::Termination::kFailed},
-                                {"source", source_path},
-                                {"target", target_path},
-                                {"source_points", src.size()},
-                                {"target_points", tgt.size()},
-                                {"target_from_source", MatrixJson(r->target_from_source.Matrix())},
-                                {"rotation_deg", r->target_from_source.RotationAngleDeg()},
-                                {"fitness", score.fitness},
-                                {"rmse_mm", score.rmse_m * 1e3},
-                                {"max_correspondence_m", icp.max_correspondence_m},
-                                {"termination", hair::TerminationName(s.termination)},
-                                {"message", s.message},
-                                {"iterations", s.iterations},
-                                {"point_to_plane_rmse_mm", s.rmse_m * 1e3},
-                                {"time_s", s.time_s}});
-  } else {
-    const Eigen::Matrix4d m = r->target_from_source.Matrix();
-    std::cout << "target_from_source:\n"
-              << m << "\n"
-              << "rotation " << r->target_from_source.RotationAngleDeg() << " deg; fitness " << score.fitness << ", RMSE " << score.rmse_m * 1e3
-              << " mm within " << icp.max_correspondence_m * 1e3 << " mm\n"
-              << s.BriefReport() << "\n";
-  }
-  return s.termination == hair::Termination::kFailed ? 2 : 0;
+  auto src = ReadWithNormals(source_path, normal_k);
+  if (!src.ok()) return Fail(src.status());
+  auto tgt = ReadWithNormals(target_path, normal_k);
+  if (!tgt.ok()) return Fail(tgt.status());
+  auto o = RunAlign(g, use_global, *src, *tgt, init);
+  if (!o.ok()) return Fail(o.status());
+  PrintAlign(*o, source_path, target_path, src->size(), tgt->size(), g.icp.max_correspondence_m);
+  return o->icp.termination == hair::Termination::kFailed ? 2 : 0;
 }
 
 }  // namespace
@@ -158,14 +232,20 @@ int main(int argc, char** argv) {
                   "a station's pose is determined when its registration's smallest information eigenvalue is at least this share of the largest")
       ->check(CLI::Range(0.0, 0.99));
 
-  auto* al = app.add_subcommand("align", "point-to-plane ICP of two PCD/PLY clouds; prints the transform, fitness and RMSE");
+  auto* al = app.add_subcommand("align",
+                                "registers two PCD/PLY clouds: FPFH global registration from an unknown start (unless --init), then "
+                                "point-to-plane ICP; prints the transform, which step produced it, fitness and RMSE");
   std::string source_path, target_path, init_arg;
-  fusion::IcpOptions icp;
+  fusion::GlobalRegistrationOptions global;
+  fusion::IcpOptions& icp = global.icp;
   icp.source_voxel_m = 0;
+  bool force_global = false, no_global = false;
   int normal_k = 10;
   al->add_option("--source", source_path, "the cloud to move, .pcd or .ply")->required();
   al->add_option("--target", target_path, "the cloud that stays, .pcd or .ply")->required();
-  al->add_option("--init", init_arg, "initial target_from_source: a file with a row-major 4x4 matrix, or its 16 numbers (default: identity)");
+  al->add_option("--init", init_arg,
+                 "initial target_from_source: a file with a row-major 4x4 matrix, or its 16 numbers; ICP starts there and "
+                 "the global step is skipped (without it: global step, then ICP)");
   al->add_option("--max-distance", icp.max_correspondence_m, "final correspondence distance, metres; fitness and RMSE count pairs within it")
       ->check(CLI::Range(1e-5, 10.0));
   al->add_option("--start-distance", icp.initial_correspondence_m, "correspondence distance of the first iteration, metres")
@@ -174,12 +254,19 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1.0));
   al->add_option("--max-iterations", icp.max_iterations, "Gauss-Newton steps at most")->check(CLI::Range(1, 10000));
   al->add_option("--normal-neighbours", normal_k, "neighbours for normals when a cloud has none")->check(CLI::Range(3, 200));
+  auto* fg = al->add_flag("--global", force_global, "run the global registration even with --init");
+  al->add_flag("--no-global", no_global, "no global registration: ICP from --init or the identity")->excludes(fg);
+  al->add_option("--global-voxel", global.voxel_m, "voxel of the global step's features, metres (0 = about 2500 source points)")
+      ->check(CLI::Range(0.0, 10.0));
+  al->add_option("--global-samples", global.max_samples, "sample consensus draws at most this many samples")->check(CLI::Range(100, 10000000));
+  al->add_option("--seed", global.seed, "seed of the global step's samples");
   CLI11_PARSE(app, argc, argv);
   hair::SetUpLogging("hair-fuse", log_level);
 
   if (*al) {
     if (icp.initial_correspondence_m < icp.max_correspondence_m) icp.initial_correspondence_m = icp.max_correspondence_m;
-    return Align(source_path, target_path, init_arg, icp, normal_k);
+    const bool use_global = force_global || (!no_global && init_arg.empty());
+    return Align(source_path, target_path, init_arg, global, use_global, normal_k);
   }
 
   auto method = fusion::ParseBackgroundMethod(background);

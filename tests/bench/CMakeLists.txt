@@ -25,7 +25,7 @@ hair_target_defaults(calib_bench)
 # Point-to-plane ICP beside PCL's IterativeClosestPointWithNormals and, where libopen3d-dev is
 # installed, Open3D's RegistrationICP, on the same clouds in the same run.
 add_executable(icp_bench icp/icp_bench.cc icp/pcl_peer.cc icp/open3d_peer.cc)
-target_link_libraries(icp_bench PRIVATE hair::fusion hair::export hair_test_support CLI11::CLI11 hair::pcl)
+target_link_libraries(icp_bench PRIVATE hair::fusion hair::export hair_test_support hair_test_scans CLI11::CLI11 hair::pcl)
 if(Open3D_FOUND)
   target_link_libraries(icp_bench PRIVATE Open3D::Open3D)
   set_source_files_properties(icp/open3d_peer.cc PROPERTIES COMPILE_DEFINITIONS HAIR_HAVE_OPEN3D)

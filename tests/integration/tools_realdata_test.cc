@@ -79,6 +79,22 @@ TEST(ToolsRealData, HairFuseAlignsTheBunnyFromTheIdentity) {
   EXPECT_LT(std::sqrt(dt2), 0.002);
   EXPECT_GT(j["fitness"].get<double>(), 0.8);
   EXPECT_EQ(j["source_points"].get<int>(), 397);
+  // Without --init the global step ran first and produced the pose ICP refined.
+  EXPECT_EQ(j["pose_from"], "global+icp") << r.out;
+  ASSERT_TRUE(j["global"].is_object()) << r.out;
+  EXPECT_EQ(j["global"]["termination"], "converged") << r.out;
+  EXPECT_GT(j["global"]["inlier_share"].get<double>(), 0.5);
+  // --no-global keeps the plain ICP from the identity, and says so.
+  r = RunTool("server/tools/hair-fuse", "--json align --no-global --source " + b0.string() + " --target " + b4.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  j = json::parse(r.out);
+  EXPECT_EQ(j["pose_from"], "icp from identity") << r.out;
+  EXPECT_TRUE(j["global"].is_null()) << r.out;
+  // --global with --init: the global step still runs.
+  r = RunTool("server/tools/hair-fuse",
+              "--json align --global --init '1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1' --source " + b0.string() + " --target " + b4.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_EQ(json::parse(r.out)["pose_from"], "global+icp") << r.out;
 }
 
 }  // namespace
