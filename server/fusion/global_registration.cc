@@ -109,7 +109,7 @@ Described Describe(const PointCloud& c, double voxel_m, double normal_radius_m, 
 class StoppingPrerejective : public pcl::SampleConsensusPrerejective<PclPoint, PclPoint, pcl::FPFHSignature33> {
  public:
   double confidence = 0.999;
-  int min_samples = 1000;
+  int min_samples = 300;
   int samples_drawn = 0;
 
  protected:

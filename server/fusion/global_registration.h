@@ -37,8 +37,9 @@ struct GlobalRegistrationOptions {
   // with probability `confidence`, the best pose's inlier share taken as the inlier rate, (0, 1).
   double confidence = 0.999;
   // [1, max_samples]: a wrong pose that slides along a room's large planes can hold most points
-  // within the inlier distance, so the first good-looking pose must not end the search.
-  int min_samples = 1000;
+  // within the inlier distance, so the first good-looking pose must not end the search (on the
+  // split Kinect frames of the realdata test, 100 let one of 8 splits end 31 mm off; 300 none).
+  int min_samples = 300;
   // Each sample point pairs with one of this many nearest targets in feature space (>= 1).
   int feature_neighbours = 3;
   // Prerejection: a sample whose edge lengths differ by more than this factor between the two

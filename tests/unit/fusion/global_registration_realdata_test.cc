@@ -80,7 +80,7 @@ TEST(GlobalRegistration, KinectFrameSplitAndMovedBy30DegreesAnd20Cm) {
   ASSERT_GT(frame->size(), 200000u);
   // Thinned to 1 cm first so the test takes seconds, not the minutes of 300k points.
   const PointCloud room = ThinCloud(*frame, 0.01);
-  for (uint64_t seed : {1, 2}) {
+  for (uint64_t seed : {1, 2, 3}) {  // 3 is the hardest of seeds 1-8 (1.1 mm)
     testing::SplitScan split = testing::SplitAndMove(room, 30, 0.2, seed);
     split.target = WithNormals(split.target, 10);
     std::cout << "seed " << seed << ": " << split.source.size() << " -> " << split.target.size() << " points\n";
