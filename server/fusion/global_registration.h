@@ -45,7 +45,8 @@ struct GlobalRegistrationOptions {
   // Prerejection: a sample whose edge lengths differ by more than this factor between the two
   // clouds is dropped before any pose is scored, (0, 1) (1 - largest relative difference).
   double edge_similarity = 0.9;
-  // Seed of the sample draws: the same seed and clouds give the same pose.
+  // Seed of the sample draws: the same seed and clouds give the same pose. PCL draws with
+  // std::rand(), so the seed goes to std::srand(): not for two registrations at once.
   uint32_t seed = 1;
   // The refinement: point-to-plane ICP on the clouds as given, started from the coarse pose. Its
   // first correspondence distance is raised to refine_start_voxels voxels when that is larger.
