@@ -35,6 +35,45 @@ Result<BoardSpec> BoardSpec::Parse(const std::string& s, double square_m) {
   return b;
 }
 
+CornerOrderBasis CanonicalCornerOrder(const BoardSpec& board, const std::function<double(const Eigen::Vector2d&)>& grey,
+                                      std::vector<Eigen::Vector2d>* corners) {
+  const int cols = board.cols, rows = board.rows;
+  std::vector<Eigen::Vector2d>& c = *corners;
+  if (cols < 2 || rows < 2 || c.size() != size_t(cols) * size_t(rows)) return CornerOrderBasis::kImageConvention;
+  auto at = [&](int col, int row) -> const Eigen::Vector2d& { return c[size_t(row * cols + col)]; };
+  // 1. Handedness: the mean row direction turned onto the mean column direction.
+  Eigen::Vector2d along = Eigen::Vector2d::Zero(), down = Eigen::Vector2d::Zero();
+  for (int r = 0; r < rows; ++r) along += at(cols - 1, r) - at(0, r);
+  for (int k = 0; k < cols; ++k) down += at(k, rows - 1) - at(k, 0);
+  if (along.x() * down.y() - along.y() * down.x() < 0)
+    for (int r = 0; r < rows / 2; ++r) std::swap_ranges(c.begin() + r * cols, c.begin() + (r + 1) * cols, c.begin() + (rows - 1 - r) * cols);
+  // 2. Which end. The squares between the corners, in two colours by the parity of (col + row).
+  if ((cols + rows) % 2 == 1) {
+    double sum[2] = {0, 0};
+    int n[2] = {0, 0};
+    for (int r = 0; r + 1 < rows; ++r)
+      for (int k = 0; k + 1 < cols; ++k) {
+        const Eigen::Vector2d p00 = at(k, r), p10 = at(k + 1, r), p01 = at(k, r + 1), p11 = at(k + 1, r + 1);
+        const Eigen::Vector2d centre = 0.25 * (p00 + p10 + p01 + p11);
+        // The centre and four points half-way to the square's corners.
+        double g = grey(centre);
+        for (const Eigen::Vector2d& q : {p00, p10, p01, p11}) g += grey(0.5 * (centre + q));
+        sum[(k + r) % 2] += g / 5;
+        ++n[(k + r) % 2];
+      }
+    const double even = sum[0] / std::max(1, n[0]), odd = sum[1] / std::max(1, n[1]);
+    // Less than a few grey levels apart: not a pattern to read (a saturated or blank image).
+    if (std::abs(even - odd) >= 8) {
+      // The 180-degree turn maps square (k, r) to (cols - 2 - k, rows - 2 - r), of the other
+      // parity: the first square is to be dark.
+      if (even > odd) std::reverse(c.begin(), c.end());
+      return CornerOrderBasis::kBoardColours;
+    }
+  }
+  if (c.front().x() + c.front().y() > c.back().x() + c.back().y()) std::reverse(c.begin(), c.end());
+  return CornerOrderBasis::kImageConvention;
+}
+
 namespace {
 
 std::string NotFound(const BoardSpec& board) { return "no " + std::to_string(board.cols) + "x" + std::to_string(board.rows) + " chessboard found"; }
@@ -88,10 +127,20 @@ BoardView Refine(BoardView v, const cv::Mat& img, int x0, int y0, std::vector<cv
       v.problem = "corners within " + std::to_string(int(margin)) + " px of the image edge";
       return v;
     }
-  // A consistent order: the first corner nearer the image's top-left than the last, so that a
-  // board reported from the far end is not taken as turned by 180 degrees between cameras.
-  if (c.front().x + c.front().y > c.back().x + c.back().y) std::reverse(c.begin(), c.end());
   for (const auto& p : c) v.corners.emplace_back(p.x, p.y);
+  // One order in every view, whichever detector found the corners and from whichever end it
+  // listed them: the two detectors list some boards from opposite ends, so that stereo paired each
+  // corner with another (issue 16: RMS 42.9 px on OpenCV's 13 left/right pairs).
+  v.order_basis = CanonicalCornerOrder(
+      board,
+      [&](const Eigen::Vector2d& p) {
+        const double x = std::clamp(p.x() - x0, 0.0, img.cols - 1.001), y = std::clamp(p.y() - y0, 0.0, img.rows - 1.001);
+        const int ix = int(x), iy = int(y);
+        const double fx = x - ix, fy = y - iy;
+        auto g = [&](int u, int w) { return double(img.at<uint8_t>(std::min(w, img.rows - 1), std::min(u, img.cols - 1))); };
+        return (1 - fy) * ((1 - fx) * g(ix, iy) + fx * g(ix + 1, iy)) + fy * ((1 - fx) * g(ix, iy + 1) + fx * g(ix + 1, iy + 1));
+      },
+      &v.corners);
   v.found = true;
   return v;
 }

@@ -23,17 +23,44 @@ struct BoardSpec {
   static Result<BoardSpec> Parse(const std::string& cols_x_rows, double square_m);
 };
 
+// How CanonicalCornerOrder fixed the order of a board's corners.
+enum class CornerOrderBasis {
+  kBoardColours,     // the board's own pattern: one side odd, the other even (9x6)
+  kImageConvention,  // image space: a board with both sides even or both odd, or too little contrast
+};
+
 // One image and what was found in it.
 struct BoardView {
   std::string name;  // file or session/station/camera, for reports
   int width = 0, height = 0;
   bool found = false;
-  // Sub-pixel corners in ObjectPoints() order, the first nearer the image's top-left than the
-  // last (OpenCV may report the grid from either end).
+  // Sub-pixel corners in ObjectPoints() order, canonical (CanonicalCornerOrder): the same
+  // corner first in every view, whichever detector found them.
   std::vector<Eigen::Vector2d> corners;
   // Why the board was not found or the view is unusable; empty when it is fine.
   std::string problem;
+  // How the corner order was fixed (found views).
+  CornerOrderBasis order_basis = CornerOrderBasis::kImageConvention;
 };
+
+// Puts a board's corners into the canonical order, the same in every view whatever detector
+// found them and from whichever end it listed the grid. `corners` are cols x rows, row by row
+// (a detector's listing: cols per row, from any of the grid's four corners, in either
+// handedness); `grey(p)` is the image's brightness at pixel p. The order:
+// 1. handedness: the board's x (along a row) turned onto its y (down a column) is clockwise in
+//    the image (y down), as a camera in front of the printed side sees OpenCV's board frame
+//    (z into the board); a mirrored listing has its rows reversed;
+// 2. which end: with one side odd and the other even, the grid's 180-degree turn swaps the
+//    colours of the squares, so the board fixes it: the square between the first two corners
+//    of the first two rows is the dark one (common/sim's board, and OpenCV's 9x6 pattern
+//    printed with a black corner square). With both sides even or both odd the pattern is the
+//    same both ways round and the image decides: the first corner nearer the image's top-left
+//    (smaller x + y) than the last. Two views of such a board that turn it by more than about
+//    90 degrees between them can disagree; the stereo stage then drops the pair and names it.
+//    A square board (also turnable by 90 degrees) is refused by BoardSpec::Validate.
+// A list that is not cols x rows long is left as it is.
+CornerOrderBasis CanonicalCornerOrder(const BoardSpec& board, const std::function<double(const Eigen::Vector2d&)>& grey,
+                                      std::vector<Eigen::Vector2d>* corners);
 
 // Finds the board in an 8-bit grey image. Large images are searched at a reduced size and the
 // corners refined at full size. A quick test for a chessboard-like pattern (OpenCV's

@@ -318,6 +318,9 @@ Result<NetworkResult> RefineNetwork(const NetworkOptions& o, const NetworkProble
   for (const auto& c : pr.corners) {
     auto b = boards.find(c.board);
     if (b == boards.end()) continue;
+    const std::string camera = "station_" + std::to_string(pr.stations[c.station].station_id) + "_" + NetworkCameraName(c.camera);
+    double view_sum = 0;
+    int view_n = 0;
     for (size_t i = 0; i < object.size(); ++i) {
       double r[2] = {0, 0};
       CornerCost f;
@@ -325,10 +328,13 @@ Result<NetworkResult> RefineNetwork(const NetworkOptions& o, const NetworkProble
       if (!f.Residual<double>(b->second.data(), station[c.station].data(), rgb[c.station].data(), dslr[c.station].data(),
                               intrinsics_of(c.station, c.camera), r))
         continue;
-      auto& s = sums["station_" + std::to_string(pr.stations[c.station].station_id) + "_" + NetworkCameraName(c.camera)];
+      auto& s = sums[camera];
       s.first += r[0] * r[0] + r[1] * r[1];
       s.second += 1;
+      view_sum += r[0] * r[0] + r[1] * r[1];
+      ++view_n;
     }
+    if (view_n) out.view_rms[camera][c.board] = std::sqrt(view_sum / view_n);
   }
   for (const auto& s : pr.surfaces) {
     auto b = boards.find(s.board);

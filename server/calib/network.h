@@ -71,6 +71,8 @@ struct NetworkResult {
   // the depth-to-plane RMS, millimetres ("station_2_depth_plane").
   std::map<std::string, double> rms;
   std::map<std::string, int> observations;
+  // Per station and camera ("station_2_dslr") and board, that view's final reprojection RMS, pixels.
+  std::map<std::string, std::map<std::string, double>> view_rms;
   NetworkSummary summary;
 };
 

@@ -50,6 +50,7 @@ std::string Took(const Stopwatch& start) {
 
 Status RigCalibrationOptions::Validate() const {
   HAIR_RETURN_IF_ERROR(board.Validate());
+  HAIR_RETURN_IF_ERROR(stereo.Validate());
   return intrinsics.Validate();
 }
 
@@ -88,6 +89,17 @@ Result<RigCalibrationResult> CalibrateRig(const RigCalibrationOptions& o, const 
 
   // Per station: intrinsics, then depth->RGB and RGB->DSLR.
   std::map<int, std::map<std::string, std::set<std::string>>> used_views;  // per station and camera, the views its intrinsics kept
+  // A stereo's pairs whose corners disagree: named in the report, and kept out of the network
+  // refinement in both cameras (which of the two views is wrong is not known).
+  auto note_dropped_pairs = [&](const StereoResult& s, int station_a, const std::string& cam_a, int station_b, const std::string& cam_b) {
+    for (const auto& v : s.dropped) {
+      ViewReport d = v;
+      d.name = "station-" + std::to_string(station_a) + "/" + cam_a + " | station-" + std::to_string(station_b) + "/" + cam_b + " " + v.name;
+      rep.dropped.push_back(d);
+      used_views[station_a][cam_a].erase(v.name);
+      used_views[station_b][cam_b].erase(v.name);
+    }
+  };
   for (int id : ids) {
     StationCalibration sc;
     sc.station_id = id;
@@ -140,11 +152,12 @@ Result<RigCalibrationResult> CalibrateRig(const RigCalibrationOptions& o, const 
     sc.depth.cx = sc.ir.cx - o.ir_to_depth_offset_x_px;
     sc.depth.cy = sc.ir.cy - o.ir_to_depth_offset_y_px;
     // The depth camera is the IR camera: its frame, with the principal point moved by the offset.
-    auto ir_rgb = CalibrateStereo(Views(obs, id, "ir"), Views(obs, id, "kinect_rgb"), sc.ir, sc.rgb, o.board);
+    auto ir_rgb = CalibrateStereo(o.stereo, Views(obs, id, "ir"), Views(obs, id, "kinect_rgb"), sc.ir, sc.rgb, o.board);
     if (!ir_rgb.ok()) return ir_rgb.status().WithContext("station " + std::to_string(id) + " IR to RGB");
     if (!ir_rgb->summary.converged())
       return finish(ir_rgb->summary.termination, "station " + std::to_string(id) + " IR to RGB: " + ir_rgb->summary.message);
     sc.rgb_from_depth = ir_rgb->right_from_left;
+    note_dropped_pairs(*ir_rgb, id, "ir", id, "kinect_rgb");
     out.rig.residuals["station_" + std::to_string(id) + "_rgb_from_depth_rms_px"] = ir_rgb->summary.rms_px;
     // The DSLR: Zhang's intrinsics where it saw enough boards, else (with the fallback) the factory
     // intrinsics; then RGB->DSLR stereo with the intrinsics fixed, from every board both saw.
@@ -162,9 +175,10 @@ Result<RigCalibrationResult> CalibrateRig(const RigCalibrationOptions& o, const 
     const bool try_stereo = dslr_calibrated || (o.factory_intrinsics_fallback && obs.factory_dslr.count(id) && !Views(obs, id, "dslr").empty());
     bool dslr_extrinsic = false;
     if (try_stereo) {
-      auto rgb_dslr = CalibrateStereo(Views(obs, id, "kinect_rgb"), Views(obs, id, "dslr"), sc.rgb, sc.dslr, o.board);
+      auto rgb_dslr = CalibrateStereo(o.stereo, Views(obs, id, "kinect_rgb"), Views(obs, id, "dslr"), sc.rgb, sc.dslr, o.board);
       if (rgb_dslr.ok() && rgb_dslr->summary.converged()) {
         sc.dslr_from_rgb = rgb_dslr->right_from_left;
+        note_dropped_pairs(*rgb_dslr, id, "kinect_rgb", id, "dslr");
         out.rig.residuals["station_" + std::to_string(id) + "_dslr_from_rgb_rms_px"] = rgb_dslr->summary.rms_px;
         dslr_extrinsic = true;
       } else {
@@ -200,7 +214,7 @@ Result<RigCalibrationResult> CalibrateRig(const RigCalibrationOptions& o, const 
     if (p + 1 == ids.size() && ids.size() >= 3) closing_boards = both;
     for (const char* m : {"plane", "correspondence", "pnp"}) next_from_this[m].emplace_back();
     // (c) PnP of the RGB corners: stereo with fixed intrinsics, moved into the depth frames.
-    auto s = CalibrateStereo(Views(obs, a, "kinect_rgb"), Views(obs, b, "kinect_rgb"), station(a).rgb, station(b).rgb, o.board);
+    auto s = CalibrateStereo(o.stereo, Views(obs, a, "kinect_rgb"), Views(obs, b, "kinect_rgb"), station(a).rgb, station(b).rgb, o.board);
     if (!s.ok() || !s->summary.converged()) {
       pr.note = s.ok() ? s->summary.message : s.status().message();
       rep.pairs.push_back(pr);
@@ -212,6 +226,8 @@ Result<RigCalibrationResult> CalibrateRig(const RigCalibrationOptions& o, const 
       continue;  // the closing pair only measures the loop
     }
     pr.rms_px = s->summary.rms_px;
+    pr.pairs_dropped = s->summary.dropped_pairs;
+    note_dropped_pairs(*s, a, "kinect_rgb", b, "kinect_rgb");
     out.rig.residuals["pair_" + std::to_string(a) + "_" + std::to_string(b) + "_stereo_rms_px"] = s->summary.rms_px;
     next_from_this["pnp"].back() = station(b).rgb_from_depth.Inverse() * s->right_from_left * station(a).rgb_from_depth;
     // (a) and (b) from the IR corners lifted through each station's depth image.
@@ -299,6 +315,7 @@ Result<RigCalibrationResult> CalibrateRig(const RigCalibrationOptions& o, const 
   if (!closed) rep.steps.push_back("no loop closure: the last pair saw no boards together");
   out.rig.source = std::string("hair-calibrate ") + HAIR_VERSION + " (pairwise PnP, chained)";
 
+  std::vector<std::string> disagreements;  // cameras whose refined RMS is far above their intrinsics' own
   if (o.refine) {
     // Every used view and every lifted board surface, jointly.
     auto problem_for = [&](const std::set<std::string>& without, const std::vector<int>& members) {
@@ -335,6 +352,27 @@ Result<RigCalibrationResult> CalibrateRig(const RigCalibrationOptions& o, const 
                         std::to_string(net.summary.initial_cost) + " -> " + std::to_string(net.summary.final_cost) + Took(start));
     out.rig.stations = net.stations;
     for (const auto& [k, v] : net.rms) out.rig.residuals["refined_" + k + (k.ends_with("depth_plane") ? "_rms_mm" : "_rms_px")] = v;
+    // A camera whose corners fit its own intrinsics well but the network far worse: its views
+    // disagree with the other cameras' views of the same boards. Named, worst views first.
+    for (auto& c : rep.cameras) {
+      const std::string key = "station_" + std::to_string(c.station_id) + "_" + c.camera;
+      auto refined_rms = net.rms.find(key);
+      if (c.rms_px <= 0 || refined_rms == net.rms.end()) continue;
+      if (!(refined_rms->second > o.stereo.min_pair_rms_px && refined_rms->second > o.stereo.disagreement_factor * c.rms_px)) continue;
+      std::vector<std::pair<double, std::string>> worst;
+      if (auto v = net.view_rms.find(key); v != net.view_rms.end())
+        for (const auto& [board, e] : v->second) worst.emplace_back(e, board);
+      std::sort(worst.rbegin(), worst.rend());
+      std::ostringstream d;
+      d.setf(std::ios::fixed);
+      d.precision(2);
+      d << "station " << c.station_id << " " << c.camera << ": the correspondences disagree, refined RMS " << refined_rms->second << " px against "
+        << c.rms_px << " px for its intrinsics alone; the views that fit worst:";
+      for (size_t i = 0; i < worst.size() && i < 5; ++i) d << (i ? ";" : "") << " " << worst[i].second << " (" << worst[i].first << " px)";
+      c.note += (c.note.empty() ? "" : "; ") + d.str();
+      disagreements.push_back(d.str());
+      rep.steps.push_back(d.str());
+    }
     out.rig.residuals["refined_final_cost"] = net.summary.final_cost;
     out.rig.residuals["refined_initial_cost"] = net.summary.initial_cost;
     out.rig.source = std::string("hair-calibrate ") + HAIR_VERSION + " (pairwise PnP, refined over the network with Ceres)";
@@ -365,8 +403,9 @@ Result<RigCalibrationResult> CalibrateRig(const RigCalibrationOptions& o, const 
       }
     }
   }
-  return finish(Termination::kConverged,
-                "calibrated " + std::to_string(ids.size()) + " stations from " + std::to_string(obs.sessions.size()) + " sessions");
+  std::string message = "calibrated " + std::to_string(ids.size()) + " stations from " + std::to_string(obs.sessions.size()) + " sessions";
+  for (const auto& d : disagreements) message += "; " + d;
+  return finish(Termination::kConverged, message);
 }
 
 }  // namespace hair::calib

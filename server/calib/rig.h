@@ -28,6 +28,9 @@ namespace hair::calib {
 struct RigCalibrationOptions {
   BoardSpec board;
   IntrinsicsOptions intrinsics;
+  // The IR->RGB and RGB->DSLR stereo of each station and the pairwise PnP between stations: pairs
+  // whose corners disagree are dropped (the report lists them) instead of failing the set.
+  StereoOptions stereo;
   // A Kinect IR or RGB camera with too few usable board views for Zhang's method keeps its factory
   // intrinsics (RigObservations::factory_depth / factory_rgb) instead of failing the calibration; the
   // report marks it NOT CALIBRATED. A real Kinect's factory intrinsics are within about 1 %; a
@@ -62,6 +65,7 @@ struct RigCalibrationReport : StageSummary {
     int from = 0, to = 0;
     int boards_seen_by_both = 0;
     double rms_px = 0;                 // (c): the stereo's reprojection RMS
+    int pairs_dropped = 0;             // (c): boards dropped because the two stations' corners disagree (in `dropped`)
     int boards_lifted = 0;             // boards whose corners both depth images lifted, for (a) and (b)
     double correspondence_rms_mm = 0;  // (b): the rigid fit's residual
     int corners_dropped = 0;           // (b): outlier corners
@@ -69,7 +73,7 @@ struct RigCalibrationReport : StageSummary {
   };
   std::vector<Camera> cameras;
   std::vector<Pair> pairs;
-  std::vector<ViewReport> dropped;  // every view that was not used, with the reason
+  std::vector<ViewReport> dropped;  // every view, and every stereo pair whose corners disagree, not used, with the reason
   std::vector<std::string> steps;   // what ran, in order
   std::string BriefReport() const;
 };

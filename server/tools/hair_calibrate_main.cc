@@ -5,6 +5,7 @@
 #include <glob.h>
 #include <CLI/CLI.hpp>
 
+#include <spdlog/spdlog.h>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -62,6 +63,13 @@ json ViewsJson(const std::vector<calib::ViewReport>& views) {
   json a = json::array();
   for (const auto& v : views)
     a.push_back({{"view", v.name}, {"used", v.used}, {"corners", v.corners}, {"rms_px", v.rms_px}, {"dropped_because", v.dropped_because}});
+  return a;
+}
+
+json DroppedPairsJson(const std::vector<calib::ViewReport>& dropped) {
+  json a = json::array();
+  for (const auto& v : dropped)
+    a.push_back({{"pair", v.name}, {"rms_px", v.rms_px}, {"own_rms_px", v.own_rms_px}, {"dropped_because", v.dropped_because}});
   return a;
 }
 
@@ -140,6 +148,7 @@ int RunRig(const Flags& f, const calib::BoardSpec& board, const calib::Intrinsic
                        {"to", p.to},
                        {"boards_seen_by_both", p.boards_seen_by_both},
                        {"rms_px", p.rms_px},
+                       {"pairs_dropped", p.pairs_dropped},
                        {"boards_lifted", p.boards_lifted},
                        {"correspondence_rms_mm", p.correspondence_rms_mm},
                        {"corners_dropped", p.corners_dropped},
@@ -207,8 +216,9 @@ int RunStereo(const Flags& f, const calib::BoardSpec& board, const calib::Intrin
   if (!rk.ok()) return Fail(rk.status().WithContext("right camera"));
   if (!rk->summary.converged()) return FailUnconverged(rk->summary, "right camera");
   for (size_t i = 0; i < lv.size(); ++i) lv[i].name = rv[i].name = "pair " + std::to_string(i + 1) + ": " + (*lf)[i] + " | " + (*rf)[i];
-  auto s = calib::CalibrateStereo(lv, rv, lk->intrinsics, rk->intrinsics, board);
+  auto s = calib::CalibrateStereo(calib::StereoOptions{}, lv, rv, lk->intrinsics, rk->intrinsics, board);
   if (!s.ok()) return Fail(s.status());
+  for (const auto& d : s->dropped) spdlog::warn("stereo: dropped {}: {}", d.name, d.dropped_because);
   if (!s->summary.converged()) return FailUnconverged(s->summary);
   const Eigen::Matrix3d R = s->right_from_left.rotation.toRotationMatrix();
   const Eigen::Vector3d& T = s->right_from_left.translation;
@@ -223,6 +233,8 @@ int RunStereo(const Flags& f, const calib::BoardSpec& board, const calib::Intrin
                                 {"baseline_m", s->summary.baseline_m},
                                 {"rms_px", s->summary.rms_px},
                                 {"pairs", s->summary.pairs},
+                                {"own_rms_px", s->summary.own_rms_px},
+                                {"dropped_pairs", DroppedPairsJson(s->dropped)},
                                 {"left_intrinsics", IntrinsicsJson(lk->intrinsics)},
                                 {"right_intrinsics", IntrinsicsJson(rk->intrinsics)},
                                 {"left_rms_px", lk->summary.rms_px},
@@ -236,6 +248,8 @@ int RunStereo(const Flags& f, const calib::BoardSpec& board, const calib::Intrin
     std::printf("  T = [%.5f %.5f %.5f] m, baseline %.2f mm\n  stereo RMS %.4f px over %d pairs\n", T.x(), T.y(), T.z(), s->summary.baseline_m * 1e3,
                 s->summary.rms_px, s->summary.pairs);
     PrintViews(s->views);
+    std::printf("%zu pairs dropped because their corners disagree%s\n", s->dropped.size(), s->dropped.empty() ? "" : ":");
+    for (const auto& d : s->dropped) std::printf("  %s: %s\n", d.name.c_str(), d.dropped_because.c_str());
   }
   return 0;
 }

@@ -113,21 +113,21 @@ TEST_F(RenderedViews, ViewsOfDifferentSizesAreAnError) {
 TEST_F(RenderedViews, StereoOfACameraWithItselfIsTheIdentity) {
   auto k = CalibrateIntrinsics({}, *views_, {});
   ASSERT_TRUE(k.ok() && k->summary.converged());
-  auto s = CalibrateStereo(*views_, *views_, k->intrinsics, k->intrinsics, {});
+  auto s = CalibrateStereo({}, *views_, *views_, k->intrinsics, k->intrinsics, {});
   ASSERT_TRUE(s.ok()) << s.status().ToString();
   ASSERT_TRUE(s->summary.converged()) << s->summary.BriefReport();
   EXPECT_LT(s->summary.baseline_m, 1e-6);
   EXPECT_LT(s->right_from_left.RotationAngleDeg(), 1e-4);
   EXPECT_EQ(s->summary.pairs, int(views_->size()));
   // With the intrinsics fixed one shared board is enough; none is a failure.
-  auto one = CalibrateStereo(std::vector<BoardView>(views_->begin(), views_->begin() + 1), *views_, k->intrinsics, k->intrinsics, {});
+  auto one = CalibrateStereo({}, std::vector<BoardView>(views_->begin(), views_->begin() + 1), *views_, k->intrinsics, k->intrinsics, {});
   ASSERT_TRUE(one.ok());
   ASSERT_TRUE(one->summary.converged()) << one->summary.BriefReport();
   EXPECT_EQ(one->summary.pairs, 1);
   EXPECT_LT(one->summary.baseline_m, 1e-6);
   std::vector<BoardView> hidden = *views_;
   for (auto& v : hidden) v.found = false;
-  auto none = CalibrateStereo(hidden, *views_, k->intrinsics, k->intrinsics, {});
+  auto none = CalibrateStereo({}, hidden, *views_, k->intrinsics, k->intrinsics, {});
   ASSERT_TRUE(none.ok());
   EXPECT_EQ(none->summary.termination, Termination::kFailed);
   EXPECT_NE(none->summary.message.find("no board view seen by both cameras"), std::string::npos) << none->summary.message;
