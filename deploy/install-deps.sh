@@ -16,6 +16,8 @@ packages=(
   libcli11-dev libspdlog-dev libfmt-dev libyaml-cpp-dev nlohmann-json3-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # real stereo photos for calib_realdata_test: OpenCV's left/right chessboard pairs (~96 MB)
+  opencv-doc
   # the ICP benchmark's peer (tests/bench/icp); the build leaves it out where it is missing
   libopen3d-dev
   # rendering and the LAN test hosts

@@ -70,7 +70,21 @@ CornerOrderBasis CanonicalCornerOrder(const BoardSpec& board, const std::functio
       return CornerOrderBasis::kBoardColours;
     }
   }
-  if (c.front().x() + c.front().y() > c.back().x() + c.back().y()) std::reverse(c.begin(), c.end());
+  // The image's convention: of the turns that keep the grid's shape (two, four for a square
+  // board), the one whose first corner is nearest the image's top-left.
+  const int turns = cols == rows ? 4 : 2;
+  std::vector<Eigen::Vector2d> best = c, turned = c;
+  for (int t = 1; t < turns; ++t) {
+    if (turns == 2) {
+      std::reverse(turned.begin(), turned.end());
+    } else {
+      const std::vector<Eigen::Vector2d> prev = turned;  // a quarter turn of the square grid
+      for (int r = 0; r < rows; ++r)
+        for (int k = 0; k < cols; ++k) turned[size_t(r * cols + k)] = prev[size_t((cols - 1 - k) * cols + r)];
+    }
+    if (turned.front().x() + turned.front().y() < best.front().x() + best.front().y()) best = turned;
+  }
+  c = std::move(best);
   return CornerOrderBasis::kImageConvention;
 }
 

@@ -57,7 +57,9 @@ struct BoardView {
 //    same both ways round and the image decides: the first corner nearer the image's top-left
 //    (smaller x + y) than the last. Two views of such a board that turn it by more than about
 //    90 degrees between them can disagree; the stereo stage then drops the pair and names it.
-//    A square board (also turnable by 90 degrees) is refused by BoardSpec::Validate.
+//    A square board, which a detector may also list transposed, is put right-handed and then
+//    turned by quarter turns the same way (first corner nearest the top-left); BoardSpec::Validate
+//    refuses such boards for calibration, as views turned by more than 45 degrees disagree.
 // A list that is not cols x rows long is left as it is.
 CornerOrderBasis CanonicalCornerOrder(const BoardSpec& board, const std::function<double(const Eigen::Vector2d&)>& grey,
                                       std::vector<Eigen::Vector2d>* corners);

@@ -27,8 +27,10 @@ hair_test(node_test SOURCES node/frame_ring_test.cc node/camera_thread_test.cc n
 hair_test(node_devices_test SOURCES node/devices/usb_devices_test.cc node/devices/jpeg_info_test.cc node/devices/v4l2_camera_test.cc
   node/devices/gphoto2_camera_test.cc node/devices/openni2_camera_test.cc LINK hair::node_devices hair::opencv LABELS unit)
 hair_test(node_sim_dslr_test SOURCES node/devices/sim_dslr_test.cc LINK hair::node_sim_dslr hair::node_devices LABELS unit)
-hair_test(calib_test SOURCES calib/pairwise_test.cc calib/network_test.cc calib/intrinsics_test.cc calib/rig_test.cc
+hair_test(calib_test SOURCES calib/pairwise_test.cc calib/network_test.cc calib/intrinsics_test.cc calib/rig_test.cc calib/stereo_order_test.cc
   LINK hair::calib hair::sim LABELS unit)
+# OpenCV's left/right chessboard photos (Debian package opencv-doc; issue 16 item 1).
+hair_test(calib_realdata_test SOURCES calib/stereo_realdata_test.cc LINK hair::calib hair::pipeline LABELS realdata)
 hair_test(fusion_test SOURCES fusion/icp_test.cc fusion/pose_graph_test.cc fusion/station_cloud_test.cc fusion/fuse_test.cc
   LINK hair::fusion hair::sim LABELS unit)
 hair_test(fusion_realdata_test SOURCES fusion/bunny_realdata_test.cc fusion/face_box_realdata_test.cc
