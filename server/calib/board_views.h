@@ -52,8 +52,7 @@ struct BoardView {
 //    (z into the board); a mirrored listing has its rows reversed;
 // 2. which end: with one side odd and the other even, the grid's 180-degree turn swaps the
 //    colours of the squares, so the board fixes it: the square between the first two corners
-//    of the first two rows is the dark one (common/sim's board, and OpenCV's 9x6 pattern
-//    printed with a black corner square). With both sides even or both odd the pattern is the
+//    of the first two rows is the dark one (common/sim's board frame). With both sides even or both odd the pattern is the
 //    same both ways round and the image decides: the first corner nearer the image's top-left
 //    (smaller x + y) than the last. Two views of such a board that turn it by more than about
 //    90 degrees between them can disagree; the stereo stage then drops the pair and names it.

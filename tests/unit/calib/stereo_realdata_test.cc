@@ -114,7 +114,8 @@ TEST_F(OpenCvStereoPairs, TheOldImageOnlyOrderLosesPairsButNotTheSet) {
   for (size_t i = 0; i < r.size(); ++i) differ += (r[i].corners.front() - right_[i].corners.front()).norm() > 1 ? 1 : 0;
   auto s = CalibrateStereo({}, l, r, lk_, rk_, board_);
   ASSERT_TRUE(s.ok()) << s.status().ToString();
-  std::printf("old order (%d of 26 views listed from the other end): %s\n", differ, s->summary.message.c_str());
+  std::printf("old order (%d of 26 views listed from the other end): baseline %.2f mm, %s\n", differ, s->summary.baseline_m * 1e3,
+              s->summary.message.c_str());
   for (const auto& d : s->dropped) std::printf("  dropped %s: %s\n", d.name.c_str(), d.dropped_because.c_str());
   ASSERT_TRUE(s->summary.converged()) << s->summary.message;
   EXPECT_LT(s->summary.rms_px, 1.0);
