@@ -1,9 +1,11 @@
-// hair-sim and hair-fuse on real data: the head mesh and the bunny (shipped in tests/data) and the
-// CT2Hair strands (../shared/data only).
+// hair-sim, hair-fuse and hair-calibrate on real data: the head mesh and the bunny (shipped in tests/data), the
+// CT2Hair strands (../shared/data only) and OpenCV's stereo photos (Debian opencv-doc).
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <iostream>
 
 #include <nlohmann/json.hpp>
 
@@ -79,6 +81,26 @@ TEST(ToolsRealData, HairFuseAlignsTheBunnyFromTheIdentity) {
   EXPECT_LT(std::sqrt(dt2), 0.002);
   EXPECT_GT(j["fitness"].get<double>(), 0.8);
   EXPECT_EQ(j["source_points"].get<int>(), 397);
+}
+
+// hair-calibrate stereo on OpenCV's 13 real left/right chessboard pairs (Debian package
+// opencv-doc; issue 16 item 1), as the issue ran it: it reported RMS 42.9 px and failed, where
+// OpenCV's own stereo sample reaches an 83.6 mm baseline.
+TEST(ToolsRealData, HairCalibrateStereoOnOpenCvsRealPairs) {
+  const std::string dir = "/usr/share/doc/opencv-doc/examples/data";
+  if (!std::filesystem::exists(dir + "/left01.jpg") || !std::filesystem::exists(dir + "/right14.jpg"))
+    GTEST_SKIP() << "OpenCV's stereo pairs are not installed (" << dir
+                 << "/left01.jpg ... right14.jpg): install the Debian package opencv-doc (deploy/install-deps.sh lists it)";
+  auto r = RunTool("server/tools/hair-calibrate",
+                   "--json stereo --left '" + dir + "/left*.jpg' --right '" + dir + "/right*.jpg' --board 9x6 --square 0.025");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  json j = json::parse(r.out);
+  std::cout << "stereo: RMS " << j["rms_px"] << " px, baseline " << j["baseline_m"] << " m, " << j["pairs"] << " pairs, " << j["dropped_pairs"].size()
+            << " dropped\n";
+  EXPECT_LT(j["rms_px"].get<double>(), 1.0);
+  EXPECT_NEAR(j["baseline_m"].get<double>(), 0.0836, 0.02 * 0.0836);
+  EXPECT_EQ(j["pairs"].get<int>(), 13);  // left.jpg/right.jpg, a scene without a board, is the 14th file pair
+  EXPECT_TRUE(j["dropped_pairs"].empty()) << j["dropped_pairs"].dump();
 }
 
 }  // namespace
