@@ -191,7 +191,7 @@ class SimulatedPair : public ::testing::Test {
     }
   }
   // The views as detected, optionally with one view's corners flipped, and put into the canonical order or not.
-  std::vector<BoardView> Views(const std::vector<Projected>& p, const char* side, std::map<size_t, Flip> flips, bool canonical) const {
+  std::vector<BoardView> Views(const std::vector<Projected>& p, std::map<size_t, Flip> flips, bool canonical) const {
     std::vector<BoardView> v;
     for (size_t i = 0; i < p.size(); ++i) {
       BoardView b;
@@ -201,7 +201,6 @@ class SimulatedPair : public ::testing::Test {
       if (canonical)
         CanonicalCornerOrder(
             board_, [&](const Eigen::Vector2d& q) { return Grey(board_, p[i], q); }, &b.corners);
-      (void)side;
       v.push_back(b);
     }
     return v;
@@ -217,7 +216,7 @@ void ExpectNear(const RigidTransform& a, const RigidTransform& b, double deg, do
 }
 
 TEST_F(SimulatedPair, OneViewInEveryFlippedOrderLeavesTheStereoResultUnchanged) {
-  auto base = CalibrateStereo({}, Views(left_, "left", {}, true), Views(right_, "right", {}, true), Camera(), Camera(), board_);
+  auto base = CalibrateStereo({}, Views(left_, {}, true), Views(right_, {}, true), Camera(), Camera(), board_);
   ASSERT_TRUE(base.ok() && base->summary.converged()) << (base.ok() ? base->summary.message : base.status().ToString());
   EXPECT_EQ(base->summary.pairs, 8);
   ExpectNear(base->right_from_left, right_from_left_, 0.05, 0.0005);
@@ -227,7 +226,7 @@ TEST_F(SimulatedPair, OneViewInEveryFlippedOrderLeavesTheStereoResultUnchanged) 
     std::map<size_t, Flip> all;
     for (size_t i = 0; i < right_.size(); ++i) all[i] = f;
     for (auto [l, r] : {std::pair{std::map<size_t, Flip>{}, all}, std::pair{std::map<size_t, Flip>{{2, f}}, std::map<size_t, Flip>{}}}) {
-      auto s = CalibrateStereo({}, Views(left_, "left", l, true), Views(right_, "right", r, true), Camera(), Camera(), board_);
+      auto s = CalibrateStereo({}, Views(left_, l, true), Views(right_, r, true), Camera(), Camera(), board_);
       ASSERT_TRUE(s.ok() && s->summary.converged()) << (s.ok() ? s->summary.message : s.status().ToString());
       EXPECT_EQ(s->summary.pairs, 8);
       EXPECT_TRUE(s->dropped.empty());
@@ -243,7 +242,7 @@ TEST_F(SimulatedPair, OneViewInEveryFlippedOrderLeavesTheStereoResultUnchanged) 
 TEST_F(SimulatedPair, APairFlippedInOneViewIsDroppedAndNamed) {
   for (Flip f : {Flip::kRows, Flip::kColumns, Flip::kBoth}) {
     SCOPED_TRACE(FlipName(f));
-    auto s = CalibrateStereo({}, Views(left_, "left", {}, false), Views(right_, "right", {{4, f}}, false), Camera(), Camera(), board_);
+    auto s = CalibrateStereo({}, Views(left_, {}, false), Views(right_, {{4, f}}, false), Camera(), Camera(), board_);
     ASSERT_TRUE(s.ok() && s->summary.converged()) << (s.ok() ? s->summary.message : s.status().ToString());
     EXPECT_EQ(s->summary.pairs, 7);
     ASSERT_EQ(s->dropped.size(), 1u);
@@ -257,9 +256,9 @@ TEST_F(SimulatedPair, APairFlippedInOneViewIsDroppedAndNamed) {
 // A pair whose right view shows another board placement: each view fits its camera, the pair does
 // not fit the others. Named, with the reason.
 TEST_F(SimulatedPair, APairThatCannotBeReconciledIsNamed) {
-  std::vector<BoardView> r = Views(right_, "right", {}, true);
+  std::vector<BoardView> r = Views(right_, {}, true);
   r[6].corners = r[1].corners;  // pair 7's right image is pair 2's
-  auto s = CalibrateStereo({}, Views(left_, "left", {}, true), r, Camera(), Camera(), board_);
+  auto s = CalibrateStereo({}, Views(left_, {}, true), r, Camera(), Camera(), board_);
   ASSERT_TRUE(s.ok() && s->summary.converged()) << (s.ok() ? s->summary.message : s.status().ToString());
   ASSERT_EQ(s->dropped.size(), 1u);
   EXPECT_EQ(s->dropped[0].name, "pair 7");
@@ -273,7 +272,7 @@ TEST_F(SimulatedPair, APairThatCannotBeReconciledIsNamed) {
 TEST_F(SimulatedPair, EveryPairDisagreeingSaysSoAndNamesThePairs) {
   std::map<size_t, Flip> all;
   for (size_t i = 0; i < right_.size(); ++i) all[i] = i % 2 ? Flip::kBoth : Flip::kColumns;
-  auto s = CalibrateStereo({}, Views(left_, "left", {}, false), Views(right_, "right", all, false), Camera(), Camera(), board_);
+  auto s = CalibrateStereo({}, Views(left_, {}, false), Views(right_, all, false), Camera(), Camera(), board_);
   ASSERT_TRUE(s.ok());
   EXPECT_EQ(s->summary.termination, Termination::kNoConvergence);
   EXPECT_NE(s->summary.message.find("corners disagree"), std::string::npos) << s->summary.message;
