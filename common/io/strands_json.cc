@@ -21,7 +21,9 @@ Status WriteStrandsJson(const std::filesystem::path& path, const StrandSet& set)
     for (const auto& r : recs) {
       json pts = json::array();
       for (const auto& p : r.strand.points) pts.push_back({p[0], p[1], p[2]});
-      js["strands"].push_back({{"id", r.id}, {"view", r.view}, {"provenance", r.provenance}, {"points", pts}});
+      json rec{{"id", r.id}, {"view", r.view}, {"provenance", r.provenance}, {"points", pts}};
+      if (r.extrapolated_root_m > 0) rec["extrapolated_root_m"] = r.extrapolated_root_m;
+      js["strands"].push_back(std::move(rec));
     }
     j["stages"].push_back(js);
   }
@@ -42,6 +44,10 @@ Result<StrandSet> ReadStrandsJson(const std::filesystem::path& path) {
         rec.id = r.value("id", 0);
         rec.view = r.value("view", 0);
         rec.provenance = r.value("provenance", "");
+        rec.extrapolated_root_m = r.value("extrapolated_root_m", 0.0);
+        if (!(rec.extrapolated_root_m >= 0))
+          return DataLoss(path.string() + ": stage '" + js.value("name", "") + "' strand " + std::to_string(rec.id) +
+                          ": extrapolated_root_m must be >= 0");
         for (const auto& p : r.at("points")) rec.strand.points.push_back({p.at(0).get<float>(), p.at(1).get<float>(), p.at(2).get<float>()});
         recs.push_back(std::move(rec));
       }

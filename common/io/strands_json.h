@@ -16,6 +16,9 @@ struct StrandRecord {
   int view = 0;            // station the strand came from, 0 for merged
   std::string provenance;  // "manual", "auto", "connected", ...
   Strand strand;
+  // The strand's first this much arc length was extrapolated, not observed: the root's extension
+  // onto the scalp (server/hair/roots.h). Metres, >= 0; written only when > 0.
+  double extrapolated_root_m = 0;
 };
 
 struct StrandSet {

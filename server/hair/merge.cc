@@ -23,18 +23,13 @@ Status MergeOptions::Validate() const {
   if (!(overlap_distance_m > 0)) return bad("overlap_distance_m must be > 0");
   if (!(overlap_angle_deg > 0 && overlap_angle_deg <= 90)) return bad("overlap_angle_deg must be in (0, 90]");
   if (!(min_overlap_share > 0 && min_overlap_share <= 1)) return bad("min_overlap_share must be in (0, 1]");
-  if (!(root_attach_distance_m >= 0)) return bad("root_attach_distance_m must be >= 0");
-  if (!(root_on_scalp_m >= 0)) return bad("root_on_scalp_m must be >= 0");
   return Status::Ok();
 }
 
 std::string MergeSummary::BriefReport() const {
-  char buf[320];
-  std::snprintf(buf, sizeof(buf),
-                "%zu views, %zu strands -> %zu (%zu duplicates absorbed into %zu, %zu dropped); roots: %zu on scalp, %zu extended, %zu "
-                "trimmed, %zu unattached; ",
-                views, strands_in, strands_out, duplicates_absorbed, strands_seen_twice, dropped, roots_on_scalp, roots_extended, roots_trimmed,
-                roots_unattached);
+  char buf[200];
+  std::snprintf(buf, sizeof(buf), "%zu views, %zu strands -> %zu (%zu duplicates absorbed into %zu, %zu dropped); ", views, strands_in, strands_out,
+                duplicates_absorbed, strands_seen_twice, dropped);
   return buf + StageSummary::BriefReport();
 }
 
@@ -52,57 +47,9 @@ std::vector<Eigen::Vector3d> Tangents(const std::vector<Eigen::Vector3d>& p) {
 
 }  // namespace
 
-RootAttachment AttachRoot(const Sphere& skull, double attach_m, double on_scalp_m, std::vector<Eigen::Vector3d>* points) {
-  std::vector<Eigen::Vector3d>& p = *points;
-  if (p.size() < 2 || attach_m <= 0) return RootAttachment::kUnattached;
-  const Eigen::Vector3d rel = p[0] - skull.centre_m;
-  const double radial = rel.norm();
-  const double off = radial - skull.radius_m;
-  if (std::abs(off) <= on_scalp_m) return RootAttachment::kOnScalp;
-  if (std::abs(off) > attach_m) return RootAttachment::kUnattached;
-  if (off > 0) {
-    // Back along the root direction, measured over the first 3 mm (or the first segment).
-    size_t k = 1;
-    while (k + 1 < p.size() && (p[k] - p[0]).norm() < 0.003) ++k;
-    Eigen::Vector3d u = p[0] - p[k];
-    Eigen::Vector3d target;
-    bool hit = false;
-    if (u.norm() > 0) {
-      u.normalize();
-      const double b = u.dot(rel), c = rel.squaredNorm() - skull.radius_m * skull.radius_m;
-      const double disc = b * b - c;
-      if (disc >= 0) {
-        const double s = -b - std::sqrt(disc);
-        if (s > 0 && s <= 2 * attach_m) target = p[0] + s * u, hit = true;
-      }
-    }
-    // A root whose own direction misses the scalp is left: a hair does not turn a corner to reach
-    // it, and the jump to the nearest scalp point (a segment across the hair's direction) was
-    // wrong points wherever a piece merely ended near the head.
-    if (!hit) return RootAttachment::kUnattached;
-    p.insert(p.begin(), target);
-    return RootAttachment::kExtended;
-  }
-  // Inside: cut where the strand first leaves the sphere.
-  for (size_t k = 1; k < p.size(); ++k) {
-    const double r1 = (p[k] - skull.centre_m).norm();
-    if (r1 < skull.radius_m) continue;
-    const double r0 = (p[k - 1] - skull.centre_m).norm();
-    // The crossing on the segment, by the radial distances (the sphere is locally flat here).
-    const double f = r1 > r0 ? (skull.radius_m - r0) / (r1 - r0) : 1.0;
-    const Eigen::Vector3d x = p[k - 1] + std::clamp(f, 0.0, 1.0) * (p[k] - p[k - 1]);
-    p.erase(p.begin(), p.begin() + long(k));
-    if ((p.front() - x).norm() > 1e-9) p.insert(p.begin(), x);
-    if (p.size() < 2) return RootAttachment::kUnattached;
-    return RootAttachment::kTrimmed;
-  }
-  return RootAttachment::kUnattached;
-}
-
-Result<MergeResult> MergeViews(const MergeOptions& o, const std::vector<std::vector<Strand>>& views, const std::optional<Sphere>& skull) {
+Result<MergeResult> MergeViews(const MergeOptions& o, const std::vector<std::vector<Strand>>& views) {
   Stopwatch watch;
   HAIR_RETURN_IF_ERROR(o.Validate());
-  if (skull && !(skull->radius_m > 0)) return InvalidArgument("merge: the skull sphere's radius must be > 0");
   MergeResult result;
   MergeSummary& sum = result.summary;
   sum.views = views.size();
@@ -258,13 +205,6 @@ Result<MergeResult> MergeViews(const MergeOptions& o, const std::vector<std::vec
   }
   std::sort(outputs.begin(), outputs.end(), [](const Output& a, const Output& b) { return a.item < b.item; });
   for (Output& out : outputs) {
-    RootAttachment a = skull ? AttachRoot(*skull, o.root_attach_distance_m, o.root_on_scalp_m, &out.points) : RootAttachment::kUnattached;
-    switch (a) {
-      case RootAttachment::kOnScalp: ++sum.roots_on_scalp; break;
-      case RootAttachment::kExtended: ++sum.roots_extended; break;
-      case RootAttachment::kTrimmed: ++sum.roots_trimmed; break;
-      case RootAttachment::kUnattached: ++sum.roots_unattached; break;
-    }
     result.strands.push_back(ToStrand(out.points));
     result.sources.push_back(std::move(out.sources));
   }

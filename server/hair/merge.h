@@ -1,9 +1,8 @@
 // The multi-view merge (issue 13 stage 8; the thesis keeps each view's strands apart): every
-// view's strands, already in the rig frame, into one set; a strand two views both see kept once;
-// roots attached to the scalp.
+// view's strands, already in the rig frame, into one set; a strand two views both see kept once.
+// Roots go onto the scalp after it (roots.h).
 #pragma once
 
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,13 +34,6 @@ struct MergeOptions {
   DuplicateMerge duplicates = DuplicateMerge::kAverage;
   // Compare strands of the same view too (false: duplicates are looked for across views only).
   bool within_view = false;
-  // A root within this of the skull sphere's surface is attached to it: outside, the strand is
-  // extended back along its root direction onto the sphere (left unattached when that direction
-  // misses the sphere within twice this); inside, the strand is cut where it leaves the sphere.
-  // Metres (>= 0; 0 = no attachment).
-  double root_attach_distance_m = 0.01;
-  // A root closer to the surface than this already is on the scalp and is not moved, metres (>= 0).
-  double root_on_scalp_m = 1e-4;
   Status Validate() const;
 };
 
@@ -57,10 +49,6 @@ struct MergeSummary : StageSummary {
   size_t dropped = 0;              // fewer than 2 distinct points or zero length
   size_t duplicates_absorbed = 0;  // strands folded into another view's strand
   size_t strands_seen_twice = 0;   // output strands that absorbed at least one duplicate
-  size_t roots_on_scalp = 0;       // already within root_on_scalp_m
-  size_t roots_extended = 0;       // outside, moved onto the sphere by extension
-  size_t roots_trimmed = 0;        // inside, cut where the strand leaves the sphere
-  size_t roots_unattached = 0;     // too far from the sphere (or no skull), left as they were
   std::string BriefReport() const;
 };
 
@@ -71,12 +59,7 @@ struct MergeResult {
   MergeSummary summary;
 };
 
-// Errors: invalid options, a non-finite point, or a skull of radius <= 0. Without a skull, roots
-// are left and counted as unattached.
-Result<MergeResult> MergeViews(const MergeOptions& options, const std::vector<std::vector<Strand>>& per_view_rig, const std::optional<Sphere>& skull);
-
-enum class RootAttachment { kOnScalp, kExtended, kTrimmed, kUnattached };
-// The root end (points->front()) moved onto the sphere as MergeOptions describes.
-RootAttachment AttachRoot(const Sphere& skull, double attach_distance_m, double on_scalp_m, std::vector<Eigen::Vector3d>* points);
+// Errors: invalid options, a non-finite point.
+Result<MergeResult> MergeViews(const MergeOptions& options, const std::vector<std::vector<Strand>>& per_view_rig);
 
 }  // namespace hair::strands

@@ -221,8 +221,16 @@ json StrandKeyJson(const StrandSessionOptions& s) {
            {{"sample_step_m", s.merge.sample_step_m},
             {"overlap_distance_m", s.merge.overlap_distance_m},
             {"overlap_angle_deg", s.merge.overlap_angle_deg},
-            {"min_overlap_share", s.merge.min_overlap_share},
-            {"root_attach_distance_m", s.merge.root_attach_distance_m}}}};
+            {"min_overlap_share", s.merge.min_overlap_share}}},
+          {"roots",
+           {{"on_scalp_m", s.roots.on_scalp_m},
+            {"direction_arc_m", s.roots.direction_arc_m},
+            {"lead", s.roots.lead},
+            {"max_extension_m", s.roots.max_extension_m},
+            {"max_turn_deg", s.roots.max_turn_deg},
+            {"max_inside_m", s.roots.max_inside_m},
+            {"sample_step_m", s.roots.sample_step_m},
+            {"drop_unreachable", s.roots.drop_unreachable}}}};
 }
 
 // The fusion stage, as hair-fuse session runs it.

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <mutex>
 #include <nlohmann/json.hpp>
 
@@ -43,6 +44,7 @@ Status StrandSessionOptions::Validate() const {
   HAIR_RETURN_IF_ERROR(connection.Validate().WithContext("connection"));
   HAIR_RETURN_IF_ERROR(smoothing.Validate().WithContext("smoothing"));
   HAIR_RETURN_IF_ERROR(merge.Validate().WithContext("merge"));
+  HAIR_RETURN_IF_ERROR(roots.Validate().WithContext("roots"));
   if (!(bare_surface_reach_m > 0)) return InvalidArgument("bare_surface_reach_m must be > 0, got " + std::to_string(bare_surface_reach_m));
   if (head_region_dilate_px < 0) return InvalidArgument("head_region_dilate_px must be >= 0, got " + std::to_string(head_region_dilate_px));
   for (int k : table6_keep_one_in)
@@ -237,6 +239,11 @@ strands::Sphere ScalpSphere(const strands::SkullResult& skull) {
   return {skull.ellipsoid->centre_m, skull.ellipsoid->semi_axes_m.mean()};
 }
 
+strands::Ellipsoid ScalpEllipsoid(const strands::SkullResult& skull) {
+  if (skull.ellipsoid) return *skull.ellipsoid;
+  return {skull.robust.centre_m, Eigen::Vector3d::Constant(skull.robust.radius_m)};
+}
+
 namespace {
 
 // Stage 3, the skull: every view's hair points, and the bare head surface: the fused points some
@@ -420,16 +427,18 @@ Result<StrandSessionResult> RunStrandSession(const StrandSessionOptions& o, cons
   // resampled to the control points the export takes.
   std::vector<std::vector<Strand>> per_view;
   for (const View& v : views) per_view.push_back(v.smoothed.strands);
-  HAIR_ASSIGN_OR_RETURN(strands::MergeResult merged,
-                        strands::MergeViews(o.merge, per_view, std::optional<strands::Sphere>(ScalpSphere(result.skull))));
+  HAIR_ASSIGN_OR_RETURN(strands::MergeResult merged, strands::MergeViews(o.merge, per_view));
   sum.merge = merged.summary;
-  for (const Strand& s : merged.strands) {
+  HAIR_ASSIGN_OR_RETURN(strands::RootResult rooted, strands::AttachRoots(o.roots, merged.strands, ScalpEllipsoid(result.skull)));
+  sum.roots = rooted.summary;
+  for (size_t i = 0; i < rooted.strands.size(); ++i) {
     std::vector<Eigen::Vector3d> pts;
-    for (const auto& p : s.points) pts.emplace_back(p[0], p[1], p[2]);
+    for (const auto& p : rooted.strands[i].points) pts.emplace_back(p[0], p[1], p[2]);
     Strand r;
     for (const auto& p : strands::ResampleByArcLength(pts, o.smoothing.control_points))
       r.points.push_back({float(p.x()), float(p.y()), float(p.z())});
     result.final_strands.push_back(std::move(r));
+    result.extrapolated_root_m.push_back(rooted.extrapolated_root_m[i]);
   }
   result.final_strands = to_rig(std::move(result.final_strands));
   sum.final_strands = result.final_strands.size();
@@ -467,8 +476,17 @@ Result<StrandSessionResult> RunStrandSession(const StrandSessionOptions& o, cons
   }
   for (size_t i = 0; i < result.final_strands.size(); ++i) {
     std::string prov = "merged from";
-    for (const auto& s : merged.sources[i]) prov += " " + std::to_string(views[size_t(s.view)].station_id) + ":" + std::to_string(s.index);
-    final_records.push_back({int(i), 0, prov, result.final_strands[i]});
+    for (const auto& s : merged.sources[rooted.source[i]])
+      prov += " " + std::to_string(views[size_t(s.view)].station_id) + ":" + std::to_string(s.index);
+    const strands::RootOutcome root = rooted.outcome[i];
+    if (root == strands::RootOutcome::kExtended) {
+      char buf[96];
+      std::snprintf(buf, sizeof(buf), "; root extended %.1f mm onto the scalp (extrapolated)", result.extrapolated_root_m[i] * 1e3);
+      prov += buf;
+    } else {
+      prov += std::string("; root ") + strands::RootOutcomeName(root);
+    }
+    final_records.push_back({int(i), 0, prov, result.final_strands[i], result.extrapolated_root_m[i]});
   }
   set.stages = {{"lifted", lifted}, {"connected", connected}, {"smoothed", smoothed}, {"final", final_records}};
   HAIR_RETURN_IF_ERROR(WriteStrandAnnotations(out_dir / "strands2d.json", out2d));
@@ -524,6 +542,17 @@ std::string StrandSummaryJson(const StrandSessionResult& r, const StrandSessionO
               {"skipped", s.skipped},
               {"skull", SkullJson(r.skull, r.subject_from_rig)},
               {"merge", s.merge.BriefReport()},
+              {"roots",
+               {{"summary", s.roots.BriefReport()},
+                {"strands_in", s.roots.strands_in},
+                {"on_scalp", s.roots.on_scalp},
+                {"extended", s.roots.extended},
+                {"trimmed", s.roots.trimmed},
+                {"too_far", s.roots.too_far},
+                {"turned_away", s.roots.turned_away},
+                {"inside", s.roots.inside},
+                {"dropped", s.roots.dropped},
+                {"median_extension_m", s.roots.median_extension_m}}},
               {"final_strands", s.final_strands},
               {"final_points", s.final_points}}
       .dump(2);

@@ -18,6 +18,7 @@
 #include "server/hair/lifting.h"
 #include "server/hair/merge.h"
 #include "server/hair/orientation.h"
+#include "server/hair/roots.h"
 #include "server/hair/segmentation.h"
 #include "server/hair/skull.h"
 #include "server/hair/smoothing.h"
@@ -51,6 +52,8 @@ struct StrandSessionOptions {
   strands::ConnectionOptions connection;
   strands::SmoothingOptions smoothing;
   strands::MergeOptions merge;
+  // The merged strands' roots onto the scalp: the skull's ellipsoid (its robust sphere without one).
+  strands::RootOptions roots;
   // The cloud fractions of the thesis's Table 6 (lifting from the cloud thinned to 1/k of its points).
   std::vector<int> table6_keep_one_in{1, 2, 3, 4};
   // Overlay PNGs are downscaled to at most this width, px (>= 64).
@@ -86,6 +89,7 @@ struct StrandSessionSummary : StageSummary {
   std::vector<std::string> skipped;  // stations left out, and why
   strands::SkullSummary skull;
   strands::MergeSummary merge;
+  strands::RootSummary roots;
   size_t final_strands = 0, final_points = 0;
   std::string BriefReport() const;
 };
@@ -94,6 +98,9 @@ struct StrandSessionResult {
   strands::SkullResult skull;  // centres in the calibration's rig frame; an ellipsoid's axes along the subject frame's
   RigidTransform subject_from_rig;
   std::vector<Strand> final_strands;  // rig frame, metres, root to tip
+  // Per final strand, the arc length of its root's extension onto the scalp (extrapolated, not
+  // observed; 0 for a root on the scalp as observed), metres.
+  std::vector<double> extrapolated_root_m;
   StrandSessionSummary summary;
 };
 
@@ -102,10 +109,12 @@ struct StrandSessionResult {
 // rig frame may be anything (hair-calibrate's is station 1's camera frame, y down).
 RigidTransform SubjectFromRig(const RigCalibration& rig);
 
-// The sphere roots attach to and tracing takes its root hint from: the robust ellipsoid's centre
-// and mean semi-axis when it was fitted (its centre is the better estimate: a sphere fitted to the
-// top of a head sits high), else the robust sphere.
+// The sphere tracing takes its root hint from and connection analysis its (4.5) classes: the
+// robust ellipsoid's centre and mean semi-axis when it was fitted (its centre is the better
+// estimate: a sphere fitted to the top of a head sits high), else the robust sphere.
 strands::Sphere ScalpSphere(const strands::SkullResult& skull);
+// The scalp roots attach to: the robust ellipsoid when it was fitted, else the robust sphere.
+strands::Ellipsoid ScalpEllipsoid(const strands::SkullResult& skull);
 
 // Runs stages 1-8 on every present station of a hair session, and writes into out_dir:
 // mask-<n>.png, overlay-mask-<n>.png, overlay-strands-<n>.png, strands2d.json (the 2D strands in the

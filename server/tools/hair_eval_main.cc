@@ -25,6 +25,7 @@
 #include "server/eval/dslr_mapping.h"
 #include "server/eval/mask_metrics.h"
 #include "server/eval/realism.h"
+#include "server/eval/root_metrics.h"
 #include "server/eval/skull_error.h"
 #include "server/eval/strand_metrics.h"
 #include "server/eval/surface_distance.h"
@@ -45,16 +46,22 @@ int Fail(const hair::Status& s) { return hair::tools::ReportFailure("hair-eval",
 
 void Print(const json& j, const std::string& brief) { hair::tools::PrintResult(g_json, j, brief); }
 
-hair::Result<std::vector<hair::Strand>> LoadStrands(const fs::path& p, const std::string& stage, double scale) {
+// observed_only: strands.json's strands without their extrapolated root part (extrapolated_root_m).
+hair::Result<std::vector<hair::Strand>> LoadStrands(const fs::path& p, const std::string& stage, double scale, bool observed_only = false) {
   if (p.extension() == ".json") {
     HAIR_ASSIGN_OR_RETURN(hair::StrandSet set, hair::ReadStrandsJson(p));
     if (set.stages.empty()) return hair::DataLoss(p.string() + ": holds no stage");
     const std::vector<hair::StrandRecord>* recs = stage.empty() ? &set.stages.back().second : set.Stage(stage);
     if (!recs) return hair::NotFound(p.string() + ": no stage named '" + stage + "'");
     std::vector<hair::Strand> out;
-    for (const auto& r : *recs) out.push_back(r.strand);
+    for (const auto& r : *recs) {
+      hair::Strand s = observed_only ? hair::eval::DropRootArc(r.strand, r.extrapolated_root_m) : r.strand;
+      if (!s.points.empty()) out.push_back(std::move(s));
+    }
     return out;
   }
+  if (observed_only)
+    return hair::InvalidArgument(p.string() + ": --observed-only needs a strands.json estimate (a .hair file does not mark extrapolated points)");
   return hair::ReadStrandFile(p, float(scale));
 }
 
@@ -129,10 +136,10 @@ int Cloud(const std::string& cloud_path, const std::string& truth_dir, const std
 // The estimate against the true strands and, with `visible_dir` (truth/<session>), also against
 // the true points visible from at least one station (visibility.json): each strand's visible runs.
 int Strands(const std::string& est_path, std::string truth_path, const std::string& visible_dir, const std::string& stage, double est_scale,
-            double truth_scale, const std::string& calib_path) {
+            double truth_scale, const std::string& calib_path, bool observed_only) {
   if (truth_path.empty() && visible_dir.empty()) return Fail(hair::InvalidArgument("strands needs --truth, --visible or both"));
   if (truth_path.empty()) truth_path = (fs::path(visible_dir) / "strands.hair").string();
-  auto est = LoadStrands(est_path, stage, est_scale);
+  auto est = LoadStrands(est_path, stage, est_scale, observed_only);
   if (!est.ok()) return Fail(est.status());
   auto t = TruthFromEstimate(calib_path, fs::path(truth_path).parent_path());
   if (!t.ok()) return Fail(t.status());
@@ -141,7 +148,7 @@ int Strands(const std::string& est_path, std::string truth_path, const std::stri
   if (!truth.ok()) return Fail(truth.status());
   auto r = hair::pipeline::ScoreStrands(*est, *truth, visible_dir.empty() ? fs::path() : fs::path(visible_dir) / "visibility.json");
   if (!r.ok()) return Fail(r.status());
-  json j{{"ok", true}, {"metric", "strands"}, {"estimate", est_path}, {"truth", truth_path}};
+  json j{{"ok", true}, {"metric", "strands"}, {"estimate", est_path}, {"truth", truth_path}, {"observed_only", observed_only}};
   j.update(hair::pipeline::StrandMetricsJson(r->all));
   if (r->visible) {
     json visible = hair::pipeline::StrandMetricsJson(*r->visible);
@@ -474,6 +481,77 @@ int MaskScoreCommand(const std::string& mask_path, const std::string& truth_path
 }
 
 // hair-eval skull: hair-strands' skull.json against the truth's head (scene.json's head ellipsoid).
+int Roots(const std::string& est_path, const std::string& truth_dir, const std::string& stage, const std::string& calib_path, bool observed_only) {
+  auto head = hair::pipeline::LoadTruthHead(truth_dir);
+  if (!head.ok()) return Fail(head.status());
+  auto est = LoadStrands(est_path, stage, 1.0, observed_only);
+  if (!est.ok()) return Fail(est.status());
+  auto t = TruthFromEstimate(calib_path, truth_dir);
+  if (!t.ok()) return Fail(t.status());
+  hair::pipeline::MoveStrands(*t, &*est);
+  auto truth = LoadStrands(fs::path(truth_dir) / "strands.hair", "", 1.0);
+  if (!truth.ok()) return Fail(truth.status());
+  auto r = hair::eval::ScoreRoots({}, *est, *truth, *head);
+  if (!r.ok()) return Fail(r.status());
+  const hair::eval::RootMetricsSummary& s = r->summary;
+  // The signed distances binned, mm (outside > 0).
+  const std::vector<double> edges{-1e9, -10, -5, -2, 2, 5, 10, 20, 40, 1e9};
+  json bins = json::array();
+  for (size_t b = 0; b + 1 < edges.size(); ++b) {
+    size_t n = 0;
+    for (double d : r->distance_m) n += d * 1e3 >= edges[b] && d * 1e3 < edges[b + 1];
+    bins.push_back({{"from_mm", edges[b] < -1e8 ? json(nullptr) : json(edges[b])},
+                    {"to_mm", edges[b + 1] > 1e8 ? json(nullptr) : json(edges[b + 1])},
+                    {"roots", n}});
+  }
+  json pct = json::object();
+  for (size_t i = 0; i < s.percentiles.size(); ++i) pct["p" + std::to_string(s.percentiles[i])] = s.distance_percentiles_mm[i];
+  // The same roots against the true head mesh itself (the simulator's roots lie on the mesh; its
+  // ellipsoid is a fit to the cranium), unsigned.
+  auto scene = hair::pipeline::LoadTrueScene(truth_dir);
+  if (!scene.ok()) return Fail(scene.status());
+  hair::eval::TrueSurface head_mesh;
+  head_mesh.mesh = scene->surface.mesh;
+  hair::PointCloud roots;
+  for (const auto& st : *est)
+    if (st.points.size() >= 2) roots.points.emplace_back(st.points[0][0], st.points[0][1], st.points[0][2]);
+  auto mesh = hair::eval::DistanceToSurface({}, roots, head_mesh);
+  if (!mesh.ok()) return Fail(mesh.status());
+  std::vector<float> md = mesh->distance_m;
+  std::sort(md.begin(), md.end());
+  json mesh_pct = json::object();
+  for (int q : s.percentiles) mesh_pct["p" + std::to_string(q)] = md.empty() ? 0.0 : 1e3 * md[size_t(q / 100.0 * double(md.size() - 1) + 0.5)];
+  auto share_within = [&](double m) { return md.empty() ? 0.0 : double(std::upper_bound(md.begin(), md.end(), float(m)) - md.begin()) / double(md.size()); };
+  const double n = s.strands ? double(s.strands) : 1.0;
+  json j{{"ok", true},
+         {"metric", "roots"},
+         {"estimate", est_path},
+         {"truth", truth_dir},
+         {"observed_only", observed_only},
+         {"strands", s.strands},
+         {"distance_mm", pct},
+         {"mesh_distance_mm", mesh_pct},
+         {"on_mesh_2mm_share", share_within(0.002)},
+         {"on_mesh_5mm_share", share_within(0.005)},
+         {"on_mesh_10mm_share", share_within(0.010)},
+         {"histogram", bins},
+         {"on_scalp", s.on_scalp},
+         {"on_scalp_share", double(s.on_scalp) / n},
+         {"within_5mm_share", double(s.within_5mm) / n},
+         {"within_10mm_share", double(s.within_10mm) / n},
+         {"within_20mm_share", double(s.within_20mm) / n},
+         {"inside_share", double(s.inside) / n},
+         {"matched", s.matched},
+         {"true_roots", s.true_roots},
+         {"true_root_share", double(s.true_roots) / n},
+         {"median_root_arc_mm", s.median_root_arc_mm},
+         {"reversed", s.reversed},
+         {"tip_at_true_root", s.tip_at_true_root},
+         {"truth_root_p95_abs_mm", s.truth_root_p95_abs_mm}};
+  Print(j, s.BriefReport());
+  return 0;
+}
+
 int Skull(const std::string& skull_path, const std::string& truth_dir, const std::string& calib_path) {
   auto truth = hair::pipeline::LoadTruthHead(truth_dir);
   if (!truth.ok()) return Fail(truth.status());
@@ -608,6 +686,15 @@ int main(int argc, char** argv) {
   an->add_option("--spacing-px", an_o.spacing_px, "control-point spacing along the strand, pixels")->check(CLI::Range(1.0, 10000.0));
   an->add_option("--min-length-px", an_o.min_length_px, "shortest visible run to annotate, pixels")->check(CLI::Range(0.0, 100000.0));
   an->add_option("--seed", an_o.seed, "seed of the picks and the noise");
+  bool observed_only = false;
+  s->add_flag("--observed-only", observed_only, "a strands.json estimate without each strand's extrapolated root part (extrapolated_root_m)");
+  auto* ro = app.add_subcommand("roots", "where strands start: roots against the true scalp and the true strands' roots");
+  ro->add_option("--estimate", est, "strands to score: .hair, .data or strands.json (root first)")->required()->check(CLI::ExistingFile);
+  ro->add_option("--truth", truth, "truth folder of the session (truth/<session>: scene.json, strands.hair)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  ro->add_option("--stage", stage, "strands.json stage to score (default: the last)");
+  ro->add_flag("--observed-only", observed_only, "a strands.json estimate's roots where the observed part starts (extrapolated_root_m cut off)");
   auto* sk = app.add_subcommand("skull", "hair-strands' skull.json (thesis, robust, scalp, ellipsoid) against the true head");
   std::string sk_path;
   sk->add_option("--skull", sk_path, "skull.json of a reconstruction")->required()->check(CLI::ExistingFile);
@@ -627,13 +714,14 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   ac->add_flag("--no-cloud", ac_no_cloud, "skip the fused cloud's distance to the true surface (the slowest figure)");
   ac->add_option("--calibration", calib, "rig calibration the reconstruction is in (default: DIR/rig-fused.yaml)")->check(CLI::ExistingFile);
-  for (CLI::App* cmd : {sk, co, s})
+  for (CLI::App* cmd : {sk, co, s, ro})
     cmd->add_option("--calibration", calib, "rig calibration whose frame the estimate is in (default: the truth's frame)")->check(CLI::ExistingFile);
   CLI11_PARSE(app, argc, argv);
   hair::SetUpLogging("hair-eval", g_json ? "warn" : "info");
   if (*ma) return MaskScoreCommand(ma_mask, ma_truth);
   if (*ac) return Accuracy(ac_dir, truth, calib, ac_truth_rig, ac_no_cloud);
   if (*sk) return Skull(sk_path, truth, calib);
+  if (*ro) return Roots(est, truth, stage, calib, observed_only);
   if (*co) return Connections(co_dir, truth, calib);
   if (*re) {
     if (re_session.empty() && re_image.empty()) return Fail(hair::InvalidArgument("realism needs --session and --truth, or --image and --mask"));
@@ -644,5 +732,5 @@ int main(int argc, char** argv) {
   if (*c) return Calibration(est, truth, reference);
   if (*p) return Cloud(cloud, truth, calib);
   if (*an) return Annotate(truth, calib, an_out, an_o);
-  return Strands(est, truth, visible, stage, est_scale, truth_scale, calib);
+  return Strands(est, truth, visible, stage, est_scale, truth_scale, calib, observed_only);
 }

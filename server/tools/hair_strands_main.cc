@@ -294,6 +294,7 @@ int Run(const RunArgs& a) {
        << sk.robust.centre_m.y() << ", " << sk.robust.centre_m.z() << "), radius " << sk.robust.radius_m << " m; thesis (4.1)-(4.4) centre ("
        << sk.thesis.centre_m.x() << ", " << sk.thesis.centre_m.y() << ", " << sk.thesis.centre_m.z() << "), radius " << sk.thesis.radius_m << " m\n";
   text << "merge: " << s.merge.BriefReport() << "\n";
+  text << "roots: " << s.roots.BriefReport() << "\n";
   text << s.BriefReport() << "\nwrote " << a.out;
   auto summary = json::parse(hair::pipeline::StrandSummaryJson(*r, o));
   summary["ok"] = true;

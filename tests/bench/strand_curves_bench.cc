@@ -260,7 +260,7 @@ int main(int argc, char** argv) {
     }
   }
   watch.Restart();
-  auto merged = hs::MergeViews(hs::MergeOptions(), views, skull);
+  auto merged = hs::MergeViews(hs::MergeOptions(), views);
   const double merge_s = watch.ElapsedS();
   std::printf("# time: connection %.3f s (%zu pieces), smoothing %.3f s (%zu strands), merge %.3f s (4 views, %zu strands); total %.3f s\n",
               connect_s, occ.pieces.size(), smooth_s, smoothed->strands.size(), merge_s, merged->summary.strands_in, connect_s + smooth_s + merge_s);

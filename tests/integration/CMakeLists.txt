@@ -19,7 +19,7 @@ add_dependencies(calibrate_test hair-sim hair-calibrate hair-eval hair-server ha
 hair_test(fuse_test SOURCES fuse_test.cc LINK hair::io nlohmann_json::nlohmann_json LABELS integration)
 add_dependencies(fuse_test hair-sim hair-fuse hair-eval)
 hair_test(sim_realism_test SOURCES sim_realism_test.cc LINK hair::sim hair::eval hair::codec LABELS integration)
-hair_test(strands_test SOURCES strands_test.cc LINK hair::io nlohmann_json::nlohmann_json LABELS integration)
+hair_test(strands_test SOURCES strands_test.cc LINK hair::io hair::geometry nlohmann_json::nlohmann_json LABELS integration)
 add_dependencies(strands_test hair-sim hair-fuse hair-eval hair-strands)
 hair_test(reconstruct_job_test SOURCES reconstruct_job_test.cc LINK hair::io nlohmann_json::nlohmann_json LABELS integration SERIAL)
 add_dependencies(reconstruct_job_test hair-sim hair-server hairctl hair-reconstruct)

@@ -2,10 +2,12 @@
 // strands against the truth, the manual path from an annotation file, and bad input.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "common/geometry/ellipsoid.h"
 #include "common/io/hair_format.h"
 #include "common/io/strands_json.h"
 #include "tests/integration/run_tool.h"
@@ -89,6 +91,27 @@ TEST_F(HairStrands, AutomaticStrandsLieOnTheTrueHair) {
   EXPECT_EQ(set->Stage("final")->size(), final_strands);
   // Every final strand has the 25 control points of the export (§5.1).
   for (const auto& rec : *set->Stage("final")) ASSERT_EQ(rec.strand.points.size(), 25u);
+  // Every final strand starts on the scalp (skull.json's ellipsoid, its axes along the subject
+  // frame's), and one whose root was extended says so and how far.
+  std::ifstream skull_file(out / "skull.json");
+  const json sk = json::parse(skull_file);
+  Eigen::Matrix4d subject_from_rig;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) subject_from_rig(r, c) = sk["subject_from_rig"][r][c].get<double>();
+  auto subject = [&](const Eigen::Vector3d& p) -> Eigen::Vector3d { return (subject_from_rig * p.homogeneous()).head<3>(); };
+  const auto& ell = sk["ellipsoid"];
+  const Eigen::Vector3d centre = subject({ell["centre_m"][0].get<double>(), ell["centre_m"][1].get<double>(), ell["centre_m"][2].get<double>()});
+  const Eigen::Vector3d axes(ell["semi_axes_m"][0].get<double>(), ell["semi_axes_m"][1].get<double>(), ell["semi_axes_m"][2].get<double>());
+  size_t extended = 0;
+  for (const auto& rec : *set->Stage("final")) {
+    const auto& p = rec.strand.points.front();
+    const double h = NearestOnEllipsoid(centre, axes, subject(Eigen::Vector3d(p[0], p[1], p[2]))).signed_distance_m;
+    EXPECT_LT(std::abs(h), 6e-4) << rec.provenance;
+    EXPECT_EQ(rec.extrapolated_root_m > 0, rec.provenance.find("extrapolated") != std::string::npos) << rec.provenance;
+    extended += rec.extrapolated_root_m > 0;
+  }
+  EXPECT_GT(extended, 0u);
+  EXPECT_EQ(j["roots"]["extended"].get<size_t>(), extended);
 
   // Against the truth: the pipeline's strands are the hair's (the targets, 0.8 at 4 mm and
   // 0.5 at 2 mm, are for the 30,000-strand sessions of deploy/measure-strands.sh; this one is small).

@@ -1,6 +1,6 @@
 hair_test(proto_test SOURCES proto/envelope_test.cc LINK hair::proto hair::io LABELS unit)
 hair_test(core_test SOURCES core/status_test.cc core/rigid_transform_test.cc core/summary_test.cc LINK hair::core LABELS unit)
-hair_test(geometry_test SOURCES geometry/camera_test.cc geometry/depth_test.cc geometry/nearest_points_test.cc LINK hair::geometry LABELS unit)
+hair_test(geometry_test SOURCES geometry/camera_test.cc geometry/depth_test.cc geometry/nearest_points_test.cc geometry/ellipsoid_test.cc LINK hair::geometry LABELS unit)
 hair_test(geometry_realdata_test SOURCES geometry/depth_realdata_test.cc LINK hair::geometry hair::opencv hair::pcl LABELS realdata)
 hair_test(io_test SOURCES io/session_store_test.cc io/rig_calibration_test.cc io/ply_test.cc io/hair_format_test.cc
   io/strands_json_test.cc LINK hair::io LABELS unit)
@@ -13,7 +13,7 @@ hair_test(sim_realdata_test SOURCES sim/head_realdata_test.cc LINK hair::sim LAB
 hair_test(sim_scene_test SOURCES sim/scene_test.cc LINK hair::sim LABELS unit)
 hair_test(sim_shading_test SOURCES sim/hair_shading_test.cc LINK hair::sim LABELS unit)
 hair_test(eval_test SOURCES eval/strand_metrics_test.cc eval/surface_distance_test.cc eval/calibration_error_test.cc eval/dslr_mapping_test.cc
-  eval/realism_test.cc eval/visible_strands_test.cc eval/annotation_synth_test.cc LINK hair::eval LABELS unit)
+  eval/realism_test.cc eval/visible_strands_test.cc eval/annotation_synth_test.cc eval/root_metrics_test.cc LINK hair::eval LABELS unit)
 hair_test(eval_realdata_test SOURCES eval/realism_realdata_test.cc LINK hair::eval hair::io LABELS realdata)
 hair_test(export_test SOURCES export/contact_sheet_test.cc export/strand_obj_test.cc export/blender_scene_test.cc
   LINK hair::export hair::sim hair::geometry hair::opencv nlohmann_json::nlohmann_json LABELS unit)
@@ -40,7 +40,7 @@ hair_test(service_loopback_test SOURCES service/capture_server_test.cc service/o
 hair_test(hair_trace_test SOURCES hair/orientation_test.cc hair/trace2d_test.cc eval/strand2d_metrics_test.cc
   LINK hair::strands hair::eval LABELS unit)
 hair_test(hair_lift_test SOURCES hair/lifting_test.cc hair/skull_test.cc LINK hair::strands hair::eval LABELS unit)
-hair_test(hair_curves_test SOURCES hair/spline_test.cc hair/connection_test.cc hair/smoothing_test.cc hair/merge_test.cc
+hair_test(hair_curves_test SOURCES hair/spline_test.cc hair/connection_test.cc hair/smoothing_test.cc hair/merge_test.cc hair/roots_test.cc
   eval/connection_accuracy_test.cc LINK hair::strands hair::eval LABELS unit)
 hair_test(hair_segmentation_test SOURCES hair/segmentation_test.cc LINK hair::strands hair::eval hair::export LABELS unit)
 hair_test(hair_segmentation_realdata_test SOURCES hair/segmentation_realdata_test.cc LINK hair::strands hair::eval hair::codec hair::io LABELS realdata)

@@ -53,7 +53,6 @@ TEST(MergeOptionsTest, Validate) {
   o = MergeOptions();
   o.sample_step_m = 0;
   EXPECT_FALSE(o.Validate().ok());
-  EXPECT_FALSE(MergeViews(MergeOptions(), {}, Sphere{Eigen::Vector3d::Zero(), 0}).ok());
 }
 
 // Two views see one strand with 0.7 mm of noise each (1.2 mm RMS in 3D): one strand comes out,
@@ -61,7 +60,7 @@ TEST(MergeOptionsTest, Validate) {
 TEST(MergeViewsTest, DeduplicatesTwoNoisyCopies) {
   const auto truth = Hanging(0.0, 0.05);
   const auto a = Noisy(truth, 0.0007, 1), b = Noisy(truth, 0.0007, 2);
-  auto r = MergeViews(MergeOptions(), {{ToStrand(a)}, {ToStrand(b)}}, std::nullopt);
+  auto r = MergeViews(MergeOptions(), {{ToStrand(a)}, {ToStrand(b)}});
   ASSERT_TRUE(r.ok()) << r.status().ToString();
   ASSERT_EQ(r->strands.size(), 1u);
   EXPECT_EQ(r->summary.duplicates_absorbed, 1u);
@@ -73,7 +72,7 @@ TEST(MergeViewsTest, DeduplicatesTwoNoisyCopies) {
   // Keep-longer keeps one copy as it was.
   MergeOptions keep;
   keep.duplicates = DuplicateMerge::kKeepLonger;
-  auto k = MergeViews(keep, {{ToStrand(a)}, {ToStrand(b)}}, std::nullopt);
+  auto k = MergeViews(keep, {{ToStrand(a)}, {ToStrand(b)}});
   ASSERT_TRUE(k.ok());
   ASSERT_EQ(k->strands.size(), 1u);
   const auto kept = ToPoints(k->strands[0]);
@@ -85,7 +84,7 @@ TEST(MergeViewsTest, KeepsTwoDifferentStrands) {
   // And a strand crossing s1 at right angles: near it at one point only.
   std::vector<Eigen::Vector3d> cross;
   for (int k = -30; k <= 30; ++k) cross.emplace_back(0.002 * k, 0.03, 0.05 + 0.02 * 0.05);
-  auto r = MergeViews(MergeOptions(), {{ToStrand(s1)}, {ToStrand(s2), ToStrand(cross)}}, std::nullopt);
+  auto r = MergeViews(MergeOptions(), {{ToStrand(s1)}, {ToStrand(s2), ToStrand(cross)}});
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r->strands.size(), 3u);
   EXPECT_EQ(r->summary.duplicates_absorbed, 0u);
@@ -94,12 +93,12 @@ TEST(MergeViewsTest, KeepsTwoDifferentStrands) {
 TEST(MergeViewsTest, ComparesWithinAViewOnlyWhenAsked) {
   const auto t = Hanging(0.0, 0.05);
   const std::vector<std::vector<Strand>> one_view{{ToStrand(Noisy(t, 0.0005, 1)), ToStrand(Noisy(t, 0.0005, 2))}};
-  auto r = MergeViews(MergeOptions(), one_view, std::nullopt);
+  auto r = MergeViews(MergeOptions(), one_view);
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r->strands.size(), 2u);
   MergeOptions o;
   o.within_view = true;
-  auto w = MergeViews(o, one_view, std::nullopt);
+  auto w = MergeViews(o, one_view);
   ASSERT_TRUE(w.ok());
   EXPECT_EQ(w->strands.size(), 1u);
 }
@@ -109,64 +108,19 @@ TEST(MergeViewsTest, ComparesWithinAViewOnlyWhenAsked) {
 TEST(MergeViewsTest, PartialCopyFoldsIntoTheLongerStrand) {
   const auto t = Hanging(0.0, 0.05);
   std::vector<Eigen::Vector3d> tail(t.begin() + 30, t.end());
-  auto r = MergeViews(MergeOptions(), {{ToStrand(tail)}, {ToStrand(t)}}, std::nullopt);
+  auto r = MergeViews(MergeOptions(), {{ToStrand(tail)}, {ToStrand(t)}});
   ASSERT_TRUE(r.ok());
   ASSERT_EQ(r->strands.size(), 1u);
   EXPECT_EQ(r->sources[0][0], (StrandSource{1, 0}));  // the longer one is kept
   EXPECT_EQ(r->sources[0][1], (StrandSource{0, 0}));
 }
 
-TEST(MergeViewsTest, AttachesRootsToTheSkull) {
-  const Sphere skull{Eigen::Vector3d(0, 0, 0), 0.07};
-  // Leaves the sphere along its normal `up`, then bends down a little.
-  auto radial_strand = [&](const Eigen::Vector3d& up, double r0) {
-    std::vector<Eigen::Vector3d> p;
-    for (int k = 0; k <= 30; ++k) p.push_back(up * (r0 + 0.002 * k) + Eigen::Vector3d(0, -0.00002 * k * k, 0));
-    return ToStrand(p);
-  };
-  const Eigen::Vector3d up0 = Eigen::Vector3d(0.3, 1, 0.2).normalized(), up1 = Eigen::Vector3d(-0.4, 1, 0).normalized(),
-                        up2 = Eigen::Vector3d(0, 1, -0.5).normalized();
-  auto r = MergeViews(MergeOptions(), {{radial_strand(up0, 0.075)}, {radial_strand(up1, 0.066)}, {radial_strand(up2, 0.1)}}, skull);
-  ASSERT_TRUE(r.ok());
-  ASSERT_EQ(r->strands.size(), 3u);
-  EXPECT_EQ(r->summary.roots_extended, 1u);
-  EXPECT_EQ(r->summary.roots_trimmed, 1u);
-  EXPECT_EQ(r->summary.roots_unattached, 1u);
-  for (int i = 0; i < 2; ++i) {
-    const auto p = ToPoints(r->strands[size_t(i)]);
-    EXPECT_NEAR(p.front().norm(), 0.07, 1e-5) << i;  // float storage
-    for (const auto& q : p) EXPECT_GE(q.norm(), 0.07 - 1e-5) << i;
-  }
-  EXPECT_NEAR(ToPoints(r->strands[2]).front().norm(), 0.1, 1e-6);
-  // The extension runs back along the root direction: the new root is on the normal.
-  EXPECT_LT((ToPoints(r->strands[0]).front() - up0 * 0.07).norm(), 2e-4);
-  EXPECT_LT((ToPoints(r->strands[1]).front() - up1 * 0.07).norm(), 2e-4);
-  // Without a skull every root is left, and counted.
-  auto none = MergeViews(MergeOptions(), {{radial_strand(up0, 0.075)}}, std::nullopt);
-  ASSERT_TRUE(none.ok());
-  EXPECT_EQ(none->summary.roots_unattached, 1u);
-}
-
-// A piece that ends near the head but runs along it (its root direction tangent to the scalp, as
-// hair lying on the head) is not extended: reaching the scalp would take a turn no hair makes.
-TEST(MergeViewsTest, RootAlongTheScalpIsNotBent) {
-  const Sphere skull{Eigen::Vector3d(0, 0, 0), 0.07};
-  std::vector<Eigen::Vector3d> p;
-  for (int k = 0; k <= 30; ++k) p.emplace_back(0.002 * k, 0.075, 0.0);  // 5 mm above the top, level
-  auto r = MergeViews(MergeOptions(), {{ToStrand(p)}}, skull);
-  ASSERT_TRUE(r.ok());
-  EXPECT_EQ(r->summary.roots_unattached, 1u);
-  EXPECT_EQ(r->summary.roots_extended, 0u);
-  ASSERT_EQ(r->strands[0].points.size(), p.size());
-  EXPECT_LT((ToPoints(r->strands[0]).front() - p.front()).norm(), 1e-6);
-}
-
 TEST(MergeViewsTest, DropsDegenerateAndRejectsNonFinite) {
-  auto r = MergeViews(MergeOptions(), {{ToStrand({{0, 0, 0}, {0, 0, 0}}), Strand{}}}, std::nullopt);
+  auto r = MergeViews(MergeOptions(), {{ToStrand({{0, 0, 0}, {0, 0, 0}}), Strand{}}});
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r->summary.dropped, 2u);
   EXPECT_TRUE(r->strands.empty());
-  EXPECT_FALSE(MergeViews(MergeOptions(), {{ToStrand({{0, 0, 0}, {0, NAN, 0}})}}, std::nullopt).ok());
+  EXPECT_FALSE(MergeViews(MergeOptions(), {{ToStrand({{0, 0, 0}, {0, NAN, 0}})}}).ok());
 }
 
 }  // namespace
