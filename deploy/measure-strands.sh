@@ -78,6 +78,9 @@ for seed in $seeds; do
       > "$d/run-manual.json"
     for m in auto manual; do
       $bin/hair-eval --json strands --estimate "$d/$m/strands.hair" --visible "$truth" --calibration "$cal" > "$d/strands-$m.json"
+      # The same strands without their roots' extrapolated extension onto the scalp (strands.json's extrapolated_root_m).
+      $bin/hair-eval --json strands --estimate "$d/$m/strands.json" --observed-only --visible "$truth" --calibration "$cal" > "$d/strands-$m-observed.json"
+      $bin/hair-eval --json roots --estimate "$d/$m/strands.json" --truth "$truth" --calibration "$cal" > "$d/roots-$m.json"
     done
     $bin/hair-eval --json skull --skull "$d/auto/skull.json" --truth "$truth" --calibration "$cal" > "$d/skull.json"
     $bin/hair-eval --json connections --reconstruction "$d/auto" --truth "$truth" --calibration "$cal" > "$d/connections.json"
@@ -99,6 +102,20 @@ for seed in $seeds; do
     for m in auto manual; do
       f="$d/strands-$m.json"
       emit "| $style | $seed | $m | $(jq -r '.estimate_strands' "$f") | $(r3 '.all.scores[0].precision' "$f") | $(r3 '.all.scores[2].precision' "$f") | $(r3 '.all.scores[2].recall' "$f") | $(r3 '.all.scores[2].f1' "$f") | $(r3 '.visible.scores[2].recall' "$f") | $(r3 '.visible.scores[2].f1' "$f") | $(r3 '.visible.scores[0].precision' "$f") | $(r3 '.visible.scores[0].recall' "$f") |"
+    done
+  done
+done
+emit ""
+emit "### The same, observed points only (hair-eval strands --observed-only: without each root's extension onto the scalp); roots within 2 mm of the true scalp ellipsoid"
+emit ""
+emit "| style | seed | path | P 2 mm, 20° | P 4 mm, 40° | R 4 mm (all) | R 4 mm (visible) | F1 4 mm (visible) | roots within 2 mm |"
+emit "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+for seed in $seeds; do
+  for style in $styles; do
+    d="$out/$style-$seed"
+    for m in auto manual; do
+      f="$d/strands-$m-observed.json"
+      emit "| $style | $seed | $m | $(r3 '.all.scores[0].precision' "$f") | $(r3 '.all.scores[2].precision' "$f") | $(r3 '.all.scores[2].recall' "$f") | $(r3 '.visible.scores[2].recall' "$f") | $(r3 '.visible.scores[2].f1' "$f") | $(r3 '.on_scalp_share' "$d/roots-$m.json") |"
     done
   done
 done

@@ -27,7 +27,9 @@ struct RootOptions {
   // root direction (0: below the root itself; larger: a flatter approach), (>= 0).
   double lead = 1.5;
   // The extension's arc length at most, metres (> 0): a root farther from the scalp is unreachable.
-  double max_extension_m = 0.05;
+  // Most roots of the simulated sessions sit 4-5 cm off the scalp (the hidden part of a strand
+  // that hangs below the head); 5 cm dropped 64% of wavy-1's strands, 20 cm drops 15%.
+  double max_extension_m = 0.2;
   // The root direction may point at most this far from the scalp's inward normal below the root,
   // degrees (0..180): 90 is along the scalp; more turns away from the head, and the strand's
   // missing part would have to turn back to reach it. Such a root is unreachable.

@@ -506,12 +506,13 @@ int Roots(const std::string& est_path, const std::string& truth_dir, const std::
   }
   json pct = json::object();
   for (size_t i = 0; i < s.percentiles.size(); ++i) pct["p" + std::to_string(s.percentiles[i])] = s.distance_percentiles_mm[i];
-  // The same roots against the true head mesh itself (the simulator's roots lie on the mesh; its
-  // ellipsoid is a fit to the cranium), unsigned.
-  auto scene = hair::pipeline::LoadTrueScene(truth_dir);
-  if (!scene.ok()) return Fail(scene.status());
+  // The same roots against the true head mesh itself (head.ply, without the body: the simulator's
+  // roots lie on the mesh; its ellipsoid is a fit to the cranium), unsigned.
+  auto head_ply = hair::ReadPly(fs::path(truth_dir) / "head.ply");
+  if (!head_ply.ok()) return Fail(head_ply.status());
   hair::eval::TrueSurface head_mesh;
-  head_mesh.mesh = scene->surface.mesh;
+  head_mesh.mesh.vertices = head_ply->cloud.points;
+  head_mesh.mesh.triangles = head_ply->triangles;
   hair::PointCloud roots;
   for (const auto& st : *est)
     if (st.points.size() >= 2) roots.points.emplace_back(st.points[0][0], st.points[0][1], st.points[0][2]);
@@ -521,7 +522,9 @@ int Roots(const std::string& est_path, const std::string& truth_dir, const std::
   std::sort(md.begin(), md.end());
   json mesh_pct = json::object();
   for (int q : s.percentiles) mesh_pct["p" + std::to_string(q)] = md.empty() ? 0.0 : 1e3 * md[size_t(q / 100.0 * double(md.size() - 1) + 0.5)];
-  auto share_within = [&](double m) { return md.empty() ? 0.0 : double(std::upper_bound(md.begin(), md.end(), float(m)) - md.begin()) / double(md.size()); };
+  auto share_within = [&](double m) {
+    return md.empty() ? 0.0 : double(std::upper_bound(md.begin(), md.end(), float(m)) - md.begin()) / double(md.size());
+  };
   const double n = s.strands ? double(s.strands) : 1.0;
   json j{{"ok", true},
          {"metric", "roots"},

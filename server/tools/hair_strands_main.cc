@@ -260,6 +260,9 @@ int Trace(const TraceArgs& a) {
 struct RunArgs {
   std::string session, calibration, fused, out, annotations, segmentation = "default";
   int threads = 2;
+  hair::strands::RootOptions roots;
+  double root_max_extension_mm = hair::strands::RootOptions().max_extension_m * 1e3;
+  bool keep_unreachable_roots = false;
 };
 
 int Run(const RunArgs& a) {
@@ -269,6 +272,9 @@ int Run(const RunArgs& a) {
   o.segmentation = *method;
   o.annotations = a.annotations;
   o.threads = a.threads;
+  o.roots = a.roots;
+  o.roots.max_extension_m = a.root_max_extension_mm * 1e-3;
+  o.roots.drop_unreachable = !a.keep_unreachable_roots;
   auto r = hair::pipeline::RunStrandSession(o, a.session, a.calibration, a.fused, a.out);
   if (!r.ok()) return Fail(r.status());
   const auto& s = r->summary;
@@ -356,6 +362,16 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   rn->add_option("--segmentation", run.segmentation, "default (rig-seeded GrabCut) or thesis (§4.1)")->check(CLI::IsMember({"default", "thesis"}));
   rn->add_option("--threads", run.threads, "views processed at once")->check(CLI::Range(1, 16));
+  rn->add_option("--root-max-extension-mm", run.root_max_extension_mm,
+                 "a root's extension onto the scalp is at most this long, mm; farther is unreachable")
+      ->check(CLI::Range(1.0, 1000.0));
+  rn->add_option("--root-lead", run.roots.lead, "the extension meets the scalp below the point this many root heights ahead of the root")
+      ->check(CLI::Range(0.0, 20.0));
+  rn->add_option("--root-max-turn-deg", run.roots.max_turn_deg,
+                 "a root end turned farther than this from the scalp's inward normal is unreachable, degrees")
+      ->check(CLI::Range(0.0, 180.0));
+  rn->add_flag("--keep-unreachable-roots", run.keep_unreachable_roots,
+               "keep strands whose root cannot reach the scalp, unattached (default: dropped)");
 
   CLI11_PARSE(app, argc, argv);
   hair::SetUpLogging("hair-strands", log_level);

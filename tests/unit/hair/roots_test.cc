@@ -89,7 +89,7 @@ TEST(AttachRootsTest, DropsOrKeepsUnreachableStrands) {
   std::vector<Eigen::Vector3d> away, far, deep, good;
   for (int k = 0; k <= 30; ++k) {
     away.emplace_back(0.0, 0.115 - 0.0014 * k, 0.002 * k);  // falls toward the head from its root: the root end points out
-    far.emplace_back(0.0, 0.2 + 0.002 * k, 0.0);            // 9 cm above the scalp
+    far.emplace_back(0.0, 0.45 + 0.002 * k, 0.0);           // 34 cm above the scalp
     deep.emplace_back(0.0, 0.05, 0.002 * k * 0.1);          // well inside
     good.emplace_back(0.002 * k, 0.118, 0.0);
   }
