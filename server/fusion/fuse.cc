@@ -178,6 +178,9 @@ Status FusionOptions::Validate() const {
   if (!(fitness_voxel_m >= 0) || !(fitness_distance_m > 0)) return InvalidArgument("fusion: fitness_voxel_m must be >= 0 and fitness_distance_m > 0");
   if (!(voxel_m >= 0)) return InvalidArgument("fusion: voxel_m must be >= 0");
   if (threads < 1 || threads > 64) return InvalidArgument("fusion: threads must be 1..64");
+  if (refine_passes < 1 || refine_passes > 20) return InvalidArgument("fusion: refine_passes must be 1..20, got " + std::to_string(refine_passes));
+  if (!(refine_converged_deg >= 0) || !(refine_converged_m >= 0))
+    return InvalidArgument("fusion: refine_converged_deg and refine_converged_m must be >= 0");
   if (!(max_correction_deg > 0) || !(max_correction_m > 0)) return InvalidArgument("fusion: max_correction_deg and max_correction_m must be > 0");
   if (!(drift_warning_deg > 0) || !(drift_warning_m > 0))
     return InvalidArgument("fusion: drift_warning_deg and drift_warning_m must be > 0, got " + std::to_string(drift_warning_deg) + " and " +
@@ -355,65 +358,100 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
       thinned[i] = ThinCloud(smooth[i], o.fitness_voxel_m);
       scorers[i] = std::make_unique<OverlapScorer>(smooth[i]);
     });
-    std::vector<IcpResult> icp(pairs.size());
-    std::vector<Status> icp_errors(pairs.size());
-    sum.pairs.resize(pairs.size());
-    ParallelFor(pairs.size(), o.threads, [&](size_t k) {
-      const auto [a, b] = pairs[k];
-      const RigidTransform init = initial[a].Inverse() * initial[b];
-      if (smooth[a].size() == 0 || smooth[b].size() == 0) {
-        PairReport& pr = sum.pairs[k];
-        pr.target_station = inputs[a].station_id, pr.source_station = inputs[b].station_id;
-        pr.icp.termination = Termination::kFailed;
-        pr.icp.message = "no smooth surface to align";
-        icp[k].summary = pr.icp;
-        return;
-      }
-      auto r = AlignPointToPlane(o.icp, smooth[b], smooth[a], init);
-      PairReport& pr = sum.pairs[k];
-      pr.target_station = inputs[a].station_id, pr.source_station = inputs[b].station_id;
-      if (!r.ok()) {
-        icp_errors[k] = r.status().WithContext("ICP of station " + std::to_string(pr.source_station) + " onto " + std::to_string(pr.target_station));
-        return;
-      }
-      icp[k] = *r;
-      pr.icp = r->summary;
-      pr.calibrated_target_from_source = init;
-      pr.icp_target_from_source = r->target_from_source;
-      pr.correction = ComparePoses(init, r->target_from_source);
-      pr.before = scorers[a]->Score(thinned[b], init, o.fitness_distance_m);
-    });
-    for (const auto& e : icp_errors) HAIR_RETURN_IF_ERROR(e);
-    sum.times_s["icp"] = t.ElapsedS();
-
-    t.Restart();
-    std::vector<PoseGraphEdge> edges;
-    std::vector<std::pair<size_t, size_t>> edge_nodes;
-    std::vector<Eigen::Matrix<double, 6, 6>> edge_info;
-    for (size_t k = 0; k < pairs.size(); ++k) {
-      if (icp[k].summary.termination == Termination::kFailed) continue;
-      edges.push_back({int(pairs[k].target), int(pairs[k].source), icp[k].target_from_source, icp[k].information});
-      edge_nodes.push_back({pairs[k].target, pairs[k].source});
-      edge_info.push_back(icp[k].information);
-      sum.pairs[k].used = true;
-    }
-    // Which stations the data pins down, described against the rig's up and centre.
-    CaptureVolume frame;
-    if (auto v = CalibratedCaptureVolume(o.volume, rig); v.ok()) frame = *v;
-    for (size_t i = 0; i < n; ++i)
-      sum.stations[i].observability = Observe(i, edge_nodes, edge_info, initial, smooth[i], frame, o.determined_min_eigen_ratio);
+    // Passes of ICP and the pose graph. Each pass aligns every ring pair from the poses the last
+    // pass ended at (the calibration first), so the correspondences are found again from the
+    // refined poses, and the graph holds the stations loosely to the given calibration throughout.
+    // A pass that moves no station by more than refine_converged_deg / _m ends the refinement; a
+    // later pass whose graph fails or does not converge is dropped, and the one before it stands.
     PoseGraphOptions go = o.graph;
     go.fixed_node = 0;
     for (size_t i = 0; i < n; ++i)
       if (inputs[i].station_id == o.front_station) go.fixed_node = int(i);
-    auto graph = OptimizePoseGraph(go, initial, edges);
-    if (!graph.ok()) {
-      sum.decision = "calibration kept: " + graph.status().message();
-    } else {
+    std::vector<IcpResult> icp(pairs.size());
+    std::vector<PoseGraphEdge> edges;
+    std::vector<std::pair<size_t, size_t>> edge_nodes;
+    std::vector<Eigen::Matrix<double, 6, 6>> edge_info;
+    std::vector<RigidTransform> current = initial, info_poses = initial, refined;
+    std::string graph_failure;
+    sum.pairs.resize(pairs.size());
+    double icp_s = 0, graph_s = 0;
+    for (int pass = 1; pass <= o.refine_passes; ++pass) {
+      t.Restart();
+      std::vector<IcpResult> pass_icp(pairs.size());
+      std::vector<PairReport> pass_pairs(pairs.size());
+      std::vector<Status> icp_errors(pairs.size());
+      ParallelFor(pairs.size(), o.threads, [&](size_t k) {
+        const auto [a, b] = pairs[k];
+        const RigidTransform calibrated = initial[a].Inverse() * initial[b];
+        const RigidTransform init = current[a].Inverse() * current[b];
+        PairReport& pr = pass_pairs[k];
+        pr.target_station = inputs[a].station_id, pr.source_station = inputs[b].station_id;
+        if (smooth[a].size() == 0 || smooth[b].size() == 0) {
+          pr.icp.termination = Termination::kFailed;
+          pr.icp.message = "no smooth surface to align";
+          pass_icp[k].summary = pr.icp;
+          return;
+        }
+        auto r = AlignPointToPlane(o.icp, smooth[b], smooth[a], init);
+        if (!r.ok()) {
+          icp_errors[k] =
+              r.status().WithContext("ICP of station " + std::to_string(pr.source_station) + " onto " + std::to_string(pr.target_station));
+          return;
+        }
+        pass_icp[k] = *r;
+        pr.icp = r->summary;
+        pr.calibrated_target_from_source = calibrated;
+        pr.icp_target_from_source = r->target_from_source;
+        pr.correction = ComparePoses(calibrated, r->target_from_source);
+        pr.before = scorers[a]->Score(thinned[b], calibrated, o.fitness_distance_m);
+      });
+      for (const auto& e : icp_errors) HAIR_RETURN_IF_ERROR(e);
+      icp_s += t.ElapsedS();
+      t.Restart();
+      std::vector<PoseGraphEdge> pass_edges;
+      std::vector<std::pair<size_t, size_t>> pass_nodes;
+      std::vector<Eigen::Matrix<double, 6, 6>> pass_info;
+      for (size_t k = 0; k < pairs.size(); ++k) {
+        if (pass_icp[k].summary.termination == Termination::kFailed) continue;
+        pass_edges.push_back({int(pairs[k].target), int(pairs[k].source), pass_icp[k].target_from_source, pass_icp[k].information});
+        pass_nodes.push_back({pairs[k].target, pairs[k].source});
+        pass_info.push_back(pass_icp[k].information);
+        pass_pairs[k].used = true;
+      }
+      auto graph = OptimizePoseGraph(go, current, pass_edges, initial);
+      graph_s += t.ElapsedS();
+      const bool good = graph.ok() && graph->summary.converged();
+      if (pass > 1 && !good) break;
+      icp = std::move(pass_icp), edges = std::move(pass_edges), edge_nodes = std::move(pass_nodes), edge_info = std::move(pass_info);
+      sum.pairs = std::move(pass_pairs);
+      info_poses = current;
+      if (!graph.ok()) {
+        graph_failure = graph.status().message();
+        break;
+      }
       sum.graph = graph->summary;
+      sum.refine_passes = pass;
       // The fixed station's pose is the calibration's; the others follow from the graph.
-      std::vector<RigidTransform> refined = graph->rig_from_node;
-      sum.times_s["pose_graph"] = t.ElapsedS();
+      refined = graph->rig_from_node;
+      PoseError step;
+      for (size_t i = 0; i < n; ++i) {
+        const PoseError e = ComparePoses(current[i], refined[i]);
+        step.rotation_deg = std::max(step.rotation_deg, e.rotation_deg), step.translation_m = std::max(step.translation_m, e.translation_m);
+      }
+      sum.pass_steps.push_back(step);
+      current = refined;
+      if (!good || (step.rotation_deg <= o.refine_converged_deg && step.translation_m <= o.refine_converged_m)) break;
+    }
+    sum.times_s["icp"] = icp_s;
+    sum.times_s["pose_graph"] = graph_s;
+    // Which stations the data pins down, described against the rig's up and centre.
+    CaptureVolume frame;
+    if (auto v = CalibratedCaptureVolume(o.volume, rig); v.ok()) frame = *v;
+    for (size_t i = 0; i < n; ++i)
+      sum.stations[i].observability = Observe(i, edge_nodes, edge_info, info_poses, smooth[i], frame, o.determined_min_eigen_ratio);
+    if (!graph_failure.empty()) {
+      sum.decision = "calibration kept: " + graph_failure;
+    } else {
       t.Restart();
       size_t in_before = 0, in_after = 0;
       double sq_before = 0, sq_after = 0, fit_before = 0, fit_after = 0;

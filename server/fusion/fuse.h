@@ -49,6 +49,13 @@ struct FusionOptions {
   // metres; 0 = every point): skin and smooth surfaces, not the view-dependent depth of hair.
   double icp_max_roughness_m = 0.0012;
   PoseGraphOptions graph;
+  // ICP and the pose graph run in passes, each aligning the pairs again from the poses the last
+  // pass ended at, at most this many, 1..20 (1: the single pass of earlier releases). The
+  // refinement stops once a pass moves no station by more than refine_converged_deg and
+  // refine_converged_m (its origin), degrees and metres (>= 0).
+  int refine_passes = 6;
+  double refine_converged_deg = 0.005;
+  double refine_converged_m = 0.0001;
   // A refinement that turns a station by more than this from its calibrated pose, or moves its
   // points by more than this (RMS), is not believed, degrees and metres: a calibration that far
   // off needs recalibrating, not ICP.
@@ -135,7 +142,9 @@ struct FusionSummary : StageSummary {
   CaptureVolume volume;
   std::vector<StationReport> stations;
   std::vector<PairReport> pairs;
-  PoseGraphSummary graph;
+  PoseGraphSummary graph;                               // the last pass's
+  int refine_passes = 0;                                // ICP and pose-graph passes whose poses stand
+  std::vector<PoseError> pass_steps;                    // per pass, the largest turn and origin move of a station
   bool refined = false;                                 // the refined poses replaced the calibrated ones
   double max_correction_deg = 0, max_correction_m = 0;  // the largest turn and RMS point move the refinement proposed
   std::string decision;                                 // why they did or did not

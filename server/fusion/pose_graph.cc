@@ -98,8 +98,15 @@ std::string PoseGraphSummary::BriefReport() const {
 
 Result<PoseGraphResult> OptimizePoseGraph(const PoseGraphOptions& o, const std::vector<RigidTransform>& initial,
                                           const std::vector<PoseGraphEdge>& edges) {
+  return OptimizePoseGraph(o, initial, edges, initial);
+}
+
+Result<PoseGraphResult> OptimizePoseGraph(const PoseGraphOptions& o, const std::vector<RigidTransform>& initial,
+                                          const std::vector<PoseGraphEdge>& edges, const std::vector<RigidTransform>& prior) {
   HAIR_RETURN_IF_ERROR(o.Validate());
   const int n = int(initial.size());
+  if (prior.size() != initial.size())
+    return InvalidArgument("pose graph: " + std::to_string(prior.size()) + " prior poses for " + std::to_string(n) + " nodes");
   if (o.fixed_node >= n) return InvalidArgument("pose graph: fixed node " + std::to_string(o.fixed_node) + " of " + std::to_string(n) + " nodes");
   // Every node must reach the fixed one through the edges.
   std::vector<int> group(static_cast<size_t>(n));
@@ -127,9 +134,9 @@ Result<PoseGraphResult> OptimizePoseGraph(const PoseGraphOptions& o, const std::
   }
   for (int i = 0; i < n; ++i) {
     if (i == o.fixed_node) continue;
-    problem.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<PriorCost, 6, 6>(new PriorCost(poses[size_t(i)], DegToRad(o.prior_rotation_deg), o.prior_translation_m)),
-        nullptr, poses[size_t(i)].data());
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PriorCost, 6, 6>(
+                                 new PriorCost(ToPose6(prior[size_t(i)]), DegToRad(o.prior_rotation_deg), o.prior_translation_m)),
+                             nullptr, poses[size_t(i)].data());
   }
   problem.SetParameterBlockConstant(poses[size_t(o.fixed_node)].data());
   ceres::Solver::Options so;

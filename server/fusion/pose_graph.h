@@ -46,8 +46,13 @@ struct PoseGraphResult {
 };
 
 // An edge naming a node that does not exist, or a graph whose nodes the edges do not all
-// connect to the fixed node, is an InvalidArgument.
+// connect to the fixed node, is an InvalidArgument. The priors hold the nodes near their starts.
 Result<PoseGraphResult> OptimizePoseGraph(const PoseGraphOptions& options, const std::vector<RigidTransform>& initial_rig_from_node,
                                           const std::vector<PoseGraphEdge>& edges);
+// The same, starting from `initial_rig_from_node` with the priors about `prior_rig_from_node`
+// (one per node: a refinement that iterates starts each pass where the last ended, and keeps
+// holding the stations to the calibration it was given). A size mismatch is an InvalidArgument.
+Result<PoseGraphResult> OptimizePoseGraph(const PoseGraphOptions& options, const std::vector<RigidTransform>& initial_rig_from_node,
+                                          const std::vector<PoseGraphEdge>& edges, const std::vector<RigidTransform>& prior_rig_from_node);
 
 }  // namespace hair::fusion

@@ -150,6 +150,10 @@ std::string FusionSummaryJson(const fusion::FusionResult& r, const FusionInputs&
                      {"initial_cost", s.graph.initial_cost},
                      {"final_cost", s.graph.final_cost},
                      {"message", s.graph.message}};
+  json steps = json::array();
+  for (const auto& e : s.pass_steps) steps.push_back({{"max_turn_deg", e.rotation_deg}, {"max_move_mm", e.translation_m * 1e3}});
+  j["refine_passes"] = s.refine_passes;
+  j["pass_steps"] = steps;
   j["refined"] = s.refined;
   j["max_correction_deg"] = s.max_correction_deg, j["max_correction_mm"] = s.max_correction_m * 1e3;
   j["decision"] = s.decision;

@@ -146,6 +146,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1e-3, 45.0));
   ses->add_option("--prior-mm", fo.graph.prior_translation_m, "pose graph: how far a station may move from its calibrated pose, one sigma, metres")
       ->check(CLI::Range(1e-5, 1.0));
+  ses->add_option("--refine-passes", fo.refine_passes, "ICP and pose-graph passes at most, each from the poses the last ended at")
+      ->check(CLI::Range(1, 20));
   ses->add_option("--threads", fo.threads, "threads for stations and pairs")->check(CLI::Range(1, 64));
   double drift_warn_mm = fo.drift_warning_m * 1e3;
   ses->add_option("--drift-warn-deg", fo.drift_warning_deg,

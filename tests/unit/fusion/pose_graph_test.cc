@@ -67,6 +67,28 @@ TEST(OptimizePoseGraph, SpreadsALoopErrorOverTheEdges) {
   EXPECT_LT(worst, 0.004);
 }
 
+// An iterated refinement starts a pass where the last ended but keeps the priors on the given
+// calibration: where the edges say nothing, the nodes go back to the prior, not stay at the start.
+TEST(OptimizePoseGraph, PriorsHoldTheNodesToTheirOwnPosesNotToTheStart) {
+  const auto truth = Ring();
+  auto start = truth;
+  for (int k = 1; k < 4; ++k) start[size_t(k)] = Nudge(start[size_t(k)], 0.8, {0, 1, 0}, {0.004, 0, 0.003});
+  auto edges = RingEdges(truth, 1e-6);  // next to nothing: the priors (2 deg / 2 cm) decide
+  auto r = OptimizePoseGraph({}, start, edges, truth);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  auto same = OptimizePoseGraph({}, start, edges);
+  ASSERT_TRUE(same.ok()) << same.status().ToString();
+  for (int k = 1; k < 4; ++k) {
+    EXPECT_LT(ComparePoses(r->rig_from_node[size_t(k)], truth[size_t(k)]).rotation_deg, 0.01) << "node " << k;
+    EXPECT_LT(ComparePoses(r->rig_from_node[size_t(k)], truth[size_t(k)]).translation_m, 1e-4) << "node " << k;
+    // Without separate priors they sit at the start.
+    EXPECT_LT(ComparePoses(same->rig_from_node[size_t(k)], start[size_t(k)]).translation_m, 1e-4) << "node " << k;
+  }
+  auto bad = OptimizePoseGraph({}, start, edges, std::vector<RigidTransform>(2));
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("2 prior poses for 4 nodes"), std::string::npos) << bad.status().message();
+}
+
 TEST(OptimizePoseGraph, NamesANodeNoEdgeReaches) {
   const auto truth = Ring();
   auto edges = RingEdges(truth, 1e6);
