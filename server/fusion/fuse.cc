@@ -178,6 +178,8 @@ Status FusionOptions::Validate() const {
   if (!(fitness_voxel_m >= 0) || !(fitness_distance_m > 0)) return InvalidArgument("fusion: fitness_voxel_m must be >= 0 and fitness_distance_m > 0");
   if (!(voxel_m >= 0)) return InvalidArgument("fusion: voxel_m must be >= 0");
   if (threads < 1 || threads > 64) return InvalidArgument("fusion: threads must be 1..64");
+  if (!(icp_max_incidence_deg > 0 && icp_max_incidence_deg <= 90))
+    return InvalidArgument("fusion: icp_max_incidence_deg must be in (0, 90], got " + std::to_string(icp_max_incidence_deg));
   if (refine_passes < 1 || refine_passes > 20) return InvalidArgument("fusion: refine_passes must be 1..20, got " + std::to_string(refine_passes));
   if (!(refine_converged_deg >= 0) || !(refine_converged_m >= 0))
     return InvalidArgument("fusion: refine_converged_deg and refine_converged_m must be >= 0");
@@ -346,11 +348,14 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
     // ICP and the overlap score see the smooth surfaces only: a Kinect's depth of hair depends on
     // where it looks from, so hair seen from two stations is not one surface to align.
     std::vector<PointCloud> smooth(n), thinned(n);
+    const float min_cos_incidence = float(std::cos(DegToRad(o.icp_max_incidence_deg)));
     std::vector<std::unique_ptr<OverlapScorer>> scorers(n);
     ParallelFor(n, o.threads, [&](size_t i) {
       const StationCloud& sc = result.stations[i];
       for (size_t k = 0; k < sc.cloud.size(); ++k) {
         if (o.icp_max_roughness_m > 0 && sc.roughness[k] > o.icp_max_roughness_m) continue;
+        const Eigen::Vector3f& p = sc.cloud.points[k];
+        if (o.icp_max_incidence_deg < 90 && std::abs(sc.cloud.normals[k].dot(p)) < min_cos_incidence * p.norm()) continue;
         smooth[i].points.push_back(sc.cloud.points[k]);
         smooth[i].normals.push_back(sc.cloud.normals[k]);
         smooth[i].colors.push_back(sc.cloud.colors[k]);

@@ -44,10 +44,18 @@ struct FusionOptions {
   DslrTextureOptions dslr;
   // Refine the calibrated poses with ICP and the pose graph.
   bool refine = true;
+  // ICP. Its symmetric objective (hair-fuse --icp-symmetric) brought the fused cloud from the
+  // 1 deg / 1 cm rig to 1.18x and 1.15x the calibrated rig's RMS on rig seeds 1 and 2 (1.26x and
+  // 1.21x without), but from the calibrated rig the overlap test then kept a refinement that made
+  // the cloud worse (0.72 -> 0.84 mm), so it is off by default.
   IcpOptions icp;
   // ICP aligns only the points whose depth window is smoother than this (RMS from its plane,
   // metres; 0 = every point): skin and smooth surfaces, not the view-dependent depth of hair.
   double icp_max_roughness_m = 0.0012;
+  // ICP aligns only the points whose normal is within this of the depth camera's line of sight,
+  // degrees, (0, 90] (90 = every point): a surface seen edge-on has the noisiest depth and the
+  // least certain normal.
+  double icp_max_incidence_deg = 90;
   PoseGraphOptions graph;
   // ICP and the pose graph run in passes, each aligning the pairs again from the poses the last
   // pass ended at, at most this many, 1..20 (1: the single pass of earlier releases). The

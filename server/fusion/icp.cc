@@ -67,6 +67,7 @@ Result<IcpResult> AlignPointToPlane(const IcpOptions& options, const PointCloud&
   const PointCloud src = ThinCloud(source, options.source_voxel_m);
   const bool gate_normals = src.normals.size() == src.size();
   const double min_cos = std::cos(DegToRad(options.max_normal_angle_deg));
+  const bool symmetric = options.symmetric && gate_normals;
 
   uint32_t nearest = 0;
   float dist2 = 0;
@@ -110,7 +111,12 @@ Result<IcpResult> AlignPointToPlane(const IcpOptions& options, const PointCloud&
         if (!tree.Nearest(p, &nearest, &dist2) || dist2 > d * d) continue;
         const Eigen::Vector3f& nq = target.normals[nearest];
         if (gate_normals && (rf * src.normals[i]).dot(nq) < min_cos) continue;  // both face their cameras, so the same side
-        const Eigen::Vector3d pd = p.cast<double>(), nd = nq.cast<double>();
+        const Eigen::Vector3d pd = p.cast<double>();
+        Eigen::Vector3d nd = nq.cast<double>();
+        if (symmetric) {
+          const Eigen::Vector3d ns = (rf * src.normals[i]).cast<double>() + nd;
+          if (ns.norm() > 1e-6) nd = ns.normalized();
+        }
         Row row;
         row.res = (pd - target.points[nearest].cast<double>()).dot(nd);
         row.j << (pd - c).cross(nd) / size_m, nd;  // d res / d [rotation about c (scaled to metres), translation]

@@ -27,6 +27,10 @@ struct IcpOptions {
   // Pairs whose normals differ by more than this are dropped, degrees (needs source normals; 0..90).
   // Normals must face the same side: a surface's front and back never pair.
   double max_normal_angle_deg = 60;
+  // Point-to-plane along the mean of the two points' normals (the symmetric objective,
+  // Rusinkiewicz 2019) instead of the target's alone, when the source has normals: each depth
+  // camera's normals lean its own way on a surface seen obliquely, and the mean leans neither.
+  bool symmetric = false;
   // Stop when an update rotates less than this and moves less than min_translation_step_m,
   // once the search distance has reached max_correspondence_m.
   double min_rotation_step_deg = 1e-3;
