@@ -37,6 +37,7 @@ double MedianSpacing(const PointCloud& c) {
     tree.KNearest(c.points[i], 2, &idx);
     if (idx.size() == 2) d.push_back((c.points[idx[1]] - c.points[i]).norm());
   }
+  if (d.empty()) return 0;
   std::nth_element(d.begin(), d.begin() + long(d.size() / 2), d.end());
   return d[d.size() / 2];
 }
@@ -165,7 +166,14 @@ class StoppingPrerejective : public pcl::SampleConsensusPrerejective<PclPoint, P
       converged_ = true;
       final_transformation_ = transformation_;
       const double all_inliers = std::pow(share, nr_samples_);
-      needed = all_inliers >= 1 ? 0 : std::min<long>(needed, long(std::ceil(std::log(1 - confidence) / std::log(1 - all_inliers))));
+      // log1p keeps a tiny inlier probability finite; below ~1e-300 no sample count would do.
+      const double denominator = std::log1p(-all_inliers);
+      if (all_inliers >= 1) {
+        needed = 0;
+      } else if (denominator < 0) {
+        const double samples = std::ceil(std::log(1 - confidence) / denominator);
+        if (samples < double(needed)) needed = long(samples);
+      }
     }
     if (converged_) transformPointCloud(*input_, output, final_transformation_);
   }
@@ -218,6 +226,8 @@ Result<GlobalRegistrationResult> RegisterGlobally(const GlobalRegistrationOption
   GlobalRegistrationResult result;
   GlobalRegistrationSummary& s = result.summary;
   const double voxel = options.voxel_m > 0 ? options.voxel_m : AutoVoxel(source, options.auto_voxel_points);
+  if (!(voxel > 0))
+    return InvalidArgument("global registration: the source's points have no spacing to choose a voxel from (all at one place?); give voxel_m");
   s.voxel_m = voxel;
   const double normal_r = options.normal_radius_voxels * voxel, feature_r = options.feature_radius_voxels * voxel;
   const Described src = Describe(source, voxel, normal_r, feature_r);

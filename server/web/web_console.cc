@@ -3,6 +3,7 @@
 #include <httplib.h>
 #include <openssl/crypto.h>
 #include <spdlog/spdlog.h>
+#include <chrono>
 
 #include <algorithm>
 #include <fstream>
@@ -139,11 +140,13 @@ Result<std::string> SessionImageJpeg(const fs::path& file, bool depth, int width
 
 // A file of folder named by a relative path that stays inside it.
 Result<fs::path> FileInside(const fs::path& folder, const std::string& relative) {
-  std::error_code ec;
-  const fs::path root = fs::weakly_canonical(folder, ec);
+  std::error_code ec_root, ec;
+  const fs::path root = fs::weakly_canonical(folder, ec_root);
   const fs::path p = fs::weakly_canonical(folder / relative, ec);
+  if (ec_root || ec || root.empty() || fs::path(relative).is_absolute())
+    return InvalidArgument("'" + relative + "' is outside the job's output folder");
   auto [r, q] = std::mismatch(root.begin(), root.end(), p.begin(), p.end());
-  if (ec || r != root.end()) return InvalidArgument("'" + relative + "' is outside the job's output folder");
+  if (r != root.end()) return InvalidArgument("'" + relative + "' is outside the job's output folder");
   if (!fs::is_regular_file(p, ec)) return NotFound("'" + relative + "' is not in the job's output folder");
   return p;
 }
@@ -219,6 +222,14 @@ Status WebConsole::Impl::Start() {
   port_ = port == 0 ? server_.bind_to_any_port(host) : (server_.bind_to_port(host, port) ? port : -1);
   if (port_ <= 0) return Status(StatusCode::kUnavailable, "cannot listen on " + o_.listen + " (is the address local and the port free?)");
   thread_ = std::thread([this] { server_.listen_after_bind(); });
+  // httplib's stop() is lost if it comes before the listening loop runs, and join() would then
+  // wait for ever: Start returns only once the server is listening.
+  for (int i = 0; i < 500 && !server_.is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  if (!server_.is_running()) {
+    server_.stop();
+    thread_.join();
+    return Status(StatusCode::kUnavailable, "the console on " + o_.listen + " did not start listening within 5 s");
+  }
   return Status::Ok();
 }
 
@@ -430,7 +441,7 @@ void WebConsole::Impl::PutAnnotations(const std::string& session, const httplib:
     return SendError(res, InvalidArgument("annotations not saved: they name session '" + a->session + "', not '" + session + "'"));
   std::error_code ec;
   for (const auto& v : a->views)
-    if (!PlainName(fs::path(v.image).filename().string()) || !fs::exists(*dir / v.image, ec))
+    if (!PlainName(fs::path(v.image).filename().string()) || !FileInside(*dir, v.image).ok())
       return SendError(
           res, InvalidArgument("annotations not saved: station " + std::to_string(v.station) + "'s image '" + v.image + "' is not in the session"));
   fs::create_directories(o_.annotation_root, ec);

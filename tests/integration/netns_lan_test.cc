@@ -123,7 +123,10 @@ TEST_F(NetnsLan, AStationWhoseLinkIsCutIsLostThenResumes) {
   ASSERT_TRUE(m.ok()) << m.status().ToString();
   ASSERT_NE(m->Station(3), nullptr);
   EXPECT_FALSE(m->Station(3)->present);
-  EXPECT_TRUE(m->Station(1)->present && m->Station(2)->present && m->Station(4)->present);
+  for (int st : {1, 2, 4}) {
+    ASSERT_NE(m->Station(st), nullptr) << "station " << st;
+    EXPECT_TRUE(m->Station(st)->present) << "station " << st;
+  }
 
   Shell back = Sh(env_ + " bash " + script_ + " link 3 up");
   ASSERT_EQ(back.exit_code, 0) << back.out;

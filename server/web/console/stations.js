@@ -63,6 +63,9 @@ async function poll(grid, count) {
       update(node, s);
     }
     for (const n of [...grid.children]) if (!seen.has(n.dataset.station)) n.remove();
+    // Cards in station order, whichever station said hello first.
+    const cards = [...grid.children].sort((a, b) => Number(a.dataset.station) - Number(b.dataset.station));
+    if (cards.some((c, i) => grid.children[i] !== c)) grid.append(...cards);
   } catch (e) {
     say(`stations: ${e.message}`, true);
   }
