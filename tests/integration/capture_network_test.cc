@@ -10,6 +10,7 @@
 
 #include "common/io/session_store.h"
 #include "tests/integration/child_process.h"
+#include "tests/integration/rig_operator.h"
 #include "tests/integration/run_tool.h"
 #include "tests/support/free_port.h"
 
@@ -37,31 +38,14 @@ class CaptureNetwork : public ::testing::Test {
     for (int s = 1; s <= 4; ++s) StartNode(s, s);
   }
   void StartNode(int slot, int station) {
-    nodes_[size_t(slot - 1)] = std::make_unique<ChildProcess>(
-        testing::BuiltTool("node/hair-node").string(),
-        std::vector<std::string>{"--station", std::to_string(station), "--server", stations_, "--key",
-                                 keys_ + "/stations/station-" + std::to_string(station) + ".key", "--server-key", keys_ + "/server.pub", "--camera",
-                                 "hairsim://station/" + std::to_string(station) + "?strands=300", "--dslr", "none"},
-        (tmp_.path() / ("node" + std::to_string(slot) + ".log")).string());
+    nodes_[size_t(slot - 1)] =
+        std::make_unique<ChildProcess>(testing::BuiltTool("node/hair-node").string(), testing::SimulatedNodeArgs(station, stations_, keys_),
+                                       (tmp_.path() / ("node" + std::to_string(slot) + ".log")).string());
   }
   json Ctl(const std::string& args, int* code = nullptr, const std::string& key = "") {
-    std::string k = key.empty() ? keys_ + "/operators/operator-1.key" : key;
-    auto r = RunTool("server/tools/hairctl", "--server " + operators_ + " --key " + k + " --server-key " + keys_ + "/server.pub --json " + args);
-    if (code) *code = r.exit_code;
-    return json::parse(r.out, nullptr, false);
+    return testing::OperatorCtl(operators_, keys_, args, code, key);
   }
-  // Waits until n stations stream, up to 40 s (each node builds its scene before it says hello).
-  bool WaitForStations(size_t n) {
-    for (int i = 0; i < 80; ++i) {
-      json s = Ctl("status");
-      size_t streaming = 0;
-      if (s.is_object() && s.value("ok", false))
-        for (const auto& st : s["stations"]) streaming += st["state"] == "streaming";
-      if (streaming == n) return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(500));
-    }
-    return false;
-  }
+  bool WaitForStations(size_t n) { return testing::WaitForStreamingStations(operators_, keys_, n); }
 
   testing::ScopedTempDir tmp_{"hair-net"};
   std::string keys_, stations_, operators_;

@@ -15,6 +15,7 @@
 
 #include "common/io/session_store.h"
 #include "tests/integration/child_process.h"
+#include "tests/integration/rig_operator.h"
 #include "tests/integration/run_tool.h"
 #include "tests/support/free_port.h"
 
@@ -47,35 +48,16 @@ class Faults : public ::testing::Test {
         (tmp_.path() / ("server" + std::to_string(server_starts_) + ".log")).string());
   }
   void StartNode(int station) {
-    nodes_[size_t(station - 1)] = std::make_unique<ChildProcess>(
-        testing::BuiltTool("node/hair-node").string(),
-        std::vector<std::string>{"--station", std::to_string(station), "--server", stations_, "--key",
-                                 keys_ + "/stations/station-" + std::to_string(station) + ".key", "--server-key", keys_ + "/server.pub", "--camera",
-                                 "hairsim://station/" + std::to_string(station) + "?strands=300", "--dslr", "none"},
-        (tmp_.path() / ("node" + std::to_string(station) + "-" + std::to_string(++node_starts_) + ".log")).string());
+    nodes_[size_t(station - 1)] =
+        std::make_unique<ChildProcess>(testing::BuiltTool("node/hair-node").string(), testing::SimulatedNodeArgs(station, stations_, keys_),
+                                       (tmp_.path() / ("node" + std::to_string(station) + "-" + std::to_string(++node_starts_) + ".log")).string());
   }
   void StartRig() {
     StartServer();
     for (int s = 1; s <= 4; ++s) StartNode(s);
   }
-  json Ctl(const std::string& args, int* code = nullptr) {
-    auto r = RunTool("server/tools/hairctl",
-                     "--server " + operators_ + " --key " + keys_ + "/operators/operator-1.key --server-key " + keys_ + "/server.pub --json " + args);
-    if (code) *code = r.exit_code;
-    return json::parse(r.out, nullptr, false);
-  }
-  // Waits until n stations stream, up to 40 s (each node builds its scene before it says hello).
-  bool WaitForStations(size_t n) {
-    for (int i = 0; i < 80; ++i) {
-      json s = Ctl("--timeout-ms 1500 status");
-      size_t streaming = 0;
-      if (s.is_object() && s.value("ok", false))
-        for (const auto& st : s["stations"]) streaming += st["state"] == "streaming";
-      if (streaming == n) return true;
-      std::this_thread::sleep_for(std::chrono::milliseconds(500));
-    }
-    return false;
-  }
+  json Ctl(const std::string& args, int* code = nullptr) { return testing::OperatorCtl(operators_, keys_, args, code); }
+  bool WaitForStations(size_t n) { return testing::WaitForStreamingStations(operators_, keys_, n); }
   // Every session of the store verifies by sha256 against its manifest.
   void ExpectEverySessionVerifies() {
     for (const auto& dir : ListSessions(sessions_)) {
