@@ -88,8 +88,10 @@ TEST_F(CaptureNetwork, SynchronisedCapturePartialCaptureDuplicatesAndReconnects)
   EXPECT_TRUE(std::filesystem::exists(std::filesystem::path(session) / "station-3" / "kinect_rgb.png"));
 
   // A second node claiming station 2 is refused with a clear message.
+  // The node builds its scene before it says hello: up to 30 s on a loaded machine.
   StartNode(5, 2);
-  std::this_thread::sleep_for(std::chrono::seconds(3));
+  for (int i = 0; i < 300 && nodes_[4]->Log().find("already connected") == std::string::npos; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
   EXPECT_NE(nodes_[4]->Log().find("already connected"), std::string::npos) << nodes_[4]->Log();
   nodes_[4]->Stop();
 
