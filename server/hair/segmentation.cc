@@ -262,7 +262,6 @@ Status RunGrabCut(const SegmentationOptions& o, const cv::Mat& work, cv::Mat& gc
   const int ring = std::max(8, int(0.05 * std::max(live.width, live.height)));
   live = cv::Rect(live.x - ring, live.y - ring, live.width + 2 * ring, live.height + 2 * ring) & cv::Rect(0, 0, work.cols, work.rows);
   try {
-    cv::theRNG().state = o.rng_seed;
     cv::Mat gc_live = gc(live);
     cv::grabCut(work(live), gc_live, cv::Rect(), *bgd_model, *fgd_model, o.grabcut_iterations, cv::GC_INIT_WITH_MASK);
   } catch (const cv::Exception& e) {
@@ -345,89 +344,6 @@ cv::Mat RefineBoundary(const SegmentationOptions& o, const Workspace& w, const c
   return out;
 }
 
-// Local colour statistics of one side of a mask: per pixel of a grid `step` px apart, the share
-// of a window of the side, and its pixels' mean and variance per channel.
-struct LocalStats {
-  cv::Mat share;            // CV_32F
-  cv::Mat mean[3], var[3];  // CV_32F
-};
-
-LocalStats SideStats(const cv::Mat& rgb, const cv::Mat& side, int step, int window) {
-  const cv::Size small((rgb.cols + step - 1) / step, (rgb.rows + step - 1) / step);
-  const cv::Size box(std::max(1, window / step) | 1, std::max(1, window / step) | 1);
-  cv::Mat ind, channels[3];
-  side.convertTo(ind, CV_32F, 1.0 / 255);
-  cv::split(rgb, channels);
-  LocalStats st;
-  cv::resize(ind, st.share, small, 0, 0, cv::INTER_AREA);
-  cv::blur(st.share, st.share, box);
-  for (int k = 0; k < 3; ++k) {
-    cv::Mat v, s1, s2;
-    channels[k].convertTo(v, CV_32F);
-    cv::resize(v.mul(ind), s1, small, 0, 0, cv::INTER_AREA);
-    cv::resize(v.mul(v).mul(ind), s2, small, 0, 0, cv::INTER_AREA);
-    cv::blur(s1, s1, box);
-    cv::blur(s2, s2, box);
-    st.mean[k] = s1 / cv::max(st.share, 1e-6);
-    st.var[k] = s2 / cv::max(st.share, 1e-6) - st.mean[k].mul(st.mean[k]);
-  }
-  return st;
-}
-
-// Per cell of LocalStats's grid, the terms of a side's log-likelihood: mean, 1 / variance and
-// log variance per channel, and whether both sides are near enough to decide.
-struct CellTerms {
-  float mean[2][3], inv[2][3], log_var[2][3];
-  bool decide = false;
-};
-
-std::vector<CellTerms> Terms(const SegmentationOptions& o, const LocalStats& h, const LocalStats& b) {
-  std::vector<CellTerms> t(h.share.total());
-  const float noise2 = float(o.local_noise * o.local_noise);
-  for (int y = 0; y < h.share.rows; ++y)
-    for (int x = 0; x < h.share.cols; ++x) {
-      CellTerms& c = t[size_t(y) * h.share.cols + x];
-      c.decide = h.share.at<float>(y, x) >= o.local_min_share && b.share.at<float>(y, x) >= o.local_min_share;
-      if (!c.decide) continue;
-      for (int side = 0; side < 2; ++side)
-        for (int k = 0; k < 3; ++k) {
-          const LocalStats& s = side == 0 ? h : b;
-          const float v = std::max(s.var[k].at<float>(y, x), 0.f) + noise2;
-          c.mean[side][k] = s.mean[k].at<float>(y, x), c.inv[side][k] = 1 / v, c.log_var[side][k] = std::log(v);
-        }
-    }
-  return t;
-}
-
-// The mask (0/255, of rgb's size) relabelled where both sides are near: each pixel goes to the
-// side whose local Gaussian explains its colour better (gaps between loose strands).
-void LocalColourRefine(const SegmentationOptions& o, const cv::Mat& rgb, int window, cv::Mat& mask) {
-  const int step = std::max(1, window / 8);
-  const float prior = float(o.local_prior);
-  for (int it = 0; it < o.local_iterations; ++it) {
-    const LocalStats h = SideStats(rgb, mask, step, window), b = SideStats(rgb, ~mask, step, window);
-    const std::vector<CellTerms> terms = Terms(o, h, b);
-    cv::Mat next = mask.clone();
-    for (int y = 0; y < rgb.rows; ++y) {
-      const cv::Vec3b* px = rgb.ptr<cv::Vec3b>(y);
-      const uint8_t* m = mask.ptr<uint8_t>(y);
-      uint8_t* n = next.ptr<uint8_t>(y);
-      const CellTerms* row = &terms[size_t(y / step) * h.share.cols];
-      for (int x = 0; x < rgb.cols; ++x) {
-        const CellTerms& c = row[x / step];
-        if (!c.decide) continue;
-        float score = m[x] ? prior : -prior;
-        for (int k = 0; k < 3; ++k) {
-          const float dh = px[x][k] - c.mean[0][k], db = px[x][k] - c.mean[1][k];
-          score += 0.5f * (db * db * c.inv[1][k] + c.log_var[1][k] - dh * dh * c.inv[0][k] - c.log_var[0][k]);
-        }
-        n[x] = score > 0 ? 255 : 0;
-      }
-    }
-    next.copyTo(mask);
-  }
-}
-
 // GrabCut's hair, closed and opened, its largest parts, small holes filled (0/255). *largest is
 // the largest part's area (0: no hair).
 cv::Mat CleanHair(const SegmentationOptions& o, const cv::Mat& gc, int* largest) {
@@ -479,11 +395,6 @@ Status SegmentationOptions::Validate() const {
   if (band_px < 1) return bad("band_px must be >= 1");
   if (!(prior_weight >= 0)) return bad("prior_weight must be >= 0");
   if (!(strand_reach_fraction >= 0)) return bad("strand_reach_fraction must be >= 0");
-  if (local_iterations < 0) return bad("local_iterations must be >= 0");
-  if (!(local_window_fraction > 0)) return bad("local_window_fraction must be > 0");
-  if (!(local_min_share >= 0 && local_min_share <= 0.5)) return bad("local_min_share must be in [0, 0.5]");
-  if (!(local_prior >= 0)) return bad("local_prior must be >= 0");
-  if (!(local_noise > 0)) return bad("local_noise must be > 0");
   return Status::Ok();
 }
 
@@ -538,12 +449,6 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
   } else {
     const cv::Mat refined = RefineBoundary(o, w, hair, fgd_model, bgd_model, o.skin_veto && w.skin_test);
     r.mask = ToPhotoMask(refined, w.part, photo.width, photo.height, 0.5);
-  }
-  const int window = int(std::lround(o.local_window_fraction * head.width));
-  if (o.local_iterations > 0 && window >= 3) {
-    cv::Mat full(photo.height, photo.width, CV_8UC1, r.mask.data.data());
-    cv::Mat part_mask = full(ToRect(w.part));
-    LocalColourRefine(o, Wrap(photo)(ToRect(w.part)), window, part_mask);
   }
   std::ostringstream msg;
   msg << (has_region ? "head region" : "head box") << " prior, " << n_hair << " hair and " << n_bg << " background seeds at scale " << w.scale;

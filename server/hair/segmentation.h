@@ -92,20 +92,6 @@ struct SegmentationOptions {
   // min_energy) and that the colour models call hair join the mask where they touch it: thin
   // strands at the silhouette, strand tips over the shoulders.
   double strand_reach_fraction = 0.12;
-  // Local colour refinement at the photo's resolution (0 iterations = none): each pixel within
-  // local_window_fraction of the head box's width (> 0) of both the mask and its outside is
-  // relabelled by which of two Gaussians (per channel, RGB) it fits better, the mask's and the
-  // outside's colours in a box of that size around it: the gaps between loose strands show the
-  // skin, shirt or backdrop next to them, not hair. local_min_share (0..0.5) of the box must be
-  // of each side; local_prior (>= 0, nats) leans to the label the pixel has; local_noise (> 0,
-  // grey levels) is added to each standard deviation.
-  int local_iterations = 2;
-  double local_window_fraction = 0.025;
-  double local_min_share = 0.05;
-  double local_prior = 1.5;
-  double local_noise = 4.0;
-  // GrabCut's initial k-means is seeded with this, so that a photo always gives one mask.
-  uint64_t rng_seed = 0x5eed;
   Status Validate() const;
 };
 

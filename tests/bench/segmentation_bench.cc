@@ -5,11 +5,7 @@
 // Photos without a rig (--photos, e.g. ../shared/data/photos) use FindHeadBox instead.
 //
 //   segmentation_bench --dev DIR [--dev ...] [--calibration rig.yaml] [--overlays DIR]
-//   segmentation_bench --measured DIR [--measured ...] [--masks DIR] [--overlays DIR]
 //   segmentation_bench --photos ../shared/data/photos
-// --measured takes deploy/measure-strands.sh's per-session folders (sim/sessions, sim/truth,
-// fused/ with rig-fused.yaml) and gives each view the priors `hair-strands run` gives it: the
-// subject frame, the strand stage's head region options and dilation.
 #include <CLI/CLI.hpp>
 
 #include <ctime>
@@ -26,7 +22,6 @@
 #include "server/export/overlay.h"
 #include "server/hair/segmentation.h"
 #include "server/pipeline/fuse_session.h"
-#include "server/pipeline/strand_session.h"
 
 namespace fs = std::filesystem;
 namespace strands = hair::strands;
@@ -92,18 +87,15 @@ void Row(const std::string& name, const hair::eval::MaskScore& d, double td, con
 
 strands::SegmentationOptions g_options;
 
-// A mask's bounding box, grown by 1/grow_div of its size on every side (0: not grown).
-strands::PixelBox Bounds(const strands::Mask& t, int grow_div) {
+strands::PixelBox TruthBox(const strands::Mask& t) {
   int x0 = t.width, y0 = t.height, x1 = -1, y1 = -1;
   for (int y = 0; y < t.height; ++y)
     for (int x = 0; x < t.width; ++x)
       if (t.at(x, y)) x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
   if (x1 < 0) return {};
-  const int gx = grow_div ? (x1 - x0) / grow_div : 0, gy = grow_div ? (y1 - y0) / grow_div : 0;
+  const int gx = (x1 - x0) / 20, gy = (y1 - y0) / 20;
   return {x0 - gx, y0 - gy, x1 - x0 + 1 + 2 * gx, y1 - y0 + 1 + 2 * gy};
 }
-
-strands::PixelBox TruthBox(const strands::Mask& t) { return Bounds(t, 20); }
 
 void Dev(const fs::path& dev, const std::string& calibration, const fs::path& overlays, Totals* tot) {
   const fs::path truth = dev / "truth";
@@ -148,53 +140,6 @@ void Dev(const fs::path& dev, const std::string& calibration, const fs::path& ov
   }
 }
 
-// One view with the priors the strand stage gives it; masks written to masks/<dir name>/mask-N.png.
-void MeasuredView(const fs::path& photo_path, const fs::path& truth_path, const hair::StationCalibration& st,
-                  const std::vector<Eigen::Vector3f>& head, const std::string& name, const fs::path& masks, const fs::path& overlays, Totals* tot) {
-  const hair::pipeline::StrandSessionOptions so;
-  const auto photo = ReadPhoto(photo_path);
-  const auto t_mask = ReadMask(truth_path);
-  strands::SegmentationPriors priors;
-  priors.head_region = strands::ProjectRegion(st, head, so.head_region_dilate_px);
-  hair::Stopwatch c1;
-  auto d = OrDie(strands::SegmentHair(g_options, photo, priors), "default");
-  const double td = c1.ElapsedS();
-  // The thesis's crop box as the strand stage takes it: the head region's bounds.
-  const strands::PixelBox b = Bounds(priors.head_region, 0);
-  hair::Stopwatch c2;
-  auto t = OrDie(strands::SegmentHairThesis({}, photo, b), "thesis");
-  const double tt = c2.ElapsedS();
-  std::printf("  %s: %s\n", name.c_str(), d.summary.BriefReport().c_str());
-  Row(name, Score(d.mask, t_mask), td, Score(t.mask, t_mask), tt, tot);
-  if (!masks.empty()) {
-    fs::create_directories(masks);
-    (void)hair::WriteFileAtomic(masks / ("mask-" + std::to_string(st.station_id) + ".png"),
-                                OrDie(hair::EncodeGrayPng(d.mask.width, d.mask.height, d.mask.data), "png"));
-  }
-  const std::string stem = name.substr(0, name.find('/')) + "-s" + std::to_string(st.station_id);
-  WriteOverlay(overlays, stem + "-default", photo, d.mask);
-  WriteErrors(overlays, stem + "-errors", d.mask, t_mask);
-}
-
-void Measured(const fs::path& dir, const fs::path& masks, const fs::path& overlays, Totals* tot) {
-  auto rig = OrDie(hair::ReadRigCalibration(dir / "fused" / "rig-fused.yaml"), "rig");
-  const hair::RigidTransform subject_from_rig = hair::pipeline::SubjectFromRig(rig);
-  for (auto& st : rig.stations) st.rig_from_station = subject_from_rig * st.rig_from_station;
-  auto cloud = OrDie(hair::ReadPly(dir / "fused" / "fused.ply"), "fused.ply").cloud;
-  for (auto& p : cloud.points) p = (subject_from_rig * p.cast<double>()).cast<float>();
-  const auto head = OrDie(strands::HeadRegionPoints(hair::pipeline::StrandSessionOptions{}.head_region, cloud.points), "head region");
-  for (const auto& entry : fs::directory_iterator(dir / "sim" / "sessions")) {
-    const std::string session = entry.path().filename().string();
-    for (const auto& st : rig.stations) {
-      const std::string station = "station-" + std::to_string(st.station_id);
-      const fs::path photo_path = entry.path() / station / "dslr.jpg";
-      if (!fs::exists(photo_path)) continue;
-      MeasuredView(photo_path, dir / "sim" / "truth" / session / station / "hair_mask_dslr.png", st, head, dir.filename().string() + "/" + station,
-                   masks.empty() ? masks : masks / dir.filename(), overlays, tot);
-    }
-  }
-}
-
 void Photos(const fs::path& dir, const fs::path& overlays, Totals* tot) {
   const auto xml = OrDie(hair::pipeline::ReadFaceCascade(hair::pipeline::kDefaultFaceCascade), "cascade");
   std::vector<fs::path> photos;
@@ -226,12 +171,9 @@ void Photos(const fs::path& dir, const fs::path& overlays, Totals* tot) {
 int main(int argc, char** argv) {
   CLI::App app{"segmentation_bench: the thesis's hair segmentation beside the default, IoU and time per photo"};
   std::vector<std::string> devs;
-  std::vector<std::string> measured;
-  std::string calibration, photos, overlays, masks;
+  std::string calibration, photos, overlays;
   app.add_option("--dev", devs, "simulated folders holding sessions/, truth/ and fused/ (hair-sim + hair-fuse)");
   app.add_option("--calibration", calibration, "rig calibration to project the head region through (default: truth/rig.yaml)");
-  app.add_option("--measured", measured, "deploy/measure-strands.sh session folders (sim/, fused/): the strand stage's priors");
-  app.add_option("--masks", masks, "with --measured: write the default's masks to DIR/<folder>/mask-N.png");
   app.add_option("--photos", photos, "a folder of photos NAME.jpg with true masks NAME-mask.pbm");
   app.add_option("--overlays", overlays, "write each mask's overlay PNG here");
   auto& o = g_options;
@@ -243,14 +185,9 @@ int main(int argc, char** argv) {
   app.add_option("--open", o.open_px, "default: opening radius");
   app.add_option("--min-part", o.min_part_fraction, "default: smallest part kept");
   app.add_option("--min-coherence", o.min_coherence, "default: coherence of a hair seed");
-  app.add_option("--local-iterations", o.local_iterations, "default: local colour refinement passes");
-  app.add_option("--local-window", o.local_window_fraction, "default: local window, share of the head box");
-  app.add_option("--local-prior", o.local_prior, "default: local refinement's lean to the label");
-  app.add_option("--local-min-share", o.local_min_share, "default: local refinement's least share of a side");
   CLI11_PARSE(app, argc, argv);
   Totals tot;
   for (const auto& d : devs) Dev(d, calibration, overlays, &tot);
-  for (const auto& d : measured) Measured(d, masks, overlays, &tot);
   if (!photos.empty()) Photos(photos, overlays, &tot);
   if (tot.views == 0) return 1;
   std::printf("%d views: default mean IoU %.4f (min %.4f), %.3f s per photo; thesis mean IoU %.4f, %.3f s per photo; default better on %d\n",

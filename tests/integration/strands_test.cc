@@ -137,9 +137,7 @@ TEST_F(HairStrands, AutomaticStrandsLieOnTheTrueHair) {
   EXPECT_GT(json::parse(mask.out)["iou"].get<double>(), 0.8);
   auto skull = RunTool("server/tools/hair-eval", "--json skull --skull " + (out / "skull.json").string() + " --truth " + truth_.string());
   ASSERT_EQ(skull.exit_code, 0) << skull.out;
-  // 10.4 mm on this 2,000-strand session since the segmentation's local refinement (below 10
-  // before); the 30,000-strand sessions of the README are at 2.1-3.1 mm.
-  EXPECT_LT(json::parse(skull.out)["scalp"]["centre_error_mm"].get<double>(), 12.0);
+  EXPECT_LT(json::parse(skull.out)["scalp"]["centre_error_mm"].get<double>(), 10.0);
   auto conn = RunTool("server/tools/hair-eval", "--json connections --reconstruction " + out.string() + " --truth " + truth_.string());
   ASSERT_EQ(conn.exit_code, 0) << conn.out;
   EXPECT_GE(json::parse(conn.out)["right_share"].get<double>(), 0.0);

@@ -20,8 +20,7 @@ const char* const kPhotos[] = {"figaro_00001", "figaro_00004", "figaro_00152", "
 
 // Measured when written (2026-12-16): IoU 0.99, 0.60, 0.74, 0.89, 0.91, 0.00, 0.00 (00304: the
 // cascade takes a patch of shoulder for a face; 00451: a close-up of kinky hair filling the
-// photo, no backdrop to seed from); with the strand reach 0.98, 0.62, 0.96, 0.89, 0.92, 0, 0
-// (mean 0.624); with the local colour refinement 0.98, 0.64, 0.95, 0.90, 0.92, 0, 0 (mean 0.627).
+// photo, no backdrop to seed from); with the strand reach 0.98, 0.62, 0.96, 0.89, 0.92, 0, 0.
 // The bounds ask for that much, less a margin: at least 4 of the 7 photos at IoU >= 0.6, and a
 // mean of 0.45; the thesis's method on the same boxes means 0.6.
 TEST(SegmentationRealdataTest, DefaultWithFindHeadBoxOnFigaroPhotos) {
@@ -60,7 +59,6 @@ TEST(SegmentationRealdataTest, DefaultWithFindHeadBoxOnFigaroPhotos) {
     good += score->iou >= 0.6;
     sum += score->iou;
   }
-  std::printf("mean IoU %.3f over %zu photos\n", sum / std::size(kPhotos), std::size(kPhotos));
   EXPECT_GE(good, 4);
   EXPECT_GE(sum / std::size(kPhotos), 0.45);
 }

@@ -86,9 +86,6 @@ TEST(SegmentationTest, ValidateNamesTheBadField) {
   s.min_coherence = 1.5;
   EXPECT_NE(s.Validate().message().find("min_coherence"), std::string::npos);
   s = {};
-  s.local_min_share = 0.7;
-  EXPECT_NE(s.Validate().message().find("local_min_share"), std::string::npos);
-  s = {};
   s.refine_scale = 2;
   EXPECT_NE(s.Validate().message().find("refine_scale"), std::string::npos);
   HeadBoxOptions hb;
@@ -166,48 +163,6 @@ TEST(SegmentationTest, StrandReachTakesThinStrandTipsOverTheShirt) {
   EXPECT_GT(r_with, 0.55);
   EXPECT_GT(r_with, r_without + 0.15);
   EXPECT_GE(Iou(with_reach->mask, s.truth), Iou(no_reach->mask, s.truth));
-}
-
-// Loose strands over the face: 3 px wide, 9 px apart, the hair's brown, hanging from the
-// hair's edge 22 px down into the face disc, with skin between them. GrabCut and the half-scale
-// refinement fill the gaps; the local colour refinement at the photo's resolution opens them
-// (their skin fits the face beside them better than the strands). Measured: the gaps' share in
-// the mask 0 with it, 0.023 without; IoU 1.000 / 0.999.
-TEST(SegmentationTest, LocalRefinementOpensTheGapsBetweenLooseStrands) {
-  Scene s = MakeScene();
-  Mask gaps(s.photo.width, s.photo.height);
-  for (int y = 240; y < 262; ++y)
-    for (int x = 330; x < 470; ++x) {
-      if (s.truth.at(x, y)) continue;  // the hair above and beside the face
-      if ((x - 330) % 9 < 3) {
-        uint8_t* px = &s.photo.rgb[3 * (size_t(y) * s.photo.width + x)];
-        px[0] = 95, px[1] = 72, px[2] = 52;
-        s.truth.at(x, y) = 255;
-      } else {
-        gaps.at(x, y) = 255;
-      }
-    }
-  auto gap_share = [&](const Mask& m) {
-    size_t hit = 0, all = 0;
-    for (size_t i = 0; i < m.data.size(); ++i)
-      if (gaps.data[i]) all += 1, hit += m.data[i] != 0;
-    return double(hit) / double(all);
-  };
-  SegmentationOptions without;
-  without.local_iterations = 0;
-  auto with_local = SegmentHair({}, s.photo, {{}, s.head_region});
-  auto no_local = SegmentHair(without, s.photo, {{}, s.head_region});
-  ASSERT_TRUE(with_local.ok() && no_local.ok());
-  const double g_with = gap_share(with_local->mask), g_without = gap_share(no_local->mask);
-  std::cout << "gaps in the mask: with the local refinement " << g_with << ", without " << g_without << "; IoU " << Iou(with_local->mask, s.truth)
-            << " / " << Iou(no_local->mask, s.truth) << "\n";
-  EXPECT_LT(g_with, 0.01);
-  EXPECT_GT(g_without, g_with + 0.01);
-  EXPECT_GE(Iou(with_local->mask, s.truth), Iou(no_local->mask, s.truth));
-  // GrabCut is seeded: the same photo gives the same mask.
-  auto again = SegmentHair({}, s.photo, {{}, s.head_region});
-  ASSERT_TRUE(again.ok());
-  EXPECT_EQ(again->mask.data, with_local->mask.data);
 }
 
 // A smooth image has no oriented texture: nothing seeds hair, and the default says so.
