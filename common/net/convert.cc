@@ -218,7 +218,15 @@ void Fill(v1::Envelope& e, const ListJobsReply& m) {
 }
 void Fill(v1::Envelope& e, const CancelJobRequest& m) { e.mutable_cancel_job()->set_job_id(m.job_id); }
 void Fill(v1::Envelope& e, const WatchRequest&) { e.mutable_watch(); }
-void Fill(v1::Envelope& e, const ErrorReply& m) { e.mutable_error()->set_message(m.message); }
+void Fill(v1::Envelope& e, const ErrorReply& m) {
+  e.mutable_error()->set_message(m.message);
+  e.mutable_error()->set_code(static_cast<int32_t>(m.code));
+}
+
+StatusCode ErrorCodeFromProto(int32_t code) {
+  if (code <= static_cast<int32_t>(StatusCode::kOk) || code > static_cast<int32_t>(StatusCode::kCancelled)) return StatusCode::kFailedPrecondition;
+  return static_cast<StatusCode>(code);
+}
 
 JobProgress JobFromProto(const v1::JobProgress& p) {
   return JobProgress{p.job_id(), EnumFromProto(p.state(), JobState::kCancelled), p.stage(), p.fraction(), p.message(), p.result_path()};
@@ -338,7 +346,7 @@ Result<Payload> PayloadFromProto(const v1::Envelope& e) {
     case E::kJobProgress: return Payload(JobFromProto(e.job_progress()));
     case E::kCancelJob: return Payload(CancelJobRequest{e.cancel_job().job_id()});
     case E::kWatch: return Payload(WatchRequest{});
-    case E::kError: return Payload(ErrorReply{e.error().message()});
+    case E::kError: return Payload(ErrorReply{e.error().message(), ErrorCodeFromProto(e.error().code())});
     case E::kListJobs: return Payload(ListJobsRequest{});
     case E::kJobs: {
       ListJobsReply m;

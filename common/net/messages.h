@@ -8,6 +8,7 @@
 #include <variant>
 #include <vector>
 
+#include "common/core/status.h"
 #include "common/core/types.h"
 
 namespace hair::net {
@@ -269,8 +270,12 @@ struct WatchRequest {
   bool operator==(const WatchRequest&) const = default;
 };
 
+// A request the server could not carry out. code says what kind of failure it was (not found,
+// invalid, a precondition, unavailable ...), so front ends can answer in kind (the web console's
+// HTTP status); a peer that sends none reads as kFailedPrecondition.
 struct ErrorReply {
   std::string message;
+  StatusCode code = StatusCode::kFailedPrecondition;
   bool operator==(const ErrorReply&) const = default;
 };
 

@@ -10,6 +10,7 @@
 #include "common/io/hair_format.h"
 #include "common/io/ply.h"
 #include "common/io/strands_json.h"
+#include "server/eval/root_metrics.h"
 #include "server/export/render_images.h"
 
 namespace hair::pipeline {
@@ -44,6 +45,10 @@ std::string AccuracySummary::BriefReport() const {
     s += part;
     if (strands->visible && !strands->visible->scores.empty()) {
       std::snprintf(part, sizeof part, ", visible R %.3f F1 %.3f", strands->visible->scores.back().recall, strands->visible->scores.back().f1);
+      s += part;
+    }
+    if (observed_strands && !observed_strands->all.scores.empty()) {
+      std::snprintf(part, sizeof part, ", without the extrapolated roots P %.3f", observed_strands->all.scores.back().precision);
       s += part;
     }
   }
@@ -99,6 +104,31 @@ Result<std::vector<Strand>> LoadEstimate(const fs::path& recon_dir, const std::s
   if (!recs) return NotFound((recon_dir / "strands.json").string() + ": no stage named '" + stage + "'");
   std::vector<Strand> out;
   for (const auto& r : *recs) out.push_back(r.strand);
+  return out;
+}
+
+// strands.json's final strands, each without the root part the roots stage extrapolated.
+nlohmann::json StrandScoresJson(const StrandScores& sc, const std::string& source) {
+  nlohmann::json st{{"estimate", source}, {"all", StrandMetricsJson(sc.all)}};
+  if (sc.visible) {
+    nlohmann::json v = StrandMetricsJson(*sc.visible);
+    v["stations"] = sc.stations;
+    v["true_points"] = sc.truth_points;
+    v["visible_points"] = sc.visible_points;
+    v["lone_visible_points"] = sc.lone_visible_points;
+    st["visible"] = v;
+  }
+  return st;
+}
+
+Result<std::vector<Strand>> LoadObservedStrands(const fs::path& recon_dir) {
+  HAIR_ASSIGN_OR_RETURN(StrandSet set, ReadStrandsJson(recon_dir / "strands.json"));
+  if (set.stages.empty()) return DataLoss((recon_dir / "strands.json").string() + ": holds no stage");
+  std::vector<Strand> out;
+  for (const auto& r : set.stages.back().second) {
+    Strand s = eval::DropRootArc(r.strand, r.extrapolated_root_m);
+    if (!s.points.empty()) out.push_back(std::move(s));
+  }
   return out;
 }
 
@@ -165,6 +195,13 @@ Result<AccuracyResult> Score(const AccuracyOptions& o, const fs::path& calibrati
       }
     }
     HAIR_ASSIGN_OR_RETURN(s.strands, ScoreStrands(*est, truth, vis));
+    if (fs::exists(dir / "strands.json")) {
+      HAIR_ASSIGN_OR_RETURN(std::vector<Strand> observed, LoadObservedStrands(dir));
+      MoveStrands(truth_from_est, &observed);
+      HAIR_ASSIGN_OR_RETURN(s.observed_strands, ScoreStrands(observed, truth, vis));
+    } else {
+      s.missing.push_back("strands.json (strands not scored without their extrapolated roots)");
+    }
   }
   lap("strands");
 
@@ -267,18 +304,8 @@ std::string AccuracySummaryJson(const AccuracyResult& result) {
     k["truth_radius_m"] = s.truth_radius_m;
     j["skull"] = k;
   }
-  if (s.strands) {
-    json st{{"estimate", s.strands_source}, {"all", StrandMetricsJson(s.strands->all)}};
-    if (s.strands->visible) {
-      json v = StrandMetricsJson(*s.strands->visible);
-      v["stations"] = s.strands->stations;
-      v["true_points"] = s.strands->truth_points;
-      v["visible_points"] = s.strands->visible_points;
-      v["lone_visible_points"] = s.strands->lone_visible_points;
-      st["visible"] = v;
-    }
-    j["strands"] = st;
-  }
+  if (s.strands) j["strands"] = StrandScoresJson(*s.strands, s.strands_source);
+  if (s.observed_strands) j["strands_observed"] = StrandScoresJson(*s.observed_strands, "strands.json:final without the extrapolated roots");
   j["masks"] = ViewScoresJson(s.masks);
   j["renders"] = ViewScoresJson(s.renders);
   if (s.connections) j["connections"] = ConnectionScoresJson(*s.connections);

@@ -46,6 +46,10 @@ struct AccuracySummary : StageSummary {
   double truth_radius_m = 0;
   std::optional<StrandScores> strands;                  // against all (and visible) true points
   std::string strands_source;                           // "strands.hair" or "strands.json:<stage>"
+  // The final strands without the root parts the roots stage extrapolated onto the scalp
+  // (strands.json's extrapolated_root_m): what the photos and the cloud showed. Absent without
+  // strands.json.
+  std::optional<StrandScores> observed_strands;
   std::vector<ViewMaskScore> masks;                     // mask-N.png against station-N/hair_mask_dslr.png
   std::vector<ViewMaskScore> renders;                   // the render's silhouette (render_silhouette-N.png), where it exists
   std::optional<ConnectionScores> connections;          // the connection analysis
@@ -62,7 +66,9 @@ struct AccuracyResult {
 // surface (mean, RMS, p95 mm), the skull's centre/radius error (thesis, robust sphere, ellipsoid), strand
 // precision/recall/F1 at (2 mm, 20°), (3 mm, 30°), (4 mm, 40°) against all and against visible true points,
 // each view's mask IoU/precision/recall against the true DSLR hair mask, the render's silhouette IoU
-// against the true mask where render_station-N.png exists, and connection accuracy. Writes DIR/accuracy.json.
+// against the true mask where render_station-N.png exists, and connection accuracy. The strands are
+// scored as written and, from strands.json's final stage, without their extrapolated roots
+// (observed_strands). Writes DIR/accuracy.json.
 // `calibration` is the rig the reconstruction is in (DIR/rig-fused.yaml). Errors: a truth folder or
 // file that cannot be read (named), a missing strands output; a missing render or cloud is not
 // an error (summary.missing says it).

@@ -412,13 +412,16 @@ ReportSection AccuracySection(const Inputs& in) {
       if (a["skull"].contains(fit)) t.rows.push_back({fit, Cell(a["skull"][fit]["centre_error_mm"], 1), Cell(a["skull"][fit]["radius_error_mm"], 1)});
     sec.tables.push_back(t);
   }
-  if (a.contains("strands")) {
-    ReportTable t{"Strands (" + Cell(a["strands"].value("estimate", json(""))) + ") against the true strands: oriented-point precision / recall / F1",
+  // The strands as written, and without the roots the roots stage extrapolated onto the scalp.
+  for (const char* key : {"strands", "strands_observed"}) {
+    if (!a.contains(key)) continue;
+    const json& st = a[key];
+    ReportTable t{"Strands (" + Cell(st.value("estimate", json(""))) + ") against the true strands: oriented-point precision / recall / F1",
                   {"against", "threshold", "precision", "recall", "F1"},
                   {}};
     for (const char* which : {"all", "visible"}) {
-      if (!a["strands"].contains(which)) continue;
-      for (const json& s : a["strands"][which]["scores"])
+      if (!st.contains(which)) continue;
+      for (const json& s : st[which]["scores"])
         t.rows.push_back({std::string(which) + " true points", Cell(s["distance_mm"], 0) + " mm, " + Cell(s["angle_deg"], 0) + "°",
                           Cell(s["precision"]), Cell(s["recall"]), Cell(s["f1"])});
     }

@@ -197,7 +197,7 @@ void CaptureServer::Actor::FinishCapture(const PendingCapture& c) {
   if (!written.ok()) {
     spdlog::error("capture {}: {}", c.id, written.status().ToString());
     return ReplyToOperator(c.operator_peer, c.operator_message,
-                           net::ErrorReply{"capture " + c.id + " could not be saved: " + written.status().ToString()});
+                           net::ErrorReply{"capture " + c.id + " could not be saved: " + written.status().ToString(), written.status().code()});
   }
   for (const auto& w : written->warnings) spdlog::warn("{}", w);
   written->reply.trigger_to_disk_s = (MonotonicNs() - c.trigger_ns) * 1e-9;

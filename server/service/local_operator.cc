@@ -1,5 +1,6 @@
 #include "server/service/local_operator.h"
 
+#include <algorithm>
 #include <chrono>
 
 namespace hair::service {
@@ -18,10 +19,16 @@ Result<net::Payload> LocalOperatorQueue::Ask(net::Payload request, int timeout_m
   const bool got = answered_.wait_for(lock, std::chrono::milliseconds(timeout_ms), [&] { return waiting_[peer].has_value(); });
   std::optional<net::Payload> reply = std::move(waiting_[peer]);
   waiting_.erase(peer);
-  if (!got)
-    return Status(StatusCode::kUnavailable,
-                  "no reply from the server's operator service within " + std::to_string(timeout_ms) + " ms; is hair-server serving?");
-  return std::move(*reply);
+  if (got) return std::move(*reply);
+  // Withdraw a request the serving thread has not taken yet, so that nothing acts on a request
+  // whose asker has given up; one already taken (a capture waiting for its time) may still run.
+  const auto queued = std::find_if(queue_.begin(), queue_.end(), [&](const Request& r) { return r.peer == peer; });
+  const bool withdrawn = queued != queue_.end();
+  if (withdrawn) queue_.erase(queued);
+  return Status(StatusCode::kUnavailable,
+                "no reply from the server's operator service within " + std::to_string(timeout_ms) + " ms" +
+                    (withdrawn ? "; the request was withdrawn before it was taken (is hair-server serving?)"
+                               : "; the request was taken and may still be carried out"));
 }
 
 std::vector<LocalOperatorQueue::Request> LocalOperatorQueue::Take() {

@@ -27,7 +27,8 @@ class LocalOperatorQueue {
   };
 
   // Any thread: queues the request and waits up to timeout_ms for its reply (which may be an
-  // ErrorReply; OperatorClient turns that into an error). No reply in time is kUnavailable.
+  // ErrorReply; OperatorClient turns that into an error). No reply in time is kUnavailable, and
+  // the request is withdrawn if the serving thread has not taken it yet (the message says which).
   Result<net::Payload> Ask(net::Payload request, int timeout_ms);
   // The serving thread: the requests queued since the last call, oldest first.
   std::vector<Request> Take();

@@ -9,7 +9,7 @@ namespace {
 
 template <typename T>
 net::Payload ReplyOrError(const Result<T>& r) {
-  if (!r.ok()) return net::ErrorReply{r.status().message()};
+  if (!r.ok()) return net::ErrorReply{r.status().message(), r.status().code()};
   return *r;
 }
 
@@ -54,7 +54,7 @@ net::ListSessionsReply OperatorApi::OnListSessions() const { return ListStoredSe
 OperatorOutcome OperatorApi::OnCapture(const std::string& peer, uint64_t message_id, const net::CaptureRequest& request, int64_t now_ns,
                                        int64_t wall_ns) {
   auto started = captures_.Start(request, registry_, peer, message_id, now_ns, wall_ns);
-  if (!started.ok()) return {net::ErrorReply{started.status().message()}, {}};
+  if (!started.ok()) return {net::ErrorReply{started.status().message(), started.status().code()}, {}};
   const uint32_t frames = started->commands.empty() ? 0 : started->commands.front().command.depth_frames;
   spdlog::info("capture {} '{}': {} stations, T in {} ms, {} frames", started->capture_id, request.label, started->commands.size(),
                captures_.options().trigger_margin_ms, frames);
@@ -75,7 +75,8 @@ net::Payload OperatorApi::OnCancelJob(const net::CancelJobRequest& request) { re
 
 net::ErrorReply OperatorApi::OnUnsupported(const net::Payload& request) const {
   return {std::string("this server build does not run '") + net::PayloadName(request) +
-          "' requests yet; it serves list_stations, capture, list_sessions, calibrate, reconstruct, job_status, list_jobs and cancel_job"};
+          "' requests yet; it serves list_stations, capture, list_sessions, calibrate, reconstruct, job_status, list_jobs and cancel_job",
+          StatusCode::kInvalidArgument};
 }
 
 }  // namespace hair::service

@@ -32,7 +32,7 @@ OperatorClient::OperatorClient(OperatorClientOptions options, OperatorTransport 
 
 Result<net::Payload> OperatorClient::Ask(net::Payload request, int timeout_ms) const {
   HAIR_ASSIGN_OR_RETURN(net::Payload reply, transport_ ? transport_(std::move(request), timeout_ms) : AskSocket(std::move(request), timeout_ms));
-  if (auto* e = std::get_if<net::ErrorReply>(&reply)) return FailedPrecondition("the server says: " + e->message);
+  if (auto* e = std::get_if<net::ErrorReply>(&reply)) return Status(e->code, "the server says: " + e->message);
   if (auto* e = std::get_if<net::Reject>(&reply)) return FailedPrecondition("the server refused: " + e->message);
   return reply;
 }

@@ -41,8 +41,8 @@ class OperatorClient {
   explicit OperatorClient(OperatorClientOptions options, OperatorTransport transport = {});
 
   // One request on a fresh socket, and its reply within timeout_ms. No reply, a malformed one,
-  // an ErrorReply ("the server says: ...") or a Reject ("the server refused: ...") is an error
-  // whose message is the line to show the operator.
+  // an ErrorReply ("the server says: ...", with the reply's code) or a Reject ("the server
+  // refused: ...", kFailedPrecondition) is an error whose message is the line to show the operator.
   Result<net::Payload> Ask(net::Payload request, int timeout_ms) const;
 
   Result<net::ListStationsReply> ListStations() const;

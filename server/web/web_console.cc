@@ -4,6 +4,7 @@
 #include <openssl/crypto.h>
 #include <spdlog/spdlog.h>
 #include <chrono>
+#include <cmath>
 
 #include <algorithm>
 #include <fstream>
@@ -13,6 +14,7 @@
 #include <opencv2/imgproc.hpp>
 #include <regex>
 #include <thread>
+#include <type_traits>
 
 #include "common/io/file_util.h"
 #include "common/io/session_store.h"
@@ -35,6 +37,7 @@ Status WebConsoleOptions::Validate() const {
   }
   if (token.size() < 16)
     return InvalidArgument("the console's operator token is missing or shorter than 16 characters (hair-keys rig writes one to KEYS/console.token)");
+  if (max_body_bytes < (64u << 10)) return InvalidArgument("max_body_bytes " + std::to_string(max_body_bytes) + ": expected at least 65536");
   std::error_code ec;
   if (!fs::exists(static_root / "index.html", ec))
     return NotFound("the console's files are not in " + static_root.string() + " (expected index.html there; give --web-root)");
@@ -92,6 +95,61 @@ Result<json> BodyJson(const httplib::Request& req) {
   json j = json::parse(req.body, nullptr, false);
   if (j.is_discarded() || !j.is_object()) return InvalidArgument("the request body must be a JSON object");
   return j;
+}
+
+template <typename T>
+const char* JsonTypeName() {
+  if constexpr (std::is_same_v<T, bool>) return "true or false";
+  else if constexpr (std::is_arithmetic_v<T>) return "a number";
+  else return "a string";
+}
+
+// The body's field `key` as a T, or `fallback` when it is absent or null. A field of another
+// type is an error that names it: {"frames": "eight"} is the caller's mistake, not the server's.
+template <typename T>
+Result<T> Field(const json& body, const char* key, T fallback) {
+  const auto it = body.find(key);
+  if (it == body.end() || it->is_null()) return fallback;
+  const bool fits = std::is_same_v<T, bool> ? it->is_boolean() : std::is_arithmetic_v<T> ? it->is_number() : it->is_string();
+  if (!fits) return InvalidArgument(std::string("field '") + key + "' is " + it->type_name() + "; expected " + JsonTypeName<T>());
+  return it->get<T>();
+}
+
+Result<net::CaptureRequest> CaptureRequestFromJson(const httplib::Request& req) {
+  HAIR_ASSIGN_OR_RETURN(const json body, BodyJson(req));
+  net::CaptureRequest c;
+  HAIR_ASSIGN_OR_RETURN(c.label, Field<std::string>(body, "label", ""));
+  HAIR_ASSIGN_OR_RETURN(const std::string kind, Field<std::string>(body, "kind", "hair"));
+  if (kind != "hair" && kind != "calibration") return InvalidArgument("kind '" + kind + "': expected 'hair' or 'calibration'");
+  c.kind = kind == "calibration" ? net::CaptureKind::kCalibration : net::CaptureKind::kHair;
+  HAIR_ASSIGN_OR_RETURN(const double frames, Field<double>(body, "frames", 8));
+  if (!(frames >= 1 && frames <= 64) || frames != std::floor(frames)) return InvalidArgument("frames " + body["frames"].dump() + ": expected a whole number 1..64");
+  c.depth_frames = uint32_t(frames);
+  HAIR_ASSIGN_OR_RETURN(c.dslr, Field<bool>(body, "dslr", true));
+  return c;
+}
+
+Result<net::CalibrateRequest> CalibrateRequestFromJson(const httplib::Request& req) {
+  HAIR_ASSIGN_OR_RETURN(const json body, BodyJson(req));
+  net::CalibrateRequest c;
+  if (const auto it = body.find("sessions"); it != body.end() && !it->is_null()) {
+    if (!it->is_array()) return InvalidArgument(std::string("field 'sessions' is ") + it->type_name() + "; expected an array of session names");
+    for (const auto& s : *it) {
+      if (!s.is_string()) return InvalidArgument(std::string("field 'sessions' holds ") + s.type_name() + "; expected session names");
+      c.sessions.push_back(s);
+    }
+  }
+  HAIR_ASSIGN_OR_RETURN(c.output_name, Field<std::string>(body, "name", ""));
+  return c;
+}
+
+Result<net::ReconstructRequest> ReconstructRequestFromJson(const httplib::Request& req) {
+  HAIR_ASSIGN_OR_RETURN(const json body, BodyJson(req));
+  net::ReconstructRequest c;
+  HAIR_ASSIGN_OR_RETURN(c.session, Field<std::string>(body, "session", ""));
+  HAIR_ASSIGN_OR_RETURN(c.calibration, Field<std::string>(body, "calibration", ""));
+  HAIR_ASSIGN_OR_RETURN(c.with_annotations, Field<bool>(body, "annotations", false));
+  return c;
 }
 
 std::string ContentTypeOf(const fs::path& p) {
@@ -207,6 +265,7 @@ Status WebConsole::Impl::Start() {
   std::string host = o_.listen.substr(0, colon);
   if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
   const int port = std::stoi(o_.listen.substr(colon + 1));
+  server_.set_payload_max_length(o_.max_body_bytes);
   if (!server_.set_mount_point("/", o_.static_root.string())) return NotFound("cannot serve the console's files from " + o_.static_root.string());
   server_.set_pre_routing_handler([this](const httplib::Request& req, httplib::Response& res) {
     if (!req.path.starts_with("/api/")) return httplib::Server::HandlerResponse::Unhandled;
@@ -251,7 +310,26 @@ void WebConsole::Impl::Routes() {
   server_.Get(R"(/api/jobs/([^/]+)/files/(.+))", [this](const Req& req, Res& res) { JobFile(req.matches[1], req.matches[2], res); });
   server_.Post("/api/calibrate", [this](const Req& req, Res& res) { Calibrate(req, res); });
   server_.Post("/api/reconstruct", [this](const Req& req, Res& res) { Reconstruct(req, res); });
-  server_.set_exception_handler([](const Req&, Res& res, std::exception_ptr) { SendError(res, Internal("the console hit an internal error")); });
+  server_.set_exception_handler([](const Req& req, Res& res, std::exception_ptr e) {
+    std::string what = "unknown exception";
+    try {
+      std::rethrow_exception(e);
+    } catch (const std::exception& x) {
+      what = x.what();
+    } catch (...) {
+    }
+    spdlog::error("console: {} {}: {}", req.method, req.path, what);
+    SendError(res, Internal("the console hit an internal error on " + req.method + " " + req.path + " (see the server's log)"));
+  });
+  // httplib's own refusals (a body over max_body_bytes, a bad range) come without a body: give
+  // them the API's JSON error shape.
+  server_.set_error_handler(httplib::Server::HandlerWithResponse([this](const Req& req, Res& res) {
+    if (!res.body.empty() || !req.path.starts_with("/api/")) return httplib::Server::HandlerResponse::Unhandled;
+    const std::string why = res.status == 413 ? "the request body is larger than " + std::to_string(o_.max_body_bytes) + " bytes"
+                                              : "HTTP " + std::to_string(res.status) + " on " + req.method + " " + req.path;
+    SendJson(res, {{"ok", false}, {"error", why}}, res.status);
+    return httplib::Server::HandlerResponse::Handled;
+  }));
 }
 
 void WebConsole::Impl::Stations(httplib::Response& res) {
@@ -278,18 +356,9 @@ void WebConsole::Impl::Preview(const httplib::Request& req, httplib::Response& r
 }
 
 void WebConsole::Impl::Capture(const httplib::Request& req, httplib::Response& res) {
-  auto body = BodyJson(req);
-  if (!body.ok()) return SendError(res, body.status());
-  net::CaptureRequest c;
-  c.label = body->value("label", "");
-  const std::string kind = body->value("kind", "hair");
-  if (kind != "hair" && kind != "calibration") return SendError(res, InvalidArgument("kind '" + kind + "': expected 'hair' or 'calibration'"));
-  c.kind = kind == "calibration" ? net::CaptureKind::kCalibration : net::CaptureKind::kHair;
-  const int frames = body->value("frames", 8);
-  if (frames < 1 || frames > 64) return SendError(res, InvalidArgument("frames " + std::to_string(frames) + ": expected 1..64"));
-  c.depth_frames = uint32_t(frames);
-  c.dslr = body->value("dslr", true);
-  auto r = client_.Capture(c);
+  auto c = CaptureRequestFromJson(req);
+  if (!c.ok()) return SendError(res, c.status());
+  auto r = client_.Capture(*c);
   if (!r.ok()) return SendError(res, r.status());
   json j = service::CaptureJson(*r);
   j["ok"] = true;
@@ -394,26 +463,17 @@ void WebConsole::Impl::JobFile(const std::string& id, const std::string& file, h
 }
 
 void WebConsole::Impl::Calibrate(const httplib::Request& req, httplib::Response& res) {
-  auto body = BodyJson(req);
-  if (!body.ok()) return SendError(res, body.status());
-  net::CalibrateRequest c;
-  if (body->contains("sessions") && (*body)["sessions"].is_array())
-    for (const auto& s : (*body)["sessions"])
-      if (s.is_string()) c.sessions.push_back(s);
-  c.output_name = body->value("name", "");
-  auto r = client_.Calibrate(c);
+  auto c = CalibrateRequestFromJson(req);
+  if (!c.ok()) return SendError(res, c.status());
+  auto r = client_.Calibrate(*c);
   if (!r.ok()) return SendError(res, r.status());
   SendJson(res, {{"ok", true}, {"job_id", r->job_id}});
 }
 
 void WebConsole::Impl::Reconstruct(const httplib::Request& req, httplib::Response& res) {
-  auto body = BodyJson(req);
-  if (!body.ok()) return SendError(res, body.status());
-  net::ReconstructRequest c;
-  c.session = body->value("session", "");
-  c.calibration = body->value("calibration", "");
-  c.with_annotations = body->value("annotations", false);
-  auto r = client_.Reconstruct(c);
+  auto c = ReconstructRequestFromJson(req);
+  if (!c.ok()) return SendError(res, c.status());
+  auto r = client_.Reconstruct(*c);
   if (!r.ok()) return SendError(res, r.status());
   SendJson(res, {{"ok", true}, {"job_id", r->job_id}});
 }

@@ -6,6 +6,7 @@
 // strand pipeline's reader (common/io/strand_annotations.h) and written beside the session store.
 #pragma once
 
+#include <cstddef>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -30,6 +31,9 @@ struct WebConsoleOptions {
   std::filesystem::path annotation_root = "annotations";
   // The reconstruction store: finished jobs' files (report.html, renders) are served from it.
   std::filesystem::path reconstruction_root = "reconstructions";
+  // Largest request body taken, bytes (>= 64 KiB); a larger one is refused with 413 before it is
+  // read. An annotation file of four views with a thousand strands each is about 2 MB.
+  size_t max_body_bytes = 32u << 20;
   Status Validate() const;
 };
 

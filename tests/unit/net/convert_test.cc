@@ -55,7 +55,7 @@ std::vector<Message> EveryPayload() {
       JobProgress{"calibrate-3", JobState::kRunning, "finding the boards", 0.4, "m", "/srv/calibrations/rig-1.yaml"},
       CancelJobRequest{"calibrate-3"},
       WatchRequest{},
-      ErrorReply{"no such job"},
+      ErrorReply{"no such job", StatusCode::kNotFound},
       ListJobsRequest{},
       ListJobsReply{{JobProgress{"calibrate-3", JobState::kSucceeded, "done", 1, "m", "/r"},
                      JobProgress{"reconstruct-4", JobState::kQueued, "", 0, "", "/srv/reconstructions/x"}}},

@@ -175,13 +175,15 @@ class ReportAccuracyTest : public ::testing::Test {
     Write(recon_ / "render_station-1.png", Bytes(png.begin(), png.end()));
   }
 
-  void WriteStrandOutputs(const std::vector<Strand>& strands) {
+  // extrapolated_root_m: per strand, the arc length of its root part marked as extrapolated.
+  void WriteStrandOutputs(const std::vector<Strand>& strands, const std::vector<double>& extrapolated_root_m = {}) {
     ASSERT_TRUE(WriteHairFile(recon_ / "strands.hair", HairFile::FromStrands(strands, "estimate")).ok());
     StrandSet set;
     std::vector<StrandRecord> lifted, final_strands;
     for (int id : {1, 2})
       for (size_t i = 0; i < strands.size(); ++i) lifted.push_back({int(lifted.size()), id, "auto", strands[i]});
-    for (size_t i = 0; i < strands.size(); ++i) final_strands.push_back({int(i), 0, "merged", strands[i]});
+    for (size_t i = 0; i < strands.size(); ++i)
+      final_strands.push_back({int(i), 0, "merged", strands[i], extrapolated_root_m.empty() ? 0.0 : extrapolated_root_m[i]});
     set.stages = {{"lifted", lifted}, {"final", final_strands}};
     ASSERT_TRUE(WriteStrandsJson(recon_ / "strands.json", set).ok());
   }
@@ -331,6 +333,41 @@ TEST_F(ReportAccuracyTest, StrandsEqualToTheTruthScoreOne) {
   const json j = json::parse(*text);
   EXPECT_DOUBLE_EQ(j["strands"]["all"]["scores"][2]["precision"].get<double>(), 1.0);
   EXPECT_EQ(j["masks"].size(), 2u);
+}
+
+TEST_F(ReportAccuracyTest, StrandsAreAlsoScoredWithoutTheirExtrapolatedRoots) {
+  // Each 100 mm true strand with a 38 mm root part prepended, 10 mm off the truth and marked as
+  // extrapolated: as written it costs precision, without it the strands are the truth.
+  std::vector<Strand> strands = TrueStrands();
+  std::vector<double> extrapolated;
+  for (Strand& s : strands) {
+    const std::array<float, 3> root = s.points.front();
+    std::vector<std::array<float, 3>> ext;
+    for (int k = 15; k >= 1; --k) ext.push_back({root[0], root[1] - 0.002f * float(k), root[2] + 0.010f});
+    s.points.insert(s.points.begin(), ext.begin(), ext.end());
+    double arc = 0;
+    for (size_t k = 1; k <= ext.size(); ++k) {
+      double d2 = 0;
+      for (int c = 0; c < 3; ++c) d2 += double(s.points[k][c] - s.points[k - 1][c]) * double(s.points[k][c] - s.points[k - 1][c]);
+      arc += std::sqrt(d2);
+    }
+    extrapolated.push_back(arc - 1e-6);
+  }
+  WriteStrandOutputs(strands, extrapolated);
+  auto r = RunAccuracySession(Accuracy(), calibration_, recon_);
+  ASSERT_TRUE(r.ok()) << r.status().ToString();
+  ASSERT_TRUE(r->summary.strands.has_value());
+  ASSERT_TRUE(r->summary.observed_strands.has_value());
+  const auto& written = r->summary.strands->all.scores.back();      // (4 mm, 40°)
+  const auto& observed = r->summary.observed_strands->all.scores.back();
+  EXPECT_LT(written.precision, 0.9) << "a quarter of each written strand is 10 mm off";
+  EXPECT_DOUBLE_EQ(observed.precision, 1.0);
+  EXPECT_NE(r->summary.BriefReport().find("without the extrapolated roots P 1.000"), std::string::npos) << r->summary.BriefReport();
+  auto text = ReadFileText(recon_ / "accuracy.json");
+  ASSERT_TRUE(text.ok());
+  const json j = json::parse(*text);
+  EXPECT_DOUBLE_EQ(j["strands_observed"]["all"]["scores"][2]["precision"].get<double>(), 1.0);
+  EXPECT_LT(j["strands"]["all"]["scores"][2]["precision"].get<double>(), 0.9);
 }
 
 TEST_F(ReportAccuracyTest, StrandsShiftedByTenMillimetresScoreZeroAtFour) {

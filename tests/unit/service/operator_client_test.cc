@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <thread>
+#include <vector>
 
 #include "tests/unit/service/live_server.h"
 
@@ -38,10 +40,13 @@ TEST(OperatorClient, AnErrorReplyIsTheServersOwnWords) {
   ASSERT_TRUE(server.bound().ok());
   auto c = ClientOf(server.operators()).Capture({"head"});
   EXPECT_EQ(c.status().message(), "the server says: no station is connected; start hair-node on the station PCs");
+  EXPECT_EQ(c.status().code(), StatusCode::kFailedPrecondition);
   auto j = ClientOf(server.operators()).JobStatus("calibrate-7");
   EXPECT_EQ(j.status().message(), "the server says: no job 'calibrate-7' on this server (jobs do not outlive a server restart)");
+  EXPECT_EQ(j.status().code(), StatusCode::kNotFound) << "the reply carries the kind of failure over the socket";
   auto cal = ClientOf(server.operators()).Calibrate({{"../etc"}, ""});
   EXPECT_NE(cal.status().message().find("not a path"), std::string::npos) << cal.status().message();
+  EXPECT_EQ(cal.status().code(), StatusCode::kInvalidArgument);
 }
 
 // The web console's client: the same OperatorClient, its requests handed to the server's
@@ -73,11 +78,27 @@ TEST(OperatorClient, InProcessAStationsPreviewIsKeptForTheConsole) {
   EXPECT_FALSE(server.server().previews().Latest(2, net::DeviceKind::kKinectRgb).has_value());
 }
 
-TEST(LocalOperatorQueue, NobodyServingIsUnavailableAndALateAnswerIsDropped) {
+TEST(LocalOperatorQueue, NobodyServingIsUnavailableAndTheRequestIsWithdrawn) {
   LocalOperatorQueue q;
   auto r = q.Ask(net::ListStationsRequest{}, 20);
   EXPECT_EQ(r.status().code(), StatusCode::kUnavailable);
-  auto taken = q.Take();
+  EXPECT_NE(r.status().message().find("withdrawn before it was taken"), std::string::npos) << r.status().message();
+  EXPECT_TRUE(q.Take().empty()) << "nobody waits for it: nothing may act on it";
+}
+
+TEST(LocalOperatorQueue, ARequestTakenButNotAnsweredInTimeSaysSoAndALateAnswerIsDropped) {
+  LocalOperatorQueue q;
+  std::vector<LocalOperatorQueue::Request> taken;
+  std::thread server([&] {
+    for (int i = 0; i < 200 && taken.empty(); ++i) {
+      taken = q.Take();
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+  });
+  auto r = q.Ask(net::ListStationsRequest{}, 600);
+  server.join();
+  EXPECT_EQ(r.status().code(), StatusCode::kUnavailable);
+  EXPECT_NE(r.status().message().find("taken and may still be carried out"), std::string::npos) << r.status().message();
   ASSERT_EQ(taken.size(), 1u);
   EXPECT_TRUE(LocalOperatorQueue::IsLocalPeer(taken[0].peer));
   q.Answer(taken[0].peer, net::ListStationsReply{});  // nobody waits any more: no effect

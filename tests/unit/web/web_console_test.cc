@@ -119,9 +119,39 @@ TEST_F(WebConsoleTest, OperatorActionsGetTheOperatorApisAnswers) {
   auto bad = client_->Post("/api/capture", R"({"label": "head", "kind": "wig"})", "application/json");
   EXPECT_EQ(bad->status, 400);
   auto job = client_->Get("/api/jobs/reconstruct-9");
+  EXPECT_EQ(job->status, 404);
   EXPECT_EQ(json::parse(job->body)["error"], "the server says: no job 'reconstruct-9' on this server (jobs do not outlive a server restart)");
   auto rec = client_->Post("/api/reconstruct", R"({"session": "nope", "annotations": true})", "application/json");
   EXPECT_NE(json::parse(rec->body)["error"].get<std::string>().find("not in the store"), std::string::npos) << rec->body;
+}
+
+TEST_F(WebConsoleTest, AWrongTypedFieldOrAnOversizedBodyIsTheCallersErrorAndSaysWhich) {
+  auto frames = client_->Post("/api/capture", R"({"label": "head", "frames": "eight"})", "application/json");
+  ASSERT_TRUE(frames);
+  EXPECT_EQ(frames->status, 400);
+  EXPECT_EQ(json::parse(frames->body)["error"], "field 'frames' is string; expected a number");
+  auto half = client_->Post("/api/capture", R"({"frames": 2.5})", "application/json");
+  EXPECT_EQ(half->status, 400);
+  EXPECT_EQ(json::parse(half->body)["error"], "frames 2.5: expected a whole number 1..64");
+  auto label = client_->Post("/api/capture", R"({"label": 7})", "application/json");
+  EXPECT_EQ(json::parse(label->body)["error"], "field 'label' is number; expected a string");
+  auto sessions = client_->Post("/api/calibrate", R"({"sessions": "s1"})", "application/json");
+  EXPECT_EQ(sessions->status, 400);
+  EXPECT_EQ(json::parse(sessions->body)["error"], "field 'sessions' is string; expected an array of session names");
+  auto flag = client_->Post("/api/reconstruct", R"({"session": "s", "annotations": "yes"})", "application/json");
+  EXPECT_EQ(flag->status, 400);
+  EXPECT_EQ(json::parse(flag->body)["error"], "field 'annotations' is string; expected true or false");
+  auto array = client_->Post("/api/capture", "[1, 2]", "application/json");
+  EXPECT_EQ(array->status, 400);
+
+  const std::string huge(WebConsoleOptions{}.max_body_bytes + 1, ' ');
+  auto big = client_->Put("/api/annotations/x", huge, "application/json");
+  ASSERT_TRUE(big);
+  EXPECT_EQ(big->status, 413);
+  EXPECT_EQ(json::parse(big->body)["error"], "the request body is larger than " + std::to_string(WebConsoleOptions{}.max_body_bytes) + " bytes");
+  auto unknown = client_->Get("/api/nothing-here");
+  EXPECT_EQ(unknown->status, 404);
+  EXPECT_EQ(json::parse(unknown->body)["ok"], false);
 }
 
 TEST_F(WebConsoleTest, AnnotationsAreValidatedAndSavedBesideTheStore) {
