@@ -67,9 +67,13 @@ async function freePorts(count) {
 
 const children = [];
 function startChild(name, exe, argv) {
+  // A program that is not built is the test's failure, named, not a crash that leaves the
+  // processes already started running.
+  if (!fs.existsSync(exe)) throw new Error(`${exe} is not built (build every target: deploy/build.sh)`);
   const out = fs.openSync(path.join(artifacts, `${name}.log`), 'w');
   const child = spawn(exe, argv, { stdio: ['ignore', out, out] });
   child.name = name;
+  child.on('error', (e) => failures.push(`${name} (${exe}): ${e.message}`));
   children.push(child);
   return child;
 }
