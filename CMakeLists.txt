@@ -17,6 +17,7 @@ if(CCACHE_PROGRAM)
 endif()
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(HairTarget)
+include(HairSanitize)
 
 include(HairDependencies)
 

@@ -1,8 +1,44 @@
 #!/usr/bin/env bash
 # Sets everything up and runs the test suite: unit, integration and realdata tests.
 # Tests labelled `hardware` need a real Kinect, DSLR or V4L2 device and are left out.
+#   bash deploy/run-tests.sh                                   the suite, in ./build
+#   bash deploy/run-tests.sh --sanitize [address|thread] [--targets "T ..."] [-R REGEX]
+#       the suite built and run under ASan + UBSan (address, the default) in ./build-asan, or under
+#       ThreadSanitizer in ./build-tsan; --targets builds only those targets (and what they need),
+#       -R runs only the tests whose names match. The browser and fuzz tests are left out of
+#       sanitizer runs (the fuzzers have their own ASan build).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash deploy/build.sh   # everything: the programs, the tests and the benchmarks
-cd build
-ctest -LE hardware --output-on-failure -j "$(nproc)" --timeout 900
+if [[ "${1:-}" != --sanitize ]]; then
+  bash deploy/build.sh   # everything: the programs, the tests and the benchmarks
+  cd build
+  ctest -LE hardware --output-on-failure -j "$(nproc)" --timeout 900
+  exit
+fi
+shift
+kind=address
+if [[ $# -gt 0 && "$1" != -* ]]; then kind=$1; shift; fi
+case "$kind" in
+  address) dir=build-asan ;;
+  thread) dir=build-tsan ;;
+  *) echo "run-tests.sh: --sanitize '$kind': expected address or thread" >&2; exit 2 ;;
+esac
+select=()
+targets=()
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    -R) select=(-R "$2"); shift 2 ;;
+    --targets) read -r -a targets <<< "$2"; shift 2 ;;
+    *) echo "run-tests.sh: unknown argument '$1' (expected --sanitize [address|thread] [--targets \"T ...\"] [-R REGEX])" >&2; exit 2 ;;
+  esac
+done
+if [[ "${HAIR_SKIP_DEPS:-0}" != 1 ]]; then bash deploy/install-deps.sh; fi
+cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHAIR_SANITIZE="$kind" -DHAIR_BUILD_BENCHMARKS=OFF
+cmake --build "$dir" -j "$(nproc)" ${targets[@]+--target "${targets[@]}"}
+supp="$(pwd)/tests/sanitizers"
+export ASAN_OPTIONS="abort_on_error=1:detect_leaks=1:strict_string_checks=1:check_initialization_order=1"
+export LSAN_OPTIONS="suppressions=$supp/lsan.supp:print_suppressions=0"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$supp/tsan.supp"
+cd "$dir"
+ctest -LE "hardware|browser|fuzz" "${select[@]}" --output-on-failure -j "$(nproc)" --timeout 1800
