@@ -5,7 +5,6 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/registration/sample_consensus_prerejective.h>
-#include <pcl/search/kdtree.h>
 
 #include <algorithm>
 #include <cmath>
@@ -64,37 +63,64 @@ struct Described {
 };
 
 // The thinned cloud with normals from `normal_radius_m` (turned towards the sensor at the origin)
-// and its FPFH features from `feature_radius_m`.
+// and its FPFH features from `feature_radius_m`: PCL's FPFH (its SPFH of each point and their
+// weighting), but on one radius search per point at the feature radius, whose nearer part also
+// gives the normal, instead of PCL's search for the normals and two more per point for the
+// features, each behind its own kd-tree.
 Described Describe(const PointCloud& c, double voxel_m, double normal_radius_m, double feature_radius_m) {
   PointCloud thin = ThinCloud(c, voxel_m);
   thin.normals.clear();
-  Described d;
-  d.cloud = ToPcl(thin);
-  auto tree = pcl::make_shared<pcl::search::KdTree<PclPoint>>();
-  pcl::NormalEstimation<PclPoint, pcl::Normal> ne;
-  ne.setInputCloud(d.cloud);
-  ne.setSearchMethod(tree);
-  ne.setRadiusSearch(normal_radius_m);
-  ne.setViewPoint(0, 0, 0);
-  pcl::PointCloud<pcl::Normal> normals;
-  ne.compute(normals);
-  // Points with too few neighbours for a plane get NaN normals; FPFH must not see them.
+  const size_t n = thin.size();
+  const NearestPoints tree(thin.points);
+  std::vector<std::vector<uint32_t>> near(n);
+  const float normal_r2 = float(normal_radius_m * normal_radius_m);
+  auto all = ToPcl(thin);
+  // Points with too few neighbours for a plane get no normal; FPFH must not see them.
+  std::vector<int> kept_index(n, -1);
   auto kept = pcl::make_shared<PclCloud>();
-  kept->reserve(d.cloud->size());
-  for (size_t i = 0; i < d.cloud->size(); ++i) {
-    if (!normals[i].getNormalVector3fMap().allFinite()) continue;
-    PclPoint p = (*d.cloud)[i];
-    p.getNormalVector3fMap() = normals[i].getNormalVector3fMap();
+  kept->reserve(n);
+  pcl::Indices plane;
+  for (size_t i = 0; i < n; ++i) {
+    tree.WithinRadius(thin.points[i], float(feature_radius_m), &near[i]);
+    plane.clear();
+    for (uint32_t j : near[i])
+      if ((thin.points[j] - thin.points[i]).squaredNorm() <= normal_r2) plane.push_back(int(j));
+    Eigen::Vector4f plane_parameters;
+    float curvature = 0;
+    if (!pcl::computePointNormal(*all, plane, plane_parameters, curvature) || !plane_parameters.allFinite()) continue;
+    PclPoint p = (*all)[i];
+    pcl::flipNormalTowardsViewpoint(p, 0.f, 0.f, 0.f, plane_parameters);
+    p.getNormalVector3fMap() = plane_parameters.head<3>();
+    kept_index[i] = int(kept->size());
     kept->push_back(p);
   }
+  Described d;
   d.cloud = kept;
-  pcl::FPFHEstimation<PclPoint, PclPoint, pcl::FPFHSignature33> fpfh;
-  fpfh.setInputCloud(d.cloud);
-  fpfh.setInputNormals(d.cloud);
-  fpfh.setSearchMethod(pcl::make_shared<pcl::search::KdTree<PclPoint>>());
-  fpfh.setRadiusSearch(feature_radius_m);
   d.features = pcl::make_shared<Features>();
-  fpfh.compute(*d.features);
+  d.features->resize(kept->size());
+  // The neighbourhoods among the kept points, in kept indices, with their squared distances.
+  std::vector<pcl::Indices> hood(kept->size());
+  std::vector<std::vector<float>> hood_d2(kept->size());
+  for (size_t i = 0; i < n; ++i) {
+    const int k = kept_index[i];
+    if (k < 0) continue;
+    for (uint32_t j : near[i]) {
+      if (kept_index[j] < 0) continue;
+      hood[size_t(k)].push_back(kept_index[j]);
+      hood_d2[size_t(k)].push_back((thin.points[j] - thin.points[i]).squaredNorm());
+    }
+  }
+  pcl::FPFHEstimation<PclPoint, PclPoint, pcl::FPFHSignature33> fpfh;
+  int bins1 = 0, bins2 = 0, bins3 = 0;
+  fpfh.getNrSubdivisions(bins1, bins2, bins3);
+  Eigen::MatrixXf h1 = Eigen::MatrixXf::Zero(long(kept->size()), bins1), h2 = Eigen::MatrixXf::Zero(long(kept->size()), bins2),
+                  h3 = Eigen::MatrixXf::Zero(long(kept->size()), bins3);
+  for (size_t k = 0; k < kept->size(); ++k) fpfh.computePointSPFHSignature(*kept, *kept, pcl::index_t(k), int(k), hood[k], h1, h2, h3);
+  Eigen::VectorXf histogram;
+  for (size_t k = 0; k < kept->size(); ++k) {
+    fpfh.weightPointSPFHSignature(h1, h2, h3, hood[k], hood_d2[k], histogram);
+    std::copy_n(histogram.data(), histogram.size(), (*d.features)[k].histogram);
+  }
   return d;
 }
 
@@ -112,6 +138,9 @@ class StoppingPrerejective : public pcl::SampleConsensusPrerejective<PclPoint, P
   double confidence = 0.999;
   int min_samples = 300;
   int samples_drawn = 0;
+  // The target's points, searched for each source point's nearest when a pose is scored: a
+  // nanoflann tree, as PCL's FLANN tree enters an OpenMP region on every single query.
+  const NearestPoints* target_points = nullptr;
 
  protected:
   // The truncated cost of every `stride`-th source point under `t`; the inliers when asked.
@@ -119,14 +148,13 @@ class StoppingPrerejective : public pcl::SampleConsensusPrerejective<PclPoint, P
     const float max_d2 = float(corr_dist_threshold_ * corr_dist_threshold_);
     const Eigen::Matrix3f r = t.topLeftCorner<3, 3>();
     const Eigen::Vector3f tr = t.topRightCorner<3, 1>();
-    pcl::Indices nn(1);
-    std::vector<float> d2(1);
+    uint32_t nearest = 0;
+    float d2 = 0;
     double cost = 0;
-    PclPoint q;
     for (size_t i = 0; i < input_->size(); i += stride) {
-      q.getVector3fMap() = r * (*input_)[i].getVector3fMap() + tr;
-      if (tree_->nearestKSearch(q, 1, nn, d2) == 1 && d2[0] < max_d2) {
-        cost += d2[0];
+      const Eigen::Vector3f q = r * (*input_)[i].getVector3fMap() + tr;
+      if (target_points->Nearest(q, &nearest, &d2) && d2 < max_d2) {
+        cost += d2;
         if (inliers) inliers->push_back(int(i));
       } else {
         cost += max_d2;
@@ -242,7 +270,12 @@ Result<GlobalRegistrationResult> RegisterGlobally(const GlobalRegistrationOption
   }
 
   const Stopwatch coarse_watch;
+  std::vector<Eigen::Vector3f> target_points;
+  target_points.reserve(tgt.cloud->size());
+  for (const auto& p : *tgt.cloud) target_points.push_back(p.getVector3fMap());
+  const NearestPoints target_tree(target_points);
   StoppingPrerejective sac;
+  sac.target_points = &target_tree;
   sac.confidence = options.confidence;
   sac.min_samples = options.min_samples;
   sac.setInputSource(src.cloud);
