@@ -2,6 +2,7 @@
 
 #include <pcl/features/fpfh.h>
 #include <pcl/features/normal_3d.h>
+#include <pcl/features/pfh_tools.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/registration/sample_consensus_prerejective.h>
@@ -113,9 +114,30 @@ Described Describe(const PointCloud& c, double voxel_m, double normal_radius_m, 
   pcl::FPFHEstimation<PclPoint, PclPoint, pcl::FPFHSignature33> fpfh;
   int bins1 = 0, bins2 = 0, bins3 = 0;
   fpfh.getNrSubdivisions(bins1, bins2, bins3);
-  Eigen::MatrixXf h1 = Eigen::MatrixXf::Zero(long(kept->size()), bins1), h2 = Eigen::MatrixXf::Zero(long(kept->size()), bins2),
-                  h3 = Eigen::MatrixXf::Zero(long(kept->size()), bins3);
-  for (size_t k = 0; k < kept->size(); ++k) fpfh.computePointSPFHSignature(*kept, *kept, pcl::index_t(k), int(k), hood[k], h1, h2, h3);
+  const long m = long(kept->size());
+  Eigen::MatrixXf h1 = Eigen::MatrixXf::Zero(m, bins1), h2 = Eigen::MatrixXf::Zero(m, bins2), h3 = Eigen::MatrixXf::Zero(m, bins3);
+  // Each point's SPFH as FPFHEstimation::computePointSPFHSignature makes it (each neighbour's pair
+  // features binned, weighed by 100 / neighbours), but each pair's features computed once for both
+  // of its points: pcl::computePairFeatures orders a pair by its normals' angles, not by which
+  // point comes first, so (p, q) and (q, p) give the same features.
+  std::vector<float> share(size_t(m), 0.f);
+  for (long k = 0; k < m; ++k)
+    if (hood[size_t(k)].size() > 1) share[size_t(k)] = 100.f / float(hood[size_t(k)].size() - 1);
+  const float to_unit = 1.f / (2.f * float(M_PI));
+  auto bin = [](double unit, int bins) { return std::clamp(int(std::floor(bins * unit)), 0, bins - 1); };
+  for (long k = 0; k < m; ++k) {
+    const PclPoint& p = (*kept)[size_t(k)];
+    for (const int j : hood[size_t(k)]) {
+      if (j <= k) continue;
+      const PclPoint& q = (*kept)[size_t(j)];
+      float f1 = 0, f2 = 0, f3 = 0, f4 = 0;
+      // Coincident points give zeros, which PCL bins all the same.
+      pcl::computePairFeatures(p.getVector4fMap(), p.getNormalVector4fMap(), q.getVector4fMap(), q.getNormalVector4fMap(), f1, f2, f3, f4);
+      const int b1 = bin((f1 + M_PI) * to_unit, bins1), b2 = bin((f2 + 1.0) * 0.5, bins2), b3 = bin((f3 + 1.0) * 0.5, bins3);
+      h1(k, b1) += share[size_t(k)], h2(k, b2) += share[size_t(k)], h3(k, b3) += share[size_t(k)];
+      h1(j, b1) += share[size_t(j)], h2(j, b2) += share[size_t(j)], h3(j, b3) += share[size_t(j)];
+    }
+  }
   Eigen::VectorXf histogram;
   for (size_t k = 0; k < kept->size(); ++k) {
     fpfh.weightPointSPFHSignature(h1, h2, h3, hood[k], hood_d2[k], histogram);
