@@ -162,7 +162,7 @@ class StoppingPrerejective : public pcl::SampleConsensusPrerejective<PclPoint, P
   int samples_drawn = 0;
   // The target's points, searched for each source point's nearest when a pose is scored: a
   // nanoflann tree, as PCL's FLANN tree enters an OpenMP region on every single query.
-  const NearestPoints* target_points = nullptr;
+  const NearestPoints* target_tree = nullptr;
 
  protected:
   // The truncated cost of every `stride`-th source point under `t`; the inliers when asked.
@@ -175,7 +175,7 @@ class StoppingPrerejective : public pcl::SampleConsensusPrerejective<PclPoint, P
     double cost = 0;
     for (size_t i = 0; i < input_->size(); i += stride) {
       const Eigen::Vector3f q = r * (*input_)[i].getVector3fMap() + tr;
-      if (target_points->Nearest(q, &nearest, &d2) && d2 < max_d2) {
+      if (target_tree->Nearest(q, &nearest, &d2) && d2 < max_d2) {
         cost += d2;
         if (inliers) inliers->push_back(int(i));
       } else {
@@ -297,7 +297,7 @@ Result<GlobalRegistrationResult> RegisterGlobally(const GlobalRegistrationOption
   for (const auto& p : *tgt.cloud) target_points.push_back(p.getVector3fMap());
   const NearestPoints target_tree(target_points);
   StoppingPrerejective sac;
-  sac.target_points = &target_tree;
+  sac.target_tree = &target_tree;
   sac.confidence = options.confidence;
   sac.min_samples = options.min_samples;
   sac.setInputSource(src.cloud);
