@@ -117,25 +117,38 @@ Described Describe(const PointCloud& c, double voxel_m, double normal_radius_m, 
   const long m = long(kept->size());
   Eigen::MatrixXf h1 = Eigen::MatrixXf::Zero(m, bins1), h2 = Eigen::MatrixXf::Zero(m, bins2), h3 = Eigen::MatrixXf::Zero(m, bins3);
   // Each point's SPFH as FPFHEstimation::computePointSPFHSignature makes it (each neighbour's pair
-  // features binned, weighed by 100 / neighbours), but each pair's features computed once for both
-  // of its points: pcl::computePairFeatures orders a pair by its normals' angles, not by which
-  // point comes first, so (p, q) and (q, p) give the same features.
+  // features binned, weighed by 100 / neighbours), but a pair's features computed once for both of
+  // its points: pcl::computePairFeatures takes first the point whose normal is nearer perpendicular
+  // to the line between them, whichever comes first, so (p, q) and (q, p) give the same features.
+  // Only near a tie of the two angles (equal as floats, where PCL keeps the order it was given) are
+  // both orders computed, as PCL would.
   std::vector<float> share(size_t(m), 0.f);
   for (long k = 0; k < m; ++k)
     if (hood[size_t(k)].size() > 1) share[size_t(k)] = 100.f / float(hood[size_t(k)].size() - 1);
   const float to_unit = 1.f / (2.f * float(M_PI));
-  auto bin = [](double unit, int bins) { return std::clamp(int(std::floor(bins * unit)), 0, bins - 1); };
+  auto add = [&](long row, const float f[3]) {
+    auto bin = [](double unit, int bins) { return std::clamp(int(std::floor(bins * unit)), 0, bins - 1); };
+    h1(row, bin((f[0] + M_PI) * to_unit, bins1)) += share[size_t(row)];
+    h2(row, bin((f[1] + 1.0) * 0.5, bins2)) += share[size_t(row)];
+    h3(row, bin((f[2] + 1.0) * 0.5, bins3)) += share[size_t(row)];
+  };
+  float f[4], g[4];
   for (long k = 0; k < m; ++k) {
     const PclPoint& p = (*kept)[size_t(k)];
     for (const int j : hood[size_t(k)]) {
       if (j <= k) continue;
       const PclPoint& q = (*kept)[size_t(j)];
-      float f1 = 0, f2 = 0, f3 = 0, f4 = 0;
       // Coincident points give zeros, which PCL bins all the same.
-      pcl::computePairFeatures(p.getVector4fMap(), p.getNormalVector4fMap(), q.getVector4fMap(), q.getNormalVector4fMap(), f1, f2, f3, f4);
-      const int b1 = bin((f1 + M_PI) * to_unit, bins1), b2 = bin((f2 + 1.0) * 0.5, bins2), b3 = bin((f3 + 1.0) * 0.5, bins3);
-      h1(k, b1) += share[size_t(k)], h2(k, b2) += share[size_t(k)], h3(k, b3) += share[size_t(k)];
-      h1(j, b1) += share[size_t(j)], h2(j, b2) += share[size_t(j)], h3(j, b3) += share[size_t(j)];
+      pcl::computePairFeatures(p.getVector4fMap(), p.getNormalVector4fMap(), q.getVector4fMap(), q.getNormalVector4fMap(), f[0], f[1], f[2], f[3]);
+      add(k, f);
+      const Eigen::Vector3f line = q.getVector3fMap() - p.getVector3fMap();
+      const float tie = std::abs(std::abs(p.getNormalVector3fMap().dot(line)) - std::abs(q.getNormalVector3fMap().dot(line)));
+      if (tie > 1e-4f * line.norm()) {
+        add(j, f);
+      } else {
+        pcl::computePairFeatures(q.getVector4fMap(), q.getNormalVector4fMap(), p.getVector4fMap(), p.getNormalVector4fMap(), g[0], g[1], g[2], g[3]);
+        add(j, g);
+      }
     }
   }
   Eigen::VectorXf histogram;
@@ -263,6 +276,16 @@ std::string GlobalRegistrationSummary::BriefReport() const {
   else
     o << message;
   return o.str();
+}
+
+RegistrationFeatures DescribeForRegistration(const PointCloud& cloud, double voxel_m, double normal_radius_m, double feature_radius_m) {
+  static_assert(sizeof(pcl::FPFHSignature33::histogram) == sizeof(RegistrationFeatures::fpfh[0]));
+  const Described d = Describe(cloud, voxel_m, normal_radius_m, feature_radius_m);
+  RegistrationFeatures f;
+  f.cloud = FromPcl(*d.cloud, false, true);
+  f.fpfh.resize(d.features->size());
+  for (size_t i = 0; i < d.features->size(); ++i) std::copy_n((*d.features)[i].histogram, 33, f.fpfh[i].data());
+  return f;
 }
 
 Result<GlobalRegistrationResult> RegisterGlobally(const GlobalRegistrationOptions& options, const PointCloud& source, const PointCloud& target) {

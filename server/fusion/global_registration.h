@@ -5,8 +5,10 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "common/core/point_cloud.h"
 #include "common/core/rigid_transform.h"
@@ -82,6 +84,16 @@ struct GlobalRegistrationResult {
   Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Zero();  // the ICP's
   GlobalRegistrationSummary summary;
 };
+
+// The coarse step's description of one cloud: `cloud` thinned to `voxel_m`, with normals from the
+// neighbours within `normal_radius_m` (turned towards the sensor at the origin; a point with fewer
+// than 3 is dropped), and each kept point's 33-bin FPFH from the kept points within
+// `feature_radius_m`: what pcl::NormalEstimation and pcl::FPFHEstimation give on the thinned cloud.
+struct RegistrationFeatures {
+  PointCloud cloud;
+  std::vector<std::array<float, 33>> fpfh;
+};
+RegistrationFeatures DescribeForRegistration(const PointCloud& cloud, double voxel_m, double normal_radius_m, double feature_radius_m);
 
 // Aligns `source` onto `target` wherever they start. The target needs normals (the refinement is
 // point-to-plane); an empty cloud or a target without normals is an InvalidArgument. A coarse step

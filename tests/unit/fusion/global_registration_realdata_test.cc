@@ -2,12 +2,18 @@
 // identity and from a quarter turn, and a real Kinect v1 frame split into two random halves with
 // one moved by 30 degrees and 20 cm.
 #include <gtest/gtest.h>
+#include <pcl/features/fpfh.h>
+#include <pcl/features/normal_3d.h>
+#include <pcl/search/kdtree.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
 #include <iostream>
 
 #include "server/export/point_cloud_file.h"
 #include "server/fusion/global_registration.h"
+#include "server/fusion/pcl_convert.h"
 #include "tests/support/split_scan.h"
 #include "tests/support/test_data.h"
 
@@ -46,6 +52,61 @@ PoseError RegisterAndCompare(const GlobalRegistrationOptions& o, const PointClou
   std::cout << r->summary.BriefReport() << "\n  coarse pose " << coarse.rotation_deg << " deg, " << coarse.translation_m * 1e3
             << " mm from the truth; refined " << e.rotation_deg << " deg, " << e.translation_m * 1e3 << " mm\n";
   return e;
+}
+
+// The coarse step's normals and FPFH come from one shared radius search per point and each pair's
+// features computed once; they must be what PCL's own estimators give on the same thinned cloud
+// (the normals up to rounding, the FPFH on the same normals).
+TEST(GlobalRegistration, FeaturesAreThoseOfPclsNormalAndFpfhEstimation) {
+  if (testing::TestDataFile("bunny/bun0.pcd").empty()) GTEST_SKIP() << testing::TestDataMissing("bunny/bun0.pcd");
+  const Bunny b = LoadBunny();
+  const double voxel = 0.006, normal_r = 2 * voxel, feature_r = 5 * voxel;
+  const RegistrationFeatures ours = DescribeForRegistration(b.bun0, voxel, normal_r, feature_r);
+
+  PointCloud thin = ThinCloud(b.bun0, voxel);
+  thin.normals.clear();
+  const auto thin_pcl = ToPcl(thin);
+  pcl::NormalEstimation<pcl::PointXYZRGBNormal, pcl::Normal> ne;
+  ne.setInputCloud(thin_pcl);
+  ne.setSearchMethod(pcl::make_shared<pcl::search::KdTree<pcl::PointXYZRGBNormal>>());
+  ne.setRadiusSearch(normal_r);
+  ne.setViewPoint(0, 0, 0);
+  pcl::PointCloud<pcl::Normal> normals;
+  ne.compute(normals);
+  auto kept = pcl::make_shared<pcl::PointCloud<pcl::PointXYZRGBNormal>>();
+  for (size_t i = 0; i < thin_pcl->size(); ++i) {
+    if (!normals[i].getNormalVector3fMap().allFinite()) continue;
+    auto p = (*thin_pcl)[i];
+    p.getNormalVector3fMap() = normals[i].getNormalVector3fMap();
+    kept->push_back(p);
+  }
+  // PCL's FPFH on our normals: theirs differ in rounding (a covariance summed in another order),
+  // and a pair's angle near a bin's edge can then fall in the next bin.
+  const auto ours_pcl = ToPcl(ours.cloud);
+  pcl::FPFHEstimation<pcl::PointXYZRGBNormal, pcl::PointXYZRGBNormal, pcl::FPFHSignature33> fpfh;
+  fpfh.setInputCloud(ours_pcl);
+  fpfh.setInputNormals(ours_pcl);
+  fpfh.setSearchMethod(pcl::make_shared<pcl::search::KdTree<pcl::PointXYZRGBNormal>>());
+  fpfh.setRadiusSearch(feature_r);
+  pcl::PointCloud<pcl::FPFHSignature33> features;
+  fpfh.compute(features);
+
+  ASSERT_GT(kept->size(), 300u);
+  ASSERT_EQ(ours.cloud.size(), kept->size());
+  ASSERT_EQ(ours.fpfh.size(), features.size());
+  double worst_normal_deg = 0, worst_bin = 0;
+  size_t moved = 0;
+  for (size_t i = 0; i < kept->size(); ++i) {
+    if ((ours.cloud.points[i] - (*kept)[i].getVector3fMap()).norm() > 1e-6f) ++moved;
+    const double c = std::clamp(double(ours.cloud.normals[i].dot((*kept)[i].getNormalVector3fMap())), -1.0, 1.0);
+    worst_normal_deg = std::max(worst_normal_deg, std::acos(c) * 180 / M_PI);
+    for (int k = 0; k < 33; ++k) worst_bin = std::max(worst_bin, double(std::abs(ours.fpfh[i][size_t(k)] - features[i].histogram[k])));
+  }
+  EXPECT_EQ(moved, 0u) << "points kept in another order than PCL's";
+  EXPECT_LT(worst_normal_deg, 0.1);
+  // Each of the three sub-histograms sums to 100; only the order of the float sums differs.
+  EXPECT_LT(worst_bin, 1e-3);
+  std::cout << kept->size() << " points: normals within " << worst_normal_deg << " deg of PCL's, FPFH bins within " << worst_bin << "\n";
 }
 
 TEST(GlobalRegistration, BunnyFromTheIdentity) {
