@@ -2,10 +2,10 @@
 
 #include <pcl/features/fpfh.h>
 #include <pcl/features/normal_3d.h>
+#include <pcl/features/pfh_tools.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/registration/sample_consensus_prerejective.h>
-#include <pcl/search/kdtree.h>
 
 #include <algorithm>
 #include <cmath>
@@ -64,37 +64,98 @@ struct Described {
 };
 
 // The thinned cloud with normals from `normal_radius_m` (turned towards the sensor at the origin)
-// and its FPFH features from `feature_radius_m`.
+// and its FPFH features from `feature_radius_m`: PCL's FPFH (its SPFH of each point and their
+// weighting), but on one radius search per point at the feature radius, whose nearer part also
+// gives the normal, instead of PCL's search for the normals and two more per point for the
+// features, each behind its own kd-tree.
 Described Describe(const PointCloud& c, double voxel_m, double normal_radius_m, double feature_radius_m) {
   PointCloud thin = ThinCloud(c, voxel_m);
   thin.normals.clear();
-  Described d;
-  d.cloud = ToPcl(thin);
-  auto tree = pcl::make_shared<pcl::search::KdTree<PclPoint>>();
-  pcl::NormalEstimation<PclPoint, pcl::Normal> ne;
-  ne.setInputCloud(d.cloud);
-  ne.setSearchMethod(tree);
-  ne.setRadiusSearch(normal_radius_m);
-  ne.setViewPoint(0, 0, 0);
-  pcl::PointCloud<pcl::Normal> normals;
-  ne.compute(normals);
-  // Points with too few neighbours for a plane get NaN normals; FPFH must not see them.
+  const size_t n = thin.size();
+  const NearestPoints tree(thin.points);
+  std::vector<std::vector<uint32_t>> near(n);
+  const float normal_r2 = float(normal_radius_m * normal_radius_m);
+  auto all = ToPcl(thin);
+  // Points with too few neighbours for a plane get no normal; FPFH must not see them.
+  std::vector<int> kept_index(n, -1);
   auto kept = pcl::make_shared<PclCloud>();
-  kept->reserve(d.cloud->size());
-  for (size_t i = 0; i < d.cloud->size(); ++i) {
-    if (!normals[i].getNormalVector3fMap().allFinite()) continue;
-    PclPoint p = (*d.cloud)[i];
-    p.getNormalVector3fMap() = normals[i].getNormalVector3fMap();
+  kept->reserve(n);
+  pcl::Indices plane;
+  for (size_t i = 0; i < n; ++i) {
+    tree.WithinRadius(thin.points[i], float(feature_radius_m), &near[i]);
+    plane.clear();
+    for (uint32_t j : near[i])
+      if ((thin.points[j] - thin.points[i]).squaredNorm() <= normal_r2) plane.push_back(int(j));
+    Eigen::Vector4f plane_parameters;
+    float curvature = 0;
+    if (!pcl::computePointNormal(*all, plane, plane_parameters, curvature) || !plane_parameters.allFinite()) continue;
+    PclPoint p = (*all)[i];
+    pcl::flipNormalTowardsViewpoint(p, 0.f, 0.f, 0.f, plane_parameters);
+    p.getNormalVector3fMap() = plane_parameters.head<3>();
+    kept_index[i] = int(kept->size());
     kept->push_back(p);
   }
+  Described d;
   d.cloud = kept;
-  pcl::FPFHEstimation<PclPoint, PclPoint, pcl::FPFHSignature33> fpfh;
-  fpfh.setInputCloud(d.cloud);
-  fpfh.setInputNormals(d.cloud);
-  fpfh.setSearchMethod(pcl::make_shared<pcl::search::KdTree<PclPoint>>());
-  fpfh.setRadiusSearch(feature_radius_m);
   d.features = pcl::make_shared<Features>();
-  fpfh.compute(*d.features);
+  d.features->resize(kept->size());
+  // The neighbourhoods among the kept points, in kept indices, with their squared distances.
+  std::vector<pcl::Indices> hood(kept->size());
+  std::vector<std::vector<float>> hood_d2(kept->size());
+  for (size_t i = 0; i < n; ++i) {
+    const int k = kept_index[i];
+    if (k < 0) continue;
+    for (uint32_t j : near[i]) {
+      if (kept_index[j] < 0) continue;
+      hood[size_t(k)].push_back(kept_index[j]);
+      hood_d2[size_t(k)].push_back((thin.points[j] - thin.points[i]).squaredNorm());
+    }
+  }
+  pcl::FPFHEstimation<PclPoint, PclPoint, pcl::FPFHSignature33> fpfh;
+  int bins1 = 0, bins2 = 0, bins3 = 0;
+  fpfh.getNrSubdivisions(bins1, bins2, bins3);
+  const long m = long(kept->size());
+  Eigen::MatrixXf h1 = Eigen::MatrixXf::Zero(m, bins1), h2 = Eigen::MatrixXf::Zero(m, bins2), h3 = Eigen::MatrixXf::Zero(m, bins3);
+  // Each point's SPFH as FPFHEstimation::computePointSPFHSignature makes it (each neighbour's pair
+  // features binned, weighed by 100 / neighbours), but a pair's features computed once for both of
+  // its points: pcl::computePairFeatures takes first the point whose normal is nearer perpendicular
+  // to the line between them, whichever comes first, so (p, q) and (q, p) give the same features.
+  // Only near a tie of the two angles (equal as floats, where PCL keeps the order it was given) are
+  // both orders computed, as PCL would.
+  std::vector<float> share(size_t(m), 0.f);
+  for (long k = 0; k < m; ++k)
+    if (hood[size_t(k)].size() > 1) share[size_t(k)] = 100.f / float(hood[size_t(k)].size() - 1);
+  const float to_unit = 1.f / (2.f * float(M_PI));
+  auto add = [&](long row, const float f[3]) {
+    auto bin = [](double unit, int bins) { return std::clamp(int(std::floor(bins * unit)), 0, bins - 1); };
+    h1(row, bin((f[0] + M_PI) * to_unit, bins1)) += share[size_t(row)];
+    h2(row, bin((f[1] + 1.0) * 0.5, bins2)) += share[size_t(row)];
+    h3(row, bin((f[2] + 1.0) * 0.5, bins3)) += share[size_t(row)];
+  };
+  float f[4], g[4];
+  for (long k = 0; k < m; ++k) {
+    const PclPoint& p = (*kept)[size_t(k)];
+    for (const int j : hood[size_t(k)]) {
+      if (j <= k) continue;
+      const PclPoint& q = (*kept)[size_t(j)];
+      // Coincident points give zeros, which PCL bins all the same.
+      pcl::computePairFeatures(p.getVector4fMap(), p.getNormalVector4fMap(), q.getVector4fMap(), q.getNormalVector4fMap(), f[0], f[1], f[2], f[3]);
+      add(k, f);
+      const Eigen::Vector3f line = q.getVector3fMap() - p.getVector3fMap();
+      const float tie = std::abs(std::abs(p.getNormalVector3fMap().dot(line)) - std::abs(q.getNormalVector3fMap().dot(line)));
+      if (tie > 1e-4f * line.norm()) {
+        add(j, f);
+      } else {
+        pcl::computePairFeatures(q.getVector4fMap(), q.getNormalVector4fMap(), p.getVector4fMap(), p.getNormalVector4fMap(), g[0], g[1], g[2], g[3]);
+        add(j, g);
+      }
+    }
+  }
+  Eigen::VectorXf histogram;
+  for (size_t k = 0; k < kept->size(); ++k) {
+    fpfh.weightPointSPFHSignature(h1, h2, h3, hood[k], hood_d2[k], histogram);
+    std::copy_n(histogram.data(), histogram.size(), (*d.features)[k].histogram);
+  }
   return d;
 }
 
@@ -112,6 +173,9 @@ class StoppingPrerejective : public pcl::SampleConsensusPrerejective<PclPoint, P
   double confidence = 0.999;
   int min_samples = 300;
   int samples_drawn = 0;
+  // The target's points, searched for each source point's nearest when a pose is scored: a
+  // nanoflann tree, as PCL's FLANN tree enters an OpenMP region on every single query.
+  const NearestPoints* target_tree = nullptr;
 
  protected:
   // The truncated cost of every `stride`-th source point under `t`; the inliers when asked.
@@ -119,14 +183,13 @@ class StoppingPrerejective : public pcl::SampleConsensusPrerejective<PclPoint, P
     const float max_d2 = float(corr_dist_threshold_ * corr_dist_threshold_);
     const Eigen::Matrix3f r = t.topLeftCorner<3, 3>();
     const Eigen::Vector3f tr = t.topRightCorner<3, 1>();
-    pcl::Indices nn(1);
-    std::vector<float> d2(1);
+    uint32_t nearest = 0;
+    float d2 = 0;
     double cost = 0;
-    PclPoint q;
     for (size_t i = 0; i < input_->size(); i += stride) {
-      q.getVector3fMap() = r * (*input_)[i].getVector3fMap() + tr;
-      if (tree_->nearestKSearch(q, 1, nn, d2) == 1 && d2[0] < max_d2) {
-        cost += d2[0];
+      const Eigen::Vector3f q = r * (*input_)[i].getVector3fMap() + tr;
+      if (target_tree->Nearest(q, &nearest, &d2) && d2 < max_d2) {
+        cost += d2;
         if (inliers) inliers->push_back(int(i));
       } else {
         cost += max_d2;
@@ -215,6 +278,16 @@ std::string GlobalRegistrationSummary::BriefReport() const {
   return o.str();
 }
 
+RegistrationFeatures DescribeForRegistration(const PointCloud& cloud, double voxel_m, double normal_radius_m, double feature_radius_m) {
+  static_assert(sizeof(pcl::FPFHSignature33::histogram) == sizeof(RegistrationFeatures::fpfh[0]));
+  const Described d = Describe(cloud, voxel_m, normal_radius_m, feature_radius_m);
+  RegistrationFeatures f;
+  f.cloud = FromPcl(*d.cloud, false, true);
+  f.fpfh.resize(d.features->size());
+  for (size_t i = 0; i < d.features->size(); ++i) std::copy_n((*d.features)[i].histogram, 33, f.fpfh[i].data());
+  return f;
+}
+
 Result<GlobalRegistrationResult> RegisterGlobally(const GlobalRegistrationOptions& options, const PointCloud& source, const PointCloud& target) {
   HAIR_RETURN_IF_ERROR(options.Validate());
   if (source.size() == 0) return InvalidArgument("global registration: the source cloud is empty");
@@ -242,7 +315,12 @@ Result<GlobalRegistrationResult> RegisterGlobally(const GlobalRegistrationOption
   }
 
   const Stopwatch coarse_watch;
+  std::vector<Eigen::Vector3f> target_points;
+  target_points.reserve(tgt.cloud->size());
+  for (const auto& p : *tgt.cloud) target_points.push_back(p.getVector3fMap());
+  const NearestPoints target_tree(target_points);
   StoppingPrerejective sac;
+  sac.target_tree = &target_tree;
   sac.confidence = options.confidence;
   sac.min_samples = options.min_samples;
   sac.setInputSource(src.cloud);
