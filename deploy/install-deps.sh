@@ -26,6 +26,8 @@ packages=(
   libopen3d-dev
   # rendering and the LAN test hosts
   blender iproute2
+  # deploy/soak.sh: its JSON and sums
+  python3
   # scale-out of batch reconstruction (deploy/slurm, deploy/parallel, tests/integration/scaleout_test)
   slurmctld slurmd slurm-client munge parallel
 )

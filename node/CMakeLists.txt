@@ -2,7 +2,7 @@
 # simulated stations, and (with the capture network) the station loop and main.
 hair_library(node_sim_uri SOURCES openni2_driver/sim_uri.cc PUBLIC_LINK hair::core)
 hair_library(node_sim SOURCES openni2_driver/sim_station.cc PUBLIC_LINK hair::node_sim_uri hair::sim)
-hair_library(node_core SOURCES frame_ring.cc PUBLIC_LINK hair::core)
+hair_library(node_core SOURCES frame_ring.cc node_clock.cc PUBLIC_LINK hair::core)
 
 # The plugin OpenNI2 loads from its driver repository. `cmake --install build --component
 # openni2-driver` puts it there (deploy/build.sh does this).

@@ -7,6 +7,8 @@
 
 #include <cstring>
 
+#include "node/node_clock.h"
+
 namespace hair::node {
 
 Status CameraThreadOptions::Validate() const {
@@ -143,7 +145,11 @@ void CameraThread::Loop() {
     }
     last_index = d->frame_index;
     RingFrame f;
-    f.node_time_ns = mapper.Map(d->device_timestamp_us, d->host_monotonic_ns);
+    const int mapper_steps = mapper.steps();
+    f.node_time_ns = mapper.Map(d->device_timestamp_us, NodeClockFromMonotonicNs(d->host_monotonic_ns));
+    if (mapper.steps() != mapper_steps)
+      spdlog::warn("station {}: the node clock stepped ahead of the device clock; frame times follow it from frame {}", options_.station_id,
+                   d->frame_index);
     f.device_timestamp_us = d->device_timestamp_us;
     f.depth = std::move(d->depth);
     f.color = color.color;

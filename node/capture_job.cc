@@ -8,14 +8,12 @@
 
 #include "common/codec/depth_codec.h"
 #include "common/codec/image_codec.h"
-#include "common/core/clock.h"
 #include "common/geometry/depth.h"
 #include "common/sim/sim_world.h"
+#include "node/node_clock.h"
 
 namespace hair::node {
 namespace {
-
-void SleepUntilNodeNs(int64_t node_ns) { std::this_thread::sleep_until(std::chrono::steady_clock::time_point(std::chrono::nanoseconds(node_ns))); }
 
 // Fills the reply as the job goes; Fail() turns it into the reply of a failed capture.
 class Reply {
@@ -125,7 +123,7 @@ Result<ChosenFrames> WaitForFrames(const CaptureJobOptions& o, const FrameRing& 
   const int64_t t_node = clock.ServerToNode(trigger);
   const int64_t from = t_node - o.frame_period_ns / 2;
   const int64_t give_up = t_node + int64_t(n) * o.frame_period_ns + o.late_frames_grace_ns;
-  while (MonotonicNs() < give_up && ring.CountSince(from) < size_t(n)) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  while (NodeClockNs() < give_up && ring.CountSince(from) < size_t(n)) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   std::vector<RingFrame> candidates = ring.Between(t_node - 3 * o.frame_period_ns, INT64_MAX);
   std::vector<int64_t> server_ns;
   for (const auto& f : candidates) server_ns.push_back(clock.NodeToServer(f.node_time_ns));

@@ -61,10 +61,19 @@ Result<FrameChoice> ChooseFrames(const std::vector<int64_t>& t, int64_t trigger_
 }
 
 int64_t DeviceClockMapper::Map(uint64_t device_us, int64_t host_ns) {
-  int64_t gap = host_ns - int64_t(device_us) * 1000;
+  const int64_t gap = host_ns - int64_t(device_us) * 1000;
+  if (!gaps_.empty() && gap - *std::min_element(gaps_.begin(), gaps_.end()) > step_ns_) {
+    if (++late_in_a_row_ >= step_frames_) {
+      gaps_.erase(gaps_.begin(), gaps_.end() - std::ptrdiff_t(std::min(gaps_.size(), step_frames_ - 1)));
+      late_in_a_row_ = 0;
+      ++steps_;
+    }
+  } else {
+    late_in_a_row_ = 0;
+  }
   gaps_.push_back(gap);
   while (gaps_.size() > window_) gaps_.pop_front();
-  int64_t best = *std::min_element(gaps_.begin(), gaps_.end());
+  const int64_t best = *std::min_element(gaps_.begin(), gaps_.end());
   return int64_t(device_us) * 1000 + best;
 }
 

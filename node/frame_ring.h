@@ -57,16 +57,25 @@ Result<FrameChoice> ChooseFrames(const std::vector<int64_t>& server_times_ns, in
 
 // Maps device timestamps (microseconds, arbitrary origin) onto the node's monotonic clock. A frame
 // is read some time after it was taken, never before, so the smallest host-minus-device gap seen
-// in a sliding window is the best estimate of the offset.
+// in a sliding window is the best estimate of the offset. A host clock that steps back lowers the
+// gap at once; one that steps ahead raises every gap, and when the last step_frames gaps all
+// exceed the window's smallest by more than step_ns the window restarts from them (a stalled
+// reader that made them late lowers it again with its next timely frame).
 class DeviceClockMapper {
  public:
-  explicit DeviceClockMapper(size_t window = 90) : window_(window) {}
+  explicit DeviceClockMapper(size_t window = 90, size_t step_frames = 10, int64_t step_ns = 50'000'000)
+      : window_(window), step_frames_(step_frames), step_ns_(step_ns) {}
   // Feeds one frame's device stamp and the host time it was read; returns its host time.
   int64_t Map(uint64_t device_us, int64_t host_ns);
+  // Restarts of the window for a host clock that stepped ahead.
+  int steps() const { return steps_; }
 
  private:
-  size_t window_;
+  size_t window_, step_frames_;
+  int64_t step_ns_;
   std::deque<int64_t> gaps_;
+  size_t late_in_a_row_ = 0;
+  int steps_ = 0;
 };
 
 }  // namespace hair::node

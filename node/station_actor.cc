@@ -6,8 +6,8 @@
 #include <variant>
 
 #include "common/codec/image_codec.h"
-#include "common/core/clock.h"
 #include "common/sim/rig.h"
+#include "node/node_clock.h"
 
 namespace hair::node {
 namespace {
@@ -118,7 +118,7 @@ Status StationActor::Run(const std::atomic<bool>& stop) {
 }
 
 void StationActor::Turn() {
-  SendDue(MonotonicNs());
+  SendDue(NodeClockNs());
   SendFinishedJobs();
   zmq::pollitem_t items[] = {{socket_.handle(), 0, ZMQ_POLLIN, 0}};
   net::PollOrInterrupted(items, 1, std::chrono::milliseconds(options_.poll_ms));
@@ -136,7 +136,7 @@ void StationActor::OnMessage(const net::Message& m) {
       Overloaded{
           [&](const net::Welcome& w) { OnWelcome(w); },
           [&](const net::Reject& r) { OnReject(r); },
-          [&](const net::ClockPong& p) { OnClockPong(p, MonotonicNs()); },
+          [&](const net::ClockPong& p) { OnClockPong(p, NodeClockNs()); },
           [&](const net::CaptureCommand& c) { OnCaptureCommand(c, m.message_id); },
           [&](const auto&) { spdlog::warn("station {}: ignoring an unexpected {} message", options_.station_id, net::PayloadName(m.payload)); },
       },
@@ -153,7 +153,7 @@ void StationActor::OnReject(const net::Reject& reject) {
     case net::RejectReason::kDuplicateStation:
       // Another node holds this number, or this node's previous run has not timed out yet.
       spdlog::error("station {}: {}; trying again", options_.station_id, reject.message);
-      last_hello_ = MonotonicNs() + int64_t(options_.duplicate_retry_ms - options_.hello_ms) * kMsNs;
+      last_hello_ = NodeClockNs() + int64_t(options_.duplicate_retry_ms - options_.hello_ms) * kMsNs;
       return;
     case net::RejectReason::kVersionMismatch:
       refused_ = FailedPrecondition("the server refused station " + std::to_string(options_.station_id) + ": " + reject.message);
@@ -168,7 +168,11 @@ void StationActor::OnReject(const net::Reject& reject) {
 
 void StationActor::OnClockPong(const net::ClockPong& pong, int64_t t4_node_ns) {
   ClockSample s{pong.t1_node_ns, pong.t2_server_ns, pong.t3_server_ns, t4_node_ns};
-  if (Status st = clock_.AddSample(s); !st.ok()) spdlog::warn("station {}: clock sample refused: {}", options_.station_id, st.message());
+  const int steps = clock_.estimate().steps;
+  if (Status st = clock_.AddSample(s); !st.ok()) return spdlog::warn("station {}: clock sample refused: {}", options_.station_id, st.message());
+  if (clock_.estimate().steps != steps)
+    spdlog::warn("station {}: the node clock stepped by {:+.3f} ms against the server's; the clock sync restarted: {}", options_.station_id,
+                 -clock_.estimate().last_step_ns * 1e-6, clock_.estimate().BriefReport());
 }
 
 void StationActor::OnCaptureCommand(const net::CaptureCommand& command, uint64_t message_id) {
@@ -188,13 +192,15 @@ void StationActor::SendDue(int64_t now) {
     Send(parts_.hello);
     last_hello_ = now;
   }
+  // A node clock that stepped back leaves the last ping, beat or preview in the future: due at once.
+  auto due = [now](int64_t last, int interval_ms) { return now < last || now - last > int64_t(interval_ms) * kMsNs; };
   const int ping_ms = pings_sent_ < options_.first_pings ? options_.first_ping_ms : options_.clock_ping_ms;
-  if (welcomed_ && now - last_ping_ > int64_t(ping_ms) * kMsNs) {
-    Send(net::ClockPing{options_.station_id, ++ping_seq_, MonotonicNs()});
+  if (welcomed_ && due(last_ping_, ping_ms)) {
+    Send(net::ClockPing{options_.station_id, ++ping_seq_, NodeClockNs()});
     last_ping_ = now;
     ++pings_sent_;
   }
-  if (welcomed_ && now - last_beat_ > int64_t(options_.heartbeat_ms) * kMsNs) {
+  if (welcomed_ && due(last_beat_, options_.heartbeat_ms)) {
     HeartbeatInputs in;
     in.station_id = options_.station_id;
     in.capturing = !jobs_.empty();
@@ -205,7 +211,7 @@ void StationActor::SendDue(int64_t now) {
     Send(MakeHeartbeat(in));
     last_beat_ = now;
   }
-  if (welcomed_ && options_.preview_ms > 0 && jobs_.empty() && now - last_preview_ > int64_t(options_.preview_ms) * kMsNs) {
+  if (welcomed_ && options_.preview_ms > 0 && jobs_.empty() && due(last_preview_, options_.preview_ms)) {
     SendPreviews();
     last_preview_ = now;
   }

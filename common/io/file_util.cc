@@ -5,7 +5,9 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <algorithm>
 #include <cstring>
+#include <iterator>
 #include <fstream>
 
 namespace hair {
@@ -105,6 +107,22 @@ std::string Sha256Hex(std::span<const uint8_t> bytes) {
 Result<std::string> Sha256File(const fs::path& path) {
   HAIR_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, ReadFileBytes(path));
   return Sha256Hex(bytes);
+}
+
+Result<fs::path> PathInside(const fs::path& root, const std::string& relative, const std::string& what) {
+  const std::string outside = what + " '" + relative + "' is outside " + root.string();
+  if (relative.empty()) return InvalidArgument(what + " '': expected a name inside " + root.string());
+  if (fs::path(relative).is_absolute()) return InvalidArgument(outside + ": give a name inside it, not an absolute path");
+  std::error_code ec_root, ec;
+  const fs::path real_root = fs::weakly_canonical(root, ec_root);
+  const fs::path real = fs::weakly_canonical(root / relative, ec);
+  if (ec_root || ec) return InvalidArgument(outside + ": " + (ec_root ? ec_root : ec).message());
+  auto [r, p] = std::mismatch(real_root.begin(), real_root.end(), real.begin(), real.end());
+  // A trailing separator makes an empty last element of the root.
+  if (r != real_root.end() && !(r->empty() && std::next(r) == real_root.end()))
+    return InvalidArgument(outside + " (it resolves to " + real.string() + ")");
+  if (p == real.end()) return InvalidArgument(outside + ": it names the folder itself");
+  return root / relative;
 }
 
 }  // namespace hair

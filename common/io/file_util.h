@@ -25,4 +25,9 @@ Status SyncDirectory(const fs::path& dir);
 std::string Sha256Hex(std::span<const uint8_t> bytes);
 Result<std::string> Sha256File(const fs::path& path);
 
+// root / relative, where relative is not absolute and the path, with ".." and every symlink on
+// it resolved, stays inside root (itself resolved). The errors name `what` ("session", "file")
+// and the folder. The path need not exist.
+Result<fs::path> PathInside(const fs::path& root, const std::string& relative, const std::string& what);
+
 }  // namespace hair

@@ -34,6 +34,8 @@ std::string ManifestToJson(const SessionManifest& m) {
             {"clock_offset_ms", s.clock_offset_ms}, {"max_skew_ms", s.max_skew_ms},
             {"frame_skews_ms", s.frame_skews_ms},   {"depth_frames", s.depth_frames}};
     if (!s.missing_reason.empty()) js["missing_reason"] = s.missing_reason;
+    if (!s.frame_device_timestamps_us.empty()) js["frame_device_timestamps_us"] = s.frame_device_timestamps_us;
+    if (!s.frame_server_times_ns.empty()) js["frame_server_times_ns"] = s.frame_server_times_ns;
     j["stations"].push_back(js);
   }
   j["files"] = json::array();
@@ -67,6 +69,8 @@ Result<SessionManifest> ManifestFromJson(const std::string& text, const std::str
       s.max_skew_ms = js.value("max_skew_ms", 0.0);
       s.frame_skews_ms = js.value("frame_skews_ms", std::vector<double>{});
       s.depth_frames = js.value("depth_frames", 0);
+      s.frame_device_timestamps_us = js.value("frame_device_timestamps_us", std::vector<uint64_t>{});
+      s.frame_server_times_ns = js.value("frame_server_times_ns", std::vector<int64_t>{});
       m.stations.push_back(s);
     }
     for (const auto& jf : j.at("files")) {

@@ -27,6 +27,9 @@ struct ManifestStation {
   double max_skew_ms = 0;
   std::vector<double> frame_skews_ms;
   int depth_frames = 0;
+  // Each averaged frame's device timestamp and its time on the server clock.
+  std::vector<uint64_t> frame_device_timestamps_us;
+  std::vector<int64_t> frame_server_times_ns;
 };
 
 // Field for field the hair.v1.SessionManifest message; written as its proto3 JSON form.

@@ -12,14 +12,17 @@ Status ClockSyncOptions::Validate() const {
   if (rtt_slack_ns < 0) return InvalidArgument("clock sync: rtt_slack_ns must not be negative");
   if (min_samples_for_drift < 2) return InvalidArgument("clock sync: min_samples_for_drift must be at least 2");
   if (min_drift_span_ns <= 0) return InvalidArgument("clock sync: min_drift_span_ns must be positive");
+  if (!(step_threshold_ns > 0)) return InvalidArgument("clock sync: step_threshold_ns must be positive");
   return Status::Ok();
 }
 
 std::string ClockEstimate::BriefReport() const {
   if (!valid) return "no clock estimate yet";
-  char buf[160];
-  std::snprintf(buf, sizeof(buf), "offset %.3f ms, drift %.2f ppm, min round trip %.3f ms (+-%.3f ms), %d/%d samples trusted", offset_ns * 1e-6,
-                drift * 1e6, min_round_trip_ns * 1e-6, error_bound_ns * 1e-6, trusted, samples);
+  char buf[224];
+  int n = std::snprintf(buf, sizeof(buf), "offset %.3f ms, drift %.2f ppm, min round trip %.3f ms (+-%.3f ms), %d/%d samples trusted",
+                        offset_ns * 1e-6, drift * 1e6, min_round_trip_ns * 1e-6, error_bound_ns * 1e-6, trusted, samples);
+  if (steps > 0 && n > 0 && n < int(sizeof(buf)))
+    std::snprintf(buf + n, sizeof(buf) - size_t(n), ", %d clock step(s), the last %+.3f ms", steps, last_step_ns * 1e-6);
   return buf;
 }
 
@@ -29,10 +32,27 @@ Status ClockEstimator::AddSample(const ClockSample& s) {
   if (s.t4_node_ns < s.t1_node_ns) return InvalidArgument("clock sample: t4 is before t1 on the node clock");
   if (s.t3_server_ns < s.t2_server_ns) return InvalidArgument("clock sample: t3 is before t2 on the server clock");
   if (s.RoundTripNs() < 0) return InvalidArgument("clock sample: the server held the ping longer than the whole round trip");
+  int steps = estimate_.steps;
+  double last_step_ns = estimate_.last_step_ns;
+  if (ShowsAStep(s)) {
+    ++steps;
+    last_step_ns = s.OffsetNs() - (double(estimate_.NodeToServer(int64_t(s.MidpointNodeNs()))) - s.MidpointNodeNs());
+    window_.clear();
+  }
   window_.push_back(s);
   while (int(window_.size()) > options_.window) window_.pop_front();
   Refit();
+  estimate_.steps = steps;
+  estimate_.last_step_ns = last_step_ns;
   return Status::Ok();
+}
+
+bool ClockEstimator::ShowsAStep(const ClockSample& s) const {
+  if (!estimate_.valid || window_.empty()) return false;
+  const double mid = s.MidpointNodeNs();
+  const double predicted = double(estimate_.NodeToServer(int64_t(mid))) - mid;
+  // A sample's own offset is off by at most half its round trip, the estimate's by its bound.
+  return std::abs(s.OffsetNs() - predicted) > options_.step_threshold_ns + 0.5 * s.RoundTripNs() + estimate_.error_bound_ns;
 }
 
 void ClockEstimator::Refit() {

@@ -32,6 +32,10 @@ struct ClockSyncOptions {
   // Fewer trusted samples than this, or a span shorter than min_drift_span_ns: drift is taken as 0.
   int min_samples_for_drift = 6;
   double min_drift_span_ns = 5e9;
+  // A sample whose offset is farther from the estimate than its own and the estimate's error
+  // bounds allow, by more than this, shows a step of the node clock: the window restarts from
+  // it, ns (> 0).
+  double step_threshold_ns = 5e6;
   Status Validate() const;
 };
 
@@ -45,6 +49,10 @@ struct ClockEstimate {
   // Half the minimum round trip: the worst-case offset error if all the delay was one way.
   double error_bound_ns = 0;
   int samples = 0, trusted = 0;
+  // Steps of the node clock seen (each restarted the window), and the change of offset the last
+  // one brought, ns (a node clock that jumps 1 s ahead gives -1e9).
+  int steps = 0;
+  double last_step_ns = 0;
   std::string BriefReport() const;
   // Maps a node-clock time to the server clock, and back.
   int64_t NodeToServer(int64_t node_ns) const;
@@ -54,7 +62,8 @@ struct ClockEstimate {
 class ClockEstimator {
  public:
   explicit ClockEstimator(const ClockSyncOptions& options = {});
-  // Refuses samples whose timestamps run backwards.
+  // Refuses samples whose timestamps run backwards. A sample that shows a step of the node
+  // clock (a clock that jumped) restarts the window from itself.
   Status AddSample(const ClockSample& s);
   const ClockEstimate& estimate() const { return estimate_; }
   int64_t NodeToServer(int64_t node_ns) const { return estimate_.NodeToServer(node_ns); }
@@ -62,6 +71,8 @@ class ClockEstimator {
 
  private:
   void Refit();
+  // True when s cannot be explained by the estimate and the two error bounds.
+  bool ShowsAStep(const ClockSample& s) const;
   ClockSyncOptions options_;
   std::deque<ClockSample> window_;
   ClockEstimate estimate_;

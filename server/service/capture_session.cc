@@ -84,7 +84,11 @@ std::pair<ManifestStation, net::StationSkew> StationEntry(SessionWriter& writer,
   ms.present = sk.present = true;
   ms.depth_frames = int(r.frames.size());
   ms.max_skew_ms = sk.max_skew_ms = r.max_skew_ns * 1e-6;
-  for (const auto& f : r.frames) ms.frame_skews_ms.push_back(f.skew_ns * 1e-6);
+  for (const auto& f : r.frames) {
+    ms.frame_skews_ms.push_back(f.skew_ns * 1e-6);
+    ms.frame_device_timestamps_us.push_back(f.device_timestamp_us);
+    ms.frame_server_times_ns.push_back(f.server_time_ns);
+  }
   if (station) ms.clock_offset_ms = station->last.clock_offset_ms;
   return {ms, sk};
 }

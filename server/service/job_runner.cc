@@ -165,7 +165,7 @@ Result<std::vector<std::filesystem::path>> CalibrationSessionDirs(const std::fil
   std::vector<std::filesystem::path> dirs;
   for (const auto& name : names) {
     if (!PlainName(name)) return InvalidArgument("session '" + name + "': give the session's name as hairctl sessions lists it, not a path");
-    const auto dir = session_root / name;
+    HAIR_ASSIGN_OR_RETURN(const std::filesystem::path dir, PathInside(session_root, name, "session"));
     auto man = ReadManifest(dir);
     if (!man.ok()) return NotFound("session '" + name + "' is not in the store: " + man.status().message());
     if (!man->IsCalibration()) return InvalidArgument("session '" + name + "' is a hair session, not a calibration session");
@@ -253,7 +253,8 @@ Result<net::JobStarted> JobRunner::StartReconstruction(const net::ReconstructReq
   if (req.session.empty()) return InvalidArgument("reconstruct needs a hair session (hairctl sessions lists them)");
   if (!PlainName(req.session))
     return InvalidArgument("session '" + req.session + "': give the session's name as hairctl sessions lists it, not a path");
-  const fs::path session = fs::absolute(options_.session_root / req.session);
+  HAIR_ASSIGN_OR_RETURN(const fs::path in_store, PathInside(options_.session_root, req.session, "session"));
+  const fs::path session = fs::absolute(in_store);
   auto man = ReadManifest(session);
   if (!man.ok()) return NotFound("session '" + req.session + "' is not in the store: " + man.status().message());
   if (man->IsCalibration())
@@ -267,7 +268,8 @@ Result<net::JobStarted> JobRunner::StartReconstruction(const net::ReconstructReq
   po.cancel_grace_s = options_.cancel_grace_s;
   po.args = {session.string(), "--calibration", fs::absolute(rig).string(), "--out", out.string(), "--json"};
   if (req.with_annotations) {
-    const fs::path annotations = fs::absolute(options_.annotation_root / (req.session + ".json"));
+    HAIR_ASSIGN_OR_RETURN(const fs::path annotation_file, PathInside(options_.annotation_root, req.session + ".json", "annotations"));
+    const fs::path annotations = fs::absolute(annotation_file);
     std::error_code ec;
     if (!fs::exists(annotations, ec))
       return NotFound("session '" + req.session + "' has no annotations in " + options_.annotation_root.string() +

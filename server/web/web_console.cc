@@ -138,16 +138,11 @@ Result<std::string> SessionImageJpeg(const fs::path& file, bool depth, int width
   }
 }
 
-// A file of folder named by a relative path that stays inside it.
+// A file of folder named by a relative path that stays inside it, symlinks resolved.
 Result<fs::path> FileInside(const fs::path& folder, const std::string& relative) {
-  std::error_code ec_root, ec;
-  const fs::path root = fs::weakly_canonical(folder, ec_root);
-  const fs::path p = fs::weakly_canonical(folder / relative, ec);
-  if (ec_root || ec || root.empty() || fs::path(relative).is_absolute())
-    return InvalidArgument("'" + relative + "' is outside the job's output folder");
-  auto [r, q] = std::mismatch(root.begin(), root.end(), p.begin(), p.end());
-  if (r != root.end()) return InvalidArgument("'" + relative + "' is outside the job's output folder");
-  if (!fs::is_regular_file(p, ec)) return NotFound("'" + relative + "' is not in the job's output folder");
+  HAIR_ASSIGN_OR_RETURN(fs::path p, PathInside(folder, relative, "file"));
+  std::error_code ec;
+  if (!fs::is_regular_file(p, ec)) return NotFound("'" + relative + "' is not a file in " + folder.string());
   return p;
 }
 
@@ -323,7 +318,7 @@ void WebConsole::Impl::Sessions(httplib::Response& res) {
 
 Result<fs::path> WebConsole::Impl::SessionDir(const std::string& name) const {
   if (!PlainName(name)) return InvalidArgument("'" + name + "' is not a session name");
-  const fs::path dir = o_.session_root / name;
+  HAIR_ASSIGN_OR_RETURN(const fs::path dir, PathInside(o_.session_root, name, "session"));
   std::error_code ec;
   if (!fs::exists(dir / "manifest.json", ec)) return NotFound("no session '" + name + "' in the store");
   return dir;
@@ -420,7 +415,9 @@ void WebConsole::Impl::Reconstruct(const httplib::Request& req, httplib::Respons
 
 void WebConsole::Impl::GetAnnotations(const std::string& session, httplib::Response& res) {
   if (!PlainName(session)) return SendError(res, InvalidArgument("'" + session + "' is not a session name"));
-  const fs::path file = o_.annotation_root / (session + ".json");
+  auto in_root = PathInside(o_.annotation_root, session + ".json", "annotations");
+  if (!in_root.ok()) return SendError(res, in_root.status());
+  const fs::path file = *in_root;
   std::error_code ec;
   if (!fs::exists(file, ec)) return SendError(res, NotFound("no annotations for '" + session + "' yet"));
   auto text = ReadFileText(file);
@@ -445,7 +442,9 @@ void WebConsole::Impl::PutAnnotations(const std::string& session, const httplib:
       return SendError(
           res, InvalidArgument("annotations not saved: station " + std::to_string(v.station) + "'s image '" + v.image + "' is not in the session"));
   fs::create_directories(o_.annotation_root, ec);
-  const fs::path file = o_.annotation_root / (session + ".json");
+  auto in_root = PathInside(o_.annotation_root, session + ".json", "annotations");
+  if (!in_root.ok()) return SendError(res, InvalidArgument("annotations not saved: " + in_root.status().message()));
+  const fs::path file = *in_root;
   if (Status s = WriteStrandAnnotations(file, *a); !s.ok()) return SendError(res, s);
   size_t strands = 0;
   for (const auto& v : a->views) strands += v.strands.size();

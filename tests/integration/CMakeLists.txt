@@ -34,3 +34,10 @@ add_dependencies(scaleout_test hair-sim hair-reconstruct)
 # Issue 18's faults: a node or the server killed with SIGKILL mid-capture, a full session store.
 hair_test(faults_test SOURCES faults_test.cc LINK hair::io nlohmann_json::nlohmann_json LABELS integration SERIAL)
 add_dependencies(faults_test hair-server hair-node hairctl hair-keys HairSimDriver)
+# Issue 18's soak, one minute of it (deploy/soak.sh --minutes 10 is the full run).
+hair_test(soak_test SOURCES soak_test.cc LINK nlohmann_json::nlohmann_json LABELS soak SERIAL)
+target_compile_definitions(soak_test PRIVATE HAIR_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HAIR_BINARY_DIR="${PROJECT_BINARY_DIR}")
+add_dependencies(soak_test hair-server hair-node hairctl hair-keys HairSimDriver)
+# Issue 18's security: CURVE keys on both endpoints, oversized messages, names that would leave the stores.
+hair_test(security_test SOURCES security_test.cc LINK hair::io hair::net nlohmann_json::nlohmann_json LABELS integration SERIAL)
+add_dependencies(security_test hair-server hairctl hair-keys)

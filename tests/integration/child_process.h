@@ -57,6 +57,10 @@ class ChildProcess {
     waitpid(pid_, &status, 0);
     pid_ = -1;
   }
+  // Sends sig (SIGUSR1 and the like) to the running process.
+  void Signal(int sig) {
+    if (pid_ > 0) kill(pid_, sig);
+  }
   std::string Log() const {
     std::ifstream in(log_);
     std::stringstream s;

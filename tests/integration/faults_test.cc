@@ -1,6 +1,6 @@
 // Faults a rig meets in a sitting, each injected for real: a node killed with SIGKILL in the
-// middle of a capture, the server killed with SIGKILL while it writes a session, and a session
-// store that runs out of space, and a job whose process dies. Real hair-server and hair-node processes over ZeroMQ TCP on
+// middle of a capture, the server killed with SIGKILL while it writes a session, a node clock
+// that jumps a second, a session store that runs out of space, and a job whose process dies. Real hair-server and hair-node processes over ZeroMQ TCP on
 // loopback, simulated stations through the real OpenNI2 runtime, hairctl as the operator.
 #include <gtest/gtest.h>
 #include <sys/mount.h>
@@ -8,7 +8,10 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <csignal>
+#include <cstdio>
 #include <cstring>
+#include <map>
 #include <filesystem>
 #include <fstream>
 #include <thread>
@@ -47,9 +50,11 @@ class Faults : public ::testing::Test {
                                  "--heartbeat-timeout-ms", "3000", "--capture-timeout-ms", "20000"},
         (tmp_.path() / ("server" + std::to_string(server_starts_) + ".log")).string());
   }
-  void StartNode(int station) {
+  void StartNode(int station, const std::vector<std::string>& extra_args = {}) {
+    std::vector<std::string> args = testing::SimulatedNodeArgs(station, stations_, keys_);
+    args.insert(args.end(), extra_args.begin(), extra_args.end());
     nodes_[size_t(station - 1)] =
-        std::make_unique<ChildProcess>(testing::BuiltTool("node/hair-node").string(), testing::SimulatedNodeArgs(station, stations_, keys_),
+        std::make_unique<ChildProcess>(testing::BuiltTool("node/hair-node").string(), args,
                                        (tmp_.path() / ("node" + std::to_string(station) + "-" + std::to_string(++node_starts_) + ".log")).string());
   }
   void StartRig() {
@@ -159,6 +164,97 @@ TEST_F(Faults, TheServerKilledWhileWritingASessionLeavesNoHalfSessionAfterAResta
   json after = Ctl("capture --label after-the-crash --frames 4 --no-dslr", &code);
   ASSERT_EQ(code, 0) << after.dump() << Logs();
   EXPECT_EQ(ListSessions(sessions_).size(), 2u);
+  ExpectEverySessionVerifies();
+}
+
+// The frames' server-clock time minus their device time, ms, averaged over a station's frames.
+// On one machine the simulated device clock is the host's monotonic clock from the stream's
+// start, and so is the server's clock: the relation is a constant of the stream, and a capture
+// whose relation moved by d had frames d later than their reported times.
+double DeviceToServerMs(const ManifestStation& s) {
+  double sum = 0;
+  for (size_t k = 0; k < s.frame_server_times_ns.size(); ++k)
+    sum += double(s.frame_server_times_ns[k] - int64_t(s.frame_device_timestamps_us[k]) * 1000) * 1e-6;
+  return s.frame_server_times_ns.empty() ? 0 : sum / double(s.frame_server_times_ns.size());
+}
+
+// A node clock that jumps a second, ahead at station 2 and back at station 3 (hair-node
+// --clock-step-ms and SIGUSR1: the node's own clock jumps, the machine's does not). The clock
+// sync sees the step and restarts, the heartbeats carry the new offset within a bounded time, and
+// the captures after it keep their skew bound, both as reported and against the device clock.
+TEST_F(Faults, ANodeClockThatJumpsASecondIsResyncedAndLaterCapturesKeepTheirSkewBound) {
+  StartServer();
+  for (int s = 1; s <= 4; ++s)
+    StartNode(s, {"--heartbeat-ms", "200", "--clock-step-ms", s == 2 ? "1000" : s == 3 ? "-1000" : "0"});
+  ASSERT_TRUE(WaitForStations(4)) << Logs();
+  // Half a frame period at 30 fps, plus 2 ms for the clock error on loopback, as capture_network_test.
+  constexpr double kSkewBoundMs = 16.7 + 2.0;
+  auto capture = [&](const std::string& label) {
+    int code = -1;
+    json cap = Ctl("capture --label " + label + " --frames 4 --no-dslr", &code);
+    EXPECT_EQ(code, 0) << cap.dump() << Logs();
+    EXPECT_FALSE(cap.value("partial", true)) << cap.dump();
+    auto m = ReadManifest(cap.value("session", std::string()));
+    EXPECT_TRUE(m.ok()) << m.status().ToString();
+    std::map<int, ManifestStation> out;
+    if (m.ok())
+      for (const auto& s : m->stations) {
+        EXPECT_TRUE(s.present) << label << ", station " << s.station_id << ": " << s.missing_reason;
+        EXPECT_LE(s.max_skew_ms, kSkewBoundMs) << label << ", station " << s.station_id;
+        EXPECT_EQ(s.frame_server_times_ns.size(), 4u);
+        out[s.station_id] = s;
+      }
+    return out;
+  };
+  std::map<int, ManifestStation> before = capture("before-the-jump");
+  ASSERT_EQ(before.size(), 4u);
+
+  nodes_[1]->Signal(SIGUSR1);
+  nodes_[2]->Signal(SIGUSR1);
+  const auto jumped = std::chrono::steady_clock::now();
+  // Recovered: the server sees station 2's clock 1000 ms behind its own and station 3's 1000 ms
+  // ahead (clock_offset_ms is server minus node), within 2 ms.
+  auto offsets_recovered = [&] {
+    json st = Ctl("--timeout-ms 2000 status");
+    if (!st.is_object() || !st.contains("stations")) return false;
+    int good = 0;
+    for (const auto& s : st["stations"]) {
+      const double want = s["station"] == 2 ? -1000.0 : s["station"] == 3 ? 1000.0 : 0.0;
+      good += std::abs(s.value("clock_offset_ms", 1e9) - want) < 2.0;
+    }
+    return good == 4;
+  };
+  double recovery_s = -1;
+  while (std::chrono::steady_clock::now() - jumped < std::chrono::seconds(60)) {
+    if (offsets_recovered()) {
+      recovery_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - jumped).count();
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  std::printf("clock jump of +-1 s: the server saw the new offsets %.2f s after it\n", recovery_s);
+  ASSERT_GE(recovery_s, 0) << "the clock sync never recovered" << Logs() << nodes_[1]->Log();
+  // The next ping (0.5 s), the next heartbeat (0.2 s), and the status call under load.
+  EXPECT_LT(recovery_s, 3.0);
+  EXPECT_NE(nodes_[1]->Log().find("the node clock stepped by +"), std::string::npos) << nodes_[1]->Log();
+  EXPECT_NE(nodes_[2]->Log().find("the node clock stepped by -"), std::string::npos) << nodes_[2]->Log();
+
+  double worst_move_ms = 0, worst_skew_ms = 0;
+  for (int k = 0; k < 3; ++k) {
+    std::map<int, ManifestStation> after = capture("after-the-jump-" + std::to_string(k));
+    ASSERT_EQ(after.size(), 4u);
+    for (int s = 1; s <= 4; ++s) {
+      // The frames' relation to the device clock is what it was before the jump: the sync error
+      // (under 1 ms on loopback) and the device-clock mapping's smallest read delay in its
+      // restarted window (a few ms under load).
+      const double moved_ms = DeviceToServerMs(after[s]) - DeviceToServerMs(before[s]);
+      EXPECT_LT(std::abs(moved_ms), 4.0) << "capture " << k << ", station " << s;
+      worst_move_ms = std::max(worst_move_ms, std::abs(moved_ms));
+      worst_skew_ms = std::max(worst_skew_ms, after[s].max_skew_ms);
+    }
+  }
+  std::printf("3 captures after the jump: max skew %.2f ms, frames moved against the device clock by at most %.2f ms\n", worst_skew_ms,
+              worst_move_ms);
   ExpectEverySessionVerifies();
 }
 

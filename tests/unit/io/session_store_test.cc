@@ -133,5 +133,30 @@ TEST(FileUtil, FullDiskIsReportedByName) {
   EXPECT_NE(s.message().find("disk is full"), std::string::npos) << s.ToString();
 }
 
+TEST(FileUtil, PathInsideRefusesDotDotAbsolutePathsAndSymlinksThatLeave) {
+  testing::ScopedTempDir tmp("hair-path-inside");
+  const fs::path root = tmp.path() / "store", outside = tmp.path() / "elsewhere";
+  fs::create_directories(root / "a");
+  fs::create_directories(outside);
+  fs::create_directory_symlink(outside, root / "link-out");
+  fs::create_directory_symlink(root / "a", root / "link-in");
+  auto inside = PathInside(root, "a/b.json", "file");
+  ASSERT_TRUE(inside.ok()) << inside.status().ToString();
+  EXPECT_EQ(*inside, root / "a/b.json");
+  EXPECT_TRUE(PathInside(root, "not-yet", "session").ok()) << "a path need not exist";
+  EXPECT_TRUE(PathInside(root, "link-in/x", "file").ok()) << "a symlink that stays inside is fine";
+  for (const std::string bad : {"..", "../elsewhere", "a/../../elsewhere/x", "link-out", "link-out/x", ".", ""}) {
+    auto r = PathInside(root, bad, "session");
+    ASSERT_FALSE(r.ok()) << "'" << bad << "' was let through";
+    EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument);
+    EXPECT_NE(r.status().message().find("session '" + bad + "'"), std::string::npos) << r.status().message();
+  }
+  auto absolute = PathInside(root, outside.string(), "file");
+  ASSERT_FALSE(absolute.ok());
+  EXPECT_NE(absolute.status().message().find("not an absolute path"), std::string::npos) << absolute.status().message();
+  EXPECT_NE(PathInside(root, "link-out/x", "file").status().message().find("resolves to " + (fs::canonical(outside) / "x").string()),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace hair

@@ -67,6 +67,41 @@ TEST(ClockSync, OneSampleGivesItsOwnOffset) {
   EXPECT_EQ(est.estimate().drift, 0);
 }
 
+// A node clock that jumps 1 s ahead (or back) after a full window: without a restart the window's
+// fit would mix the two offsets for the 64 samples it holds (32 s at one ping each 0.5 s).
+TEST(ClockSync, AStepOfTheNodeClockRestartsTheWindowAtTheFirstSampleAfterIt) {
+  for (double step_ns : {1e9, -1e9}) {
+    SimulatedLink link{250e6, 20e-6};
+    ClockEstimator est;
+    double server = 5e9;
+    for (int i = 0; i < 80; ++i, server += 0.5e9) ASSERT_TRUE(est.AddSample(link.Exchange(server)).ok());
+    EXPECT_EQ(est.estimate().steps, 0) << "the link's stalls (5..40 ms one way) are not steps: " << est.estimate().BriefReport();
+    link.offset_ns += step_ns;
+    ASSERT_TRUE(est.AddSample(link.Exchange(server)).ok());
+    EXPECT_EQ(est.estimate().steps, 1) << est.estimate().BriefReport();
+    EXPECT_NEAR(est.estimate().last_step_ns, -step_ns, 50e6) << est.estimate().BriefReport();
+    EXPECT_EQ(est.estimate().samples, 1);
+    // Right after the step the estimate holds within that sample's own bound; ten samples on, as before it.
+    const int64_t node_now = link.Node(server);
+    EXPECT_LE(std::abs(double(est.NodeToServer(node_now)) - server), est.estimate().error_bound_ns + 1e3) << est.estimate().BriefReport();
+    for (int i = 0; i < 10; ++i) ASSERT_TRUE(est.AddSample(link.Exchange(server += 0.5e9)).ok());
+    EXPECT_LT(std::abs(double(est.NodeToServer(link.Node(server))) - server), 0.5e6) << est.estimate().BriefReport();
+    EXPECT_EQ(est.estimate().steps, 1);
+    EXPECT_NE(est.estimate().BriefReport().find("1 clock step(s)"), std::string::npos) << est.estimate().BriefReport();
+  }
+}
+
+TEST(ClockSync, ASampleDelayedOneWayIsNoStep) {
+  ClockEstimator est;
+  // 200 us round trips at offset 5 ms, then one whose return took 80 ms: its offset is 40 ms off,
+  // within half its round trip.
+  for (int64_t t = 1'000'000'000; t < 11'000'000'000; t += 500'000'000) ASSERT_TRUE(est.AddSample({t, t + 5'100'000, t + 5'100'000, t + 200'000}).ok());
+  const int64_t t = 11'000'000'000;
+  ASSERT_TRUE(est.AddSample({t, t + 5'100'000, t + 5'100'000, t + 80'200'000}).ok());
+  EXPECT_EQ(est.estimate().steps, 0) << est.estimate().BriefReport();
+  EXPECT_NEAR(est.estimate().offset_ns, 5e6, 1e3);
+}
+
 TEST(ClockSync, TimestampsRunningBackwardsAreRefused) {
   ClockEstimator est;
   EXPECT_FALSE(est.AddSample({1000, 5000, 4000, 2000}).ok());

@@ -50,5 +50,36 @@ TEST(DeviceClockMapper, TracksTheSmallestReadDelay) {
   EXPECT_EQ(last, 5'000'000'000LL + 59LL * 33'333'000 + 2'000'000);
 }
 
+// The node clock steps 1 s ahead, then 1 s back, while frames stream.
+TEST(DeviceClockMapper, FollowsAHostClockThatStepsAheadWithinTenFramesAndOneThatStepsBackAtOnce) {
+  DeviceClockMapper m;
+  auto frame = [](int i) { return uint64_t(i) * 33'333; };
+  auto host = [&](int i, int64_t step_ns) { return 5'000'000'000LL + int64_t(frame(i)) * 1000 + 2'000'000 + (i % 3) * 1'000'000 + step_ns; };
+  int i = 0;
+  for (; i < 200; ++i) m.Map(frame(i), host(i, 0));
+  int64_t mapped = 0;
+  int late = 0;
+  for (int k = 0; k < 30; ++k, ++i) {
+    mapped = m.Map(frame(i), host(i, 1'000'000'000));
+    if (mapped < 5'000'000'000LL + int64_t(frame(i)) * 1000 + 1'000'000'000) ++late;
+  }
+  EXPECT_EQ(m.steps(), 1);
+  EXPECT_LE(late, 10) << "frames mapped onto the clock before its step";
+  EXPECT_EQ(mapped, 5'000'000'000LL + int64_t(frame(i - 1)) * 1000 + 1'000'000'000 + 2'000'000);
+  mapped = m.Map(frame(i), host(i, 0));
+  EXPECT_EQ(mapped, 5'000'000'000LL + int64_t(frame(i)) * 1000 + 2'000'000 + (i % 3) * 1'000'000);
+  EXPECT_EQ(m.steps(), 1);
+}
+
+TEST(DeviceClockMapper, AReaderStalledForAFewFramesIsNoStep) {
+  DeviceClockMapper m;
+  for (int i = 0; i < 100; ++i) m.Map(uint64_t(i) * 33'333, 5'000'000'000LL + int64_t(i) * 33'333'000 + 2'000'000);
+  // A 300 ms stall: nine frames read late, the last one 300 ms after it was taken.
+  for (int i = 100; i < 109; ++i) m.Map(uint64_t(i) * 33'333, 5'000'000'000LL + 109LL * 33'333'000 + 2'000'000);
+  const int64_t next = m.Map(109 * 33'333, 5'000'000'000LL + 109LL * 33'333'000 + 3'000'000);
+  EXPECT_EQ(m.steps(), 0);
+  EXPECT_EQ(next, 5'000'000'000LL + 109LL * 33'333'000 + 2'000'000);
+}
+
 }  // namespace
 }  // namespace hair::node

@@ -50,7 +50,7 @@ StationResult DepthResult(const std::string& capture_id, int id, double unit_m, 
   r.result.ok = true;
   r.result.depth_unit_m = unit_m;
   r.result.max_skew_ns = 4'000'000;
-  r.result.frames = {{net::DeviceKind::kDepth, 0, 0, 3'000'000}, {net::DeviceKind::kDepth, 0, 0, 4'000'000}};
+  r.result.frames = {{net::DeviceKind::kDepth, 1'000'000, 7'000'000'000, 3'000'000}, {net::DeviceKind::kDepth, 1'033'333, 7'033'333'000, 4'000'000}};
   net::BlobInfo depth;
   depth.name = "depth";
   depth.depth_codec = codec;
@@ -101,6 +101,8 @@ TEST(WriteCaptureSession, AFullSessionOnDiskAndTheReplyWithSkews) {
   EXPECT_EQ(m->Station(2)->depth_frames, 2);
   EXPECT_DOUBLE_EQ(m->Station(2)->clock_offset_ms, 0.5);
   EXPECT_EQ(m->Station(2)->frame_skews_ms, (std::vector<double>{3.0, 4.0}));
+  EXPECT_EQ(m->Station(2)->frame_device_timestamps_us, (std::vector<uint64_t>{1'000'000, 1'033'333}));
+  EXPECT_EQ(m->Station(2)->frame_server_times_ns, (std::vector<int64_t>{7'000'000'000, 7'033'333'000}));
   const auto sd = w->dir / StationFolder(2);
   auto png = ReadFileBytes(sd / "depth.png");
   ASSERT_TRUE(png.ok()) << png.status().ToString();

@@ -181,6 +181,12 @@ TEST_F(JobRunnerTest, AReconstructRequestIsCheckedAtOnce) {
   auto message = [&](const net::ReconstructRequest& r) { return jobs.StartReconstruction(r).status().message(); };
   EXPECT_NE(message({"", ""}).find("needs a hair session"), std::string::npos);
   EXPECT_NE(message({"../x", ""}).find("not a path"), std::string::npos);
+  EXPECT_NE(message({"/etc", ""}).find("not a path"), std::string::npos);
+  // A name in the store that is a symlink out of it: a session elsewhere is not read.
+  AddSession(dir_.path() / "elsewhere", "20261211T090000Z-outside", false);
+  fs::create_directory_symlink(dir_.path() / "elsewhere" / "20261211T090000Z-outside", options_.session_root / "20261211T090000Z-linked");
+  EXPECT_NE(message({"20261211T090000Z-linked", ""}).find("is outside " + options_.session_root.string()), std::string::npos)
+      << message({"20261211T090000Z-linked", ""});
   EXPECT_NE(message({"20261211T000000Z-nothing", ""}).find("is not in the store"), std::string::npos);
   EXPECT_NE(message({"20261211T100000Z-board-1", ""}).find("is a calibration session, not a hair session"), std::string::npos);
   EXPECT_NE(message({"20261211T100200Z-head", ""}).find("no rig in the calibration store"), std::string::npos);

@@ -156,5 +156,48 @@ TEST_F(WebConsoleTest, AnnotationsAreValidatedAndSavedBesideTheStore) {
   EXPECT_EQ(json::parse(client_->Get("/api/sessions")->body)["sessions"][0]["annotated"], true);
 }
 
+// Session and annotation names come from URLs and bodies: none of them reaches a file outside the
+// session store or the annotation folder, by "..", an absolute path, or a symlink planted there.
+TEST_F(WebConsoleTest, NamesAndPathsThatLeaveTheStoresAreRefused) {
+  const std::string session = MakeSession();
+  const fs::path outside = tmp_.path() / "outside.json";
+  ASSERT_TRUE(WriteFileAtomic(outside, std::string("kept\n")).ok());
+  auto error_of = [](const httplib::Result& r) { return r ? json::parse(r->body, nullptr, false).value("error", std::string()) : std::string(); };
+
+  // An image path in the annotations that climbs out of the session.
+  std::string climbing = Annotation(session, 3);
+  const std::string image = "station-1/dslr.jpg";
+  climbing.replace(climbing.find(image), image.size(), "station-1/../../../outside.json");
+  auto up = client_->Put("/api/annotations/" + session, climbing, "application/json");
+  ASSERT_TRUE(up);
+  EXPECT_EQ(up->status, 400);
+  EXPECT_NE(error_of(up).find("is not in the session"), std::string::npos) << up->body;
+
+  // The annotation file is a symlink to a file outside: neither written through nor read.
+  fs::create_directories(tmp_.path() / "annotations");
+  fs::create_symlink(outside, tmp_.path() / "annotations" / (session + ".json"));
+  auto put = client_->Put("/api/annotations/" + session, Annotation(session, 3), "application/json");
+  ASSERT_TRUE(put);
+  EXPECT_EQ(put->status, 400);
+  EXPECT_NE(error_of(put).find("is outside"), std::string::npos) << put->body;
+  EXPECT_EQ(*ReadFileText(outside), "kept\n");
+  auto get = client_->Get("/api/annotations/" + session);
+  ASSERT_TRUE(get);
+  EXPECT_EQ(get->status, 400);
+  EXPECT_NE(error_of(get).find("resolves to " + fs::canonical(outside).string()), std::string::npos) << get->body;
+
+  // A session name that is a symlink out of the store.
+  auto w = SessionWriter::Begin(tmp_.path() / "elsewhere", "20261216T130000Z-away");
+  ASSERT_TRUE(w.ok());
+  ASSERT_TRUE(w->Commit(SessionManifest{}).ok());
+  fs::create_directory_symlink(tmp_.path() / "elsewhere" / "20261216T130000Z-away", live_.session_root() / "20261216T130000Z-linked");
+  auto linked = client_->Get("/api/sessions/20261216T130000Z-linked");
+  ASSERT_TRUE(linked);
+  EXPECT_EQ(linked->status, 400);
+  EXPECT_NE(error_of(linked).find("is outside " + live_.session_root().string()), std::string::npos) << linked->body;
+  EXPECT_EQ(client_->Get("/api/sessions/20261216T130000Z-linked/stations/1/dslr")->status, 400);
+  EXPECT_NE(client_->Get("/api/sessions/..%2F..%2Fetc")->status, 200);
+}
+
 }  // namespace
 }  // namespace hair::web
