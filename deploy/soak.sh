@@ -126,12 +126,14 @@ print(json.dumps({"captures": int(sys.argv[6]), "completed": int(sys.argv[3]), "
                   "warmup_s": warmup, "frames_dropped": samples[-1]["frames_dropped"], "growth": growth, "samples": samples}))
 PY
 )
-python3 -c '
+python3 - "$summary" <<'PY'
 import json, sys
 s = json.loads(sys.argv[1])
-print(f"captures: {s[\"completed\"]} of {s[\"captures\"]} whole, {s[\"partial\"]} partial, {s[\"failed\"]} failed; frames dropped per station: {s[\"frames_dropped\"]}")
+print(f"captures: {s['completed']} of {s['captures']} whole, {s['partial']} partial, {s['failed']} failed; "
+      f"frames dropped per station: {s['frames_dropped']}")
 for name, g in s["growth"].items():
-    print(f"{name:7s} RSS after {s[\"warmup_s\"]:.0f} s warm-up {g[\"at_warmup_kb\"] / 1024:8.1f} MB, at the end {g[\"end_kb\"] / 1024:8.1f} MB, growth {g[\"growth_kb\"] / 1024:+7.1f} MB")
-' "$summary"
+    print(f"{name:7s} RSS after the {s['warmup_s']:.0f} s warm-up {g['at_warmup_kb'] / 1024:8.1f} MB, at the end {g['end_kb'] / 1024:8.1f} MB, "
+          f"largest growth {g['growth_kb'] / 1024:+7.1f} MB")
+PY
 [[ -z "$json_out" ]] || echo "$summary" > "$json_out"
 [[ $completed == "$captures" ]]

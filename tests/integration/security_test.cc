@@ -141,7 +141,7 @@ TEST_F(Security, TheOperatorEndpointRefusesUnknownKeysStationKeysAndAWrongServer
   // hairctl exits 2 when the server does not answer within its timeout: the handshake was refused.
   Ctl("--timeout-ms 1500 status", &code, (keys_ / "stranger" / "stranger.key").string());
   EXPECT_EQ(code, 2) << last_out_;
-  Ctl("--timeout-ms 1500 capture --label as-station --frames 1 --no-dslr", &code, (keys_ / "stations" / "station-1.key").string());
+  Ctl("--timeout-ms 1500 sessions", &code, (keys_ / "stations" / "station-1.key").string());
   EXPECT_EQ(code, 2) << "a station key issued an operator command: " << last_out_;
   Ctl("--timeout-ms 1500 sessions", &code, "", (keys_ / "other" / "other-server.pub").string());
   EXPECT_EQ(code, 2) << last_out_;
@@ -199,6 +199,8 @@ TEST_F(Security, NamesFromTheOperatorCannotLeaveTheStores) {
     s.kind = kind;
     ASSERT_TRUE(in->Commit(s).ok());
   }
+  fs::create_directories(tmp_.path() / "calibrations");
+  ASSERT_TRUE(WriteFileAtomic(tmp_.path() / "calibrations" / "rig-a.yaml", std::string("stations: []\n")).ok());
   const auto before = std::distance(fs::recursive_directory_iterator(tmp_.path()), fs::recursive_directory_iterator());
 
   struct Case {

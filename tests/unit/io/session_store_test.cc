@@ -22,7 +22,7 @@ fs::path WriteSample(const fs::path& root, const std::string& label) {
   SessionManifest m;
   m.capture_id = "cap-1";
   m.label = label;
-  m.stations = {{1, true, "", 0.1, 4.0, {4.0}, 1}, {2, true, "", -0.2, 3.0, {3.0}, 1}};
+  m.stations = {{1, true, "", 0.1, 4.0, {4.0}, 1, {1000}, {5000000}}, {2, true, "", -0.2, 3.0, {3.0}, 1, {}, {}}};
   auto dir = w->Commit(m);
   EXPECT_TRUE(dir.ok()) << dir.status().ToString();
   return *dir;
