@@ -234,8 +234,10 @@ TEST_F(Faults, ANodeClockThatJumpsASecondIsResyncedAndLaterCapturesKeepTheirSkew
   }
   std::printf("clock jump of +-1 s: the server saw the new offsets %.2f s after it\n", recovery_s);
   ASSERT_GE(recovery_s, 0) << "the clock sync never recovered" << Logs() << nodes_[1]->Log();
-  // The next ping (0.5 s), the next heartbeat (0.2 s), and the status call under load.
-  EXPECT_LT(recovery_s, 3.0);
+  // The next ping (0.5 s), the next heartbeat (0.2 s), and hairctl's status calls under load
+  // (0.7-1.7 s seen on 2 loaded cores); without the restart the window's 64 samples at 0.5 s
+  // would hold the old offset in the fit for 32 s.
+  EXPECT_LT(recovery_s, 5.0);
   EXPECT_NE(nodes_[1]->Log().find("the node clock stepped by +"), std::string::npos) << nodes_[1]->Log();
   EXPECT_NE(nodes_[2]->Log().find("the node clock stepped by -"), std::string::npos) << nodes_[2]->Log();
 
