@@ -91,6 +91,23 @@ TEST(ClockSync, AStepOfTheNodeClockRestartsTheWindowAtTheFirstSampleAfterIt) {
   }
 }
 
+// The same step with the restart out of reach: ten samples on, the window still fits the old and
+// the new offset together.
+TEST(ClockSync, WithoutTheRestartAStepLingersInTheWindow) {
+  ClockSyncOptions o;
+  o.step_threshold_ns = 1e15;
+  SimulatedLink link{250e6, 20e-6};
+  ClockEstimator est(o);
+  double server = 5e9;
+  for (int i = 0; i < 80; ++i, server += 0.5e9) ASSERT_TRUE(est.AddSample(link.Exchange(server)).ok());
+  link.offset_ns += 1e9;
+  for (int i = 0; i < 10; ++i, server += 0.5e9) ASSERT_TRUE(est.AddSample(link.Exchange(server)).ok());
+  const double err_ns = double(est.NodeToServer(link.Node(server))) - server;
+  std::printf("1 s step without the restart: offset error %.1f ms ten samples on\n", err_ns * 1e-6);
+  EXPECT_GT(std::abs(err_ns), 100e6) << est.estimate().BriefReport();
+  EXPECT_EQ(est.estimate().steps, 0);
+}
+
 TEST(ClockSync, ASampleDelayedOneWayIsNoStep) {
   ClockEstimator est;
   // 200 us round trips at offset 5 ms, then one whose return took 80 ms: its offset is 40 ms off,
