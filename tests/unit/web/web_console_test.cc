@@ -7,6 +7,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <chrono>
+#include <thread>
+
 #include "common/io/file_util.h"
 #include "common/io/session_store.h"
 #include "common/io/strand_annotations.h"
@@ -85,8 +88,16 @@ class WebConsoleTest : public ::testing::Test {
         .dump();
   }
 
-  service::LiveServer live_;
+  // Reconstruct jobs run tmp_/hair-reconstruct (a test writes it) into tmp_/reconstructions.
+  static service::CaptureServerOptions ServerOptions(const fs::path& dir) {
+    service::CaptureServerOptions o;
+    o.reconstruct_executable = dir / "hair-reconstruct";
+    o.reconstruction_root = dir / "reconstructions";
+    return o;
+  }
+
   testing::ScopedTempDir tmp_{"hair-web"};
+  service::LiveServer live_{ServerOptions(tmp_.path())};
   std::unique_ptr<WebConsole> console_;
   std::unique_ptr<httplib::Client> client_;
 };
@@ -197,6 +208,33 @@ TEST_F(WebConsoleTest, NamesAndPathsThatLeaveTheStoresAreRefused) {
   EXPECT_NE(error_of(linked).find("is outside " + live_.session_root().string()), std::string::npos) << linked->body;
   EXPECT_EQ(client_->Get("/api/sessions/20261216T130000Z-linked/stations/1/dslr")->status, 400);
   EXPECT_NE(client_->Get("/api/sessions/..%2F..%2Fetc")->status, 200);
+
+  // A job's output folder holds its report and a symlink planted to the file outside.
+  fs::create_directories(live_.session_root().parent_path() / "calibrations");
+  ASSERT_TRUE(WriteFileAtomic(live_.session_root().parent_path() / "calibrations" / "rig-a.yaml", std::string("stations: []\n")).ok());
+  const fs::path exe = tmp_.path() / "hair-reconstruct";
+  ASSERT_TRUE(WriteFileAtomic(exe, "#!/bin/sh\nmkdir -p \"$5\"\necho '<html></html>' > \"$5/report.html\"\nln -s " + outside.string() +
+                                       " \"$5/leak.json\"\necho '{\"event\":\"done\",\"out\":\"'$5'\",\"summary\":\"'$5'/summary.json\",\"reused\":[],\"time_s\":0.1}'\n")
+                  .ok());
+  fs::permissions(exe, fs::perms::owner_all);
+  auto started = client_->Post("/api/reconstruct", json{{"session", session}}.dump(), "application/json");
+  ASSERT_TRUE(started);
+  ASSERT_EQ(started->status, 200) << started->body;
+  const std::string job = json::parse(started->body)["job_id"];
+  std::string state;
+  for (int i = 0; i < 100 && state != "succeeded" && state != "failed"; ++i) {
+    state = json::parse(client_->Get("/api/jobs/" + job)->body).value("state", "");
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_EQ(state, "succeeded") << client_->Get("/api/jobs/" + job)->body;
+  const std::string files = "/api/jobs/" + job + "/files/";
+  EXPECT_EQ(client_->Get(files + "report.html")->status, 200);
+  auto leak = client_->Get(files + "leak.json");
+  ASSERT_TRUE(leak);
+  EXPECT_EQ(leak->status, 400);
+  EXPECT_NE(error_of(leak).find("resolves to " + fs::canonical(outside).string()), std::string::npos) << leak->body;
+  EXPECT_EQ(client_->Get(files + "..%2F..%2Foutside.json")->status, 400);
+  EXPECT_EQ(client_->Get(files + "%2F" + outside.relative_path().string())->status, 400);
 }
 
 }  // namespace
