@@ -7,6 +7,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <chrono>
+#include <thread>
+
 #include "common/io/file_util.h"
 #include "common/io/session_store.h"
 #include "common/io/strand_annotations.h"
@@ -85,8 +88,16 @@ class WebConsoleTest : public ::testing::Test {
         .dump();
   }
 
-  service::LiveServer live_;
+  // Reconstruct jobs run tmp_/hair-reconstruct (a test writes it) into tmp_/reconstructions.
+  static service::CaptureServerOptions ServerOptions(const fs::path& dir) {
+    service::CaptureServerOptions o;
+    o.reconstruct_executable = dir / "hair-reconstruct";
+    o.reconstruction_root = dir / "reconstructions";
+    return o;
+  }
+
   testing::ScopedTempDir tmp_{"hair-web"};
+  service::LiveServer live_{ServerOptions(tmp_.path())};
   std::unique_ptr<WebConsole> console_;
   std::unique_ptr<httplib::Client> client_;
 };
@@ -184,6 +195,76 @@ TEST_F(WebConsoleTest, AnnotationsAreValidatedAndSavedBesideTheStore) {
   ASSERT_TRUE(v.ok());
   EXPECT_TRUE(v->ok()) << v->BriefReport();
   EXPECT_EQ(json::parse(client_->Get("/api/sessions")->body)["sessions"][0]["annotated"], true);
+}
+
+// Session and annotation names come from URLs and bodies: none of them reaches a file outside the
+// session store or the annotation folder, by "..", an absolute path, or a symlink planted there.
+TEST_F(WebConsoleTest, NamesAndPathsThatLeaveTheStoresAreRefused) {
+  const std::string session = MakeSession();
+  const fs::path outside = tmp_.path() / "outside.json";
+  ASSERT_TRUE(WriteFileAtomic(outside, std::string("kept\n")).ok());
+  auto error_of = [](const httplib::Result& r) { return r ? json::parse(r->body, nullptr, false).value("error", std::string()) : std::string(); };
+
+  // An image path in the annotations that climbs out of the session.
+  std::string climbing = Annotation(session, 3);
+  const std::string image = "station-1/dslr.jpg";
+  climbing.replace(climbing.find(image), image.size(), "station-1/../../../outside.json");
+  auto up = client_->Put("/api/annotations/" + session, climbing, "application/json");
+  ASSERT_TRUE(up);
+  EXPECT_EQ(up->status, 400);
+  EXPECT_NE(error_of(up).find("is not in the session"), std::string::npos) << up->body;
+
+  // The annotation file is a symlink to a file outside: neither written through nor read.
+  fs::create_directories(tmp_.path() / "annotations");
+  fs::create_symlink(outside, tmp_.path() / "annotations" / (session + ".json"));
+  auto put = client_->Put("/api/annotations/" + session, Annotation(session, 3), "application/json");
+  ASSERT_TRUE(put);
+  EXPECT_EQ(put->status, 400);
+  EXPECT_NE(error_of(put).find("is outside"), std::string::npos) << put->body;
+  EXPECT_EQ(*ReadFileText(outside), "kept\n");
+  auto get = client_->Get("/api/annotations/" + session);
+  ASSERT_TRUE(get);
+  EXPECT_EQ(get->status, 400);
+  EXPECT_NE(error_of(get).find("resolves to " + fs::canonical(outside).string()), std::string::npos) << get->body;
+
+  // A session name that is a symlink out of the store.
+  auto w = SessionWriter::Begin(tmp_.path() / "elsewhere", "20261216T130000Z-away");
+  ASSERT_TRUE(w.ok());
+  ASSERT_TRUE(w->Commit(SessionManifest{}).ok());
+  fs::create_directory_symlink(tmp_.path() / "elsewhere" / "20261216T130000Z-away", live_.session_root() / "20261216T130000Z-linked");
+  auto linked = client_->Get("/api/sessions/20261216T130000Z-linked");
+  ASSERT_TRUE(linked);
+  EXPECT_EQ(linked->status, 400);
+  EXPECT_NE(error_of(linked).find("is outside " + live_.session_root().string()), std::string::npos) << linked->body;
+  EXPECT_EQ(client_->Get("/api/sessions/20261216T130000Z-linked/stations/1/dslr")->status, 400);
+  EXPECT_NE(client_->Get("/api/sessions/..%2F..%2Fetc")->status, 200);
+
+  // A job's output folder holds its report and a symlink planted to the file outside.
+  fs::create_directories(live_.session_root().parent_path() / "calibrations");
+  ASSERT_TRUE(WriteFileAtomic(live_.session_root().parent_path() / "calibrations" / "rig-a.yaml", std::string("stations: []\n")).ok());
+  const fs::path exe = tmp_.path() / "hair-reconstruct";
+  ASSERT_TRUE(WriteFileAtomic(exe, "#!/bin/sh\nmkdir -p \"$5\"\necho '<html></html>' > \"$5/report.html\"\nln -s " + outside.string() +
+                                       " \"$5/leak.json\"\necho '{\"event\":\"done\",\"out\":\"'$5'\",\"summary\":\"'$5'/summary.json\",\"reused\":[],\"time_s\":0.1}'\n")
+                  .ok());
+  fs::permissions(exe, fs::perms::owner_all);
+  auto started = client_->Post("/api/reconstruct", json{{"session", session}}.dump(), "application/json");
+  ASSERT_TRUE(started);
+  ASSERT_EQ(started->status, 200) << started->body;
+  const std::string job = json::parse(started->body)["job_id"];
+  std::string state;
+  for (int i = 0; i < 100 && state != "succeeded" && state != "failed"; ++i) {
+    state = json::parse(client_->Get("/api/jobs/" + job)->body).value("state", "");
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_EQ(state, "succeeded") << client_->Get("/api/jobs/" + job)->body;
+  const std::string files = "/api/jobs/" + job + "/files/";
+  EXPECT_EQ(client_->Get(files + "report.html")->status, 200);
+  auto leak = client_->Get(files + "leak.json");
+  ASSERT_TRUE(leak);
+  EXPECT_EQ(leak->status, 400);
+  EXPECT_NE(error_of(leak).find("resolves to " + fs::canonical(outside).string()), std::string::npos) << leak->body;
+  EXPECT_EQ(client_->Get(files + "..%2F..%2Foutside.json")->status, 400);
+  EXPECT_EQ(client_->Get(files + "%2F" + outside.relative_path().string())->status, 400);
 }
 
 }  // namespace
