@@ -3,6 +3,9 @@ project(hair-rig VERSION 0.1.0 LANGUAGES C CXX)
 
 option(HAIR_BUILD_TESTS "Build the unit and integration tests" ON)
 option(HAIR_BUILD_BENCHMARKS "Build the benchmarks" ON)
+# The clang build tests/fuzz starts: only the parser libraries and their libFuzzer targets,
+# under ASan and UBSan.
+option(HAIR_FUZZ_ONLY "Build only the parsers of outside input and their fuzz targets" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -21,6 +24,18 @@ include(HairTarget)
 include(HairDependencies)
 
 set(HAIR_VERSION ${PROJECT_VERSION})
+
+if(HAIR_FUZZ_ONLY)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fsanitize=fuzzer-no-link)
+  add_link_options(-fsanitize=address,undefined)
+  add_subdirectory(proto)
+  add_subdirectory(common/core)
+  add_subdirectory(common/codec)
+  add_subdirectory(common/net)
+  add_subdirectory(common/io)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 
 add_subdirectory(proto)
 add_subdirectory(common)

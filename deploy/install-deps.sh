@@ -20,6 +20,8 @@ packages=(
   libcpp-httplib-dev chromium nodejs
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # the fuzz targets (tests/fuzz): clang with libFuzzer, ASan and UBSan
+  clang-14 libclang-rt-14-dev libfuzzer-14-dev
   # real stereo photos for calib_realdata_test: OpenCV's left/right chessboard pairs (~96 MB)
   opencv-doc
   # the ICP benchmark's peer (tests/bench/icp); the build leaves it out where it is missing

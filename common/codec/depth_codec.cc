@@ -80,6 +80,12 @@ struct Header {
   uint64_t checksum = 0;
 };
 
+// The fuzz build (tests/fuzz) skips the two checksums so that its mutations reach the sections.
+#ifdef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
+constexpr bool kFuzzing = true;
+#else
+constexpr bool kFuzzing = false;
+#endif
 // "HRDC", u8 version, u8 flags, u16 width, u16 height, u16 0, five u32 section sizes, four u32
 // counts, the pixel checksum and the stream checksum.
 constexpr size_t kFieldsAt = 12, kChecksumAt = 48, kStreamChecksumAt = 56, kHeaderBytes = 64;
@@ -398,7 +404,7 @@ Result<DepthImage> DecodeDepthLossless(std::span<const uint8_t> in, double unit_
   if ((in[5] & ~kFlagRanked) != 0 || in[10] != 0 || in[11] != 0) return DataLoss("depth stream: reserved header bits are not zero");
   uint64_t stream;
   std::memcpy(&stream, in.data() + kStreamChecksumAt, 8);
-  if (StreamChecksum(in) != stream) return DataLoss("depth stream: stream checksum mismatch; the bytes were corrupted or cut");
+  if (StreamChecksum(in) != stream && !kFuzzing) return DataLoss("depth stream: stream checksum mismatch; the bytes were corrupted or cut");
   const Header h = ReadHeader(in.data());
   const bool ranked = h.flags & kFlagRanked;
   const size_t n = size_t(h.width) * h.height;
@@ -494,7 +500,7 @@ Result<DepthImage> DecodeDepthLossless(std::span<const uint8_t> in, double unit_
   }
   if (pd.ci != h.valid || pd.oi != h.overflows || pd.ei != h.escapes)
     return DataLoss("depth stream: the hole mask, the residuals and the escapes disagree");
-  if (PixelChecksum(d.data.data(), n) != h.checksum) return DataLoss("depth stream: checksum mismatch; the stream is corrupted");
+  if (PixelChecksum(d.data.data(), n) != h.checksum && !kFuzzing) return DataLoss("depth stream: checksum mismatch; the stream is corrupted");
   return d;
 }
 

@@ -70,16 +70,21 @@ Result<HairFile> ParseHair(std::span<const uint8_t> b, const std::string& where)
   size_t off = kHeaderBytes;
   if (h.arrays & 1) {
     h.segments.resize(h.num_strands);
-    std::memcpy(h.segments.data(), &b[off], 2 * h.num_strands);
+    if (h.num_strands > 0) std::memcpy(h.segments.data(), &b[off], 2 * h.num_strands);
     off += 2 * h.num_strands;
   }
+  // In 64 bits: a default of 2^32 - 1 segments must not wrap to strands of no points.
   uint64_t total = 0;
-  for (size_t s = 0; s < h.num_strands; ++s) total += h.SegmentsOf(s) + 1;
+  if (h.arrays & 1) {
+    for (size_t s = 0; s < h.num_strands; ++s) total += uint64_t(h.segments[s]) + 1;
+  } else {
+    total = uint64_t(h.num_strands) * (uint64_t(h.default_segments) + 1);
+  }
   if (total != num_points)
     return DataLoss(where + ": segment counts add up to " + std::to_string(total) + " points, the header says " + std::to_string(num_points));
   auto read_floats = [&](std::vector<float>& v, size_t n) {
     v.resize(n);
-    std::memcpy(v.data(), &b[off], 4 * n);
+    if (n > 0) std::memcpy(v.data(), &b[off], 4 * n);
     off += 4 * n;
   };
   read_floats(h.points, 3 * size_t(num_points));

@@ -1,6 +1,8 @@
 #include "common/io/ply.h"
 
+#include <array>
 #include <cstring>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -168,8 +170,12 @@ Result<PlyData> ReadPly(const std::filesystem::path& path) {
     return DataLoss(where + ": PLY format '" + format + "' is not supported; expected ascii or binary_little_endian");
   Cursor cur(bytes, body, format == "ascii");
   PlyData out;
+  std::map<std::string, int> seen;
   for (const Element& e : elements) {
     bool is_vertex = e.name == "vertex", is_face = e.name == "face";
+    if ((is_vertex || is_face) && seen[e.name]++ > 0) return DataLoss(where + ": element '" + e.name + "' appears twice; expected one");
+    if (e.props.empty() && e.count > 0)
+      return DataLoss(where + ": element '" + e.name + "' has " + std::to_string(e.count) + " rows but no properties");
     std::map<std::string, int> idx;
     for (size_t i = 0; i < e.props.size(); ++i) idx[e.props[i].name] = int(i);
     bool has_rgb = idx.count("red") && idx.count("green") && idx.count("blue");
@@ -187,6 +193,9 @@ Result<PlyData> ReadPly(const std::filesystem::path& path) {
           for (auto& x : list) {
             double v;
             if (!cur.Next(p.type, &v)) return DataLoss(where + ": truncated in element " + e.name + " row " + std::to_string(r));
+            if (!(v >= 0 && v <= double(std::numeric_limits<int>::max())))
+              return DataLoss(where + ": element " + e.name + " row " + std::to_string(r) + " holds index " + std::to_string(v) +
+                              ", expected a vertex index >= 0");
             x = int(v);
           }
         } else if (!cur.Next(p.type, &vals[i])) {
@@ -195,7 +204,17 @@ Result<PlyData> ReadPly(const std::filesystem::path& path) {
       }
       if (is_vertex) {
         out.cloud.points.emplace_back(float(vals[idx["x"]]), float(vals[idx["y"]]), float(vals[idx["z"]]));
-        if (has_rgb) out.cloud.colors.push_back({uint8_t(vals[idx["red"]]), uint8_t(vals[idx["green"]]), uint8_t(vals[idx["blue"]])});
+        if (has_rgb) {
+          std::array<uint8_t, 3> rgb{};
+          for (int k = 0; k < 3; ++k) {
+            const char* name = k == 0 ? "red" : k == 1 ? "green" : "blue";
+            const double v = vals[idx[name]];
+            if (!(v >= 0 && v <= 255))
+              return DataLoss(where + ": vertex " + std::to_string(r) + " has " + name + " " + std::to_string(v) + ", expected 0..255");
+            rgb[k] = uint8_t(v);
+          }
+          out.cloud.colors.push_back(rgb);
+        }
         if (has_n) out.cloud.normals.emplace_back(float(vals[idx["nx"]]), float(vals[idx["ny"]]), float(vals[idx["nz"]]));
       } else if (is_face) {
         for (size_t k = 2; k < list.size(); ++k) out.triangles.push_back({list[0], list[k - 1], list[k]});

@@ -24,11 +24,37 @@ void WriteTransform(cv::FileStorage& fs, const std::string& name, const RigidTra
   fs << name << m;
 }
 
+// OpenCV allocates the rows x cols a matrix node declares before it reads the data, so the
+// declared size is checked first: a file claiming billions of elements is refused, not allocated.
+// rows x cols or its transpose.
+Status ReadMatrix(const cv::FileNode& n, const std::string& where, int rows, int cols, cv::Mat* m) {
+  if (n.empty()) return DataLoss(where + " is missing");
+  if (!n.isMap() || !n["rows"].isInt() || !n["cols"].isInt()) return DataLoss(where + " is not an OpenCV matrix (rows, cols, dt, data)");
+  const int r = int(n["rows"]), c = int(n["cols"]);
+  if (!(r == rows && c == cols) && !(r == cols && c == rows))
+    return DataLoss(where + " is a " + std::to_string(r) + "x" + std::to_string(c) + " matrix, expected " + std::to_string(rows) + "x" +
+                    std::to_string(cols));
+  n >> *m;
+  if (m->rows != r || m->cols != c || m->channels() != 1)
+    return DataLoss(where + ": its data is not " + std::to_string(r) + "x" + std::to_string(c) + " single numbers");
+  return Status::Ok();
+}
+
+// A name the YAML writer can write back as a key: a letter or '_' first, then letters, digits,
+// '-', '_' and ' ' (OpenCV's rule; its reader is laxer than its writer).
+Status CheckKeyName(const std::string& key, const std::string& where) {
+  auto alpha = [](char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z'); };
+  bool ok = !key.empty() && (alpha(key[0]) || key[0] == '_');
+  for (char c : key) ok = ok && (alpha(c) || (c >= '0' && c <= '9') || c == '-' || c == '_' || c == ' ');
+  if (!ok) return DataLoss(where + ": key '" + key + "' must start with a letter or '_' and hold only letters, digits, '-', '_' and ' '");
+  return Status::Ok();
+}
+
 Status ReadIntrinsics(const cv::FileNode& n, const std::string& where, Intrinsics* k) {
   if (n.empty()) return DataLoss(where + " is missing");
   cv::Mat K, d;
-  n["camera_matrix"] >> K;
-  n["distortion"] >> d;
+  HAIR_RETURN_IF_ERROR(ReadMatrix(n["camera_matrix"], where + ".camera_matrix", 3, 3, &K));
+  HAIR_RETURN_IF_ERROR(ReadMatrix(n["distortion"], where + ".distortion", 1, 5, &d));
   if (K.rows != 3 || K.cols != 3) return DataLoss(where + ".camera_matrix must be a 3x3 matrix");
   if (d.total() != 5) return DataLoss(where + ".distortion must hold 5 values (k1 k2 p1 p2 k3), has " + std::to_string(d.total()));
   K.convertTo(K, CV_64F);
@@ -45,10 +71,8 @@ Status ReadIntrinsics(const cv::FileNode& n, const std::string& where, Intrinsic
 }
 
 Status ReadTransform(const cv::FileNode& n, const std::string& where, RigidTransform* t) {
-  if (n.empty()) return DataLoss(where + " is missing");
   cv::Mat m;
-  n >> m;
-  if (m.rows != 4 || m.cols != 4) return DataLoss(where + " must be a 4x4 matrix");
+  HAIR_RETURN_IF_ERROR(ReadMatrix(n, where, 4, 4, &m));
   m.convertTo(m, CV_64F);
   Eigen::Matrix4d e;
   cv::cv2eigen(m, e);
@@ -133,11 +157,14 @@ Result<RigCalibration> ReadRigCalibration(const std::filesystem::path& path) {
       if (rig.Station(s.station_id)) return DataLoss(where + ": station " + std::to_string(s.station_id) + " appears twice");
       rig.stations.push_back(s);
     }
-    for (const auto& r : fs["residuals"]) rig.residuals[r.name()] = double(r);
+    for (const auto& r : fs["residuals"]) {
+      HAIR_RETURN_IF_ERROR(CheckKeyName(r.name(), where + ": residuals"));
+      rig.residuals[r.name()] = double(r);
+    }
     rig.loop_closure_rotation_deg = double(fs["loop_closure_rotation_deg"]);
     rig.loop_closure_translation_mm = double(fs["loop_closure_translation_mm"]);
     fs["sessions"] >> rig.sessions;
-  } catch (const cv::Exception& e) {
+  } catch (const std::exception& e) {  // cv::Exception, and the std::length_error OpenCV's parser lets through
     return DataLoss(where + ": malformed rig calibration: " + e.what());
   }
   return rig;

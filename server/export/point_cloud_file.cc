@@ -17,9 +17,35 @@ bool HasField(const pcl::PCLPointCloud2& c, const std::string& name) {
   return std::any_of(c.fields.begin(), c.fields.end(), [&](const pcl::PCLPointField& f) { return f.name == name; });
 }
 
-Result<PointCloud> ReadPcd(const std::filesystem::path& path) {
+// PCL's reader trusts the header: an empty file, or a binary body shorter than the header
+// promises, crashes it. The header is read and checked against the file first.
+Status CheckPcdHeader(const std::filesystem::path& path, pcl::PCDReader& reader) {
+  const std::string where = path.string();
+  pcl::PCLPointCloud2 header;
+  Eigen::Vector4f origin;
+  Eigen::Quaternionf orientation;
+  int version = 0, data_type = 0;
+  unsigned int data_idx = 0;
+  if (reader.readHeader(where, header, origin, orientation, version, data_type, data_idx) < 0)
+    return DataLoss(where + ": not a PCD file (its header does not read)");
+  if (header.fields.empty() || header.point_step == 0) return DataLoss(where + ": the PCD header declares no FIELDS");
+  const uint64_t points = uint64_t(header.width) * header.height;
+  if (points == 0) return DataLoss(where + ": the PCD header declares no points (WIDTH x HEIGHT is 0)");
+  std::error_code ec;
+  const uint64_t file_bytes = std::filesystem::file_size(path, ec);
+  if (ec) return DataLoss(where + ": cannot read its size: " + ec.message());
+  if (data_type == 1 && file_bytes < data_idx + points * header.point_step)
+    return DataLoss(where + ": " + std::to_string(file_bytes) + " bytes, but its header promises " + std::to_string(points) + " binary points of " +
+                    std::to_string(header.point_step) + " bytes after a " + std::to_string(data_idx) + "-byte header (truncated)");
+  if (data_type == 2 && file_bytes < data_idx + 8)
+    return DataLoss(where + ": the compressed PCD body is cut before its 8-byte size header");
+  return Status::Ok();
+}
+
+Result<PointCloud> ReadPcdCloud(const std::filesystem::path& path) {
   pcl::PCLPointCloud2 blob;
   pcl::PCDReader reader;
+  HAIR_RETURN_IF_ERROR(CheckPcdHeader(path, reader));
   if (reader.read(path.string(), blob) < 0) return DataLoss(path.string() + ": not a readable PCD file");
   if (!HasField(blob, "x") || !HasField(blob, "y") || !HasField(blob, "z")) return DataLoss(path.string() + ": the PCD file has no x, y, z fields");
   pcl::PointCloud<pcl::PointXYZ> xyz;
@@ -39,6 +65,15 @@ Result<PointCloud> ReadPcd(const std::filesystem::path& path) {
     if (colour) out.colors.push_back({rgb[i].r, rgb[i].g, rgb[i].b});
   }
   return out;
+}
+
+// PCL reports some malformed headers (a COUNT it dropped) by throwing from the standard library.
+Result<PointCloud> ReadPcd(const std::filesystem::path& path) {
+  try {
+    return ReadPcdCloud(path);
+  } catch (const std::exception& e) {
+    return DataLoss(path.string() + ": malformed PCD file (" + e.what() + ")");
+  }
 }
 
 }  // namespace
