@@ -53,7 +53,7 @@ for t in "${targets[@]}"; do
   read -r rc secs <"$camp/$t.rc"
   log=$camp/$t.log
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
-  last=$(grep -E '^#[0-9]+ ' "$log" | tail -1)
+  last=$(grep -E '^#[0-9]+[[:space:]]' "$log" | tail -1)
   cov=$(grep -oE 'cov: [0-9]+' <<<"$last" | cut -d' ' -f2)
   ft=$(grep -oE 'ft: [0-9]+' <<<"$last" | cut -d' ' -f2)
   finding=none

@@ -2,6 +2,7 @@
 
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
+#include <sstream>
 
 #include "common/io/file_util.h"
 
@@ -37,6 +38,24 @@ Status ReadMatrix(const cv::FileNode& n, const std::string& where, int rows, int
   n >> *m;
   if (m->rows != r || m->cols != c || m->channels() != 1)
     return DataLoss(where + ": its data is not " + std::to_string(r) + "x" + std::to_string(c) + " single numbers");
+  return Status::Ok();
+}
+
+// The form WriteRigCalibration writes: "%YAML:1.0", "---", then one document. OpenCV 4.6's YAML
+// parser never returns on some malformed document markers (a line of dashes in place of the
+// "---", and another later), so a file that starts otherwise, or holds a second marker, is refused
+// before it is parsed.
+Status CheckOneYamlDocument(const std::string& text, const std::string& where) {
+  std::istringstream lines(text);
+  std::string line;
+  for (int n = 1; std::getline(lines, line); ++n) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (n == 1 && line != "%YAML:1.0") return DataLoss(where + ": the first line is not '%YAML:1.0'; not an OpenCV YAML file");
+    if (n == 2 && line != "---") return DataLoss(where + ": the second line is not '---', the start of the one YAML document");
+    const size_t first = line.find_first_not_of(' ');
+    if (n > 2 && first != std::string::npos && (line.compare(first, 3, "---") == 0 || line.compare(first, 3, "...") == 0 || line[first] == '%'))
+      return DataLoss(where + ": line " + std::to_string(n) + " starts a new YAML document or directive; expected one document");
+  }
   return Status::Ok();
 }
 
@@ -126,6 +145,7 @@ Status WriteRigCalibration(const std::filesystem::path& path, const RigCalibrati
 Result<RigCalibration> ReadRigCalibration(const std::filesystem::path& path) {
   HAIR_ASSIGN_OR_RETURN(std::string text, ReadFileText(path));
   const std::string where = path.string();
+  HAIR_RETURN_IF_ERROR(CheckOneYamlDocument(text, where));
   RigCalibration rig;
   try {
     cv::FileStorage fs(text, cv::FileStorage::READ | cv::FileStorage::MEMORY);

@@ -1,7 +1,9 @@
 #include "common/io/session_store.h"
 
 #include <algorithm>
+#include <limits>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 
 #include "common/core/clock.h"
@@ -41,11 +43,34 @@ std::string ManifestToJson(const SessionManifest& m) {
   return j.dump(2) + "\n";
 }
 
+// An integer field (or `fallback` when it is absent). nlohmann converts a float to an integer with
+// a plain cast, undefined past the type's range, so the kind and the range are checked first.
+template <typename T>
+Result<T> IntegerField(const json& obj, const char* key, const std::string& where, std::optional<T> fallback = std::nullopt) {
+  if (!obj.is_object()) return DataLoss(where + ": " + obj.type_name() + " where an object with '" + key + "' was expected");
+  auto it = obj.find(key);
+  if (it == obj.end()) {
+    if (fallback) return *fallback;
+    return DataLoss(where + ": '" + key + "' is missing");
+  }
+  bool fits = false;
+  if (it->is_number_unsigned()) {
+    fits = it->get<uint64_t>() <= uint64_t(std::numeric_limits<T>::max());
+  } else if (it->is_number_integer()) {
+    const int64_t v = it->get<int64_t>();
+    fits = v >= int64_t(std::numeric_limits<T>::min()) && (v < 0 || uint64_t(v) <= uint64_t(std::numeric_limits<T>::max()));
+  }
+  if (!fits)
+    return DataLoss(where + ": '" + key + "' is " + it->dump() + ", expected an integer from " + std::to_string(std::numeric_limits<T>::min()) +
+                    " to " + std::to_string(std::numeric_limits<T>::max()));
+  return it->get<T>();
+}
+
 Result<SessionManifest> ManifestFromJson(const std::string& text, const std::string& where) {
   SessionManifest m;
   try {
     json j = json::parse(text);
-    m.format_version = j.at("format_version").get<int>();
+    HAIR_ASSIGN_OR_RETURN(m.format_version, IntegerField<int>(j, "format_version", where));
     if (m.format_version != 1)
       return InvalidArgument(where + ": manifest format_version " + std::to_string(m.format_version) + ", this build reads 1");
     m.capture_id = j.at("capture_id").get<std::string>();
@@ -60,17 +85,22 @@ Result<SessionManifest> ManifestFromJson(const std::string& text, const std::str
     m.source = j.value("source", "rig");
     for (const auto& js : j.at("stations")) {
       ManifestStation s;
-      s.station_id = js.at("station_id").get<int>();
+      HAIR_ASSIGN_OR_RETURN(s.station_id, IntegerField<int>(js, "station_id", where + ": stations"));
       s.present = js.value("present", false);
       s.missing_reason = js.value("missing_reason", "");
       s.clock_offset_ms = js.value("clock_offset_ms", 0.0);
       s.max_skew_ms = js.value("max_skew_ms", 0.0);
       s.frame_skews_ms = js.value("frame_skews_ms", std::vector<double>{});
-      s.depth_frames = js.value("depth_frames", 0);
+      HAIR_ASSIGN_OR_RETURN(s.depth_frames, IntegerField<int>(js, "depth_frames", where + ": stations", 0));
       m.stations.push_back(s);
     }
     for (const auto& jf : j.at("files")) {
-      m.files.push_back({jf.at("path").get<std::string>(), jf.at("size_bytes").get<uint64_t>(), jf.at("sha256").get<std::string>()});
+      ManifestFile f{jf.at("path").get<std::string>(), 0, jf.at("sha256").get<std::string>()};
+      HAIR_ASSIGN_OR_RETURN(f.size_bytes, IntegerField<uint64_t>(jf, "size_bytes", where + ": files"));
+      const fs::path p(f.path);
+      if (f.path.empty() || !p.is_relative() || p.lexically_normal().string().rfind("..", 0) == 0)
+        return DataLoss(where + ": file '" + f.path + "' is not a relative path inside the session");
+      m.files.push_back(std::move(f));
     }
   } catch (const json::exception& e) {
     return DataLoss(where + ": malformed manifest: " + e.what());

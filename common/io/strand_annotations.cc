@@ -1,6 +1,7 @@
 #include "common/io/strand_annotations.h"
 
 #include <cmath>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
 
@@ -20,10 +21,17 @@ std::string StrandWhere(const std::string& view, int strand_index, int id) {
 
 std::string Kind(const json& j) { return j.type_name(); }
 
+bool FitsInt(const json& j) {
+  if (j.is_number_unsigned()) return j.get<uint64_t>() <= uint64_t(std::numeric_limits<int>::max());
+  const int64_t v = j.get<int64_t>();
+  return v >= std::numeric_limits<int>::min() && v <= std::numeric_limits<int>::max();
+}
+
 Result<int> IntField(const json& obj, const char* key, const std::string& where) {
   auto it = obj.find(key);
   if (it == obj.end()) return DataLoss(where + ": '" + key + "' is missing, expected an integer");
   if (!it->is_number_integer()) return DataLoss(where + ": '" + key + "' is a " + Kind(*it) + ", expected an integer");
+  if (!FitsInt(*it)) return DataLoss(where + ": '" + key + "' is " + it->dump() + ", expected an integer of 32 bits");
   return it->get<int>();
 }
 
@@ -41,7 +49,7 @@ Status CheckView(const AnnotationView& v, int view_index) {
     return DataLoss(where + ": image size " + std::to_string(v.width) + " x " + std::to_string(v.height) + ", expected positive width and height");
   if (v.crop_box) {
     const auto& b = *v.crop_box;
-    if (b[2] <= 0 || b[3] <= 0 || b[0] < 0 || b[1] < 0 || b[0] + b[2] > v.width || b[1] + b[3] > v.height)
+    if (b[2] <= 0 || b[3] <= 0 || b[0] < 0 || b[1] < 0 || int64_t(b[0]) + b[2] > v.width || int64_t(b[1]) + b[3] > v.height)
       return DataLoss(where + ": crop_box [" + std::to_string(b[0]) + ", " + std::to_string(b[1]) + ", " + std::to_string(b[2]) + ", " +
                       std::to_string(b[3]) + "] is not inside the " + std::to_string(v.width) + " x " + std::to_string(v.height) +
                       " image, expected x, y >= 0, w, h > 0, x + w <= width, y + h <= height");
@@ -80,8 +88,8 @@ Result<AnnotationView> ParseView(const json& jv, int view_index) {
     if (!it->is_array() || it->size() != 4) return DataLoss(where + ": crop_box is not 4 integers, expected [x, y, w, h]");
     std::array<int, 4> b{};
     for (int i = 0; i < 4; ++i) {
-      if (!(*it)[i].is_number_integer())
-        return DataLoss(where + ": crop_box[" + std::to_string(i) + "] is a " + Kind((*it)[i]) + ", expected an integer");
+      if (!(*it)[i].is_number_integer() || !FitsInt((*it)[i]))
+        return DataLoss(where + ": crop_box[" + std::to_string(i) + "] is " + (*it)[i].dump() + ", expected an integer of 32 bits");
       b[i] = (*it)[i].get<int>();
     }
     v.crop_box = b;

@@ -6,8 +6,14 @@
 #include <pcl/point_types.h>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
 
+#include "common/io/file_util.h"
 #include "common/io/ply.h"
 
 namespace hair {
@@ -17,10 +23,56 @@ bool HasField(const pcl::PCLPointCloud2& c, const std::string& name) {
   return std::any_of(c.fields.begin(), c.fields.end(), [&](const pcl::PCLPointField& f) { return f.name == name; });
 }
 
-// PCL's reader trusts the header: an empty file, or a binary body shorter than the header
-// promises, crashes it. The header is read and checked against the file first.
+// PCL's reader trusts the header: it allocates WIDTH x HEIGHT points of the SIZE x COUNT bytes
+// the header declares before it reads a byte of the body, and an empty file or a short binary body
+// crashes it. So the header's numbers are read here first and checked against the file's size:
+// ascii needs at least 2 bytes a value, binary its point_step a point, and LZF
+// (binary_compressed) cannot expand more than about 1:100.
+Status CheckPcdSizes(const std::filesystem::path& path) {
+  const std::string where = path.string();
+  HAIR_ASSIGN_OR_RETURN(std::string text, ReadFileText(path));
+  std::istringstream lines(text.substr(0, 1 << 16));
+  std::map<std::string, std::vector<uint64_t>> numbers;
+  std::string line, data;
+  while (data.empty() && std::getline(lines, line)) {
+    std::istringstream words(line);
+    std::string key;
+    words >> key;
+    if (key == "DATA") {
+      words >> data;
+    } else if (key == "SIZE" || key == "COUNT" || key == "WIDTH" || key == "HEIGHT" || key == "POINTS") {
+      for (std::string w; words >> w;) {
+        uint64_t v = 0;
+        auto [end, ec] = std::from_chars(w.data(), w.data() + w.size(), v);
+        if (ec != std::errc() || end != w.data() + w.size() || v == 0 || v > (1u << 31))
+          return DataLoss(where + ": PCD " + key + " value '" + w + "' is not a whole number from 1 to 2^31");
+        numbers[key].push_back(v);
+      }
+    }
+  }
+  if (data.empty()) return DataLoss(where + ": not a PCD file (no DATA line in its header)");
+  const auto& size = numbers["SIZE"];
+  auto count = numbers["COUNT"];
+  if (count.empty()) count.assign(size.size(), 1);
+  if (size.empty() || count.size() != size.size() || numbers["WIDTH"].size() != 1 || numbers["HEIGHT"].size() != 1)
+    return DataLoss(where + ": the PCD header needs one SIZE and COUNT per field, a WIDTH and a HEIGHT");
+  uint64_t step = 0, values = 0;
+  for (size_t i = 0; i < size.size(); ++i) step += size[i] * count[i], values += count[i];
+  const uint64_t points = numbers["WIDTH"][0] * numbers["HEIGHT"][0];
+  const uint64_t file_bytes = text.size();
+  const bool fits = data == "ascii"    ? points * values * 2 <= file_bytes + 1
+                    : data == "binary" ? points * step <= file_bytes
+                                       : points * step <= 100 * file_bytes;
+  if (!fits)
+    return DataLoss(where + ": its header declares " + std::to_string(points) + " points of " + std::to_string(step) + " bytes, more than its " +
+                    std::to_string(file_bytes) + " bytes of " + data + " data can hold");
+  return Status::Ok();
+}
+
+// The header as PCL reads it: fields and points, and a binary body as long as they need.
 Status CheckPcdHeader(const std::filesystem::path& path, pcl::PCDReader& reader) {
   const std::string where = path.string();
+  HAIR_RETURN_IF_ERROR(CheckPcdSizes(path));
   pcl::PCLPointCloud2 header;
   Eigen::Vector4f origin;
   Eigen::Quaternionf orientation;

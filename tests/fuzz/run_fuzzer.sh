@@ -20,4 +20,4 @@ cp "$corpus"/* "$work/corpus/"
 "$fuzzer" "${opts[@]}" -max_total_time="$seconds" -print_final_stats=1 "$work/corpus" 2>&1 | tee "$work/log"
 runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$work/log")
 [[ "${runs:-0}" -gt 0 ]] || { echo "run_fuzzer.sh: libFuzzer reported no executions" >&2; exit 1; }
-echo "$(basename "$fuzzer"): $runs executions in ${seconds} s, $(grep -E '^#[0-9]+ +DONE' "$work/log" | grep -oE 'cov: [0-9]+ ft: [0-9]+')"
+echo "$(basename "$fuzzer"): $runs executions in ${seconds} s, $(grep -E '^#[0-9]+[[:space:]]+DONE' "$work/log" | grep -oE 'cov: [0-9]+ ft: [0-9]+')"
