@@ -188,7 +188,7 @@ Result<PlyData> ReadPly(const std::filesystem::path& path) {
         const Property& p = e.props[i];
         if (!p.count_type.empty()) {
           double n;
-          if (!cur.Next(p.count_type, &n) || n < 0 || n > 1e6) return DataLoss(where + ": truncated or bad list in element " + e.name);
+          if (!cur.Next(p.count_type, &n) || !(n >= 0 && n <= 1e6)) return DataLoss(where + ": truncated or bad list in element " + e.name);
           list.resize(size_t(n));
           for (auto& x : list) {
             double v;

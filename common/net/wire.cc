@@ -22,12 +22,16 @@ Status Send(zmq::socket_t& socket, const std::string& peer, const Message& messa
 }
 
 Status SendSerialized(zmq::socket_t& socket, const std::string& peer, const std::string& bytes, const std::vector<std::string_view>& blobs) {
+  // A send that would block (the peer's queue is at its high-water mark) comes back empty, not
+  // as an exception: the message was not queued, and the caller must hear so.
+  const Status full(StatusCode::kUnavailable, "send would block: the peer's queue is full; message dropped");
   try {
-    if (!peer.empty()) socket.send(zmq::buffer(peer), zmq::send_flags::sndmore | zmq::send_flags::dontwait);
-    socket.send(zmq::buffer(bytes), (blobs.empty() ? zmq::send_flags::none : zmq::send_flags::sndmore) | zmq::send_flags::dontwait);
+    if (!peer.empty() && !socket.send(zmq::buffer(peer), zmq::send_flags::sndmore | zmq::send_flags::dontwait)) return full;
+    if (!socket.send(zmq::buffer(bytes), (blobs.empty() ? zmq::send_flags::none : zmq::send_flags::sndmore) | zmq::send_flags::dontwait)) return full;
     for (size_t i = 0; i < blobs.size(); ++i)
-      socket.send(zmq::buffer(blobs[i].data(), blobs[i].size()),
-                  (i + 1 < blobs.size() ? zmq::send_flags::sndmore : zmq::send_flags::none) | zmq::send_flags::dontwait);
+      if (!socket.send(zmq::buffer(blobs[i].data(), blobs[i].size()),
+                       (i + 1 < blobs.size() ? zmq::send_flags::sndmore : zmq::send_flags::none) | zmq::send_flags::dontwait))
+        return full;
   } catch (const zmq::error_t& e) {
     return Status(StatusCode::kUnavailable, std::string("send failed: ") + e.what());
   }
