@@ -24,12 +24,17 @@ namespace hair::fuzz {
     }                                                                                    \
   } while (0)
 
-// This process's scratch folder (under $TMPDIR or /tmp), made on first use.
+// This process's scratch folder (under $TMPDIR or /tmp), made on first use and removed at exit.
+inline std::filesystem::path ScratchDirPath() { return std::filesystem::temp_directory_path() / ("hair-fuzz-" + std::to_string(getpid())); }
 inline const std::filesystem::path& ScratchDir() {
   static const std::filesystem::path dir = [] {
-    std::filesystem::path d = std::filesystem::temp_directory_path() / ("hair-fuzz-" + std::to_string(getpid()));
-    std::filesystem::create_directories(d);
-    return d;
+    std::filesystem::create_directories(ScratchDirPath());
+    // By path, not through `dir`: this handler runs after `dir` is destroyed.
+    std::atexit([] {
+      std::error_code ec;
+      std::filesystem::remove_all(ScratchDirPath(), ec);
+    });
+    return ScratchDirPath();
   }();
   return dir;
 }
