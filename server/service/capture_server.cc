@@ -109,6 +109,10 @@ Status CaptureServer::Actor::Bind() {
     for (zmq::socket_t* s : {&stations_, &operators_}) {
       s->set(zmq::sockopt::linger, 0);
       s->set(zmq::sockopt::router_mandatory, false);
+      // A frame larger than a whole message may be is never read into memory: ZeroMQ drops the
+      // peer when the frame's header announces it. Frames under it are counted and dropped by
+      // net::Receive against o_.limits, before anything is parsed.
+      s->set(zmq::sockopt::maxmsgsize, int64_t(o_.limits.max_message_bytes));
     }
     if (!o_.insecure) {
       HAIR_ASSIGN_OR_RETURN(net::CurveKeyPair server, net::ReadCurveKeyFile(o_.keys_dir / "server.key"));

@@ -174,6 +174,12 @@ TEST_F(Security, AnOversizedMessageIsDroppedBeforeItIsParsedAndTheServerCarriesO
   EXPECT_EQ(reason_of(station.Next(10000)).reason, net::RejectReason::kTooLarge);
   EXPECT_EQ(StationsListed(), 0u) << "the oversized hello registered nobody";
 
+  // One frame larger than a whole message may be: ZeroMQ drops the peer on the frame's header,
+  // before reading it (no reply, where frames under the limit got TOO_LARGE above).
+  CurvePeer huge(operators_, keys_ / "operators" / "operator-1.key", keys_ / "server.pub");
+  huge.Send(net::ListSessionsRequest{}, {std::string(80u << 20, 'x')});
+  EXPECT_FALSE(huge.Next(3000).has_value()) << "an 80 MiB frame is never read, so never answered";
+
   int code = -1;
   EXPECT_TRUE(Ctl("--timeout-ms 3000 status", &code).value("ok", false)) << "the server carries on: " << last_out_;
   EXPECT_TRUE(server_->Running());
