@@ -41,4 +41,7 @@ export LSAN_OPTIONS="suppressions=$supp/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$supp/tsan.supp"
 cd "$dir"
-ctest -LE "hardware|browser|fuzz" "${select[@]}" --output-on-failure -j "$(nproc)" --timeout 1800
+# With --targets, the tests of the targets left unbuilt are not run (ctest names them *_NOT_BUILT).
+skip=()
+if [[ ${#targets[@]} -gt 0 ]]; then skip=(-E _NOT_BUILT); fi
+ctest -LE "hardware|browser|fuzz" "${select[@]}" ${skip[@]+"${skip[@]}"} --output-on-failure -j "$(nproc)" --timeout 1800
