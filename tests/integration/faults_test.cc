@@ -241,9 +241,10 @@ TEST_F(Faults, ANodeClockThatJumpsASecondIsResyncedAndLaterCapturesKeepTheirSkew
   EXPECT_NE(nodes_[1]->Log().find("the node clock stepped by +"), std::string::npos) << nodes_[1]->Log();
   EXPECT_NE(nodes_[2]->Log().find("the node clock stepped by -"), std::string::npos) << nodes_[2]->Log();
 
-  // The device-clock mapping follows a stepped clock within 10 frames (0.33 s at 30 fps); a
-  // capture started sooner than that on two loaded cores was seen with one station's frames still
-  // timed by the old mapping (1 s off), so the captures start 2 s after the sync recovered.
+  // The ring's frames keep the node-clock stamps they were read with: after a 1 s step back, the
+  // frames from before it look up to 1 s later than they were, and a capture 0.2 s after the
+  // recovery was seen taking them (station 3's frames 1 s off). The ring does not re-stamp its
+  // frames on a step yet, so the captures start 2 s after the sync recovered, past that second.
   std::this_thread::sleep_for(std::chrono::seconds(2));
   double worst_move_ms = 0, worst_skew_ms = 0;
   for (int k = 0; k < 3; ++k) {
