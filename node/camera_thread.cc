@@ -145,15 +145,13 @@ void CameraThread::Loop() {
     }
     last_index = d->frame_index;
     RingFrame f;
-    const int mapper_steps = mapper.steps();
-    f.node_time_ns = mapper.Map(d->device_timestamp_us, NodeClockFromMonotonicNs(d->host_monotonic_ns));
-    if (mapper.steps() != mapper_steps)
-      spdlog::warn("station {}: the node clock stepped ahead of the device clock; frame times follow it from frame {}", options_.station_id,
-                   d->frame_index);
     f.device_timestamp_us = d->device_timestamp_us;
     f.depth = std::move(d->depth);
     f.color = color.color;
-    ring_.Push(std::move(f));
+    const int mapper_steps = mapper.steps();
+    if (size_t moved = StampAndPush(mapper, ring_, std::move(f), NodeClockFromMonotonicNs(d->host_monotonic_ns)); moved > 0)
+      spdlog::warn("station {}: the node clock stepped {} the device clock at frame {}; the {} frames in the ring are re-stamped on it",
+                   options_.station_id, mapper.steps() != mapper_steps ? "ahead of" : "back against", d->frame_index, moved);
   }
 }
 

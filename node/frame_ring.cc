@@ -43,6 +43,27 @@ std::optional<int64_t> FrameRing::NewestTimeNs() const {
   return frames_.back().node_time_ns;
 }
 
+size_t FrameRing::Restamp(int64_t offset_ns) {
+  std::lock_guard<std::mutex> lock(mu_);
+  size_t moved = 0;
+  for (auto& f : frames_) {
+    const int64_t t = int64_t(f.device_timestamp_us) * 1000 + offset_ns;
+    moved += t != f.node_time_ns;
+    f.node_time_ns = t;
+  }
+  return moved;
+}
+
+size_t StampAndPush(DeviceClockMapper& mapper, FrameRing& ring, RingFrame frame, int64_t host_ns) {
+  const int64_t before = mapper.offset_ns();
+  const bool first = ring.pushed() == 0;
+  frame.node_time_ns = mapper.Map(frame.device_timestamp_us, host_ns);
+  size_t moved = 0;
+  if (!first && std::llabs(mapper.offset_ns() - before) > mapper.step_ns()) moved = ring.Restamp(mapper.offset_ns());
+  ring.Push(std::move(frame));
+  return moved;
+}
+
 Result<FrameChoice> ChooseFrames(const std::vector<int64_t>& t, int64_t trigger_ns, int n) {
   if (n < 1) return InvalidArgument("frames to average must be at least 1");
   if (t.empty()) return FailedPrecondition("no frames in the ring buffer around the trigger time");
@@ -73,8 +94,8 @@ int64_t DeviceClockMapper::Map(uint64_t device_us, int64_t host_ns) {
   }
   gaps_.push_back(gap);
   while (gaps_.size() > window_) gaps_.pop_front();
-  const int64_t best = *std::min_element(gaps_.begin(), gaps_.end());
-  return int64_t(device_us) * 1000 + best;
+  offset_ns_ = *std::min_element(gaps_.begin(), gaps_.end());
+  return int64_t(device_us) * 1000 + offset_ns_;
 }
 
 }  // namespace hair::node

@@ -39,6 +39,9 @@ class FrameRing {
   size_t CountSince(int64_t from_ns) const;
   std::optional<int64_t> NewestTimeNs() const;
   uint64_t pushed() const;
+  // Puts every frame's node_time_ns at its device timestamp plus offset_ns (the device-to-node
+  // offset after the node clock stepped); returns how many frames it moved.
+  size_t Restamp(int64_t offset_ns);
 
  private:
   size_t capacity_;
@@ -67,6 +70,9 @@ class DeviceClockMapper {
       : window_(window), step_frames_(step_frames), step_ns_(step_ns) {}
   // Feeds one frame's device stamp and the host time it was read; returns its host time.
   int64_t Map(uint64_t device_us, int64_t host_ns);
+  // The device-to-host offset the last Map used (host ns = device us x 1000 + offset).
+  int64_t offset_ns() const { return offset_ns_; }
+  int64_t step_ns() const { return step_ns_; }
   // Restarts of the window for a host clock that stepped ahead.
   int steps() const { return steps_; }
 
@@ -76,6 +82,14 @@ class DeviceClockMapper {
   std::deque<int64_t> gaps_;
   size_t late_in_a_row_ = 0;
   int steps_ = 0;
+  int64_t offset_ns_ = 0;
 };
+
+// Stamps a frame read at host_ns (the node clock) through the mapper and pushes it. When the
+// mapper's offset moved by more than its step threshold (the node clock stepped, back at once or
+// ahead after its step frames), the frames already in the ring are re-stamped on the new offset
+// first, so that a capture never takes a frame from before the step for one after it. Returns
+// how many frames were re-stamped (0 on no step).
+size_t StampAndPush(DeviceClockMapper& mapper, FrameRing& ring, RingFrame frame, int64_t host_ns);
 
 }  // namespace hair::node

@@ -4,6 +4,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "common/codec/jpeg_region.h"
+
 namespace hair {
 namespace {
 
@@ -19,6 +21,7 @@ Result<Bytes> Encode(const char* ext, const cv::Mat& m, const std::vector<int>& 
 
 Result<cv::Mat> Decode(std::span<const uint8_t> bytes, int flags, const char* what) {
   if (bytes.empty()) return DataLoss(std::string(what) + ": empty buffer");
+  HAIR_RETURN_IF_ERROR(CheckDeclaredImageSize(bytes, what));
   cv::Mat m;
   try {
     cv::Mat buf(1, int(bytes.size()), CV_8U, const_cast<uint8_t*>(bytes.data()));

@@ -47,6 +47,14 @@ Status DecodeRegion(std::span<const uint8_t> jpeg, const int x0, const int y0, c
   jpeg_create_decompress(&cinfo);
   jpeg_mem_src(&cinfo, jpeg.data(), static_cast<unsigned long>(jpeg.size()));
   jpeg_read_header(&cinfo, TRUE);
+  if (int64_t(cinfo.image_width) * cinfo.image_height > kMaxImagePixels) {
+    const std::string size = std::to_string(cinfo.image_width) + " x " + std::to_string(cinfo.image_height);
+    jpeg_destroy_decompress(&cinfo);
+    return DataLoss("JPEG: declares " + size + " pixels, more than the " + std::to_string(kMaxImagePixels) + " a still may have");
+  }
+  // The coefficient buffer of a progressive image is the one large allocation: bound it, so
+  // that libjpeg fails (it has no backing store) rather than the process running out of memory.
+  cinfo.mem->max_memory_to_use = 1L << 30;
   cinfo.out_color_space = space;
   jpeg_start_decompress(&cinfo);
   out.full_width = int(cinfo.output_width), out.full_height = int(cinfo.output_height);
@@ -70,6 +78,48 @@ Status DecodeRegion(std::span<const uint8_t> jpeg, const int x0, const int y0, c
 }
 
 }  // namespace
+
+Result<ImageSize> ReadJpegSize(std::span<const uint8_t> jpeg) {
+  if (jpeg.size() < 4) return DataLoss("JPEG: " + std::to_string(jpeg.size()) + " bytes is not an image");
+  jpeg_decompress_struct cinfo;
+  ErrorManager err;
+  cinfo.err = jpeg_std_error(&err.pub);
+  err.pub.error_exit = OnError;
+  err.pub.emit_message = [](j_common_ptr, int) {};  // the decoders judge the warnings; a size needs none
+  ImageSize size;
+  if (setjmp(err.jump)) {
+    jpeg_destroy_decompress(&cinfo);
+    return DataLoss(std::string("JPEG header: ") + err.message);
+  }
+  jpeg_create_decompress(&cinfo);
+  jpeg_mem_src(&cinfo, jpeg.data(), static_cast<unsigned long>(jpeg.size()));
+  jpeg_read_header(&cinfo, TRUE);
+  size.width = int(cinfo.image_width), size.height = int(cinfo.image_height);
+  jpeg_destroy_decompress(&cinfo);
+  return size;
+}
+
+Status CheckDeclaredImageSize(std::span<const uint8_t> bytes, const std::string& what) {
+  ImageSize size;
+  static constexpr uint8_t kPng[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (bytes.size() >= 24 && std::equal(kPng, kPng + 8, bytes.begin())) {
+    // The IHDR chunk comes first: its width and height, big-endian, at bytes 16 and 20.
+    auto be32 = [&](size_t at) { return uint32_t(bytes[at]) << 24 | uint32_t(bytes[at + 1]) << 16 | uint32_t(bytes[at + 2]) << 8 | bytes[at + 3]; };
+    if (be32(16) > (1u << 30) || be32(20) > (1u << 30))
+      return DataLoss(what + ": the PNG declares " + std::to_string(be32(16)) + " x " + std::to_string(be32(20)) + " pixels");
+    size = {int(be32(16)), int(be32(20))};
+  } else if (bytes.size() >= 4 && bytes[0] == 0xff && bytes[1] == 0xd8) {
+    auto jpeg = ReadJpegSize(bytes);
+    if (!jpeg.ok()) return DataLoss(what + ": " + jpeg.status().message());
+    size = *jpeg;
+  } else {
+    return Status::Ok();
+  }
+  if (size.width <= 0 || size.height <= 0 || int64_t(size.width) * size.height > kMaxImagePixels)
+    return DataLoss(what + ": declares " + std::to_string(size.width) + " x " + std::to_string(size.height) + " pixels; a still may have from 1 to " +
+                    std::to_string(kMaxImagePixels));
+  return Status::Ok();
+}
 
 Result<JpegRegion> DecodeJpegGrayRegion(std::span<const uint8_t> jpeg, const int x0, const int y0, const int width, const int height) {
   JpegRegion out;

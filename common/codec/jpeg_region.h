@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "common/core/status.h"
@@ -23,5 +24,21 @@ struct JpegRegion {
 Result<JpegRegion> DecodeJpegGrayRegion(std::span<const uint8_t> jpeg, int x0, int y0, int width, int height);
 // The same rectangle as interleaved 8-bit RGB (3 bytes per pixel): the DSLR texture of a head.
 Result<JpegRegion> DecodeJpegRgbRegion(std::span<const uint8_t> jpeg, int x0, int y0, int width, int height);
+
+// The most pixels a still may have for the decoders here to decode it: 160 megapixels, beyond
+// any DSLR sensor. A progressive JPEG is decoded through a buffer of every coefficient of the
+// image, about 6 bytes a pixel, so a 1 kB file that declares 60000 x 60000 pixels would
+// otherwise take gigabytes before the first row.
+inline constexpr int64_t kMaxImagePixels = 160'000'000;
+
+struct ImageSize {
+  int width = 0, height = 0;
+};
+// The size a JPEG's header declares (its frame header, read by libjpeg); DataLoss when the
+// header does not read.
+Result<ImageSize> ReadJpegSize(std::span<const uint8_t> jpeg);
+// Fails with DataLoss, naming `what`, when a JPEG or PNG declares more than kMaxImagePixels
+// (or a zero side); other formats and buffers too short to tell pass.
+Status CheckDeclaredImageSize(std::span<const uint8_t> bytes, const std::string& what);
 
 }  // namespace hair

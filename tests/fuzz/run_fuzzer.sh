@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # Runs one fuzz target the way ctest does: its regression inputs once each, then libFuzzer for
 # SECONDS over a scratch copy of its seed corpus. Fails on any finding (ASan, UBSan, a failed
-# check, a timeout or running out of memory) and keeps the input in ARTIFACTS.
+# check, a timeout or running out of memory) and keeps the input in ARTIFACTS. The mutations start
+# from a fixed seed (HAIR_FUZZ_SEED, default 1), so that a CI run repeats the last one's path as
+# far as its speed takes it: new ground is for the long campaign (deploy/fuzz.sh), which seeds at
+# random, and its findings come back here as regression inputs.
 #   run_fuzzer.sh FUZZER CORPUS REGRESSIONS SECONDS ARTIFACTS
 set -euo pipefail
 fuzzer=$1 corpus=$2 regressions=$3 seconds=$4 artifacts=$5
@@ -17,7 +20,7 @@ if [[ -d "$regressions" && -n "$(ls -A "$regressions")" ]]; then
 fi
 mkdir "$work/corpus"
 cp "$corpus"/* "$work/corpus/"
-"$fuzzer" "${opts[@]}" -max_total_time="$seconds" -print_final_stats=1 "$work/corpus" 2>&1 | tee "$work/log"
+"$fuzzer" "${opts[@]}" -seed="${HAIR_FUZZ_SEED:-1}" -max_total_time="$seconds" -print_final_stats=1 "$work/corpus" 2>&1 | tee "$work/log"
 runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$work/log")
 [[ "${runs:-0}" -gt 0 ]] || { echo "run_fuzzer.sh: libFuzzer reported no executions" >&2; exit 1; }
 echo "$(basename "$fuzzer"): $runs executions in ${seconds} s, $(grep -E '^#[0-9]+[[:space:]]+DONE' "$work/log" | grep -oE 'cov: [0-9]+ ft: [0-9]+')"

@@ -15,7 +15,7 @@ hair_test(sim_shading_test SOURCES sim/hair_shading_test.cc LINK hair::sim LABEL
 hair_test(eval_test SOURCES eval/strand_metrics_test.cc eval/surface_distance_test.cc eval/calibration_error_test.cc eval/dslr_mapping_test.cc
   eval/realism_test.cc eval/visible_strands_test.cc eval/annotation_synth_test.cc eval/root_metrics_test.cc LINK hair::eval LABELS unit)
 hair_test(eval_realdata_test SOURCES eval/realism_realdata_test.cc LINK hair::eval hair::io LABELS realdata)
-hair_test(export_test SOURCES export/contact_sheet_test.cc export/strand_obj_test.cc export/blender_scene_test.cc
+hair_test(export_test SOURCES export/contact_sheet_test.cc export/strand_obj_test.cc export/blender_scene_test.cc export/point_cloud_file_test.cc
   LINK hair::export hair::sim hair::geometry hair::opencv nlohmann_json::nlohmann_json LABELS unit)
 hair_test(pipeline_test SOURCES pipeline/calibration_inputs_test.cc pipeline/fuse_session_test.cc pipeline/reconstruct_test.cc
   LINK hair::pipeline hair::sim nlohmann_json::nlohmann_json LABELS unit)

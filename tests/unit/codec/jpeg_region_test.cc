@@ -59,5 +59,48 @@ TEST(JpegRegion, ACorruptOrTruncatedJpegIsAnError) {
   EXPECT_FALSE(DecodeJpegGrayRegion(Bytes{}, 0, 0, 10, 10).ok());
 }
 
+// Sets the size a JPEG's frame header (SOF0 or SOF2) declares.
+Bytes WithDeclaredSize(Bytes jpeg, int width, int height) {
+  for (size_t i = 2; i + 9 < jpeg.size(); ++i)
+    if (jpeg[i] == 0xff && (jpeg[i + 1] == 0xc0 || jpeg[i + 1] == 0xc2)) {
+      jpeg[i + 5] = uint8_t(height >> 8), jpeg[i + 6] = uint8_t(height);
+      jpeg[i + 7] = uint8_t(width >> 8), jpeg[i + 8] = uint8_t(width);
+      return jpeg;
+    }
+  ADD_FAILURE() << "no frame header";
+  return jpeg;
+}
+
+// A 1 kB still that declares 60000 x 60000 pixels is refused by its header, before a decoder
+// allocates the gigabytes such an image needs (a progressive one buffers every coefficient).
+TEST(JpegRegion, AStillThatDeclaresMorePixelsThanAnyCameraIsRefusedBeforeDecoding) {
+  Fixture f = Make();
+  auto size = ReadJpegSize(f.jpeg);
+  ASSERT_TRUE(size.ok()) << size.status().ToString();
+  EXPECT_EQ(size->width, 1000);
+  EXPECT_EQ(size->height, 700);
+  const Bytes huge = WithDeclaredSize(f.jpeg, 60000, 60000);
+  EXPECT_EQ(ReadJpegSize(huge)->width, 60000);
+  auto region = DecodeJpegGrayRegion(huge, 0, 0, 16, 16);
+  ASSERT_FALSE(region.ok());
+  EXPECT_NE(region.status().message().find("60000 x 60000"), std::string::npos) << region.status().ToString();
+  int w = 0, h = 0;
+  auto reduced = DecodeGrayReduced(huge, 4, &w, &h);
+  ASSERT_FALSE(reduced.ok());
+  EXPECT_NE(reduced.status().message().find("60000 x 60000"), std::string::npos) << reduced.status().ToString();
+  EXPECT_FALSE(DecodeColor(huge).ok());
+  // Within the bound (12000 x 8000 = 96 MP) the header is no reason to refuse; the cut body is.
+  EXPECT_TRUE(CheckDeclaredImageSize(WithDeclaredSize(f.jpeg, 12000, 8000), "still").ok());
+  // A PNG's IHDR is read the same way.
+  ColorImage small(4, 3);
+  Bytes png = *EncodeColorPng(small);
+  EXPECT_TRUE(CheckDeclaredImageSize(png, "png").ok());
+  png[16] = 0, png[17] = 1, png[18] = 0, png[19] = 0;  // width 65536
+  png[20] = 0, png[21] = 1, png[22] = 0, png[23] = 0;  // height 65536
+  auto big_png = DecodeColor(png);
+  ASSERT_FALSE(big_png.ok());
+  EXPECT_NE(big_png.status().message().find("65536 x 65536"), std::string::npos) << big_png.status().ToString();
+}
+
 }  // namespace
 }  // namespace hair

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
+
 namespace hair::node {
 namespace {
 
@@ -79,6 +81,59 @@ TEST(DeviceClockMapper, AReaderStalledForAFewFramesIsNoStep) {
   const int64_t next = m.Map(109 * 33'333, 5'000'000'000LL + 109LL * 33'333'000 + 3'000'000);
   EXPECT_EQ(m.steps(), 0);
   EXPECT_EQ(next, 5'000'000'000LL + 109LL * 33'333'000 + 2'000'000);
+}
+
+// The node clock steps 1 s back, then 1 s ahead, while frames stream into a 90-frame ring: after
+// each step every frame in the ring sits at its device time on the new clock, so a trigger on the
+// new clock finds the frames taken then, never ones from before the step.
+TEST(StampAndPush, RestampsTheRingWhenTheNodeClockSteps) {
+  DeviceClockMapper mapper;
+  FrameRing ring(90);
+  auto device_us = [](int i) { return uint64_t(i) * 33'333; };
+  int64_t step_ns = 0;
+  auto push = [&](int i) {
+    RingFrame f;
+    f.device_timestamp_us = device_us(i);
+    return StampAndPush(mapper, ring, f, 5'000'000'000LL + int64_t(device_us(i)) * 1000 + 2'000'000 + (i % 3) * 1'000'000 + step_ns);
+  };
+  // Where frame i belongs on the node clock with the step in force now.
+  auto node_ns = [&](int i) { return 5'000'000'000LL + int64_t(device_us(i)) * 1000 + 2'000'000 + step_ns; };
+  int i = 0;
+  for (; i < 201; ++i) EXPECT_EQ(push(i), 0u) << "no step yet, frame " << i;  // frame 201 is read with the least lag
+  step_ns = -1'000'000'000;
+  EXPECT_EQ(push(i++), 90u) << "the step back moves the 90 frames at once";
+  for (const RingFrame& f : ring.Between(INT64_MIN, INT64_MAX)) {
+    const int k = int(f.device_timestamp_us / 33'333);
+    EXPECT_EQ(f.node_time_ns, node_ns(k)) << "frame " << k << " after the step back";
+  }
+  // A trigger 1 s before the newest frame on the new clock: the frames there are the 30 taken
+  // then, not the last pre-step ones, which the old stamps put there.
+  const auto around = ring.Between(node_ns(i - 31), node_ns(i - 30));
+  ASSERT_EQ(around.size(), 2u);
+  EXPECT_EQ(around.front().device_timestamp_us, device_us(i - 31));
+
+  for (int k = 0; k < 100; ++k, ++i) push(i);
+  step_ns = 0;
+  size_t moved = 0;
+  for (int k = 0; k < 30; ++k, ++i) moved += push(i);
+  EXPECT_EQ(mapper.steps(), 1);
+  EXPECT_EQ(moved, 90u) << "the step ahead moves the ring once, when the mapper restarts";
+  for (const RingFrame& f : ring.Between(INT64_MIN, INT64_MAX)) {
+    const int k = int(f.device_timestamp_us / 33'333);
+    EXPECT_EQ(f.node_time_ns, node_ns(k)) << "frame " << k << " after the step ahead";
+  }
+}
+
+TEST(StampAndPush, ReadJitterIsNoStep) {
+  DeviceClockMapper mapper;
+  FrameRing ring(90);
+  size_t moved = 0;
+  for (int i = 0; i < 300; ++i) {
+    RingFrame f;
+    f.device_timestamp_us = uint64_t(i) * 33'333;
+    moved += StampAndPush(mapper, ring, f, 5'000'000'000LL + int64_t(f.device_timestamp_us) * 1000 + 2'000'000 + (i * 7 % 11) * 3'000'000);
+  }
+  EXPECT_EQ(moved, 0u);
 }
 
 }  // namespace
