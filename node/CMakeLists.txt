@@ -4,6 +4,7 @@ hair_library(node_sim_uri SOURCES openni2_driver/sim_uri.cc PUBLIC_LINK hair::co
 hair_library(node_sim SOURCES openni2_driver/sim_station.cc PUBLIC_LINK hair::node_sim_uri hair::sim)
 hair_library(node_core SOURCES frame_ring.cc node_clock.cc PUBLIC_LINK hair::core)
 
+if(NOT HAIR_FUZZ_ONLY)  # the fuzz build needs the libraries only
 # The plugin OpenNI2 loads from its driver repository. `cmake --install build --component
 # openni2-driver` puts it there (deploy/build.sh does this).
 add_library(HairSimDriver MODULE openni2_driver/hair_sim_driver.cc)
@@ -12,6 +13,7 @@ target_compile_options(HairSimDriver PRIVATE -Wall -Wextra -Wno-unused-parameter
 # Debian's OpenNI2 loads the drivers named lib*.so.0 in its repository.
 set_target_properties(HairSimDriver PROPERTIES SUFFIX ".so.0")
 install(TARGETS HairSimDriver LIBRARY DESTINATION "${HAIR_OPENNI2_DRIVER_DIR}" COMPONENT openni2-driver)
+endif()
 
 hair_library(node_devices SOURCES devices/openni2_camera.cc devices/usb_devices.cc
   devices/jpeg_info.cc devices/gphoto2_camera.cc devices/v4l2_camera.cc
@@ -25,5 +27,7 @@ hair_library(node_sim_dslr SOURCES devices/sim_dslr.cc PUBLIC_LINK hair::node_si
 hair_library(node_station SOURCES camera_thread.cc capture_job.cc station_actor.cc station.cc
   PUBLIC_LINK hair::net hair::node_core hair::node_devices
   PRIVATE_LINK hair::node_sim_dslr hair::node_sim hair::codec hair::geometry spdlog::spdlog)
-hair_tool(hair-node SOURCES hair_node_main.cc LINK hair::node_station CLI11::CLI11 spdlog::spdlog)
-install(TARGETS hair-node RUNTIME DESTINATION bin)
+if(NOT HAIR_FUZZ_ONLY)
+  hair_tool(hair-node SOURCES hair_node_main.cc LINK hair::node_station CLI11::CLI11 spdlog::spdlog)
+  install(TARGETS hair-node RUNTIME DESTINATION bin)
+endif()

@@ -1,5 +1,7 @@
 #include "node/capture_job.h"
 
+#include <fmt/format.h>
+
 #include <chrono>
 #include <climits>
 #include <future>
@@ -79,6 +81,20 @@ std::future<Result<DslrStill>> StillAt(std::shared_ptr<StillCamera> still, int64
 Status CaptureJobOptions::Validate() const {
   if (frame_period_ns <= 0) return InvalidArgument("capture job: frame_period_ns must be positive");
   if (late_frames_grace_ns <= 0) return InvalidArgument("capture job: late_frames_grace_ns must be positive");
+  if (max_trigger_lead_ns <= 0) return InvalidArgument("capture job: max_trigger_lead_ns must be positive");
+  return Status::Ok();
+}
+
+Status CheckCaptureCommand(const CaptureJobOptions& o, const net::CaptureCommand& command, const int64_t server_now_ns, const size_t ring_capacity) {
+  if (command.depth_frames > ring_capacity)
+    return InvalidArgument("capture " + command.capture_id + " asks for " + std::to_string(command.depth_frames) +
+                           " depth frames; the ring holds " + std::to_string(ring_capacity));
+  int64_t lead = 0;
+  const int64_t ring_span_ns = int64_t(ring_capacity + 1) * o.frame_period_ns;
+  if (__builtin_sub_overflow(command.trigger_server_ns, server_now_ns, &lead) || lead > o.max_trigger_lead_ns || lead < -ring_span_ns)
+    return InvalidArgument(fmt::format("capture {}: its trigger lies {:.1f} s from now on the server clock; a trigger may lie up to {:g} s ahead and {:.2f} s back (the ring)",
+                                       command.capture_id, (double(command.trigger_server_ns) - double(server_now_ns)) * 1e-9,
+                                       o.max_trigger_lead_ns * 1e-9, ring_span_ns * 1e-9));
   return Status::Ok();
 }
 

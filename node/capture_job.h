@@ -24,6 +24,9 @@ struct CaptureJobOptions {
   int64_t frame_period_ns = 33'333'333;
   // How long past the last frame's due time the job waits for it to reach the ring, ns (> 0).
   int64_t late_frames_grace_ns = 2'000'000'000;
+  // How far ahead of the node's reading of the server clock a trigger may lie, ns (> 0): the
+  // server's trigger margin is at most 10 s, and a job waits for its trigger.
+  int64_t max_trigger_lead_ns = 15'000'000'000;
   Status Validate() const;
 };
 
@@ -85,5 +88,11 @@ CaptureOutput RunCaptureJob(const CaptureJobOptions& options, const CaptureJob& 
 
 // The reply to a command the station cannot take on: ok = false with this error.
 net::CaptureResult RefusedCapture(const net::CaptureCommand& command, int station_id, const std::string& error);
+
+// Whether the station can take this command at server time server_now_ns: its trigger no more
+// than max_trigger_lead_ns ahead and no older than the frames a ring of ring_capacity frames
+// holds, and no more depth frames (0 means 1) than that ring holds. A command from a confused or
+// hostile server is refused with the reason, before a job waits for it.
+Status CheckCaptureCommand(const CaptureJobOptions& options, const net::CaptureCommand& command, int64_t server_now_ns, size_t ring_capacity);
 
 }  // namespace hair::node

@@ -180,6 +180,11 @@ void StationActor::OnCaptureCommand(const net::CaptureCommand& command, uint64_t
     Send(RefusedCapture(command, options_.station_id, "no clock estimate yet"), message_id);
     return;
   }
+  if (Status s = CheckCaptureCommand(options_.capture, command, clock_.estimate().NodeToServer(NodeClockNs()), parts_.ring->capacity()); !s.ok()) {
+    spdlog::warn("station {}: {}", options_.station_id, s.message());
+    Send(RefusedCapture(command, options_.station_id, s.message()), message_id);
+    return;
+  }
   spdlog::info("station {}: capture {} at T = {:.3f} s (server clock), {} frames", options_.station_id, command.capture_id,
                command.trigger_server_ns * 1e-9, command.depth_frames);
   CaptureJob job{command, options_.station_id, clock_.estimate()};

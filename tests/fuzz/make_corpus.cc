@@ -70,6 +70,9 @@ std::string WireInput(bool to_node, const net::Message& m, const std::vector<std
   return out;
 }
 
+// The node_handlers target's input: u16-length frames, the envelope first.
+std::string NodeInput(const net::Message& m) { return WireInput(true, m).substr(1); }
+
 Intrinsics Kinect() { return {640, 480, 525, 525, 319.5, 239.5, {0.1, -0.2, 0, 0, 0.05}}; }
 
 }  // namespace
@@ -145,6 +148,17 @@ int main(int argc, char** argv) {
   Put("wire", "capture_command", WireInput(true, {10, 0, net::CaptureCommand{"c-1", net::CaptureKind::kCalibration, 5'000'000'000, 5, true, "calib"}}));
   Put("wire", "clock_pong", WireInput(true, {11, 3, net::ClockPong{7, 1234567890, 5'000'000'000, 5'000'000'100}}));
   Put("wire", "reject", WireInput(true, {12, 1, net::Reject{net::RejectReason::kDuplicateStation, "station 2 is live"}}));
+  // The station's handlers: every message the server sends a node, and some it should not. The
+  // target's server clock reads 1000 s, with ring frames about it (node_handlers_fuzz.cc).
+  constexpr int64_t kServerNow = 1'000'000'000'000;
+  Put("node_handlers", "welcome", NodeInput({9, 1, net::Welcome{2, "hair-server 0.1.0", 1000}}));
+  Put("node_handlers", "reject_duplicate", NodeInput({12, 1, net::Reject{net::RejectReason::kDuplicateStation, "station 2 is live"}}));
+  Put("node_handlers", "reject_version", NodeInput({12, 1, net::Reject{net::RejectReason::kVersionMismatch, "protocol 2"}}));
+  Put("node_handlers", "clock_pong", NodeInput({11, 3, net::ClockPong{7, 1234567890, kServerNow, kServerNow + 100}}));
+  Put("node_handlers", "capture_now", NodeInput({10, 0, net::CaptureCommand{"c-1", net::CaptureKind::kHair, kServerNow, 4, false, "wig"}}));
+  Put("node_handlers", "capture_calibration", NodeInput({10, 0, net::CaptureCommand{"c-2", net::CaptureKind::kCalibration, kServerNow - 66'666'666, 2, true, "calib"}}));
+  Put("node_handlers", "capture_far_ahead", NodeInput({10, 0, net::CaptureCommand{"c-3", net::CaptureKind::kHair, kServerNow + 3'600'000'000'000, 4, false, ""}}));
+  Put("node_handlers", "heartbeat_unexpected", NodeInput({2, 0, net::Heartbeat{}}));
   Put("wire", "job_progress", WireInput(true, {13, 7, net::JobProgress{"job-1", net::JobState::kRunning, "fusion", 0.4, "icp", ""}}));
 
   // Session manifest, listing the file the fuzz target's scratch session holds.

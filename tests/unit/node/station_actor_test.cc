@@ -6,6 +6,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <tuple>
+
 #include <atomic>
 
 #include "common/core/clock.h"
@@ -282,6 +284,47 @@ TEST_F(StationActorTest, ACaptureRunsAsAJobAndItsReplyCarriesTheBlobs) {
   EXPECT_EQ(r.blobs[0].name, "depth");
   EXPECT_EQ(reply->blobs[0].size(), r.blobs[0].size_bytes);
   EXPECT_EQ(actor_->jobs_in_flight(), 0u);
+}
+
+// A command no capture can satisfy is refused at once, with its reason, and starts no job:
+// before, a trigger an hour ahead held a job (and its still) for an hour, and one at INT64_MAX
+// overflowed the job's arithmetic.
+TEST_F(StationActorTest, ACommandWithAnImpossibleTriggerOrFrameCountIsRefusedAtOnce) {
+  Welcome();
+  SyncClock();
+  const int64_t now = MonotonicNs();  // the server clock equals the node clock here
+  const std::vector<std::tuple<int64_t, uint32_t, std::string>> cases = {
+      {now + 3600'000'000'000LL, 4, "3600."},
+      {INT64_MAX, 4, "trigger lies"},
+      {INT64_MIN, 4, "trigger lies"},
+      {now - 10'000'000'000LL, 4, "-10."},
+      {now, 1'000'000'000u, "asks for 1000000000 depth frames; the ring holds 90"},
+  };
+  uint64_t id = 50;
+  for (const auto& [trigger, frames, expected] : cases) {
+    net::CaptureCommand c;
+    c.capture_id = "c" + std::to_string(id);
+    c.trigger_server_ns = trigger;
+    c.depth_frames = frames;
+    ToStation(c, id);
+    auto reply = Next<net::CaptureResult>();
+    ASSERT_TRUE(reply);
+    const auto& r = std::get<net::CaptureResult>(reply->message.payload);
+    EXPECT_FALSE(r.ok);
+    EXPECT_EQ(reply->message.reply_to, id);
+    EXPECT_NE(r.error.find(expected), std::string::npos) << r.error;
+    EXPECT_EQ(actor_->jobs_in_flight(), 0u) << "no job for " << r.error;
+    ++id;
+  }
+  // A trigger within the bounds still runs.
+  net::CaptureCommand ok;
+  ok.capture_id = "fine";
+  ok.trigger_server_ns = FillRing();
+  ok.depth_frames = 4;
+  ToStation(ok, 99);
+  auto reply = Next<net::CaptureResult>(5000);
+  ASSERT_TRUE(reply);
+  EXPECT_TRUE(std::get<net::CaptureResult>(reply->message.payload).ok) << std::get<net::CaptureResult>(reply->message.payload).error;
 }
 
 TEST_F(StationActorTest, AVersionMismatchRefusesTheStationForGood) {
