@@ -241,11 +241,11 @@ TEST_F(Faults, ANodeClockThatJumpsASecondIsResyncedAndLaterCapturesKeepTheirSkew
   EXPECT_NE(nodes_[1]->Log().find("the node clock stepped by +"), std::string::npos) << nodes_[1]->Log();
   EXPECT_NE(nodes_[2]->Log().find("the node clock stepped by -"), std::string::npos) << nodes_[2]->Log();
 
-  // The ring's frames keep the node-clock stamps they were read with: after a 1 s step back, the
-  // frames from before it look up to 1 s later than they were, and a capture 0.2 s after the
-  // recovery was seen taking them (station 3's frames 1 s off). The ring does not re-stamp its
-  // frames on a step yet, so the captures start 2 s after the sync recovered, past that second.
-  std::this_thread::sleep_for(std::chrono::seconds(2));
+  // The ring's frames were stamped on the node clock when they were read: on a step the node
+  // re-stamps them on the device clock's new offset (at once on a step back, after the ten frames
+  // that show a step ahead, while a capture waits for its frames), so the captures start as soon
+  // as the sync has recovered. (Before, a capture 0.2 s after the recovery took frames from
+  // before a step back, 1 s off.)
   double worst_move_ms = 0, worst_skew_ms = 0;
   for (int k = 0; k < 3; ++k) {
     std::map<int, ManifestStation> after = capture("after-the-jump-" + std::to_string(k));
@@ -263,6 +263,8 @@ TEST_F(Faults, ANodeClockThatJumpsASecondIsResyncedAndLaterCapturesKeepTheirSkew
   }
   std::printf("3 captures after the jump: max skew %.2f ms, frames moved against the device clock by at most %.2f ms\n", worst_skew_ms,
               worst_move_ms);
+  EXPECT_NE(nodes_[1]->Log().find("the node clock stepped ahead of the device clock"), std::string::npos) << nodes_[1]->Log();
+  EXPECT_NE(nodes_[2]->Log().find("the node clock stepped back against the device clock"), std::string::npos) << nodes_[2]->Log();
   ExpectEverySessionVerifies();
 }
 
