@@ -4,6 +4,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -11,6 +12,7 @@
 #include <fstream>
 #include <span>
 #include <string>
+#include <vector>
 
 namespace hair::fuzz {
 
@@ -46,6 +48,20 @@ inline std::filesystem::path WriteScratchFile(const std::string& name, std::span
   out.write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
   HAIR_FUZZ_CHECK(out.good(), "cannot write " + p.string());
   return p;
+}
+
+// The message targets' input as frames: each a little-endian u16 length and its bytes, the
+// last one cut to what is left; at most max_frames.
+inline std::vector<std::string> SplitFrames(const uint8_t* data, size_t size, size_t max_frames) {
+  std::vector<std::string> frames;
+  for (size_t at = 0; at < size && frames.size() < max_frames;) {
+    size_t n = at + 2 <= size ? size_t(data[at]) | size_t(data[at + 1]) << 8 : 0;
+    at = std::min(size, at + 2);
+    n = std::min(n, size - at);
+    frames.emplace_back(reinterpret_cast<const char*>(data + at), n);
+    at += n;
+  }
+  return frames;
 }
 
 }  // namespace hair::fuzz

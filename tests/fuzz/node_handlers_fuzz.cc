@@ -66,7 +66,8 @@ std::optional<net::WireMessage> Next(Server& s, node::StationActor& actor, int t
   while (MonotonicNs() < until) {
     actor.Turn();
     zmq::pollitem_t item{s.router.handle(), 0, ZMQ_POLLIN, 0};
-    if (zmq::poll(&item, 1, std::chrono::milliseconds(0)) < 1) continue;
+    // libFuzzer's timeout alarm (SIGALRM) interrupts polls: that is no message.
+    if (net::PollOrInterrupted(&item, 1, std::chrono::milliseconds(0)) < 1) continue;
     auto r = net::Receive(s.router, true, net::WireLimits{});
     auto* m = std::get_if<net::WireMessage>(&r);
     HAIR_FUZZ_CHECK(m != nullptr, "the station sent a malformed message: " + std::get<net::WireError>(r).status.ToString());
@@ -79,14 +80,7 @@ std::optional<net::WireMessage> Next(Server& s, node::StationActor& actor, int t
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static Server server;
-  std::vector<std::string> frames;
-  for (size_t at = 0; at < size && frames.size() < 6;) {
-    size_t n = at + 2 <= size ? size_t(data[at]) | size_t(data[at + 1]) << 8 : 0;
-    at = std::min(size, at + 2);
-    n = std::min(n, size - at);
-    frames.emplace_back(reinterpret_cast<const char*>(data + at), n);
-    at += n;
-  }
+  const std::vector<std::string> frames = fuzz::SplitFrames(data, size, 6);
   if (frames.empty()) return 0;
 
   // A fresh station: a ring of 8 frames about kServerNow, the clock set so that the server

@@ -9,6 +9,7 @@
 #include <google/protobuf/stubs/logging.h>
 #include <google/protobuf/io/zero_copy_stream_impl_lite.h>
 
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -76,28 +77,21 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   Sockets& sockets = *owned;
   if (size < 1) return 0;
   const bool to_node = data[0] & 1;
-  std::vector<std::string> frames;
-  for (size_t at = 1; at < size && frames.size() < 12;) {
-    size_t n = at + 2 <= size ? size_t(data[at]) | size_t(data[at + 1]) << 8 : 0;
-    at = std::min(size, at + 2);
-    n = std::min(n, size - at);
-    frames.emplace_back(reinterpret_cast<const char*>(data + at), n);
-    at += n;
-  }
+  const std::vector<std::string> frames = fuzz::SplitFrames(data + 1, size - 1, 12);
   if (frames.empty()) return 0;
   std::vector<std::string_view> blobs(frames.begin() + 1, frames.end());
   zmq::socket_t& sender = to_node ? sockets.server_to_node : sockets.station;
   zmq::socket_t& receiver = to_node ? sockets.node : sockets.server;
   const Status sent = net::SendSerialized(sender, "", frames[0], blobs);
   HAIR_FUZZ_CHECK(sent.ok(), "inproc send failed: " + sent.ToString());
+  // libFuzzer's timeout alarm (SIGALRM, every few seconds) interrupts the poll, which then
+  // returns 0: poll again until the message is there or 5 s have passed. (Read as a lost message,
+  // this was the "did not arrive" of the first campaigns, about once every two minutes.)
   zmq::pollitem_t item{receiver.handle(), 0, ZMQ_POLLIN, 0};
-  if (net::PollOrInterrupted(&item, 1, std::chrono::milliseconds(5000)) != 1) {
-    // Seen twice in the first campaigns and not reproducible from the input alone: the sockets
-    // are made again so that the run goes on, and the loss is counted in the log.
-    std::fprintf(stderr, "wire_fuzz: an inproc message did not arrive within 5 s; sockets recreated\n");
-    owned = std::make_unique<Sockets>();
-    return 0;
-  }
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  int ready = 0;
+  while (ready != 1 && std::chrono::steady_clock::now() < until) ready = net::PollOrInterrupted(&item, 1, std::chrono::milliseconds(100));
+  HAIR_FUZZ_CHECK(ready == 1, "an inproc message sent did not arrive within 5 s");
 
   auto received = net::Receive(receiver, !to_node, kLimits);
   if (auto* err = std::get_if<net::WireError>(&received)) {
