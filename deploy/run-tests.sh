@@ -34,12 +34,13 @@ while [[ $# -gt 0 ]]; do
 done
 if [[ "${HAIR_SKIP_DEPS:-0}" != 1 ]]; then bash deploy/install-deps.sh; fi
 cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHAIR_SANITIZE="$kind" -DHAIR_BUILD_BENCHMARKS=OFF
-cmake --build "$dir" -j "$(nproc)" ${targets[@]+--target "${targets[@]}"}
+# Set before the build too: the build runs each test program to list its tests.
 supp="$(pwd)/tests/sanitizers"
 export ASAN_OPTIONS="abort_on_error=1:detect_leaks=1:strict_string_checks=1:check_initialization_order=1"
 export LSAN_OPTIONS="suppressions=$supp/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$supp/tsan.supp"
+cmake --build "$dir" -j "$(nproc)" ${targets[@]+--target "${targets[@]}"}
 cd "$dir"
 # With --targets, the tests of the targets left unbuilt are not run (ctest names them *_NOT_BUILT).
 skip=()
