@@ -2,6 +2,9 @@
 
 #include <opencv2/core.hpp>
 #include <opencv2/core/eigen.hpp>
+#include <algorithm>
+#include <cctype>
+#include <cstdlib>
 #include <sstream>
 
 #include "common/io/file_util.h"
@@ -41,6 +44,34 @@ Status ReadMatrix(const cv::FileNode& n, const std::string& where, int rows, int
   return Status::Ok();
 }
 
+// A line (without its indentation) of a shape WriteRigCalibration writes below the "---".
+bool WriterLine(std::string t) {
+  while (!t.empty() && (t.back() == ' ' || t.back() == '\r')) t.pop_back();
+  if (t.empty() || t == "-" || t.rfind("- ", 0) == 0 || t == "{}") return true;
+  auto key_char = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == ' '; };
+  const size_t colon = t.find(':');
+  if (colon != std::string::npos && colon > 0 && (std::isalpha(static_cast<unsigned char>(t[0])) || t[0] == '_') &&
+      std::all_of(t.begin(), t.begin() + std::ptrdiff_t(colon), key_char) && (colon + 1 == t.size() || t[colon + 1] == ' '))
+    return true;
+  // A row of numbers (or quoted strings) continuing a flow sequence ("0., 5.0000000000000003e-02 ]"),
+  // or one whole ("[]" for an empty one; "{}" above for an empty map).
+  if (t.back() == ']') t.pop_back();
+  if (!t.empty() && t.front() == '[') t.erase(0, 1);
+  std::istringstream row(t);
+  bool any = false;
+  for (std::string token; std::getline(row, token, ',');) {
+    const size_t a = token.find_first_not_of(' '), b = token.find_last_not_of(' ');
+    if (a == std::string::npos) continue;
+    token = token.substr(a, b - a + 1);
+    char* end = nullptr;
+    std::strtod(token.c_str(), &end);
+    const bool quoted = token.size() >= 2 && token.front() == '"' && token.back() == '"';
+    if (end != token.c_str() + token.size() && !quoted) return false;
+    any = true;
+  }
+  return any || t.empty();
+}
+
 // The form WriteRigCalibration writes: "%YAML:1.0", "---", then one document. OpenCV 4.6's YAML
 // parser never returns on some malformed document markers (a line of dashes in place of the
 // "---", and another later), so a file that starts otherwise, or holds a second marker, is refused
@@ -55,6 +86,12 @@ Status CheckOneYamlDocument(const std::string& text, const std::string& where) {
     const size_t first = line.find_first_not_of(' ');
     if (n > 2 && first != std::string::npos && (line.compare(first, 3, "---") == 0 || line.compare(first, 3, "...") == 0 || line[first] == '%'))
       return DataLoss(where + ": line " + std::to_string(n) + " starts a new YAML document or directive; expected one document");
+    // Every other line is one the writer writes: a key (with or without its value), a sequence
+    // item ("-" or "- value"), or the numbers that continue a matrix's data. OpenCV 4.6's parser
+    // never returns on some bare lines after an indented key ("--8-", "s-8-", "1-8-", found by
+    // the rig_yaml fuzz target), so a line of another shape is refused before it is parsed.
+    if (n > 2 && first != std::string::npos && !WriterLine(line.substr(first)))
+      return DataLoss(where + ": line " + std::to_string(n) + " is neither a key, a '-' item nor a row of numbers: '" + line.substr(first, 40) + "'");
   }
   return Status::Ok();
 }

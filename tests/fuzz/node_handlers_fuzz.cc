@@ -137,12 +137,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   probe.trigger_server_ns = INT64_MAX;
   probe.depth_frames = 1;
   HAIR_FUZZ_CHECK(net::Send(server.router, peer, net::Message{2, 0, probe}).ok(), "probe not sent");
+  // 5 s: CI runs this beside the daemons' integration tests, on two loaded cores.
   bool answered = false;
+  std::string seen;
   while (!answered) {
-    auto m = Next(server, actor, 1000);
+    auto m = Next(server, actor, 5000);
     if (!m) break;
+    seen += std::string(" ") + net::PayloadName(m->message.payload);
     answered = m->message.reply_to == 2 && std::holds_alternative<net::CaptureResult>(m->message.payload);
   }
-  HAIR_FUZZ_CHECK(answered, "the station did not answer a capture command after the input");
+  HAIR_FUZZ_CHECK(answered, "the station did not answer a capture command within 5 s after the input; it sent:" + seen);
   return 0;
 }

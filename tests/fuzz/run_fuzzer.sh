@@ -2,9 +2,9 @@
 # Runs one fuzz target the way ctest does: its regression inputs once each, then libFuzzer for
 # SECONDS over a scratch copy of its seed corpus. Fails on any finding (ASan, UBSan, a failed
 # check, a timeout or running out of memory) and keeps the input in ARTIFACTS. The mutations start
-# from a fixed seed (HAIR_FUZZ_SEED, default 1), so that a CI run repeats the last one's path as
-# far as its speed takes it: new ground is for the long campaign (deploy/fuzz.sh), which seeds at
-# random, and its findings come back here as regression inputs.
+# from a fixed seed (HAIR_FUZZ_SEED, default 1), which narrows what a run tries; libFuzzer still
+# follows coverage and timing, so runs on a loaded machine differ. New ground is for the long
+# campaign (deploy/fuzz.sh), which seeds at random; its findings come back here as regressions.
 #   run_fuzzer.sh FUZZER CORPUS REGRESSIONS SECONDS ARTIFACTS
 set -euo pipefail
 fuzzer=$1 corpus=$2 regressions=$3 seconds=$4 artifacts=$5

@@ -69,5 +69,28 @@ TEST(RigCalibrationFile, RejectsWrongOrBrokenFiles) {
   EXPECT_EQ(ReadRigCalibration(tmp.path() / "none.yaml").status().code(), StatusCode::kNotFound);
 }
 
+// Lines OpenCV 4.6's YAML parser never returns on (both found by the rig_yaml fuzz target) are
+// refused before it reads them, naming the line; the file the writer writes, with its negative
+// numbers at the start of continuation lines, still reads.
+TEST(RigCalibrationFile, LinesThatHangOpenCvsParserAreRefusedFirst) {
+  testing::ScopedTempDir tmp;
+  std::ofstream(tmp.path() / "dashes.yaml") << "%YAML:1.0\n---\n a: 1\n--8-\n\n";
+  auto r = ReadRigCalibration(tmp.path() / "dashes.yaml");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("line 4 is neither a key, a '-' item nor a row of numbers: '--8-'"), std::string::npos) << r.status().ToString();
+  std::ofstream(tmp.path() / "bare.yaml") << "%YAML:1.0\n---\n a: 1\ns-8-\n\n";
+  EXPECT_FALSE(ReadRigCalibration(tmp.path() / "bare.yaml").ok());
+  std::ofstream(tmp.path() / "two.yaml") << "%YAML:1.0\n---\na: 1\n---\nb: 2\n";
+  r = ReadRigCalibration(tmp.path() / "two.yaml");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("line 4 starts a new YAML document"), std::string::npos) << r.status().ToString();
+  RigCalibration rig = Sample();
+  rig.stations[0].depth.distortion = {-0.25, -0.125, -0.001, -0.002, -0.05};
+  ASSERT_TRUE(WriteRigCalibration(tmp.path() / "negative.yaml", rig).ok());
+  auto back = ReadRigCalibration(tmp.path() / "negative.yaml");
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_DOUBLE_EQ(back->stations[0].depth.distortion[0], -0.25);
+}
+
 }  // namespace
 }  // namespace hair
