@@ -66,7 +66,8 @@ bool WriterLine(std::string t) {
     char* end = nullptr;
     std::strtod(token.c_str(), &end);
     const bool quoted = token.size() >= 2 && token.front() == '"' && token.back() == '"';
-    if (end != token.c_str() + token.size() && !quoted) return false;
+    const bool special = token == ".Inf" || token == "-.Inf" || token == ".Nan";  // OpenCV's writer
+    if (end != token.c_str() + token.size() && !quoted && !special) return false;
     any = true;
   }
   return any || t.empty();
