@@ -51,8 +51,12 @@ JobRunnerOptions CaptureServerOptions::jobs() const {
 // One thread: owns both ROUTER sockets and the ZAP socket, and every part of the service.
 class CaptureServer::Actor {
  public:
-  explicit Actor(CaptureServerOptions o)
-      : o_(std::move(o)), registry_(o_.registry()), captures_(o_.capture()), jobs_(o_.jobs()), api_(o_.session_root, registry_, captures_, jobs_) {}
+  Actor(CaptureServerOptions o, CalibrateRigFn calibrate)
+      : o_(std::move(o)),
+        registry_(o_.registry()),
+        captures_(o_.capture()),
+        jobs_(o_.jobs(), std::move(calibrate)),
+        api_(o_.session_root, registry_, captures_, jobs_) {}
 
   Status Bind();
   std::string Endpoint(bool stations) const { return (stations ? stations_ : operators_).get(zmq::sockopt::last_endpoint); }
@@ -245,7 +249,8 @@ void CaptureServer::Actor::Run(const std::atomic<bool>& stop) {
   }
 }
 
-CaptureServer::CaptureServer(CaptureServerOptions options) : actor_(std::make_unique<Actor>(std::move(options))) {}
+CaptureServer::CaptureServer(CaptureServerOptions options, CalibrateRigFn calibrate)
+    : actor_(std::make_unique<Actor>(std::move(options), std::move(calibrate))) {}
 CaptureServer::~CaptureServer() = default;
 Status CaptureServer::Bind() { return actor_->Bind(); }
 std::string CaptureServer::bound_station_endpoint() const { return actor_->Endpoint(true); }

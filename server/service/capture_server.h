@@ -61,7 +61,8 @@ struct CaptureServerOptions {
 
 class CaptureServer {
  public:
-  explicit CaptureServer(CaptureServerOptions options);
+  // calibrate: the work of calibrate jobs (RigCalibrationWork); empty, calibrate requests are refused.
+  explicit CaptureServer(CaptureServerOptions options, CalibrateRigFn calibrate = {});
   ~CaptureServer();
   // Binds both endpoints; endpoints may use port 0 ("tcp://127.0.0.1:*"), see the bound_* calls.
   Status Bind();

@@ -15,8 +15,6 @@
 #include "common/io/file_util.h"
 #include "common/io/rig_calibration.h"
 #include "common/io/session_store.h"
-#include "server/calib/rig.h"
-#include "server/pipeline/calibration_inputs.h"
 #include "server/service/reconstruct_job.h"
 
 namespace hair::service {
@@ -30,28 +28,8 @@ bool PlainName(const std::string& s) {
 }  // namespace
 
 Status JobRunnerOptions::Validate() const {
-  if (board_search_threads < 1 || board_search_threads > 64) return InvalidArgument("board_search_threads must be 1..64");
   if (!(cancel_grace_s >= 0.1 && cancel_grace_s <= 600)) return InvalidArgument("cancel_grace_s must be 0.1..600");
   return Status::Ok();
-}
-
-Result<RigCalibrationOutput> CalibrateRigFromSessions(const std::vector<std::filesystem::path>& sessions, int threads, const JobReporter& report) {
-  report("finding the boards", 0);
-  calib::RigCalibrationOptions ro;
-  auto obs = pipeline::LoadRigObservations(sessions, ro.board, threads, [&report](size_t done, size_t total) {
-    return report("finding the boards (" + std::to_string(done) + " of " + std::to_string(total) + " images)", 0.8 * double(done) / double(total));
-  });
-  if (!obs.ok()) return obs.status();
-  ro.progress = [&report, fraction = 0.8](const std::string& step) mutable { return report(step, fraction += 0.04); };
-  HAIR_ASSIGN_OR_RETURN(calib::RigCalibrationResult r, calib::CalibrateRig(ro, *obs));
-  // A calibration that did not converge is the report's to say; the job fails with it.
-  if (!r.report.converged()) return FailedPrecondition(r.report.message);
-  RigCalibrationOutput out;
-  out.rig = std::move(r.rig);
-  out.rig.created_utc = UtcIso8601(WallClockNs());
-  out.summary = r.report.BriefReport();
-  for (const auto& s : r.report.steps) out.summary += "- " + s + "\n";
-  return out;
 }
 
 Status WriteRigIntoStore(const std::filesystem::path& dest, const RigCalibration& rig) {
@@ -99,12 +77,6 @@ struct JobRunner::Queue {
 
 JobRunner::JobRunner(const JobRunnerOptions& options, CalibrateRigFn calibrate)
     : options_(options), calibrate_(std::move(calibrate)), queue_(std::make_unique<Queue>()) {
-  if (!calibrate_) {
-    const int threads = options_.board_search_threads;
-    calibrate_ = [threads](const std::vector<std::filesystem::path>& sessions, const JobReporter& report) {
-      return CalibrateRigFromSessions(sessions, threads, report);
-    };
-  }
   queue_->worker = std::thread([this] { Work(); });
 }
 
@@ -191,6 +163,7 @@ Result<net::JobStarted> JobRunner::StartCalibration(const net::CalibrateRequest&
   if (req.sessions.empty()) return InvalidArgument("calibrate needs at least one calibration session (hairctl sessions lists them)");
   HAIR_ASSIGN_OR_RETURN(std::vector<std::filesystem::path> dirs, CalibrationSessionDirs(options_.session_root, req.sessions));
   HAIR_ASSIGN_OR_RETURN(std::filesystem::path dest, RigDestination(options_.calibration_root, req.output_name, wall_ns));
+  if (!calibrate_) return FailedPrecondition("this server runs no calibration jobs: it was started without the rig calibration");
   const std::string result = std::filesystem::absolute(dest).string();
   for (Job* other : order_) {
     const net::JobProgress p = other->Snapshot();

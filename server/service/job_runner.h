@@ -26,8 +26,6 @@ struct JobRunnerOptions {
   std::filesystem::path session_root = "sessions";
   // The calibration store: calibrate jobs write <name>.yaml here, never over an existing file.
   std::filesystem::path calibration_root = "calibrations";
-  // Threads a calibrate job searches the images for boards with (1..64).
-  int board_search_threads = 2;
   // Where reconstruct jobs write: <reconstruction_root>/<session>/, the child's stderr in <session>.log beside it.
   std::filesystem::path reconstruction_root = "reconstructions";
   // The hair-reconstruct reconstruct jobs run; empty: the one beside this executable, else on PATH.
@@ -54,9 +52,8 @@ struct RigCalibrationOutput {
 // returns a kCancelled status.
 using CalibrateRigFn = std::function<Result<RigCalibrationOutput>(const std::vector<std::filesystem::path>& sessions, const JobReporter& report)>;
 
-// The calibration itself: boards found in the sessions (80 % of the progress), then the rig
-// calibration's steps. The one place the service calls calib and pipeline.
-Result<RigCalibrationOutput> CalibrateRigFromSessions(const std::vector<std::filesystem::path>& sessions, int threads, const JobReporter& report);
+// The calibration itself is rig_calibration_job.h's (its own library, so that the service's
+// message handling builds without the calibration and its PCL and Ceres).
 
 // Writes rig to dest through a hidden temporary beside it, then links it to its name, so the
 // store never holds half a file and an existing file is never replaced.
@@ -64,7 +61,8 @@ Status WriteRigIntoStore(const std::filesystem::path& dest, const RigCalibration
 
 class JobRunner {
  public:
-  // calibrate: the work of calibrate jobs; empty runs CalibrateRigFromSessions.
+  // calibrate: the work of calibrate jobs (RigCalibrationWork in hair-server); empty: calibrate
+  // requests are refused.
   explicit JobRunner(const JobRunnerOptions& options = {}, CalibrateRigFn calibrate = {});
   // Cancels the jobs still running and waits for them.
   ~JobRunner();

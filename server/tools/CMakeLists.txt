@@ -9,7 +9,7 @@ hair_tool(hair-eval SOURCES hair_eval_main.cc
 hair_tool(hair-session SOURCES hair_session_main.cc
   LINK hair::io hair::tool_output CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 install(TARGETS hair-sim hair-eval hair-session RUNTIME DESTINATION bin)
-hair_tool(hair-server SOURCES hair_server_main.cc LINK hair::service hair::web CLI11::CLI11 spdlog::spdlog)
+hair_tool(hair-server SOURCES hair_server_main.cc LINK hair::service hair::service_calib hair::web CLI11::CLI11 spdlog::spdlog)
 hair_tool(hairctl SOURCES hairctl_main.cc LINK hair::operator_client hair::tool_output CLI11::CLI11 nlohmann_json::nlohmann_json)
 install(TARGETS hair-server hairctl RUNTIME DESTINATION bin)
 hair_tool(hair-keys SOURCES hair_keys_main.cc LINK hair::net hair::io OpenSSL::Crypto CLI11::CLI11)

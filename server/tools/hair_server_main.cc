@@ -8,6 +8,7 @@
 
 #include "common/core/logging.h"
 #include "server/service/capture_server.h"
+#include "server/service/rig_calibration_job.h"
 #include "server/web/web_console.h"
 
 namespace {
@@ -59,7 +60,7 @@ int main(int argc, char** argv) {
   o.keys_dir = keys;
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
-  hair::service::CaptureServer server(o);
+  hair::service::CaptureServer server(o, hair::service::RigCalibrationWork());
   if (hair::Status s = server.Bind(); !s.ok()) {
     spdlog::error("{}", s.ToString());
     return 1;

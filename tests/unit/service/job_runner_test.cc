@@ -92,6 +92,16 @@ TEST_F(JobRunnerTest, ARequestIsCheckedAtOnce) {
   EXPECT_EQ(runs, 0);
 }
 
+TEST_F(JobRunnerTest, ARunnerWithoutCalibrationWorkRefusesCalibrateRequests) {
+  JobRunner jobs(options_);
+  auto r = jobs.StartCalibration(Request("rig-a"), kWall);
+  EXPECT_EQ(r.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(r.status().message().find("started without the rig calibration"), std::string::npos) << r.status().message();
+  // The request is still checked first: a bad one says what is wrong with it.
+  EXPECT_NE(jobs.StartCalibration({{"../sessions"}, ""}, kWall).status().message().find("not a path"), std::string::npos);
+  EXPECT_TRUE(jobs.List().jobs.empty()) << "nothing was queued";
+}
+
 TEST_F(JobRunnerTest, AJobReportsItsProgressAndWritesTheRig) {
   std::atomic<bool> release{false};
   std::vector<fs::path> seen;

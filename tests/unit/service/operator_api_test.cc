@@ -27,10 +27,17 @@ class OperatorApiTest : public ::testing::Test {
     ASSERT_TRUE(registry_.Admit("peer-" + std::to_string(id), h, 900 * kMs).admitted);
   }
 
+  static JobRunnerOptions JobOptions(const std::filesystem::path& root) {
+    JobRunnerOptions o;
+    o.session_root = root / "sessions";
+    o.calibration_root = root / "calibrations";
+    return o;
+  }
+
   testing::ScopedTempDir dir_{"hair-operator-api"};
   StationRegistry registry_;
   CaptureCoordinator captures_{CaptureOptions{.session_root = dir_.path() / "sessions", .expected_stations = {}}};
-  JobRunner jobs_{{.session_root = dir_.path() / "sessions", .calibration_root = dir_.path() / "calibrations"}};
+  JobRunner jobs_{JobOptions(dir_.path())};
   OperatorApi api_{dir_.path() / "sessions", registry_, captures_, jobs_};
 };
 
