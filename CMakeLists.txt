@@ -38,6 +38,10 @@ if(HAIR_FUZZ_ONLY)
   add_subdirectory(common/geometry)
   add_subdirectory(common/sim)
   add_subdirectory(node)
+  # The server's capture service, for its message handlers (server_handlers_fuzz); its
+  # folders build only that library (and hair-reconstruct's event protocol) here.
+  add_subdirectory(server/pipeline)
+  add_subdirectory(server/service)
   add_subdirectory(tests/fuzz)
   return()
 endif()

@@ -3,7 +3,7 @@
 # HAIR_FUZZ_ONLY, which builds only the parser libraries and these targets under ASan and UBSan,
 # and adds one ctest test per target (label `fuzz`) that runs it for 30 s over its seed corpus
 # and its regression inputs.
-set(HAIR_FUZZ_TARGETS wire node_handlers depth_codec session rig_yaml annotations strands clouds jpeg)
+set(HAIR_FUZZ_TARGETS wire node_handlers server_handlers depth_codec session rig_yaml annotations strands clouds jpeg)
 
 if(HAIR_FUZZ_ONLY)
   # hair_fuzzer(NAME [SOURCES ...] LINK ...): tests/fuzz/NAME_fuzz.cc as the NAME_fuzz program.
@@ -18,6 +18,8 @@ if(HAIR_FUZZ_ONLY)
   hair_fuzzer(wire LINK hair::net hair::codec hair::proto)
   # The station's handlers behind its wire (node/station_actor.h), with a capture job's path.
   hair_fuzzer(node_handlers LINK hair::node_station hair::net spdlog::spdlog)
+  # The server's handlers behind its wire (server/service/capture_server.h), with the session writer.
+  hair_fuzzer(server_handlers LINK hair::service hair::net hair::io hair::proto spdlog::spdlog)
   hair_fuzzer(depth_codec LINK hair::codec)
   hair_fuzzer(session LINK hair::io)
   hair_fuzzer(rig_yaml LINK hair::io)

@@ -73,6 +73,12 @@ std::string WireInput(bool to_node, const net::Message& m, const std::vector<std
 // The node_handlers target's input: u16-length frames, the envelope first.
 std::string NodeInput(const net::Message& m) { return WireInput(true, m).substr(1); }
 
+// The server_handlers target's input: its mode byte (server_handlers_fuzz.cc), then u16-length
+// frames, the envelope first.
+std::string ServerInput(int mode, const net::Message& m, const std::vector<std::string>& blobs = {}) {
+  return char(mode) + WireInput(false, m, blobs).substr(1);
+}
+
 Intrinsics Kinect() { return {640, 480, 525, 525, 319.5, 239.5, {0.1, -0.2, 0, 0, 0.05}}; }
 
 }  // namespace
@@ -160,6 +166,55 @@ int main(int argc, char** argv) {
   Put("node_handlers", "capture_far_ahead", NodeInput({10, 0, net::CaptureCommand{"c-3", net::CaptureKind::kHair, kServerNow + 3'600'000'000'000, 4, false, ""}}));
   Put("node_handlers", "heartbeat_unexpected", NodeInput({2, 0, net::Heartbeat{}}));
   Put("wire", "job_progress", WireInput(true, {13, 7, net::JobProgress{"job-1", net::JobState::kRunning, "fusion", 0.4, "icp", ""}}));
+
+  // The server's handlers: every message a station or an operator sends (mode 0 from welcomed
+  // station 1, 1 from a new station, 2 from an operator, 3 station 1's answer to a capture).
+  {
+    const std::string depth(depth1.begin(), depth1.end()), dslr(jpeg.begin(), jpeg.end());
+    const Bytes rgb_png = *EncodeColorPng(colour);
+    const std::string rgb(rgb_png.begin(), rgb_png.end());
+    net::CaptureResult whole = result;
+    whole.station_id = 1;
+    whole.blobs.insert(whole.blobs.begin() + 1, {"kinect_rgb", "image/png", net::DepthCodec::kUnspecified, 40, 32, rgb.size(), Sha256Hex(rgb_png)});
+    Put("server_handlers", "capture_answer_whole", ServerInput(3, {4, 0, whole}, {depth, rgb, dslr}));
+    net::CaptureResult depth_only = whole;
+    depth_only.blobs.resize(1);
+    depth_only.dslr_settings.clear();
+    Put("server_handlers", "capture_answer_depth", ServerInput(3, {4, 0, depth_only}, {depth}));
+    net::CaptureResult mm = depth_only;
+    mm.depth_unit_m = 1e-4;
+    Put("server_handlers", "capture_answer_tenth_mm", ServerInput(3, {4, 0, mm}, {depth}));
+    Put("server_handlers", "capture_answer_blob_missing", ServerInput(3, {4, 0, whole}, {depth}));
+    net::CaptureResult failed{.capture_id = "c-1", .station_id = 1, .ok = false, .error = "the DSLR did not fire"};
+    Put("server_handlers", "capture_answer_failed", ServerInput(3, {4, 0, failed}));
+    Put("server_handlers", "capture_answer_heartbeat", ServerInput(3, {2, 0, beat}));
+    net::Heartbeat beat1 = beat;
+    beat1.station_id = 1;
+    Put("server_handlers", "station_heartbeat", ServerInput(0, {2, 0, beat1}));
+    Put("server_handlers", "station_clock_ping", ServerInput(0, {3, 0, net::ClockPing{1, 7, 1234567890}}));
+    Put("server_handlers", "station_preview", ServerInput(0, {5, 0, net::Preview{1, net::DeviceKind::kKinectRgb, 40, 32, 99}}, {dslr}));
+    Put("server_handlers", "station_result_unknown_capture", ServerInput(0, {4, 0, whole}, {depth, rgb, dslr}));
+    Put("server_handlers", "station_hello_again", ServerInput(0, {1, 0, hello}));
+    Put("server_handlers", "station_sends_a_command", ServerInput(0, {10, 0, net::CaptureCommand{"c-1", net::CaptureKind::kHair, 5, 1, false, "x"}}));
+    Put("server_handlers", "new_station_hello", ServerInput(1, {1, 0, hello}));
+    Put("server_handlers", "new_station_heartbeat", ServerInput(1, {2, 0, beat}));
+    net::Hello same = hello;
+    same.station_id = 1;
+    Put("server_handlers", "new_station_duplicate_hello", ServerInput(1, {1, 0, same}));
+    Put("server_handlers", "operator_list_stations", ServerInput(2, {6, 0, net::ListStationsRequest{}}));
+    Put("server_handlers", "operator_capture", ServerInput(2, {6, 0, net::CaptureRequest{"wig-a", net::CaptureKind::kCalibration, 2, true}}));
+    Put("server_handlers", "operator_capture_no_label", ServerInput(2, {6, 0, net::CaptureRequest{"", net::CaptureKind::kHair, 0, false}}));
+    Put("server_handlers", "operator_list_sessions", ServerInput(2, {6, 0, net::ListSessionsRequest{}}));
+    // The target's stores hold 20261213T183745Z-wig-a, 20261213T183700Z-calib-0 and rig.yaml.
+    Put("server_handlers", "operator_calibrate", ServerInput(2, {8, 0, net::CalibrateRequest{{"20261213T183700Z-calib-0"}, "rig-a"}}));
+    Put("server_handlers", "operator_calibrate_outside", ServerInput(2, {8, 0, net::CalibrateRequest{{"calib-0", "../calib-1"}, "rig-a"}}));
+    Put("server_handlers", "operator_reconstruct", ServerInput(2, {7, 0, net::ReconstructRequest{"20261213T183745Z-wig-a", "rig", false}}));
+    Put("server_handlers", "operator_job_status", ServerInput(2, {9, 0, net::JobStatusRequest{"calibrate-1"}}));
+    Put("server_handlers", "operator_cancel_job", ServerInput(2, {9, 0, net::CancelJobRequest{"reconstruct-1"}}));
+    Put("server_handlers", "operator_list_jobs", ServerInput(2, {9, 0, net::ListJobsRequest{}}));
+    Put("server_handlers", "operator_watch", ServerInput(2, {9, 0, net::WatchRequest{}}));
+    Put("server_handlers", "operator_sends_a_hello", ServerInput(2, {1, 0, hello}));
+  }
 
   // Session manifest, listing the file the fuzz target's scratch session holds.
   SessionManifest m;
