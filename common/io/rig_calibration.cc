@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdlib>
+#include <cstring>
 #include <sstream>
 
 #include "common/io/file_util.h"
@@ -44,33 +45,74 @@ Status ReadMatrix(const cv::FileNode& n, const std::string& where, int rows, int
   return Status::Ok();
 }
 
-// A line (without its indentation) of a shape WriteRigCalibration writes below the "---".
-bool WriterLine(std::string t) {
-  while (!t.empty() && (t.back() == ' ' || t.back() == '\r')) t.pop_back();
-  if (t.empty() || t == "-" || t.rfind("- ", 0) == 0 || t == "{}") return true;
-  auto key_char = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == ' '; };
-  const size_t colon = t.find(':');
-  if (colon != std::string::npos && colon > 0 && (std::isalpha(static_cast<unsigned char>(t[0])) || t[0] == '_') &&
-      std::all_of(t.begin(), t.begin() + std::ptrdiff_t(colon), key_char) && (colon + 1 == t.size() || t[colon + 1] == ' '))
+// A number as OpenCV's writer writes one ("3", "-2.0000000000000001e-01", "525.", ".Inf", ".Nan").
+bool WriterNumber(const std::string& t) {
+  if (t == ".Inf" || t == "-.Inf" || t == ".Nan") return true;
+  char* end = nullptr;
+  std::strtod(t.c_str(), &end);
+  return !t.empty() && end == t.c_str() + t.size();
+}
+
+// A string as OpenCV's writer writes one: bare when it starts with a letter, digit or '_' and
+// holds only those, ' ', '-', '(', ')', '/', '+' and ';'; quoted otherwise, each '"' and '\'
+// inside escaped.
+bool WriterString(const std::string& t) {
+  auto alnum = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0; };
+  if (t.size() >= 2 && t.front() == '"' && t.back() == '"') {
+    for (size_t i = 1; i + 1 < t.size(); ++i) {
+      const char c = t[i];
+      if (!std::isprint(static_cast<unsigned char>(c))) return false;
+      if (c == '\\') {
+        if (++i + 1 >= t.size()) return false;  // an escape needs its character, before the closing quote
+      } else if (c == '"') {
+        return false;
+      }
+    }
     return true;
-  // A row of numbers (or quoted strings) continuing a flow sequence ("0., 5.0000000000000003e-02 ]"),
-  // or one whole ("[]" for an empty one; "{}" above for an empty map).
-  if (t.back() == ']') t.pop_back();
+  }
+  if (t.empty() || !(alnum(t[0]) || t[0] == '_')) return false;
+  return std::all_of(t.begin(), t.end(), [&](char c) { return alnum(c) || std::strchr("_ -()/+;", c) != nullptr; });
+}
+
+// A row of numbers or quoted strings continuing a flow sequence ("0., 5.0000000000000003e-02 ]"),
+// or one whole, opened ("[ 525., 0.,") or empty ("[]").
+bool WriterRow(std::string t) {
+  if (!t.empty() && t.back() == ']') t.pop_back();
   if (!t.empty() && t.front() == '[') t.erase(0, 1);
   std::istringstream row(t);
-  bool any = false;
   for (std::string token; std::getline(row, token, ',');) {
     const size_t a = token.find_first_not_of(' '), b = token.find_last_not_of(' ');
     if (a == std::string::npos) continue;
     token = token.substr(a, b - a + 1);
-    char* end = nullptr;
-    std::strtod(token.c_str(), &end);
-    const bool quoted = token.size() >= 2 && token.front() == '"' && token.back() == '"';
-    const bool special = token == ".Inf" || token == "-.Inf" || token == ".Nan";  // OpenCV's writer
-    if (end != token.c_str() + token.size() && !quoted && !special) return false;
-    any = true;
+    const bool quoted = token.size() >= 2 && token.front() == '"' && WriterString(token);
+    if (!WriterNumber(token) && !quoted) return false;
   }
-  return any || t.empty();
+  return true;
+}
+
+// What the writer writes after "key: " or "- ": a number, a string, a matrix's tag, or a flow
+// sequence or map (empty, or a sequence's first row).
+bool WriterValue(const std::string& v) {
+  return v.empty() || v == "{}" || v == "!!opencv-matrix" || WriterNumber(v) || WriterString(v) || (v.front() == '[' && WriterRow(v));
+}
+
+// A line (without its indentation) of a shape WriteRigCalibration writes below the "---": a key
+// with or without its value, a sequence item ("-" or "- value"), or a row continuing a flow
+// sequence. OpenCV 4.6's parser never returns on some other lines after an indented key
+// ("--8-", "s-8-", "- cv003 ]", found by the rig_yaml fuzz target).
+bool WriterLine(std::string t) {
+  while (!t.empty() && (t.back() == ' ' || t.back() == '\r')) t.pop_back();
+  if (t.empty() || t == "-" || t == "{}") return true;
+  if (t.rfind("- ", 0) == 0) {
+    const size_t v = t.find_first_not_of(' ', 2);
+    return WriterValue(v == std::string::npos ? std::string() : t.substr(v));
+  }
+  auto key_char = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == ' '; };
+  const size_t colon = t.find(':');
+  if (colon != std::string::npos && colon > 0 && (std::isalpha(static_cast<unsigned char>(t[0])) || t[0] == '_') &&
+      std::all_of(t.begin(), t.begin() + std::ptrdiff_t(colon), key_char) && (colon + 1 == t.size() || t[colon + 1] == ' '))
+    return WriterValue(colon + 1 == t.size() ? std::string() : t.substr(colon + 2));
+  return WriterRow(t);
 }
 
 // The form WriteRigCalibration writes: "%YAML:1.0", "---", then one document. OpenCV 4.6's YAML

@@ -84,12 +84,24 @@ TEST(RigCalibrationFile, LinesThatHangOpenCvsParserAreRefusedFirst) {
   r = ReadRigCalibration(tmp.path() / "two.yaml");
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.status().message().find("line 4 starts a new YAML document"), std::string::npos) << r.status().ToString();
+  // A sequence item holding a flow's end, and one starting with '@' (found by the fuzzer: the
+  // parser never returned).
+  std::ofstream(tmp.path() / "item.yaml") << "%YAML:1.0\n---\n i:\n  - cv003 ]\ni:\n   - @0\n";
+  r = ReadRigCalibration(tmp.path() / "item.yaml");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("line 4 is neither a key, a '-' item nor a row of numbers: '- cv003 ]'"), std::string::npos)
+      << r.status().ToString();
   RigCalibration rig = Sample();
   rig.stations[0].depth.distortion = {-0.25, -0.125, -0.001, -0.002, -0.05};
+  // Strings the writer quotes and escapes still read back.
+  rig.source = "hair-calibrate 0.1.0 (build: 7, \"night\" run) \\ [a]";
+  rig.sessions = {"20261213T183700Z-calib-0", "calib.1_b"};
   ASSERT_TRUE(WriteRigCalibration(tmp.path() / "negative.yaml", rig).ok());
   auto back = ReadRigCalibration(tmp.path() / "negative.yaml");
   ASSERT_TRUE(back.ok()) << back.status().ToString();
   EXPECT_DOUBLE_EQ(back->stations[0].depth.distortion[0], -0.25);
+  EXPECT_EQ(back->source, rig.source);
+  EXPECT_EQ(back->sessions, rig.sessions);
 }
 
 }  // namespace
