@@ -43,22 +43,29 @@ StationDevices DevicesOf(int id, const RegisteredStation* station) {
 }
 
 // station-<n>/: depth.png, depth_count.png, kinect_rgb.png, ir.png, dslr.jpg and device.json.
+// Every file is made before any is added, so a station whose result cannot be stored leaves no
+// files in the session, only its reason in the manifest.
 Status WriteStation(SessionWriter& w, int id, const StationResult& r, const RegisteredStation* station, std::vector<std::string>& warnings) {
   const std::string sd = StationFolder(id);
+  std::vector<std::pair<std::string, std::span<const uint8_t>>> files;
+  std::vector<Bytes> made;  // the files converted here (the depth PNG); the others are the blobs' bytes
+  made.reserve(r.result.blobs.size());
   for (size_t i = 0; i < r.result.blobs.size(); ++i) {
     const net::BlobInfo& b = r.result.blobs[i];
     const std::string& bytes = r.blobs[i];
     if (b.name == "depth") {
       HAIR_ASSIGN_OR_RETURN(Bytes png, SessionDepthPng(id, b, bytes, r.result.depth_unit_m));
-      HAIR_RETURN_IF_ERROR(w.AddFile(sd + "/depth.png", png));
+      made.push_back(std::move(png));
+      files.emplace_back(sd + "/depth.png", made.back());
     } else if (b.name == "depth_count" || b.name == "kinect_rgb" || b.name == "ir") {
-      HAIR_RETURN_IF_ERROR(w.AddFile(sd + "/" + b.name + ".png", AsBytes(bytes)));
+      files.emplace_back(sd + "/" + b.name + ".png", AsBytes(bytes));
     } else if (b.name == "dslr") {
-      HAIR_RETURN_IF_ERROR(w.AddFile(sd + "/dslr.jpg", AsBytes(bytes)));
+      files.emplace_back(sd + "/dslr.jpg", AsBytes(bytes));
     } else {
       warnings.push_back("station " + std::to_string(id) + " sent an unknown blob '" + b.name + "'; not stored");
     }
   }
+  for (const auto& [path, bytes] : files) HAIR_RETURN_IF_ERROR(w.AddFile(path, bytes));
   return w.AddFile(sd + "/device.json", StationDevicesToJson(DevicesOf(id, station)));
 }
 

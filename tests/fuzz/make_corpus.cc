@@ -185,6 +185,10 @@ int main(int argc, char** argv) {
     mm.depth_unit_m = 1e-4;
     Put("server_handlers", "capture_answer_tenth_mm", ServerInput(3, {4, 0, mm}, {depth}));
     Put("server_handlers", "capture_answer_blob_missing", ServerInput(3, {4, 0, whole}, {depth}));
+    // The photo, then a depth blob that does not decode: the station is left out, with no files.
+    net::CaptureResult photo_first = whole;
+    std::swap(photo_first.blobs[0], photo_first.blobs[2]);
+    Put("server_handlers", "capture_answer_photo_then_bad_depth", ServerInput(3, {4, 0, photo_first}, {dslr, rgb, "not depth"}));
     net::CaptureResult failed{.capture_id = "c-1", .station_id = 1, .ok = false, .error = "the DSLR did not fire"};
     Put("server_handlers", "capture_answer_failed", ServerInput(3, {4, 0, failed}));
     Put("server_handlers", "capture_answer_heartbeat", ServerInput(3, {2, 0, beat}));

@@ -176,6 +176,27 @@ TEST(WriteCaptureSession, ABadDepthUnitOrCodecLeavesThatStationOutWithTheReason)
   EXPECT_TRUE(verify->ok()) << "the stations left out do not break the session: " << verify->BriefReport();
 }
 
+TEST(WriteCaptureSession, AStationLeftOutLeavesNoFilesEvenWhenItsBadDepthCameAfterItsPhoto) {
+  testing::ScopedTempDir dir("hair-capture-session");
+  PendingCapture c = Capture({1, 2});
+  c.results[1] = DepthResult(c.id, 1, kSessionDepthUnitM);
+  c.results[2] = DepthResult(c.id, 2, kSessionDepthUnitM);
+  // Station 2's photo first, then a depth blob that does not decode.
+  std::swap(c.results[2].result.blobs[0], c.results[2].result.blobs[1]);
+  c.results[2].blobs[0] = "jpeg bytes";
+  c.results[2].blobs[1] = "not a depth stream";
+  auto w = WriteCaptureSession(dir.path(), c, Registry({1, 2}));
+  ASSERT_TRUE(w.ok()) << w.status().ToString();
+  EXPECT_TRUE(w->reply.skews[0].present);
+  EXPECT_FALSE(w->reply.skews[1].present);
+  EXPECT_NE(w->reply.skews[1].error.find("station 2 depth"), std::string::npos) << w->reply.skews[1].error;
+  EXPECT_TRUE(std::filesystem::exists(w->dir / "station-1" / "dslr.jpg"));
+  EXPECT_FALSE(std::filesystem::exists(w->dir / "station-2")) << "a station left out keeps no files: its photo without its depth is not a station's data";
+  auto verify = VerifySession(w->dir);
+  ASSERT_TRUE(verify.ok());
+  EXPECT_TRUE(verify->ok()) << verify->BriefReport();
+}
+
 TEST(WriteCaptureSession, ABadLabelIsAnErrorAndLeavesNothing) {
   testing::ScopedTempDir dir("hair-capture-session");
   PendingCapture c = Capture({});
