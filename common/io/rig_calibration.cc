@@ -96,46 +96,62 @@ bool WriterValue(const std::string& v) {
   return v.empty() || v == "{}" || v == "!!opencv-matrix" || WriterNumber(v) || WriterString(v) || (v.front() == '[' && WriterRow(v));
 }
 
-// A line (without its indentation) of a shape WriteRigCalibration writes below the "---": a key
-// with or without its value, a sequence item ("-" or "- value"), or a row continuing a flow
-// sequence. OpenCV 4.6's parser never returns on some other lines after an indented key
-// ("--8-", "s-8-", "- cv003 ]", found by the rig_yaml fuzz target).
-bool WriterLine(std::string t) {
+// What a line (without its indentation) below the "---" is, outside a flow sequence: one the
+// writer writes (a key with or without its value, a sequence item "-" or "- value", "{}"), and
+// whether its value opens a flow sequence that the next lines continue ("data: [ 1., 0.,").
+enum class YamlLine { kNotWritten, kWritten, kOpensFlow };
+
+YamlLine WriterLine(std::string t) {
   while (!t.empty() && (t.back() == ' ' || t.back() == '\r')) t.pop_back();
-  if (t.empty() || t == "-" || t == "{}") return true;
-  if (t.rfind("- ", 0) == 0) {
-    const size_t v = t.find_first_not_of(' ', 2);
-    return WriterValue(v == std::string::npos ? std::string() : t.substr(v));
-  }
+  if (t.empty() || t == "-" || t == "{}") return YamlLine::kWritten;
+  std::string value;
   auto key_char = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == ' '; };
   const size_t colon = t.find(':');
-  if (colon != std::string::npos && colon > 0 && (std::isalpha(static_cast<unsigned char>(t[0])) || t[0] == '_') &&
-      std::all_of(t.begin(), t.begin() + std::ptrdiff_t(colon), key_char) && (colon + 1 == t.size() || t[colon + 1] == ' '))
-    return WriterValue(colon + 1 == t.size() ? std::string() : t.substr(colon + 2));
-  return WriterRow(t);
+  if (t.rfind("- ", 0) == 0) {
+    const size_t v = t.find_first_not_of(' ', 2);
+    if (v != std::string::npos) value = t.substr(v);
+  } else if (colon != std::string::npos && colon > 0 && (std::isalpha(static_cast<unsigned char>(t[0])) || t[0] == '_') &&
+             std::all_of(t.begin(), t.begin() + std::ptrdiff_t(colon), key_char) && (colon + 1 == t.size() || t[colon + 1] == ' ')) {
+    if (colon + 1 < t.size()) value = t.substr(colon + 2);
+  } else {
+    return YamlLine::kNotWritten;
+  }
+  if (!WriterValue(value)) return YamlLine::kNotWritten;
+  return !value.empty() && value.front() == '[' && value.back() != ']' ? YamlLine::kOpensFlow : YamlLine::kWritten;
 }
 
-// The form WriteRigCalibration writes: "%YAML:1.0", "---", then one document. OpenCV 4.6's YAML
-// parser never returns on some malformed document markers (a line of dashes in place of the
-// "---", and another later), so a file that starts otherwise, or holds a second marker, is refused
-// before it is parsed.
+// The form WriteRigCalibration writes: "%YAML:1.0", "---", then one document whose every line is
+// one the writer writes, rows of numbers only inside a flow sequence a key opened. OpenCV 4.6's
+// YAML parser never returns on some other input: malformed document markers, and bare lines
+// after an indented key ("--8-", "s-8-", "- cv003 ]", a lone "]"; all found by the rig_yaml fuzz
+// target). So a file of another shape is refused before it is parsed.
 Status CheckOneYamlDocument(const std::string& text, const std::string& where) {
   std::istringstream lines(text);
   std::string line;
+  int flow_from = 0;  // the line whose value opened the flow sequence still open; 0 for none
   for (int n = 1; std::getline(lines, line); ++n) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (n == 1 && line != "%YAML:1.0") return DataLoss(where + ": the first line is not '%YAML:1.0'; not an OpenCV YAML file");
     if (n == 2 && line != "---") return DataLoss(where + ": the second line is not '---', the start of the one YAML document");
     const size_t first = line.find_first_not_of(' ');
-    if (n > 2 && first != std::string::npos && (line.compare(first, 3, "---") == 0 || line.compare(first, 3, "...") == 0 || line[first] == '%'))
+    if (n <= 2 || first == std::string::npos) continue;
+    std::string t = line.substr(first);
+    if (t.compare(0, 3, "---") == 0 || t.compare(0, 3, "...") == 0 || t[0] == '%')
       return DataLoss(where + ": line " + std::to_string(n) + " starts a new YAML document or directive; expected one document");
-    // Every other line is one the writer writes: a key (with or without its value), a sequence
-    // item ("-" or "- value"), or the numbers that continue a matrix's data. OpenCV 4.6's parser
-    // never returns on some bare lines after an indented key ("--8-", "s-8-", "1-8-", found by
-    // the rig_yaml fuzz target), so a line of another shape is refused before it is parsed.
-    if (n > 2 && first != std::string::npos && !WriterLine(line.substr(first)))
-      return DataLoss(where + ": line " + std::to_string(n) + " is neither a key, a '-' item nor a row of numbers: '" + line.substr(first, 40) + "'");
+    if (flow_from > 0) {
+      while (!t.empty() && (t.back() == ' ' || t.back() == '\r')) t.pop_back();
+      if (t.empty() || t.front() == '[' || !WriterRow(t))
+        return DataLoss(where + ": line " + std::to_string(n) + " continues the sequence opened on line " + std::to_string(flow_from) +
+                        " but is not a row of numbers: '" + t.substr(0, 40) + "'");
+      if (t.back() == ']') flow_from = 0;
+      continue;
+    }
+    const YamlLine kind = WriterLine(t);
+    if (kind == YamlLine::kNotWritten)
+      return DataLoss(where + ": line " + std::to_string(n) + " is not one the rig writer writes (a key, a '-' item, or inside a '[' sequence a row of numbers): '" + t.substr(0, 40) + "'");
+    if (kind == YamlLine::kOpensFlow) flow_from = n;
   }
+  if (flow_from > 0) return DataLoss(where + ": the sequence opened on line " + std::to_string(flow_from) + " is not closed");
   return Status::Ok();
 }
 

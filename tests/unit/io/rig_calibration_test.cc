@@ -77,7 +77,7 @@ TEST(RigCalibrationFile, LinesThatHangOpenCvsParserAreRefusedFirst) {
   std::ofstream(tmp.path() / "dashes.yaml") << "%YAML:1.0\n---\n a: 1\n--8-\n\n";
   auto r = ReadRigCalibration(tmp.path() / "dashes.yaml");
   ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.status().message().find("line 4 is neither a key, a '-' item nor a row of numbers: '--8-'"), std::string::npos) << r.status().ToString();
+  EXPECT_NE(r.status().message().find("line 4 is not one the rig writer writes (a key, a '-' item, or inside a '[' sequence a row of numbers): '--8-'"), std::string::npos) << r.status().ToString();
   std::ofstream(tmp.path() / "bare.yaml") << "%YAML:1.0\n---\n a: 1\ns-8-\n\n";
   EXPECT_FALSE(ReadRigCalibration(tmp.path() / "bare.yaml").ok());
   std::ofstream(tmp.path() / "two.yaml") << "%YAML:1.0\n---\na: 1\n---\nb: 2\n";
@@ -89,7 +89,21 @@ TEST(RigCalibrationFile, LinesThatHangOpenCvsParserAreRefusedFirst) {
   std::ofstream(tmp.path() / "item.yaml") << "%YAML:1.0\n---\n i:\n  - cv003 ]\ni:\n   - @0\n";
   r = ReadRigCalibration(tmp.path() / "item.yaml");
   ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.status().message().find("line 4 is neither a key, a '-' item nor a row of numbers: '- cv003 ]'"), std::string::npos)
+  EXPECT_NE(r.status().message().find("line 4 is not one the rig writer writes (a key, a '-' item, or inside a '[' sequence a row of numbers): '- cv003 ]'"), std::string::npos)
+      << r.status().ToString();
+  // A lone ']' outside a sequence, and a sequence left open (the first hung the parser too).
+  std::ofstream(tmp.path() / "close.yaml") << "%YAML:1.0\n---\n   - lai0\n]\n-\n";
+  r = ReadRigCalibration(tmp.path() / "close.yaml");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("line 4 is not one the rig writer writes"), std::string::npos) << r.status().ToString();
+  std::ofstream(tmp.path() / "open.yaml") << "%YAML:1.0\n---\ndata: [ 1., 2.,\n   3.,\n";
+  r = ReadRigCalibration(tmp.path() / "open.yaml");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("the sequence opened on line 3 is not closed"), std::string::npos) << r.status().ToString();
+  std::ofstream(tmp.path() / "key_in_flow.yaml") << "%YAML:1.0\n---\ndata: [ 1., 2.,\n   a: 3 ]\n";
+  r = ReadRigCalibration(tmp.path() / "key_in_flow.yaml");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("line 4 continues the sequence opened on line 3 but is not a row of numbers"), std::string::npos)
       << r.status().ToString();
   RigCalibration rig = Sample();
   rig.stations[0].depth.distortion = {-0.25, -0.125, -0.001, -0.002, -0.05};
