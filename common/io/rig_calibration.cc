@@ -103,7 +103,7 @@ enum class YamlLine { kNotWritten, kWritten, kOpensFlow };
 
 YamlLine WriterLine(std::string t) {
   while (!t.empty() && (t.back() == ' ' || t.back() == '\r')) t.pop_back();
-  if (t.empty() || t == "-" || t == "{}") return YamlLine::kWritten;
+  if (t.empty() || t == "-" || t == "{}" || t == "[]") return YamlLine::kWritten;
   std::string value;
   auto key_char = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == ' '; };
   const size_t colon = t.find(':');
@@ -121,14 +121,27 @@ YamlLine WriterLine(std::string t) {
 }
 
 // The form WriteRigCalibration writes: "%YAML:1.0", "---", then one document whose every line is
-// one the writer writes, rows of numbers only inside a flow sequence a key opened. OpenCV 4.6's
-// YAML parser never returns on some other input: malformed document markers, and bare lines
-// after an indented key ("--8-", "s-8-", "- cv003 ]", a lone "]"; all found by the rig_yaml fuzz
-// target). So a file of another shape is refused before it is parsed.
+// one the writer writes, in the block structure it writes:
+// - top-level keys at the first column;
+// - below a key or a "-" with no value (or a matrix's tag), a block indented deeper than it;
+// - back out only to the indentation of a block still open;
+// - keys and "-" items not mixed in one block, and an empty "[]" or "{}" a block of its own;
+// - rows of numbers only inside a '[' sequence a key opened, and every sequence closed.
+// OpenCV 4.6's YAML parser never returns on some other input: malformed document markers, bare
+// lines after an indented key ("--8-", "s-8-", "- cv003 ]", a lone "]"), and lines that back out
+// to an indentation no block has. All were found by the rig_yaml fuzz target. So a file of
+// another shape is refused before it is parsed.
 Status CheckOneYamlDocument(const std::string& text, const std::string& where) {
+  struct Block {
+    size_t indent;
+    int kind;  // 0 not known yet, 1 keys, 2 "-" items
+  };
+  std::vector<Block> blocks = {{0, 0}};
+  int child_of = 0;   // the line whose key or "-" wants a deeper block next; 0 for none
+  int flow_from = 0;  // the line whose value opened the flow sequence still open; 0 for none
   std::istringstream lines(text);
   std::string line;
-  int flow_from = 0;  // the line whose value opened the flow sequence still open; 0 for none
+  auto refuse = [&](int n, const std::string& why) { return DataLoss(where + ": line " + std::to_string(n) + " " + why); };
   for (int n = 1; std::getline(lines, line); ++n) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (n == 1 && line != "%YAML:1.0") return DataLoss(where + ": the first line is not '%YAML:1.0'; not an OpenCV YAML file");
@@ -136,22 +149,39 @@ Status CheckOneYamlDocument(const std::string& text, const std::string& where) {
     const size_t first = line.find_first_not_of(' ');
     if (n <= 2 || first == std::string::npos) continue;
     std::string t = line.substr(first);
-    if (t.compare(0, 3, "---") == 0 || t.compare(0, 3, "...") == 0 || t[0] == '%')
-      return DataLoss(where + ": line " + std::to_string(n) + " starts a new YAML document or directive; expected one document");
+    while (!t.empty() && (t.back() == ' ' || t.back() == '\r')) t.pop_back();
+    if (t.empty()) continue;
+    if (t.compare(0, 3, "---") == 0 || t.compare(0, 3, "...") == 0 || t[0] == '%') return refuse(n, "starts a new YAML document or directive; expected one document");
     if (flow_from > 0) {
-      while (!t.empty() && (t.back() == ' ' || t.back() == '\r')) t.pop_back();
       if (t.empty() || t.front() == '[' || !WriterRow(t))
-        return DataLoss(where + ": line " + std::to_string(n) + " continues the sequence opened on line " + std::to_string(flow_from) +
-                        " but is not a row of numbers: '" + t.substr(0, 40) + "'");
+        return refuse(n, "continues the sequence opened on line " + std::to_string(flow_from) + " but is not a row of numbers: '" + t.substr(0, 40) + "'");
       if (t.back() == ']') flow_from = 0;
       continue;
     }
-    const YamlLine kind = WriterLine(t);
-    if (kind == YamlLine::kNotWritten)
-      return DataLoss(where + ": line " + std::to_string(n) + " is not one the rig writer writes (a key, a '-' item, or inside a '[' sequence a row of numbers): '" + t.substr(0, 40) + "'");
-    if (kind == YamlLine::kOpensFlow) flow_from = n;
+    const YamlLine shape = WriterLine(t);
+    if (shape == YamlLine::kNotWritten)
+      return refuse(n, "is not one the rig writer writes (a key, a '-' item, or inside a '[' sequence a row of numbers): '" + t.substr(0, 40) + "'");
+    // An empty sequence or map is written as the whole block of its key or "-": "key:\n   []".
+    const bool empty = t == "[]" || t == "{}";
+    if (empty && child_of == 0) return refuse(n, "is an empty '" + t + "' that is not the value of the key or '-' above it");
+    const int kind = empty ? 3 : t[0] == '-' ? 2 : 1;
+    if (child_of > 0) {
+      if (first <= blocks.back().indent) return refuse(n, "should be indented under line " + std::to_string(child_of) + ", whose value it is");
+      blocks.push_back({first, kind});
+      child_of = 0;
+    } else {
+      while (blocks.size() > 1 && first < blocks.back().indent) blocks.pop_back();
+      if (first != blocks.back().indent)
+        return refuse(n, "is indented by " + std::to_string(first) + ", which is no open block's indentation (" + std::to_string(blocks.back().indent) + ")");
+      if (blocks.back().kind == 0) blocks.back().kind = kind;
+      if (blocks.back().kind == 3) return refuse(n, "follows an empty '[]' or '{}' in its block");
+      if (blocks.back().kind != kind) return refuse(n, "mixes keys and '-' items in one block");
+    }
+    if (shape == YamlLine::kOpensFlow) flow_from = n;
+    if (t == "-" || t.back() == ':' || t.find(": !!opencv-matrix") != std::string::npos) child_of = n;
   }
   if (flow_from > 0) return DataLoss(where + ": the sequence opened on line " + std::to_string(flow_from) + " is not closed");
+  if (child_of > 0) return DataLoss(where + ": line " + std::to_string(child_of) + " has no value: the file ends before it");
   return Status::Ok();
 }
 

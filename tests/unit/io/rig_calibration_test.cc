@@ -72,39 +72,42 @@ TEST(RigCalibrationFile, RejectsWrongOrBrokenFiles) {
 // Lines OpenCV 4.6's YAML parser never returns on (both found by the rig_yaml fuzz target) are
 // refused before it reads them, naming the line; the file the writer writes, with its negative
 // numbers at the start of continuation lines, still reads.
+// Files on which OpenCV 4.6's YAML parser never returns (the rig_yaml fuzz target found each
+// shape), refused before it sees them, each with the line and what is wrong with it.
 TEST(RigCalibrationFile, LinesThatHangOpenCvsParserAreRefusedFirst) {
   testing::ScopedTempDir tmp;
-  std::ofstream(tmp.path() / "dashes.yaml") << "%YAML:1.0\n---\n a: 1\n--8-\n\n";
-  auto r = ReadRigCalibration(tmp.path() / "dashes.yaml");
-  ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.status().message().find("line 4 is not one the rig writer writes (a key, a '-' item, or inside a '[' sequence a row of numbers): '--8-'"), std::string::npos) << r.status().ToString();
-  std::ofstream(tmp.path() / "bare.yaml") << "%YAML:1.0\n---\n a: 1\ns-8-\n\n";
-  EXPECT_FALSE(ReadRigCalibration(tmp.path() / "bare.yaml").ok());
-  std::ofstream(tmp.path() / "two.yaml") << "%YAML:1.0\n---\na: 1\n---\nb: 2\n";
-  r = ReadRigCalibration(tmp.path() / "two.yaml");
-  ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.status().message().find("line 4 starts a new YAML document"), std::string::npos) << r.status().ToString();
-  // A sequence item holding a flow's end, and one starting with '@' (found by the fuzzer: the
-  // parser never returned).
-  std::ofstream(tmp.path() / "item.yaml") << "%YAML:1.0\n---\n i:\n  - cv003 ]\ni:\n   - @0\n";
-  r = ReadRigCalibration(tmp.path() / "item.yaml");
-  ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.status().message().find("line 4 is not one the rig writer writes (a key, a '-' item, or inside a '[' sequence a row of numbers): '- cv003 ]'"), std::string::npos)
-      << r.status().ToString();
-  // A lone ']' outside a sequence, and a sequence left open (the first hung the parser too).
-  std::ofstream(tmp.path() / "close.yaml") << "%YAML:1.0\n---\n   - lai0\n]\n-\n";
-  r = ReadRigCalibration(tmp.path() / "close.yaml");
-  ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.status().message().find("line 4 is not one the rig writer writes"), std::string::npos) << r.status().ToString();
-  std::ofstream(tmp.path() / "open.yaml") << "%YAML:1.0\n---\ndata: [ 1., 2.,\n   3.,\n";
-  r = ReadRigCalibration(tmp.path() / "open.yaml");
-  ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.status().message().find("the sequence opened on line 3 is not closed"), std::string::npos) << r.status().ToString();
-  std::ofstream(tmp.path() / "key_in_flow.yaml") << "%YAML:1.0\n---\ndata: [ 1., 2.,\n   a: 3 ]\n";
-  r = ReadRigCalibration(tmp.path() / "key_in_flow.yaml");
-  ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.status().message().find("line 4 continues the sequence opened on line 3 but is not a row of numbers"), std::string::npos)
-      << r.status().ToString();
+  auto refused = [&](const std::string& name, const std::string& text, const std::string& why) {
+    std::ofstream(tmp.path() / name) << text;
+    auto r = ReadRigCalibration(tmp.path() / name);
+    ASSERT_FALSE(r.ok()) << name;
+    EXPECT_NE(r.status().message().find(why), std::string::npos) << name << ": " << r.status().ToString();
+  };
+  const std::string shape = " is not one the rig writer writes (a key, a '-' item, or inside a '[' sequence a row of numbers): ";
+  // Bare lines after an indented key.
+  refused("dashes.yaml", "%YAML:1.0\n---\n a: 1\n--8-\n\n", "line 3 is indented by 1, which is no open block's indentation (0)");
+  refused("dashes_below.yaml", "%YAML:1.0\na: 1\n", "the second line is not '---'");
+  refused("bare.yaml", "%YAML:1.0\n---\na:\n   b: 1\ns-8-\n\n", "line 5" + shape + "'s-8-'");
+  refused("two.yaml", "%YAML:1.0\n---\na: 1\n---\nb: 2\n", "line 4 starts a new YAML document");
+  // A sequence item holding a flow's end or starting with '@', and a lone ']' outside a sequence.
+  refused("item.yaml", "%YAML:1.0\n---\ni:\n   - cv003 ]\n", "line 4" + shape + "'- cv003 ]'");
+  refused("at.yaml", "%YAML:1.0\n---\ni:\n   - @0\n", "line 4" + shape + "'- @0'");
+  refused("close.yaml", "%YAML:1.0\n---\ns:\n   - lai0\n]\n", "line 5" + shape + "']'");
+  // Back out to an indentation no block has, keys and items in one block, a value not indented.
+  refused("dedent.yaml", "%YAML:1.0\n---\na: 1\nb:\n    - 1\n  - 2\n", "line 6 is indented by 2, which is no open block's indentation (0)");
+  refused("mixed.yaml", "%YAML:1.0\n---\nb:\n   - 1\n   c: 2\n", "line 5 mixes keys and '-' items in one block");
+  refused("flat.yaml", "%YAML:1.0\n---\nb:\nc: 1\n", "line 4 should be indented under line 3, whose value it is");
+  refused("ends.yaml", "%YAML:1.0\n---\nb:\n", "line 3 has no value: the file ends before it");
+  refused("empty_alone.yaml", "%YAML:1.0\n---\n[]\n", "line 3 is an empty '[]' that is not the value of the key or '-' above it");
+  refused("after_empty.yaml", "%YAML:1.0\n---\nb:\n   []\n   c: 1\n", "line 5 follows an empty '[]' or '{}' in its block");
+  // Sequences: one left open, a key inside one.
+  refused("open.yaml", "%YAML:1.0\n---\ndata: [ 1., 2.,\n   3.,\n", "the sequence opened on line 3 is not closed");
+  refused("key_in_flow.yaml", "%YAML:1.0\n---\ndata: [ 1., 2.,\n   a: 3 ]\n", "line 4 continues the sequence opened on line 3 but is not a row of numbers");
+  // What the writer writes for empty sequences and maps passes the check: "key:" or "-" with "[]" or "{}" below.
+  std::ofstream(tmp.path() / "empties.yaml") << "%YAML:1.0\n---\nformat: hair-rig calibration\nformat_version: 1\nstations:\n   []\nresiduals:\n   {}\n";
+  auto empties = ReadRigCalibration(tmp.path() / "empties.yaml");
+  ASSERT_FALSE(empties.ok());
+  EXPECT_NE(empties.status().message().find("'stations' must be a non-empty list"), std::string::npos)
+      << "the line check lets it through and the reader says what is missing: " << empties.status().ToString();
   RigCalibration rig = Sample();
   rig.stations[0].depth.distortion = {-0.25, -0.125, -0.001, -0.002, -0.05};
   // Strings the writer quotes and escapes still read back.
