@@ -228,16 +228,30 @@ Status ReadTransform(const cv::FileNode& n, const std::string& where, RigidTrans
   return Status::Ok();
 }
 
+// The rig's free strings as the writer can write them back: OpenCV's writer takes a string that
+// starts with a quote for one it need not quote, and writes it as it is.
+Status CheckRigStrings(const RigCalibration& rig, const std::string& where) {
+  auto quoted = [](const std::string& v) { return !v.empty() && (v.front() == '"' || v.front() == '\''); };
+  for (const auto& [key, value] : {std::pair{"source", &rig.source}, {"created_utc", &rig.created_utc}})
+    if (quoted(*value)) return DataLoss(where + ": '" + key + "' starts with a quote: '" + value->substr(0, 40) + "'");
+  for (const auto& s : rig.sessions)
+    if (s.empty() || quoted(s)) return DataLoss(where + ": a session in 'sessions' is empty or starts with a quote: '" + s.substr(0, 40) + "'");
+  return Status::Ok();
+}
+
 }  // namespace
 
 Status WriteRigCalibration(const std::filesystem::path& path, const RigCalibration& rig) {
+  HAIR_RETURN_IF_ERROR(CheckRigStrings(rig, path.string()));
   std::string text;
   try {
     cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
     fs << "format"
        << "hair-rig calibration"
        << "format_version" << 1;
-    fs << "source" << rig.source << "created_utc" << rig.created_utc;
+    // write(), not <<: << takes a string that starts with '{', '[', '}' or ']' for a structure.
+    fs.write("source", rig.source);
+    fs.write("created_utc", rig.created_utc);
     fs << "stations"
        << "[";
     for (const auto& s : rig.stations) {
@@ -260,7 +274,9 @@ Status WriteRigCalibration(const std::filesystem::path& path, const RigCalibrati
     fs << "}";
     fs << "loop_closure_rotation_deg" << rig.loop_closure_rotation_deg;
     fs << "loop_closure_translation_mm" << rig.loop_closure_translation_mm;
-    fs << "sessions" << rig.sessions;
+    fs << "sessions" << "[";
+    for (const auto& session : rig.sessions) fs.write("", session);
+    fs << "]";
     text = fs.releaseAndGetString();
   } catch (const cv::Exception& e) {
     return Internal("cannot format rig calibration: " + std::string(e.what()));
@@ -310,6 +326,7 @@ Result<RigCalibration> ReadRigCalibration(const std::filesystem::path& path) {
     rig.loop_closure_rotation_deg = double(fs["loop_closure_rotation_deg"]);
     rig.loop_closure_translation_mm = double(fs["loop_closure_translation_mm"]);
     fs["sessions"] >> rig.sessions;
+    HAIR_RETURN_IF_ERROR(CheckRigStrings(rig, where));
   } catch (const std::exception& e) {  // cv::Exception, and the std::length_error OpenCV's parser lets through
     return DataLoss(where + ": malformed rig calibration: " + e.what());
   }

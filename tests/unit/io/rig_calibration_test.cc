@@ -51,6 +51,15 @@ TEST(RigCalibrationFile, RoundTripsEveryField) {
   EXPECT_DOUBLE_EQ(back->residuals.at("rgb_reprojection_rms_px"), 0.21);
   EXPECT_DOUBLE_EQ(back->loop_closure_translation_mm, 1.5);
   EXPECT_EQ(back->sessions, rig.sessions);
+  // A source that starts with '{' was written as a map by OpenCV's << (found by the fuzzer).
+  rig.source = "{!!}hair-calibrate 0.1.0";
+  ASSERT_TRUE(WriteRigCalibration(tmp.path() / "brace.yaml", rig).ok());
+  back = ReadRigCalibration(tmp.path() / "brace.yaml");
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->source, rig.source);
+  // One that starts with a quote the writer would write as it is: refused, on both sides.
+  rig.source = "\"x\"";
+  EXPECT_NE(WriteRigCalibration(tmp.path() / "quote.yaml", rig).message().find("'source' starts with a quote"), std::string::npos);
 }
 
 TEST(RigCalibrationFile, RejectsWrongOrBrokenFiles) {
@@ -112,13 +121,22 @@ TEST(RigCalibrationFile, LinesThatHangOpenCvsParserAreRefusedFirst) {
   rig.stations[0].depth.distortion = {-0.25, -0.125, -0.001, -0.002, -0.05};
   // Strings the writer quotes and escapes still read back.
   rig.source = "hair-calibrate 0.1.0 (build: 7, \"night\" run) \\ [a]";
-  rig.sessions = {"20261213T183700Z-calib-0", "calib.1_b"};
+  rig.sessions = {"20261213T183700Z-calib-0", "/data/My Sessions/[x]", "{b"};
   ASSERT_TRUE(WriteRigCalibration(tmp.path() / "negative.yaml", rig).ok());
   auto back = ReadRigCalibration(tmp.path() / "negative.yaml");
   ASSERT_TRUE(back.ok()) << back.status().ToString();
   EXPECT_DOUBLE_EQ(back->stations[0].depth.distortion[0], -0.25);
   EXPECT_EQ(back->source, rig.source);
   EXPECT_EQ(back->sessions, rig.sessions);
+  // A source that starts with '{' was written as a map by OpenCV's << (found by the fuzzer).
+  rig.source = "{!!}hair-calibrate 0.1.0";
+  ASSERT_TRUE(WriteRigCalibration(tmp.path() / "brace.yaml", rig).ok());
+  back = ReadRigCalibration(tmp.path() / "brace.yaml");
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->source, rig.source);
+  // One that starts with a quote the writer would write as it is: refused, on both sides.
+  rig.source = "\"x\"";
+  EXPECT_NE(WriteRigCalibration(tmp.path() / "quote.yaml", rig).message().find("'source' starts with a quote"), std::string::npos);
 }
 
 }  // namespace
