@@ -169,7 +169,6 @@ class Server {
   }
   const std::string& stations() const { return stations_; }
   const std::string& operators() const { return operators_; }
-  fs::path session_root() const { return root_ / "sessions"; }
 
  private:
   fs::path root_;
