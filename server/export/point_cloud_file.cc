@@ -22,37 +22,6 @@ bool HasField(const pcl::PCLPointCloud2& c, const std::string& name) {
   return std::any_of(c.fields.begin(), c.fields.end(), [&](const pcl::PCLPointField& f) { return f.name == name; });
 }
 
-// The words of one line of a PCD file, split at spaces and tabs.
-std::vector<std::string> PcdWords(const std::string& line) {
-  std::vector<std::string> words;
-  size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
-    const size_t start = i;
-    while (i < line.size() && line[i] != ' ' && line[i] != '\t' && line[i] != '\r') ++i;
-    if (i > start) words.push_back(line.substr(start, i - start));
-  }
-  return words;
-}
-
-// An ascii PCD body from pos on: every point a line of `values` values (blank lines skipped).
-Status CheckAsciiPcdBody(const std::string& text, size_t pos, uint64_t points, uint64_t values, const std::string& where) {
-  for (uint64_t point = 0; point < points;) {
-    if (pos >= text.size())
-      return DataLoss(where + ": the ascii PCD body ends after " + std::to_string(point) + " of its " + std::to_string(points) + " points");
-    size_t end = text.find('\n', pos);
-    if (end == std::string::npos) end = text.size();
-    const std::vector<std::string> words = PcdWords(text.substr(pos, end - pos));
-    pos = end + 1;
-    if (words.empty()) continue;
-    if (words.size() != values)
-      return DataLoss(where + ": ascii PCD point " + std::to_string(point) + " has " + std::to_string(words.size()) + " values; the header declares " +
-                      std::to_string(values));
-    ++point;
-  }
-  return Status::Ok();
-}
-
 // PCL's reader trusts the header: it allocates WIDTH x HEIGHT points of the SIZE x COUNT bytes
 // the header declares before it reads a byte of the body, matches its keys by prefix, and writes
 // through field layouts it never checks against the body (a fuzzed header corrupted the heap
@@ -61,9 +30,20 @@ Status CheckAsciiPcdBody(const std::string& text, size_t pos, uint64_t points, u
 // fit their types, POINTS equal to WIDTH x HEIGHT, and a body that can hold them (ascii: that
 // many lines of that many values; binary: point_step a point; LZF (binary_compressed) cannot
 // expand more than about 1:100). PCL then only ever reads a well-formed header.
-Status CheckPcdFile(const std::filesystem::path& path) {
+Status CheckPcdHeaderText(const std::filesystem::path& path) {
   const std::string where = path.string();
   HAIR_ASSIGN_OR_RETURN(std::string text, ReadFileText(path));
+  auto words_of = [](const std::string& line) {
+    std::vector<std::string> words;
+    size_t i = 0;
+    while (i < line.size()) {
+      while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
+      const size_t start = i;
+      while (i < line.size() && line[i] != ' ' && line[i] != '\t' && line[i] != '\r') ++i;
+      if (i > start) words.push_back(line.substr(start, i - start));
+    }
+    return words;
+  };
   std::map<std::string, std::vector<std::string>> keys;
   std::string data;
   size_t pos = 0;
@@ -76,7 +56,7 @@ Status CheckPcdFile(const std::filesystem::path& path) {
     if (line.empty() || line[0] == '#') continue;
     for (unsigned char c : line)
       if (c != '\t' && c != '\r' && (c < 0x20 || c > 0x7e)) return DataLoss(where + ": the PCD header holds a byte that is not text (" + std::to_string(c) + ")");
-    std::vector<std::string> words = PcdWords(line);
+    std::vector<std::string> words = words_of(line);
     if (words.empty()) continue;
     static const std::vector<std::string> kKeys = {"VERSION", "FIELDS", "COLUMNS", "SIZE", "TYPE", "COUNT", "WIDTH", "HEIGHT", "VIEWPOINT", "POINTS", "DATA"};
     const std::string key = words[0] == "COLUMNS" ? "FIELDS" : words[0];
@@ -137,8 +117,48 @@ Status CheckPcdFile(const std::filesystem::path& path) {
   if (!fits)
     return DataLoss(where + ": its header declares " + std::to_string(points) + " points of " + std::to_string(step) + " bytes, more than its " +
                     std::to_string(body_bytes) + " bytes of " + data + " data can hold");
-  if (data == "binary_compressed" && body_bytes < 8) return DataLoss(where + ": the compressed PCD body is cut before its 8-byte size header");
-  if (data == "ascii") return CheckAsciiPcdBody(text, pos, points, values, where);
+  if (data == "ascii") {
+    // Every point a line of its values.
+    uint64_t line_no = 0;
+    while (line_no < points) {
+      if (pos >= text.size())
+        return DataLoss(where + ": the ascii PCD body ends after " + std::to_string(line_no) + " of its " + std::to_string(points) + " points");
+      size_t end = text.find('\n', pos);
+      if (end == std::string::npos) end = text.size();
+      const std::vector<std::string> words = words_of(text.substr(pos, end - pos));
+      pos = end + 1;
+      if (words.empty()) continue;
+      if (words.size() != values)
+        return DataLoss(where + ": ascii PCD point " + std::to_string(line_no) + " has " + std::to_string(words.size()) + " values; the header declares " +
+                        std::to_string(values));
+      ++line_no;
+    }
+  }
+  return Status::Ok();
+}
+
+// The header as PCL reads it: fields and points, and a binary body as long as they need.
+Status CheckPcdHeader(const std::filesystem::path& path, pcl::PCDReader& reader) {
+  const std::string where = path.string();
+  HAIR_RETURN_IF_ERROR(CheckPcdHeaderText(path));
+  pcl::PCLPointCloud2 header;
+  Eigen::Vector4f origin;
+  Eigen::Quaternionf orientation;
+  int version = 0, data_type = 0;
+  unsigned int data_idx = 0;
+  if (reader.readHeader(where, header, origin, orientation, version, data_type, data_idx) < 0)
+    return DataLoss(where + ": not a PCD file (its header does not read)");
+  if (header.fields.empty() || header.point_step == 0) return DataLoss(where + ": the PCD header declares no FIELDS");
+  const uint64_t points = uint64_t(header.width) * header.height;
+  if (points == 0) return DataLoss(where + ": the PCD header declares no points (WIDTH x HEIGHT is 0)");
+  std::error_code ec;
+  const uint64_t file_bytes = std::filesystem::file_size(path, ec);
+  if (ec) return DataLoss(where + ": cannot read its size: " + ec.message());
+  if (data_type == 1 && file_bytes < data_idx + points * header.point_step)
+    return DataLoss(where + ": " + std::to_string(file_bytes) + " bytes, but its header promises " + std::to_string(points) + " binary points of " +
+                    std::to_string(header.point_step) + " bytes after a " + std::to_string(data_idx) + "-byte header (truncated)");
+  if (data_type == 2 && file_bytes < data_idx + 8)
+    return DataLoss(where + ": the compressed PCD body is cut before its 8-byte size header");
   return Status::Ok();
 }
 
@@ -168,7 +188,7 @@ Result<PointCloud> ReadPcdCloud(const std::filesystem::path& path) {
   const std::string where = path.string();
   pcl::PCLPointCloud2 blob;
   pcl::PCDReader reader;
-  HAIR_RETURN_IF_ERROR(CheckPcdFile(path));
+  HAIR_RETURN_IF_ERROR(CheckPcdHeader(path, reader));
   if (reader.read(where, blob) < 0) return DataLoss(where + ": not a readable PCD file");
   if (!HasField(blob, "x") || !HasField(blob, "y") || !HasField(blob, "z")) return DataLoss(where + ": the PCD file has no x, y, z fields");
   const uint64_t points = uint64_t(blob.width) * blob.height;
