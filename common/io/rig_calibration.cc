@@ -53,9 +53,9 @@ bool WriterNumber(const std::string& t) {
   return !t.empty() && end == t.c_str() + t.size();
 }
 
-// A string as OpenCV's writer writes one: bare when it starts with a letter, digit or '_' and
-// holds only those, ' ', '-', '(', ')', '/', '+' and ';'; quoted otherwise, each '"' and '\'
-// inside escaped.
+// A string as OpenCV's writer writes one: bare when it holds only letters, digits, '_', ' ', '-',
+// '(', ')', '/', '+' and ';' and does not start with a digit, '+', '-', '.' or ' ' (a session's
+// absolute path is bare); quoted otherwise, each '"' and '\' inside escaped.
 bool WriterString(const std::string& t) {
   auto alnum = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0; };
   if (t.size() >= 2 && t.front() == '"' && t.back() == '"') {
@@ -70,7 +70,7 @@ bool WriterString(const std::string& t) {
     }
     return true;
   }
-  if (t.empty() || !(alnum(t[0]) || t[0] == '_')) return false;
+  if (t.empty() || !(std::isalpha(static_cast<unsigned char>(t[0])) || std::strchr("_()/;", t[0]) != nullptr)) return false;
   return std::all_of(t.begin(), t.end(), [&](char c) { return alnum(c) || std::strchr("_ -()/+;", c) != nullptr; });
 }
 

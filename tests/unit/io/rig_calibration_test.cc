@@ -51,6 +51,12 @@ TEST(RigCalibrationFile, RoundTripsEveryField) {
   EXPECT_DOUBLE_EQ(back->residuals.at("rgb_reprojection_rms_px"), 0.21);
   EXPECT_DOUBLE_EQ(back->loop_closure_translation_mm, 1.5);
   EXPECT_EQ(back->sessions, rig.sessions);
+  // Bare strings may start with any character the writer leaves bare there (a path's '/').
+  rig.source = "(night run) hair-calibrate/b;c";
+  ASSERT_TRUE(WriteRigCalibration(tmp.path() / "bare.yaml", rig).ok());
+  back = ReadRigCalibration(tmp.path() / "bare.yaml");
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->source, rig.source);
   // A source that starts with '{' was written as a map by OpenCV's << (found by the fuzzer).
   rig.source = "{!!}hair-calibrate 0.1.0";
   ASSERT_TRUE(WriteRigCalibration(tmp.path() / "brace.yaml", rig).ok());
@@ -121,13 +127,19 @@ TEST(RigCalibrationFile, LinesThatHangOpenCvsParserAreRefusedFirst) {
   rig.stations[0].depth.distortion = {-0.25, -0.125, -0.001, -0.002, -0.05};
   // Strings the writer quotes and escapes still read back.
   rig.source = "hair-calibrate 0.1.0 (build: 7, \"night\" run) \\ [a]";
-  rig.sessions = {"20261213T183700Z-calib-0", "/data/My Sessions/[x]", "{b"};
+  rig.sessions = {"20261213T183700Z-calib-0", "/data/sessions/20261213T183700Z-calib-1", "/data/My Sessions/[x]", "{b"};
   ASSERT_TRUE(WriteRigCalibration(tmp.path() / "negative.yaml", rig).ok());
   auto back = ReadRigCalibration(tmp.path() / "negative.yaml");
   ASSERT_TRUE(back.ok()) << back.status().ToString();
   EXPECT_DOUBLE_EQ(back->stations[0].depth.distortion[0], -0.25);
   EXPECT_EQ(back->source, rig.source);
   EXPECT_EQ(back->sessions, rig.sessions);
+  // Bare strings may start with any character the writer leaves bare there (a path's '/').
+  rig.source = "(night run) hair-calibrate/b;c";
+  ASSERT_TRUE(WriteRigCalibration(tmp.path() / "bare.yaml", rig).ok());
+  back = ReadRigCalibration(tmp.path() / "bare.yaml");
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->source, rig.source);
   // A source that starts with '{' was written as a map by OpenCV's << (found by the fuzzer).
   rig.source = "{!!}hair-calibrate 0.1.0";
   ASSERT_TRUE(WriteRigCalibration(tmp.path() / "brace.yaml", rig).ok());
