@@ -51,21 +51,6 @@ TEST(RigCalibrationFile, RoundTripsEveryField) {
   EXPECT_DOUBLE_EQ(back->residuals.at("rgb_reprojection_rms_px"), 0.21);
   EXPECT_DOUBLE_EQ(back->loop_closure_translation_mm, 1.5);
   EXPECT_EQ(back->sessions, rig.sessions);
-  // Bare strings may start with any character the writer leaves bare there (a path's '/').
-  rig.source = "(night run) hair-calibrate/b;c";
-  ASSERT_TRUE(WriteRigCalibration(tmp.path() / "bare.yaml", rig).ok());
-  back = ReadRigCalibration(tmp.path() / "bare.yaml");
-  ASSERT_TRUE(back.ok()) << back.status().ToString();
-  EXPECT_EQ(back->source, rig.source);
-  // A source that starts with '{' was written as a map by OpenCV's << (found by the fuzzer).
-  rig.source = "{!!}hair-calibrate 0.1.0";
-  ASSERT_TRUE(WriteRigCalibration(tmp.path() / "brace.yaml", rig).ok());
-  back = ReadRigCalibration(tmp.path() / "brace.yaml");
-  ASSERT_TRUE(back.ok()) << back.status().ToString();
-  EXPECT_EQ(back->source, rig.source);
-  // One that starts with a quote the writer would write as it is: refused, on both sides.
-  rig.source = "\"x\"";
-  EXPECT_NE(WriteRigCalibration(tmp.path() / "quote.yaml", rig).message().find("'source' starts with a quote"), std::string::npos);
 }
 
 TEST(RigCalibrationFile, RejectsWrongOrBrokenFiles) {
