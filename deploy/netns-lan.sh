@@ -14,7 +14,8 @@
 # Environment: HAIR_NETNS_PREFIX (default "hair", namespaces are PREFIX-server, PREFIX-st1..4 and
 # PREFIX-lan), HAIR_NETNS_SUBNET (default 10.77.0), HAIR_BUILD (default ./build),
 # HAIR_NETNS_DIR (state: keys, logs, sessions; default /tmp/PREFIX-netns-lan),
-# HAIR_NETNS_CAMERA_QUERY (extra hairsim:// query for the simulated stations, default strands=300).
+# HAIR_NETNS_CAMERA_QUERY (extra hairsim:// query for the simulated stations, default strands=300),
+# HAIR_NETNS_SERVER_ARGS (more hair-server arguments, e.g. '--capture-timeout-ms 60000').
 # Needs root (CAP_SYS_ADMIN and CAP_NET_ADMIN) and iproute2. Traffic stays inside these namespaces.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -24,6 +25,7 @@ subnet="${HAIR_NETNS_SUBNET:-10.77.0}"
 build="${HAIR_BUILD:-./build}"
 state="${HAIR_NETNS_DIR:-/tmp/${prefix}-netns-lan}"
 query="${HAIR_NETNS_CAMERA_QUERY:-strands=300}"
+read -r -a server_args <<< "${HAIR_NETNS_SERVER_ARGS:-}"
 lan="${prefix}-lan"
 server_ns="${prefix}-server"
 server_ip="${subnet}.1"
@@ -87,7 +89,7 @@ start() {
   "$build/server/tools/hair-keys" rig --out "$dir/keys" --stations 4 --operators 1 > /dev/null
   ip netns exec "$server_ns" "$build/server/tools/hair-server" --keys "$dir/keys" \
     --stations "tcp://${server_ip}:5770" --operators "tcp://${server_ip}:5771" --sessions "$dir/sessions" \
-    > "$dir/hair-server.log" 2>&1 &
+    ${server_args[@]+"${server_args[@]}"} > "$dir/hair-server.log" 2>&1 &
   echo $! > "$dir/hair-server.pid"
   for i in "${stations[@]}"; do
     ip netns exec "$(station_ns "$i")" "$build/node/hair-node" --station "$i" --server "tcp://${server_ip}:5770" \

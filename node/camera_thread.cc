@@ -129,29 +129,34 @@ void CameraThread::Loop() {
   DeviceClockMapper mapper;
   int last_index = -1;
   ColorFrame color;
+  DepthFrame d;
+  // Once the ring is full, each frame is read into the buffers of the one it lets go of: no
+  // allocation in this loop (a fresh 1.5 MB a frame is also a page fault per page touched).
+  RingFrame spare;
   while (!stop_) {
     ServeIrRequest(&last_index);
     ServePropertyRequests();
-    auto d = camera_->ReadDepthKeepingColor(&color, options_.read_timeout_ms);
-    if (!d.ok()) {
+    d.depth = std::move(spare.depth);
+    if (Status read = camera_->ReadDepthKeepingColorInto(&d, &color, options_.read_timeout_ms); !read.ok()) {
       std::lock_guard<std::mutex> lock(mu_);
-      last_error_ = d.status().message();
+      last_error_ = read.message();
       continue;
     }
-    if (last_index >= 0 && d->frame_index > last_index + 1) {
-      dropped_ += uint64_t(d->frame_index - last_index - 1);
-      spdlog::warn("station {}: {} depth frame(s) dropped before frame {} ({} in all)", options_.station_id, d->frame_index - last_index - 1,
-                   d->frame_index, dropped_.load());
+    if (last_index >= 0 && d.frame_index > last_index + 1) {
+      dropped_ += uint64_t(d.frame_index - last_index - 1);
+      spdlog::warn("station {}: {} depth frame(s) dropped before frame {} ({} in all)", options_.station_id, d.frame_index - last_index - 1,
+                   d.frame_index, dropped_.load());
     }
-    last_index = d->frame_index;
+    last_index = d.frame_index;
     RingFrame f;
-    f.device_timestamp_us = d->device_timestamp_us;
-    f.depth = std::move(d->depth);
-    f.color = color.color;
+    f.device_timestamp_us = d.device_timestamp_us;
+    f.depth = std::move(d.depth);
+    f.color = std::move(spare.color);
+    f.color = color.color;  // a copy into the reused buffer
     const int mapper_steps = mapper.steps();
-    if (size_t moved = StampAndPush(mapper, ring_, std::move(f), NodeClockFromMonotonicNs(d->host_monotonic_ns)); moved > 0)
+    if (size_t moved = StampAndPush(mapper, ring_, std::move(f), NodeClockFromMonotonicNs(d.host_monotonic_ns), &spare); moved > 0)
       spdlog::warn("station {}: the node clock stepped {} the device clock at frame {}; the {} frames in the ring are re-stamped on it",
-                   options_.station_id, mapper.steps() != mapper_steps ? "ahead of" : "back against", d->frame_index, moved);
+                   options_.station_id, mapper.steps() != mapper_steps ? "ahead of" : "back against", d.frame_index, moved);
   }
 }
 

@@ -7,11 +7,16 @@ namespace hair::node {
 
 FrameRing::FrameRing(size_t capacity) : capacity_(std::max<size_t>(1, capacity)) {}
 
-void FrameRing::Push(RingFrame frame) {
+RingFrame FrameRing::Push(RingFrame frame) {
   std::lock_guard<std::mutex> lock(mu_);
   frames_.push_back(std::move(frame));
-  while (frames_.size() > capacity_) frames_.pop_front();
+  RingFrame oldest;
+  while (frames_.size() > capacity_) {
+    oldest = std::move(frames_.front());
+    frames_.pop_front();
+  }
   ++pushed_;
+  return oldest;
 }
 
 size_t FrameRing::size() const {
@@ -54,13 +59,14 @@ size_t FrameRing::Restamp(int64_t offset_ns) {
   return moved;
 }
 
-size_t StampAndPush(DeviceClockMapper& mapper, FrameRing& ring, RingFrame frame, int64_t host_ns) {
+size_t StampAndPush(DeviceClockMapper& mapper, FrameRing& ring, RingFrame frame, int64_t host_ns, RingFrame* let_go) {
   const int64_t before = mapper.offset_ns();
   const bool first = ring.pushed() == 0;
   frame.node_time_ns = mapper.Map(frame.device_timestamp_us, host_ns);
   size_t moved = 0;
   if (!first && std::llabs(mapper.offset_ns() - before) > mapper.step_ns()) moved = ring.Restamp(mapper.offset_ns());
-  ring.Push(std::move(frame));
+  RingFrame oldest = ring.Push(std::move(frame));
+  if (let_go) *let_go = std::move(oldest);
   return moved;
 }
 

@@ -30,7 +30,9 @@ struct IrFrame {
 class FrameRing {
  public:
   explicit FrameRing(size_t capacity);
-  void Push(RingFrame frame);
+  // Adds a frame; the oldest one the ring lets go of comes back (empty if none), so that the
+  // camera thread can read the next frame into its buffers.
+  RingFrame Push(RingFrame frame);
   size_t size() const;
   size_t capacity() const { return capacity_; }
   // Frames with node_time_ns in [from_ns, to_ns], oldest first.
@@ -89,7 +91,7 @@ class DeviceClockMapper {
 // mapper's offset moved by more than its step threshold (the node clock stepped, back at once or
 // ahead after its step frames), the frames already in the ring are re-stamped on the new offset
 // first, so that a capture never takes a frame from before the step for one after it. Returns
-// how many frames were re-stamped (0 on no step).
-size_t StampAndPush(DeviceClockMapper& mapper, FrameRing& ring, RingFrame frame, int64_t host_ns);
+// how many frames were re-stamped (0 on no step). The frame the ring lets go of goes to *let_go.
+size_t StampAndPush(DeviceClockMapper& mapper, FrameRing& ring, RingFrame frame, int64_t host_ns, RingFrame* let_go = nullptr);
 
 }  // namespace hair::node

@@ -4,17 +4,23 @@ include(GoogleTest)
 # HAIR_SOURCE_DIR); the rest stay in ../shared/data. HAIR_TEST_DATA, when set, is searched first.
 set(HAIR_DEFAULT_TEST_DATA "${PROJECT_SOURCE_DIR}/../shared/data")
 
-# hair_test(NAME SOURCES ... LINK ... LABELS ... [SERIAL])
+# hair_test(NAME SOURCES ... LINK ... LABELS ... [SERIAL] [FULL_LEAK_STACKS])
+# FULL_LEAK_STACKS: under ASan, record whole malloc stacks (the slow unwinder) for these tests, so
+# a leak made inside a library that is unloaded before the leak check still shows the callers
+# that tests/sanitizers/lsan.supp names.
 function(hair_test name)
-  cmake_parse_arguments(ARG "SERIAL" "" "SOURCES;LINK;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL;FULL_LEAK_STACKS" "" "SOURCES;LINK;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LINK} hair_test_support GTest::gtest GTest::gtest_main GTest::gmock)
   hair_target_defaults(${name})
+  set(extra)
   if(ARG_SERIAL)
-    gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
-  else()
-    gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" DISCOVERY_TIMEOUT 60)
+    list(APPEND extra RUN_SERIAL TRUE)
   endif()
+  if(ARG_FULL_LEAK_STACKS AND HAIR_SANITIZE STREQUAL "address")
+    list(APPEND extra ENVIRONMENT_MODIFICATION "LSAN_OPTIONS=string_append::fast_unwind_on_malloc=0")
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" DISCOVERY_TIMEOUT 60 ${extra})
 endfunction()
 
 add_library(hair_test_support STATIC support/test_data.cc)

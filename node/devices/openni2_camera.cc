@@ -123,27 +123,50 @@ Result<std::unique_ptr<OpenNiCamera>> OpenNiCamera::Open(const OpenNiCameraOptio
   return cam;
 }
 
-Result<DepthFrame> OpenNiCamera::ReadDepth(int timeout_ms) {
+namespace {
+
+// Makes the image w x h, keeping its buffer when it is already that size.
+void Reshape(DepthImage& img, int w, int h) {
+  img.width = w;
+  img.height = h;
+  img.unit_m = 1e-3;
+  img.data.resize(size_t(w) * size_t(h));
+}
+void Reshape(ColorImage& img, int w, int h) {
+  img.width = w;
+  img.height = h;
+  img.rgb.resize(size_t(w) * size_t(h) * 3);
+}
+
+}  // namespace
+
+Status OpenNiCamera::ReadDepthInto(DepthFrame* out, int timeout_ms) {
   openni::VideoStream* streams[] = {&impl_->depth};
   int ready = -1;
   if (openni::OpenNI::waitForAnyStream(streams, 1, &ready, timeout_ms) != openni::STATUS_OK)
     return OniError("no depth frame from '" + info_.uri + "' within " + std::to_string(timeout_ms) + " ms");
   openni::VideoFrameRef f;
   if (impl_->depth.readFrame(&f) != openni::STATUS_OK) return OniError("depth read failed");
-  DepthFrame out;
-  out.host_monotonic_ns = MonotonicNs();
-  out.device_timestamp_us = f.getTimestamp();
-  out.frame_index = f.getFrameIndex();
   if (f.getVideoMode().getPixelFormat() != openni::PIXEL_FORMAT_DEPTH_1_MM)
     return FailedPrecondition("depth stream of '" + info_.uri + "' is not in millimetres (PIXEL_FORMAT_DEPTH_1_MM)");
-  out.depth = DepthImage(f.getWidth(), f.getHeight(), 1e-3);
+  out->host_monotonic_ns = MonotonicNs();
+  out->device_timestamp_us = f.getTimestamp();
+  out->frame_index = f.getFrameIndex();
+  Reshape(out->depth, f.getWidth(), f.getHeight());
   const uint8_t* src = static_cast<const uint8_t*>(f.getData());
   for (int v = 0; v < f.getHeight(); ++v)
-    std::memcpy(&out.depth.data[size_t(v) * f.getWidth()], src + size_t(v) * f.getStrideInBytes(), size_t(f.getWidth()) * 2);
+    std::memcpy(&out->depth.data[size_t(v) * f.getWidth()], src + size_t(v) * f.getStrideInBytes(), size_t(f.getWidth()) * 2);
+  return Status::Ok();
+}
+
+Result<DepthFrame> OpenNiCamera::ReadDepth(int timeout_ms) {
+  DepthFrame out;
+  HAIR_RETURN_IF_ERROR(ReadDepthInto(&out, timeout_ms));
   return out;
 }
 
-Result<ColorFrame> OpenNiCamera::ReadColor(int timeout_ms) {
+// Leaves *out as it was unless a whole frame is read.
+Status OpenNiCamera::ReadColorInto(ColorFrame* out, int timeout_ms) {
   if (!impl_->has_color) return FailedPrecondition("device '" + info_.uri + "' has no colour stream");
   openni::VideoStream* streams[] = {&impl_->color};
   int ready = -1;
@@ -153,19 +176,30 @@ Result<ColorFrame> OpenNiCamera::ReadColor(int timeout_ms) {
   if (impl_->color.readFrame(&f) != openni::STATUS_OK) return OniError("colour read failed");
   if (f.getVideoMode().getPixelFormat() != openni::PIXEL_FORMAT_RGB888)
     return FailedPrecondition("colour stream of '" + info_.uri + "' is not RGB888");
-  ColorFrame out;
-  out.host_monotonic_ns = MonotonicNs();
-  out.device_timestamp_us = f.getTimestamp();
-  out.frame_index = f.getFrameIndex();
-  out.color = ColorImage(f.getWidth(), f.getHeight());
+  out->host_monotonic_ns = MonotonicNs();
+  out->device_timestamp_us = f.getTimestamp();
+  out->frame_index = f.getFrameIndex();
+  Reshape(out->color, f.getWidth(), f.getHeight());
   const uint8_t* src = static_cast<const uint8_t*>(f.getData());
   for (int v = 0; v < f.getHeight(); ++v)
-    std::memcpy(&out.color.rgb[size_t(v) * f.getWidth() * 3], src + size_t(v) * f.getStrideInBytes(), size_t(f.getWidth()) * 3);
+    std::memcpy(&out->color.rgb[size_t(v) * f.getWidth() * 3], src + size_t(v) * f.getStrideInBytes(), size_t(f.getWidth()) * 3);
+  return Status::Ok();
+}
+
+Result<ColorFrame> OpenNiCamera::ReadColor(int timeout_ms) {
+  ColorFrame out;
+  HAIR_RETURN_IF_ERROR(ReadColorInto(&out, timeout_ms));
   return out;
 }
 
 Result<DepthFrame> OpenNiCamera::ReadDepthKeepingColor(ColorFrame* latest, int timeout_ms) {
-  if (!impl_->has_color) return ReadDepth(timeout_ms);
+  DepthFrame out;
+  HAIR_RETURN_IF_ERROR(ReadDepthKeepingColorInto(&out, latest, timeout_ms));
+  return out;
+}
+
+Status OpenNiCamera::ReadDepthKeepingColorInto(DepthFrame* depth, ColorFrame* latest, int timeout_ms) {
+  if (!impl_->has_color) return ReadDepthInto(depth, timeout_ms);
   const int64_t deadline = MonotonicNs() + int64_t(timeout_ms) * 1'000'000;
   openni::VideoStream* streams[] = {&impl_->depth, &impl_->color};
   while (true) {
@@ -173,9 +207,8 @@ Result<DepthFrame> OpenNiCamera::ReadDepthKeepingColor(ColorFrame* latest, int t
     int ready = -1;
     if (left_ms < 0 || openni::OpenNI::waitForAnyStream(streams, 2, &ready, left_ms) != openni::STATUS_OK)
       return OniError("no depth frame from '" + info_.uri + "' within " + std::to_string(timeout_ms) + " ms");
-    if (ready == 0) return ReadDepth(0);
-    auto c = ReadColor(0);
-    if (c.ok()) *latest = std::move(c).value();
+    if (ready == 0) return ReadDepthInto(depth, 0);
+    (void)ReadColorInto(latest, 0);  // a colour frame that fails to read leaves the last one
   }
 }
 

@@ -20,6 +20,7 @@
 #include "tests/integration/child_process.h"
 #include "tests/integration/run_tool.h"
 #include "tests/support/free_port.h"
+#include "tests/support/test_time.h"
 
 namespace hair {
 namespace {
@@ -204,7 +205,7 @@ void CalibrateAsAServerJob() {
       {"--insecure", "--stations", "tcp://127.0.0.1:" + std::to_string(base), "--operators", operators, "--sessions", store.string()},
       (Calibrate::dir_->path() / "server.log").string());
   auto ctl = [&](const std::string& args) {
-    return RunTool("server/tools/hairctl", "--insecure --timeout-ms 10000 --server " + operators + " --json " + args);
+    return RunTool("server/tools/hairctl", "--insecure --timeout-ms " + testing::StretchedMsArg(10000) + " --server " + operators + " --json " + args);
   };
   std::string names;
   for (const auto& e : fs::directory_iterator(store)) names += " " + e.path().filename().string();
@@ -245,7 +246,7 @@ void CalibrateAsAServerJob() {
   const std::string id = json::parse(started.out)["job_id"];
   ctl("cancel " + id);  // answers with the state at that moment; the loop below waits for the end
   json c;
-  for (int i = 0; i < 100; ++i) {
+  for (int i = 0; i < testing::StretchedCount(100); ++i) {
     c = json::parse(ctl("job " + id).out, nullptr, false);
     if (c.value("state", "") != "running" && c.value("state", "") != "queued") break;
     std::this_thread::sleep_for(std::chrono::milliseconds(100));

@@ -13,6 +13,7 @@
 #include "tests/integration/child_process.h"
 #include "tests/integration/run_tool.h"
 #include "tests/support/free_port.h"
+#include "tests/support/test_time.h"
 
 namespace hair {
 namespace {
@@ -43,7 +44,7 @@ TEST(CalibrationCapture, TheBoardMovesAndEveryStationThatSeesItSavesItsViews) {
   const std::string stations = "tcp://127.0.0.1:" + std::to_string(base), operators = "tcp://127.0.0.1:" + std::to_string(base + 1);
   ChildProcess server(testing::BuiltTool("server/tools/hair-server").string(),
                       {"--insecure", "--stations", stations, "--operators", operators, "--sessions", (tmp.path() / "sessions").string(),
-                       "--capture-timeout-ms", "40000"},
+                       "--capture-timeout-ms", testing::StretchedMsArg(40000)},
                       (tmp.path() / "server.log").string());
   std::vector<std::unique_ptr<ChildProcess>> nodes;
   for (int s : {1, 2})
@@ -53,11 +54,11 @@ TEST(CalibrationCapture, TheBoardMovesAndEveryStationThatSeesItSavesItsViews) {
                                                                 "hairsim://station/" + std::to_string(s) + "?strands=200&world=" + world},
                                        (tmp.path() / ("node" + std::to_string(s) + ".log")).string()));
   auto ctl = [&](const std::string& args) {
-    auto r = RunTool("server/tools/hairctl", "--insecure --server " + operators + " --json " + args);
+    auto r = RunTool("server/tools/hairctl", "--insecure --timeout-ms " + testing::StretchedMsArg(3000) + " --server " + operators + " --json " + args);
     return json::parse(r.out, nullptr, false);
   };
   bool up = false;
-  for (int i = 0; i < 120 && !up; ++i) {
+  for (int i = 0; i < testing::StretchedCount(120) && !up; ++i) {
     json s = ctl("status");
     int n = 0;
     if (s.is_object() && s.value("ok", false))

@@ -13,6 +13,7 @@
 #include "tests/integration/rig_operator.h"
 #include "tests/integration/run_tool.h"
 #include "tests/support/free_port.h"
+#include "tests/support/test_time.h"
 
 namespace hair {
 namespace {
@@ -33,7 +34,8 @@ class CaptureNetwork : public ::testing::Test {
     server_ = std::make_unique<ChildProcess>(
         testing::BuiltTool("server/tools/hair-server").string(),
         std::vector<std::string>{"--keys", keys_, "--stations", stations_, "--operators", operators_, "--sessions",
-                                 (tmp_.path() / "sessions").string(), "--heartbeat-timeout-ms", "1500", "--capture-timeout-ms", "5000"},
+                                 (tmp_.path() / "sessions").string(), "--heartbeat-timeout-ms", testing::StretchedMsArg(1500), "--capture-timeout-ms",
+                                 testing::StretchedMsArg(5000)},
         (tmp_.path() / "server.log").string());
     for (int s = 1; s <= 4; ++s) StartNode(s, s);
   }
@@ -90,7 +92,7 @@ TEST_F(CaptureNetwork, SynchronisedCapturePartialCaptureDuplicatesAndReconnects)
   // A second node claiming station 2 is refused with a clear message.
   // The node builds its scene before it says hello: up to 30 s on a loaded machine.
   StartNode(5, 2);
-  for (int i = 0; i < 300 && nodes_[4]->Log().find("already connected") == std::string::npos; ++i)
+  for (int i = 0; i < testing::StretchedCount(300) && nodes_[4]->Log().find("already connected") == std::string::npos; ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   EXPECT_NE(nodes_[4]->Log().find("already connected"), std::string::npos) << nodes_[4]->Log();
   nodes_[4]->Stop();
@@ -109,7 +111,7 @@ TEST_F(CaptureNetwork, SynchronisedCapturePartialCaptureDuplicatesAndReconnects)
   EXPECT_TRUE(pm->Station(1)->present);
 
   // The heartbeat timeout marks it lost; a restarted node resumes.
-  std::this_thread::sleep_for(std::chrono::milliseconds(2000));
+  std::this_thread::sleep_for(std::chrono::milliseconds(testing::StretchedMs(2000)));
   json lost = Ctl("status");
   ASSERT_EQ(lost["stations"].size(), 4u);
   EXPECT_EQ(lost["stations"][3]["state"], "LOST");
@@ -120,7 +122,7 @@ TEST_F(CaptureNetwork, SynchronisedCapturePartialCaptureDuplicatesAndReconnects)
   EXPECT_EQ(sessions["sessions"].size(), 2u);
 
   // The watch saw station 4 go lost and come back, and both sessions appear, one as partial.
-  std::this_thread::sleep_for(std::chrono::milliseconds(800));
+  std::this_thread::sleep_for(std::chrono::milliseconds(testing::StretchedMs(800)));
   watch.Stop();
   std::vector<json> events;
   std::istringstream lines(watch.Log());

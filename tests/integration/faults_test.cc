@@ -21,6 +21,7 @@
 #include "tests/integration/rig_operator.h"
 #include "tests/integration/run_tool.h"
 #include "tests/support/free_port.h"
+#include "tests/support/test_time.h"
 
 namespace hair {
 namespace {
@@ -47,7 +48,8 @@ class Faults : public ::testing::Test {
     server_ = std::make_unique<ChildProcess>(
         testing::BuiltTool("server/tools/hair-server").string(),
         std::vector<std::string>{"--keys", keys_, "--stations", stations_, "--operators", operators_, "--sessions", sessions_.string(),
-                                 "--heartbeat-timeout-ms", "3000", "--capture-timeout-ms", "20000"},
+                                 "--heartbeat-timeout-ms", testing::StretchedMsArg(3000), "--capture-timeout-ms",
+                                 testing::StretchedMsArg(20000)},
         (tmp_.path() / ("server" + std::to_string(server_starts_) + ".log")).string());
   }
   void StartNode(int station, const std::vector<std::string>& extra_args = {}) {
@@ -99,7 +101,7 @@ TEST_F(Faults, ANodeKilledInTheMiddleOfACaptureLeavesAPartialSessionAndRejoins) 
   // 32 frames take at least 1.07 s at 30 fps; station 2 dies with SIGKILL 0.4 s in.
   json cap;
   int code = -1;
-  std::thread capture([&] { cap = Ctl("--timeout-ms 30000 capture --label killed-node --frames 32 --no-dslr", &code); });
+  std::thread capture([&] { cap = Ctl("--timeout-ms " + testing::StretchedMsArg(30000) + " capture --label killed-node --frames 32 --no-dslr", &code);  });
   std::this_thread::sleep_for(std::chrono::milliseconds(400));
   nodes_[1]->Kill();
   capture.join();
@@ -137,10 +139,10 @@ TEST_F(Faults, TheServerKilledWhileWritingASessionLeavesNoHalfSessionAfterAResta
   // temporary folder appears.
   ChildProcess capture(testing::BuiltTool("server/tools/hairctl").string(),
                        {"--server", operators_, "--key", keys_ + "/operators/operator-1.key", "--server-key", keys_ + "/server.pub", "--json",
-                        "--timeout-ms", "30000", "capture", "--label", "crash-write", "--frames", "16", "--no-dslr"},
+                        "--timeout-ms", testing::StretchedMsArg(30000), "capture", "--label", "crash-write", "--frames", "16", "--no-dslr"},
                        (tmp_.path() / "crash-capture.log").string());
   bool caught = false;
-  for (int i = 0; i < 20000 && !caught; ++i) {
+  for (int i = 0; i < testing::StretchedCount(20000) && !caught; ++i) {
     if (!UnfinishedWrites().empty()) {
       server_->Kill();
       caught = true;
@@ -215,7 +217,7 @@ TEST_F(Faults, ANodeClockThatJumpsASecondIsResyncedAndLaterCapturesKeepTheirSkew
   // Recovered: the server sees station 2's clock 1000 ms behind its own and station 3's 1000 ms
   // ahead (clock_offset_ms is server minus node), within 2 ms.
   auto offsets_recovered = [&] {
-    json st = Ctl("--timeout-ms 2000 status");
+    json st = Ctl("--timeout-ms " + testing::StretchedMsArg(2000) + " status");
     if (!st.is_object() || !st.contains("stations")) return false;
     int good = 0;
     for (const auto& s : st["stations"]) {
@@ -297,7 +299,7 @@ TEST_F(Faults, AJobWhoseProcessDiesFailsWithTheReasonAndTheNextJobRuns) {
       (tmp_.path() / "server-jobs.log").string());
   auto start = [&] {
     int code = -1;
-    json r = Ctl("--timeout-ms 5000 reconstruct --no-wait 20261216T000000Z-hair", &code);
+    json r = Ctl("--timeout-ms " + testing::StretchedMsArg(5000) + " reconstruct --no-wait 20261216T000000Z-hair", &code);
     EXPECT_EQ(code, 0) << r.dump();
     return r.value("job_id", std::string());
   };
@@ -305,7 +307,7 @@ TEST_F(Faults, AJobWhoseProcessDiesFailsWithTheReasonAndTheNextJobRuns) {
   ASSERT_FALSE(first.empty() || second.empty());
   auto ended = [&](const std::string& id) {
     json j;
-    for (int i = 0; i < 100; ++i) {
+    for (int i = 0; i < testing::StretchedCount(100); ++i) {
       j = Ctl("job " + id);
       const std::string state = j.value("state", "");
       if (state == "failed" || state == "succeeded" || state == "cancelled") break;

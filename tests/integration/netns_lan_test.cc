@@ -13,6 +13,7 @@
 
 #include "common/io/session_store.h"
 #include "tests/integration/run_tool.h"
+#include "tests/support/test_time.h"
 
 namespace hair {
 namespace {
@@ -40,7 +41,7 @@ class NetnsLan : public ::testing::Test {
   void SetUp() override {
     const std::string prefix = "hairt" + std::to_string(getpid() % 100000);
     env_ = "HAIR_NETNS_PREFIX=" + prefix + " HAIR_BUILD=" + std::string(HAIR_BINARY_DIR) + " HAIR_NETNS_DIR=" + tmp_.path().string() +
-           " HAIR_NETNS_CAMERA_QUERY='strands=300'";
+           " HAIR_NETNS_CAMERA_QUERY='strands=300' HAIR_NETNS_SERVER_ARGS='--capture-timeout-ms " + testing::StretchedMsArg(15000) + "'";
     script_ = std::string(HAIR_SOURCE_DIR) + "/deploy/netns-lan.sh";
     Shell check = Sh(env_ + " bash " + script_ + " check");
     if (check.exit_code == 77) GTEST_SKIP() << "network namespaces are unavailable here, so the five-host LAN test cannot run: " << check.out;
@@ -54,7 +55,7 @@ class NetnsLan : public ::testing::Test {
   void TearDown() override {
     if (made_) Sh(env_ + " bash " + script_ + " down");
   }
-  Shell Ctl(const std::string& args) { return Sh(env_ + " bash " + script_ + " ctl --json " + args); }
+  Shell Ctl(const std::string& args) { return Sh(env_ + " bash " + script_ + " ctl --json --timeout-ms " + testing::StretchedMsArg(3000) + " " + args); }
 
   testing::ScopedTempDir tmp_{"hair-netns"};
   std::string env_, script_;
@@ -64,7 +65,7 @@ class NetnsLan : public ::testing::Test {
 TEST_F(NetnsLan, FourStationHostsCaptureThroughTheServerHost) {
   json status;
   bool streaming = false;
-  for (int i = 0; i < 90 && !streaming; ++i) {
+  for (int i = 0; i < testing::StretchedCount(90) && !streaming; ++i) {
     status = json::parse(Ctl("status").out, nullptr, false);
     int n = 0;
     if (status.is_object() && status.value("ok", false))
@@ -103,7 +104,7 @@ TEST_F(NetnsLan, AStationWhoseLinkIsCutIsLostThenResumes) {
     return out;
   };
   auto wait_for = [&](int station, const std::string& state, int seconds) {
-    for (int i = 0; i < seconds * 2; ++i) {
+    for (int i = 0; i < testing::StretchedCount(seconds * 2); ++i) {
       if (states()[station] == state) return true;
       std::this_thread::sleep_for(std::chrono::milliseconds(500));
     }

@@ -19,6 +19,7 @@
 #include "tests/integration/child_process.h"
 #include "tests/integration/run_tool.h"
 #include "tests/support/free_port.h"
+#include "tests/support/test_time.h"
 
 namespace hair {
 namespace {
@@ -89,7 +90,7 @@ class ReconstructJob : public ::testing::Test {
   }
   static fs::path recon() { return dir_->path() / "reconstructions"; }
   testing::ToolRun Ctl(const std::string& args) const {
-    return RunTool("server/tools/hairctl", "--insecure --timeout-ms 10000 --server " + operators_ + " --json " + args);
+    return RunTool("server/tools/hairctl", "--insecure --timeout-ms " + testing::StretchedMsArg(10000) + " --server " + operators_ + " --json " + args);
   }
   // Starts a job without waiting; its id.
   std::string Start(const std::string& args) const {
@@ -166,7 +167,7 @@ TEST_F(ReconstructJob, ACancelledJobEndsCancelledAndItsChildIsGone) {
   ASSERT_FALSE(id.empty());
   const std::string out = (recon() / (*session_ + "-to-cancel")).string();
   json p;
-  for (int i = 0; i < 300; ++i) {  // until the child works on a stage
+  for (int i = 0; i < testing::StretchedCount(300); ++i) {  // until the child works on a stage
     p = Job(id);
     if (p.value("state", "") == "running" && p.value("stage", "") != "starting" && !ReconstructProcessesFor(out).empty()) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "tests/integration/run_tool.h"
+#include "tests/support/test_time.h"
 
 namespace hair::testing {
 
@@ -27,19 +28,23 @@ inline std::vector<std::string> SimulatedNodeArgs(int station, const std::string
 }
 
 // hairctl --json ARGS as the operator (or with another key); its answer, or a discarded JSON
-// value when it printed none.
+// value when it printed none. Without --timeout-ms in ARGS, hairctl waits its usual 3 s for the
+// server, stretched by the test time scale.
 inline nlohmann::json OperatorCtl(const std::string& operators_endpoint, const std::string& keys, const std::string& args, int* code = nullptr,
                                   const std::string& key = "") {
   const std::string k = key.empty() ? keys + "/operators/operator-1.key" : key;
-  auto r = RunTool("server/tools/hairctl", "--server " + operators_endpoint + " --key " + k + " --server-key " + keys + "/server.pub --json " + args);
+  const std::string wait = args.find("--timeout-ms") == std::string::npos ? "--timeout-ms " + StretchedMsArg(3000) + " " : "";
+  auto r = RunTool("server/tools/hairctl",
+                   "--server " + operators_endpoint + " --key " + k + " --server-key " + keys + "/server.pub --json " + wait + args);
   if (code) *code = r.exit_code;
   return nlohmann::json::parse(r.out, nullptr, false);
 }
 
-// Waits until n stations stream, up to 40 s (each node builds its scene before it says hello).
+// Waits until n stations stream, up to 40 s stretched (each node builds its scene before it says
+// hello).
 inline bool WaitForStreamingStations(const std::string& operators_endpoint, const std::string& keys, size_t n) {
-  for (int i = 0; i < 80; ++i) {
-    nlohmann::json s = OperatorCtl(operators_endpoint, keys, "--timeout-ms 1500 status");
+  for (int i = 0; i < StretchedCount(80); ++i) {
+    nlohmann::json s = OperatorCtl(operators_endpoint, keys, "--timeout-ms " + StretchedMsArg(1500) + " status");
     size_t streaming = 0;
     if (s.is_object() && s.value("ok", false))
       for (const auto& st : s["stations"]) streaming += st["state"] == "streaming";

@@ -20,6 +20,7 @@
 #include "tests/integration/child_process.h"
 #include "tests/integration/run_tool.h"
 #include "tests/support/free_port.h"
+#include "tests/support/test_time.h"
 
 namespace hair {
 namespace {
@@ -172,7 +173,7 @@ class SlurmCluster {
     slurmd_ = std::make_unique<testing::ChildProcess>("/usr/sbin/slurmd", std::vector<std::string>{"-D", "-f", conf_path(), "-N", "localhost"},
                                                       d + "/slurmd.out");
     std::string state;
-    for (int i = 0; i < 100; ++i) {
+    for (int i = 0; i < testing::StretchedCount(100); ++i) {
       state = Sh(Env() + "sinfo -h -o %T").out;
       if (state.rfind("idle", 0) == 0) return "";
       if (!ctld_->Running() || !slurmd_->Running()) break;

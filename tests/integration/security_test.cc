@@ -21,6 +21,7 @@
 #include "tests/integration/rig_operator.h"
 #include "tests/integration/run_tool.h"
 #include "tests/support/free_port.h"
+#include "tests/support/test_time.h"
 
 namespace hair {
 namespace {
@@ -88,7 +89,8 @@ class Security : public ::testing::Test {
                                                                       (tmp_.path() / "calibrations").string()},
                                              (tmp_.path() / "server.log").string());
     // Up once it answers the operator.
-    for (int i = 0; i < 100 && !Ctl("--timeout-ms 500 status").value("ok", false); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    for (int i = 0; i < testing::StretchedCount(100) && !Ctl("--timeout-ms " + testing::StretchedMsArg(500) + " status").value("ok", false); ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   json Ctl(const std::string& args, int* code = nullptr, const std::string& key = "", const std::string& server_pub = "") {
     const std::string k = key.empty() ? (keys_ / "operators" / "operator-1.key").string() : key;
@@ -100,7 +102,7 @@ class Security : public ::testing::Test {
     return brace == std::string::npos ? json() : json::parse(r.out.substr(brace), nullptr, false);
   }
   size_t StationsListed() {
-    json st = Ctl("--timeout-ms 2000 status");
+    json st = Ctl("--timeout-ms " + testing::StretchedMsArg(2000) + " status");
     return st.contains("stations") ? st["stations"].size() : 0;
   }
 
@@ -136,7 +138,7 @@ TEST_F(Security, TheStationEndpointAdmitsOnlyListedStationKeysThatKnowTheServers
 
 TEST_F(Security, TheOperatorEndpointRefusesUnknownKeysStationKeysAndAWrongServerKey) {
   int code = -1;
-  EXPECT_TRUE(Ctl("--timeout-ms 3000 status", &code).value("ok", false)) << last_out_;
+  EXPECT_TRUE(Ctl("--timeout-ms " + testing::StretchedMsArg(3000) + " status", &code).value("ok", false)) << last_out_;
   EXPECT_EQ(code, 0);
   // hairctl exits 2 when the server does not answer within its timeout: the handshake was refused.
   Ctl("--timeout-ms 1500 status", &code, (keys_ / "stranger" / "stranger.key").string());
@@ -181,7 +183,7 @@ TEST_F(Security, AnOversizedMessageIsDroppedBeforeItIsParsedAndTheServerCarriesO
   EXPECT_FALSE(huge.Next(3000).has_value()) << "an 80 MiB frame is never read, so never answered";
 
   int code = -1;
-  EXPECT_TRUE(Ctl("--timeout-ms 3000 status", &code).value("ok", false)) << "the server carries on: " << last_out_;
+  EXPECT_TRUE(Ctl("--timeout-ms " + testing::StretchedMsArg(3000) + " status", &code).value("ok", false)) << "the server carries on: " << last_out_;
   EXPECT_TRUE(server_->Running());
   EXPECT_NE(server_->Log().find("message dropped"), std::string::npos) << server_->Log();
 }
@@ -224,7 +226,7 @@ TEST_F(Security, NamesFromTheOperatorCannotLeaveTheStores) {
            {"calibrate --no-wait --name ../../rig 20261216T000200Z-board", "use letters, digits"},
        }) {
     int code = -1;
-    json r = Ctl("--timeout-ms 3000 " + c.args, &code);
+    json r = Ctl("--timeout-ms " + testing::StretchedMsArg(3000) + " " + c.args, &code);
     EXPECT_NE(code, 0) << c.args << ": " << last_out_;
     EXPECT_NE(last_out_.find(c.expected), std::string::npos) << c.args << ": " << last_out_;
   }

@@ -25,7 +25,8 @@ hair_test(node_test SOURCES node/frame_ring_test.cc node/camera_thread_test.cc n
   node/station_test.cc node/openni2_driver/sim_uri_test.cc
   LINK hair::node_station hair::node_sim_uri hair::codec hair::geometry hair::sim LABELS unit)
 hair_test(node_devices_test SOURCES node/devices/usb_devices_test.cc node/devices/jpeg_info_test.cc node/devices/v4l2_camera_test.cc
-  node/devices/gphoto2_camera_test.cc node/devices/openni2_camera_test.cc LINK hair::node_devices hair::opencv LABELS unit)
+  node/devices/gphoto2_camera_test.cc node/devices/openni2_camera_test.cc LINK hair::node_devices hair::opencv LABELS unit
+  FULL_LEAK_STACKS)
 hair_test(node_sim_dslr_test SOURCES node/devices/sim_dslr_test.cc LINK hair::node_sim_dslr hair::node_devices LABELS unit)
 hair_test(calib_test SOURCES calib/pairwise_test.cc calib/network_test.cc calib/intrinsics_test.cc calib/rig_test.cc calib/stereo_order_test.cc
   LINK hair::calib hair::sim LABELS unit)

@@ -22,6 +22,33 @@ TEST(FrameRing, KeepsTheNewestFramesUpToItsCapacity) {
   EXPECT_EQ(*ring.NewestTimeNs(), 4 * 33'333'333LL);
 }
 
+TEST(FrameRing, GivesBackTheFrameItLetsGoOfWithItsBuffers) {
+  FrameRing ring(2);
+  std::vector<const uint16_t*> buffers;
+  for (int i = 0; i < 2; ++i) {
+    RingFrame f;
+    f.node_time_ns = i;
+    f.depth = DepthImage(640, 480);
+    buffers.push_back(f.depth.data.data());
+    EXPECT_TRUE(ring.Push(std::move(f)).depth.data.empty()) << "nothing is let go of while the ring fills";
+  }
+  RingFrame third;
+  third.node_time_ns = 2;
+  RingFrame oldest = ring.Push(std::move(third));
+  EXPECT_EQ(oldest.node_time_ns, 0);
+  EXPECT_EQ(oldest.depth.data.data(), buffers[0]) << "the first frame's buffer, for the camera thread to read the next frame into";
+  EXPECT_EQ(ring.size(), 2u);
+  EXPECT_EQ(ring.Between(0, 10).front().node_time_ns, 1);
+
+  // StampAndPush hands it on the same way.
+  DeviceClockMapper mapper;
+  RingFrame fourth, let_go;
+  fourth.device_timestamp_us = 100;
+  StampAndPush(mapper, ring, std::move(fourth), 1'000'000, &let_go);
+  EXPECT_EQ(let_go.node_time_ns, 1);
+  EXPECT_EQ(let_go.depth.data.data(), buffers[1]);
+}
+
 TEST(ChooseFrames, NearestToTheTriggerThenTheFollowingOnes) {
   std::vector<int64_t> t;
   for (int i = 0; i < 10; ++i) t.push_back(1'000'000'000LL + i * 33'333'333LL);
