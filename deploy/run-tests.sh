@@ -18,9 +18,11 @@ fi
 shift
 kind=address
 if [[ $# -gt 0 && "$1" != -* ]]; then kind=$1; shift; fi
+# How many times slower the programs run under the sanitizer: the daemons' tests stretch their
+# waits and timeouts by it (tests/support/test_time.h); set HAIR_TEST_TIME_SCALE to override.
 case "$kind" in
-  address) dir=build-asan ;;
-  thread) dir=build-tsan ;;
+  address) dir=build-asan; scale=4 ;;
+  thread) dir=build-tsan; scale=10 ;;
   *) echo "run-tests.sh: --sanitize '$kind': expected address or thread" >&2; exit 2 ;;
 esac
 select=()
@@ -40,6 +42,7 @@ export ASAN_OPTIONS="abort_on_error=1:detect_leaks=1:strict_string_checks=1:chec
 export LSAN_OPTIONS="suppressions=$supp/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$supp/tsan.supp"
+export HAIR_TEST_TIME_SCALE="${HAIR_TEST_TIME_SCALE:-$scale}"
 cmake --build "$dir" -j "$(nproc)" ${targets[@]+--target "${targets[@]}"}
 cd "$dir"
 # With --targets, the tests of the targets left unbuilt are not run (ctest names them *_NOT_BUILT).

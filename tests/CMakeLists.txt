@@ -20,7 +20,7 @@ function(hair_test name)
   if(ARG_FULL_LEAK_STACKS AND HAIR_SANITIZE STREQUAL "address")
     list(APPEND extra ENVIRONMENT_MODIFICATION "LSAN_OPTIONS=string_append::fast_unwind_on_malloc=0")
   endif()
-  gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" DISCOVERY_TIMEOUT 60 ${extra})
+  gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}" ${extra} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 add_library(hair_test_support STATIC support/test_data.cc)
