@@ -8,7 +8,14 @@ if(HAIR_NODEJS AND HAIR_CHROMIUM)
   add_test(NAME browser_console
     COMMAND ${HAIR_NODEJS} ${CMAKE_CURRENT_SOURCE_DIR}/console_test.mjs --build ${PROJECT_BINARY_DIR}
       --artifacts ${CMAKE_CURRENT_BINARY_DIR}/artifacts --chromium ${HAIR_CHROMIUM})
-  set_tests_properties(browser_console PROPERTIES LABELS browser RUN_SERIAL TRUE TIMEOUT 300)
+  # Under a sanitizer every program runs several times slower (HAIR_TEST_TIME_SCALE stretches the
+  # test's own waits).
+  if(HAIR_SANITIZE)
+    set(browser_timeout 1800)
+  else()
+    set(browser_timeout 300)
+  endif()
+  set_tests_properties(browser_console PROPERTIES LABELS browser RUN_SERIAL TRUE TIMEOUT ${browser_timeout})
 else()
   message(WARNING "node or chromium not found: the browser tests are not registered (deploy/install-deps.sh installs both)")
 endif()

@@ -44,6 +44,19 @@ function check(ok, what) {
   return ok;
 }
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+// Waits and timeouts stretched by HAIR_TEST_TIME_SCALE where the programs run slower (the
+// sanitizer builds; tests/support/test_time.h is the C++ tests' side of it).
+const timeScale = (() => {
+  const v = process.env.HAIR_TEST_TIME_SCALE;
+  if (v === undefined || v === '') return 1;
+  const s = Number(v);
+  if (!(s >= 1 && s <= 100)) {
+    console.error(`HAIR_TEST_TIME_SCALE='${v}': expected a number from 1 to 100 (how many times slower the programs run)`);
+    process.exit(2);
+  }
+  return s;
+})();
+const T = (ms) => Math.round(ms * timeScale);
 
 // Ports 20000-32767 free now (below Linux's ephemeral range, like tests/support/free_port.h).
 function portFree(port) {
@@ -107,7 +120,7 @@ async function main() {
     '--keys', keys, '--stations', stations, '--operators', operators, '--sessions', sessions,
     '--calibrations', calibrations, '--annotations', annotations, '--http', `127.0.0.1:${base + 2}`,
     '--reconstruct-args', '--quality preview --no-render', '--cancel-grace-s', '2',
-    '--heartbeat-timeout-ms', '4000', '--capture-timeout-ms', '90000',
+    '--heartbeat-timeout-ms', String(T(4000)), '--capture-timeout-ms', String(T(90000)),
   ]);
   for (let s = 1; s <= 4; ++s)
     startChild(`hair-node-${s}`, tool('node/hair-node'), [
@@ -119,6 +132,7 @@ async function main() {
 
   const browser = await chromium.launch({ executablePath: chromiumPath, headless: true, args: ['--no-sandbox', '--disable-gpu'] });
   const page = await browser.newPage({ viewport: { width: 1400, height: 1000 } });
+  page.setDefaultTimeout(T(30000));
   try {
     page.on('pageerror', (e) => log(`page error: ${e.message}`));
     page.on('console', (m) => m.type() === 'error' && log(`console: ${m.text()}`));
@@ -129,7 +143,7 @@ async function main() {
     };
 
     // Wait for the console to answer, then: the API refuses requests without the right token.
-    for (let i = 0; i < 100; ++i) {
+    for (let i = 0; i < T(100); ++i) {
       try {
         if ((await fetch(`${url}/`)).ok) break;
       } catch {}
@@ -161,7 +175,7 @@ async function main() {
         document.querySelectorAll('.station .state.streaming').length === 4 &&
         document.querySelectorAll('.station img.preview[data-loaded]').length === 8,
       null,
-      { timeout: 60000, polling: 250 },
+      { timeout: T(60000), polling: 250 },
     );
     const stationRows = await page.$$eval('.station', (ns) =>
       ns.map((n) => ({ id: n.dataset.station, fps: n.querySelector('[data-field="fps"]').textContent, w: n.querySelector('img.preview').naturalWidth })),
@@ -174,7 +188,7 @@ async function main() {
     await page.fill('#capture-label', 'web-test');
     await page.fill('#capture-frames', '2');
     await page.click('#capture-go');
-    await page.waitForSelector('#capture-session', { timeout: 120000 });
+    await page.waitForSelector('#capture-session', { timeout: T(120000) });
     const session = await page.getAttribute('#capture-session', 'data-session');
     const skews = await page.$$eval('#skews tr[data-station]', (rs) => rs.map((r) => r.children[1].textContent));
     check(skews.length === 4 && skews.every((p) => p === 'yes'), `capture ${session}: four stations present (${skews.join(',')})`);
@@ -190,14 +204,14 @@ async function main() {
         return s && s.querySelectorAll('.thumb img[data-loaded]').length === 8;
       },
       session,
-      { timeout: 20000 },
+      { timeout: T(20000) },
     );
     check(true, `session ${session} listed on the Sessions page with its 8 thumbnails`);
     await shot('sessions');
 
     // Annotate station 1's DSLR photo: a crop box and one strand of three points, saved.
     await page.click(`.session[data-session="${session}"] .thumb[data-station="1"] a.annotate`);
-    await page.waitForSelector('#annotate-canvas[data-ready]', { timeout: 30000 });
+    await page.waitForSelector('#annotate-canvas[data-ready]', { timeout: T(30000) });
     const canvas = await page.$('#annotate-canvas');
     const box = await canvas.boundingBox();
     const at = (x, y) => [box.x + x, box.y + y];
@@ -211,7 +225,7 @@ async function main() {
     for (const [x, y] of [[480, 200], [500, 300], [540, 420]]) await page.mouse.click(...at(x, y));
     await page.click('#finish-strand');
     await page.click('#save-annotations');
-    await page.waitForSelector('#annotate-saved[data-path]', { timeout: 10000 });
+    await page.waitForSelector('#annotate-saved[data-path]', { timeout: T(10000) });
     const stored = await page.getAttribute('#annotate-saved', 'data-path');
     await shot('annotate');
     check(stored === path.join(annotations, `${session}.json`), `annotations stored beside the session store: ${stored}`);
@@ -251,7 +265,7 @@ async function main() {
     await page.click('#delete-point');
     await page.$eval('#annotate-saved', (n) => n.removeAttribute('data-path'));
     await page.click('#save-annotations');
-    await page.waitForSelector('#annotate-saved[data-path]', { timeout: 10000 });
+    await page.waitForSelector('#annotate-saved[data-path]', { timeout: T(10000) });
     const edited = JSON.parse(fs.readFileSync(stored, 'utf8')).views[0].strands[0].points;
     const moved = edited[1];
     check(
@@ -264,7 +278,7 @@ async function main() {
     fs.mkdirSync(calibrations, { recursive: true });
     fs.copyFileSync(path.join(tmp, 'sim/truth/rig.yaml'), path.join(calibrations, 'rig-test.yaml'));
     await page.click('#reconstruct-annotated');
-    await page.waitForSelector('.job[data-state="running"]', { timeout: 20000 });
+    await page.waitForSelector('.job[data-state="running"]', { timeout: T(20000) });
     const seen = async () => page.$eval('.job', (n) => `${n.querySelector('progress').value.toFixed(3)} ${n.querySelector('.stage').textContent}`);
     const first = await seen();
     await page.waitForFunction(
@@ -273,7 +287,7 @@ async function main() {
         return `${n.querySelector('progress').value.toFixed(3)} ${n.querySelector('.stage').textContent}` !== f || n.dataset.state !== 'running';
       },
       first,
-      { timeout: 60000, polling: 100 },
+      { timeout: T(60000), polling: 100 },
     );
     const movedTo = await seen();
     const stateNow = await page.getAttribute('.job', 'data-state');
@@ -284,7 +298,7 @@ async function main() {
     );
     await shot('jobs');
     await page.click('.job button.cancel');
-    await page.waitForSelector('.job[data-state="cancelled"]', { timeout: 30000 });
+    await page.waitForSelector('.job[data-state="cancelled"]', { timeout: T(30000) });
     check(true, 'the job was cancelled from the page');
     await shot('jobs-cancelled');
   } catch (e) {

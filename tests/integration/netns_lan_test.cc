@@ -41,7 +41,8 @@ class NetnsLan : public ::testing::Test {
   void SetUp() override {
     const std::string prefix = "hairt" + std::to_string(getpid() % 100000);
     env_ = "HAIR_NETNS_PREFIX=" + prefix + " HAIR_BUILD=" + std::string(HAIR_BINARY_DIR) + " HAIR_NETNS_DIR=" + tmp_.path().string() +
-           " HAIR_NETNS_CAMERA_QUERY='strands=300' HAIR_NETNS_SERVER_ARGS='--capture-timeout-ms " + testing::StretchedMsArg(15000) + "'";
+           " HAIR_NETNS_CAMERA_QUERY='strands=300' HAIR_NETNS_SERVER_ARGS='--capture-timeout-ms " + testing::StretchedMsArg(15000) +
+           " --heartbeat-timeout-ms " + testing::StretchedMsArg(3000) + "'";
     script_ = std::string(HAIR_SOURCE_DIR) + "/deploy/netns-lan.sh";
     Shell check = Sh(env_ + " bash " + script_ + " check");
     if (check.exit_code == 77) GTEST_SKIP() << "network namespaces are unavailable here, so the five-host LAN test cannot run: " << check.out;
@@ -55,7 +56,9 @@ class NetnsLan : public ::testing::Test {
   void TearDown() override {
     if (made_) Sh(env_ + " bash " + script_ + " down");
   }
-  Shell Ctl(const std::string& args) { return Sh(env_ + " bash " + script_ + " ctl --json --timeout-ms " + testing::StretchedMsArg(3000) + " " + args); }
+  // hairctl waits its --timeout-ms, and a capture a minute longer: as long as hair-server's
+  // capture timeout, stretched like it.
+  Shell Ctl(const std::string& args) { return Sh(env_ + " bash " + script_ + " ctl --json --timeout-ms " + testing::StretchedMsArg(15000) + " " + args); }
 
   testing::ScopedTempDir tmp_{"hair-netns"};
   std::string env_, script_;
