@@ -137,7 +137,7 @@ void CameraThread::Loop() {
     ServeIrRequest(&last_index);
     ServePropertyRequests();
     d.depth = std::move(spare.depth);
-    if (Status read = camera_->ReadDepthKeepingColorInto(&d, &color, options_.read_timeout_ms); !read.ok()) {
+    if (Status read = camera_->ReadDepthKeepingColor(&d, &color, options_.read_timeout_ms); !read.ok()) {
       std::lock_guard<std::mutex> lock(mu_);
       last_error_ = read.message();
       continue;

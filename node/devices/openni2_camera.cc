@@ -192,13 +192,7 @@ Result<ColorFrame> OpenNiCamera::ReadColor(int timeout_ms) {
   return out;
 }
 
-Result<DepthFrame> OpenNiCamera::ReadDepthKeepingColor(ColorFrame* latest, int timeout_ms) {
-  DepthFrame out;
-  HAIR_RETURN_IF_ERROR(ReadDepthKeepingColorInto(&out, latest, timeout_ms));
-  return out;
-}
-
-Status OpenNiCamera::ReadDepthKeepingColorInto(DepthFrame* depth, ColorFrame* latest, int timeout_ms) {
+Status OpenNiCamera::ReadDepthKeepingColor(DepthFrame* depth, ColorFrame* latest, int timeout_ms) {
   if (!impl_->has_color) return ReadDepthInto(depth, timeout_ms);
   const int64_t deadline = MonotonicNs() + int64_t(timeout_ms) * 1'000'000;
   openni::VideoStream* streams[] = {&impl_->depth, &impl_->color};

@@ -57,13 +57,12 @@ class OpenNiCamera {
   // Waits up to timeout_ms for the next frame.
   Result<DepthFrame> ReadDepth(int timeout_ms = 2000);
   Result<ColorFrame> ReadColor(int timeout_ms = 2000);
-  // Waits on both streams and returns the next depth frame with the newest colour frame read so
-  // far (empty until one arrives). Never lets one stream queue up while waiting on the other.
-  Result<DepthFrame> ReadDepthKeepingColor(ColorFrame* latest_color, int timeout_ms = 2000);
-  // The same into *depth, reusing its image's buffer (and latest_color's) when the size is
-  // unchanged: the camera thread reads 30 frames a second at real-time priority, and a fresh
-  // buffer per frame is an allocation and a page fault per page.
-  Status ReadDepthKeepingColorInto(DepthFrame* depth, ColorFrame* latest_color, int timeout_ms = 2000);
+  // Waits on both streams and reads the next depth frame into *depth, with the newest colour frame
+  // read so far in *latest_color (empty until one arrives). Never lets one stream queue up while
+  // waiting on the other. Both images keep their buffers when the size is unchanged: the camera
+  // thread reads 30 frames a second at real-time priority, and a fresh buffer per frame is an
+  // allocation and a page fault per page.
+  Status ReadDepthKeepingColor(DepthFrame* depth, ColorFrame* latest_color, int timeout_ms = 2000);
   // One IR frame (the Kinect's IR camera, 8-bit, projector as the device has it) for calibrating
   // the depth camera. The Kinect cannot stream IR and colour together, so the colour stream
   // stops for the IR frame and starts again; call it from the thread that reads the frames.

@@ -101,7 +101,7 @@ TEST_F(Faults, ANodeKilledInTheMiddleOfACaptureLeavesAPartialSessionAndRejoins) 
   // 32 frames take at least 1.07 s at 30 fps; station 2 dies with SIGKILL 0.4 s in.
   json cap;
   int code = -1;
-  std::thread capture([&] { cap = Ctl("--timeout-ms " + testing::StretchedMsArg(30000) + " capture --label killed-node --frames 32 --no-dslr", &code);  });
+  std::thread capture([&] { cap = Ctl("--timeout-ms " + testing::StretchedMsArg(30000) + " capture --label killed-node --frames 32 --no-dslr", &code); });
   std::this_thread::sleep_for(std::chrono::milliseconds(400));
   nodes_[1]->Kill();
   capture.join();
