@@ -4,7 +4,9 @@
 # pipeline), then per style a 30,000-strand hair session, hair-fuse, and hair-strands run three ways:
 # automatic 2D strands with the default segmentation, the same with the thesis's segmentation, and
 # manual strands from emulated annotations (hair-eval annotate: about 30 true visible strands per
-# view, 2 px of noise). hair-eval scores every result against the truth: strand precision, recall
+# view, 2 px of noise); and beside them the automatic strands with their hidden root parts drawn
+# as one curve (--root-path curve with its 20 cm gate, as it was before the flow path, the
+# baseline of the default flow path). hair-eval scores every result against the truth: strand precision, recall
 # and F1 against all and against visible true points, mask IoU per view, the skull, and the
 # connection analysis. Tables go to stdout and OUT/tables.md; every tool's JSON stays in OUT.
 #
@@ -52,6 +54,7 @@ for seed in $seeds; do
     cp "$calibrations/rig-$seed/calibrated.yaml" "$rig"
   elif [[ ! -f "$rig" ]]; then
     echo "== rig seed $seed: calibration sessions and hair-calibrate rig" >&2
+    mkdir -p "$out/rig-$seed"
     $bin/hair-sim --out "$out/rig-$seed/calib" --calibration --pair-poses 4 --intrinsic-poses 4 --rig-seed "$seed" --seed 1 --no-contact-sheet \
       --json > "$out/rig-$seed/hair-sim-calibration.json"
     $bin/hair-calibrate --json rig --sessions "$out/rig-$seed/calib/sessions" --out "$rig" > "$out/rig-$seed/hair-calibrate.json"
@@ -76,7 +79,9 @@ for seed in $seeds; do
     $bin/hair-strands --json run --session "$session" --calibration "$cal" --fused "$d/fused" --out "$d/thesis" --segmentation thesis > "$d/run-thesis.json"
     $bin/hair-strands --json run --session "$session" --calibration "$cal" --fused "$d/fused" --out "$d/manual" --annotations "$d/annotations.json" \
       > "$d/run-manual.json"
-    for m in auto manual; do
+    $bin/hair-strands --json run --session "$session" --calibration "$cal" --fused "$d/fused" --out "$d/auto-curve" --root-path curve --root-max-extension-mm 200 \
+      > "$d/run-auto-curve.json"
+    for m in auto manual auto-curve; do
       $bin/hair-eval --json strands --estimate "$d/$m/strands.hair" --visible "$truth" --calibration "$cal" > "$d/strands-$m.json"
       # The same strands without their roots' extrapolated extension onto the scalp (strands.json's extrapolated_root_m).
       $bin/hair-eval --json strands --estimate "$d/$m/strands.json" --observed-only --visible "$truth" --calibration "$cal" > "$d/strands-$m-observed.json"
@@ -94,14 +99,14 @@ done
 
 emit "### Strands against the truth (hair-eval strands --visible; P / R / F1)"
 emit ""
-emit "| style | seed | path | strands | P 2 mm, 20° | P 4 mm, 40° | R 4 mm (all) | F1 4 mm (all) | R 4 mm (visible) | F1 4 mm (visible) | P 2 mm (visible) | R 2 mm (visible) |"
-emit "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+emit "| style | seed | path | strands | P 2 mm, 20° | P 4 mm, 40° | R 4 mm (all) | F1 4 mm (all) | R 4 mm (visible) | F1 4 mm (visible) | P 2 mm (visible) | R 2 mm (visible) | roots extended / dropped, median extension mm |"
+emit "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
 for seed in $seeds; do
   for style in $styles; do
     d="$out/$style-$seed"
-    for m in auto manual; do
+    for m in auto auto-curve manual; do
       f="$d/strands-$m.json"
-      emit "| $style | $seed | $m | $(jq -r '.estimate_strands' "$f") | $(r3 '.all.scores[0].precision' "$f") | $(r3 '.all.scores[2].precision' "$f") | $(r3 '.all.scores[2].recall' "$f") | $(r3 '.all.scores[2].f1' "$f") | $(r3 '.visible.scores[2].recall' "$f") | $(r3 '.visible.scores[2].f1' "$f") | $(r3 '.visible.scores[0].precision' "$f") | $(r3 '.visible.scores[0].recall' "$f") |"
+      emit "| $style | $seed | $m | $(jq -r '.estimate_strands' "$f") | $(r3 '.all.scores[0].precision' "$f") | $(r3 '.all.scores[2].precision' "$f") | $(r3 '.all.scores[2].recall' "$f") | $(r3 '.all.scores[2].f1' "$f") | $(r3 '.visible.scores[2].recall' "$f") | $(r3 '.visible.scores[2].f1' "$f") | $(r3 '.visible.scores[0].precision' "$f") | $(r3 '.visible.scores[0].recall' "$f") | $(jq -r '.roots | "\(.extended) / \(.dropped), \(.median_extension_m * 1000 | round)"' "$d/run-$m.json") |"
     done
   done
 done
@@ -113,7 +118,7 @@ emit "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"
 for seed in $seeds; do
   for style in $styles; do
     d="$out/$style-$seed"
-    for m in auto manual; do
+    for m in auto auto-curve manual; do
       f="$d/strands-$m-observed.json"
       emit "| $style | $seed | $m | $(r3 '.all.scores[0].precision' "$f") | $(r3 '.all.scores[2].precision' "$f") | $(r3 '.all.scores[2].recall' "$f") | $(r3 '.visible.scores[2].recall' "$f") | $(r3 '.visible.scores[2].f1' "$f") | $(r3 '.on_scalp_share' "$d/roots-$m.json") |"
     done

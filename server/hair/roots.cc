@@ -4,9 +4,12 @@
 #include <cmath>
 #include <cstdio>
 
+#include <Eigen/Eigenvalues>
+
 #include "common/core/stopwatch.h"
 #include "common/core/units.h"
 #include "common/geometry/ellipsoid.h"
+#include "common/geometry/nearest_points.h"
 #include "server/hair/smoothing.h"
 #include "server/hair/spline.h"
 
@@ -17,12 +20,17 @@ Status RootOptions::Validate() const {
   if (!(on_scalp_m >= 0)) return bad("on_scalp_m must be >= 0");
   if (!(direction_arc_m > 0)) return bad("direction_arc_m must be > 0");
   if (!(lead >= 0)) return bad("lead must be >= 0");
+  if (!(flow_radius_m > 0)) return bad("flow_radius_m must be > 0");
+  if (!(min_descent_deg >= 0 && min_descent_deg <= 90)) return bad("min_descent_deg must be in [0, 90]");
+  if (!(flow_follow > 0 && flow_follow <= 1)) return bad("flow_follow must be in (0, 1]");
   if (!(max_extension_m > 0)) return bad("max_extension_m must be > 0");
   if (!(max_turn_deg >= 0 && max_turn_deg <= 180)) return bad("max_turn_deg must be in [0, 180]");
   if (!(max_inside_m > 0)) return bad("max_inside_m must be > 0");
   if (!(sample_step_m > 0)) return bad("sample_step_m must be > 0");
   return Status::Ok();
 }
+
+const char* RootPathName(RootPath p) { return p == RootPath::kFlow ? "flow" : "curve"; }
 
 const char* RootOutcomeName(RootOutcome o) {
   switch (o) {
@@ -61,9 +69,114 @@ Eigen::Vector3d Crossing(const Ellipsoid& e, Eigen::Vector3d a, Eigen::Vector3d 
   return 0.5 * (a + b);
 }
 
+// kCurve: a cubic Hermite curve from the root p0, leaving along u, to the scalp below a point
+// ahead of it, arriving along the scalp's inward normal there; tangents scaled by the chord.
+// Sampled densely and stopped where it first reaches the scalp (it may graze it early).
+std::vector<Eigen::Vector3d> CurvePath(const RootOptions& o, const Ellipsoid& e, const Eigen::Vector3d& p0, const Eigen::Vector3d& u, double h) {
+  const EllipsoidPoint end = NearestOnEllipsoid(e.centre_m, e.semi_axes_m, p0 + o.lead * h * u);
+  const Eigen::Vector3d q = end.point, t1 = -end.normal;
+  const double scale = (q - p0).norm();
+  auto curve = [&](double t) {
+    const double t2 = t * t, t3 = t2 * t;
+    return (2 * t3 - 3 * t2 + 1) * p0 + (t3 - 2 * t2 + t) * scale * u + (-2 * t3 + 3 * t2) * q + (t3 - t2) * scale * t1;
+  };
+  const int n = 256;
+  std::vector<Eigen::Vector3d> c{p0};
+  for (int i = 1; i <= n; ++i) {
+    const Eigen::Vector3d x = curve(double(i) / n);
+    if (i == n || Level(e, x) <= 0) {
+      c.push_back(i == n ? q : Crossing(e, c.back(), x));
+      break;
+    }
+    c.push_back(x);
+  }
+  return c;
+}
+
+// kFlow: steps of sample_step_m from the root p0, first along u, each turning by flow_follow
+// toward the flow at the path (or its own direction where no hair is near), and each bent down
+// to descend at least min_descent_deg into the scalp. Ends on the scalp, or with *reached false
+// after max_extension_m.
+std::vector<Eigen::Vector3d> FlowPath(const RootOptions& o, const Ellipsoid& e, const Eigen::Vector3d& p0, const Eigen::Vector3d& u,
+                                      const HairFlow* flow, size_t self, bool* reached) {
+  // v, bent down to descend at least `deg` from the tangent plane of the outward normal n.
+  auto descend = [](const Eigen::Vector3d& v, const Eigen::Vector3d& n, double deg) -> Eigen::Vector3d {
+    const double s = std::sin(DegToRad(deg));
+    if (-v.dot(n) >= s) return v;
+    Eigen::Vector3d t = v - v.dot(n) * n;
+    if (t.norm() < 1e-9) t = n.unitOrthogonal();
+    return std::cos(DegToRad(deg)) * t.normalized() - s * n;
+  };
+  std::vector<Eigen::Vector3d> c{p0};
+  Eigen::Vector3d x = p0, d = u;
+  for (double length = 0; length < o.max_extension_m; length += o.sample_step_m) {
+    const Eigen::Vector3d n = NearestOnEllipsoid(e.centre_m, e.semi_axes_m, x).normal;  // outward
+    Eigen::Vector3d f = d;
+    if (flow != nullptr) flow->Direction(x, d, self, o.flow_radius_m, &f);
+    // The step itself descends at least min_descent_deg, reached over the first direction_arc_m
+    // so that the path leaves the strand without a kink.
+    const double least = o.min_descent_deg * std::min(1.0, (length + o.sample_step_m) / o.direction_arc_m);
+    d = descend(((1 - o.flow_follow) * d + o.flow_follow * descend(f, n, o.min_descent_deg)).normalized(), n, least);
+    const Eigen::Vector3d next = x + o.sample_step_m * d;
+    if (Level(e, next) <= 0) {
+      c.push_back(Crossing(e, x, next));
+      *reached = true;
+      return c;
+    }
+    c.push_back(next);
+    x = next;
+  }
+  *reached = false;
+  return c;
+}
+
 }  // namespace
 
-RootOutcome AttachRoot(const RootOptions& o, const Ellipsoid& e, std::vector<Eigen::Vector3d>* points, double* extrapolated_m) {
+HairFlow::HairFlow(const std::vector<Strand>& strands, double step_m) {
+  for (size_t i = 0; i < strands.size(); ++i) {
+    std::vector<Eigen::Vector3d> p;
+    for (const auto& q : strands[i].points) {
+      const Eigen::Vector3d x(q[0], q[1], q[2]);
+      if (x.allFinite() && (p.empty() || (x - p.back()).norm() > 1e-9)) p.push_back(x);
+    }
+    if (p.size() < 2) continue;
+    const std::vector<Eigen::Vector3d> r = ResampleByArcLength(p, std::max(2, int(std::ceil(PolylineLength(p) / step_m)) + 1));
+    for (size_t k = 0; k < r.size(); ++k) {
+      const Eigen::Vector3d t = r[std::min(k + 1, r.size() - 1)] - r[k > 0 ? k - 1 : 0];
+      if (t.norm() <= 1e-12) continue;
+      points_.push_back(r[k].cast<float>());
+      tangents_.push_back(t.normalized().cast<float>());
+      strand_.push_back(i);
+    }
+  }
+  tree_ = std::make_unique<NearestPoints>(points_);
+}
+
+HairFlow::~HairFlow() = default;
+
+bool HairFlow::Direction(const Eigen::Vector3d& x, const Eigen::Vector3d& along, size_t self, double radius_m, Eigen::Vector3d* out) const {
+  std::vector<uint32_t> near;
+  tree_->WithinRadius(x.cast<float>(), float(radius_m), &near);
+  const double inv_two_sigma2 = 1.0 / (2 * 0.25 * radius_m * radius_m);
+  // The orientation tensor: its main axis is the mean orientation, whichever way each strand ran.
+  Eigen::Matrix3d tensor = Eigen::Matrix3d::Zero();
+  for (uint32_t j : near) {
+    if (strand_[j] == self) continue;
+    const Eigen::Vector3d t = tangents_[j].cast<double>();
+    tensor += std::exp(-(points_[j].cast<double>() - x).squaredNorm() * inv_two_sigma2) * t * t.transpose();
+  }
+  const double trace = tensor.trace();
+  if (!(trace > 0)) return false;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(tensor);
+  // Orientations spread over more than a plane give none.
+  if (eig.eigenvalues()(2) < 0.5 * trace) return false;
+  const Eigen::Vector3d axis = eig.eigenvectors().col(2);
+  *out = axis.dot(along) < 0 ? -axis : axis;
+  return true;
+}
+
+RootOutcome AttachRoot(const RootOptions& o, const Ellipsoid& e, std::vector<Eigen::Vector3d>* points, double* extrapolated_m, const HairFlow* flow,
+                       size_t self) {
   std::vector<Eigen::Vector3d>& p = *points;
   *extrapolated_m = 0;
   if (p.size() < 2) return RootOutcome::kTooFar;
@@ -93,26 +206,9 @@ RootOutcome AttachRoot(const RootOptions& o, const Ellipsoid& e, std::vector<Eig
   if (chord.norm() <= 0) return RootOutcome::kTooFar;
   const Eigen::Vector3d u = chord.normalized();
   if (RadToDeg(std::acos(std::clamp(u.dot(-below.normal), -1.0, 1.0))) > o.max_turn_deg) return RootOutcome::kTurnedAway;
-  // A cubic Hermite curve from the root, leaving along u, to the scalp below a point ahead of it,
-  // arriving along the scalp's inward normal there; tangents scaled by the chord.
-  const EllipsoidPoint end = NearestOnEllipsoid(e.centre_m, e.semi_axes_m, p[0] + o.lead * h * u);
-  const Eigen::Vector3d q = end.point, t1 = -end.normal;
-  const double scale = (q - p[0]).norm();
-  auto curve = [&](double t) {
-    const double t2 = t * t, t3 = t2 * t;
-    return (2 * t3 - 3 * t2 + 1) * p[0] + (t3 - 2 * t2 + t) * scale * u + (-2 * t3 + 3 * t2) * q + (t3 - t2) * scale * t1;
-  };
-  // Dense samples, stopped where the curve first reaches the scalp (it may graze it early).
-  const int n = 256;
-  std::vector<Eigen::Vector3d> c{p[0]};
-  for (int i = 1; i <= n; ++i) {
-    const Eigen::Vector3d x = curve(double(i) / n);
-    if (i == n || Level(e, x) <= 0) {
-      c.push_back(i == n ? q : Crossing(e, c.back(), x));
-      break;
-    }
-    c.push_back(x);
-  }
+  bool reached = true;
+  std::vector<Eigen::Vector3d> c = o.path == RootPath::kFlow ? FlowPath(o, e, p[0], u, flow, self, &reached) : CurvePath(o, e, p[0], u, h);
+  if (!reached) return RootOutcome::kTooFar;
   const double length = PolylineLength(c);
   if (length > o.max_extension_m) return RootOutcome::kTooFar;
   // Root first: the curve reversed, resampled to the step, without the old root (kept in p).
@@ -129,6 +225,8 @@ Result<RootResult> AttachRoots(const RootOptions& o, const std::vector<Strand>& 
   Stopwatch watch;
   HAIR_RETURN_IF_ERROR(o.Validate());
   if (!(scalp.semi_axes_m.minCoeff() > 0)) return InvalidArgument("roots: the scalp's semi-axes must be > 0");
+  std::unique_ptr<HairFlow> flow;
+  if (o.path == RootPath::kFlow) flow = std::make_unique<HairFlow>(strands, 2 * o.sample_step_m);
   RootResult result;
   RootSummary& sum = result.summary;
   std::vector<double> lengths;
@@ -142,7 +240,7 @@ Result<RootResult> AttachRoots(const RootOptions& o, const std::vector<Strand>& 
       if (p.empty() || (x - p.back()).norm() > 1e-9) p.push_back(x);
     }
     double extrapolated = 0;
-    const RootOutcome out = AttachRoot(o, scalp, &p, &extrapolated);
+    const RootOutcome out = AttachRoot(o, scalp, &p, &extrapolated, flow.get(), i);
     bool reachable = true;
     switch (out) {
       case RootOutcome::kOnScalp: ++sum.on_scalp; break;

@@ -544,6 +544,7 @@ std::string StrandSummaryJson(const StrandSessionResult& r, const StrandSessionO
               {"merge", s.merge.BriefReport()},
               {"roots",
                {{"summary", s.roots.BriefReport()},
+                {"path", strands::RootPathName(o.roots.path)},
                 {"strands_in", s.roots.strands_in},
                 {"on_scalp", s.roots.on_scalp},
                 {"extended", s.roots.extended},

@@ -4,7 +4,7 @@
 //   hair-strands trace --image PHOTO [--mask MASK.png | --whole-image] --out strands2d.json
 //                [--overlay OUT.png] [--scalp X,Y] [--station N] [--json]
 //   hair-strands run --session S --calibration RIG --fused DIR --out DIR [--annotations FILE]
-//                [--segmentation thesis|default] [--threads N] [--json]
+//                [--segmentation thesis|default] [--threads N] [--root-path flow|curve] [--json]
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
@@ -258,10 +258,11 @@ int Trace(const TraceArgs& a) {
 }
 
 struct RunArgs {
-  std::string session, calibration, fused, out, annotations, segmentation = "default";
+  std::string session, calibration, fused, out, annotations, segmentation = "default", root_path = "flow";
   int threads = 2;
   hair::strands::RootOptions roots;
   double root_max_extension_mm = hair::strands::RootOptions().max_extension_m * 1e3;
+  double root_flow_radius_mm = hair::strands::RootOptions().flow_radius_m * 1e3;
   bool keep_unreachable_roots = false;
 };
 
@@ -273,7 +274,9 @@ int Run(const RunArgs& a) {
   o.annotations = a.annotations;
   o.threads = a.threads;
   o.roots = a.roots;
+  o.roots.path = a.root_path == "curve" ? hair::strands::RootPath::kCurve : hair::strands::RootPath::kFlow;
   o.roots.max_extension_m = a.root_max_extension_mm * 1e-3;
+  o.roots.flow_radius_m = a.root_flow_radius_mm * 1e-3;
   o.roots.drop_unreachable = !a.keep_unreachable_roots;
   auto r = hair::pipeline::RunStrandSession(o, a.session, a.calibration, a.fused, a.out);
   if (!r.ok()) return Fail(r.status());
@@ -365,8 +368,16 @@ int main(int argc, char** argv) {
   rn->add_option("--root-max-extension-mm", run.root_max_extension_mm,
                  "a root's extension onto the scalp is at most this long, mm; farther is unreachable")
       ->check(CLI::Range(1.0, 1000.0));
-  rn->add_option("--root-lead", run.roots.lead, "the extension meets the scalp below the point this many root heights ahead of the root")
+  rn->add_option("--root-path", run.root_path,
+                 "how a hidden root part is extended to the scalp: flow (along the hair around it, the default) or curve (one smooth curve)")
+      ->check(CLI::IsMember({"flow", "curve"}));
+  rn->add_option("--root-lead", run.roots.lead, "curve: the extension meets the scalp below the point this many root heights ahead of the root")
       ->check(CLI::Range(0.0, 20.0));
+  rn->add_option("--root-min-descent-deg", run.roots.min_descent_deg,
+                 "flow: the extension descends toward the scalp at least this steeply, degrees from its tangent plane")
+      ->check(CLI::Range(0.0, 90.0));
+  rn->add_option("--root-flow-radius-mm", run.root_flow_radius_mm, "flow: the strands within this of the extension give its direction, mm")
+      ->check(CLI::Range(1.0, 100.0));
   rn->add_option("--root-max-turn-deg", run.roots.max_turn_deg,
                  "a root end turned farther than this from the scalp's inward normal is unreachable, degrees")
       ->check(CLI::Range(0.0, 180.0));

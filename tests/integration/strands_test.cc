@@ -116,7 +116,8 @@ TEST_F(HairStrands, AutomaticStrandsLieOnTheTrueHair) {
   // Against the truth: the pipeline's strands are the hair's (the targets, 0.8 at 4 mm and
   // 0.5 at 2 mm, are for the 30,000-strand sessions of deploy/measure-strands.sh; this one is small).
   // Precision is the observed points' (strands.json without the extrapolated roots); the strands
-  // as written, roots extended to the scalp, are held to a lower bound (0.68 at 4 mm here).
+  // as written, roots extended to the scalp along the hair's flow, are held to 0.8 at 4 mm (0.91
+  // here; the curve path gave 0.68).
   auto ev = RunTool("server/tools/hair-eval",
                     "--json strands --estimate " + (out / "strands.json").string() + " --observed-only --visible " + truth_.string());
   ASSERT_EQ(ev.exit_code, 0) << ev.out;
@@ -130,7 +131,7 @@ TEST_F(HairStrands, AutomaticStrandsLieOnTheTrueHair) {
   EXPECT_GT(e["all"]["scores"][2]["precision"].get<double>(), 0.7);
   EXPECT_GT(e["all"]["scores"][0]["precision"].get<double>(), 0.4);
   EXPECT_GT(e["visible"]["scores"][2]["recall"].get<double>(), 0.3);
-  EXPECT_GT(w["all"]["scores"][2]["precision"].get<double>(), 0.55);
+  EXPECT_GT(w["all"]["scores"][2]["precision"].get<double>(), 0.8);
   auto mask = RunTool("server/tools/hair-eval",
                       "--json mask --mask " + (out / "mask-3.png").string() + " --truth " + (truth_ / "station-3" / "hair_mask_dslr.png").string());
   ASSERT_EQ(mask.exit_code, 0) << mask.out;

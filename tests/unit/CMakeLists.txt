@@ -49,6 +49,7 @@ hair_test(hair_curves_test SOURCES hair/spline_test.cc hair/connection_test.cc h
   eval/connection_accuracy_test.cc LINK hair::strands hair::eval LABELS unit)
 hair_test(hair_segmentation_test SOURCES hair/segmentation_test.cc LINK hair::strands hair::eval hair::export LABELS unit)
 hair_test(hair_segmentation_realdata_test SOURCES hair/segmentation_realdata_test.cc LINK hair::strands hair::eval hair::codec hair::io LABELS realdata)
+hair_test(hair_roots_realdata_test SOURCES hair/roots_realdata_test.cc LINK hair::strands hair::eval hair::io LABELS realdata)
 # The accuracy and report stages on a tiny synthetic reconstruction folder (issue 14 item 4).
 hair_test(report_test SOURCES pipeline/report_session_test.cc
   LINK hair::pipeline hair::export hair::codec hair::io hair::opencv OpenSSL::Crypto nlohmann_json::nlohmann_json LABELS unit)

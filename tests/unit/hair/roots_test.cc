@@ -27,18 +27,30 @@ TEST(RootOptionsTest, Validate) {
   o = RootOptions();
   o.max_extension_m = 0;
   EXPECT_FALSE(o.Validate().ok());
+  o = RootOptions();
+  o.flow_follow = 0;
+  EXPECT_NE(o.Validate().message().find("flow_follow"), std::string::npos);
+  o = RootOptions();
+  o.min_descent_deg = 91;
+  EXPECT_NE(o.Validate().message().find("min_descent_deg"), std::string::npos);
   EXPECT_FALSE(AttachRoots(RootOptions(), {}, Ellipsoid{Eigen::Vector3d::Zero(), Eigen::Vector3d(0.1, 0, 0.1)}).ok());
 }
 
 // A piece lying on the head 8 mm above the top of the scalp, level (hair whose upper part is
 // hidden): its root goes on along the piece's direction and bends down onto the scalp, meeting it
 // along the normal, with no kink where it joins the piece.
+RootOptions Curve() {
+  RootOptions o;
+  o.path = RootPath::kCurve;
+  return o;
+}
+
 TEST(AttachRootTest, ExtendsAlongTheStrandOntoTheScalp) {
   std::vector<Eigen::Vector3d> p;
   for (int k = 0; k <= 40; ++k) p.emplace_back(0.002 * k, 0.118, 0.0);  // root at x = 0, running +x
   const std::vector<Eigen::Vector3d> before = p;
   double ext = 0;
-  ASSERT_EQ(AttachRoot(RootOptions(), kScalp, &p, &ext), RootOutcome::kExtended);
+  ASSERT_EQ(AttachRoot(Curve(), kScalp, &p, &ext), RootOutcome::kExtended);
   EXPECT_NEAR(Height(p.front()), 0, 1e-6);
   EXPECT_GT(ext, 0.008);
   EXPECT_LT(ext, 0.03);
@@ -63,10 +75,79 @@ TEST(AttachRootTest, RadialRootGoesStraightDown) {
   const EllipsoidPoint s = NearestOnEllipsoid(kScalp.centre_m, kScalp.semi_axes_m, kScalp.centre_m + 0.2 * up);
   std::vector<Eigen::Vector3d> p;
   for (int k = 0; k <= 30; ++k) p.push_back(s.point + s.normal * (0.006 + 0.002 * k));
+  for (const RootPath path : {RootPath::kCurve, RootPath::kFlow}) {
+    std::vector<Eigen::Vector3d> q = p;
+    RootOptions o;
+    o.path = path;
+    double ext = 0;
+    ASSERT_EQ(AttachRoot(o, kScalp, &q, &ext), RootOutcome::kExtended) << RootPathName(path);
+    EXPECT_LT((q.front() - s.point).norm(), 2e-4) << RootPathName(path);
+    EXPECT_NEAR(ext, 0.006, 2e-4) << RootPathName(path);
+  }
+}
+
+// With no hair near, the flow path holds the root's direction and descends at min_descent_deg:
+// a level piece 8 mm above the top of the scalp meets it at that low angle, as a real root
+// leaves the scalp, after about the 8 mm over the sine of that angle.
+TEST(AttachRootTest, WithNoHairNearTheFlowPathDescendsAtItsLeastAngle) {
+  std::vector<Eigen::Vector3d> p;
+  for (int k = 0; k <= 40; ++k) p.emplace_back(0.002 * k, 0.118, 0.0);
+  const std::vector<Eigen::Vector3d> before = p;
+  const RootOptions o;
   double ext = 0;
-  ASSERT_EQ(AttachRoot(RootOptions(), kScalp, &p, &ext), RootOutcome::kExtended);
-  EXPECT_LT((p.front() - s.point).norm(), 2e-4);
-  EXPECT_NEAR(ext, 0.006, 2e-4);
+  ASSERT_EQ(AttachRoot(o, kScalp, &p, &ext), RootOutcome::kExtended);
+  EXPECT_NEAR(Height(p.front()), 0, 1e-6);
+  EXPECT_GT(ext, 0.02);
+  EXPECT_LT(ext, 0.008 / std::sin(o.min_descent_deg * M_PI / 180) * 1.1);
+  EXPECT_LT(p.front().x(), -0.015);
+  const size_t added = p.size() - before.size();
+  for (size_t k = 0; k < before.size(); ++k) EXPECT_EQ(p[added + k], before[k]);
+  // It arrives at the least descent (give or take the last step's turn), nowhere inside, in steps.
+  const Eigen::Vector3d n = NearestOnEllipsoid(kScalp.centre_m, kScalp.semi_axes_m, p.front()).normal;
+  EXPECT_NEAR(90 - AngleDeg(p[1] - p[0], n), o.min_descent_deg, 4);
+  for (const auto& q : p) EXPECT_GE(Height(q), -1e-6);
+  for (size_t k = 1; k < added; ++k) EXPECT_LT((p[k] - p[k - 1]).norm(), 0.0012);
+  EXPECT_LT(AngleDeg(p[added] - p[added - 1], before[1] - before[0]), 8);
+}
+
+// Hidden hair runs with the hair over it: a root end pointing along -x under a layer of hair that
+// runs along z (traced either way) turns to run along z, and reaches the scalp.
+TEST(AttachRootTest, TheFlowPathTurnsWithTheHairAroundIt) {
+  std::vector<Strand> layer;
+  for (int i = -6; i <= 6; ++i) {
+    std::vector<Eigen::Vector3d> s;
+    for (int k = -30; k <= 30; ++k) {
+      const double z = 0.002 * k * (i % 2 == 0 ? 1 : -1), x = 0.004 * i;
+      const EllipsoidPoint b = NearestOnEllipsoid(kScalp.centre_m, kScalp.semi_axes_m, kScalp.centre_m + Eigen::Vector3d(x, 0.1, z));
+      s.push_back(b.point + 0.006 * b.normal);
+    }
+    layer.push_back(ToStrand(s));
+  }
+  std::vector<Eigen::Vector3d> p;
+  for (int k = 0; k <= 20; ++k) p.emplace_back(0.002 * k, 0.1136, 0.0);  // running +x, its root end points -x
+  const HairFlow flow(layer, 0.002);
+  double ext = 0;
+  ASSERT_EQ(AttachRoot(RootOptions(), kScalp, &p, &ext, &flow), RootOutcome::kExtended);
+  EXPECT_NEAR(Height(p.front()), 0, 1e-6);
+  // Over its last 5 mm the extension runs along z, not x.
+  const Eigen::Vector3d d = p[0] - p[5];
+  EXPECT_GT(std::abs(d.z()), 3 * std::abs(d.x())) << d.transpose();
+  for (const auto& q : p) EXPECT_GE(Height(q), -1e-6);
+}
+
+TEST(HairFlowTest, UnsignedMeanOfTheOtherStrandsNear) {
+  const std::vector<Strand> s{ToStrand({{0, 0, 0}, {0.01, 0, 0}, {0.02, 0, 0}}), ToStrand({{0.02, 0.001, 0}, {0.0, 0.001, 0}}),
+                              ToStrand({{0.01, 0.002, -0.01}, {0.01, 0.002, 0.01}})};
+  const HairFlow flow(s, 0.001);
+  Eigen::Vector3d d;
+  // Strands 0 and 1 run along x, each its own way; near them the mean is x, signed by `along`.
+  ASSERT_TRUE(flow.Direction({0.01, 0.0005, 0}, {-1, 0.2, 0}, 2, 0.004, &d));
+  EXPECT_LT(AngleDeg(d, {-1, 0, 0}), 1e-3);
+  // Near strand 2 alone (along z), its direction; with strand 2 left out, none.
+  ASSERT_TRUE(flow.Direction({0.01, 0.0019, 0.003}, {0, 0, -1}, size_t(-1), 0.003, &d));
+  EXPECT_LT(AngleDeg(d, {0, 0, -1}), 1e-3);
+  EXPECT_FALSE(flow.Direction({0.01, 0.0019, 0.003}, {0, 0, -1}, 2, 0.003, &d));
+  EXPECT_FALSE(flow.Direction({0.5, 0.5, 0.5}, {1, 0, 0}, size_t(-1), 0.004, &d));
 }
 
 TEST(AttachRootTest, TrimsARootInsideAndLeavesOneOnTheScalp) {
@@ -74,7 +155,7 @@ TEST(AttachRootTest, TrimsARootInsideAndLeavesOneOnTheScalp) {
   std::vector<Eigen::Vector3d> p;
   for (int k = 0; k <= 30; ++k) p.push_back(kScalp.centre_m + n * (0.096 + 0.002 * k));  // 4 mm inside at first
   double ext = 1;
-  ASSERT_EQ(AttachRoot(RootOptions(), kScalp, &p, &ext), RootOutcome::kTrimmed);
+  ASSERT_EQ(AttachRoot(Curve(), kScalp, &p, &ext), RootOutcome::kTrimmed);
   EXPECT_EQ(ext, 0);
   EXPECT_NEAR(Height(p.front()), 0, 1e-6);
   for (const auto& q : p) EXPECT_GE(Height(q), -1e-6);
