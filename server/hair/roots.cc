@@ -6,6 +6,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "common/core/parallel.h"
 #include "common/core/stopwatch.h"
 #include "common/core/units.h"
 #include "common/geometry/ellipsoid.h"
@@ -21,6 +22,8 @@ Status RootOptions::Validate() const {
   if (!(direction_arc_m > 0)) return bad("direction_arc_m must be > 0");
   if (!(lead >= 0)) return bad("lead must be >= 0");
   if (!(flow_radius_m > 0)) return bad("flow_radius_m must be > 0");
+  if (flow_samples < 1 || flow_samples > 1000) return bad("flow_samples must be 1..1000");
+  if (threads < 1 || threads > 64) return bad("threads must be 1..64");
   if (!(min_descent_deg >= 0 && min_descent_deg <= 90)) return bad("min_descent_deg must be in [0, 90]");
   if (!(flow_follow > 0 && flow_follow <= 1)) return bad("flow_follow must be in (0, 1]");
   if (!(max_extension_m > 0)) return bad("max_extension_m must be > 0");
@@ -112,7 +115,7 @@ std::vector<Eigen::Vector3d> FlowPath(const RootOptions& o, const Ellipsoid& e, 
   for (double length = 0; length < o.max_extension_m; length += o.sample_step_m) {
     const Eigen::Vector3d n = NearestOnEllipsoid(e.centre_m, e.semi_axes_m, x).normal;  // outward
     Eigen::Vector3d f = d;
-    if (flow != nullptr) flow->Direction(x, d, self, o.flow_radius_m, &f);
+    if (flow != nullptr) flow->Direction(x, d, self, o.flow_radius_m, size_t(o.flow_samples), &f);
     // The step itself descends at least min_descent_deg, reached over the first direction_arc_m
     // so that the path leaves the strand without a kink.
     const double least = o.min_descent_deg * std::min(1.0, (length + o.sample_step_m) / o.direction_arc_m);
@@ -154,16 +157,18 @@ HairFlow::HairFlow(const std::vector<Strand>& strands, double step_m) {
 
 HairFlow::~HairFlow() = default;
 
-bool HairFlow::Direction(const Eigen::Vector3d& x, const Eigen::Vector3d& along, size_t self, double radius_m, Eigen::Vector3d* out) const {
+bool HairFlow::Direction(const Eigen::Vector3d& x, const Eigen::Vector3d& along, size_t self, double radius_m, size_t samples,
+                         Eigen::Vector3d* out) const {
   std::vector<uint32_t> near;
-  tree_->WithinRadius(x.cast<float>(), float(radius_m), &near);
+  tree_->KNearest(x.cast<float>(), samples, &near);
   const double inv_two_sigma2 = 1.0 / (2 * 0.25 * radius_m * radius_m);
   // The orientation tensor: its main axis is the mean orientation, whichever way each strand ran.
   Eigen::Matrix3d tensor = Eigen::Matrix3d::Zero();
   for (uint32_t j : near) {
-    if (strand_[j] == self) continue;
+    const double d2 = (points_[j].cast<double>() - x).squaredNorm();
+    if (strand_[j] == self || d2 > radius_m * radius_m) continue;
     const Eigen::Vector3d t = tangents_[j].cast<double>();
-    tensor += std::exp(-(points_[j].cast<double>() - x).squaredNorm() * inv_two_sigma2) * t * t.transpose();
+    tensor += std::exp(-d2 * inv_two_sigma2) * t * t.transpose();
   }
   const double trace = tensor.trace();
   if (!(trace > 0)) return false;
@@ -227,24 +232,31 @@ Result<RootResult> AttachRoots(const RootOptions& o, const std::vector<Strand>& 
   if (!(scalp.semi_axes_m.minCoeff() > 0)) return InvalidArgument("roots: the scalp's semi-axes must be > 0");
   std::unique_ptr<HairFlow> flow;
   if (o.path == RootPath::kFlow) flow = std::make_unique<HairFlow>(strands, 2 * o.sample_step_m);
+  std::vector<std::vector<Eigen::Vector3d>> points(strands.size());
+  for (size_t i = 0; i < strands.size(); ++i) {
+    for (const auto& q : strands[i].points) {
+      if (!std::isfinite(q[0]) || !std::isfinite(q[1]) || !std::isfinite(q[2]))
+        return InvalidArgument("roots: strand " + std::to_string(i) + " has a non-finite point");
+      const Eigen::Vector3d x(q[0], q[1], q[2]);
+      if (points[i].empty() || (x - points[i].back()).norm() > 1e-9) points[i].push_back(x);
+    }
+  }
+  // Each strand on its own (the flow is of the input strands, not of the grown ones), so the
+  // result is the same on any number of threads.
+  std::vector<RootOutcome> outcomes(strands.size());
+  std::vector<double> extrapolated(strands.size(), 0);
+  ParallelFor(strands.size(), o.threads, [&](size_t i) { outcomes[i] = AttachRoot(o, scalp, &points[i], &extrapolated[i], flow.get(), i); });
   RootResult result;
   RootSummary& sum = result.summary;
   std::vector<double> lengths;
   for (size_t i = 0; i < strands.size(); ++i) {
     ++sum.strands_in;
-    std::vector<Eigen::Vector3d> p;
-    for (const auto& q : strands[i].points) {
-      if (!std::isfinite(q[0]) || !std::isfinite(q[1]) || !std::isfinite(q[2]))
-        return InvalidArgument("roots: strand " + std::to_string(i) + " has a non-finite point");
-      const Eigen::Vector3d x(q[0], q[1], q[2]);
-      if (p.empty() || (x - p.back()).norm() > 1e-9) p.push_back(x);
-    }
-    double extrapolated = 0;
-    const RootOutcome out = AttachRoot(o, scalp, &p, &extrapolated, flow.get(), i);
+    std::vector<Eigen::Vector3d>& p = points[i];
+    const RootOutcome out = outcomes[i];
     bool reachable = true;
     switch (out) {
       case RootOutcome::kOnScalp: ++sum.on_scalp; break;
-      case RootOutcome::kExtended: ++sum.extended, lengths.push_back(extrapolated); break;
+      case RootOutcome::kExtended: ++sum.extended, lengths.push_back(extrapolated[i]); break;
       case RootOutcome::kTrimmed: ++sum.trimmed; break;
       case RootOutcome::kTooFar: ++sum.too_far, reachable = false; break;
       case RootOutcome::kTurnedAway: ++sum.turned_away, reachable = false; break;
@@ -257,7 +269,7 @@ Result<RootResult> AttachRoots(const RootOptions& o, const std::vector<Strand>& 
     result.strands.push_back(reachable ? ToStrand(p) : strands[i]);
     result.source.push_back(i);
     result.outcome.push_back(out);
-    result.extrapolated_root_m.push_back(extrapolated);
+    result.extrapolated_root_m.push_back(extrapolated[i]);
   }
   if (!lengths.empty()) {
     std::sort(lengths.begin(), lengths.end());

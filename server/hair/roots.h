@@ -40,6 +40,9 @@ struct RootOptions {
   double lead = 1.5;
   // kFlow: the other strands' points within this of the path give its direction, metres (> 0).
   double flow_radius_m = 0.025;
+  // kFlow: of those, the nearest this many samples (1..1000; the samples lie 2 mm apart along
+  // each strand).
+  int flow_samples = 32;
   // kFlow: the path descends toward the scalp at least this steeply, degrees from the scalp's
   // tangent plane (0..90). Real roots leave the scalp at a low angle; steeper flow is followed.
   // Lower makes longer paths that lie closer along the head.
@@ -63,6 +66,8 @@ struct RootOptions {
   double sample_step_m = 0.001;
   // Unreachable strands are dropped (true) or kept unattached (false).
   bool drop_unreachable = true;
+  // Strands attached at once (1..64); the result does not depend on it.
+  int threads = 1;
   Status Validate() const;
 };
 
@@ -96,11 +101,12 @@ class HairFlow {
   HairFlow(const HairFlow&) = delete;
   HairFlow& operator=(const HairFlow&) = delete;
 
-  // The mean orientation of the samples within radius_m of x, leaving out strand `self`'s: the
-  // main axis of their tangents' orientation tensor, each weighted by a Gaussian of radius_m / 2.
-  // Orientation is unsigned (a strand may have been traced either way); the axis is signed to
-  // agree with `along`. False when no sample is near, or the main axis holds under half the weight.
-  bool Direction(const Eigen::Vector3d& x, const Eigen::Vector3d& along, size_t self, double radius_m, Eigen::Vector3d* out) const;
+  // The mean orientation of the `samples` samples nearest x, those within radius_m and not of
+  // strand `self`: the main axis of their tangents' orientation tensor, each weighted by a
+  // Gaussian of radius_m / 2. Orientation is unsigned (a strand may have been traced either way);
+  // the axis is signed to agree with `along`. False when no sample is near, or the main axis
+  // holds under half the weight.
+  bool Direction(const Eigen::Vector3d& x, const Eigen::Vector3d& along, size_t self, double radius_m, size_t samples, Eigen::Vector3d* out) const;
 
  private:
   std::vector<Eigen::Vector3f> points_, tangents_;

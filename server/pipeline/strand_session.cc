@@ -429,7 +429,9 @@ Result<StrandSessionResult> RunStrandSession(const StrandSessionOptions& o, cons
   for (const View& v : views) per_view.push_back(v.smoothed.strands);
   HAIR_ASSIGN_OR_RETURN(strands::MergeResult merged, strands::MergeViews(o.merge, per_view));
   sum.merge = merged.summary;
-  HAIR_ASSIGN_OR_RETURN(strands::RootResult rooted, strands::AttachRoots(o.roots, merged.strands, ScalpEllipsoid(result.skull)));
+  strands::RootOptions roots = o.roots;
+  roots.threads = o.threads;
+  HAIR_ASSIGN_OR_RETURN(strands::RootResult rooted, strands::AttachRoots(roots, merged.strands, ScalpEllipsoid(result.skull)));
   sum.roots = rooted.summary;
   for (size_t i = 0; i < rooted.strands.size(); ++i) {
     std::vector<Eigen::Vector3d> pts;

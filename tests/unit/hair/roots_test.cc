@@ -141,13 +141,13 @@ TEST(HairFlowTest, UnsignedMeanOfTheOtherStrandsNear) {
   const HairFlow flow(s, 0.001);
   Eigen::Vector3d d;
   // Strands 0 and 1 run along x, each its own way; near them the mean is x, signed by `along`.
-  ASSERT_TRUE(flow.Direction({0.01, 0.0005, 0}, {-1, 0.2, 0}, 2, 0.004, &d));
+  ASSERT_TRUE(flow.Direction({0.01, 0.0005, 0}, {-1, 0.2, 0}, 2, 0.004, 100, &d));
   EXPECT_LT(AngleDeg(d, {-1, 0, 0}), 1e-3);
   // Near strand 2 alone (along z), its direction; with strand 2 left out, none.
-  ASSERT_TRUE(flow.Direction({0.01, 0.0019, 0.003}, {0, 0, -1}, size_t(-1), 0.003, &d));
+  ASSERT_TRUE(flow.Direction({0.01, 0.0019, 0.003}, {0, 0, -1}, size_t(-1), 0.003, 100, &d));
   EXPECT_LT(AngleDeg(d, {0, 0, -1}), 1e-3);
-  EXPECT_FALSE(flow.Direction({0.01, 0.0019, 0.003}, {0, 0, -1}, 2, 0.003, &d));
-  EXPECT_FALSE(flow.Direction({0.5, 0.5, 0.5}, {1, 0, 0}, size_t(-1), 0.004, &d));
+  EXPECT_FALSE(flow.Direction({0.01, 0.0019, 0.003}, {0, 0, -1}, 2, 0.003, 100, &d));
+  EXPECT_FALSE(flow.Direction({0.5, 0.5, 0.5}, {1, 0, 0}, size_t(-1), 0.004, 100, &d));
 }
 
 TEST(AttachRootTest, TrimsARootInsideAndLeavesOneOnTheScalp) {
@@ -195,6 +195,32 @@ TEST(AttachRootsTest, DropsOrKeepsUnreachableStrands) {
   EXPECT_EQ(k->strands[1].points, in[1].points);
   EXPECT_EQ(k->extrapolated_root_m[1], 0);
   EXPECT_FALSE(AttachRoots(RootOptions(), {ToStrand({{0, 0, 0}, {0, NAN, 0}})}, kScalp).ok());
+}
+
+// Each strand is attached on its own, against the flow of the input strands: the same result on
+// one thread as on four.
+TEST(AttachRootsTest, TheResultIsTheSameOnAnyNumberOfThreads) {
+  std::vector<Strand> in;
+  for (int i = 0; i < 40; ++i) {
+    std::vector<Eigen::Vector3d> s;
+    const double a = 0.15 * i;
+    for (int k = 0; k <= 30; ++k) s.emplace_back(0.06 * std::cos(a) + 0.002 * k, 0.12 - 0.0004 * k, 0.06 * std::sin(a));
+    in.push_back(ToStrand(s));
+  }
+  RootOptions one, four;
+  four.threads = 4;
+  auto a = AttachRoots(one, in, kScalp), b = AttachRoots(four, in, kScalp);
+  ASSERT_TRUE(a.ok());
+  ASSERT_TRUE(b.ok());
+  EXPECT_GT(a->summary.extended, 20u);
+  ASSERT_EQ(a->strands.size(), b->strands.size());
+  for (size_t i = 0; i < a->strands.size(); ++i) {
+    EXPECT_EQ(a->strands[i].points, b->strands[i].points);
+    EXPECT_EQ(a->outcome[i], b->outcome[i]);
+    EXPECT_EQ(a->extrapolated_root_m[i], b->extrapolated_root_m[i]);
+  }
+  one.threads = 0;
+  EXPECT_NE(one.Validate().message().find("threads"), std::string::npos);
 }
 
 }  // namespace
