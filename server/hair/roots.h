@@ -53,7 +53,7 @@ struct RootOptions {
   // The extension's arc length at most, metres (> 0): a root farther from the scalp is unreachable.
   // Most roots of the simulated sessions sit 4-5 cm off the scalp (the hidden part of a strand
   // that hangs below the head); kFlow's paths run along the head to the scalp, and on wavy-1 a
-  // 20 cm gate dropped 26% of the strands, 30 cm 5% (kCurve at 20 cm: 15%).
+  // 20 cm gate dropped 26% of the strands, 30 cm 6% (kCurve at 20 cm: 15%).
   double max_extension_m = 0.3;
   // The root direction may point at most this far from the scalp's inward normal below the root,
   // degrees (0..180): 90 is along the scalp; more turns away from the head, and the strand's
