@@ -5,10 +5,10 @@
 # automatic 2D strands with the default segmentation, the same with the thesis's segmentation, and
 # manual strands from emulated annotations (hair-eval annotate: about 30 true visible strands per
 # view, 2 px of noise); and beside them the automatic strands with their hidden root parts drawn
-# as one curve (--root-path curve with its 20 cm gate, as it was before the flow path, the
-# baseline of the default flow path). hair-eval scores every result against the truth: strand precision, recall
-# and F1 against all and against visible true points, mask IoU per view, the skull, and the
-# connection analysis. Tables go to stdout and OUT/tables.md; every tool's JSON stays in OUT.
+# as one curve (--root-path curve with its 20 cm gate, as it was before the flow path: the
+# baseline of the default flow path). hair-eval scores every result against the truth: strand
+# precision, recall and F1 against all and against visible true points, mask IoU per view, the
+# skull, and the connection analysis. Tables go to stdout and OUT/tables.md; every tool's JSON stays in OUT.
 #
 #   deploy/measure-strands.sh [--out DIR] [--rig-seeds "1 2"] [--styles "straight wavy curly"]
 #       [--strands 30000] [--calibrations DIR] [--skip-build]

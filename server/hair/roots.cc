@@ -230,8 +230,6 @@ Result<RootResult> AttachRoots(const RootOptions& o, const std::vector<Strand>& 
   Stopwatch watch;
   HAIR_RETURN_IF_ERROR(o.Validate());
   if (!(scalp.semi_axes_m.minCoeff() > 0)) return InvalidArgument("roots: the scalp's semi-axes must be > 0");
-  std::unique_ptr<HairFlow> flow;
-  if (o.path == RootPath::kFlow) flow = std::make_unique<HairFlow>(strands, 2 * o.sample_step_m);
   std::vector<std::vector<Eigen::Vector3d>> points(strands.size());
   for (size_t i = 0; i < strands.size(); ++i) {
     for (const auto& q : strands[i].points) {
@@ -241,6 +239,8 @@ Result<RootResult> AttachRoots(const RootOptions& o, const std::vector<Strand>& 
       if (points[i].empty() || (x - points[i].back()).norm() > 1e-9) points[i].push_back(x);
     }
   }
+  std::unique_ptr<HairFlow> flow;
+  if (o.path == RootPath::kFlow) flow = std::make_unique<HairFlow>(strands, 2 * o.sample_step_m);
   // Each strand on its own (the flow is of the input strands, not of the grown ones), so the
   // result is the same on any number of threads.
   std::vector<RootOutcome> outcomes(strands.size());

@@ -228,6 +228,7 @@ json StrandKeyJson(const StrandSessionOptions& s) {
             {"direction_arc_m", s.roots.direction_arc_m},
             {"lead", s.roots.lead},
             {"flow_radius_m", s.roots.flow_radius_m},
+            {"flow_samples", s.roots.flow_samples},
             {"min_descent_deg", s.roots.min_descent_deg},
             {"flow_follow", s.roots.flow_follow},
             {"max_extension_m", s.roots.max_extension_m},

@@ -15,6 +15,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cstdio>
+#include <functional>
 
 #include "common/geometry/ellipsoid.h"
 #include "common/io/file_util.h"
