@@ -133,6 +133,7 @@ struct Workspace {
   cv::Mat coherence, energy;      // working scale, CV_32F: the oriented texture
   cv::Mat ycrcb, grey, oriented;  // working scale; oriented = coherent, energetic and in the region
   bool skin_test = true, backdrop_test = true;
+  bool texture_seeds = false;  // textured pixels seed hair too (few are oriented: kinky hair)
 };
 
 cv::Mat Shrink(const cv::Mat& from, const PixelBox& p, double s) {
@@ -183,8 +184,9 @@ bool IsBackdrop(const SegmentationOptions& o, const cv::Vec3b& rgb, uint8_t grey
 }
 
 // Oriented texture, measured finer than the working scale (strands are a few DSLR px wide), and
-// the colour tests: skin and backdrop veto hair seeds, unless the oriented pixels' own median
+// the colour tests: skin and backdrop veto hair seeds, unless the seed candidates' own median
 // colour passes them (blond or red hair is skin-coloured by these tests, light hair backdrop-like).
+// The candidates are the oriented pixels, and with texture seeds the textured ones too.
 void MeasureTextureAndColour(const SegmentationOptions& o, Workspace* w) {
   const cv::Size ws = w->work.size();
   cv::Mat grey_fine, c, e;
@@ -195,11 +197,15 @@ void MeasureTextureAndColour(const SegmentationOptions& o, Workspace* w) {
   cv::cvtColor(w->work, w->ycrcb, cv::COLOR_RGB2YCrCb);
   cv::cvtColor(w->work, w->grey, cv::COLOR_RGB2GRAY);
   w->oriented = (w->coherence > o.min_coherence) & (w->energy > o.min_energy) & w->region;
-  if (cv::countNonZero(w->oriented) == 0) return;
+  const cv::Mat textured = (w->energy > o.texture_seed_energy) & w->region;
+  const int n_oriented = cv::countNonZero(w->oriented), n_textured = cv::countNonZero(textured);
+  w->texture_seeds = n_textured > 0 && n_oriented < o.texture_seed_share * n_textured;
+  const cv::Mat candidates = w->texture_seeds ? (w->oriented | textured) : w->oriented;
+  if (cv::countNonZero(candidates) == 0) return;
   std::vector<uint8_t> channel[4];
   for (int y = 0; y < ws.height; ++y)
     for (int x = 0; x < ws.width; ++x)
-      if (w->oriented.at<uint8_t>(y, x)) {
+      if (candidates.at<uint8_t>(y, x)) {
         const cv::Vec3b p = w->work.at<cv::Vec3b>(y, x);
         channel[0].push_back(p[0]), channel[1].push_back(p[1]), channel[2].push_back(p[2]);
         channel[3].push_back(w->ycrcb.at<cv::Vec3b>(y, x)[0]);
@@ -216,8 +222,8 @@ void MeasureTextureAndColour(const SegmentationOptions& o, Workspace* w) {
 }
 
 // GrabCut's seed mask: definite background outside the region (and, with a head box only, where
-// the texture is smooth), probable hair where it is oriented and not vetoed, probable background
-// elsewhere. Counts the probable-hair and the other seeds.
+// the texture is smooth), probable hair where it is oriented (with texture seeds, also where it is
+// textured) and not vetoed, probable background elsewhere. Counts the probable-hair and the other seeds.
 cv::Mat SeedGrabCut(const SegmentationOptions& o, const Workspace& w, int* n_hair, int* n_bg) {
   const cv::Size ws = w.work.size();
   cv::Mat gc(ws, CV_8UC1);
@@ -236,7 +242,7 @@ cv::Mat SeedGrabCut(const SegmentationOptions& o, const Workspace& w, int* n_hai
         continue;
       }
       const bool vetoed = (w.skin_test && IsSkin(o, yc[x])) || (w.backdrop_test && IsBackdrop(o, px[x], gr[x]));
-      g[x] = ori[x] && !vetoed ? cv::GC_PR_FGD : cv::GC_PR_BGD;
+      g[x] = (ori[x] || (w.texture_seeds && en[x] > o.texture_seed_energy)) && !vetoed ? cv::GC_PR_FGD : cv::GC_PR_BGD;
     }
   }
   // A region that covers the whole working part (a single photo whose box is all of it): its
@@ -391,6 +397,8 @@ Status SegmentationOptions::Validate() const {
   if (!(upsample_sigma_px >= 0)) return bad("upsample_sigma_px must be >= 0");
   if (open_px < 0) return bad("open_px must be >= 0");
   if (!(smooth_energy >= 0)) return bad("smooth_energy must be >= 0");
+  if (!(texture_seed_share >= 0 && texture_seed_share <= 1)) return bad("texture_seed_share must be in [0, 1]");
+  if (!(texture_seed_energy > 0)) return bad("texture_seed_energy must be > 0");
   if (!(refine_scale >= 0 && refine_scale <= 1)) return bad("refine_scale must be in [0, 1]");
   if (band_px < 1) return bad("band_px must be >= 1");
   if (!(prior_weight >= 0)) return bad("prior_weight must be >= 0");
@@ -432,6 +440,7 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
   MeasureTextureAndColour(o, &w);
   r.summary.skin_test = w.skin_test;
   r.summary.backdrop_test = w.backdrop_test;
+  r.summary.texture_seeds = w.texture_seeds;
   int n_hair = 0, n_bg = 0;
   cv::Mat gc = SeedGrabCut(o, w, &n_hair, &n_bg);
   r.summary.seed_hair_px = n_hair;
@@ -452,6 +461,7 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
   }
   std::ostringstream msg;
   msg << (has_region ? "head region" : "head box") << " prior, " << n_hair << " hair and " << n_bg << " background seeds at scale " << w.scale;
+  if (w.texture_seeds) msg << " (few pixels oriented: textured ones seeded hair too)";
   return finish(Termination::kConverged, msg.str());
 }
 
@@ -464,6 +474,7 @@ Status HeadBoxOptions::Validate() const {
   if (!(grow_sides >= 0) || !(grow_up >= 0) || !(grow_down >= 0)) return bad("grow_sides, grow_up and grow_down must be >= 0");
   if (!(fallback_min_coherence >= 0 && fallback_min_coherence <= 1) || !(fallback_min_energy >= 0))
     return bad("fallback_min_coherence must be in [0, 1] and fallback_min_energy >= 0");
+  if (!(min_face_texture_share >= 0 && min_face_texture_share <= 1)) return bad("min_face_texture_share must be in [0, 1]");
   return Status::Ok();
 }
 
@@ -487,6 +498,22 @@ Result<HeadBox> FindHeadBox(const HeadBoxOptions& o, const ColorImage& photo, co
   } catch (const cv::Exception& e) {
     return InvalidArgument(std::string("head box: the cascade does not parse as an OpenCV cascade classifier: ") + e.what());
   }
+  // The box of the strongly oriented (or, for kinky hair, strong) texture, which in a photo of a
+  // head is the hair's; its parts are joined by a closing of 3% of the size.
+  cv::Mat coherence, energy;
+  OrientedTexture(grey, 1.0, 3.0, &coherence, &energy);
+  cv::Mat oriented = ((coherence > o.fallback_min_coherence) & (energy > o.fallback_min_energy)) | (energy > 2.5 * o.fallback_min_energy);
+  const int join = std::max(3, int(0.03 * std::max(grey.cols, grey.rows))) | 1;
+  cv::morphologyEx(oriented, oriented, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(join, join)));
+  int largest = 0;
+  const cv::Mat parts = LargestParts(oriented, 0.2, &largest);
+  const cv::Rect b = cv::boundingRect(parts);
+  const bool has_texture = largest >= 0.02 * oriented.total() && b.area() > 0;
+  const PixelBox texture_box =
+      has_texture
+          ? Intersect({int(b.x / scale), int(b.y / scale), int(std::ceil(b.width / scale)), int(std::ceil(b.height / scale))}, photo.width, photo.height)
+          : PixelBox{0, 0, photo.width, photo.height};
+
   HeadBox out;
   out.detections = int(faces.size());
   if (!faces.empty()) {
@@ -497,25 +524,33 @@ Result<HeadBox> FindHeadBox(const HeadBoxOptions& o, const ColorImage& photo, co
     out.box = Intersect({fc.x - dx, fc.y - up, fc.width + 2 * dx, fc.height + up + down}, photo.width, photo.height);
     out.face_found = true;
     out.message = "face " + BoxText(fc) + " (largest of " + std::to_string(faces.size()) + " detections) grown to " + BoxText(out.box);
+    if (has_texture) {
+      // A face in a photo of hair has the hair about it: its box holds much of the texture.
+      const int total = cv::countNonZero(parts);
+      const cv::Rect in_small = cv::Rect(int(out.box.x * scale), int(out.box.y * scale), int(std::ceil(out.box.width * scale)),
+                                         int(std::ceil(out.box.height * scale))) &
+                                cv::Rect(0, 0, parts.cols, parts.rows);
+      const double share = total > 0 ? double(cv::countNonZero(parts(in_small))) / total : 1.0;
+      if (share < o.min_face_texture_share) {
+        const int x0 = std::min(out.box.x, texture_box.x), y0 = std::min(out.box.y, texture_box.y);
+        const int x1 = std::max(out.box.x + out.box.width, texture_box.x + texture_box.width);
+        const int y1 = std::max(out.box.y + out.box.height, texture_box.y + texture_box.height);
+        out.box = Intersect({x0, y0, x1 - x0, y1 - y0}, photo.width, photo.height);
+        out.face_doubtful = true;
+        std::ostringstream m;
+        m << "face " << BoxText(fc) << " (largest of " << faces.size() << " detections) is doubtful: its grown box holds "
+          << int(std::lround(100 * share)) << "% of the photo's hair-like texture; the box " << BoxText(out.box) << " holds both";
+        out.message = m.str();
+      }
+    }
     return out;
   }
-  // No face (a back view): the box of the strongly oriented (or, for kinky hair, strong) texture,
-  // which in a photo of a head is the hair's; its parts are joined by a closing of 3% of the size.
-  cv::Mat coherence, energy;
-  OrientedTexture(grey, 1.0, 3.0, &coherence, &energy);
-  cv::Mat oriented = ((coherence > o.fallback_min_coherence) & (energy > o.fallback_min_energy)) | (energy > 2.5 * o.fallback_min_energy);
-  const int join = std::max(3, int(0.03 * std::max(grey.cols, grey.rows))) | 1;
-  cv::morphologyEx(oriented, oriented, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(join, join)));
-  int largest = 0;
-  const cv::Mat parts = LargestParts(oriented, 0.2, &largest);
-  const cv::Rect b = cv::boundingRect(parts);
-  if (largest < 0.02 * oriented.total() || b.area() == 0) {
-    out.box = {0, 0, photo.width, photo.height};
+  // No face (a back view): the texture's box.
+  out.box = texture_box;
+  if (!has_texture) {
     out.message = "no face found (" + std::to_string(faces.size()) + " detections) and no oriented texture: the whole photo";
     return out;
   }
-  out.box =
-      Intersect({int(b.x / scale), int(b.y / scale), int(std::ceil(b.width / scale)), int(std::ceil(b.height / scale))}, photo.width, photo.height);
   out.message = "no face found (a back view?): the box " + BoxText(out.box) + " holds the photo's oriented texture";
   return out;
 }

@@ -57,6 +57,12 @@ struct SegmentationOptions {
   // With a head box only (no head region), pixels whose gradient energy is below this are
   // definite background, grey levels per px (>= 0; 0 = none): smooth skin, cloth and walls.
   double smooth_energy = 1.0;
+  // Kinky and tightly coiled hair is strong texture without one orientation. Where the oriented
+  // pixels are fewer than texture_seed_share (0..1; 0 = never) of the prior region's textured
+  // ones (gradient energy above texture_seed_energy grey levels per px, > 0), every textured
+  // pixel seeds hair, not only the oriented ones.
+  double texture_seed_share = 0.3;
+  double texture_seed_energy = 4.0;
   // Skin: a pixel whose Cr (YCrCb, 0..255) is at least skin_min_cr and whose Cr - Cb is at least
   // skin_min_cr_minus_cb is skin-coloured and never seeds hair.
   int skin_min_cr = 140;
@@ -118,12 +124,17 @@ struct HeadBoxOptions {
   // (>= 0), or whose energy is 2.5 times that, are hair-like texture; the box holds them.
   double fallback_min_coherence = 0.5;
   double fallback_min_energy = 4.0;
+  // A face whose grown box holds less than this share (0..1) of that hair-like texture is
+  // doubtful (the cascade can fire on a shoulder in a back view): the box then also holds the
+  // texture's box.
+  double min_face_texture_share = 0.33;
   Status Validate() const;
 };
 
 struct HeadBox {
   PixelBox box;             // photo px, inside the photo
   bool face_found = false;  // false: the fallback box
+  bool face_doubtful = false;  // the face's box held little of the photo's hair-like texture
   PixelBox face;            // the face taken, photo px (empty when none)
   int detections = 0;       // what the cascade returned
   std::string message;      // how the box was found, for a person

@@ -41,6 +41,7 @@ struct SegmentationSummary : StageSummary {
   int seed_background_px = 0;  // default: working pixels seeded as (probable) background
   bool skin_test = false;      // default: the skin test vetoed hair (off when the hair is skin-coloured)
   bool backdrop_test = false;  // default: the backdrop test vetoed hair (off when the hair is backdrop-like)
+  bool texture_seeds = false;  // default: textured pixels seeded hair, too few being oriented (kinky hair)
 };
 
 struct SegmentationResult {

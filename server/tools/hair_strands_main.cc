@@ -87,7 +87,10 @@ int Segment(const SegmentArgs& a) {
     auto found = strands::FindHeadBox(strands::HeadBoxOptions{}, *photo, *xml);
     if (!found.ok()) return Fail(found.status());
     box = found->box;
-    head = json{{"source", found->face_found ? "face" : "fallback"}, {"face_found", found->face_found}, {"message", found->message}};
+    head = json{{"source", found->face_found ? "face" : "fallback"},
+                {"face_found", found->face_found},
+                {"face_doubtful", found->face_doubtful},
+                {"message", found->message}};
     if (found->face_found) head["face"] = BoxJson(found->face);
     spdlog::info("head box: {}", found->message);
   }
@@ -112,6 +115,7 @@ int Segment(const SegmentArgs& a) {
          {"hair_pixels", s.hair_pixels},
          {"hair_share", share},
          {"work_scale", s.work_scale},
+         {"texture_seeds", s.texture_seeds},
          {"termination", hair::TerminationName(s.termination)},
          {"message", s.message},
          {"time_s", s.time_s},

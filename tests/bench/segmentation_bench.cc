@@ -185,6 +185,8 @@ int main(int argc, char** argv) {
   app.add_option("--open", o.open_px, "default: opening radius");
   app.add_option("--min-part", o.min_part_fraction, "default: smallest part kept");
   app.add_option("--min-coherence", o.min_coherence, "default: coherence of a hair seed");
+  app.add_option("--texture-seed-share", o.texture_seed_share, "default: textured pixels seed hair where fewer than this share are oriented");
+  app.add_option("--texture-seed-energy", o.texture_seed_energy, "default: gradient energy of a textured pixel");
   CLI11_PARSE(app, argc, argv);
   Totals tot;
   for (const auto& d : devs) Dev(d, calibration, overlays, &tot);

@@ -21,8 +21,10 @@ const char* const kPhotos[] = {"figaro_00001", "figaro_00004", "figaro_00152", "
 // Measured when written (2026-12-16): IoU 0.99, 0.60, 0.74, 0.89, 0.91, 0.00, 0.00 (00304: the
 // cascade takes a patch of shoulder for a face; 00451: a close-up of kinky hair filling the
 // photo, no backdrop to seed from); with the strand reach 0.98, 0.62, 0.96, 0.89, 0.92, 0, 0.
-// The bounds ask for that much, less a margin: at least 4 of the 7 photos at IoU >= 0.6, and a
-// mean of 0.45; the thesis's method on the same boxes means 0.6.
+// Since a face whose box holds little of the hair-like texture is doubtful (00304) and kinky hair
+// is seeded by its texture (00451): 0.98, 0.62, 0.96, 0.89, 0.92, 0.91, 0.93, mean 0.886. The
+// bounds ask for that much, less a margin: at least 6 of the 7 photos at IoU >= 0.8, a mean of
+// 0.8, and each of the two fixes on its photo (the thesis's method on the same boxes means 0.54).
 TEST(SegmentationRealdataTest, DefaultWithFindHeadBoxOnFigaroPhotos) {
   const auto first = testing::TestDataFile(std::string("photos/") + kPhotos[0] + ".jpg");
   if (first.empty()) GTEST_SKIP() << testing::TestDataMissing(std::string("photos/") + kPhotos[0] + ".jpg");
@@ -56,11 +58,24 @@ TEST(SegmentationRealdataTest, DefaultWithFindHeadBoxOnFigaroPhotos) {
     ASSERT_TRUE(score.ok()) << score.status().ToString();
     std::printf("%s: IoU %.3f, precision %.3f, recall %.3f; %s; %s\n", name, score->iou, score->precision, score->recall, box->message.c_str(),
                 seg->summary.BriefReport().c_str());
-    good += score->iou >= 0.6;
+    good += score->iou >= 0.8;
     sum += score->iou;
+    const std::string n = name;
+    if (n == "figaro_00304") {
+      EXPECT_TRUE(box->face_doubtful) << box->message;
+      EXPECT_GE(score->iou, 0.8) << n;
+    }
+    if (n == "figaro_00451") {
+      EXPECT_TRUE(seg->summary.texture_seeds) << seg->summary.message;
+      EXPECT_GE(score->iou, 0.8) << n;
+    }
+    if (n == "figaro_00001" || n == "figaro_00152") {
+      EXPECT_FALSE(seg->summary.texture_seeds) << n << ": straight and wavy hair is oriented";
+    }
   }
-  EXPECT_GE(good, 4);
-  EXPECT_GE(sum / std::size(kPhotos), 0.45);
+  std::printf("mean IoU %.3f, %d of %zu photos at 0.8 or more\n", sum / std::size(kPhotos), good, std::size(kPhotos));
+  EXPECT_GE(good, 6);
+  EXPECT_GE(sum / std::size(kPhotos), 0.8);
 }
 
 }  // namespace

@@ -25,11 +25,26 @@ struct Scene {
   Mask head_region;   // face and hair, dilated: what a fused head would project to
 };
 
-Scene MakeScene(bool back_view = false, uint64_t seed = 7) {
+// With `kinky`, the hair is an isotropic speckle (noise averaged over 5 x 5 px: blobs of a few px)
+// instead of stripes: strong texture without one orientation, as tightly coiled hair photographs.
+Scene MakeScene(bool back_view = false, uint64_t seed = 7, bool kinky = false) {
   const int w = 800, h = 640;
   Scene s{ColorImage(w, h), Mask(w, h), {}, Mask(w, h)};
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> noise(0, 3);
+  std::vector<double> speckle(size_t(w) * h, 0.0);
+  if (kinky) {
+    std::normal_distribution<double> unit(0, 1);
+    std::vector<double> raw(speckle.size());
+    for (double& v : raw) v = unit(rng);
+    for (int y = 2; y + 2 < h; ++y)
+      for (int x = 2; x + 2 < w; ++x) {
+        double sum = 0;
+        for (int dy = -2; dy <= 2; ++dy)
+          for (int dx = -2; dx <= 2; ++dx) sum += raw[size_t(y + dy) * w + x + dx];
+        speckle[size_t(y) * w + x] = 40 * sum / 5;  // the mean of 25 has sigma 1/5: back to 40 grey levels
+      }
+  }
   const double fx = 400, fy = 330, fr = 85;  // face disc
   auto clamp = [](double v) { return uint8_t(std::lround(std::min(255.0, std::max(0.0, v)))); };
   for (int y = 0; y < h; ++y)
@@ -47,7 +62,7 @@ Scene MakeScene(bool back_view = false, uint64_t seed = 7) {
         // Wavy, mostly vertical strands: the level lines of u, |grad u| within 8% of 1, so the
         // stripes are 6 px apart everywhere.
         const double u = (x - 400) + 25 * std::sin(y / 60.0);
-        const double stripe = 35 * std::sin(2 * kPi * u / 6.0);
+        const double stripe = kinky ? speckle[size_t(y) * w + x] : 35 * std::sin(2 * kPi * u / 6.0);
         r = 95 + stripe, g = 72 + stripe, b = 52 + stripe * 0.8;
         s.truth.at(x, y) = 255;
       }
@@ -88,9 +103,18 @@ TEST(SegmentationTest, ValidateNamesTheBadField) {
   s = {};
   s.refine_scale = 2;
   EXPECT_NE(s.Validate().message().find("refine_scale"), std::string::npos);
+  s = {};
+  s.texture_seed_share = -0.1;
+  EXPECT_NE(s.Validate().message().find("texture_seed_share"), std::string::npos);
+  s = {};
+  s.texture_seed_energy = 0;
+  EXPECT_NE(s.Validate().message().find("texture_seed_energy"), std::string::npos);
   HeadBoxOptions hb;
   hb.scale_factor = 1.0;
   EXPECT_NE(hb.Validate().message().find("scale_factor"), std::string::npos);
+  hb = {};
+  hb.min_face_texture_share = 2;
+  EXPECT_NE(hb.Validate().message().find("min_face_texture_share"), std::string::npos);
   HeadRegionOptions hr;
   hr.depth_below_top_m = 0;
   EXPECT_NE(hr.Validate().message().find("depth_below_top_m"), std::string::npos);
@@ -163,6 +187,35 @@ TEST(SegmentationTest, StrandReachTakesThinStrandTipsOverTheShirt) {
   EXPECT_GT(r_with, 0.55);
   EXPECT_GT(r_with, r_without + 0.15);
   EXPECT_GE(Iou(with_reach->mask, s.truth), Iou(no_reach->mask, s.truth));
+}
+
+// Kinky hair (a back view of speckled hair on the backdrop, a head box only): few pixels are
+// oriented, so the textured ones seed hair too, and the default finds the hair; oriented seeds
+// alone find none of it. Measured when written: IoU 1.00 with texture seeds; without, GrabCut
+// keeps no hair (IoU 0). The speckle's brown passes the skin test: the seeds' median colour turns it off.
+TEST(SegmentationTest, KinkyHairIsSeededByItsTexture) {
+  const Scene s = MakeScene(true, 7, true);
+  auto with = SegmentHair({}, s.photo, {s.head_box, {}});
+  ASSERT_TRUE(with.ok()) << with.status().ToString();
+  SegmentationOptions oriented_only;
+  oriented_only.texture_seed_share = 0;
+  auto without = SegmentHair(oriented_only, s.photo, {s.head_box, {}});
+  ASSERT_TRUE(without.ok()) << without.status().ToString();
+  const double iou_with = Iou(with->mask, s.truth), iou_without = Iou(without->mask, s.truth);
+  std::cout << "kinky hair IoU: texture seeds " << iou_with << " (" << with->summary.message << "), oriented only " << iou_without << " ("
+            << without->summary.message << ")\n";
+  EXPECT_TRUE(with->summary.texture_seeds);
+  EXPECT_FALSE(without->summary.texture_seeds);
+  EXPECT_NE(with->summary.message.find("textured"), std::string::npos);
+  EXPECT_GT(iou_with, 0.85);
+  EXPECT_GT(iou_with, iou_without + 0.2);
+  // Striped hair is oriented: the texture seeds stay off and the mask is the same.
+  const Scene striped = MakeScene(true);
+  auto a = SegmentHair({}, striped.photo, {striped.head_box, {}});
+  auto b = SegmentHair(oriented_only, striped.photo, {striped.head_box, {}});
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_FALSE(a->summary.texture_seeds);
+  EXPECT_EQ(a->mask.data, b->mask.data);
 }
 
 // A smooth image has no oriented texture: nothing seeds hair, and the default says so.
