@@ -316,8 +316,11 @@ cv::Mat RefineBoundary(const SegmentationOptions& o, const Workspace& w, const c
   cv::resize(w.region, region, fine.size(), 0, 0, cv::INTER_NEAREST);
   const int reach_px = int(std::lround(o.strand_reach_fraction * w.head.width * w.refine_scale));
   if (reach_px > 0) {
-    cv::dilate(soft > 0.5f, reach, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * reach_px + 1, 2 * reach_px + 1)));
-    reach &= region & ~band;
+    // Within reach_px of the mask: a distance transform, O(1) per pixel (a dilation by a disc of
+    // that radius costs its area per pixel: seconds on a whole photo).
+    cv::Mat outside = soft <= 0.5f, distance;
+    cv::distanceTransform(outside, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+    reach = (distance <= float(reach_px)) & region & ~band;
   } else {
     reach = cv::Mat::zeros(fine.size(), CV_8UC1);
   }
