@@ -15,7 +15,9 @@
 # PREFIX-lan), HAIR_NETNS_SUBNET (default 10.77.0), HAIR_BUILD (default ./build),
 # HAIR_NETNS_DIR (state: keys, logs, sessions; default /tmp/PREFIX-netns-lan),
 # HAIR_NETNS_CAMERA_QUERY (extra hairsim:// query for the simulated stations, default strands=300),
-# HAIR_NETNS_SERVER_ARGS (more hair-server arguments, e.g. '--capture-timeout-ms 60000').
+# HAIR_NETNS_SERVER_ARGS (more hair-server arguments, e.g. '--capture-timeout-ms 60000'),
+# HAIR_NETNS_STOP_WAIT_S (how long `stop` waits for a daemon to end on SIGTERM before SIGKILL,
+# default 15).
 # Needs root (CAP_SYS_ADMIN and CAP_NET_ADMIN) and iproute2. Traffic stays inside these namespaces.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -115,17 +117,33 @@ link() {
 }
 
 stop() {
-  local f
+  local f pid pids=()
   for f in "$state"/*.pid; do
     [[ -e "$f" ]] || continue
-    kill "$(cat "$f")" 2>/dev/null || true
+    pids+=("$(cat "$f")")
     rm -f "$f"
   done
   # Whatever else still runs inside the namespaces.
   for ns in "$server_ns" $(for i in "${stations[@]}"; do station_ns "$i"; done); do
-    ip netns pids "$ns" 2>/dev/null | xargs -r kill 2>/dev/null || true
+    while read -r pid; do [[ -n $pid ]] && pids+=("$pid"); done < <(ip netns pids "$ns" 2>/dev/null || true)
   done
-  sleep 0.5
+  [[ ${#pids[@]} -gt 0 ]] || return 0
+  kill "${pids[@]}" 2>/dev/null || true
+  # A daemon gets stop_wait seconds to end on SIGTERM, then SIGKILL: deleting a namespace does not
+  # end what runs in it, and a daemon left running would stream on unseen.
+  local wait_s="${HAIR_NETNS_STOP_WAIT_S:-15}" waited=0 left=()
+  while :; do
+    left=()
+    for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && left+=("$pid"); done
+    [[ ${#left[@]} -eq 0 ]] && return 0
+    (( waited >= wait_s * 10 )) && break
+    sleep 0.1
+    waited=$((waited + 1))
+  done
+  for pid in "${left[@]}"; do
+    echo "netns-lan: $(tr '\0' ' ' < "/proc/$pid/cmdline" 2>/dev/null | cut -c1-80) (pid $pid) did not end within ${wait_s} s of SIGTERM: killed" >&2
+  done
+  kill -9 "${left[@]}" 2>/dev/null || true
 }
 
 down() {

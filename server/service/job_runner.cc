@@ -114,16 +114,19 @@ void JobRunner::Work() {
 
 Result<net::JobStarted> JobRunner::Enqueue(std::unique_ptr<Job> job) {
   Job* j = job.get();
-  j->progress.job_id = j->id;
-  j->progress.state = net::JobState::kQueued;
-  size_t ahead = 0;
+  size_t running = 0;
+  for (const auto& [id, other] : jobs_) running += other->Snapshot().state == net::JobState::kRunning;
   {
     std::lock_guard<std::mutex> l(queue_->mu);
-    ahead = queue_->waiting.size();
+    // The job's progress is written before the worker can take the job: once it is queued only
+    // Job::Set writes it, under the job's mutex (ThreadSanitizer found the stage written here
+    // after the push, racing the worker's first Set).
+    const size_t ahead = queue_->waiting.size() + running;
+    j->progress.job_id = j->id;
+    j->progress.state = net::JobState::kQueued;
+    j->progress.stage = ahead == 0 ? "queued" : "queued behind " + std::to_string(ahead) + (ahead == 1 ? " job" : " jobs");
     queue_->waiting.push_back(j);
   }
-  for (const auto& [id, other] : jobs_) ahead += other->Snapshot().state == net::JobState::kRunning;
-  j->progress.stage = ahead == 0 ? "queued" : "queued behind " + std::to_string(ahead) + (ahead == 1 ? " job" : " jobs");
   jobs_.emplace(j->id, std::move(job));
   order_.push_back(j);
   queue_->wake.notify_one();

@@ -44,7 +44,7 @@ TEST(CalibrationCapture, TheBoardMovesAndEveryStationThatSeesItSavesItsViews) {
   const std::string stations = "tcp://127.0.0.1:" + std::to_string(base), operators = "tcp://127.0.0.1:" + std::to_string(base + 1);
   ChildProcess server(testing::BuiltTool("server/tools/hair-server").string(),
                       {"--insecure", "--stations", stations, "--operators", operators, "--sessions", (tmp.path() / "sessions").string(),
-                       "--capture-timeout-ms", testing::StretchedMsArg(40000)},
+                       "--capture-timeout-ms", testing::StretchedMsArg(40000), "--trigger-margin-ms", testing::StretchedMsArg(300)},
                       (tmp.path() / "server.log").string());
   std::vector<std::unique_ptr<ChildProcess>> nodes;
   for (int s : {1, 2})

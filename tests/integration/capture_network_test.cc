@@ -34,7 +34,7 @@ class CaptureNetwork : public ::testing::Test {
     server_ = std::make_unique<ChildProcess>(
         testing::BuiltTool("server/tools/hair-server").string(),
         std::vector<std::string>{"--keys", keys_, "--stations", stations_, "--operators", operators_, "--sessions",
-                                 (tmp_.path() / "sessions").string(), "--heartbeat-timeout-ms", testing::StretchedMsArg(1500), "--capture-timeout-ms",
+                                 (tmp_.path() / "sessions").string(), "--heartbeat-timeout-ms", testing::StretchedMsArg(1500), "--trigger-margin-ms", testing::StretchedMsArg(300), "--capture-timeout-ms",
                                  testing::StretchedMsArg(5000)},
         (tmp_.path() / "server.log").string());
     for (int s = 1; s <= 4; ++s) StartNode(s, s);

@@ -48,7 +48,7 @@ class Faults : public ::testing::Test {
     server_ = std::make_unique<ChildProcess>(
         testing::BuiltTool("server/tools/hair-server").string(),
         std::vector<std::string>{"--keys", keys_, "--stations", stations_, "--operators", operators_, "--sessions", sessions_.string(),
-                                 "--heartbeat-timeout-ms", testing::StretchedMsArg(3000), "--capture-timeout-ms",
+                                 "--heartbeat-timeout-ms", testing::StretchedMsArg(3000), "--trigger-margin-ms", testing::StretchedMsArg(300), "--capture-timeout-ms",
                                  testing::StretchedMsArg(20000)},
         (tmp_.path() / ("server" + std::to_string(server_starts_) + ".log")).string());
   }

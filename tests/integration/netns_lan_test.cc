@@ -42,7 +42,7 @@ class NetnsLan : public ::testing::Test {
     const std::string prefix = "hairt" + std::to_string(getpid() % 100000);
     env_ = "HAIR_NETNS_PREFIX=" + prefix + " HAIR_BUILD=" + std::string(HAIR_BINARY_DIR) + " HAIR_NETNS_DIR=" + tmp_.path().string() +
            " HAIR_NETNS_CAMERA_QUERY='strands=300' HAIR_NETNS_SERVER_ARGS='--capture-timeout-ms " + testing::StretchedMsArg(15000) +
-           " --heartbeat-timeout-ms " + testing::StretchedMsArg(3000) + "'";
+           " --heartbeat-timeout-ms " + testing::StretchedMsArg(3000) + " --trigger-margin-ms " + testing::StretchedMsArg(300) + "'";
     script_ = std::string(HAIR_SOURCE_DIR) + "/deploy/netns-lan.sh";
     Shell check = Sh(env_ + " bash " + script_ + " check");
     if (check.exit_code == 77) GTEST_SKIP() << "network namespaces are unavailable here, so the five-host LAN test cannot run: " << check.out;
