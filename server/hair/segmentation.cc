@@ -2,7 +2,6 @@
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/objdetect.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -11,7 +10,6 @@
 #include <Eigen/Dense>
 
 #include "common/core/stopwatch.h"
-#include "common/geometry/camera.h"
 #include "server/hair/segmentation_internal.h"
 
 namespace hair::strands {
@@ -22,6 +20,7 @@ using internal::CheckPhoto;
 using internal::CountNonZero;
 using internal::Intersect;
 using internal::LargestParts;
+using internal::OrientedTexture;
 using internal::ToPhotoMask;
 using internal::ToRect;
 using internal::Wrap;
@@ -55,33 +54,6 @@ void FillSmallHoles(cv::Mat& binary, double max_area) {
     uint8_t* b = binary.ptr<uint8_t>(y);
     for (int x = 0; x < binary.cols; ++x)
       if (fill[size_t(l[x])]) b[x] = 255;
-  }
-}
-
-// Structure-tensor coherence (l1 - l2) / (l1 + l2) and energy sqrt(l1 + l2) of a grey image.
-void OrientedTexture(const cv::Mat& grey8, double gradient_sigma, double tensor_sigma, cv::Mat* coherence, cv::Mat* energy) {
-  cv::Mat g, gx, gy;
-  grey8.convertTo(g, CV_32F);
-  cv::GaussianBlur(g, g, cv::Size(), gradient_sigma);
-  cv::Sobel(g, gx, CV_32F, 1, 0, 3, 1.0 / 8);
-  cv::Sobel(g, gy, CV_32F, 0, 1, 3, 1.0 / 8);
-  cv::Mat jxx = gx.mul(gx), jxy = gx.mul(gy), jyy = gy.mul(gy);
-  // A box of the same standard deviation as the Gaussian (side sqrt(12) sigma): O(1) per pixel.
-  const int side = 2 * int(std::lround(tensor_sigma * std::sqrt(3.0))) + 1;
-  cv::blur(jxx, jxx, cv::Size(side, side));
-  cv::blur(jxy, jxy, cv::Size(side, side));
-  cv::blur(jyy, jyy, cv::Size(side, side));
-  coherence->create(g.size(), CV_32F);
-  energy->create(g.size(), CV_32F);
-  for (int y = 0; y < g.rows; ++y) {
-    const float *a = jxx.ptr<float>(y), *b = jxy.ptr<float>(y), *c = jyy.ptr<float>(y);
-    float *co = coherence->ptr<float>(y), *en = energy->ptr<float>(y);
-    for (int x = 0; x < g.cols; ++x) {
-      const float trace = a[x] + c[x];
-      const float diff = std::sqrt((a[x] - c[x]) * (a[x] - c[x]) + 4 * b[x] * b[x]);
-      co[x] = trace > 1e-6f ? diff / trace : 0.f;
-      en[x] = std::sqrt(std::max(trace, 0.f));
-    }
   }
 }
 
@@ -131,7 +103,10 @@ struct Workspace {
   cv::Mat fine, textured, work;   // RGB; fine is empty without refinement
   cv::Mat region;                 // working scale, 255 = the (dilated) prior region
   cv::Mat coherence, energy;      // working scale, CV_32F: the oriented texture
-  cv::Mat ycrcb, grey, oriented;  // working scale; oriented = coherent, energetic and in the region
+  cv::Mat ycrcb, grey;            // working scale
+  // Working scale, the hair seed candidates: the region's coherent, energetic pixels, and with
+  // texture seeds its textured ones too.
+  cv::Mat candidates;
   bool skin_test = true, backdrop_test = true;
   bool texture_seeds = false;  // textured pixels seed hair too (few are oriented: kinky hair)
 };
@@ -196,16 +171,16 @@ void MeasureTextureAndColour(const SegmentationOptions& o, Workspace* w) {
   cv::resize(e, w->energy, ws, 0, 0, cv::INTER_AREA);
   cv::cvtColor(w->work, w->ycrcb, cv::COLOR_RGB2YCrCb);
   cv::cvtColor(w->work, w->grey, cv::COLOR_RGB2GRAY);
-  w->oriented = (w->coherence > o.min_coherence) & (w->energy > o.min_energy) & w->region;
+  const cv::Mat oriented = (w->coherence > o.min_coherence) & (w->energy > o.min_energy) & w->region;
   const cv::Mat textured = (w->energy > o.texture_seed_energy) & w->region;
-  const int n_oriented = cv::countNonZero(w->oriented), n_textured = cv::countNonZero(textured);
+  const int n_oriented = cv::countNonZero(oriented), n_textured = cv::countNonZero(textured);
   w->texture_seeds = n_textured > 0 && n_oriented < o.texture_seed_share * n_textured;
-  const cv::Mat candidates = w->texture_seeds ? (w->oriented | textured) : w->oriented;
-  if (cv::countNonZero(candidates) == 0) return;
+  w->candidates = w->texture_seeds ? (oriented | textured) : oriented;
+  if (cv::countNonZero(w->candidates) == 0) return;
   std::vector<uint8_t> channel[4];
   for (int y = 0; y < ws.height; ++y)
     for (int x = 0; x < ws.width; ++x)
-      if (candidates.at<uint8_t>(y, x)) {
+      if (w->candidates.at<uint8_t>(y, x)) {
         const cv::Vec3b p = w->work.at<cv::Vec3b>(y, x);
         channel[0].push_back(p[0]), channel[1].push_back(p[1]), channel[2].push_back(p[2]);
         channel[3].push_back(w->ycrcb.at<cv::Vec3b>(y, x)[0]);
@@ -231,7 +206,7 @@ cv::Mat SeedGrabCut(const SegmentationOptions& o, const Workspace& w, int* n_hai
   for (int y = 0; y < ws.height; ++y) {
     const cv::Vec3b* px = w.work.ptr<cv::Vec3b>(y);
     const cv::Vec3b* yc = w.ycrcb.ptr<cv::Vec3b>(y);
-    const uint8_t *in = w.region.ptr<uint8_t>(y), *gr = w.grey.ptr<uint8_t>(y), *ori = w.oriented.ptr<uint8_t>(y);
+    const uint8_t *in = w.region.ptr<uint8_t>(y), *gr = w.grey.ptr<uint8_t>(y), *hair_like = w.candidates.ptr<uint8_t>(y);
     const float* en = w.energy.ptr<float>(y);
     uint8_t* g = gc.ptr<uint8_t>(y);
     for (int x = 0; x < ws.width; ++x) {
@@ -242,7 +217,7 @@ cv::Mat SeedGrabCut(const SegmentationOptions& o, const Workspace& w, int* n_hai
         continue;
       }
       const bool vetoed = (w.skin_test && IsSkin(o, yc[x])) || (w.backdrop_test && IsBackdrop(o, px[x], gr[x]));
-      g[x] = (ori[x] || (w.texture_seeds && en[x] > o.texture_seed_energy)) && !vetoed ? cv::GC_PR_FGD : cv::GC_PR_BGD;
+      g[x] = hair_like[x] && !vetoed ? cv::GC_PR_FGD : cv::GC_PR_BGD;
     }
   }
   // A region that covers the whole working part (a single photo whose box is all of it): its
@@ -466,156 +441,6 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
   msg << (has_region ? "head region" : "head box") << " prior, " << n_hair << " hair and " << n_bg << " background seeds at scale " << w.scale;
   if (w.texture_seeds) msg << " (few pixels oriented: textured ones seeded hair too)";
   return finish(Termination::kConverged, msg.str());
-}
-
-Status HeadBoxOptions::Validate() const {
-  auto bad = [](const std::string& m) { return InvalidArgument("head box: " + m); };
-  if (detect_width_px < 64) return bad("detect_width_px must be >= 64");
-  if (!(scale_factor > 1)) return bad("scale_factor must be > 1");
-  if (min_neighbours < 1) return bad("min_neighbours must be >= 1");
-  if (!(min_face_fraction > 0 && min_face_fraction < 1)) return bad("min_face_fraction must be in (0, 1)");
-  if (!(grow_sides >= 0) || !(grow_up >= 0) || !(grow_down >= 0)) return bad("grow_sides, grow_up and grow_down must be >= 0");
-  if (!(fallback_min_coherence >= 0 && fallback_min_coherence <= 1) || !(fallback_min_energy >= 0))
-    return bad("fallback_min_coherence must be in [0, 1] and fallback_min_energy >= 0");
-  if (!(min_face_texture_share >= 0 && min_face_texture_share <= 1)) return bad("min_face_texture_share must be in [0, 1]");
-  return Status::Ok();
-}
-
-Result<HeadBox> FindHeadBox(const HeadBoxOptions& o, const ColorImage& photo, const std::string& cascade_xml) {
-  HAIR_RETURN_IF_ERROR(o.Validate());
-  HAIR_RETURN_IF_ERROR(CheckPhoto("head box", photo));
-  const double scale = std::min(1.0, double(o.detect_width_px) / photo.width);
-  cv::Mat small, grey;
-  cv::resize(Wrap(photo), small, cv::Size(), scale, scale, cv::INTER_AREA);
-  cv::cvtColor(small, grey, cv::COLOR_RGB2GRAY);
-  std::vector<cv::Rect> faces;
-  try {
-    cv::FileStorage fs(cascade_xml, cv::FileStorage::READ | cv::FileStorage::MEMORY);
-    cv::CascadeClassifier cascade;
-    if (!fs.isOpened() || !cascade.read(fs.getFirstTopLevelNode()) || cascade.empty())
-      return InvalidArgument("head box: the cascade is not an OpenCV cascade classifier (expected e.g. haarcascade_frontalface_default.xml)");
-    cv::Mat eq;
-    cv::equalizeHist(grey, eq);
-    const int min_px = std::max(12, int(o.min_face_fraction * std::min(eq.cols, eq.rows)));
-    cascade.detectMultiScale(eq, faces, o.scale_factor, o.min_neighbours, 0, cv::Size(min_px, min_px));
-  } catch (const cv::Exception& e) {
-    return InvalidArgument(std::string("head box: the cascade does not parse as an OpenCV cascade classifier: ") + e.what());
-  }
-  // The box of the strongly oriented (or, for kinky hair, strong) texture, which in a photo of a
-  // head is the hair's; its parts are joined by a closing of 3% of the size.
-  cv::Mat coherence, energy;
-  OrientedTexture(grey, 1.0, 3.0, &coherence, &energy);
-  cv::Mat oriented = ((coherence > o.fallback_min_coherence) & (energy > o.fallback_min_energy)) | (energy > 2.5 * o.fallback_min_energy);
-  const int join = std::max(3, int(0.03 * std::max(grey.cols, grey.rows))) | 1;
-  cv::morphologyEx(oriented, oriented, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(join, join)));
-  int largest = 0;
-  const cv::Mat parts = LargestParts(oriented, 0.2, &largest);
-  const cv::Rect b = cv::boundingRect(parts);
-  const bool has_texture = largest >= 0.02 * oriented.total() && b.area() > 0;
-  const PixelBox texture_box =
-      has_texture
-          ? Intersect({int(b.x / scale), int(b.y / scale), int(std::ceil(b.width / scale)), int(std::ceil(b.height / scale))}, photo.width, photo.height)
-          : PixelBox{0, 0, photo.width, photo.height};
-
-  HeadBox out;
-  out.detections = int(faces.size());
-  if (!faces.empty()) {
-    const cv::Rect f = *std::max_element(faces.begin(), faces.end(), [](const cv::Rect& a, const cv::Rect& b) { return a.area() < b.area(); });
-    out.face = {int(f.x / scale), int(f.y / scale), int(f.width / scale), int(f.height / scale)};
-    const PixelBox& fc = out.face;
-    const int dx = int(o.grow_sides * fc.width), up = int(o.grow_up * fc.height), down = int(o.grow_down * fc.height);
-    out.box = Intersect({fc.x - dx, fc.y - up, fc.width + 2 * dx, fc.height + up + down}, photo.width, photo.height);
-    out.face_found = true;
-    out.message = "face " + BoxText(fc) + " (largest of " + std::to_string(faces.size()) + " detections) grown to " + BoxText(out.box);
-    if (has_texture) {
-      // A face in a photo of hair has the hair about it: its box holds much of the texture.
-      const int total = cv::countNonZero(parts);
-      const cv::Rect in_small = cv::Rect(int(out.box.x * scale), int(out.box.y * scale), int(std::ceil(out.box.width * scale)),
-                                         int(std::ceil(out.box.height * scale))) &
-                                cv::Rect(0, 0, parts.cols, parts.rows);
-      const double share = total > 0 ? double(cv::countNonZero(parts(in_small))) / total : 1.0;
-      if (share < o.min_face_texture_share) {
-        const int x0 = std::min(out.box.x, texture_box.x), y0 = std::min(out.box.y, texture_box.y);
-        const int x1 = std::max(out.box.x + out.box.width, texture_box.x + texture_box.width);
-        const int y1 = std::max(out.box.y + out.box.height, texture_box.y + texture_box.height);
-        out.box = Intersect({x0, y0, x1 - x0, y1 - y0}, photo.width, photo.height);
-        out.face_doubtful = true;
-        std::ostringstream m;
-        m << "face " << BoxText(fc) << " (largest of " << faces.size() << " detections) is doubtful: its grown box holds "
-          << int(std::lround(100 * share)) << "% of the photo's hair-like texture; the box " << BoxText(out.box) << " holds both";
-        out.message = m.str();
-      }
-    }
-    return out;
-  }
-  // No face (a back view): the texture's box.
-  out.box = texture_box;
-  if (!has_texture) {
-    out.message = "no face found (" + std::to_string(faces.size()) + " detections) and no oriented texture: the whole photo";
-    return out;
-  }
-  out.message = "no face found (a back view?): the box " + BoxText(out.box) + " holds the photo's oriented texture";
-  return out;
-}
-
-Status HeadRegionOptions::Validate() const {
-  if (!(depth_below_top_m > 0)) return InvalidArgument("head region: depth_below_top_m must be > 0");
-  if (!(top_percentile >= 0 && top_percentile <= 10)) return InvalidArgument("head region: top_percentile must be in [0, 10]");
-  if (!(max_radius_m > 0)) return InvalidArgument("head region: max_radius_m must be > 0");
-  return Status::Ok();
-}
-
-Result<std::vector<Eigen::Vector3f>> HeadRegionPoints(const HeadRegionOptions& o, const std::vector<Eigen::Vector3f>& cloud) {
-  HAIR_RETURN_IF_ERROR(o.Validate());
-  std::vector<Eigen::Vector3f> out;
-  if (cloud.empty()) return out;
-  std::vector<float> heights;
-  heights.reserve(cloud.size());
-  for (const auto& p : cloud)
-    if (p.allFinite()) heights.push_back(p.y());
-  if (heights.empty()) return out;
-  const size_t k = std::min(heights.size() - 1, size_t(std::floor((1.0 - o.top_percentile / 100.0) * double(heights.size() - 1))));
-  std::nth_element(heights.begin(), heights.begin() + long(k), heights.end());
-  const float floor_y = heights[k] - float(o.depth_below_top_m);
-  std::vector<Eigen::Vector3f> kept;
-  std::vector<float> xs, zs;
-  for (const auto& p : cloud)
-    if (p.allFinite() && p.y() >= floor_y) kept.push_back(p), xs.push_back(p.x()), zs.push_back(p.z());
-  if (kept.empty()) return out;
-  std::nth_element(xs.begin(), xs.begin() + long(xs.size() / 2), xs.end());
-  std::nth_element(zs.begin(), zs.begin() + long(zs.size() / 2), zs.end());
-  const float cx = xs[xs.size() / 2], cz = zs[zs.size() / 2], r2 = float(o.max_radius_m * o.max_radius_m);
-  for (const auto& p : kept)
-    if ((p.x() - cx) * (p.x() - cx) + (p.z() - cz) * (p.z() - cz) <= r2) out.push_back(p);
-  return out;
-}
-
-Mask ProjectRegion(const StationCalibration& station, const std::vector<Eigen::Vector3f>& points_rig, int dilate_px) {
-  const int w = station.dslr.width, h = station.dslr.height;
-  if (w <= 0 || h <= 0) return Mask();
-  // Drawn at a quarter of the resolution (the discs are many, and a region need not be finer).
-  const int f = 4;
-  cv::Mat small = cv::Mat::zeros((h + f - 1) / f, (w + f - 1) / f, CV_8UC1);
-  const RigidTransform dslr_from_rig = station.dslr_from_rgb * station.rgb_from_depth * station.rig_from_station.Inverse();
-  const int radius = std::max(0, int(std::lround(double(dilate_px) / f)));
-  for (const auto& p : points_rig) {
-    const auto px = Project(station.dslr, dslr_from_rig * p.cast<double>());
-    if (!px || px->x() < -dilate_px || px->y() < -dilate_px || px->x() >= w + dilate_px || px->y() >= h + dilate_px) continue;
-    const cv::Point c(int(std::lround(px->x() / f)), int(std::lround(px->y() / f)));
-    if (radius == 0) {
-      if (c.x >= 0 && c.y >= 0 && c.x < small.cols && c.y < small.rows) small.at<uint8_t>(c) = 255;
-    } else {
-      cv::circle(small, c, radius, 255, cv::FILLED);
-    }
-  }
-  if (radius > 0)
-    cv::morphologyEx(small, small, cv::MORPH_CLOSE, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1)));
-  Mask out(w, h, 0);
-  cv::Mat full(h, w, CV_8UC1, out.data.data());
-  cv::Mat big;
-  cv::resize(small, big, cv::Size(small.cols * f, small.rows * f), 0, 0, cv::INTER_NEAREST);
-  big(cv::Rect(0, 0, w, h)).copyTo(full);
-  return out;
 }
 
 }  // namespace hair::strands

@@ -3,6 +3,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 #include <vector>
 
@@ -68,6 +69,32 @@ cv::Mat LargestParts(const cv::Mat& binary, double min_share, int* largest_area)
     for (int x = 0; x < binary.cols; ++x) k[x] = take[size_t(l[x])];
   }
   return keep;
+}
+
+void OrientedTexture(const cv::Mat& grey8, double gradient_sigma, double tensor_sigma, cv::Mat* coherence, cv::Mat* energy) {
+  cv::Mat g, gx, gy;
+  grey8.convertTo(g, CV_32F);
+  cv::GaussianBlur(g, g, cv::Size(), gradient_sigma);
+  cv::Sobel(g, gx, CV_32F, 1, 0, 3, 1.0 / 8);
+  cv::Sobel(g, gy, CV_32F, 0, 1, 3, 1.0 / 8);
+  cv::Mat jxx = gx.mul(gx), jxy = gx.mul(gy), jyy = gy.mul(gy);
+  // A box of the same standard deviation as the Gaussian (side sqrt(12) sigma): O(1) per pixel.
+  const int side = 2 * int(std::lround(tensor_sigma * std::sqrt(3.0))) + 1;
+  cv::blur(jxx, jxx, cv::Size(side, side));
+  cv::blur(jxy, jxy, cv::Size(side, side));
+  cv::blur(jyy, jyy, cv::Size(side, side));
+  coherence->create(g.size(), CV_32F);
+  energy->create(g.size(), CV_32F);
+  for (int y = 0; y < g.rows; ++y) {
+    const float *a = jxx.ptr<float>(y), *b = jxy.ptr<float>(y), *c = jyy.ptr<float>(y);
+    float *co = coherence->ptr<float>(y), *en = energy->ptr<float>(y);
+    for (int x = 0; x < g.cols; ++x) {
+      const float trace = a[x] + c[x];
+      const float diff = std::sqrt((a[x] - c[x]) * (a[x] - c[x]) + 4 * b[x] * b[x]);
+      co[x] = trace > 1e-6f ? diff / trace : 0.f;
+      en[x] = std::sqrt(std::max(trace, 0.f));
+    }
+  }
 }
 
 }  // namespace hair::strands::internal

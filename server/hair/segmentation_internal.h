@@ -1,4 +1,5 @@
-// Helpers the two hair segmentations (segmentation.cc, segmentation_thesis.cc) share. A private
+// Helpers the hair segmentations (segmentation.cc, segmentation_thesis.cc) and their priors
+// (segmentation_priors.cc) share. A private
 // header of the strands library: only its .cc files include it, so OpenCV stays out of the
 // public headers.
 #pragma once
@@ -35,5 +36,10 @@ size_t CountNonZero(const Mask& m);
 
 // The largest 8-connected part of a 0/255 image, and parts at least min_share of it.
 cv::Mat LargestParts(const cv::Mat& binary, double min_share, int* largest_area);
+
+// Structure-tensor coherence (l1 - l2) / (l1 + l2) and energy sqrt(l1 + l2) of a grey image
+// (CV_32F each): Sobel after a Gaussian of gradient_sigma, the tensor smoothed by a box of the
+// standard deviation tensor_sigma.
+void OrientedTexture(const cv::Mat& grey8, double gradient_sigma, double tensor_sigma, cv::Mat* coherence, cv::Mat* energy);
 
 }  // namespace hair::strands::internal
