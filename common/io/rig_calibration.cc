@@ -55,7 +55,11 @@ bool WriterNumber(const std::string& t) {
 
 // A string as OpenCV's writer writes one: bare when it holds only letters, digits, '_', ' ', '-',
 // '(', ')', '/', '+' and ';' and does not start with a digit, '+', '-', '.' or ' ' (a session's
-// absolute path is bare); quoted otherwise, each '"' and '\' inside escaped.
+// absolute path is bare); quoted otherwise, each '"' and '\' inside escaped. Of OpenCV 4.6's
+// escapes only those that read back as they were written are taken: \\ \" \' \n \r \t. Its
+// reader drops an unknown one ("a\qb" reads "ab"), and after \x or an octal digit it takes the
+// characters that follow too, so that a file reads differently after a write (found by the
+// rig_yaml fuzz target: "2026-1\2-13T18:37:45Z").
 bool WriterString(const std::string& t) {
   auto alnum = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0; };
   if (t.size() >= 2 && t.front() == '"' && t.back() == '"') {
@@ -64,6 +68,7 @@ bool WriterString(const std::string& t) {
       if (!std::isprint(static_cast<unsigned char>(c))) return false;
       if (c == '\\') {
         if (++i + 1 >= t.size()) return false;  // an escape needs its character, before the closing quote
+        if (t[i] == '\0' || std::strchr("\\\"'nrt", t[i]) == nullptr) return false;
       } else if (c == '"') {
         return false;
       }
@@ -229,13 +234,22 @@ Status ReadTransform(const cv::FileNode& n, const std::string& where, RigidTrans
 }
 
 // The rig's free strings as the writer can write them back: OpenCV's writer takes a string that
-// starts with a quote for one it need not quote, and writes it as it is.
+// starts with a quote for one it need not quote, and writes it as it is; it writes a control
+// character other than a tab, newline or carriage return as a \x escape, which its reader does
+// not read back (see WriterString).
 Status CheckRigStrings(const RigCalibration& rig, const std::string& where) {
   auto quoted = [](const std::string& v) { return !v.empty() && (v.front() == '"' || v.front() == '\''); };
-  for (const auto& [key, value] : {std::pair{"source", &rig.source}, {"created_utc", &rig.created_utc}})
+  auto control = [](const std::string& v) {
+    return std::any_of(v.begin(), v.end(), [](char c) { return std::iscntrl(static_cast<unsigned char>(c)) && c != '\t' && c != '\n' && c != '\r'; });
+  };
+  for (const auto& [key, value] : {std::pair{"source", &rig.source}, {"created_utc", &rig.created_utc}}) {
     if (quoted(*value)) return DataLoss(where + ": '" + key + "' starts with a quote: '" + value->substr(0, 40) + "'");
-  for (const auto& s : rig.sessions)
+    if (control(*value)) return DataLoss(where + ": '" + key + "' holds a control character other than a tab or line break");
+  }
+  for (const auto& s : rig.sessions) {
     if (s.empty() || quoted(s)) return DataLoss(where + ": a session in 'sessions' is empty or starts with a quote: '" + s.substr(0, 40) + "'");
+    if (control(s)) return DataLoss(where + ": a session in 'sessions' holds a control character other than a tab or line break");
+  }
   return Status::Ok();
 }
 

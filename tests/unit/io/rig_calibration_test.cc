@@ -134,6 +134,44 @@ TEST(RigCalibrationFile, LinesThatHangOpenCvsParserAreRefusedFirst) {
   // One that starts with a quote the writer would write as it is: refused, on both sides.
   rig.source = "\"x\"";
   EXPECT_NE(WriteRigCalibration(tmp.path() / "quote.yaml", rig).message().find("'source' starts with a quote"), std::string::npos);
+  // Tabs and line breaks are written as escapes and read back; another control character would be
+  // a \x escape, which OpenCV does not read back: refused on writing.
+  rig.source = "night\trun\nhair-calibrate\r";
+  ASSERT_TRUE(WriteRigCalibration(tmp.path() / "tab.yaml", rig).ok());
+  back = ReadRigCalibration(tmp.path() / "tab.yaml");
+  ASSERT_TRUE(back.ok()) << back.status().ToString();
+  EXPECT_EQ(back->source, rig.source);
+  rig.source = "night\x02run";
+  EXPECT_NE(WriteRigCalibration(tmp.path() / "control.yaml", rig).message().find("'source' holds a control character"), std::string::npos);
+}
+
+// Of OpenCV's escapes in a quoted string only those that read back as written are taken (the
+// rig_yaml fuzz target found "2026-1\2-13T18:37:45Z", which read differently after a write).
+TEST(RigCalibrationFile, EscapesThatDoNotReadBackAreRefused) {
+  testing::ScopedTempDir tmp;
+  ASSERT_TRUE(WriteRigCalibration(tmp.path() / "rig.yaml", Sample()).ok());
+  auto text = ReadFileText(tmp.path() / "rig.yaml");
+  ASSERT_TRUE(text.ok());
+  const size_t at = text->find("source: ");
+  ASSERT_NE(at, std::string::npos);
+  const size_t end = text->find('\n', at);
+  auto with_source = [&](const std::string& name, const std::string& value) {
+    std::string t = *text;
+    t.replace(at, end - at, "source: \"" + value + "\"");
+    std::ofstream(tmp.path() / name) << t;
+    return ReadRigCalibration(tmp.path() / name);
+  };
+  for (const std::string bad : {"2026-1\\2-13", "a\\x41b", "a\\qb", "a\\101"}) {
+    auto r = with_source("bad.yaml", bad);
+    ASSERT_FALSE(r.ok()) << bad;
+    EXPECT_NE(r.status().message().find("is not one the rig writer writes"), std::string::npos) << r.status().ToString();
+  }
+  for (const auto& [good, read] : std::vector<std::pair<std::string, std::string>>{
+           {"a\\\\b", "a\\b"}, {"a\\\"b", "a\"b"}, {"a\\'b", "a'b"}, {"a\\tb\\nc\\r", "a\tb\nc\r"}}) {
+    auto r = with_source("good.yaml", good);
+    ASSERT_TRUE(r.ok()) << good << ": " << r.status().ToString();
+    EXPECT_EQ(r->source, read) << good;
+  }
 }
 
 }  // namespace
