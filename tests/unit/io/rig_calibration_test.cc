@@ -141,6 +141,9 @@ TEST(RigCalibrationFile, LinesThatHangOpenCvsParserAreRefusedFirst) {
   back = ReadRigCalibration(tmp.path() / "tab.yaml");
   ASSERT_TRUE(back.ok()) << back.status().ToString();
   EXPECT_EQ(back->source, rig.source);
+  // A trailing space: OpenCV writes the string bare and reads it back without the space.
+  rig.source = "hair-calibrate ";
+  EXPECT_NE(WriteRigCalibration(tmp.path() / "space.yaml", rig).message().find("'source' starts with a quote or ends with a space"), std::string::npos);
   rig.source = "night\x02run";
   EXPECT_NE(WriteRigCalibration(tmp.path() / "control.yaml", rig).message().find("'source' holds a control character"), std::string::npos);
 }
@@ -166,6 +169,10 @@ TEST(RigCalibrationFile, EscapesThatDoNotReadBackAreRefused) {
     ASSERT_FALSE(r.ok()) << bad;
     EXPECT_NE(r.status().message().find("is not one the rig writer writes"), std::string::npos) << r.status().ToString();
   }
+  // A quoted trailing space reads, but would be written bare and read back without it.
+  auto space = with_source("space.yaml", "hair-calibrate ");
+  ASSERT_FALSE(space.ok());
+  EXPECT_NE(space.status().message().find("'source' starts with a quote or ends with a space"), std::string::npos) << space.status().ToString();
   for (const auto& [good, read] : std::vector<std::pair<std::string, std::string>>{
            {"a\\\\b", "a\\b"}, {"a\\\"b", "a\"b"}, {"a\\'b", "a'b"}, {"a\\tb\\nc\\r", "a\tb\nc\r"}}) {
     auto r = with_source("good.yaml", good);
