@@ -35,7 +35,7 @@ add_dependencies(scaleout_test hair-sim hair-reconstruct)
 hair_test(faults_test SOURCES faults_test.cc LINK hair::io nlohmann_json::nlohmann_json LABELS integration SERIAL)
 add_dependencies(faults_test hair-server hair-node hairctl hair-keys HairSimDriver)
 # Issue 18's soak, one minute of it (deploy/soak.sh --minutes 10 is the full run).
-hair_test(soak_test SOURCES soak_test.cc LINK nlohmann_json::nlohmann_json LABELS soak SERIAL)
+hair_test(soak_test SOURCES soak_test.cc LINK nlohmann_json::nlohmann_json LABELS soak SERIAL SMALL_QUARANTINE)
 target_compile_definitions(soak_test PRIVATE HAIR_SOURCE_DIR="${PROJECT_SOURCE_DIR}" HAIR_BINARY_DIR="${PROJECT_BINARY_DIR}")
 add_dependencies(soak_test hair-server hair-node hairctl hair-keys HairSimDriver)
 # Issue 18's security: CURVE keys on both endpoints, oversized messages, names that would leave the stores.

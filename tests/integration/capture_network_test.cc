@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cstdlib>
 #include <sstream>
 
 #include "common/io/session_store.h"
@@ -158,8 +159,16 @@ TEST(HairNode, AMissingStillCameraIsAClearErrorBeforeAnythingStarts) {
   auto v4l2 = RunTool("node/hair-node", "--station 1 --insecure --camera 'hairsim://station/1?strands=10' --dslr v4l2:/dev/video-hair-none", true);
   EXPECT_EQ(v4l2.exit_code, 1);
   EXPECT_NE(v4l2.out.find("/dev/video-hair-none: open failed"), std::string::npos) << v4l2.out;
+  // libgphoto2's usb1 port driver, which it opens and closes for each lookup, keeps its empty
+  // device lists (tests/sanitizers/lsan.supp). Under ASan, LeakSanitizer matches those leaks to
+  // the suppressed callers only from whole malloc stacks, as for the Gphoto2 unit tests
+  // (FULL_LEAK_STACKS): this node gets them, the daemons of the other tests here do not.
+  const char* lsan = std::getenv("LSAN_OPTIONS");
+  const std::string lsan_before = lsan ? lsan : "";
+  if (lsan) ::setenv("LSAN_OPTIONS", (lsan_before + ":fast_unwind_on_malloc=0").c_str(), 1);
   auto gp = RunTool("node/hair-node", "--station 1 --insecure --camera 'hairsim://station/1?strands=10' --dslr gphoto2:usb:999,999", true);
-  EXPECT_EQ(gp.exit_code, 1);
+  if (lsan) ::setenv("LSAN_OPTIONS", lsan_before.c_str(), 1);
+  EXPECT_EQ(gp.exit_code, 1) << gp.out;
   EXPECT_NE(gp.out.find("usb:999,999"), std::string::npos) << gp.out;
   auto bad = RunTool("node/hair-node", "--station 1 --insecure --dslr canon", true);
   EXPECT_NE(bad.exit_code, 0);
