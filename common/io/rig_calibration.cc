@@ -239,16 +239,17 @@ Status ReadTransform(const cv::FileNode& n, const std::string& where, RigidTrans
 // not read back (see WriterString); and it leaves "hair-calibrate " bare, which its reader reads
 // without the trailing space (found by the rig_yaml fuzz target).
 Status CheckRigStrings(const RigCalibration& rig, const std::string& where) {
-  auto quoted = [](const std::string& v) { return !v.empty() && (v.front() == '"' || v.front() == '\'' || v.back() == ' '); };
+  // Starts with a quote or ends with a space: not written back as it is.
+  auto misquoted = [](const std::string& v) { return !v.empty() && (v.front() == '"' || v.front() == '\'' || v.back() == ' '); };
   auto control = [](const std::string& v) {
     return std::any_of(v.begin(), v.end(), [](char c) { return std::iscntrl(static_cast<unsigned char>(c)) && c != '\t' && c != '\n' && c != '\r'; });
   };
   for (const auto& [key, value] : {std::pair{"source", &rig.source}, {"created_utc", &rig.created_utc}}) {
-    if (quoted(*value)) return DataLoss(where + ": '" + key + "' starts with a quote or ends with a space: '" + value->substr(0, 40) + "'");
+    if (misquoted(*value)) return DataLoss(where + ": '" + key + "' starts with a quote or ends with a space: '" + value->substr(0, 40) + "'");
     if (control(*value)) return DataLoss(where + ": '" + key + "' holds a control character other than a tab or line break");
   }
   for (const auto& s : rig.sessions) {
-    if (s.empty() || quoted(s)) return DataLoss(where + ": a session in 'sessions' is empty, starts with a quote or ends with a space: '" + s.substr(0, 40) + "'");
+    if (s.empty() || misquoted(s)) return DataLoss(where + ": a session in 'sessions' is empty, starts with a quote or ends with a space: '" + s.substr(0, 40) + "'");
     if (control(s)) return DataLoss(where + ": a session in 'sessions' holds a control character other than a tab or line break");
   }
   return Status::Ok();
