@@ -6,6 +6,7 @@
 
 #include <mutex>
 #include <optional>
+#include <random>
 #include <utility>
 
 #include "common/core/clock.h"
@@ -163,6 +164,10 @@ StationParts WireParts(const StationOptions& o, const SimStationScene* sim, std:
   }
   StationParts parts;
   parts.hello = MakeHello(o.station_id, HostName(o), devices);
+  // This process's instance: a hello on a reconnected socket then takes the station over from the
+  // server's stale view of the old connection, instead of being refused as a second station.
+  std::random_device entropy;
+  while (parts.hello.instance == 0) parts.hello.instance = (uint64_t(entropy()) << 32) | entropy();
   parts.ring = &camera_thread.ring();
   parts.camera_status = [&camera_thread] { return camera_thread.status(); };
   parts.capture_ir = [&camera_thread] { return camera_thread.CaptureIr(kIrTimeout); };

@@ -50,6 +50,7 @@ void Fill(v1::Envelope& e, const Hello& m) {
   p->set_hostname(m.hostname);
   p->set_software_version(m.software_version);
   for (const auto& d : m.devices) *p->add_devices() = DeviceToProto(d);
+  p->set_instance(m.instance);
 }
 void Fill(v1::Envelope& e, const Welcome& m) {
   v1::Welcome* p = e.mutable_welcome();
@@ -238,7 +239,7 @@ Result<Payload> PayloadFromProto(const v1::Envelope& e) {
     case E::kHello: {
       const auto& p = e.hello();
       HAIR_ASSIGN_OR_RETURN(int id, StationIdFromProto(p.station_id(), "hello"));
-      return Payload(Hello{id, p.hostname(), p.software_version(), DevicesFromProto(p.devices())});
+      return Payload(Hello{id, p.hostname(), p.software_version(), DevicesFromProto(p.devices()), p.instance()});
     }
     case E::kWelcome: {
       const auto& p = e.welcome();

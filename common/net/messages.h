@@ -47,6 +47,7 @@ struct Hello {
   std::string hostname;
   std::string software_version;
   std::vector<DeviceDescription> devices;
+  uint64_t instance = 0;  // drawn at the node's start, never 0; 0 = not sent
   bool operator==(const Hello&) const = default;
 };
 

@@ -162,7 +162,10 @@ void CaptureServer::Actor::OnHello(const net::WireMessage& m, const net::Hello& 
       spdlog::warn("refused a second station {} from {} (station {} is live at {})", hello.station_id, hello.hostname, hello.station_id, live_host);
     return Reject(stations_, m.peer, m.message.message_id, a.reject.reason, a.reject.message);
   }
-  spdlog::info("station {} {} from {} ({} devices)", hello.station_id, a.resumed ? "resumed" : "registered", hello.hostname, hello.devices.size());
+  if (a.handed_over)
+    spdlog::info("station {} reconnected from {}: its node's new connection replaces the old one", hello.station_id, hello.hostname);
+  else
+    spdlog::info("station {} {} from {} ({} devices)", hello.station_id, a.resumed ? "resumed" : "registered", hello.hostname, hello.devices.size());
   Send(stations_, m.peer, m.message.message_id, net::Welcome{hello.station_id, HAIR_VERSION, 1000});
 }
 

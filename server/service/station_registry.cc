@@ -18,9 +18,14 @@ Admission StationRegistry::Admit(const std::string& peer, const net::Hello& hell
   }
   auto it = stations_.find(id);
   if (it != stations_.end() && it->second.peer != peer && !it->second.lost) {
-    a.reject = {net::RejectReason::kDuplicateStation,
-                "station " + std::to_string(id) + " is already connected from " + it->second.hello.hostname + "; give this node another --station"};
-    return a;
+    const bool same_process = hello.instance != 0 && hello.instance == it->second.hello.instance;
+    if (!same_process) {
+      a.reject = {net::RejectReason::kDuplicateStation,
+                  "station " + std::to_string(id) + " is already connected from " + it->second.hello.hostname + "; give this node another --station"};
+      return a;
+    }
+    a.handed_over = true;
+    a.replaced_peer = it->second.peer;
   }
   a.admitted = true;
   a.resumed = it != stations_.end();

@@ -33,6 +33,10 @@ struct RegisteredStation {
 struct Admission {
   bool admitted = false;
   bool resumed = false;  // the station was known already (reconnected, or back from lost)
+  // The live station's own node process said hello on a new connection, which replaces the old
+  // one (`replaced_peer`): its socket reconnected, after a cut link, say.
+  bool handed_over = false;
+  std::string replaced_peer;
   net::Reject reject;    // why, when not admitted
 };
 
@@ -40,8 +44,9 @@ class StationRegistry {
  public:
   explicit StationRegistry(const StationRegistryOptions& options = {});
 
-  // A Hello from peer. A second live station with the same id from another peer is refused;
-  // a lost one, or the same peer, takes its place.
+  // A Hello from peer. A second live station with the same id from another peer is refused,
+  // unless the hello carries the live station's own instance (the same node process on a new
+  // connection), which takes the station over; a lost one, or the same peer, takes its place.
   Admission Admit(const std::string& peer, const net::Hello& hello, int64_t now_ns);
   // Any message from a registered peer: it was seen now, and a lost station is back.
   // Returns the station, or nullptr for a peer that never said Hello; *came_back says it was lost.

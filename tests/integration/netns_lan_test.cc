@@ -41,7 +41,7 @@ class NetnsLan : public ::testing::Test {
   void SetUp() override {
     const std::string prefix = "hairt" + std::to_string(getpid() % 100000);
     env_ = "HAIR_NETNS_PREFIX=" + prefix + " HAIR_BUILD=" + std::string(HAIR_BINARY_DIR) + " HAIR_NETNS_DIR=" + tmp_.path().string() +
-           " HAIR_NETNS_CAMERA_QUERY='strands=300' HAIR_NETNS_SERVER_ARGS='--capture-timeout-ms " + testing::StretchedMsArg(15000) +
+           " HAIR_NETNS_CAMERA_QUERY='strands=300&" + testing::SimFpsQuery() + "' HAIR_NETNS_SERVER_ARGS='--capture-timeout-ms " + testing::StretchedMsArg(15000) +
            " --heartbeat-timeout-ms " + testing::StretchedMsArg(3000) + " --trigger-margin-ms " + testing::StretchedMsArg(300) + "'";
     script_ = std::string(HAIR_SOURCE_DIR) + "/deploy/netns-lan.sh";
     Shell check = Sh(env_ + " bash " + script_ + " check");
@@ -59,6 +59,14 @@ class NetnsLan : public ::testing::Test {
   // hairctl waits its --timeout-ms, and a capture a minute longer: as long as hair-server's
   // capture timeout, stretched like it.
   Shell Ctl(const std::string& args) { return Sh(env_ + " bash " + script_ + " ctl --json --timeout-ms " + testing::StretchedMsArg(15000) + " " + args); }
+
+  // The ends of the daemons' logs, for a failure message.
+  std::string Logs() {
+    std::string out;
+    for (const std::string name : {"hair-server", "hair-node-1", "hair-node-2", "hair-node-3", "hair-node-4"})
+      out += "\n--- " + name + ".log, its last 40 lines:\n" + Sh("tail -n 40 " + (tmp_.path() / (name + ".log")).string() + " 2>&1").out;
+    return out;
+  }
 
   testing::ScopedTempDir tmp_{"hair-netns"};
   std::string env_, script_;
@@ -85,7 +93,7 @@ TEST_F(NetnsLan, FourStationHostsCaptureThroughTheServerHost) {
   ASSERT_TRUE(c.is_object()) << cap.out;
   EXPECT_FALSE(c["partial"].get<bool>()) << cap.out;
   ASSERT_EQ(c["skews"].size(), 4u);
-  for (const auto& s : c["skews"]) EXPECT_LE(s["max_skew_ms"].get<double>(), 16.7 + 2.0) << s.dump();
+  for (const auto& s : c["skews"]) EXPECT_LE(s["max_skew_ms"].get<double>(), testing::SkewBoundMs()) << s.dump();
   auto v = VerifySession(c["session"].get<std::string>());
   ASSERT_TRUE(v.ok());
   EXPECT_TRUE(v->ok()) << v->BriefReport();
@@ -113,11 +121,11 @@ TEST_F(NetnsLan, AStationWhoseLinkIsCutIsLostThenResumes) {
     }
     return false;
   };
-  for (int st = 1; st <= 4; ++st) ASSERT_TRUE(wait_for(st, "streaming", 45)) << "station " << st;
+  for (int st = 1; st <= 4; ++st) ASSERT_TRUE(wait_for(st, "streaming", 45)) << "station " << st << Logs();
 
   Shell cut = Sh(env_ + " bash " + script_ + " link 3 down");
   ASSERT_EQ(cut.exit_code, 0) << cut.out;
-  EXPECT_TRUE(wait_for(3, "LOST", 15)) << "the server marks the cut station lost";
+  EXPECT_TRUE(wait_for(3, "LOST", 15)) << "the server marks the cut station lost" << Logs();
   Shell partial = Ctl("capture --label cut-link --frames 4 --no-dslr");
   ASSERT_EQ(partial.exit_code, 0) << partial.out;
   json p = json::parse(partial.out, nullptr, false);
@@ -134,12 +142,12 @@ TEST_F(NetnsLan, AStationWhoseLinkIsCutIsLostThenResumes) {
 
   Shell back = Sh(env_ + " bash " + script_ + " link 3 up");
   ASSERT_EQ(back.exit_code, 0) << back.out;
-  EXPECT_TRUE(wait_for(3, "streaming", 45)) << "the station resumes when its link returns";
+  EXPECT_TRUE(wait_for(3, "streaming", 45)) << "the station resumes when its link returns" << Logs();
   Shell whole = Ctl("capture --label link-back --frames 4 --no-dslr");
   ASSERT_EQ(whole.exit_code, 0) << whole.out;
   json w = json::parse(whole.out, nullptr, false);
   ASSERT_TRUE(w.is_object()) << whole.out;
-  EXPECT_FALSE(w["partial"].get<bool>()) << whole.out;
+  EXPECT_FALSE(w["partial"].get<bool>()) << whole.out << Logs();
 }
 
 TEST(NetnsLanScript, SaysClearlyWhenNamespacesAreUnavailable) {

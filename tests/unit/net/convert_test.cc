@@ -23,7 +23,7 @@ Intrinsics SomeIntrinsics() {
 std::vector<Message> EveryPayload() {
   DeviceDescription dev{DeviceKind::kDslr, "gphoto2", "usb:001,004", "SN42", "Canon 500D", SomeIntrinsics()};
   std::vector<Payload> p = {
-      Hello{3, "station-3", "0.1.0", {dev, DeviceDescription{DeviceKind::kIr, "openni2", "hairsim://station/3", "", "IR", SomeIntrinsics()}}},
+      Hello{3, "station-3", "0.1.0", {dev, DeviceDescription{DeviceKind::kIr, "openni2", "hairsim://station/3", "", "IR", SomeIntrinsics()}}, 0xfeedface12345678},
       Welcome{3, "0.1.0", 1000},
       Reject{RejectReason::kDuplicateStation, "station 3 is already connected"},
       Heartbeat{

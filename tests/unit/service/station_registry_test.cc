@@ -70,6 +70,33 @@ TEST(StationRegistry, ASecondLiveStationWithTheSameIdIsRefusedAndTheFirstKept) {
   EXPECT_EQ(r.Find(2)->peer, "peer-a");
 }
 
+// A cut link: the node's socket reconnects, so its hello comes from a new peer while the server
+// still holds the old connection as live. The same process (the same instance) takes the station
+// over; another process (another instance, or none sent) is still refused.
+TEST(StationRegistry, TheLiveStationsOwnProcessOnANewConnectionTakesItOver) {
+  StationRegistry r;
+  net::Hello h = HelloFrom(3, "st3");
+  h.instance = 0x1234'5678'9abc'def0;
+  ASSERT_TRUE(r.Admit("old-peer", h, 0).admitted);
+  net::Hello other = h;
+  other.instance = 0x1111;
+  EXPECT_FALSE(r.Admit("third-peer", other, 5 * kMs).admitted);
+  other.instance = 0;
+  EXPECT_FALSE(r.Admit("third-peer", other, 6 * kMs).admitted);
+  Admission a = r.Admit("new-peer", h, 10 * kMs);
+  EXPECT_TRUE(a.admitted);
+  EXPECT_TRUE(a.resumed);
+  EXPECT_TRUE(a.handed_over);
+  EXPECT_EQ(a.replaced_peer, "old-peer");
+  EXPECT_EQ(r.Find(3)->peer, "new-peer");
+  EXPECT_EQ(r.Touch("old-peer", 20 * kMs), nullptr) << "the replaced connection is no longer the station";
+  ASSERT_NE(r.Touch("new-peer", 20 * kMs), nullptr);
+  // Two nodes that both leave the instance out are two processes: never a takeover.
+  StationRegistry q;
+  ASSERT_TRUE(q.Admit("a", HelloFrom(1, "h"), 0).admitted);
+  EXPECT_FALSE(q.Admit("b", HelloFrom(1, "h"), kMs).admitted);
+}
+
 TEST(StationRegistry, TheSamePeerSayingHelloAgainResumes) {
   StationRegistry r;
   ASSERT_TRUE(r.Admit("peer-a", HelloFrom(2, "h"), 0).admitted);
