@@ -6,7 +6,8 @@ hair_library(node_core SOURCES frame_ring.cc node_clock.cc PUBLIC_LINK hair::cor
 
 if(NOT HAIR_FUZZ_ONLY)  # the fuzz build needs the libraries only
 # The plugin OpenNI2 loads from its driver repository. `cmake --install build --component
-# openni2-driver` puts it there (deploy/build.sh does this).
+# openni2-driver` puts it there, with the person scene's default head mesh (common/sim), so that
+# the installed driver does not depend on this source tree (deploy/build.sh does this).
 add_library(HairSimDriver MODULE openni2_driver/hair_sim_driver.cc)
 target_link_libraries(HairSimDriver PRIVATE hair::node_sim PkgConfig::OPENNI2)
 target_compile_options(HairSimDriver PRIVATE -Wall -Wextra -Wno-unused-parameter)

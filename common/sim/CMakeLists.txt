@@ -11,4 +11,4 @@ target_compile_definitions(hair_sim PRIVATE
   HAIR_SOURCE_HEAD_MESH="${HAIR_HEAD_DIR}/generic_neutral_mesh.obj"
   HAIR_INSTALLED_HEAD_MESH="${CMAKE_INSTALL_FULL_DATADIR}/hair-rig/head/generic_neutral_mesh.obj")
 install(FILES "${HAIR_HEAD_DIR}/generic_neutral_mesh.obj" "${HAIR_HEAD_DIR}/LICENSE" "${HAIR_HEAD_DIR}/SOURCE.md"
-  DESTINATION "${CMAKE_INSTALL_DATADIR}/hair-rig/head")
+  DESTINATION "${CMAKE_INSTALL_DATADIR}/hair-rig/head" COMPONENT openni2-driver)

@@ -75,9 +75,9 @@ TEST_F(CaptureNetwork, SynchronisedCapturePartialCaptureDuplicatesAndReconnects)
   ASSERT_EQ(cap["skews"].size(), 4u);
   for (const auto& s : cap["skews"]) {
     EXPECT_TRUE(s["present"].get<bool>()) << s.dump();
-    // Half a frame period at 30 fps, plus 2 ms for the clock error (device-to-node mapping and
-    // node-to-server sync on loopback).
-    EXPECT_LE(s["max_skew_ms"].get<double>(), 16.7 + 2.0) << "station " << s["station"];
+    // Half a frame period (at 30 fps, or the lower rate under a sanitizer), plus 2 ms for the
+    // clock error (device-to-node mapping and node-to-server sync on loopback).
+    EXPECT_LE(s["max_skew_ms"].get<double>(), testing::SkewBoundMs()) << "station " << s["station"];
   }
   std::string session = cap["session"];
   auto v = VerifySession(session);

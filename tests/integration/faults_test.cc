@@ -189,8 +189,9 @@ TEST_F(Faults, ANodeClockThatJumpsASecondIsResyncedAndLaterCapturesKeepTheirSkew
   for (int s = 1; s <= 4; ++s)
     StartNode(s, {"--heartbeat-ms", "200", "--clock-step-ms", s == 2 ? "1000" : s == 3 ? "-1000" : "0"});
   ASSERT_TRUE(WaitForStations(4)) << Logs();
-  // Half a frame period at 30 fps, plus 2 ms for the clock error on loopback, as capture_network_test.
-  constexpr double kSkewBoundMs = 16.7 + 2.0;
+  // Half a frame period (at 30 fps, or the lower rate under a sanitizer), plus 2 ms for the clock
+  // error on loopback, as capture_network_test.
+  const double kSkewBoundMs = testing::SkewBoundMs();
   auto capture = [&](const std::string& label) {
     int code = -1;
     json cap = Ctl("capture --label " + label + " --frames 4 --no-dslr", &code);
@@ -258,7 +259,7 @@ TEST_F(Faults, ANodeClockThatJumpsASecondIsResyncedAndLaterCapturesKeepTheirSkew
       // the device-clock mapping's smallest read delay in its window (up to 8.4 ms seen under
       // load, on a station whose clock did not jump as well as on one whose clock did).
       const double moved_ms = DeviceToServerMs(after[s]) - DeviceToServerMs(before[s]);
-      EXPECT_LT(std::abs(moved_ms), 16.7) << "capture " << k << ", station " << s;
+      EXPECT_LT(std::abs(moved_ms), testing::HalfFramePeriodMs()) << "capture " << k << ", station " << s;
       worst_move_ms = std::max(worst_move_ms, std::abs(moved_ms));
       worst_skew_ms = std::max(worst_skew_ms, after[s].max_skew_ms);
     }

@@ -15,15 +15,15 @@
 
 namespace hair::testing {
 
-// hair-node for station `station`, a simulated Kinect (300 strands) and no DSLR, on CURVE keys
-// made by `hair-keys rig --out keys`.
+// hair-node for station `station`, a simulated Kinect (300 strands, at SimFps()) and no DSLR, on
+// CURVE keys made by `hair-keys rig --out keys`.
 inline std::vector<std::string> SimulatedNodeArgs(int station, const std::string& stations_endpoint, const std::string& keys) {
   const std::string s = std::to_string(station);
   return {"--station",    s,
           "--server",     stations_endpoint,
           "--key",        keys + "/stations/station-" + s + ".key",
           "--server-key", keys + "/server.pub",
-          "--camera",     "hairsim://station/" + s + "?strands=300",
+          "--camera",     "hairsim://station/" + s + "?strands=300&" + SimFpsQuery(),
           "--dslr",       "none"};
 }
 
