@@ -35,6 +35,11 @@ while [[ $# -gt 0 ]]; do
   esac
 done
 if [[ "${HAIR_SKIP_DEPS:-0}" != 1 ]]; then bash deploy/install-deps.sh; fi
+# The plain build's hair-sim makes the input sessions of the one test that needs many DSLR stills
+# (HAIR_TEST_FIXTURE_SIM, tests/support/test_data.h), and its OpenNI2 driver is the one the
+# sanitized nodes load (OpenNI2 has one driver repository); deploy/build.sh installs it.
+HAIR_SKIP_DEPS=1 bash deploy/build.sh hair-sim HairSimDriver
+export HAIR_TEST_FIXTURE_SIM="$(pwd)/build/server/tools/hair-sim"
 cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHAIR_SANITIZE="$kind" -DHAIR_BUILD_BENCHMARKS=OFF
 # Set before the build too: the build runs each test program to list its tests.
 supp="$(pwd)/tests/sanitizers"

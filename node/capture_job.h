@@ -20,7 +20,7 @@
 namespace hair::node {
 
 struct CaptureJobOptions {
-  // The camera's frame period, ns (30 fps).
+  // The camera's frame period, ns (30 fps; hair-node sets it from the depth stream's frame rate).
   int64_t frame_period_ns = 33'333'333;
   // How long past the last frame's due time the job waits for it to reach the ring, ns (> 0).
   int64_t late_frames_grace_ns = 2'000'000'000;

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <mutex>
 #include <optional>
 #include <random>
@@ -107,8 +108,12 @@ std::string HostName(const StationOptions& o) {
   return b;
 }
 
-StationActorOptions ActorOptions(const StationOptions& o) {
+// fps: the depth stream's frame rate as the camera reports it (0 when it does not say).
+StationActorOptions ActorOptions(const StationOptions& o, int fps) {
   StationActorOptions a;
+  // A capture job waits for its frames by the camera's own period: a Kinect at 15 fps (or a
+  // simulated station at a lower rate) delivers n frames in twice the time it takes at 30.
+  if (fps > 0) a.capture.frame_period_ns = int64_t(std::llround(1e9 / fps));
   a.station_id = o.station_id;
   a.heartbeat_ms = o.heartbeat_ms;
   a.clock_ping_ms = o.clock_ping_ms;
@@ -198,6 +203,7 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
   HAIR_ASSIGN_OR_RETURN(std::unique_ptr<OpenNiCamera> opened, OpenNiCamera::Open({o.camera_uri, true, true}));
   spdlog::info("station {}: camera {} ({}), serial '{}', {} fps", o.station_id, opened->info().uri, opened->info().name, opened->serial(),
                opened->fps());
+  const int fps = opened->fps();
   CameraThread camera_thread({o.station_id, o.ring_frames, o.record_path}, std::move(opened));
   HAIR_RETURN_IF_ERROR(camera_thread.Start());
   UsbEvents usb_events;
@@ -205,7 +211,7 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
   StationParts parts = WireParts(o, sim ? &*sim : nullptr, still, sim_dslr, camera_thread, usb_events);
   zmq::context_t ctx(1);
   HAIR_ASSIGN_OR_RETURN(zmq::socket_t socket, ConnectToServer(o, ctx));
-  StationActor actor(ActorOptions(o), std::move(parts), std::move(socket));
+  StationActor actor(ActorOptions(o, fps), std::move(parts), std::move(socket));
   return actor.Run(stop);
 }
 

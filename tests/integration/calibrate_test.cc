@@ -375,7 +375,9 @@ namespace {
 // map against the projective model on the true head and hair of a hair session of the same rig.
 TEST(CalibrateWithDslr, ProjectiveDslrModelBeatsThePiecewiseLinearMapOffTheBoard) {
   testing::ScopedTempDir dir("hair-calibrate-dslr");
-  auto sim = RunTool("server/tools/hair-sim",
+  // The 16 calibration sessions' DSLR stills are input data here: under a sanitizer they come from
+  // the plain build's hair-sim (FixtureSimTool).
+  auto sim = RunTool(testing::FixtureSimTool().string(),
                      "--out " + dir.path().string() + " --calibration --pair-poses 3 --intrinsic-poses 1 --seed 3 --no-contact-sheet --json");
   ASSERT_EQ(sim.exit_code, 0) << sim.out;
   auto hair =

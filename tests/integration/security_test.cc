@@ -45,6 +45,11 @@ class CurvePeer {
   void Send(net::Payload p, const std::vector<std::string_view>& blobs = {}) {
     EXPECT_TRUE(net::Send(socket_, "", net::Message{++id_, 0, std::move(p)}, blobs).ok());
   }
+  // A send from a peer whose handshake the server refuses: once libzmq has dropped the refused
+  // connection the socket has no pipe to queue the message on, and the send fails at once (seen
+  // under ASan); before that the message is queued and never delivered. Either way nothing
+  // reaches the server, which is what the test checks.
+  void SendFromRefused(net::Payload p) { (void)net::Send(socket_, "", net::Message{++id_, 0, std::move(p)}); }
   // One raw frame, as an envelope that nobody parsed.
   void SendRaw(const std::string& frame) { socket_.send(zmq::buffer(frame), zmq::send_flags::dontwait); }
   // The next message within timeout_ms, or none.
@@ -123,9 +128,9 @@ TEST_F(Security, TheStationEndpointAdmitsOnlyListedStationKeysThatKnowTheServers
   CurvePeer stranger(stations_, keys_ / "stranger" / "stranger.key", keys_ / "server.pub");
   CurvePeer operator_key(stations_, keys_ / "operators" / "operator-1.key", keys_ / "server.pub");
   CurvePeer wrong_server(stations_, keys_ / "stations" / "station-2.key", keys_ / "other" / "other-server.pub");
-  stranger.Send(StationHello(2));
-  operator_key.Send(StationHello(3));
-  wrong_server.Send(StationHello(2));
+  stranger.SendFromRefused(StationHello(2));
+  operator_key.SendFromRefused(StationHello(3));
+  wrong_server.SendFromRefused(StationHello(2));
   EXPECT_FALSE(stranger.Next(2000)) << "an unknown key got an answer";
   EXPECT_FALSE(operator_key.Next(500)) << "an operator key got an answer on the station endpoint";
   EXPECT_FALSE(wrong_server.Next(500)) << "a peer with the wrong server key got an answer";

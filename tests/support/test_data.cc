@@ -70,4 +70,9 @@ ScopedTempDir::~ScopedTempDir() {
 
 fs::path BuiltTool(const std::string& relative) { return fs::path(HAIR_BINARY_DIR) / relative; }
 
+fs::path FixtureSimTool() {
+  if (const char* v = std::getenv("HAIR_TEST_FIXTURE_SIM"); v && *v) return fs::path(v);
+  return BuiltTool("server/tools/hair-sim");
+}
+
 }  // namespace hair::testing

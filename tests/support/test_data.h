@@ -34,5 +34,10 @@ class ScopedTempDir {
 };
 // Path of a tool built in this tree, e.g. "server/tools/hair-sim".
 std::filesystem::path BuiltTool(const std::string& relative);
+// hair-sim for a test that needs its sessions only as input data: $HAIR_TEST_FIXTURE_SIM when
+// set, else this tree's. deploy/run-tests.sh --sanitize sets it to the plain build's, where a
+// sanitized renderer would spend most of an hour on a calibration's 16 sessions of DSLR stills;
+// the renderer itself runs sanitized in the simulator's own tests.
+std::filesystem::path FixtureSimTool();
 
 }  // namespace hair::testing

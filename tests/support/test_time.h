@@ -6,6 +6,7 @@
 // frame period, as it is at 30 fps.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -40,10 +41,11 @@ inline std::string StretchedMsArg(int ms) { return std::to_string(StretchedMs(ms
 inline int StretchedCount(int n) { return StretchedMs(n); }
 
 // The simulated Kinects' frame rate in the daemons' tests: 30 fps, as on a rig, divided by the
-// scale (7.5 fps under ASan, 3 under TSan). Four stations that each render 30 frames a second
-// cannot keep that rate on two cores under a sanitizer; their frames then come late and the skews
-// measure the load, not the sync.
-inline double SimFps() { return 30.0 / TestTimeScale(); }
+// scale and rounded to whole frames a second, as a camera's video mode gives it (8 fps under ASan,
+// 3 under TSan). Four stations that each render 30 frames a second cannot keep that rate on two
+// cores under a sanitizer; their frames then come late and the skews measure the load, not the
+// sync.
+inline double SimFps() { return std::max(1.0, std::round(30.0 / TestTimeScale())); }
 
 // The hairsim:// query that sets that rate, e.g. "fps=30".
 inline std::string SimFpsQuery() {
