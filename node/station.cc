@@ -201,9 +201,8 @@ Status RunStation(const StationOptions& o, const std::atomic<bool>& stop) {
   SimDslr* sim_dslr = nullptr;
   HAIR_ASSIGN_OR_RETURN(std::shared_ptr<StillCamera> still, OpenStillCamera(o, dslr, sim ? &*sim : nullptr, &sim_dslr));
   HAIR_ASSIGN_OR_RETURN(std::unique_ptr<OpenNiCamera> opened, OpenNiCamera::Open({o.camera_uri, true, true}));
-  spdlog::info("station {}: camera {} ({}), serial '{}', {} fps", o.station_id, opened->info().uri, opened->info().name, opened->serial(),
-               opened->fps());
   const int fps = opened->fps();
+  spdlog::info("station {}: camera {} ({}), serial '{}', {} fps", o.station_id, opened->info().uri, opened->info().name, opened->serial(), fps);
   CameraThread camera_thread({o.station_id, o.ring_frames, o.record_path}, std::move(opened));
   HAIR_RETURN_IF_ERROR(camera_thread.Start());
   UsbEvents usb_events;

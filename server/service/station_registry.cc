@@ -25,7 +25,6 @@ Admission StationRegistry::Admit(const std::string& peer, const net::Hello& hell
       return a;
     }
     a.handed_over = true;
-    a.replaced_peer = it->second.peer;
   }
   a.admitted = true;
   a.resumed = it != stations_.end();

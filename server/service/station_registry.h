@@ -34,9 +34,8 @@ struct Admission {
   bool admitted = false;
   bool resumed = false;  // the station was known already (reconnected, or back from lost)
   // The live station's own node process said hello on a new connection, which replaces the old
-  // one (`replaced_peer`): its socket reconnected, after a cut link, say.
+  // one: its socket reconnected, after a cut link, say.
   bool handed_over = false;
-  std::string replaced_peer;
   net::Reject reject;    // why, when not admitted
 };
 

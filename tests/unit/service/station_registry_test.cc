@@ -87,7 +87,6 @@ TEST(StationRegistry, TheLiveStationsOwnProcessOnANewConnectionTakesItOver) {
   EXPECT_TRUE(a.admitted);
   EXPECT_TRUE(a.resumed);
   EXPECT_TRUE(a.handed_over);
-  EXPECT_EQ(a.replaced_peer, "old-peer");
   EXPECT_EQ(r.Find(3)->peer, "new-peer");
   EXPECT_EQ(r.Touch("old-peer", 20 * kMs), nullptr) << "the replaced connection is no longer the station";
   ASSERT_NE(r.Touch("new-peer", 20 * kMs), nullptr);
