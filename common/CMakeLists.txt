@@ -1,6 +1,7 @@
 add_subdirectory(core)
 add_subdirectory(geometry)
 add_subdirectory(codec)
+add_subdirectory(vision)
 add_subdirectory(net)
 add_subdirectory(io)
 add_subdirectory(sim)

@@ -10,7 +10,7 @@
 # from the first sample at or after --warmup-s (default 20). --json also writes the samples and
 # the totals to FILE. Environment: HAIR_BUILD (default ./build), HAIR_SOAK_DIR (keys, logs and
 # sessions; default a new folder under /tmp, removed at the end), HAIR_SOAK_CAMERA_QUERY (extra
-# hairsim:// query, default strands=300). Exit status 0 when every capture completed whole.
+# hairsim:// query, default strands=300), HAIR_TEST_TIME_SCALE (waits and timeouts stretched by it). Exit status 0 when every capture completed whole.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -29,6 +29,10 @@ done
 [[ $warmup_s =~ ^[0-9]+$ ]] || { echo "soak: --warmup-s '$warmup_s' is not a whole number of seconds" >&2; exit 2; }
 
 build="${HAIR_BUILD:-./build}"
+# Under a sanitizer the programs run several times slower (deploy/run-tests.sh --sanitize sets
+# HAIR_TEST_TIME_SCALE): the waits and timeouts stretch by it, a whole number (default 1).
+time_scale="${HAIR_TEST_TIME_SCALE:-1}"
+[[ $time_scale =~ ^[1-9][0-9]*$ ]] || { echo "soak: HAIR_TEST_TIME_SCALE '$time_scale': expected a whole number, 1 or more" >&2; exit 2; }
 query="${HAIR_SOAK_CAMERA_QUERY:-strands=300}"
 for tool in server/tools/hair-server server/tools/hairctl server/tools/hair-keys node/hair-node; do
   [[ -x "$build/$tool" ]] || { echo "soak: $build/$tool is not built (cmake --build build --target hair-server hairctl hair-keys hair-node)" >&2; exit 2; }
@@ -72,22 +76,30 @@ ctl() { "$build/server/tools/hairctl" --server "$operators" --key "$dir/keys/ope
 rss_kb() { awk '/^VmRSS:/ {print $2; found=1} END {if (!found) print 0}' "/proc/$1/status" 2>/dev/null || echo 0; }
 mb() { awk -v kb="$1" 'BEGIN { printf "%.1f", kb / 1024 }'; }
 # The frames each station dropped, as the server's status lists them: "d1 d2 d3 d4".
+# A station the status does not list, or a status that did not come, is -1. (hairctl prints its
+# error as JSON and exits non-zero, so its output is parsed whatever its exit status.)
 dropped() {
-  ctl --timeout-ms 3000 status 2>/dev/null | python3 -c '
+  local out
+  out=$(ctl --timeout-ms "$((3000 * time_scale))" status 2>/dev/null || true)
+  python3 -c '
 import json, sys
-s = {st["station"]: st.get("frames_dropped", 0) for st in json.load(sys.stdin).get("stations", [])}
-print(" ".join(str(s.get(i, -1)) for i in (1, 2, 3, 4)))' 2>/dev/null || echo "-1 -1 -1 -1"
+try:
+    stations = json.loads(sys.argv[1]).get("stations", [])
+except ValueError:
+    stations = []
+s = {st["station"]: st.get("frames_dropped", 0) for st in stations}
+print(" ".join(str(s.get(i, -1)) for i in (1, 2, 3, 4)))' "$out"
 }
 
 streaming=0
-for _ in $(seq 120); do
-  n=$(ctl --timeout-ms 1500 status 2>/dev/null | python3 -c '
+for _ in $(seq $((120 * time_scale))); do
+  n=$(ctl --timeout-ms "$((1500 * time_scale))" status 2>/dev/null | python3 -c '
 import json, sys
 print(sum(st["state"] == "streaming" for st in json.load(sys.stdin).get("stations", [])))' 2>/dev/null || echo 0)
   [[ $n == 4 ]] && { streaming=1; break; }
   sleep 0.5
 done
-[[ $streaming == 1 ]] || { echo "soak: the four stations did not stream within 60 s; see $dir/*.log" >&2; keep=1; exit 1; }
+[[ $streaming == 1 ]] || { echo "soak: the four stations did not stream within $((60 * time_scale)) s; see $dir/*.log" >&2; keep=1; exit 1; }
 
 captures=$(python3 -c "print(max(1, round($minutes * 60 / $interval_s)))")
 completed=0 partial=0 failed=0
@@ -96,7 +108,7 @@ printf '%7s %8s %10s %10s %10s %10s %10s  %s\n' "t_s" "capture" "server_MB" "nod
 for k in $(seq "$captures"); do
   next=$(python3 -c "print($t0 + $k * $interval_s)")
   sleep "$(python3 -c "import time; print(max(0.0, $next - time.time()))")"
-  result=$(ctl --timeout-ms 20000 capture --label "soak-$k" --frames 4 --no-dslr 2>/dev/null || true)
+  result=$(ctl --timeout-ms "$((20000 * time_scale))" capture --label "soak-$k" --frames 4 --no-dslr 2>/dev/null || true)
   state=$(python3 -c 'import json, sys
 try:
     c = json.loads(sys.argv[1])

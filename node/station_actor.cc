@@ -135,7 +135,7 @@ void StationActor::OnMessage(const net::Message& m) {
   std::visit(
       Overloaded{
           [&](const net::Welcome& w) { OnWelcome(w); },
-          [&](const net::Reject& r) { OnReject(r); },
+          [&](const net::Reject& r) { OnReject(r, m.reply_to); },
           [&](const net::ClockPong& p) { OnClockPong(p, NodeClockNs()); },
           [&](const net::CaptureCommand& c) { OnCaptureCommand(c, m.message_id); },
           [&](const auto&) { spdlog::warn("station {}: ignoring an unexpected {} message", options_.station_id, net::PayloadName(m.payload)); },
@@ -148,7 +148,14 @@ void StationActor::OnWelcome(const net::Welcome& welcome) {
   welcomed_ = true;
 }
 
-void StationActor::OnReject(const net::Reject& reject) {
+void StationActor::OnReject(const net::Reject& reject, uint64_t reply_to) {
+  // A refusal of a message sent before the last hello (queued while the link was down, or sent
+  // while the hello was on its way) says nothing about that hello: saying hello again for each
+  // would start over every time, while the server welcomes each of those hellos in turn.
+  if (reply_to != 0 && reply_to < hello_id_ && reject.reason != net::RejectReason::kVersionMismatch) {
+    spdlog::debug("station {}: server refused message {}, sent before hello {}: {}", options_.station_id, reply_to, hello_id_, reject.message);
+    return;
+  }
   switch (reject.reason) {
     case net::RejectReason::kDuplicateStation:
       // Another node holds this number, or this node's previous run has not timed out yet.
@@ -194,6 +201,7 @@ void StationActor::OnCaptureCommand(const net::CaptureCommand& command, uint64_t
 
 void StationActor::SendDue(int64_t now) {
   if (!welcomed_ && now - last_hello_ > int64_t(options_.hello_ms) * kMsNs) {
+    hello_id_ = next_id_;
     Send(parts_.hello);
     last_hello_ = now;
   }

@@ -121,7 +121,7 @@ class StationActor {
 
   // The handlers, one per message the server sends.
   void OnWelcome(const net::Welcome& welcome);
-  void OnReject(const net::Reject& reject);
+  void OnReject(const net::Reject& reject, uint64_t reply_to);
   void OnClockPong(const net::ClockPong& pong, int64_t t4_node_ns);
   void OnCaptureCommand(const net::CaptureCommand& command, uint64_t message_id);
 
@@ -150,6 +150,7 @@ class StationActor {
   bool welcomed_ = false;
   std::optional<Status> refused_;
   uint64_t next_id_ = 1, ping_seq_ = 0;
+  uint64_t hello_id_ = 0;  // the message id of the last hello sent
   int64_t last_hello_ = 0, last_beat_ = 0, last_ping_ = 0, last_preview_ = 0;
   int pings_sent_ = 0;
 };

@@ -3,4 +3,4 @@
 hair_library(fusion
   SOURCES background.cc fuse.cc global_registration.cc icp.cc pose_graph.cc station_cloud.cc
   PUBLIC_LINK hair::core hair::geometry hair::codec
-  PRIVATE_LINK hair::pcl hair::opencv Ceres::ceres)
+  PRIVATE_LINK hair::vision hair::pcl hair::opencv Ceres::ceres)

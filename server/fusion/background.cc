@@ -2,13 +2,14 @@
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/objdetect.hpp>
 
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <utility>
+
+#include "common/vision/faces.h"
 
 namespace hair::fusion {
 
@@ -38,25 +39,19 @@ Result<FaceBox> FindFaceBox(const FaceBoxOptions& o, const std::string& cascade_
     box.message = "the front view has no Kinect RGB image";
     return box;
   }
-  std::vector<cv::Rect> faces;
-  try {
-    cv::FileStorage fs(cascade_xml, cv::FileStorage::READ | cv::FileStorage::MEMORY);
-    cv::CascadeClassifier cascade;
-    if (!fs.isOpened() || !cascade.read(fs.getFirstTopLevelNode()) || cascade.empty())
-      return InvalidArgument("face box: the cascade is not an OpenCV cascade classifier (expected e.g. haarcascade_frontalface_default.xml)");
-    cv::Mat colour(rgb.height, rgb.width, CV_8UC3, const_cast<uint8_t*>(rgb.rgb.data())), grey;
-    cv::cvtColor(colour, grey, cv::COLOR_RGB2GRAY);
-    cv::equalizeHist(grey, grey);
-    cascade.detectMultiScale(grey, faces, o.scale_factor, o.min_neighbours, 0, cv::Size(o.min_face_px, o.min_face_px));
-  } catch (const cv::Exception& e) {
-    return InvalidArgument(std::string("face box: the cascade does not parse as an OpenCV cascade classifier: ") + e.what());
-  }
+  cv::Mat colour(rgb.height, rgb.width, CV_8UC3, const_cast<uint8_t*>(rgb.rgb.data())), grey;
+  cv::cvtColor(colour, grey, cv::COLOR_RGB2GRAY);
+  vision::FaceDetectOptions detect;
+  detect.scale_factor = o.scale_factor;
+  detect.min_neighbours = o.min_neighbours;
+  detect.min_face_px = o.min_face_px;
+  HAIR_ASSIGN_OR_RETURN(const std::vector<vision::FaceRect> faces,
+                        vision::DetectFaces(detect, cascade_xml, {grey.data, grey.total()}, grey.cols, grey.rows, "face box"));
   box.detections = int(faces.size());
   if (faces.empty()) {
     box.message = "no face found in the front view's Kinect RGB";
     return box;
   }
-  std::sort(faces.begin(), faces.end(), [](const cv::Rect& a, const cv::Rect& b) { return a.area() > b.area(); });
   // Every depth point's colour pixel, once for all the detections.
   std::vector<std::pair<Eigen::Vector2d, size_t>> registered;
   for (size_t i = 0; i < pts.points.size(); ++i) {
@@ -65,7 +60,7 @@ Result<FaceBox> FindFaceBox(const FaceBoxOptions& o, const std::string& cascade_
   }
   std::ostringstream why;
   why.precision(3);
-  for (const cv::Rect& face : faces) {
+  for (const vision::FaceRect& face : faces) {  // largest first
     const double cx = face.x + face.width / 2.0, cy = face.y + face.height / 2.0;
     const double hw = face.width * o.core_fraction / 2, hh = face.height * o.core_fraction / 2;
     std::vector<Eigen::Vector3d> core;

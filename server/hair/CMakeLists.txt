@@ -4,4 +4,4 @@
 hair_library(strands
   SOURCES segmentation.cc segmentation_thesis.cc segmentation_internal.cc segmentation_priors.cc orientation.cc trace2d.cc lifting.cc skull.cc spline.cc connection.cc smoothing.cc merge.cc roots.cc
   PUBLIC_LINK hair::core hair::geometry
-  PRIVATE_LINK hair::opencv Ceres::ceres)
+  PRIVATE_LINK hair::vision hair::opencv Ceres::ceres)

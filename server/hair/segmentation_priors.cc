@@ -2,13 +2,13 @@
 // or the photo's hair-like texture, and the fused cloud's head region projected into a DSLR.
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/objdetect.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 
 #include "common/geometry/camera.h"
+#include "common/vision/faces.h"
 #include "server/hair/segmentation.h"
 #include "server/hair/segmentation_internal.h"
 
@@ -67,19 +67,12 @@ Result<HeadBox> FindHeadBox(const HeadBoxOptions& o, const ColorImage& photo, co
   cv::Mat small, grey;
   cv::resize(Wrap(photo), small, cv::Size(), scale, scale, cv::INTER_AREA);
   cv::cvtColor(small, grey, cv::COLOR_RGB2GRAY);
-  std::vector<cv::Rect> faces;
-  try {
-    cv::FileStorage fs(cascade_xml, cv::FileStorage::READ | cv::FileStorage::MEMORY);
-    cv::CascadeClassifier cascade;
-    if (!fs.isOpened() || !cascade.read(fs.getFirstTopLevelNode()) || cascade.empty())
-      return InvalidArgument("head box: the cascade is not an OpenCV cascade classifier (expected e.g. haarcascade_frontalface_default.xml)");
-    cv::Mat eq;
-    cv::equalizeHist(grey, eq);
-    const int min_px = std::max(12, int(o.min_face_fraction * std::min(eq.cols, eq.rows)));
-    cascade.detectMultiScale(eq, faces, o.scale_factor, o.min_neighbours, 0, cv::Size(min_px, min_px));
-  } catch (const cv::Exception& e) {
-    return InvalidArgument(std::string("head box: the cascade does not parse as an OpenCV cascade classifier: ") + e.what());
-  }
+  vision::FaceDetectOptions detect;
+  detect.scale_factor = o.scale_factor;
+  detect.min_neighbours = o.min_neighbours;
+  detect.min_face_px = std::max(12, int(o.min_face_fraction * std::min(grey.cols, grey.rows)));
+  HAIR_ASSIGN_OR_RETURN(const std::vector<vision::FaceRect> faces,
+                        vision::DetectFaces(detect, cascade_xml, {grey.data, grey.total()}, grey.cols, grey.rows, "head box"));
   int texture_px = 0;
   cv::Mat parts;
   const PixelBox texture_box = TextureBox(o, grey, scale, photo, &parts, &texture_px);
@@ -88,7 +81,7 @@ Result<HeadBox> FindHeadBox(const HeadBoxOptions& o, const ColorImage& photo, co
   HeadBox out;
   out.detections = int(faces.size());
   if (!faces.empty()) {
-    const cv::Rect f = *std::max_element(faces.begin(), faces.end(), [](const cv::Rect& a, const cv::Rect& b) { return a.area() < b.area(); });
+    const vision::FaceRect& f = faces.front();  // the largest
     out.face = {int(f.x / scale), int(f.y / scale), int(f.width / scale), int(f.height / scale)};
     const PixelBox& fc = out.face;
     const int dx = int(o.grow_sides * fc.width), up = int(o.grow_up * fc.height), down = int(o.grow_down * fc.height);

@@ -1,4 +1,6 @@
-// hair-eval: every accuracy figure of DESIGN §7, measured against the simulator's truth/.
+// hair-eval: every accuracy figure of DESIGN §7, measured against the simulator's truth/. The
+// command line, and the scores of rigs, clouds, strands, skulls and roots; the scores of photos
+// and masks are in hair_eval_photos.cc.
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -33,18 +35,27 @@
 #include "server/pipeline/accuracy_session.h"
 #include "server/pipeline/calibration_inputs.h"
 #include "server/pipeline/truth_scores.h"
+#include "server/tools/hair_eval.h"
 #include "server/tools/tool_output.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-namespace {
+namespace hair::tools::eval_cli {
 
 bool g_json = false;
 
 int Fail(const hair::Status& s) { return hair::tools::ReportFailure("hair-eval", s, g_json, 2); }
 
 void Print(const json& j, const std::string& brief) { hair::tools::PrintResult(g_json, j, brief); }
+
+}  // namespace hair::tools::eval_cli
+
+namespace {
+
+using hair::tools::eval_cli::Fail;
+using hair::tools::eval_cli::g_json;
+using hair::tools::eval_cli::Print;
 
 // observed_only: strands.json's strands without their extrapolated root part (extrapolated_root_m).
 hair::Result<std::vector<hair::Strand>> LoadStrands(const fs::path& p, const std::string& stage, double scale, bool observed_only = false) {
@@ -338,148 +349,6 @@ int PerturbRig(const std::string& in, const std::string& out, int reference, dou
   return 0;
 }
 
-// One photo and its hair mask, each from a file (JPEG/PNG; the mask PNG/PBM, non-zero = hair).
-hair::Result<hair::eval::RealismStats> MeasurePhoto(const fs::path& image_path, const fs::path& mask_path) {
-  HAIR_ASSIGN_OR_RETURN(std::vector<uint8_t> image_bytes, hair::ReadFileBytes(image_path));
-  auto image = hair::DecodeColor(image_bytes);
-  if (!image.ok()) return image.status().WithContext(image_path.string());
-  HAIR_ASSIGN_OR_RETURN(std::vector<uint8_t> mask_bytes, hair::ReadFileBytes(mask_path));
-  int w = 0, h = 0;
-  auto mask = hair::DecodeGray(mask_bytes, &w, &h);
-  if (!mask.ok()) return mask.status().WithContext(mask_path.string());
-  if (w != image->width || h != image->height)
-    return hair::InvalidArgument(mask_path.string() + " is " + std::to_string(w) + "x" + std::to_string(h) + ", its photo " + image_path.string() +
-                                 " " + std::to_string(image->width) + "x" + std::to_string(image->height) + ": expected the same size");
-  auto r = hair::eval::MeasureHairRealism({}, *image, *mask);
-  if (!r.ok()) return r.status().WithContext(image_path.string());
-  return r;
-}
-
-json RealismJson(const hair::eval::RealismStats& s) {
-  return {{"median_coherence", s.median_coherence}, {"coherent_share", s.coherent_share},
-          {"luminance_spread", s.luminance_spread}, {"fine_contrast", s.fine_contrast},
-          {"median_lightness", s.median_lightness}, {"pixels", s.pixels},
-          {"coherence_pixels", s.coherence_pixels}, {"scale", s.scale}};
-}
-
-std::string RealismRow(const std::string& name, const hair::eval::RealismStats& s) {
-  char line[160];
-  std::snprintf(line, sizeof line, "%-9s %9.3f %10.3f %7.2f %7.3f %8d\n", name.c_str(), s.median_coherence, s.coherent_share, s.luminance_spread,
-                s.fine_contrast, s.pixels);
-  return line;
-}
-
-using RealismRows = std::vector<std::pair<std::string, hair::eval::RealismStats>>;
-
-// Each present station's DSLR photo on its true hair mask, then the median row; the style from
-// truth/<session>/scene.json when `style` is empty.
-hair::Status MeasureSession(const std::string& session_dir, const std::string& truth_dir, std::string* style, json* j, RealismRows* rows) {
-  HAIR_ASSIGN_OR_RETURN(hair::SessionManifest manifest, hair::ReadManifest(session_dir));
-  const fs::path scene = fs::path(truth_dir) / "scene.json";
-  if (style->empty() && fs::exists(scene)) {
-    HAIR_ASSIGN_OR_RETURN(std::string text, hair::ReadFileText(scene));
-    const json sj = json::parse(text, nullptr, false);
-    if (sj.is_object() && sj.contains("style") && sj["style"].is_string()) *style = sj["style"];
-  }
-  json stations = json::array();
-  std::vector<hair::eval::RealismStats> all;
-  for (const auto& st : manifest.stations) {
-    if (!st.present) continue;
-    const std::string sd = hair::StationFolder(st.station_id), where = "station " + std::to_string(st.station_id);
-    const fs::path photo = fs::path(session_dir) / sd / "dslr.jpg", truth_mask = fs::path(truth_dir) / sd / "hair_mask_dslr.png";
-    for (const fs::path& f : {photo, truth_mask})
-      if (!fs::exists(f)) return hair::NotFound(where + ": no " + f.string());
-    auto r = MeasurePhoto(photo, truth_mask);
-    if (!r.ok()) return r.status().WithContext(where);
-    rows->emplace_back(where, *r);
-    all.push_back(*r);
-    json row = RealismJson(*r);
-    row["station"] = st.station_id;
-    stations.push_back(row);
-  }
-  if (all.empty()) return hair::NotFound(session_dir + ": no station present in its manifest");
-  rows->emplace_back("median", hair::eval::MedianRealism(all));
-  (*j)["session"] = session_dir, (*j)["truth"] = truth_dir, (*j)["stations"] = stations, (*j)["median"] = RealismJson(rows->back().second);
-  return hair::Status::Ok();
-}
-
-// The style's targets on the last row (the photo, or the median over stations, as the issue's
-// real figures are medians) into `j` and `brief`, and each station's missed ones into its row.
-// Returns the missed targets for a person, empty when all are met.
-hair::Result<std::string> ReportTargets(const std::string& style, const RealismRows& rows, json* j, std::string* brief) {
-  HAIR_ASSIGN_OR_RETURN(auto checks, hair::eval::CheckRealismTargets({}, style, rows.back().second));
-  json targets = json::array();
-  std::string failed;
-  *brief += "targets for " + style + (j->contains("stations") ? " hair, on the median over stations:\n" : " hair:\n");
-  for (const auto& c : checks) {
-    targets.push_back({{"statistic", c.statistic}, {"requirement", c.requirement}, {"value", c.value}, {"pass", c.pass}});
-    char line[160];
-    std::snprintf(line, sizeof line, "  %-17s %7.3f %-16s %s\n", c.statistic.c_str(), c.value, c.requirement.c_str(), c.pass ? "pass" : "FAIL");
-    *brief += line;
-    std::snprintf(line, sizeof line, "%s %.3f (%s)", c.statistic.c_str(), c.value, c.requirement.c_str());
-    if (!c.pass) failed += (failed.empty() ? "" : ", ") + std::string(line);
-  }
-  (*j)["style"] = style, (*j)["targets"] = targets, (*j)["pass"] = failed.empty();
-  if (j->contains("stations"))
-    for (size_t i = 0; i < (*j)["stations"].size(); ++i) {
-      HAIR_ASSIGN_OR_RETURN(auto station_checks, hair::eval::CheckRealismTargets({}, style, rows[i].second));
-      json missed = json::array();
-      for (const auto& c : station_checks)
-        if (!c.pass) missed.push_back(c.statistic);
-      (*j)["stations"][i]["targets_missed"] = missed;
-    }
-  return failed;
-}
-
-// Issue 12's realism statistics per station on the true DSLR hair mask (or of one photo), with
-// the style's targets when the style is known; with `check` a missed target exits 1.
-int Realism(const std::string& session_dir, const std::string& truth_dir, const std::string& image, const std::string& mask, std::string style,
-            bool check) {
-  RealismRows rows;
-  json j{{"ok", true}, {"metric", "realism"}};
-  if (!image.empty()) {
-    auto r = MeasurePhoto(image, mask);
-    if (!r.ok()) return Fail(r.status());
-    rows.emplace_back("photo", *r);
-    j["image"] = image, j["mask"] = mask;
-    j.update(RealismJson(*r));
-  } else if (auto st = MeasureSession(session_dir, truth_dir, &style, &j, &rows); !st.ok()) {
-    return Fail(st);
-  }
-  std::string brief = "realism of the hair pixels" + std::string(image.empty() ? " on the true DSLR hair mask" : "") + "\n" +
-                      "          coherence  share>0.5  spread    fine   pixels\n";
-  for (const auto& [name, s] : rows) brief += RealismRow(name, s);
-  std::string failed;
-  if (!style.empty()) {
-    auto f = ReportTargets(style, rows, &j, &brief);
-    if (!f.ok()) return Fail(f.status());
-    failed = *f;
-  } else if (check) {
-    return Fail(hair::InvalidArgument("--check needs the hair style: give --style, or a truth folder whose scene.json names it"));
-  }
-  brief.pop_back();
-  Print(j, brief);
-  if (check && !failed.empty()) {
-    if (!g_json) std::cerr << "hair-eval: realism targets for " << style << " hair not met: " << failed << "\n";
-    return 1;
-  }
-  return 0;
-}
-
-// IoU, precision and recall of a mask (PNG or PBM, non-zero = inside) against a true mask.
-int MaskScoreCommand(const std::string& mask_path, const std::string& truth_path) {
-  int mw = 0, mh = 0;
-  auto s = hair::pipeline::ScoreMaskFiles(mask_path, truth_path, &mw, &mh);
-  if (!s.ok()) return Fail(s.status());
-  json j{{"ok", true}, {"metric", "mask"}, {"mask", mask_path}, {"truth", truth_path}, {"width", mw}, {"height", mh}};
-  j.update(hair::pipeline::MaskScoreJson(*s));
-  char brief[200];
-  std::snprintf(brief, sizeof brief, "mask %dx%d: IoU %.4f, precision %.4f, recall %.4f (%zu mask, %zu true pixels)", mw, mh, s->iou, s->precision,
-                s->recall, s->mask_pixels, s->truth_pixels);
-  Print(j, brief);
-  return 0;
-}
-
 // hair-eval skull: hair-strands' skull.json against the truth's head (scene.json's head ellipsoid).
 int Roots(const std::string& est_path, const std::string& truth_dir, const std::string& stage, const std::string& calib_path, bool observed_only) {
   auto head = hair::pipeline::LoadTruthHead(truth_dir);
@@ -721,14 +590,14 @@ int main(int argc, char** argv) {
     cmd->add_option("--calibration", calib, "rig calibration whose frame the estimate is in (default: the truth's frame)")->check(CLI::ExistingFile);
   CLI11_PARSE(app, argc, argv);
   hair::SetUpLogging("hair-eval", g_json ? "warn" : "info");
-  if (*ma) return MaskScoreCommand(ma_mask, ma_truth);
+  if (*ma) return hair::tools::eval_cli::MaskScoreCommand(ma_mask, ma_truth);
   if (*ac) return Accuracy(ac_dir, truth, calib, ac_truth_rig, ac_no_cloud);
   if (*sk) return Skull(sk_path, truth, calib);
   if (*ro) return Roots(est, truth, stage, calib, observed_only);
   if (*co) return Connections(co_dir, truth, calib);
   if (*re) {
     if (re_session.empty() && re_image.empty()) return Fail(hair::InvalidArgument("realism needs --session and --truth, or --image and --mask"));
-    return Realism(re_session, truth, re_image, re_mask, re_style, re_check);
+    return hair::tools::eval_cli::Realism(re_session, truth, re_image, re_mask, re_style, re_check);
   }
   if (*pr) return PerturbRig(est, perturb_out, reference, perturb_deg, perturb_mm, seed);
   if (*d) return DslrMap(sessions, est, truth, board, square, seed);

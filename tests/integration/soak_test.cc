@@ -6,11 +6,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <string>
 
 #include "tests/integration/run_tool.h"
+#include "tests/support/test_time.h"
 
 namespace hair {
 namespace {
@@ -20,7 +23,11 @@ using nlohmann::json;
 TEST(Soak, OneMinuteOfCapturesEveryTenSecondsCompletesWithoutMemoryGrowth) {
   testing::ScopedTempDir tmp("hair-soak-test");
   const std::string summary = (tmp.path() / "soak.json").string();
-  const std::string cmd = "HAIR_BUILD=" + std::string(HAIR_BINARY_DIR) + " HAIR_SOAK_DIR=" + (tmp.path() / "run").string() + " bash " +
+  // Under a sanitizer the stations stream at SimFps() and the script's waits stretch by the time
+  // scale (tests/support/test_time.h); at full speed that is the 30 fps of a Kinect.
+  const std::string cmd = "HAIR_BUILD=" + std::string(HAIR_BINARY_DIR) + " HAIR_SOAK_DIR=" + (tmp.path() / "run").string() +
+                          " HAIR_SOAK_CAMERA_QUERY='strands=300&" + testing::SimFpsQuery() + "'" +
+                          " HAIR_TEST_TIME_SCALE=" + std::to_string(std::max(1L, std::lround(testing::TestTimeScale()))) + " bash " +
                           std::string(HAIR_SOURCE_DIR) + "/deploy/soak.sh --minutes 1 --interval-s 10 --warmup-s 20 --json " + summary + " 2>&1";
   std::string out;
   FILE* p = popen(cmd.c_str(), "r");

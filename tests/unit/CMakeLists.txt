@@ -20,6 +20,7 @@ hair_test(export_test SOURCES export/contact_sheet_test.cc export/strand_obj_tes
 hair_test(pipeline_test SOURCES pipeline/calibration_inputs_test.cc pipeline/fuse_session_test.cc pipeline/reconstruct_test.cc
   LINK hair::pipeline hair::sim nlohmann_json::nlohmann_json LABELS unit)
 hair_test(net_test SOURCES net/clock_sync_test.cc net/wire_test.cc net/convert_test.cc LINK hair::net hair::proto LABELS unit)
+hair_test(vision_test SOURCES vision/faces_test.cc LINK hair::vision LABELS unit)
 hair_test(codec_test SOURCES codec/depth_codec_test.cc codec/jpeg_region_test.cc codec/image_codec_test.cc LINK hair::codec LABELS unit)
 hair_test(node_test SOURCES node/frame_ring_test.cc node/camera_thread_test.cc node/capture_job_test.cc node/station_actor_test.cc
   node/station_test.cc node/openni2_driver/sim_uri_test.cc

@@ -340,7 +340,7 @@ TEST_F(StationActorTest, AVersionMismatchRefusesTheStationForGood) {
 
 TEST_F(StationActorTest, ADuplicateStationWaitsBeforeItsNextHello) {
   ASSERT_TRUE(Next<net::Hello>());
-  actor_->OnReject({net::RejectReason::kDuplicateStation, "station 3 is already connected"});
+  actor_->OnReject({net::RejectReason::kDuplicateStation, "station 3 is already connected"}, 0);
   const int64_t t0 = MonotonicNs();
   ASSERT_TRUE(Next<net::Hello>(2000));
   // 400 ms, less the poll time of the turn that saw it due.
@@ -350,9 +350,39 @@ TEST_F(StationActorTest, ADuplicateStationWaitsBeforeItsNextHello) {
 
 TEST_F(StationActorTest, OtherRejectsMakeAWelcomedStationSayHelloAgain) {
   Welcome();
-  actor_->OnReject({net::RejectReason::kUnauthorized, "who are you"});
+  actor_->OnReject({net::RejectReason::kUnauthorized, "who are you"}, 0);
   EXPECT_FALSE(actor_->welcomed());
   EXPECT_TRUE(Next<net::Hello>());
+  EXPECT_FALSE(actor_->refused());
+}
+
+// After a cut link the node's queued messages reach the server on its new connection before its
+// hello, and each is refused; the hello that follows is welcomed. Those refusals must not undo the
+// welcome, or every one of them starts another hello (seen under ThreadSanitizer: a station
+// flapping for seconds between hello and refusal while a capture went unanswered).
+TEST_F(StationActorTest, ARefusalOfAMessageSentBeforeTheHelloLeavesTheWelcome) {
+  auto hello = Next<net::Hello>();
+  ASSERT_TRUE(hello);
+  const uint64_t hello_id = hello->message.message_id;
+  ToStation(net::Welcome{3, "test server", 1000});
+  for (int i = 0; i < 500 && !actor_->welcomed(); ++i) actor_->Turn();
+  ASSERT_TRUE(actor_->welcomed());
+  // A message the server refuses after the hello: the server has forgotten the station.
+  auto beat = Next<net::Heartbeat>();
+  ASSERT_TRUE(beat);
+  ASSERT_GT(beat->message.message_id, hello_id);
+  actor_->OnReject({net::RejectReason::kUnspecified, "unknown station: say Hello first"}, beat->message.message_id);
+  EXPECT_FALSE(actor_->welcomed());
+  auto again = Next<net::Hello>();
+  ASSERT_TRUE(again);
+  ASSERT_GT(again->message.message_id, beat->message.message_id);
+  ToStation(net::Welcome{3, "test server", 1000});
+  for (int i = 0; i < 500 && !actor_->welcomed(); ++i) actor_->Turn();
+  ASSERT_TRUE(actor_->welcomed());
+  // A second refusal of that heartbeat, sent before the new hello, arrives after its welcome.
+  actor_->OnReject({net::RejectReason::kUnspecified, "unknown station: say Hello first"}, beat->message.message_id);
+  EXPECT_TRUE(actor_->welcomed()) << "a refusal of message " << beat->message.message_id << ", sent before hello "
+                                  << again->message.message_id << ", undid the welcome";
   EXPECT_FALSE(actor_->refused());
 }
 
