@@ -183,6 +183,21 @@ void StationActor::OnClockPong(const net::ClockPong& pong, int64_t t4_node_ns) {
 }
 
 void StationActor::OnCaptureCommand(const net::CaptureCommand& command, uint64_t message_id) {
+  // The server sends a capture again when this node comes back on a new connection (its first
+  // command, or the result, may have been lost with the old one). A repeat is answered with the
+  // same output, never with a second job: a later still would not be the one taken at T.
+  for (Job& j : jobs_)
+    if (j.capture_id == command.capture_id) {
+      spdlog::info("station {}: capture {} asked again while it runs; its result answers both", options_.station_id, command.capture_id);
+      j.repeats.push_back(message_id);
+      return;
+    }
+  for (const CaptureOutput& out : kept_)
+    if (out.result.capture_id == command.capture_id) {
+      spdlog::info("station {}: capture {} asked again; its result sent again", options_.station_id, command.capture_id);
+      SendOutput(out, message_id);
+      return;
+    }
   if (!clock_.estimate().valid) {
     Send(RefusedCapture(command, options_.station_id, "no clock estimate yet"), message_id);
     return;
@@ -196,7 +211,7 @@ void StationActor::OnCaptureCommand(const net::CaptureCommand& command, uint64_t
                command.trigger_server_ns * 1e-9, command.depth_frames);
   CaptureJob job{command, options_.station_id, clock_.estimate()};
   CaptureDevices devices{parts_.ring, parts_.still, parts_.capture_ir, parts_.world ? &*parts_.world : nullptr};
-  jobs_.push_back({message_id, std::async(std::launch::async, RunCaptureJob, options_.capture, job, devices)});
+  jobs_.push_back({message_id, command.capture_id, {}, std::async(std::launch::async, RunCaptureJob, options_.capture, job, devices)});
 }
 
 void StationActor::SendDue(int64_t now) {
@@ -250,13 +265,21 @@ void StationActor::SendFinishedJobs() {
   while (!jobs_.empty() && jobs_.front().output.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
     CaptureOutput out = jobs_.front().output.get();
     const uint64_t reply_to = jobs_.front().reply_to;
+    const std::vector<uint64_t> repeats = jobs_.front().repeats;
     jobs_.pop_front();
-    std::vector<std::string_view> views(out.blobs.begin(), out.blobs.end());
     const net::CaptureResult& r = out.result;
     spdlog::info("station {}: capture {} {} ({} blobs, max skew {:.1f} ms)", options_.station_id, r.capture_id, r.ok ? "done" : "failed: " + r.error,
                  out.blobs.size(), r.max_skew_ns * 1e-6);
-    Send(out.result, reply_to, views);
+    SendOutput(out, reply_to);
+    for (uint64_t again : repeats) SendOutput(out, again);
+    kept_.push_back(std::move(out));
+    if (kept_.size() > kKeptOutputs) kept_.pop_front();
   }
+}
+
+void StationActor::SendOutput(const CaptureOutput& out, uint64_t reply_to) {
+  std::vector<std::string_view> views(out.blobs.begin(), out.blobs.end());
+  Send(out.result, reply_to, views);
 }
 
 void StationActor::Send(net::Payload payload, uint64_t reply_to, const std::vector<std::string_view>& blobs) {

@@ -134,11 +134,17 @@ class StationActor {
  private:
   struct Job {
     uint64_t reply_to = 0;
+    std::string capture_id;
+    std::vector<uint64_t> repeats;  // the message ids of the same command sent again meanwhile
     std::future<CaptureOutput> output;
   };
+  // A capture's output stays for kKeptOutputs more captures, so that a command the server sends
+  // again (after this node came back on a new connection) gets the same frames and still.
+  static constexpr size_t kKeptOutputs = 2;
   void OnMessage(const net::Message& message);
   void SendDue(int64_t now);
   void SendFinishedJobs();
+  void SendOutput(const CaptureOutput& out, uint64_t reply_to);
   void SendPreviews();
   void Send(net::Payload payload, uint64_t reply_to = 0, const std::vector<std::string_view>& blobs = {});
 
@@ -147,6 +153,7 @@ class StationActor {
   zmq::socket_t socket_;
   ClockEstimator clock_;
   std::deque<Job> jobs_;
+  std::deque<CaptureOutput> kept_;  // the last finished captures' outputs, newest last
   bool welcomed_ = false;
   std::optional<Status> refused_;
   uint64_t next_id_ = 1, ping_seq_ = 0;

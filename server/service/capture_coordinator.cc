@@ -53,11 +53,22 @@ Result<StartedCapture> CaptureCoordinator::Start(const net::CaptureRequest& requ
     sc.command.depth_frames = c.request.depth_frames;
     sc.command.dslr = request.dslr;
     sc.command.label = request.label;
+    c.commands[id] = sc.command;
     started.commands.push_back(std::move(sc));
     c.asked.insert(id);
   }
   captures_[c.id] = std::move(c);
   return started;
+}
+
+std::vector<StationCommand> CaptureCoordinator::Unanswered(int station_id, const std::string& peer) const {
+  std::vector<StationCommand> out;
+  for (const auto& [id, c] : captures_) {
+    const auto command = c.commands.find(station_id);
+    if (command == c.commands.end() || c.results.count(station_id) || c.missing.count(station_id)) continue;
+    out.push_back({station_id, peer, command->second});
+  }
+  return out;
 }
 
 Status CaptureCoordinator::AddResult(int station_id, const net::CaptureResult& result, std::vector<std::string> blobs, uint64_t envelope_bytes) {

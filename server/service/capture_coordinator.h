@@ -48,6 +48,7 @@ struct PendingCapture {
   std::string operator_peer;  // who to answer, and to which message
   uint64_t operator_message = 0;
   std::set<int> asked;
+  std::map<int, net::CaptureCommand> commands;  // what each station asked was sent
   std::map<int, std::string> missing;  // station -> why it is not in the session
   std::map<int, StationResult> results;
   // Every station asked has a result or a reason.
@@ -81,6 +82,10 @@ class CaptureCoordinator {
   // Captures answered by all, or past their deadline at now_ns (silent stations marked), in
   // capture id order; they leave the coordinator.
   std::vector<PendingCapture> TakeDue(int64_t now_ns);
+  // The commands of the pending captures that asked station_id and have neither its result nor a
+  // reason it is missing, addressed to `peer`, in capture id order: for a station whose node came
+  // back on a new connection, since a command sent while its old one was dying is lost with it.
+  std::vector<StationCommand> Unanswered(int station_id, const std::string& peer) const;
   size_t pending() const { return captures_.size(); }
   const CaptureOptions& options() const { return options_; }
 

@@ -155,7 +155,7 @@ void CaptureServer::Actor::OnStationMessage(net::WireMessage& m) {
 
 void CaptureServer::Actor::OnHello(const net::WireMessage& m, const net::Hello& hello, int64_t now_ns) {
   const RegisteredStation* before = registry_.Find(hello.station_id);
-  const std::string live_host = before ? before->hello.hostname : "";
+  const std::string live_host = before ? before->hello.hostname : "", old_peer = before ? before->peer : "";
   Admission a = registry_.Admit(m.peer, hello, now_ns);
   if (!a.admitted) {
     if (a.reject.reason == net::RejectReason::kDuplicateStation)
@@ -167,6 +167,13 @@ void CaptureServer::Actor::OnHello(const net::WireMessage& m, const net::Hello& 
   else
     spdlog::info("station {} {} from {} ({} devices)", hello.station_id, a.resumed ? "resumed" : "registered", hello.hostname, hello.devices.size());
   Send(stations_, m.peer, m.message.message_id, net::Welcome{hello.station_id, HAIR_VERSION, 1000});
+  // A trigger sent to the old connection after the link broke never arrived: the captures still
+  // waiting for this station go again on the new one (the node runs each capture id once).
+  if (before != nullptr && old_peer != m.peer)
+    for (StationCommand& c : captures_.Unanswered(hello.station_id, m.peer)) {
+      spdlog::info("station {}: capture {} sent again on its new connection", c.station_id, c.command.capture_id);
+      Send(stations_, c.peer, 0, std::move(c.command));
+    }
 }
 
 void CaptureServer::Actor::OnHeartbeat(const RegisteredStation& s, const net::Heartbeat& beat) {

@@ -60,11 +60,19 @@ class NetnsLan : public ::testing::Test {
   // capture timeout, stretched like it.
   Shell Ctl(const std::string& args) { return Sh(env_ + " bash " + script_ + " ctl --json --timeout-ms " + testing::StretchedMsArg(15000) + " " + args); }
 
-  // The ends of the daemons' logs, for a failure message.
+  // The ends of the daemons' logs, for a failure message, and a sanitizer's first report in full
+  // (a report that stopped a daemon is longer than the end shown).
   std::string Logs() {
     std::string out;
-    for (const std::string name : {"hair-server", "hair-node-1", "hair-node-2", "hair-node-3", "hair-node-4"})
-      out += "\n--- " + name + ".log, its last 40 lines:\n" + Sh("tail -n 40 " + (tmp_.path() / (name + ".log")).string() + " 2>&1").out;
+    for (const std::string name : {"hair-server", "hair-node-1", "hair-node-2", "hair-node-3", "hair-node-4"}) {
+      const std::string log = (tmp_.path() / (name + ".log")).string();
+      out += "\n--- " + name + ".log, its last 40 lines:\n" + Sh("tail -n 40 " + log + " 2>&1").out;
+      const std::string report =
+          Sh("sed -n '/WARNING: ThreadSanitizer\\|ERROR: AddressSanitizer\\|ERROR: LeakSanitizer\\|runtime error:/,/^SUMMARY/p' " + log +
+             " 2>/dev/null | head -n 120")
+              .out;
+      if (!report.empty()) out += "--- " + name + ".log, its sanitizer report:\n" + report;
+    }
     return out;
   }
 

@@ -4,11 +4,38 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <thread>
 
 namespace hair {
 namespace {
+
+// A node encodes previews on its main thread while its still camera's thread encodes stills, the
+// first encode made on the main thread after the other thread started. Both give whole JPEGs.
+// (Under ThreadSanitizer this is the case that showed a report inside OpenCV's imgcodecs.)
+TEST(ImageCodec, JpegsEncodeOnTwoThreadsAtOnce) {
+  ColorImage small(160, 120), big(1600, 1200);
+  for (size_t i = 0; i < small.rgb.size(); ++i) small.rgb[i] = uint8_t(i * 31);
+  for (size_t i = 0; i < big.rgb.size(); ++i) big.rgb[i] = uint8_t(i * 17);
+  std::atomic<bool> go{false};
+  std::atomic<int> big_ok{0};
+  std::thread still([&] {
+    while (!go) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    for (int k = 0; k < 4; ++k)
+      if (auto j = EncodeColorJpeg(big, 90); j.ok() && DecodeColor(*j).ok()) ++big_ok;
+  });
+  int small_ok = 0;
+  for (int k = 0; k < 40; ++k) {
+    if (auto j = EncodeColorJpeg(small, 80); j.ok() && DecodeColor(*j).ok()) ++small_ok;
+    go = true;
+  }
+  still.join();
+  EXPECT_EQ(small_ok, 40);
+  EXPECT_EQ(big_ok, 4);
+}
 
 TEST(ImageCodec, DepthPngIsLossless) {
   DepthImage d(64, 48, 1e-3);

@@ -10,8 +10,11 @@
 
 #include <atomic>
 
+#include "common/codec/image_codec.h"
 #include "common/core/clock.h"
 #include "common/sim/rig.h"
+#include "node/capture_job.h"
+#include "node/devices/dslr_source.h"
 
 namespace hair::node {
 namespace {
@@ -137,6 +140,24 @@ TEST(MakeHeartbeat, StateCameraAndClockInTheUnitsOfTheWire) {
   EXPECT_EQ(MakeHeartbeat(in).state, net::StationState::kCapturing);
 }
 
+// A still camera that counts its shots and names each in its settings.
+class CountingDslr : public DslrSource {
+ public:
+  explicit CountingDslr(std::atomic<int>* shots) : shots_(shots) {}
+  Result<DslrStill> Capture() override {
+    DslrStill s;
+    HAIR_ASSIGN_OR_RETURN(s.jpeg, EncodeColorJpeg(ColorImage(16, 8)));
+    s.width = 16;
+    s.height = 8;
+    s.settings = {{"shot", std::to_string(++*shots_)}};
+    return s;
+  }
+  std::string Describe() const override { return "counting camera"; }
+
+ private:
+  std::atomic<int>* shots_;
+};
+
 // The server's side of an actor: an inproc ROUTER, and the actor turned while waiting for it.
 class StationActorTest : public ::testing::Test {
  protected:
@@ -158,6 +179,7 @@ class StationActorTest : public ::testing::Test {
     parts.hello.station_id = 3;
     parts.hello.hostname = "test";
     parts.ring = &ring_;
+    parts.still = std::make_shared<StillCamera>(std::make_unique<CountingDslr>(&shots_), "sim");
     parts.camera_status = [this] { return CameraStatus{30, ring_.size(), ring_.capacity(), 0, ""}; };
     actor_ = std::make_unique<StationActor>(options_, std::move(parts), std::move(dealer));
   }
@@ -212,6 +234,7 @@ class StationActorTest : public ::testing::Test {
   std::string peer_;
   FrameRing ring_{90};
   StationActorOptions options_;
+  std::atomic<int> shots_{0};  // before the actor, which holds the camera that counts into it
   std::unique_ptr<StationActor> actor_;
 };
 
@@ -283,6 +306,42 @@ TEST_F(StationActorTest, ACaptureRunsAsAJobAndItsReplyCarriesTheBlobs) {
   ASSERT_EQ(reply->blobs.size(), 2u);
   EXPECT_EQ(r.blobs[0].name, "depth");
   EXPECT_EQ(reply->blobs[0].size(), r.blobs[0].size_bytes);
+  EXPECT_EQ(actor_->jobs_in_flight(), 0u);
+}
+
+// The server sends a capture again when the node comes back on a new connection. A repeat, while
+// the capture runs or after it, is answered with the same output and starts no second job.
+TEST_F(StationActorTest, ARepeatedCaptureIsAnsweredWithTheSameOutputAndNoSecondJob) {
+  Welcome();
+  SyncClock();
+  net::CaptureCommand c;
+  c.capture_id = "c7";
+  c.kind = net::CaptureKind::kHair;
+  c.trigger_server_ns = FillRing();
+  c.depth_frames = 4;
+  c.dslr = true;
+  ToStation(c, 70);
+  ToStation(c, 71);  // at once: the job may still be running, or done
+  auto first = Next<net::CaptureResult>(5000);
+  auto second = Next<net::CaptureResult>(5000);
+  ASSERT_TRUE(first && second);
+  EXPECT_EQ(first->message.reply_to, 70u);
+  EXPECT_EQ(second->message.reply_to, 71u);
+  ToStation(c, 72);  // after it: from the kept output
+  auto third = Next<net::CaptureResult>(5000);
+  ASSERT_TRUE(third);
+  EXPECT_EQ(third->message.reply_to, 72u);
+  for (const auto* r : {&*second, &*third}) {
+    const auto& a = std::get<net::CaptureResult>(first->message.payload);
+    const auto& b = std::get<net::CaptureResult>(r->message.payload);
+    EXPECT_TRUE(b.ok) << b.error;
+    EXPECT_EQ(b.capture_id, "c7");
+    EXPECT_EQ(b.frames.size(), a.frames.size());
+    EXPECT_EQ(r->blobs, first->blobs) << "a repeat carries the same frames";
+    EXPECT_EQ(b.dslr_settings.at("shot"), "1") << "a repeat carries the still taken at T";
+  }
+  EXPECT_EQ(shots_.load(), 1) << "one still for the three commands";
+  EXPECT_FALSE(Next<net::CaptureResult>(500)) << "one answer per command";
   EXPECT_EQ(actor_->jobs_in_flight(), 0u);
 }
 

@@ -101,6 +101,31 @@ TEST(CaptureCoordinator, DueWhenEveryStationAnswered) {
   EXPECT_EQ(c.pending(), 0u);
 }
 
+// A station whose node came back on a new connection gets again the commands it has not answered.
+TEST(CaptureCoordinator, TheUnansweredCommandsOfAStationGoAgainToItsNewPeer) {
+  StationRegistry reg = TwoStations();
+  CaptureCoordinator c(Times(15000, 300));
+  auto first = c.Start({"head"}, reg, "op", 7, 1000 * kMs, kWall);
+  auto second = c.Start({"back"}, reg, "op", 8, 1100 * kMs, kWall);
+  ASSERT_TRUE(first.ok() && second.ok());
+  ASSERT_TRUE(c.AddResult(2, OkResult(first->capture_id, 2, 1), {"png"}, 10).ok());
+  auto again = c.Unanswered(2, "peer-2-new");
+  ASSERT_EQ(again.size(), 1u) << "station 2 answered the first capture";
+  EXPECT_EQ(again[0].station_id, 2);
+  EXPECT_EQ(again[0].peer, "peer-2-new");
+  EXPECT_EQ(again[0].command.capture_id, second->capture_id);
+  EXPECT_EQ(again[0].command.trigger_server_ns, 1400 * kMs);
+  EXPECT_EQ(again[0].command.label, "back");
+  auto both = c.Unanswered(1, "peer-1-new");
+  ASSERT_EQ(both.size(), 2u);
+  EXPECT_EQ(both[0].command.capture_id, first->capture_id);
+  EXPECT_EQ(both[1].command.capture_id, second->capture_id);
+  EXPECT_TRUE(c.Unanswered(3, "peer-3").empty()) << "station 3 was never asked";
+  // Past the deadlines both captures leave, and nothing is owed.
+  EXPECT_EQ(c.TakeDue(20000 * kMs).size(), 2u);
+  EXPECT_TRUE(c.Unanswered(1, "peer-1-new").empty());
+}
+
 TEST(CaptureCoordinator, ABlobCountMismatchMakesTheStationMissing) {
   StationRegistry reg = TwoStations();
   CaptureCoordinator c;
