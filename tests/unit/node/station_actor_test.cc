@@ -210,6 +210,17 @@ class StationActorTest : public ::testing::Test {
     for (int i = 0; i < 500 && !actor_->welcomed(); ++i) actor_->Turn();
     ASSERT_TRUE(actor_->welcomed());
   }
+  // Welcomed, the clock known and the ring full: a 4-frame hair capture at the newest frame.
+  net::CaptureCommand ReadyForACapture(const std::string& capture_id) {
+    Welcome();
+    SyncClock();
+    net::CaptureCommand c;
+    c.capture_id = capture_id;
+    c.kind = net::CaptureKind::kHair;
+    c.trigger_server_ns = FillRing();
+    c.depth_frames = 4;
+    return c;
+  }
   // A clock sample with the server clock equal to the node clock and a 0.1 ms round trip.
   void SyncClock() {
     const int64_t t1 = MonotonicNs();
@@ -284,13 +295,7 @@ TEST_F(StationActorTest, ACaptureBeforeTheClockIsKnownIsRefusedAtOnce) {
 }
 
 TEST_F(StationActorTest, ACaptureRunsAsAJobAndItsReplyCarriesTheBlobs) {
-  Welcome();
-  SyncClock();
-  net::CaptureCommand c;
-  c.capture_id = "c2";
-  c.kind = net::CaptureKind::kHair;
-  c.trigger_server_ns = FillRing();
-  c.depth_frames = 4;
+  net::CaptureCommand c = ReadyForACapture("c2");
   ToStation(c, 43);
   auto reply = Next<net::CaptureResult>(5000);
   ASSERT_TRUE(reply);
@@ -312,13 +317,7 @@ TEST_F(StationActorTest, ACaptureRunsAsAJobAndItsReplyCarriesTheBlobs) {
 // The server sends a capture again when the node comes back on a new connection. A repeat, while
 // the capture runs or after it, is answered with the same output and starts no second job.
 TEST_F(StationActorTest, ARepeatedCaptureIsAnsweredWithTheSameOutputAndNoSecondJob) {
-  Welcome();
-  SyncClock();
-  net::CaptureCommand c;
-  c.capture_id = "c7";
-  c.kind = net::CaptureKind::kHair;
-  c.trigger_server_ns = FillRing();
-  c.depth_frames = 4;
+  net::CaptureCommand c = ReadyForACapture("c7");
   c.dslr = true;
   ToStation(c, 70);
   ToStation(c, 71);  // at once: the job may still be running, or done
