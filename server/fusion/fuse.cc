@@ -50,9 +50,10 @@ PoseError FarthestCorrection(const std::vector<RigidTransform>& a, const std::ve
   return far;
 }
 
-// The refined pose with the part of its move along a direction the data does not determine taken
-// out: a turn about the weakest twist of an undetermined station (a round head's vertical axis)
-// is where ICP slides freely, so it is no evidence that the calibration moved.
+}  // namespace
+
+// A turn about the weakest twist of an undetermined station (a round head's vertical axis) is
+// where ICP slides freely, so it is no evidence that the calibration moved.
 RigidTransform DeterminedPart(const StationObservability& ob, const RigidTransform& given, const RigidTransform& refined) {
   if (!ob.computed || ob.determined || !(ob.size_m > 0)) return refined;
   const RigidTransform delta = refined * given.Inverse();
@@ -68,6 +69,8 @@ RigidTransform DeterminedPart(const StationObservability& ob, const RigidTransfo
   const RigidTransform kept(r, ob.centroid_rig + x.tail<3>() - r * ob.centroid_rig);
   return kept * given;
 }
+
+namespace {
 
 // [v]x, the matrix of the cross product v x .
 Eigen::Matrix3d Skew(const Eigen::Vector3d& v) {

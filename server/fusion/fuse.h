@@ -116,6 +116,12 @@ struct StationObservability {
   std::string Describe() const;  // "turn about an axis 3 deg from vertical, 12 mm from the centre", ...
 };
 
+// `refined` with the part of its move from `given` along the station's weakest direction taken out
+// (the component of the move's twist, [w * size_m, v] about centroid_rig, along weakest_twist); for
+// a determined station, or one without observability, `refined` itself. The drift warning uses it,
+// and hair-eval calibration --fusion uses it to score a pose along the directions the data determines.
+RigidTransform DeterminedPart(const StationObservability& ob, const RigidTransform& given, const RigidTransform& refined);
+
 // The refined pose against the given calibration, and whether that is a drift to warn about.
 struct StationDrift {
   bool computed = false;  // false when the refinement did not run or the pose graph failed

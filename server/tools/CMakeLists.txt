@@ -4,7 +4,7 @@ hair_library(tool_output
   PUBLIC_LINK hair::core nlohmann_json::nlohmann_json)
 hair_tool(hair-sim SOURCES hair_sim_main.cc
   LINK hair::sim hair::export hair::tool_output CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
-hair_tool(hair-eval SOURCES hair_eval_main.cc hair_eval_photos.cc
+hair_tool(hair-eval SOURCES hair_eval_main.cc hair_eval_rig.cc hair_eval_photos.cc
   LINK hair::eval hair::pipeline hair::calib hair::io hair::tool_output CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)
 hair_tool(hair-session SOURCES hair_session_main.cc
   LINK hair::io hair::tool_output CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json)

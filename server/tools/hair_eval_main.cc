@@ -1,12 +1,11 @@
 // hair-eval: every accuracy figure of DESIGN §7, measured against the simulator's truth/. The
-// command line, and the scores of rigs, clouds, strands, skulls and roots; the scores of photos
-// and masks are in hair_eval_photos.cc.
+// command line, and the scores of clouds, strands, skulls and roots; the scores of rigs are in
+// hair_eval_rig.cc, those of photos and masks in hair_eval_photos.cc.
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <iostream>
 #include <nlohmann/json.hpp>
-#include <random>
 
 #include "common/codec/image_codec.h"
 #include "common/core/logging.h"
@@ -74,47 +73,6 @@ hair::Result<std::vector<hair::Strand>> LoadStrands(const fs::path& p, const std
   if (observed_only)
     return hair::InvalidArgument(p.string() + ": --observed-only needs a strands.json estimate (a .hair file does not mark extrapolated points)");
   return hair::ReadStrandFile(p, float(scale));
-}
-
-int Calibration(const std::string& est_path, const std::string& truth_path, int reference) {
-  auto est = hair::ReadRigCalibration(est_path);
-  if (!est.ok()) return Fail(est.status());
-  auto truth = hair::ReadRigCalibration(truth_path);
-  if (!truth.ok()) return Fail(truth.status());
-  hair::eval::CalibrationErrorOptions o;
-  o.reference_station = reference;
-  auto r = hair::eval::CompareCalibration(o, *est, *truth);
-  if (!r.ok()) return Fail(r.status());
-  json st = json::array();
-  for (const auto& s : r->stations)
-    st.push_back({{"station", s.station_id},
-                  {"rotation_error_deg", s.rotation_deg},
-                  {"translation_error_mm", s.translation_mm},
-                  {"rgb_from_depth_rotation_error_deg", s.rgb_from_depth_rotation_deg},
-                  {"rgb_from_depth_translation_error_mm", s.rgb_from_depth_translation_mm},
-                  {"dslr_from_rgb_rotation_error_deg", s.dslr_from_rgb_rotation_deg},
-                  {"dslr_from_rgb_translation_error_mm", s.dslr_from_rgb_translation_mm},
-                  {"depth_focal_error_px", s.depth_focal_error_px},
-                  {"rgb_focal_error_px", s.rgb_focal_error_px},
-                  {"dslr_focal_error_px", s.dslr_focal_error_px},
-                  {"depth_principal_point_error_px", s.depth_principal_error_px},
-                  {"rgb_principal_point_error_px", s.rgb_principal_error_px},
-                  {"dslr_principal_point_error_px", s.dslr_principal_error_px},
-                  {"ir_offset_error_px", s.ir_offset_error_px}});
-  json j{{"ok", true},
-         {"metric", "calibration"},
-         {"estimate", est_path},
-         {"truth", truth_path},
-         {"reference_station", reference},
-         {"stations", st},
-         {"max_rotation_error_deg", r->max_rotation_deg},
-         {"max_translation_error_mm", r->max_translation_mm},
-         {"missing_stations", r->missing_stations},
-         {"residuals", r->residuals},
-         {"loop_closure_rotation_deg", r->loop_closure_rotation_deg},
-         {"loop_closure_translation_mm", r->loop_closure_translation_mm}};
-  Print(j, r->BriefReport());
-  return 0;
 }
 
 // The rigid move from a calibration's rig frame into the truth's (truth/rig.yaml beside the
@@ -317,38 +275,6 @@ int DslrMap(const std::vector<std::string>& session_dirs, const std::string& est
   return 0;
 }
 
-// Moves every station but the reference by exactly rotation_deg (about a random axis, about the
-// station's own origin) and translation_mm (in a random direction): a calibration gone stale by
-// a known amount, for testing how far a refinement brings it back.
-int PerturbRig(const std::string& in, const std::string& out, int reference, double rotation_deg, double translation_mm, uint64_t seed) {
-  auto rig = hair::ReadRigCalibration(in);
-  if (!rig.ok()) return Fail(rig.status());
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> g(0, 1);
-  auto random_unit = [&] {
-    Eigen::Vector3d v(g(rng), g(rng), g(rng));
-    return Eigen::Vector3d(v.normalized());
-  };
-  json rows = json::array();
-  for (auto& st : rig->stations) {
-    if (st.station_id == reference) continue;
-    const Eigen::Vector3d axis = random_unit(), dir = random_unit();
-    const Eigen::Quaterniond dq(Eigen::AngleAxisd(hair::DegToRad(rotation_deg), axis));
-    // rig_from_station' = rig_from_station * station_from_moved: the station turns about its own origin.
-    const hair::RigidTransform moved(dq, Eigen::Vector3d::Zero());
-    st.rig_from_station = st.rig_from_station * moved;
-    st.rig_from_station.translation += dir * translation_mm * 1e-3;
-    rows.push_back({{"station", st.station_id}, {"axis", {axis.x(), axis.y(), axis.z()}}, {"direction", {dir.x(), dir.y(), dir.z()}}});
-  }
-  rig->source +=
-      ", perturbed by " + std::to_string(rotation_deg) + " deg and " + std::to_string(translation_mm) + " mm (seed " + std::to_string(seed) + ")";
-  auto w = hair::WriteRigCalibration(out, *rig);
-  if (!w.ok()) return Fail(w);
-  Print(json{{"ok", true}, {"out", out}, {"rotation_deg", rotation_deg}, {"translation_mm", translation_mm}, {"seed", seed}, {"stations", rows}},
-        "wrote " + out);
-  return 0;
-}
-
 // hair-eval skull: hair-strands' skull.json against the truth's head (scene.json's head ellipsoid).
 int Roots(const std::string& est_path, const std::string& truth_dir, const std::string& stage, const std::string& calib_path, bool observed_only) {
   auto head = hair::pipeline::LoadTruthHead(truth_dir);
@@ -488,6 +414,10 @@ int main(int argc, char** argv) {
   c->add_option("--estimate", est, "rig calibration to score (YAML)")->required()->check(CLI::ExistingFile);
   c->add_option("--truth", truth, "the simulator's truth/rig.yaml")->required()->check(CLI::ExistingFile);
   c->add_option("--reference", reference, "station that fixes the common frame");
+  std::string fusion_json;
+  c->add_option("--fusion", fusion_json,
+                "hair-fuse's fusion.json for this estimate: also each station's error with the move along its weakest direction taken out")
+      ->check(CLI::ExistingFile);
   auto* p = app.add_subcommand("cloud", "distance from a cloud (PLY) to the true head and hair surface");
   p->add_option("--cloud", cloud, "reconstructed cloud, PLY")->required()->check(CLI::ExistingFile);
   p->add_option("--truth", truth, "truth folder of the session (truth/<session>)")->required()->check(CLI::ExistingDirectory);
@@ -599,9 +529,9 @@ int main(int argc, char** argv) {
     if (re_session.empty() && re_image.empty()) return Fail(hair::InvalidArgument("realism needs --session and --truth, or --image and --mask"));
     return hair::tools::eval_cli::Realism(re_session, truth, re_image, re_mask, re_style, re_check);
   }
-  if (*pr) return PerturbRig(est, perturb_out, reference, perturb_deg, perturb_mm, seed);
+  if (*pr) return hair::tools::eval_cli::PerturbRig(est, perturb_out, reference, perturb_deg, perturb_mm, seed);
   if (*d) return DslrMap(sessions, est, truth, board, square, seed);
-  if (*c) return Calibration(est, truth, reference);
+  if (*c) return hair::tools::eval_cli::Calibration(est, truth, reference, fusion_json);
   if (*p) return Cloud(cloud, truth, calib);
   if (*an) return Annotate(truth, calib, an_out, an_o);
   return Strands(est, truth, visible, stage, est_scale, truth_scale, calib, observed_only);

@@ -148,6 +148,30 @@ TEST(HairFuse, RefinementFromAPerturbedCalibrationIsReported) {
   } else {
     EXPECT_DOUBLE_EQ(rms_end, rms_stale) << j["decision"];
   }
+  // The same poses scored along the directions the data determines (fusion.json's weakest
+  // direction of each station taken out): every station but the reference, a determined one whole.
+  const fs::path fusion_json = c.out / "fused-perturbed" / "fusion.json";
+  auto d = RunTool("server/tools/hair-eval", "--json calibration --estimate " + (c.out / "fused-perturbed" / "rig-fused.yaml").string() +
+                                                 " --truth " + c.rig.string() + " --fusion " + fusion_json.string());
+  ASSERT_EQ(d.exit_code, 0) << d.out;
+  const json dp = json::parse(d.out)["determined_part"];
+  ASSERT_EQ(dp["stations"].size(), 3u) << dp;
+  for (const auto& st : dp["stations"]) {
+    EXPECT_TRUE(st["observability"].get<bool>()) << st;
+    EXPECT_GE(st["determined_rotation_error_deg"].get<double>(), 0) << st;
+    if (st["determined"].get<bool>()) {
+      EXPECT_DOUBLE_EQ(st["determined_rotation_error_deg"].get<double>(), st["rotation_error_deg"].get<double>());
+    }
+  }
+  std::cout << "along the determined directions: at most " << dp["max_rotation_error_deg"] << " deg, " << dp["max_translation_error_mm"] << " mm\n";
+  {
+    std::ofstream bad(c.out / "not-fusion.json");
+    bad << "[1, 2]";
+  }
+  auto bad = RunTool("server/tools/hair-eval", "--json calibration --estimate " + perturbed.string() + " --truth " + c.rig.string() + " --fusion " +
+                                                   (c.out / "not-fusion.json").string());
+  EXPECT_EQ(bad.exit_code, 2) << bad.out;
+  EXPECT_NE(bad.out.find("not a fusion.json"), std::string::npos) << bad.out;
   std::cout << "from 1 deg / 10 mm: " << j["decision"].get<std::string>() << "; cloud RMS " << rms_stale << " -> " << rms_end << " mm; poses now "
             << end["max_rotation_error_deg"] << " deg, " << end["max_translation_error_mm"]
             << " mm from the truth (the issue's 0.3 deg / 3 mm is not met)\n";

@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
+#include "common/core/units.h"
+
 namespace hair::fusion {
 namespace {
 
@@ -31,6 +35,31 @@ TEST(FusionOptions, DriftAndDeterminedThresholdsAreChecked) {
   s = o.Validate();
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.message().find("determined_min_eigen_ratio"), std::string::npos) << s.message();
+}
+
+// A move along the weakest direction (here a turn about the vertical axis through the points'
+// centroid) is taken out; the rest of the move stays; a determined station keeps all of it.
+TEST(DeterminedPart, TakesOutTheMoveAlongTheWeakestDirectionOnly) {
+  StationObservability ob;
+  ob.computed = true;
+  ob.size_m = 0.1;
+  ob.centroid_rig = Eigen::Vector3d(0.2, 0.0, 1.0);
+  const double weakest[6] = {0, 1, 0, 0, 0, 0};  // [w * size_m, v]: a pure turn about +y
+  std::copy(weakest, weakest + 6, ob.weakest_twist);
+  const RigidTransform given(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.5, 0.1, 0.3));
+  // The move: 1 degree about the vertical through the centroid, then 2 mm along x.
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(DegToRad(1.0), Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const RigidTransform about_centroid(turn, ob.centroid_rig - turn * ob.centroid_rig);
+  const RigidTransform shift(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.002, 0, 0));
+  const RigidTransform refined = shift * about_centroid * given;
+  const RigidTransform kept = DeterminedPart(ob, given, refined) * given.Inverse();  // the move kept
+  EXPECT_LT(kept.RotationAngleDeg(), 1e-6) << "the turn about the weak axis is taken out";
+  const Eigen::Vector3d moved = kept * ob.centroid_rig - ob.centroid_rig;
+  EXPECT_NEAR(moved.x(), 0.002, 1e-9) << "the shift stays";
+  EXPECT_NEAR(moved.tail<2>().norm(), 0, 1e-9);
+  ob.determined = true;
+  const RigidTransform whole = DeterminedPart(ob, given, refined) * given.Inverse();
+  EXPECT_NEAR(whole.RotationAngleDeg(), 1.0, 1e-6) << "a determined station keeps its whole move";
 }
 
 TEST(FuseStations, NamesAStationTheRigFileLacks) {
