@@ -46,7 +46,10 @@ supp="$(pwd)/tests/sanitizers"
 export ASAN_OPTIONS="abort_on_error=1:detect_leaks=1:strict_string_checks=1:check_initialization_order=1"
 export LSAN_OPTIONS="suppressions=$supp/lsan.supp:print_suppressions=0"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
-export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$supp/tsan.supp"
+# history_size=7: the longest access history, so that the earlier access of a report still has its
+# stack; a report whose earlier stack is lost cannot be matched to the tsan.supp lines (libsodium's
+# and libzmq's hand-overs showed so on a loaded run).
+export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:history_size=7:suppressions=$supp/tsan.supp"
 export HAIR_TEST_TIME_SCALE="${HAIR_TEST_TIME_SCALE:-$scale}"
 cmake --build "$dir" -j "$(nproc)" ${targets[@]+--target "${targets[@]}"}
 cd "$dir"
