@@ -265,7 +265,7 @@ void StationActor::SendFinishedJobs() {
   while (!jobs_.empty() && jobs_.front().output.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
     CaptureOutput out = jobs_.front().output.get();
     const uint64_t reply_to = jobs_.front().reply_to;
-    const std::vector<uint64_t> repeats = jobs_.front().repeats;
+    const std::vector<uint64_t> repeats = std::move(jobs_.front().repeats);
     jobs_.pop_front();
     const net::CaptureResult& r = out.result;
     spdlog::info("station {}: capture {} {} ({} blobs, max skew {:.1f} ms)", options_.station_id, r.capture_id, r.ok ? "done" : "failed: " + r.error,

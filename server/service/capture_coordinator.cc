@@ -13,7 +13,7 @@ Status CaptureOptions::Validate() const {
 }
 
 bool PendingCapture::Answered() const {
-  for (int id : asked)
+  for (const auto& [id, command] : commands)
     if (!results.count(id) && !missing.count(id)) return false;
   return true;
 }
@@ -55,7 +55,6 @@ Result<StartedCapture> CaptureCoordinator::Start(const net::CaptureRequest& requ
     sc.command.label = request.label;
     c.commands[id] = sc.command;
     started.commands.push_back(std::move(sc));
-    c.asked.insert(id);
   }
   captures_[c.id] = std::move(c);
   return started;
@@ -101,7 +100,7 @@ std::vector<PendingCapture> CaptureCoordinator::TakeDue(int64_t now_ns) {
       ++it;
       continue;
     }
-    for (int id : c.asked)
+    for (const auto& [id, command] : c.commands)
       if (!c.results.count(id) && !c.missing.count(id)) c.missing[id] = "no result within " + std::to_string(options_.capture_timeout_ms) + " ms";
     due.push_back(std::move(c));
     it = captures_.erase(it);

@@ -7,7 +7,6 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
-#include <set>
 #include <string>
 #include <vector>
 
@@ -47,8 +46,7 @@ struct PendingCapture {
   int64_t wall_ns = 0;        // when it was asked for, UTC: names the session
   std::string operator_peer;  // who to answer, and to which message
   uint64_t operator_message = 0;
-  std::set<int> asked;
-  std::map<int, net::CaptureCommand> commands;  // what each station asked was sent
+  std::map<int, net::CaptureCommand> commands;  // the stations asked, and the command each was sent
   std::map<int, std::string> missing;  // station -> why it is not in the session
   std::map<int, StationResult> results;
   // Every station asked has a result or a reason.

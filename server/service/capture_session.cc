@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <set>
 #include <span>
 
 #include "common/codec/depth_codec.h"
@@ -116,7 +117,8 @@ Result<WrittenSession> WriteCaptureSession(const std::filesystem::path& session_
   m.software_version = std::string("hair-server ") + HAIR_VERSION;
   m.source = "rig";
   m.depth_unit_m = kSessionDepthUnitM;
-  std::set<int> all = c.asked;
+  std::set<int> all;
+  for (const auto& [id, command] : c.commands) all.insert(id);
   for (const auto& [id, why] : c.missing) all.insert(id);
   for (int id : all) {
     auto [ms, sk] = StationEntry(writer, c, id, registry.Find(id), out.warnings);

@@ -40,8 +40,6 @@ Result<fusion::StationObservability> ReadObservability(const json& st, const std
   return ob;
 }
 
-}  // namespace
-
 // Each station's pose error after its refined pose's move along its weakest direction (fusion.json's
 // weakest_twist) is taken out: what the data determines. A determined station keeps its whole error.
 // The estimate's rig frame is mapped onto the truth's through the reference station, the twist with it.
@@ -87,6 +85,8 @@ Result<std::pair<json, std::string>> DeterminedErrors(const std::string& fusion_
   std::snprintf(brief, sizeof brief, "along the directions the data determines: at most %.3f deg, %.2f mm", worst_deg, worst_mm);
   return std::make_pair(json{{"stations", rows}, {"max_rotation_error_deg", worst_deg}, {"max_translation_error_mm", worst_mm}}, std::string(brief));
 }
+
+}  // namespace
 
 int Calibration(const std::string& est_path, const std::string& truth_path, int reference, const std::string& fusion_json) {
   auto est = ReadRigCalibration(est_path);

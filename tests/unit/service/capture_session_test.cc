@@ -68,7 +68,7 @@ PendingCapture Capture(std::initializer_list<int> asked) {
   c.id = "cap-test-1";
   c.request = {"head", net::CaptureKind::kCalibration, 8, true};
   c.wall_ns = kWall;
-  c.asked = asked;
+  for (int id : asked) c.commands[id] = {};
   return c;
 }
 
