@@ -5,7 +5,7 @@
 
 find_package(Threads REQUIRED)
 find_package(Protobuf REQUIRED)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d objdetect)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d objdetect ximgproc)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(PCL 1.12 REQUIRED COMPONENTS common io kdtree search filters features)
 find_package(OpenSSL REQUIRED)

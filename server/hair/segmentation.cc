@@ -2,6 +2,7 @@
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/ximgproc/edge_filter.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -343,6 +344,24 @@ cv::Mat CleanHair(const SegmentationOptions& o, const cv::Mat& gc, int* largest)
   return hair;
 }
 
+// The mask's edge snapped to the photo's (SegmentationOptions::guided_*): a guided filter of the
+// mask on its bounding box grown by two radii, the photo's colour as the guide. Returns the
+// radius used (0: none).
+int SnapEdgeToPhoto(const SegmentationOptions& o, const ColorImage& photo, const PixelBox& head, Mask* mask) {
+  const int radius = int(std::lround(o.guided_radius_fraction * head.width));
+  if (radius < 1) return 0;
+  cv::Mat m(mask->height, mask->width, CV_8UC1, mask->data.data());
+  cv::Rect box = cv::boundingRect(m);
+  if (box.empty()) return 0;
+  box = cv::Rect(box.x - 2 * radius, box.y - 2 * radius, box.width + 4 * radius, box.height + 4 * radius) & cv::Rect(0, 0, m.cols, m.rows);
+  cv::Mat soft, snapped;
+  m(box).convertTo(soft, CV_32F, 1.0 / 255);
+  cv::ximgproc::guidedFilter(Wrap(photo)(box), soft, snapped, radius, o.guided_eps * 255.0 * 255.0);
+  cv::Mat hair = snapped > float(o.guided_threshold);
+  hair.copyTo(m(box));
+  return radius;
+}
+
 // The head box the default works around: the priors' box, else the head region's bounding box,
 // else the whole photo; clipped to the photo (empty when nothing of it is in the photo).
 PixelBox HeadBoxOf(const ColorImage& photo, const SegmentationPriors& priors, PixelBox* asked) {
@@ -381,6 +400,9 @@ Status SegmentationOptions::Validate() const {
   if (band_px < 1) return bad("band_px must be >= 1");
   if (!(prior_weight >= 0)) return bad("prior_weight must be >= 0");
   if (!(strand_reach_fraction >= 0)) return bad("strand_reach_fraction must be >= 0");
+  if (!(guided_radius_fraction >= 0)) return bad("guided_radius_fraction must be >= 0");
+  if (!(guided_eps > 0)) return bad("guided_eps must be > 0");
+  if (!(guided_threshold > 0 && guided_threshold < 1)) return bad("guided_threshold must be in (0, 1)");
   return Status::Ok();
 }
 
@@ -437,6 +459,7 @@ Result<SegmentationResult> SegmentHair(const SegmentationOptions& o, const Color
     const cv::Mat refined = RefineBoundary(o, w, hair, fgd_model, bgd_model, o.skin_veto && w.skin_test);
     r.mask = ToPhotoMask(refined, w.part, photo.width, photo.height, 0.5);
   }
+  r.summary.guided_radius_px = SnapEdgeToPhoto(o, photo, head, &r.mask);
   std::ostringstream msg;
   msg << (has_region ? "head region" : "head box") << " prior, " << n_hair << " hair and " << n_bg << " background seeds at scale " << w.scale;
   if (w.texture_seeds) msg << " (few pixels oriented: textured ones seeded hair too)";

@@ -30,7 +30,7 @@ struct SegmentationPriors {
 // The default: GrabCut (OpenCV) on a working copy, seeded as definite background outside the
 // (dilated) head region, probable hair where the texture is strongly oriented and not
 // skin-coloured, probable background elsewhere inside; then the largest hair parts, holes filled,
-// and an upsampling of the soft mask to the photo's resolution.
+// an upsampling of the soft mask to the photo's resolution, and an edge snap by a guided filter.
 struct SegmentationOptions {
   // The working copy: the photo's part around the head box, shrunk so that the photo would be at
   // most this wide, px (>= 64). The DSLR's 4752 px shrink by ~7.4 at 640: GrabCut's cost; the
@@ -92,12 +92,23 @@ struct SegmentationOptions {
   // mask's lean (-1 outside .. +1 inside) is positive.
   double refine_scale = 0.5;
   int band_px = 3;
-  double prior_weight = 2.0;
+  double prior_weight = 1.0;
   // Beyond the band, up to this share of the head box's width (>= 0, 0 = none) outside the mask,
   // pixels of the prior region that are oriented at the refinement scale (min_coherence,
   // min_energy) and that the colour models call hair join the mask where they touch it: thin
   // strands at the silhouette, strand tips over the shoulders.
   double strand_reach_fraction = 0.12;
+  // Last, the mask's edge snaps to the photo's: a guided filter (OpenCV ximgproc) of the mask,
+  // with the photo as its guide at the photo's scale, thresholded at guided_threshold (0..1). The
+  // filter fits the mask as a linear function of the colour in each window, so the gaps between
+  // wisps and a shadowed temple that the coarse mask filled drop out where their colour differs
+  // from the hair beside them. Window radius as a share of the head box's width (>= 0, 0 = none;
+  // 0.02 is 25 px on a DSLR head, 8 px on a 400 px portrait), regularisation guided_eps in
+  // (grey level / 255)^2 (> 0): below it a window's colour variance is noise and the mask there
+  // stays as it was. A threshold above one half drops what the filter leaves doubtful.
+  double guided_radius_fraction = 0.02;
+  double guided_eps = 0.001;
+  double guided_threshold = 0.55;
   Status Validate() const;
 };
 

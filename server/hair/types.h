@@ -42,6 +42,7 @@ struct SegmentationSummary : StageSummary {
   bool skin_test = false;      // default: the skin test vetoed hair (off when the hair is skin-coloured)
   bool backdrop_test = false;  // default: the backdrop test vetoed hair (off when the hair is backdrop-like)
   bool texture_seeds = false;  // default: textured pixels seeded hair, too few being oriented (kinky hair)
+  int guided_radius_px = 0;     // default: the edge snap's window radius, photo px (0 = none)
 };
 
 struct SegmentationResult {

@@ -116,6 +116,7 @@ int Segment(const SegmentArgs& a) {
          {"hair_share", share},
          {"work_scale", s.work_scale},
          {"texture_seeds", s.texture_seeds},
+         {"guided_radius_px", s.guided_radius_px},
          {"termination", hair::TerminationName(s.termination)},
          {"message", s.message},
          {"time_s", s.time_s},

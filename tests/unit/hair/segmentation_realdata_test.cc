@@ -22,7 +22,8 @@ const char* const kPhotos[] = {"figaro_00001", "figaro_00004", "figaro_00152", "
 // cascade takes a patch of shoulder for a face; 00451: a close-up of kinky hair filling the
 // photo, no backdrop to seed from); with the strand reach 0.98, 0.62, 0.96, 0.89, 0.92, 0, 0.
 // Since a face whose box holds little of the hair-like texture is doubtful (00304) and kinky hair
-// is seeded by its texture (00451): 0.98, 0.62, 0.96, 0.89, 0.92, 0.91, 0.93, mean 0.886. The
+// is seeded by its texture (00451): 0.98, 0.62, 0.96, 0.89, 0.92, 0.91, 0.93, mean 0.886. With the
+// edge snap (2026-12-25): 0.985, 0.611, 0.963, 0.893, 0.917, 0.920, 0.924, mean 0.888. The
 // bounds ask for that much, less a margin: at least 6 of the 7 photos at IoU >= 0.8, a mean of
 // 0.8, and each of the two fixes on its photo (the thesis's method on the same boxes means 0.54).
 TEST(SegmentationRealdataTest, DefaultWithFindHeadBoxOnFigaroPhotos) {

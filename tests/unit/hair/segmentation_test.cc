@@ -109,6 +109,12 @@ TEST(SegmentationTest, ValidateNamesTheBadField) {
   s = {};
   s.texture_seed_energy = 0;
   EXPECT_NE(s.Validate().message().find("texture_seed_energy"), std::string::npos);
+  s = {};
+  s.guided_threshold = 1;
+  EXPECT_NE(s.Validate().message().find("guided_threshold"), std::string::npos);
+  s = {};
+  s.guided_eps = 0;
+  EXPECT_NE(s.Validate().message().find("guided_eps"), std::string::npos);
   HeadBoxOptions hb;
   hb.scale_factor = 1.0;
   EXPECT_NE(hb.Validate().message().find("scale_factor"), std::string::npos);
@@ -187,6 +193,52 @@ TEST(SegmentationTest, StrandReachTakesThinStrandTipsOverTheShirt) {
   EXPECT_GT(r_with, 0.55);
   EXPECT_GT(r_with, r_without + 0.15);
   EXPECT_GE(Iou(with_reach->mask, s.truth), Iou(no_reach->mask, s.truth));
+}
+
+// Wisps at the hair's lower edge: 6 px wide, 6 px of backdrop between them, 40 px long, the hair's
+// brown. The working scale and the refinement fill the gaps between them; the edge snap, a
+// guided filter with the photo as its guide, opens them again where the backdrop shows. Scored
+// on the wisps' rows only, where the gaps are. Measured when written: IoU there 0.70 with the
+// snap, 0.64 without (most of the rest is the wisps' lower ends, which neither reaches).
+TEST(SegmentationTest, EdgeSnapOpensTheGapsBetweenWisps) {
+  Scene s = MakeScene();
+  Mask zone(s.photo.width, s.photo.height);
+  for (int x0 = 270; x0 <= 520; x0 += 12) {
+    if (std::abs(x0 - 400) < 60) continue;  // under the neck
+    int bottom = 0;
+    for (int y = 0; y < s.photo.height; ++y)
+      if (s.truth.at(x0, y)) bottom = y;
+    for (int y = bottom + 1; y < bottom + 41; ++y)
+      for (int x = x0 - 6; x < x0 + 6; ++x) {
+        zone.at(x, y) = 255;
+        for (int dy = -12; dy <= 12; ++dy)
+          for (int dx = -12; dx <= 12; ++dx) s.head_region.at(x + dx, y + dy) = 255;
+        if (x >= x0 || s.truth.at(x, y)) continue;
+        uint8_t* px = &s.photo.rgb[3 * (size_t(y) * s.photo.width + x)];
+        px[0] = 95, px[1] = 72, px[2] = 52;
+        s.truth.at(x, y) = 255;
+      }
+  }
+  auto zone_iou = [&](const Mask& m) {
+    size_t both = 0, either = 0;
+    for (size_t i = 0; i < m.data.size(); ++i)
+      if (zone.data[i]) both += m.data[i] && s.truth.data[i], either += m.data[i] || s.truth.data[i];
+    return double(both) / double(either);
+  };
+  SegmentationOptions snap;
+  snap.work_width_px = 320;  // a coarse working scale (0.4; a DSLR's is ~0.2): GrabCut fills the gaps
+  SegmentationOptions no_snap = snap;
+  no_snap.guided_radius_fraction = 0;
+  auto snapped = SegmentHair(snap, s.photo, {{}, s.head_region});
+  auto unsnapped = SegmentHair(no_snap, s.photo, {{}, s.head_region});
+  ASSERT_TRUE(snapped.ok() && unsnapped.ok());
+  const double with = zone_iou(snapped->mask), without = zone_iou(unsnapped->mask);
+  std::cout << "wisp rows IoU: with the edge snap " << with << ", without " << without << "; whole IoU " << Iou(snapped->mask, s.truth) << " / "
+            << Iou(unsnapped->mask, s.truth) << "; radius " << snapped->summary.guided_radius_px << " px\n";
+  EXPECT_GT(snapped->summary.guided_radius_px, 0);
+  EXPECT_EQ(unsnapped->summary.guided_radius_px, 0);
+  EXPECT_GT(with, without + 0.03);
+  EXPECT_GE(Iou(snapped->mask, s.truth), Iou(unsnapped->mask, s.truth));
 }
 
 // Kinky hair (a back view of speckled hair on the backdrop, a head box only): few pixels are
