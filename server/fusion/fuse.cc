@@ -496,7 +496,10 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
           << far.translation_m * 1e3 << " mm, more than the " << o.max_correction_deg << " deg / " << o.max_correction_m * 1e3
           << " mm a refinement may correct (" << why.str() << ")";
         sum.decision = m.str();
-      } else if (fit_after > fit_before + kFitnessTie || (fit_after >= fit_before - kFitnessTie && sum.rmse_after_m < sum.rmse_before_m)) {
+      } else if (fit_after > fit_before + kFitnessTie || (fit_after >= fit_before && sum.rmse_after_m < sum.rmse_before_m)) {
+        // Better overlap, or overlap at least as good with a lower RMSE. A refinement whose
+        // overlap is a shade lower is turned down however low its RMSE: from a good calibration
+        // the symmetric objective reaches such a pose, and its cloud is worse.
         sum.refined = true;
         sum.decision = "refined: " + why.str();
         poses = refined;

@@ -44,11 +44,13 @@ struct FusionOptions {
   DslrTextureOptions dslr;
   // Refine the calibrated poses with ICP and the pose graph.
   bool refine = true;
-  // ICP. Its symmetric objective (hair-fuse --icp-symmetric) brought the fused cloud from the
-  // 1 deg / 1 cm rig to 1.18x and 1.15x the calibrated rig's RMS on rig seeds 1 and 2 (1.26x and
-  // 1.21x without), but from the calibrated rig the overlap test then kept a refinement that made
-  // the cloud worse (0.72 -> 0.84 mm), so it is off by default.
-  IcpOptions icp;
+  // ICP, with the symmetric point-to-plane objective (along the mean of both points' normals;
+  // hair-fuse --no-icp-symmetric for the target's normal alone). From the 1 deg / 1 cm rig it
+  // brings the fused cloud to 1.20x and 1.28x the calibrated rig's RMS on rig seeds 1 and 2
+  // (1.29x and 1.35x without). From the calibrated rig it too finds a pose whose
+  // overlap ties the calibration's and whose RMSE is lower, but whose cloud is worse (0.72 -> 0.86
+  // mm): the overlap test below turns such a tie down.
+  IcpOptions icp = SymmetricIcp();
   // ICP aligns only the points whose depth window is smoother than this (RMS from its plane,
   // metres; 0 = every point): skin and smooth surfaces, not the view-dependent depth of hair.
   double icp_max_roughness_m = 0.0012;
@@ -60,7 +62,11 @@ struct FusionOptions {
   // ICP and the pose graph run in passes, each aligning the pairs again from the poses the last
   // pass ended at, at most this many, 1..20 (1: the single pass of earlier releases). The
   // refinement stops once a pass moves no station by more than refine_converged_deg and
-  // refine_converged_m (its origin), degrees and metres (>= 0).
+  // refine_converged_m (its origin), degrees and metres (>= 0). More passes are not better: a
+  // station held weakly creeps on by a few per cent a pass toward ICP's own optimum, which need
+  // not be the truth. From rig seed 2 at 1 deg / 1 cm the cloud went 1.28x -> 1.16x over 6 -> 20
+  // passes, but from the true rig of the test session (fuse_session_test) station 4 crept 2.5 ->
+  // 6.0 mm off.
   int refine_passes = 6;
   double refine_converged_deg = 0.005;
   double refine_converged_m = 0.0001;

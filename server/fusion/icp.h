@@ -50,6 +50,13 @@ struct IcpOptions {
   Status Validate() const;
 };
 
+// The defaults with the symmetric objective: the fusion stage's ICP.
+inline IcpOptions SymmetricIcp() {
+  IcpOptions o;
+  o.symmetric = true;
+  return o;
+}
+
 // termination: kConverged when a step fell below the thresholds, kNoConvergence after
 // max_iterations, kFailed on too few pairs.
 struct IcpSummary : StageSummary {

@@ -222,7 +222,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1e-5, 1.0));
   ses->add_option("--icp-max-incidence", fo.icp_max_incidence_deg, "ICP uses points whose normal is within this of the line of sight, degrees")
       ->check(CLI::Range(1.0, 90.0));
-  ses->add_flag("--icp-symmetric", fo.icp.symmetric, "ICP along the mean of both points' normals (symmetric point-to-plane)");
+  ses->add_flag("--icp-symmetric,!--no-icp-symmetric", fo.icp.symmetric,
+                "ICP along the mean of both points' normals (symmetric point-to-plane, the default), or along the target's alone");
   ses->add_option("--refine-passes", fo.refine_passes, "ICP and pose-graph passes at most, each from the poses the last ended at")
       ->check(CLI::Range(1, 20));
   ses->add_option("--threads", fo.threads, "threads for stations and pairs")->check(CLI::Range(1, 64));
