@@ -99,10 +99,10 @@ struct SegmentationOptions {
   // strands at the silhouette, strand tips over the shoulders.
   double strand_reach_fraction = 0.12;
   // Last, the mask's edge snaps to the photo's: a guided filter (OpenCV ximgproc) of the mask,
-  // with the photo as its guide at the photo's scale, thresholded at guided_threshold (0..1). The
-  // filter fits the mask as a linear function of the colour in each window, so the gaps between
-  // wisps and a shadowed temple that the coarse mask filled drop out where their colour differs
-  // from the hair beside them. Window radius as a share of the head box's width (>= 0, 0 = none;
+  // with the photo as its guide at the photo's scale, thresholded at guided_threshold (in (0, 1)).
+  // The filter fits the mask as a linear function of the colour in each window, so the gaps
+  // between wisps that the coarse mask filled drop out where their colour differs from the hair
+  // beside them (shadowed skin of the hair's own colour stays). Window radius as a share of the head box's width (>= 0, 0 = none;
   // 0.02 is 25 px on a DSLR head, 8 px on a 400 px portrait), regularisation guided_eps in
   // (grey level / 255)^2 (> 0): below it a window's colour variance is noise and the mask there
   // stays as it was. A threshold above one half drops what the filter leaves doubtful.
