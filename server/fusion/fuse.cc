@@ -54,6 +54,10 @@ PoseError FarthestCorrection(const std::vector<RigidTransform>& a, const std::ve
 
 // A turn about the weakest twist of an undetermined station (a round head's vertical axis) is
 // where ICP slides freely, so it is no evidence that the calibration moved.
+bool OverlapsBetter(double fitness_before, double fitness_after, double rmse_before_m, double rmse_after_m) {
+  return fitness_after > fitness_before + kFitnessTie || (fitness_after >= fitness_before && rmse_after_m < rmse_before_m);
+}
+
 RigidTransform DeterminedPart(const StationObservability& ob, const RigidTransform& given, const RigidTransform& refined) {
   if (!ob.computed || ob.determined || !(ob.size_m > 0)) return refined;
   const RigidTransform delta = refined * given.Inverse();
@@ -477,7 +481,6 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
       sum.rmse_before_m = in_before ? std::sqrt(sq_before / double(in_before)) : 0;
       sum.rmse_after_m = in_after ? std::sqrt(sq_after / double(in_after)) : 0;
       sum.times_s["overlap_score"] = t.ElapsedS();
-      constexpr double kFitnessTie = 1e-3;
       const PoseError far = FarthestCorrection(initial, refined, thinned);
       const bool drift_checked = !edges.empty() && sum.graph.converged();
       sum.max_correction_deg = far.rotation_deg, sum.max_correction_m = far.translation_m;
@@ -496,10 +499,7 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
           << far.translation_m * 1e3 << " mm, more than the " << o.max_correction_deg << " deg / " << o.max_correction_m * 1e3
           << " mm a refinement may correct (" << why.str() << ")";
         sum.decision = m.str();
-      } else if (fit_after > fit_before + kFitnessTie || (fit_after >= fit_before && sum.rmse_after_m < sum.rmse_before_m)) {
-        // Better overlap, or overlap at least as good with a lower RMSE. A refinement whose
-        // overlap is a shade lower is turned down however low its RMSE: from a good calibration
-        // the symmetric objective reaches such a pose, and its cloud is worse.
+      } else if (OverlapsBetter(fit_before, fit_after, sum.rmse_before_m, sum.rmse_after_m)) {
         sum.refined = true;
         sum.decision = "refined: " + why.str();
         poses = refined;

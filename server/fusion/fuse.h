@@ -128,6 +128,13 @@ struct StationObservability {
 // and hair-eval calibration --fusion uses it to score a pose along the directions the data determines.
 RigidTransform DeterminedPart(const StationObservability& ob, const RigidTransform& given, const RigidTransform& refined);
 
+// The overlap test: a refinement is kept when its mean pair fitness (share of source points within
+// fitness_distance_m) beats the calibration's by more than kFitnessTie, or is at least as high
+// with a lower inlier RMSE. A fitness a shade lower is turned down however low the RMSE: from a
+// good calibration the symmetric objective reaches such a pose, and its cloud is worse.
+inline constexpr double kFitnessTie = 1e-3;
+bool OverlapsBetter(double fitness_before, double fitness_after, double rmse_before_m, double rmse_after_m);
+
 // The refined pose against the given calibration, and whether that is a drift to warn about.
 struct StationDrift {
   bool computed = false;  // false when the refinement did not run or the pose graph failed
