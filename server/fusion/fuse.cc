@@ -52,12 +52,12 @@ PoseError FarthestCorrection(const std::vector<RigidTransform>& a, const std::ve
 
 }  // namespace
 
-// A turn about the weakest twist of an undetermined station (a round head's vertical axis) is
-// where ICP slides freely, so it is no evidence that the calibration moved.
 bool OverlapsBetter(double fitness_before, double fitness_after, double rmse_before_m, double rmse_after_m) {
   return fitness_after > fitness_before + kFitnessTie || (fitness_after >= fitness_before && rmse_after_m < rmse_before_m);
 }
 
+// A turn about the weakest twist of an undetermined station (a round head's vertical axis) is
+// where ICP slides freely, so it is no evidence that the calibration moved.
 RigidTransform DeterminedPart(const StationObservability& ob, const RigidTransform& given, const RigidTransform& refined) {
   if (!ob.computed || ob.determined || !(ob.size_m > 0)) return refined;
   const RigidTransform delta = refined * given.Inverse();
