@@ -1,6 +1,8 @@
 #include "node/devices/sim_dslr.h"
 
 #include <spdlog/spdlog.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
@@ -94,6 +96,12 @@ Result<DslrStill> SimDslr::Capture() {
 }
 
 void SimDslr::Loop() {
+  // A real DSLR renders and encodes in the camera, not on the station PC. Here that work shares
+  // the PC with the Kinect's stream, so it runs at a lower priority: an exposure ahead, made just
+  // after a trigger, must not delay the depth frames around it (a frame late by more than half a
+  // period is a skew the rig would not have). A failure only leaves the default priority.
+  if (setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), 10) != 0)
+    spdlog::debug("station {}: simulated DSLR: could not lower its render thread's priority", base_.uri.station_id);
   std::unique_lock<std::mutex> lock(mu_);
   while (!stop_) {
     lock.unlock();
