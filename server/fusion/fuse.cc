@@ -17,6 +17,7 @@
 #include "common/core/units.h"
 
 #include "common/core/parallel.h"
+#include "server/fusion/joint_icp.h"
 #include "server/fusion/pcl_convert.h"
 
 namespace hair::fusion {
@@ -187,6 +188,8 @@ Status FusionOptions::Validate() const {
   if (threads < 1 || threads > 64) return InvalidArgument("fusion: threads must be 1..64");
   if (!(icp_max_incidence_deg > 0 && icp_max_incidence_deg <= 90))
     return InvalidArgument("fusion: icp_max_incidence_deg must be in (0, 90], got " + std::to_string(icp_max_incidence_deg));
+  if (!(joint_min_eigen_ratio >= 0 && joint_min_eigen_ratio < 1))
+    return InvalidArgument("fusion: joint_min_eigen_ratio must be in [0, 1), got " + std::to_string(joint_min_eigen_ratio));
   if (refine_passes < 1 || refine_passes > 20) return InvalidArgument("fusion: refine_passes must be 1..20, got " + std::to_string(refine_passes));
   if (!(refine_converged_deg >= 0) || !(refine_converged_m >= 0))
     return InvalidArgument("fusion: refine_converged_deg and refine_converged_m must be >= 0");
@@ -387,7 +390,49 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
     std::string graph_failure;
     sum.pairs.resize(pairs.size());
     double icp_s = 0, graph_s = 0;
-    for (int pass = 1; pass <= o.refine_passes; ++pass) {
+    sum.refine_method = o.joint_icp ? "joint ICP" : "pairwise ICP and pose graph";
+    if (o.joint_icp) {
+      // One Gauss-Newton over every station (joint_icp.h), from the calibration.
+      JointIcpOptions jo;
+      jo.icp = o.icp;
+      jo.fixed_station = go.fixed_node;
+      jo.prior_rotation_deg = o.graph.prior_rotation_deg, jo.prior_translation_m = o.graph.prior_translation_m;
+      jo.min_eigen_ratio = o.joint_min_eigen_ratio;
+      jo.threads = o.threads;
+      std::vector<std::pair<size_t, size_t>> jp;
+      for (const auto& p : pairs) jp.push_back({p.target, p.source});
+      auto joint = AlignJointly(jo, smooth, jp, initial, initial);
+      HAIR_RETURN_IF_ERROR(joint.status());
+      icp_s += joint->summary.time_s;
+      sum.joint = joint->summary;
+      for (size_t k = 0; k < pairs.size(); ++k) {
+        const auto [a, b] = pairs[k];
+        PairReport& pr = sum.pairs[k];
+        pr.target_station = inputs[a].station_id, pr.source_station = inputs[b].station_id;
+        icp[k] = joint->pairs[k];
+        pr.icp = icp[k].summary;
+        if (icp[k].summary.termination == Termination::kFailed) continue;
+        pr.calibrated_target_from_source = initial[a].Inverse() * initial[b];
+        pr.icp_target_from_source = icp[k].target_from_source;
+        pr.correction = ComparePoses(pr.calibrated_target_from_source, pr.icp_target_from_source);
+        pr.before = scorers[a]->Score(thinned[b], pr.calibrated_target_from_source, o.fitness_distance_m);
+        edges.push_back({int(a), int(b), icp[k].target_from_source, icp[k].information});
+        edge_nodes.push_back({a, b});
+        edge_info.push_back(icp[k].information);
+        pr.used = true;
+      }
+      refined = joint->rig_from_station;
+      info_poses = refined;
+      sum.refine_passes = 1;
+      PoseError step;
+      for (size_t i = 0; i < n; ++i) {
+        const PoseError e = ComparePoses(initial[i], refined[i]);
+        step.rotation_deg = std::max(step.rotation_deg, e.rotation_deg), step.translation_m = std::max(step.translation_m, e.translation_m);
+      }
+      sum.pass_steps.push_back(step);
+      if (joint->summary.termination == Termination::kFailed) graph_failure = "joint ICP failed: " + joint->summary.message;
+    }
+    for (int pass = 1; pass <= o.refine_passes && !o.joint_icp; ++pass) {
       t.Restart();
       std::vector<IcpResult> pass_icp(pairs.size());
       std::vector<PairReport> pass_pairs(pairs.size());
@@ -482,7 +527,11 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
       sum.rmse_after_m = in_after ? std::sqrt(sq_after / double(in_after)) : 0;
       sum.times_s["overlap_score"] = t.ElapsedS();
       const PoseError far = FarthestCorrection(initial, refined, thinned);
-      const bool drift_checked = !edges.empty() && sum.graph.converged();
+      // Whether the refinement that ran (joint ICP, or the last pass's pose graph) converged.
+      const bool converged = o.joint_icp ? sum.joint.converged() : sum.graph.converged();
+      const std::string not_converged = o.joint_icp ? "joint ICP did not converge (" + sum.joint.message + ")"
+                                                    : "the pose graph did not converge (" + sum.graph.message + ")";
+      const bool drift_checked = !edges.empty() && converged;
       sum.max_correction_deg = far.rotation_deg, sum.max_correction_m = far.translation_m;
       std::ostringstream why;
       why.precision(4);
@@ -490,8 +539,8 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
           << " mm";
       if (edges.empty()) {
         sum.decision = "calibration kept: every pairwise ICP failed";
-      } else if (!sum.graph.converged()) {
-        sum.decision = "calibration kept: the pose graph did not converge (" + sum.graph.message + ")";
+      } else if (!converged) {
+        sum.decision = "calibration kept: " + not_converged;
       } else if (far.rotation_deg > o.max_correction_deg || far.translation_m > o.max_correction_m) {
         std::ostringstream m;
         m.precision(3);

@@ -13,6 +13,7 @@
 #include "common/core/summary.h"
 #include "server/fusion/background.h"
 #include "server/fusion/icp.h"
+#include "server/fusion/joint_icp.h"
 #include "server/fusion/pose_graph.h"
 #include "server/fusion/station_cloud.h"
 
@@ -45,12 +46,11 @@ struct FusionOptions {
   // Refine the calibrated poses with ICP and the pose graph.
   bool refine = true;
   // ICP, with the symmetric point-to-plane objective (along the mean of both points' normals;
-  // hair-fuse --no-icp-symmetric for the target's normal alone). From the 1 deg / 1 cm rig it
-  // brings the fused cloud to 1.20x and 1.28x the calibrated rig's RMS on rig seeds 1 and 2
-  // (1.29x and 1.35x without). From the calibrated rig it too finds a pose whose
-  // overlap ties the calibration's and whose RMSE is lower, but whose cloud is worse (0.72 -> 0.86
-  // mm): the overlap test below turns such a tie down.
-  IcpOptions icp = SymmetricIcp();
+  // hair-fuse --no-icp-symmetric for the target's normal alone) and a final pair distance of 5 mm
+  // (FusionIcp, icp.h). From the calibrated rig it too finds poses whose overlap ties the
+  // calibration's and whose RMSE is lower, but whose cloud is worse: the overlap test below turns
+  // such a tie down.
+  IcpOptions icp = FusionIcp();
   // ICP aligns only the points whose depth window is smoother than this (RMS from its plane,
   // metres; 0 = every point): skin and smooth surfaces, not the view-dependent depth of hair.
   double icp_max_roughness_m = 0.0012;
@@ -59,17 +59,23 @@ struct FusionOptions {
   // least certain normal.
   double icp_max_incidence_deg = 90;
   PoseGraphOptions graph;
-  // ICP and the pose graph run in passes, each aligning the pairs again from the poses the last
-  // pass ended at, at most this many, 1..20 (1: the single pass of earlier releases). The
-  // refinement stops once a pass moves no station by more than refine_converged_deg and
-  // refine_converged_m (its origin), degrees and metres (>= 0). More passes are not better: a
-  // station held weakly creeps on by a few per cent a pass toward ICP's own optimum, which need
-  // not be the truth. From rig seed 2 at 1 deg / 1 cm the cloud went 1.28x -> 1.16x over 6 -> 20
-  // passes, but from the true rig of the test session (fuse_session_test) station 4 crept 2.5 ->
-  // 6.0 mm off.
+  // Refine every station at once with joint ICP (joint_icp.h; hair-fuse --pairwise-icp for the
+  // passes below). From a rig moved 1 deg / 1 cm it brings the fused cloud to 1.14x and 1.08x the
+  // calibrated rig's RMS on rig seeds 1 and 2, whichever way the rig was moved, in 10 iterations
+  // (0.1 s); the passes of pairwise ICP and the pose graph reach 1.08x and 1.15x after 6 passes,
+  // and station 3 of seed 2 is still 6.6 mm off along the directions the data determines, against
+  // 3.5 mm with joint ICP. Both hold the stations to the calibration with graph's priors.
+  bool joint_icp = true;
+  // With pairwise ICP: ICP and the pose graph run in passes, each aligning the pairs again from
+  // the poses the last pass ended at, at most this many, 1..20 (1: the single pass of earlier
+  // releases). The refinement stops once a pass moves no station by more than
+  // refine_converged_deg and refine_converged_m (its origin), degrees and metres (>= 0). A station
+  // held weakly creeps on by a few per cent a pass toward the optimum joint ICP reaches at once.
   int refine_passes = 6;
   double refine_converged_deg = 0.005;
   double refine_converged_m = 0.0001;
+  // Joint ICP's JointIcpOptions::min_eigen_ratio.
+  double joint_min_eigen_ratio = 1e-3;
   // A refinement that turns a station by more than this from its calibrated pose, or moves its
   // points by more than this (RMS), is not believed, degrees and metres: a calibration that far
   // off needs recalibrating, not ICP.
@@ -169,7 +175,9 @@ struct FusionSummary : StageSummary {
   CaptureVolume volume;
   std::vector<StationReport> stations;
   std::vector<PairReport> pairs;
-  PoseGraphSummary graph;                               // the last pass's
+  std::string refine_method;                            // "joint ICP" or "pairwise ICP and pose graph"; empty when none ran
+  PoseGraphSummary graph;                               // the last pass's, with pairwise ICP
+  JointIcpSummary joint;                                // with joint ICP
   int refine_passes = 0;                                // ICP and pose-graph passes whose poses stand
   std::vector<PoseError> pass_steps;                    // per pass, the largest turn and origin move of a station
   bool refined = false;                                 // the refined poses replaced the calibrated ones

@@ -50,10 +50,24 @@ struct IcpOptions {
   Status Validate() const;
 };
 
-// The defaults with the symmetric objective: the fusion stage's ICP.
+// The defaults with the symmetric objective.
 inline IcpOptions SymmetricIcp() {
   IcpOptions o;
   o.symmetric = true;
+  return o;
+}
+
+// The fusion stage's ICP: symmetric, with pairs no farther apart than 5 mm at the end. A Kinect's
+// pixels are 2 mm apart at the rig's 1.2 m, so a point of the overlap has a partner about that
+// close. The farther pairs lie mostly at the overlap's edges, where the target's tangent plane
+// curves away from a round head and pulls every such pair the same way. From a rig moved
+// 1 deg / 1 cm, joint ICP brought the fused cloud to 1.26x and 1.14x the calibrated rig's RMS
+// (rig seeds 1 and 2) with 1 cm, 1.18x and 1.10x with 5 mm, 1.13x and 1.08x with 3 mm. But 3 mm
+// let the refinement from the true rig of the wig scene, whose head form shows little bare
+// surface, slide 13 mm about the form while its overlap grew.
+inline IcpOptions FusionIcp() {
+  IcpOptions o = SymmetricIcp();
+  o.max_correspondence_m = 0.005;
   return o;
 }
 

@@ -145,6 +145,13 @@ std::string FusionSummaryJson(const fusion::FusionResult& r, const FusionInputs&
                      {"before", OverlapJson(p.before)},
                      {"after", OverlapJson(p.after)}});
   j["pairs"] = pairs;
+  j["refine_method"] = s.refine_method;
+  j["joint_icp"] = {{"converged", s.joint.converged()},
+                    {"termination", hair::TerminationName(s.joint.termination)},
+                    {"iterations", s.joint.iterations},
+                    {"initial_cost", s.joint.initial_cost},
+                    {"final_cost", s.joint.final_cost},
+                    {"message", s.joint.message}};
   j["pose_graph"] = {{"converged", s.graph.converged()},
                      {"iterations", s.graph.iterations},
                      {"initial_cost", s.graph.initial_cost},

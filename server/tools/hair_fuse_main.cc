@@ -224,6 +224,14 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1.0, 90.0));
   ses->add_flag("--icp-symmetric,!--no-icp-symmetric", fo.icp.symmetric,
                 "ICP along the mean of both points' normals (symmetric point-to-plane, the default), or along the target's alone");
+  ses->add_flag("--joint-icp,!--pairwise-icp", fo.joint_icp,
+                "refine every station at once with joint ICP (the default), or in passes of pairwise ICP and the pose graph");
+  ses->add_option("--icp-source-voxel", fo.icp.source_voxel_m, "ICP thins each source to one point per voxel of this side, metres (0 = every point)")
+      ->check(CLI::Range(0.0, 0.05));
+  ses->add_option("--icp-robust-scale", fo.icp.min_robust_scale_m, "ICP's robust weights never cut closer than this, metres")->check(CLI::Range(1e-4, 0.05));
+  ses->add_option("--joint-min-eigen-ratio", fo.joint_min_eigen_ratio, "joint ICP step directions weaker than this share of the strongest stay put")
+      ->check(CLI::Range(0.0, 0.99));
+  ses->add_option("--icp-iterations", fo.icp.max_iterations, "ICP's Gauss-Newton steps at most (joint or per pair)")->check(CLI::Range(1, 1000));
   ses->add_option("--refine-passes", fo.refine_passes, "ICP and pose-graph passes at most, each from the poses the last ended at")
       ->check(CLI::Range(1, 20));
   ses->add_option("--threads", fo.threads, "threads for stations and pairs")->check(CLI::Range(1, 64));

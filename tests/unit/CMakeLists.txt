@@ -33,7 +33,7 @@ hair_test(calib_test SOURCES calib/pairwise_test.cc calib/network_test.cc calib/
   LINK hair::calib hair::sim LABELS unit)
 # OpenCV's left/right chessboard photos (Debian package opencv-doc; issue 16 item 1).
 hair_test(calib_realdata_test SOURCES calib/stereo_realdata_test.cc LINK hair::calib hair::pipeline LABELS realdata)
-hair_test(fusion_test SOURCES fusion/icp_test.cc fusion/pose_graph_test.cc fusion/station_cloud_test.cc fusion/fuse_test.cc
+hair_test(fusion_test SOURCES fusion/icp_test.cc fusion/joint_icp_test.cc fusion/pose_graph_test.cc fusion/station_cloud_test.cc fusion/fuse_test.cc
   LINK hair::fusion hair::sim LABELS unit)
 hair_test(fusion_realdata_test SOURCES fusion/bunny_realdata_test.cc fusion/face_box_realdata_test.cc
   LINK hair::fusion hair::export hair::pipeline hair::opencv LABELS realdata)
