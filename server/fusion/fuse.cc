@@ -53,9 +53,7 @@ PoseError FarthestCorrection(const std::vector<RigidTransform>& a, const std::ve
 
 }  // namespace
 
-bool OverlapsBetter(double fitness_before, double fitness_after, double rmse_before_m, double rmse_after_m) {
-  return fitness_after > fitness_before + kFitnessTie || (fitness_after >= fitness_before && rmse_after_m < rmse_before_m);
-}
+bool OverlapsBetter(double fitness_before, double fitness_after) { return fitness_after > fitness_before + kFitnessTie; }
 
 // A turn about the weakest twist of an undetermined station (a round head's vertical axis) is
 // where ICP slides freely, so it is no evidence that the calibration moved.
@@ -548,7 +546,7 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
           << far.translation_m * 1e3 << " mm, more than the " << o.max_correction_deg << " deg / " << o.max_correction_m * 1e3
           << " mm a refinement may correct (" << why.str() << ")";
         sum.decision = m.str();
-      } else if (OverlapsBetter(fit_before, fit_after, sum.rmse_before_m, sum.rmse_after_m)) {
+      } else if (OverlapsBetter(fit_before, fit_after)) {
         sum.refined = true;
         sum.decision = "refined: " + why.str();
         poses = refined;

@@ -135,11 +135,12 @@ struct StationObservability {
 RigidTransform DeterminedPart(const StationObservability& ob, const RigidTransform& given, const RigidTransform& refined);
 
 // The overlap test: a refinement is kept when its mean pair fitness (share of source points within
-// fitness_distance_m) beats the calibration's by more than kFitnessTie, or is at least as high
-// with a lower inlier RMSE. A fitness a shade lower is turned down however low the RMSE: from a
-// good calibration the symmetric objective reaches such a pose, and its cloud is worse.
+// fitness_distance_m) beats the calibration's by more than kFitnessTie. A tie is turned down however
+// low the RMSE: from a good calibration ICP reaches the data's own optimum, a pose that overlaps
+// as well with a lower RMSE, and is farther from the truth (a demo's live rig: fitness 0.2419 ->
+// 0.2420, RMSE 1.823 -> 1.815 mm, the worst station 2.2 -> 4.7 mm from the truth).
 inline constexpr double kFitnessTie = 1e-3;
-bool OverlapsBetter(double fitness_before, double fitness_after, double rmse_before_m, double rmse_after_m);
+bool OverlapsBetter(double fitness_before, double fitness_after);
 
 // The refined pose against the given calibration, and whether that is a drift to warn about.
 struct StationDrift {

@@ -40,15 +40,14 @@ TEST(FusionOptions, DriftAndDeterminedThresholdsAreChecked) {
 // The overlap test: better fitness by more than the tie wins whatever the RMSE; within the tie a
 // lower RMSE wins only when the fitness is not lower (the calibrated rig seed 1 case: 0.2412 ->
 // 0.2403 with a lower RMSE is turned down).
-TEST(OverlapsBetter, AShadeLowerFitnessIsTurnedDownHoweverLowTheRmse) {
-  EXPECT_TRUE(OverlapsBetter(0.1087, 0.2404, 0.002875, 0.0018));
-  EXPECT_TRUE(OverlapsBetter(0.24, 0.24 + 2 * kFitnessTie, 0.0018, 0.0020));
-  EXPECT_TRUE(OverlapsBetter(0.24, 0.2405, 0.0019, 0.0018));
-  EXPECT_TRUE(OverlapsBetter(0.24, 0.24, 0.0019, 0.0018));
-  EXPECT_FALSE(OverlapsBetter(0.2412, 0.2403, 0.001842, 0.00180));
-  EXPECT_FALSE(OverlapsBetter(0.24, 0.2405, 0.0018, 0.0019));
-  EXPECT_FALSE(OverlapsBetter(0.24, 0.24, 0.0018, 0.0018));
-  EXPECT_FALSE(OverlapsBetter(0.3, 0.1, 0.003, 0.001));
+TEST(OverlapsBetter, OnlyAFitnessBetterByMoreThanTheTieIsKept) {
+  EXPECT_TRUE(OverlapsBetter(0.1087, 0.2404));  // from a rig moved 1 deg / 1 cm
+  EXPECT_TRUE(OverlapsBetter(0.24, 0.24 + 2 * kFitnessTie));
+  EXPECT_FALSE(OverlapsBetter(0.24, 0.24 + 0.5 * kFitnessTie));
+  EXPECT_FALSE(OverlapsBetter(0.2419, 0.2420));  // a demo's live rig: a tie, and farther from the truth
+  EXPECT_FALSE(OverlapsBetter(0.2412, 0.2403));
+  EXPECT_FALSE(OverlapsBetter(0.24, 0.24));
+  EXPECT_FALSE(OverlapsBetter(0.3, 0.1));
 }
 
 // A move along the weakest direction (here a turn about the vertical axis through the points'
