@@ -101,7 +101,20 @@ TEST_F(NetnsLan, FourStationHostsCaptureThroughTheServerHost) {
   ASSERT_TRUE(c.is_object()) << cap.out;
   EXPECT_FALSE(c["partial"].get<bool>()) << cap.out;
   ASSERT_EQ(c["skews"].size(), 4u);
-  for (const auto& s : c["skews"]) EXPECT_LE(s["max_skew_ms"].get<double>(), testing::SkewBoundMs()) << s.dump();
+  // A skew past the bound names the gaps between the station's frames (their server-clock times),
+  // so that a camera starved of its frame rate shows apart from a sync that chose the wrong frame.
+  auto manifest = ReadManifest(c["session"].get<std::string>());
+  ASSERT_TRUE(manifest.ok()) << manifest.status().ToString();
+  auto gaps_ms = [&](int station) {
+    std::string out;
+    for (const auto& st : manifest->stations)
+      if (st.station_id == station)
+        for (size_t k = 1; k < st.frame_server_times_ns.size(); ++k)
+          out += " " + std::to_string((st.frame_server_times_ns[k] - st.frame_server_times_ns[k - 1]) / 1000000);
+    return out;
+  };
+  for (const auto& s : c["skews"])
+    EXPECT_LE(s["max_skew_ms"].get<double>(), testing::SkewBoundMs()) << s.dump() << "; frame gaps, ms:" << gaps_ms(s["station"].get<int>());
   auto v = VerifySession(c["session"].get<std::string>());
   ASSERT_TRUE(v.ok());
   EXPECT_TRUE(v->ok()) << v->BriefReport();
