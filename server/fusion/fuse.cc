@@ -380,7 +380,6 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
     go.fixed_node = 0;
     for (size_t i = 0; i < n; ++i)
       if (inputs[i].station_id == o.front_station) go.fixed_node = int(i);
-    std::vector<IcpResult> icp(pairs.size());
     std::vector<PoseGraphEdge> edges;
     std::vector<std::pair<size_t, size_t>> edge_nodes;
     std::vector<Eigen::Matrix<double, 6, 6>> edge_info;
@@ -407,16 +406,16 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
         const auto [a, b] = pairs[k];
         PairReport& pr = sum.pairs[k];
         pr.target_station = inputs[a].station_id, pr.source_station = inputs[b].station_id;
-        icp[k] = joint->pairs[k];
-        pr.icp = icp[k].summary;
-        if (icp[k].summary.termination == Termination::kFailed) continue;
+        const IcpResult& pair = joint->pairs[k];
+        pr.icp = pair.summary;
+        if (pair.summary.termination == Termination::kFailed) continue;
         pr.calibrated_target_from_source = initial[a].Inverse() * initial[b];
-        pr.icp_target_from_source = icp[k].target_from_source;
+        pr.icp_target_from_source = pair.target_from_source;
         pr.correction = ComparePoses(pr.calibrated_target_from_source, pr.icp_target_from_source);
         pr.before = scorers[a]->Score(thinned[b], pr.calibrated_target_from_source, o.fitness_distance_m);
-        edges.push_back({int(a), int(b), icp[k].target_from_source, icp[k].information});
+        edges.push_back({int(a), int(b), pair.target_from_source, pair.information});
         edge_nodes.push_back({a, b});
-        edge_info.push_back(icp[k].information);
+        edge_info.push_back(pair.information);
         pr.used = true;
       }
       refined = joint->rig_from_station;
@@ -477,7 +476,7 @@ Result<FusionResult> FuseStations(const FusionOptions& o, const RigCalibration& 
       graph_s += t.ElapsedS();
       const bool good = graph.ok() && graph->summary.converged();
       if (pass > 1 && !good) break;
-      icp = std::move(pass_icp), edges = std::move(pass_edges), edge_nodes = std::move(pass_nodes), edge_info = std::move(pass_info);
+      edges = std::move(pass_edges), edge_nodes = std::move(pass_nodes), edge_info = std::move(pass_info);
       sum.pairs = std::move(pass_pairs);
       info_poses = current;
       if (!graph.ok()) {

@@ -60,11 +60,12 @@ struct FusionOptions {
   double icp_max_incidence_deg = 90;
   PoseGraphOptions graph;
   // Refine every station at once with joint ICP (joint_icp.h; hair-fuse --pairwise-icp for the
-  // passes below). From a rig moved 1 deg / 1 cm it brings the fused cloud to 1.14x and 1.08x the
-  // calibrated rig's RMS on rig seeds 1 and 2, whichever way the rig was moved, in 10 iterations
-  // (0.1 s); the passes of pairwise ICP and the pose graph reach 1.08x and 1.15x after 6 passes,
-  // and station 3 of seed 2 is still 6.6 mm off along the directions the data determines, against
-  // 3.5 mm with joint ICP. Both hold the stations to the calibration with graph's priors.
+  // passes below). From a rig moved 1 deg / 1 cm it brings the fused cloud to 1.18x and 1.10x the
+  // calibrated rig's RMS on rig seeds 1 and 2, whichever way the rig was moved, in about 10
+  // iterations (0.1 s). Six passes of pairwise ICP and the pose graph reached 1.20x and 1.28x
+  // (with a final pair distance of 1 cm), and left station 3 of seed 2 9.0 mm off along the
+  // directions the data determines, against 3.5 mm with joint ICP. Both hold the stations to the
+  // calibration with graph's priors.
   bool joint_icp = true;
   // With pairwise ICP: ICP and the pose graph run in passes, each aligning the pairs again from
   // the poses the last pass ended at, at most this many, 1..20 (1: the single pass of earlier

@@ -14,6 +14,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -51,6 +52,13 @@ std::string IcpSummary::BriefReport() const {
     << " source points paired, " << degenerate_directions << " directions left open, RMSE " << rmse_m * 1e3 << " mm, " << time_s << " s";
   if (termination == Termination::kFailed) o << " (" << message << ")";
   return o.str();
+}
+
+double TukeyCut(std::vector<double>& abs_residuals, double min_scale_m) {
+  if (abs_residuals.empty()) return min_scale_m;
+  const size_t mid = abs_residuals.size() / 2;
+  std::nth_element(abs_residuals.begin(), abs_residuals.begin() + long(mid), abs_residuals.end());
+  return std::max(min_scale_m, 4.685 * 1.4826 * abs_residuals[mid]);
 }
 
 Result<IcpResult> AlignPointToPlane(const IcpOptions& options, const PointCloud& source, const PointCloud& target,
@@ -131,8 +139,7 @@ Result<IcpResult> AlignPointToPlane(const IcpOptions& options, const PointCloud&
       if (n > 0) {
         abs_res.resize(size_t(n));
         for (int k = 0; k < n; ++k) abs_res[size_t(k)] = std::abs(rows[size_t(k)].res);
-        std::nth_element(abs_res.begin(), abs_res.begin() + n / 2, abs_res.end());
-        const double cut = std::max(options.min_robust_scale_m, 4.685 * 1.4826 * abs_res[size_t(n / 2)]);
+        const double cut = TukeyCut(abs_res, options.min_robust_scale_m);
         for (const Row& row : rows) {
           const double u = row.res / cut;
           if (std::abs(u) >= 1) continue;

@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "common/core/point_cloud.h"
 #include "common/core/rigid_transform.h"
@@ -70,6 +71,11 @@ inline IcpOptions FusionIcp() {
   o.max_correspondence_m = 0.005;
   return o;
 }
+
+// Where Tukey's biweight cuts point-to-plane residuals: 4.685 robust sigmas (1.4826 times the
+// median of the absolute residuals), never closer than min_scale_m. Reorders abs_residuals; an
+// empty list gives min_scale_m.
+double TukeyCut(std::vector<double>& abs_residuals, double min_scale_m);
 
 // termination: kConverged when a step fell below the thresholds, kNoConvergence after
 // max_iterations, kFailed on too few pairs.

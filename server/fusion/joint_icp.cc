@@ -48,6 +48,91 @@ Vec6 TwistBetween(const RigidTransform& from, const RigidTransform& to, const Ei
   return x;
 }
 
+// One pair's terms at the current poses: each source point paired with its nearest target point
+// within d, gated by normals, weighed by Tukey's biweight as pairwise ICP weighs its pairs.
+PairTerms PairTermsAt(const JointIcpOptions& o, const PointCloud& target, const NearestPoints& tree, const PointCloud& source,
+                      const RigidTransform& rig_from_target, const RigidTransform& rig_from_source, const Eigen::Vector3d& c, double size_m,
+                      double d) {
+  PairTerms pt;
+  const RigidTransform a_from_b = rig_from_target.Inverse() * rig_from_source;
+  const Eigen::Matrix3f rf = a_from_b.R().cast<float>();
+  const Eigen::Vector3f tf = a_from_b.translation.cast<float>();
+  const Eigen::Matrix3d ra = rig_from_target.R();
+  const double min_cos = std::cos(DegToRad(o.icp.max_normal_angle_deg));
+  struct Row {
+    double res;
+    Eigen::Matrix<double, 12, 1> j;
+    Vec6 jt;
+  };
+  std::vector<Row> rows;
+  double sum_r2 = 0;
+  uint32_t nearest = 0;
+  float dist2 = 0;
+  for (size_t i = 0; i < source.size(); ++i) {
+    const Eigen::Vector3f p = rf * source.points[i] + tf;  // in the target's frame
+    if (!tree.Nearest(p, &nearest, &dist2) || dist2 > d * d) continue;
+    const Eigen::Vector3f ns = rf * source.normals[i];
+    const Eigen::Vector3f& nq = target.normals[nearest];
+    if (ns.dot(nq) < min_cos) continue;  // both face their cameras, so the same side
+    Eigen::Vector3d nd = nq.cast<double>();
+    if (o.icp.symmetric) {
+      const Eigen::Vector3d m = (ns + nq).cast<double>();
+      if (m.norm() > 1e-6) nd = m.normalized();
+    }
+    const Eigen::Vector3d pa = p.cast<double>(), qa = target.points[nearest].cast<double>();
+    Row row;
+    row.res = (pa - qa).dot(nd);
+    // In the rig frame: the source point moves with the source's twist, the target point with the target's.
+    const Eigen::Vector3d pr = rig_from_target * pa, qr = rig_from_target * qa, nr = ra * nd;
+    row.j.head<3>() = -(qr - c).cross(nr) / size_m;
+    row.j.segment<3>(3) = -nr;
+    row.j.segment<3>(6) = (pr - c).cross(nr) / size_m;
+    row.j.tail<3>() = nr;
+    row.jt.head<3>() = pa.cross(nd);
+    row.jt.tail<3>() = nd;
+    rows.push_back(row);
+    sum_r2 += row.res * row.res;
+  }
+  const int m = int(rows.size());
+  pt.correspondences = m;
+  if (m < o.icp.min_correspondences) return pt;
+  pt.used = true;
+  pt.rmse_m = std::sqrt(sum_r2 / m);
+  std::vector<double> abs_res(static_cast<size_t>(m));
+  for (int q = 0; q < m; ++q) abs_res[size_t(q)] = std::abs(rows[size_t(q)].res);
+  const double cut = TukeyCut(abs_res, o.icp.min_robust_scale_m);
+  for (const Row& row : rows) {
+    const double u = row.res / cut;
+    if (std::abs(u) >= 1) continue;
+    const double w = (1 - u * u) * (1 - u * u);
+    pt.h.selfadjointView<Eigen::Upper>().rankUpdate(row.j, w);
+    pt.g += w * row.res * row.j;
+    pt.info.selfadjointView<Eigen::Upper>().rankUpdate(row.jt, w);
+    pt.cost += w * row.res * row.res;
+  }
+  pt.h = pt.h.selfadjointView<Eigen::Upper>();
+  pt.info = pt.info.selfadjointView<Eigen::Upper>();
+  return pt;
+}
+
+// A pair's counts, information and ending, once the joint run `s` ended with the search at d.
+IcpResult PairResult(const JointIcpOptions& o, const PairTerms& pt, const JointIcpSummary& s, double d) {
+  IcpResult r;
+  r.summary.iterations = s.iterations;
+  r.summary.correspondences = pt.correspondences;
+  r.summary.rmse_m = pt.rmse_m;
+  if (pt.used) {
+    r.information = pt.info / std::max(pt.rmse_m * pt.rmse_m, 1e-12);
+    r.summary.termination = s.termination == Termination::kConverged ? Termination::kConverged : Termination::kNoConvergence;
+    r.summary.message = "joint ICP " + s.message;
+  } else {
+    r.summary.termination = Termination::kFailed;
+    r.summary.message = "only " + std::to_string(pt.correspondences) + " point pairs within " + std::to_string(d * 1e3) + " mm, at least " +
+                        std::to_string(o.icp.min_correspondences) + " needed";
+  }
+  return r;
+}
+
 }  // namespace
 
 Status JointIcpOptions::Validate() const {
@@ -114,7 +199,6 @@ Result<JointIcpResult> AlignJointly(const JointIcpOptions& o, const std::vector<
   const double sr = DegToRad(o.prior_rotation_deg) * size_m, st = o.prior_translation_m;
   prior_w << 1 / (sr * sr), 1 / (sr * sr), 1 / (sr * sr), 1 / (st * st), 1 / (st * st), 1 / (st * st);
 
-  const double min_cos = std::cos(DegToRad(o.icp.max_normal_angle_deg));
   JointIcpResult result;
   result.rig_from_station = initial;
   std::vector<RigidTransform>& pose = result.rig_from_station;
@@ -124,69 +208,7 @@ Result<JointIcpResult> AlignJointly(const JointIcpOptions& o, const std::vector<
   for (int it = 1; it <= o.icp.max_iterations; ++it) {
     ParallelFor(pairs.size(), o.threads, [&](size_t k) {
       const auto [a, b] = pairs[k];
-      PairTerms& pt = terms[k];
-      pt = PairTerms();
-      if (!trees[a] || sources[b].size() == 0) return;
-      const RigidTransform a_from_b = pose[a].Inverse() * pose[b];
-      const Eigen::Matrix3f rf = a_from_b.R().cast<float>();
-      const Eigen::Vector3f tf = a_from_b.translation.cast<float>();
-      const Eigen::Matrix3d ra = pose[a].R();
-      struct Row {
-        double res;
-        Eigen::Matrix<double, 12, 1> j;
-        Vec6 jt;
-      };
-      std::vector<Row> rows;
-      std::vector<double> abs_res;
-      double sum_r2 = 0;
-      uint32_t nearest = 0;
-      float dist2 = 0;
-      for (size_t i = 0; i < sources[b].size(); ++i) {
-        const Eigen::Vector3f p = rf * sources[b].points[i] + tf;  // in a's frame
-        if (!trees[a]->Nearest(p, &nearest, &dist2) || dist2 > d * d) continue;
-        const Eigen::Vector3f ns = rf * sources[b].normals[i];
-        const Eigen::Vector3f& nq = clouds[a].normals[nearest];
-        if (ns.dot(nq) < min_cos) continue;  // both face their cameras, so the same side
-        Eigen::Vector3d nd = nq.cast<double>();
-        if (o.icp.symmetric) {
-          const Eigen::Vector3d m = (ns + nq).cast<double>();
-          if (m.norm() > 1e-6) nd = m.normalized();
-        }
-        const Eigen::Vector3d pa = p.cast<double>(), qa = clouds[a].points[nearest].cast<double>();
-        Row row;
-        row.res = (pa - qa).dot(nd);
-        // In the rig frame: the source point moves with b's twist, the target point with a's.
-        const Eigen::Vector3d pr = pose[a] * pa, qr = pose[a] * qa, nr = ra * nd;
-        row.j.head<3>() = -(qr - c).cross(nr) / size_m;
-        row.j.segment<3>(3) = -nr;
-        row.j.segment<3>(6) = (pr - c).cross(nr) / size_m;
-        row.j.tail<3>() = nr;
-        row.jt.head<3>() = pa.cross(nd);
-        row.jt.tail<3>() = nd;
-        rows.push_back(row);
-        sum_r2 += row.res * row.res;
-      }
-      const int m = int(rows.size());
-      pt.correspondences = m;
-      if (m < o.icp.min_correspondences) return;
-      pt.used = true;
-      pt.rmse_m = std::sqrt(sum_r2 / m);
-      // Tukey's biweight at 4.685 robust sigmas, as pairwise ICP weighs its pairs.
-      abs_res.resize(size_t(m));
-      for (int q = 0; q < m; ++q) abs_res[size_t(q)] = std::abs(rows[size_t(q)].res);
-      std::nth_element(abs_res.begin(), abs_res.begin() + m / 2, abs_res.end());
-      const double cut = std::max(o.icp.min_robust_scale_m, 4.685 * 1.4826 * abs_res[size_t(m / 2)]);
-      for (const Row& row : rows) {
-        const double u = row.res / cut;
-        if (std::abs(u) >= 1) continue;
-        const double w = (1 - u * u) * (1 - u * u);
-        pt.h.selfadjointView<Eigen::Upper>().rankUpdate(row.j, w);
-        pt.g += w * row.res * row.j;
-        pt.info.selfadjointView<Eigen::Upper>().rankUpdate(row.jt, w);
-        pt.cost += w * row.res * row.res;
-      }
-      pt.h = pt.h.selfadjointView<Eigen::Upper>();
-      pt.info = pt.info.selfadjointView<Eigen::Upper>();
+      terms[k] = trees[a] && sources[b].size() > 0 ? PairTermsAt(o, clouds[a], *trees[a], sources[b], pose[a], pose[b], c, size_m, d) : PairTerms();
     });
     // Each pair weighs in over its own point-to-plane variance, so that the priors' sigmas mean
     // what they say (the pose graph weighs its edges so).
@@ -263,23 +285,10 @@ Result<JointIcpResult> AlignJointly(const JointIcpOptions& o, const std::vector<
   }
   result.pairs.resize(pairs.size());
   for (size_t k = 0; k < pairs.size(); ++k) {
-    const PairTerms& pt = terms[k];
-    IcpResult& r = result.pairs[k];
-    r.target_from_source = pose[pairs[k].first].Inverse() * pose[pairs[k].second];
-    r.summary.iterations = s.iterations;
-    r.summary.correspondences = pt.correspondences;
-    r.summary.source_points_used = int(sources[pairs[k].second].size());
-    r.summary.rmse_m = pt.rmse_m;
-    r.summary.time_s = watch.ElapsedS();
-    if (pt.used) {
-      r.information = pt.info / std::max(pt.rmse_m * pt.rmse_m, 1e-12);
-      r.summary.termination = s.termination == Termination::kConverged ? Termination::kConverged : Termination::kNoConvergence;
-      r.summary.message = "joint ICP " + s.message;
-    } else {
-      r.summary.termination = Termination::kFailed;
-      r.summary.message = "only " + std::to_string(pt.correspondences) + " point pairs within " + std::to_string(d * 1e3) + " mm, at least " +
-                          std::to_string(o.icp.min_correspondences) + " needed";
-    }
+    result.pairs[k] = PairResult(o, terms[k], s, d);
+    result.pairs[k].target_from_source = pose[pairs[k].first].Inverse() * pose[pairs[k].second];
+    result.pairs[k].summary.source_points_used = int(sources[pairs[k].second].size());
+    result.pairs[k].summary.time_s = watch.ElapsedS();
   }
   s.time_s = watch.ElapsedS();
   return result;

@@ -37,7 +37,7 @@ hair_test(fusion_test SOURCES fusion/icp_test.cc fusion/joint_icp_test.cc fusion
   LINK hair::fusion hair::sim LABELS unit)
 hair_test(fusion_realdata_test SOURCES fusion/bunny_realdata_test.cc fusion/face_box_realdata_test.cc
   LINK hair::fusion hair::export hair::pipeline hair::opencv LABELS realdata)
-hair_test(global_registration_realdata_test SOURCES fusion/global_registration_realdata_test.cc
+hair_test(global_registration_realdata_test SOURCES fusion/global_registration_realdata_test.cc fusion/joint_icp_realdata_test.cc
   LINK hair::fusion hair::export hair_test_scans hair::pcl LABELS realdata)
 hair_test(service_test SOURCES service/station_registry_test.cc service/capture_coordinator_test.cc service/capture_session_test.cc
   service/operator_api_test.cc service/job_runner_test.cc service/reconstruct_job_test.cc LINK hair::service hair::codec LABELS unit)
